@@ -1,0 +1,265 @@
+//! Kinematics: the constraints A(q) (1), the natural orthogonal complement S(q) (4), its time
+//! derivative Ṡ, the wheel-rate map (3) (sign corrected, ERRATA 1), the off-axle model (71) and
+//! the regular form in tractor velocities ν = (v0, ω0).
+
+use crate::error::Error;
+use crate::math::lit;
+use crate::model::Model;
+use crate::{Config, Velocity};
+use nalgebra::{Matrix2, Matrix2x4, Matrix4x2, RealField, Vector2};
+
+/// Below this |cos ψ| the u-coordinates are treated as singular (ψ = ±π/2 exactly, to round-off).
+pub(crate) fn singular_cos<T: RealField + Copy>() -> T {
+    lit(1e-9)
+}
+
+/// The sines and cosines of a configuration, computed once and shared by every matrix.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trig<T> {
+    /// sin θ1.
+    pub s1: T,
+    /// cos θ1.
+    pub c1: T,
+    /// sin θ0.
+    pub s0: T,
+    /// cos θ0.
+    pub c0: T,
+    /// sin ψ, ψ = θ0 − θ1 the hitch angle.
+    pub sp: T,
+    /// cos ψ.
+    pub cp: T,
+}
+
+impl<T: RealField + Copy> Trig<T> {
+    /// Evaluates the trigonometry of q = (x, y, θ1, θ0).
+    #[inline]
+    pub fn new(q: &Config<T>) -> Self {
+        let (s1, c1) = q[2].sin_cos();
+        let (s0, c0) = q[3].sin_cos();
+        Self { s1, c1, s0, c0, sp: s0 * c1 - c0 * s1, cp: c0 * c1 + s0 * s1 }
+    }
+
+    /// tan ψ and sec ψ, or [`Error::HitchAngleLimit`] where cos ψ vanishes.
+    #[inline]
+    pub fn tan_sec_psi(&self) -> Result<(T, T), Error> {
+        if self.cp.abs() < singular_cos() {
+            return Err(Error::HitchAngleLimit);
+        }
+        let sec = T::one() / self.cp;
+        Ok((self.sp * sec, sec))
+    }
+}
+
+/// Constraint matrix A(q) of (1), general hitch: rows are the no-side-slip conditions of the
+/// tractor axle (P0) and of the trailer axle (P1); A(q)·q̇ = 0. With d0 = 0 this is the paper's (1).
+pub fn constraint_matrix<T: RealField + Copy>(model: &Model<T>, q: &Config<T>) -> Matrix2x4<T> {
+    let p = model.params();
+    let t = Trig::new(q);
+    Matrix2x4::new(
+        t.s0,
+        -t.c0,
+        -p.d1_m * t.cp,
+        -p.d0_m, //
+        t.s1,
+        -t.c1,
+        T::zero(),
+        T::zero(),
+    )
+}
+
+/// S(q) of (4), extended to an off-axle hitch by (71): q̇ = S(q)·u with columns
+/// S1 = (cos θ1, sin θ1, tan ψ / d1, 0) and S2 = (0, 0, −d0·sec ψ / d1, 1).
+///
+/// # Errors
+/// [`Error::HitchAngleLimit`] where cos ψ = 0 (the u-coordinates are singular there).
+pub fn s_matrix<T: RealField + Copy>(model: &Model<T>, q: &Config<T>) -> Result<Matrix4x2<T>, Error> {
+    s_matrix_trig(model, &Trig::new(q))
+}
+
+pub(crate) fn s_matrix_trig<T: RealField + Copy>(
+    model: &Model<T>,
+    t: &Trig<T>,
+) -> Result<Matrix4x2<T>, Error> {
+    let p = model.params();
+    let (tp, sec) = t.tan_sec_psi()?;
+    let inv_d1 = T::one() / p.d1_m;
+    Ok(Matrix4x2::new(
+        t.c1,
+        T::zero(), //
+        t.s1,
+        T::zero(),
+        tp * inv_d1,
+        -p.d0_m * sec * inv_d1,
+        T::zero(),
+        T::one(),
+    ))
+}
+
+/// The rates (θ̇1, ψ̇) of (71): θ̇1 = (u1·tan ψ − d0·u2·sec ψ)/d1, ψ̇ = u2 − θ̇1.
+#[inline]
+pub(crate) fn angle_rates<T: RealField + Copy>(model: &Model<T>, tp: T, sec: T, u: &Velocity<T>) -> (T, T) {
+    let p = model.params();
+    let th1_dot = (u[0] * tp - p.d0_m * u[1] * sec) / p.d1_m;
+    (th1_dot, u[1] - th1_dot)
+}
+
+/// q̇ = S(q)·u, the kinematic model (2), or (71) off-axle.
+///
+/// # Errors
+/// [`Error::HitchAngleLimit`] where cos ψ = 0.
+pub fn q_dot<T: RealField + Copy>(
+    model: &Model<T>,
+    q: &Config<T>,
+    u: &Velocity<T>,
+) -> Result<Config<T>, Error> {
+    Ok(s_matrix(model, q)? * u)
+}
+
+/// Ṡ = dS/dt along q̇ = S(q)·u (ERRATA 4: this is the ‖Ṡ‖ of (49)–(58)).
+///
+/// # Errors
+/// [`Error::HitchAngleLimit`] where cos ψ = 0.
+pub fn s_dot<T: RealField + Copy>(
+    model: &Model<T>,
+    q: &Config<T>,
+    u: &Velocity<T>,
+) -> Result<Matrix4x2<T>, Error> {
+    s_dot_trig(model, &Trig::new(q), u)
+}
+
+pub(crate) fn s_dot_trig<T: RealField + Copy>(
+    model: &Model<T>,
+    t: &Trig<T>,
+    u: &Velocity<T>,
+) -> Result<Matrix4x2<T>, Error> {
+    let p = model.params();
+    let (tp, sec) = t.tan_sec_psi()?;
+    let (th1_dot, psi_dot) = angle_rates(model, tp, sec, u);
+    let inv_d1 = T::one() / p.d1_m;
+    // d/dt tan ψ = sec²ψ·ψ̇ and d/dt sec ψ = sec ψ·tan ψ·ψ̇.
+    Ok(Matrix4x2::new(
+        -t.s1 * th1_dot,
+        T::zero(), //
+        t.c1 * th1_dot,
+        T::zero(),
+        sec * sec * psi_dot * inv_d1,
+        -p.d0_m * sec * tp * psi_dot * inv_d1,
+        T::zero(),
+        T::zero(),
+    ))
+}
+
+/// The map J(ψ) from tractor velocities ν = (v0, ω0) (speed of P0 along e(θ0), yaw rate) to
+/// u = (u1, u2): u1 = v0·cos ψ + d0·ω0·sin ψ, u2 = ω0 (ERRATA, singularities). Regular everywhere.
+#[inline]
+pub fn u_from_nu_matrix<T: RealField + Copy>(model: &Model<T>, t: &Trig<T>) -> Matrix2<T> {
+    Matrix2::new(t.cp, model.params().d0_m * t.sp, T::zero(), T::one())
+}
+
+/// u = J(ψ)·ν for tractor velocities ν = (v0, ω0).
+#[inline]
+pub fn u_from_nu<T: RealField + Copy>(model: &Model<T>, q: &Config<T>, nu: &Vector2<T>) -> Velocity<T> {
+    u_from_nu_matrix(model, &Trig::new(q)) * nu
+}
+
+/// ν = J(ψ)⁻¹·u.
+///
+/// # Errors
+/// [`Error::HitchAngleLimit`] where cos ψ = 0: there u1 no longer determines v0.
+pub fn nu_from_u<T: RealField + Copy>(
+    model: &Model<T>,
+    q: &Config<T>,
+    u: &Velocity<T>,
+) -> Result<Vector2<T>, Error> {
+    let t = Trig::new(q);
+    let (_, sec) = t.tan_sec_psi()?;
+    let omega0 = u[1];
+    Ok(Vector2::new((u[0] - model.params().d0_m * omega0 * t.sp) * sec, omega0))
+}
+
+/// S_ν(q) = S(q)·J(ψ): q̇ = S_ν(q)·ν, regular for every ψ. Columns
+/// (cos ψ cos θ1, cos ψ sin θ1, sin ψ / d1, 0) and (d0 sin ψ cos θ1, d0 sin ψ sin θ1, −d0 cos ψ / d1, 1).
+pub fn s_nu_matrix<T: RealField + Copy>(model: &Model<T>, t: &Trig<T>) -> Matrix4x2<T> {
+    let p = model.params();
+    let inv_d1 = T::one() / p.d1_m;
+    Matrix4x2::new(
+        t.cp * t.c1,
+        p.d0_m * t.sp * t.c1, //
+        t.cp * t.s1,
+        p.d0_m * t.sp * t.s1,
+        t.sp * inv_d1,
+        -p.d0_m * t.cp * inv_d1,
+        T::zero(),
+        T::one(),
+    )
+}
+
+/// (θ̇1, ψ̇) in tractor velocities: θ̇1 = (v0·sin ψ − d0·ω0·cos ψ)/d1, ψ̇ = ω0 − θ̇1.
+#[inline]
+pub fn angle_rates_nu<T: RealField + Copy>(model: &Model<T>, t: &Trig<T>, nu: &Vector2<T>) -> (T, T) {
+    let p = model.params();
+    let th1_dot = (nu[0] * t.sp - p.d0_m * nu[1] * t.cp) / p.d1_m;
+    (th1_dot, nu[1] - th1_dot)
+}
+
+/// Ṡ_ν = dS_ν/dt along q̇ = S_ν(q)·ν.
+pub fn s_nu_dot<T: RealField + Copy>(model: &Model<T>, t: &Trig<T>, nu: &Vector2<T>) -> Matrix4x2<T> {
+    let p = model.params();
+    let (th1_dot, psi_dot) = angle_rates_nu(model, t, nu);
+    let inv_d1 = T::one() / p.d1_m;
+    let d0 = p.d0_m;
+    Matrix4x2::new(
+        -t.sp * psi_dot * t.c1 - t.cp * t.s1 * th1_dot,
+        d0 * (t.cp * psi_dot * t.c1 - t.sp * t.s1 * th1_dot),
+        -t.sp * psi_dot * t.s1 + t.cp * t.c1 * th1_dot,
+        d0 * (t.cp * psi_dot * t.s1 + t.sp * t.c1 * th1_dot),
+        t.cp * psi_dot * inv_d1,
+        d0 * t.sp * psi_dot * inv_d1,
+        T::zero(),
+        T::zero(),
+    )
+}
+
+/// Tractor velocities from wheel rates: v0 = r(φ̇_r + φ̇_l)/2, ω0 = r(φ̇_r − φ̇_l)/(2b).
+#[inline]
+pub fn nu_from_wheel_rates<T: RealField + Copy>(
+    model: &Model<T>,
+    wheel_rates_radps: &Vector2<T>,
+) -> Vector2<T> {
+    let p = model.params();
+    let half_r: T = p.r_m * lit(0.5);
+    Vector2::new(
+        half_r * (wheel_rates_radps[0] + wheel_rates_radps[1]),
+        half_r / p.b_m * (wheel_rates_radps[0] - wheel_rates_radps[1]),
+    )
+}
+
+/// Wheel rates (φ̇_r, φ̇_l) from tractor velocities, the inverse of [`nu_from_wheel_rates`].
+#[inline]
+pub fn wheel_rates_from_nu<T: RealField + Copy>(model: &Model<T>, nu: &Vector2<T>) -> Vector2<T> {
+    let p = model.params();
+    let bw = p.b_m * nu[1];
+    Vector2::new((nu[0] + bw) / p.r_m, (nu[0] - bw) / p.r_m)
+}
+
+/// u from wheel rates, eq. (3) with the sign of u2 corrected (ERRATA 1):
+/// u1 = (r/2)(φ̇_r + φ̇_l)·cos ψ (+ d0·ω0·sin ψ off-axle), u2 = (r/2b)(φ̇_r − φ̇_l).
+pub fn u_from_wheel_rates<T: RealField + Copy>(
+    model: &Model<T>,
+    q: &Config<T>,
+    wheel_rates_radps: &Vector2<T>,
+) -> Velocity<T> {
+    u_from_nu(model, q, &nu_from_wheel_rates(model, wheel_rates_radps))
+}
+
+/// Wheel rates from u, the inverse of [`u_from_wheel_rates`].
+///
+/// # Errors
+/// [`Error::HitchAngleLimit`] where cos ψ = 0.
+pub fn wheel_rates_from_u<T: RealField + Copy>(
+    model: &Model<T>,
+    q: &Config<T>,
+    u: &Velocity<T>,
+) -> Result<Vector2<T>, Error> {
+    Ok(wheel_rates_from_nu(model, &nu_from_u(model, q, u)?))
+}

@@ -1,0 +1,74 @@
+//! A validated vehicle model: the parameters plus the constant groups of (26).
+
+use crate::error::Error;
+use crate::params::VehicleParams;
+use nalgebra::RealField;
+
+/// Vehicle parameters that passed [`VehicleParams::validate`], with the lumped constants of (26)
+/// precomputed. Build it once with [`Model::new`]; every model function then takes `&Model` and
+/// cannot fail on the parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Model<T> {
+    params: VehicleParams<T>,
+    /// M = m0 + m1 [kg].
+    pub(crate) mass_total: T,
+    /// A = a1·m1 + d1·m0 [kg·m].
+    pub(crate) mass_moment_trailer: T,
+    /// L0 = a0 + d0: the offset H → C0 along e(θ0) [m] (ERRATA: a0 → a0 + d0 off-axle).
+    pub(crate) hitch_to_c0_m: T,
+    /// m0·L0 [kg·m].
+    pub(crate) m0_l0: T,
+    /// I_θ1 = m1·a1² + m0·d1² + I1 [kg·m²].
+    pub(crate) inertia_theta1: T,
+    /// I_θ0 = m0·L0² + I0 [kg·m²].
+    pub(crate) inertia_theta0: T,
+}
+
+impl<T: RealField + Copy> Model<T> {
+    /// Validates `params` and precomputes the constants.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the first invalid field.
+    pub fn new(params: VehicleParams<T>) -> Result<Self, Error> {
+        params.validate()?;
+        Ok(Self::from_valid(params))
+    }
+
+    fn from_valid(params: VehicleParams<T>) -> Self {
+        let p = params;
+        let l0 = p.a0_m + p.d0_m;
+        Self {
+            params,
+            mass_total: p.m0_kg + p.m1_kg,
+            mass_moment_trailer: p.a1_m * p.m1_kg + p.d1_m * p.m0_kg,
+            hitch_to_c0_m: l0,
+            m0_l0: p.m0_kg * l0,
+            inertia_theta1: p.m1_kg * p.a1_m * p.a1_m + p.m0_kg * p.d1_m * p.d1_m + p.i1_kgm2,
+            inertia_theta0: p.m0_kg * l0 * l0 + p.i0_kgm2,
+        }
+    }
+
+    /// The paper's nominal model (Table I, on-axle).
+    pub fn paper() -> Self {
+        // Table I holds positive, finite constants: nothing to validate.
+        Self::from_valid(VehicleParams::paper())
+    }
+
+    /// The validated parameters.
+    #[inline]
+    pub fn params(&self) -> &VehicleParams<T> {
+        &self.params
+    }
+
+    /// The inertia I_θ1 = m1·a1² + m0·d1² + I1 of (26) [kg·m²].
+    #[inline]
+    pub fn inertia_theta1(&self) -> T {
+        self.inertia_theta1
+    }
+
+    /// The inertia I_θ0 = m0·(a0 + d0)² + I0 of (26) [kg·m²].
+    #[inline]
+    pub fn inertia_theta0(&self) -> T {
+        self.inertia_theta0
+    }
+}

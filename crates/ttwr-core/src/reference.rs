@@ -1,0 +1,167 @@
+//! The flatness map (7)–(10): from a flat output (x_r, y_r) and its derivatives to the reference
+//! configuration q_r, inputs u_r and the derivatives the controllers need (ERRATA 2).
+
+use crate::error::Error;
+use crate::flat::FlatOutput;
+use crate::math::{lit, wrap_angle};
+use crate::{Config, Velocity};
+use nalgebra::RealField;
+
+/// Which way the trailer moves along the flat output: u1 = ±√(ẋ² + ẏ²) in (9).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Direction {
+    /// Forward, u1r > 0 (the paper's case).
+    #[default]
+    Forward,
+    /// Reversing, u1r < 0: the trailer leads and θ1r = atan2(ẏ, ẋ) + π.
+    Reverse,
+}
+
+/// How a reference is generated: the trailer length of the controller's model, the minimum
+/// admissible speed and the direction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferenceConfig<T> {
+    /// d [m], the (on-axle) trailer length the reference is feasible for.
+    pub d_m: T,
+    /// Below this |u1r| [m/s] the reference is rejected with [`Error::ReferenceSpeedTooLow`].
+    pub min_speed_mps: T,
+    /// Direction of motion.
+    pub direction: Direction,
+}
+
+impl<T: RealField + Copy> ReferenceConfig<T> {
+    /// Forward motion with trailer length `d_m` and a minimum speed of 1 mm/s.
+    pub fn new(d_m: T) -> Self {
+        Self { d_m, min_speed_mps: lit(1e-3), direction: Direction::Forward }
+    }
+
+    /// Checks that d and the minimum speed are finite and positive.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the field.
+    pub fn validate(&self) -> Result<(), Error> {
+        if !(self.d_m.is_finite() && self.d_m > T::zero()) {
+            return Err(Error::InvalidParameter { name: "d_m" });
+        }
+        if !(self.min_speed_mps.is_finite() && self.min_speed_mps > T::zero()) {
+            return Err(Error::InvalidParameter { name: "min_speed_mps" });
+        }
+        Ok(())
+    }
+}
+
+/// The reference at one instant: configuration, inputs and their time derivatives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference<T> {
+    /// Time [s].
+    pub t_s: T,
+    /// x_r [m].
+    pub xr: T,
+    /// y_r [m].
+    pub yr: T,
+    /// θ1r = atan2(ẏ, ẋ) (7) [rad], in (−π, π].
+    pub th1r: T,
+    /// θ0r = θ1r + atan(d·ω1r/u1r) (8) [rad], in (−π, π].
+    pub th0r: T,
+    /// u1r = ±√(ẋ² + ẏ²) (9) [m/s].
+    pub u1r: T,
+    /// ω1r = θ̇1r = (ẋÿ − ẏẍ)/u1r² [rad/s]: the rotation rate of the error frame (ERRATA 3).
+    pub w1r: T,
+    /// u2r = θ̇0r (10), corrected (ERRATA 2) [rad/s].
+    pub u2r: T,
+    /// u̇1r [m/s²].
+    pub du1r: T,
+    /// ω̇1r [rad/s²].
+    pub dw1r: T,
+    /// u̇2r [rad/s²] (needs the fourth derivative of the flat output).
+    pub du2r: T,
+    /// tan ψr = tan(θ0r − θ1r) = d·ω1r/u1r.
+    pub tan_psi_r: T,
+    /// d/dt tan ψr [1/s].
+    pub dtan_psi_r: T,
+    /// d²/dt² tan ψr [1/s²].
+    pub ddtan_psi_r: T,
+}
+
+impl<T: RealField + Copy> Reference<T> {
+    /// Evaluates the flatness map for `flat` at `t_s`.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] for a non-finite time or sample, [`Error::ReferenceSpeedTooLow`] where
+    /// |u1r| ≤ `cfg.min_speed_mps`. `cfg` is assumed validated ([`ReferenceConfig::validate`]).
+    pub fn at<F: FlatOutput<T> + ?Sized>(flat: &F, t_s: T, cfg: &ReferenceConfig<T>) -> Result<Self, Error> {
+        if !t_s.is_finite() {
+            return Err(Error::NonFinite { what: "reference time" });
+        }
+        let f = flat.sample(t_s);
+        if !(f.x.iter().chain(f.y.iter()).all(|v| v.is_finite())) {
+            return Err(Error::NonFinite { what: "flat-output sample" });
+        }
+        let [x0, x1, x2, x3, x4] = f.x;
+        let [y0, y1, y2, y3, y4] = f.y;
+        let speed = (x1 * x1 + y1 * y1).sqrt();
+        // The sample is finite, so the speed is too: a plain comparison suffices.
+        if speed <= cfg.min_speed_mps {
+            return Err(Error::ReferenceSpeedTooLow);
+        }
+        let two: T = lit(2.0);
+        let d = cfg.d_m;
+        // Speed and curvature-rate algebra in v = |Ṗ1| and c = ẋÿ − ẏẍ.
+        let p = x1 * x2 + y1 * y2;
+        let p_dot = x2 * x2 + y2 * y2 + x1 * x3 + y1 * y3;
+        let c = x1 * y2 - y1 * x2;
+        let c_dot = x1 * y3 - y1 * x3;
+        let c_ddot = x2 * y3 - y2 * x3 + x1 * y4 - y1 * x4;
+        let v = speed;
+        let v2 = v * v;
+        let v_dot = p / v;
+        let v_ddot = (p_dot - v_dot * v_dot) / v;
+        let w = c / v2;
+        let w_dot = (c_dot - two * w * v * v_dot) / v2;
+        let w_ddot =
+            (c_ddot - lit::<T>(4.0) * w_dot * v * v_dot - two * w * (v_dot * v_dot + v * v_ddot)) / v2;
+        let sign = match cfg.direction {
+            Direction::Forward => T::one(),
+            Direction::Reverse => -T::one(),
+        };
+        let (u1, u1_dot, u1_ddot) = (sign * v, sign * v_dot, sign * v_ddot);
+        let th1r = (sign * y1).atan2(sign * x1);
+        // ψr = atan(d·ω/u1) (8), ψ̇r = d·N/Dn with N = ω̇u1 − ωu̇1, Dn = u1² + d²ω².
+        let tan_psi_r = d * w / u1;
+        let n = w_dot * u1 - w * u1_dot;
+        let n_dot = w_ddot * u1 - w * u1_ddot;
+        let dn = u1 * u1 + d * d * w * w;
+        let dn_dot = two * (u1 * u1_dot + d * d * w * w_dot);
+        let psi_r_dot = d * n / dn;
+        let psi_r_ddot = d * (n_dot * dn - n * dn_dot) / (dn * dn);
+        let u1_sq = u1 * u1;
+        Ok(Self {
+            t_s,
+            xr: x0,
+            yr: y0,
+            th1r,
+            th0r: wrap_angle(th1r + tan_psi_r.atan()),
+            u1r: u1,
+            w1r: w,
+            u2r: w + psi_r_dot,
+            du1r: u1_dot,
+            dw1r: w_dot,
+            du2r: w_dot + psi_r_ddot,
+            tan_psi_r,
+            dtan_psi_r: d * n / u1_sq,
+            ddtan_psi_r: d * (n_dot / u1_sq - two * n * u1_dot / (u1_sq * u1)),
+        })
+    }
+
+    /// The reference configuration q_r = (x_r, y_r, θ1r, θ0r).
+    #[inline]
+    pub fn q(&self) -> Config<T> {
+        Config::new(self.xr, self.yr, self.th1r, self.th0r)
+    }
+
+    /// The reference inputs u_r = (u1r, u2r).
+    #[inline]
+    pub fn u(&self) -> Velocity<T> {
+        Velocity::new(self.u1r, self.u2r)
+    }
+}

@@ -1,0 +1,174 @@
+"""Frame sources (video file, image sequence, camera device) and pose logs (CSV, NumPy).
+
+A pose log has one row per frame with the columns of :data:`POSE_COLUMNS`; frames without a
+pose have NaN state and their status in ``status`` (the :class:`FrameStatus` value).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from .errors import VideoSourceError, VisionError
+from .estimator import PoseResult
+from .geometry import LABELS
+from .velocity import VelocityEstimate
+
+__all__ = [
+    "POSE_COLUMNS",
+    "Frame",
+    "PoseCsvWriter",
+    "VideoSource",
+    "pose_row",
+    "read_poses_csv",
+    "save_poses_npz",
+]
+
+#: Column order of CSV and NumPy pose logs.
+POSE_COLUMNS: tuple[str, ...] = (
+    "frame", "t_s", "status", "x_m", "y_m", "theta1_rad", "theta0_rad",
+    "u1_mps", "u2_radps", "u_valid",
+    *(f"{lab}_{c}_px" for lab in LABELS for c in ("u", "v")),
+    "message",
+)
+_TEXT = {"status", "message"}
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One image from a :class:`VideoSource`: index, timestamp in seconds and BGR pixels."""
+
+    index: int
+    t_s: float
+    image: np.ndarray
+
+
+class VideoSource:
+    """Frames from a video file, an image pattern (``frames/%04d.png``) or a camera device.
+
+    ``source`` is a path, or an int / decimal string for a device index. Timestamps come from
+    the container (``CAP_PROP_POS_MSEC``) when it provides increasing ones, else from the
+    frame index and ``fps`` (the stream's own rate when known, else the argument).
+    """
+
+    def __init__(self, source: str | int | os.PathLike, fps: float = 30.0) -> None:
+        self.device = isinstance(source, int) or (isinstance(source, str) and source.isdigit())
+        if not self.device and "%" not in str(source) and not Path(source).exists():
+            raise VideoSourceError(f"{source}: video file not found")
+        self.source = int(source) if self.device else str(source)
+        self._cap = cv2.VideoCapture(self.source)
+        if not self._cap.isOpened():
+            raise VideoSourceError(f"{source}: cannot open video source")
+        native = float(self._cap.get(cv2.CAP_PROP_FPS) or 0.0)
+        self.fps = native if 1.0 <= native <= 1000.0 else float(fps)
+
+    def __iter__(self) -> Iterator[Frame]:
+        idx, last_t, t0 = 0, -math.inf, None
+        while True:
+            ok, img = self._cap.read()
+            if not ok:
+                return
+            if self.device:
+                # Live cameras: arrival time, which is what a controller would see.
+                now = time.monotonic()
+                t0 = now if t0 is None else t0
+                t = now - t0
+            else:
+                t = float(self._cap.get(cv2.CAP_PROP_POS_MSEC)) / 1e3
+                if not t > last_t:  # container without usable timestamps (image sequences)
+                    t = idx / self.fps
+                if not t > last_t:
+                    t = last_t + 1.0 / self.fps
+            last_t = t
+            yield Frame(idx, t, img)
+            idx += 1
+
+    def close(self) -> None:
+        """Release the capture."""
+        self._cap.release()
+
+    def __enter__(self) -> VideoSource:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def pose_row(frame: int, result: PoseResult, vel: VelocityEstimate | None = None) -> dict:
+    """The log row (dict keyed by :data:`POSE_COLUMNS`) of one estimated frame."""
+    q = result.pose.as_array() if result.pose is not None else np.full(4, np.nan)
+    row = {
+        "frame": int(frame),
+        "t_s": float(result.t_s) if result.t_s is not None else math.nan,
+        "status": result.status.value,
+        "x_m": q[0], "y_m": q[1], "theta1_rad": q[2], "theta0_rad": q[3],
+        "u1_mps": vel.u1_mps if vel is not None and vel.valid else math.nan,
+        "u2_radps": vel.u2_radps if vel is not None and vel.valid else math.nan,
+        "u_valid": int(vel is not None and vel.valid),
+        "message": result.message,
+    }
+    for lab in LABELS:
+        b = result.labels.get(lab)
+        row[f"{lab}_u_px"] = b.pixel_uv[0] if b is not None else math.nan
+        row[f"{lab}_v_px"] = b.pixel_uv[1] if b is not None else math.nan
+    return row
+
+
+class PoseCsvWriter:
+    """Streams pose rows to a CSV file (header :data:`POSE_COLUMNS`); a context manager."""
+
+    def __init__(self, path: str | os.PathLike) -> None:
+        self._f = open(path, "w", newline="")  # noqa: SIM115 - closed in close()
+        self._w = csv.DictWriter(self._f, fieldnames=POSE_COLUMNS)
+        self._w.writeheader()
+
+    def write(self, row: dict) -> None:
+        """Append one row (from :func:`pose_row`)."""
+        self._w.writerow({k: (repr(float(v)) if isinstance(v, float | np.floating) else v)
+                          for k, v in row.items()})
+
+    def close(self) -> None:
+        """Flush and close the file."""
+        self._f.close()
+
+    def __enter__(self) -> PoseCsvWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def read_poses_csv(path: str | os.PathLike) -> dict[str, np.ndarray]:
+    """Read a pose CSV back into column arrays (numeric columns as float64/int64)."""
+    with open(path, newline="") as f:
+        reader = csv.DictReader(f)
+        if reader.fieldnames is None or tuple(reader.fieldnames) != POSE_COLUMNS:
+            raise VisionError(f"{path}: not a ttwr pose log (unexpected header)")
+        rows = list(reader)
+    out: dict[str, np.ndarray] = {}
+    for col in POSE_COLUMNS:
+        vals = [r[col] for r in rows]
+        if col in _TEXT:
+            out[col] = np.array(vals, dtype=object)
+        elif col in ("frame", "u_valid"):
+            out[col] = np.array([int(v) for v in vals], dtype=np.int64)
+        else:
+            out[col] = np.array([float(v) for v in vals], dtype=np.float64)
+    return out
+
+
+def save_poses_npz(path: str | os.PathLike, rows: list[dict]) -> None:
+    """Save rows as a compressed ``.npz`` with one array per column."""
+    arrays = {}
+    for col in POSE_COLUMNS:
+        vals = [r[col] for r in rows]
+        arrays[col] = np.array(vals, dtype=str if col in _TEXT else np.float64)
+    np.savez_compressed(path, **arrays)

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The one test command (README, CI): installs everything it needs on a fresh machine, then runs
+# every check and test of ttwr. Usage: scripts/test.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "Rust toolchain components and targets"
+rustup component add rustfmt clippy >/dev/null
+rustup target add thumbv7em-none-eabihf thumbv6m-none-eabi >/dev/null
+
+step "cargo fmt --check"
+cargo fmt --all -- --check
+
+step "cargo clippy --all-targets -D warnings"
+cargo clippy --workspace --all-targets -- -D warnings
+
+step "cargo test (release: the simulation tests integrate whole runs)"
+cargo test --workspace --release
+
+step "no_std core for Cortex-M4F and Cortex-M0"
+cargo build -p ttwr-core --no-default-features --features libm --target thumbv7em-none-eabihf --release
+cargo build -p ttwr-core --no-default-features --features libm --target thumbv6m-none-eabi --release
