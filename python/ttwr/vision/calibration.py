@@ -57,7 +57,8 @@ class Calibration:
         if self.extrinsics is None:
             raise CalibrationError(
                 "calibration has intrinsics only; run the floor calibration "
-                "(python -m ttwr.vision floor ...) first")
+                "(python -m ttwr.vision floor ...) first"
+            )
         return Camera(self.intrinsics, self.extrinsics)
 
 
@@ -116,13 +117,20 @@ def calibrate_intrinsics(
     if size is None or len(img_pts) < min_views:
         raise CalibrationError(
             f"chessboard {pattern[0]}x{pattern[1]} found in {len(img_pts)} image(s); "
-            f"need at least {min_views}")
-    rms, k, dist, _, _ = cv2.calibrateCamera(
-        [obj] * len(img_pts), img_pts, size, None, None)
+            f"need at least {min_views}"
+        )
+    rms, k, dist, _, _ = cv2.calibrateCamera([obj] * len(img_pts), img_pts, size, None, None)
     d = np.zeros(5)
     d[: min(5, dist.size)] = dist.ravel()[:5]
-    intr = CameraIntrinsics(size[0], size[1], float(k[0, 0]), float(k[1, 1]), float(k[0, 2]),
-                            float(k[1, 2]), tuple(float(v) for v in d))
+    intr = CameraIntrinsics(
+        size[0],
+        size[1],
+        float(k[0, 0]),
+        float(k[1, 1]),
+        float(k[0, 2]),
+        float(k[1, 2]),
+        tuple(float(v) for v in d),
+    )
     return Calibration(intr, None, float(rms), None)
 
 
@@ -266,22 +274,27 @@ def load_calibration(path: str | os.PathLike) -> Calibration:
         doc = json.loads(text)
     except json.JSONDecodeError as e:
         raise CalibrationFileError(
-            f"{where}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
+            f"{where}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})"
+        ) from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT_NAME:
         raise CalibrationFileError(f"{where}: not a ttwr calibration (format != {FORMAT_NAME!r})")
     if doc.get("version") != FORMAT_VERSION:
         raise CalibrationFileError(
-            f"{where}: unsupported version {doc.get('version')!r} (this reader: {FORMAT_VERSION})")
+            f"{where}: unsupported version {doc.get('version')!r} (this reader: {FORMAT_VERSION})"
+        )
     size = _num_array(doc, "image_size", (2,), where)
     if (size <= 0).any() or (size != np.round(size)).any():
         raise CalibrationFileError(f"{where}: image_size must be two positive integers")
     k = _num_array(doc, "camera_matrix", (3, 3), where)
     if k[0, 1] != 0 or (k[2] != [0, 0, 1]).any() or k[1, 0] != 0 or k[0, 0] <= 0 or k[1, 1] <= 0:
-        raise CalibrationFileError(f"{where}: camera_matrix is not [[fx,0,cx],[0,fy,cy],[0,0,1]]"
-                                   " with positive focal lengths")
+        raise CalibrationFileError(
+            f"{where}: camera_matrix is not [[fx,0,cx],[0,fy,cy],[0,0,1]]"
+            " with positive focal lengths"
+        )
     dist = _num_array(doc, "dist_coeffs", (5,), where)
-    intr = CameraIntrinsics(int(size[0]), int(size[1]), k[0, 0], k[1, 1], k[0, 2], k[1, 2],
-                            tuple(dist))
+    intr = CameraIntrinsics(
+        int(size[0]), int(size[1]), k[0, 0], k[1, 1], k[0, 2], k[1, 2], tuple(dist)
+    )
     rms = _opt_float(doc, "reprojection_rms_px", where)
     floor = doc.get("floor")
     if floor is None:
@@ -296,8 +309,9 @@ def load_calibration(path: str | os.PathLike) -> Calibration:
         h = _num_array(floor, "homography_undistorted_px_to_floor", (3, 3), fw)
         ref = floor_homography(intr, ext)
         if not np.allclose(h / h[2, 2], ref, rtol=1e-6, atol=1e-9):
-            raise CalibrationFileError(f"{fw}: homography does not match rvec/tvec_m "
-                                       "(file edited by hand or corrupted)")
+            raise CalibrationFileError(
+                f"{fw}: homography does not match rvec/tvec_m (file edited by hand or corrupted)"
+            )
     if Camera(intr, ext).extrinsics.centre_m[2] <= 0:
         raise CalibrationFileError(f"{fw}: camera centre is not above the floor")
     return Calibration(intr, ext, rms, _opt_float(floor, "rms_m", fw))

@@ -57,13 +57,16 @@ def _read_image(path: str) -> np.ndarray:
 
 
 def _cmd_calibrate(a: argparse.Namespace) -> int:
-    calib = calibrate_intrinsics((_read_image(p) for p in a.images), a.pattern, a.square,
-                                 a.min_views)
+    calib = calibrate_intrinsics(
+        (_read_image(p) for p in a.images), a.pattern, a.square, a.min_views
+    )
     save_calibration(a.out, calib)
     i = calib.intrinsics
-    print(f"fx={i.fx_px:.2f} fy={i.fy_px:.2f} cx={i.cx_px:.2f} cy={i.cy_px:.2f} "
-          f"dist={[round(v, 5) for v in i.dist]} rms={calib.reprojection_rms_px:.3f}px "
-          f"-> {a.out}")
+    print(
+        f"fx={i.fx_px:.2f} fy={i.fy_px:.2f} cx={i.cx_px:.2f} cy={i.cy_px:.2f} "
+        f"dist={[round(v, 5) for v in i.dist]} rms={calib.reprojection_rms_px:.3f}px "
+        f"-> {a.out}"
+    )
     return 0
 
 
@@ -75,16 +78,20 @@ def _cmd_floor(a: argparse.Namespace) -> int:
         if a.pattern is None or a.square is None:
             raise VisionError("--image needs --pattern and --square")
         px, world = floor_points_from_chessboard(
-            _read_image(a.image), a.pattern, a.square, a.origin, math.radians(a.yaw_deg))
-        print(f"first corner (at origin {a.origin}) found at pixel "
-              f"({px[0, 0]:.1f}, {px[0, 1]:.1f})")
+            _read_image(a.image), a.pattern, a.square, a.origin, math.radians(a.yaw_deg)
+        )
+        print(
+            f"first corner (at origin {a.origin}) found at pixel ({px[0, 0]:.1f}, {px[0, 1]:.1f})"
+        )
     ext, rms = calibrate_floor(base.intrinsics, px, world)
     calib = Calibration(base.intrinsics, ext, base.reprojection_rms_px, rms)
     out = a.out or a.calib
     save_calibration(out, calib)
     c = calib.camera().extrinsics.centre_m
-    print(f"camera centre ({c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f}) m, floor residual "
-          f"{rms * 1e3:.2f} mm RMS -> {out}")
+    print(
+        f"camera centre ({c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f}) m, floor residual "
+        f"{rms * 1e3:.2f} mm RMS -> {out}"
+    )
     return 0
 
 
@@ -102,10 +109,14 @@ def _read_points(path: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _geometry(a: argparse.Namespace) -> VehicleGeometry:
-    return VehicleGeometry(d1_m=a.d1, d0_m=a.d0, label_offset_m=a.label_offset,
-                           label_radius_m=a.label_radius,
-                           trailer_label_height_m=a.trailer_label_height,
-                           tractor_label_height_m=a.tractor_label_height)
+    return VehicleGeometry(
+        d1_m=a.d1,
+        d0_m=a.d0,
+        label_offset_m=a.label_offset,
+        label_radius_m=a.label_radius,
+        trailer_label_height_m=a.trailer_label_height,
+        tractor_label_height_m=a.tractor_label_height,
+    )
 
 
 def _cmd_estimate(a: argparse.Namespace) -> int:
@@ -125,9 +136,11 @@ def _cmd_estimate(a: argparse.Namespace) -> int:
                 if a.max_frames is not None and fr.index >= a.max_frames:
                     break
                 if fr.image.shape[:2] != (cam.intrinsics.height_px, cam.intrinsics.width_px):
-                    raise VisionError(f"frame {fr.index} is {fr.image.shape[1]}x"
-                                      f"{fr.image.shape[0]}, calibration is "
-                                      f"{cam.intrinsics.width_px}x{cam.intrinsics.height_px}")
+                    raise VisionError(
+                        f"frame {fr.index} is {fr.image.shape[1]}x"
+                        f"{fr.image.shape[0]}, calibration is "
+                        f"{cam.intrinsics.width_px}x{cam.intrinsics.height_px}"
+                    )
                 res = est.estimate(fr.image, fr.t_s)
                 vel = vf.update(fr.t_s, res.pose.as_array() if res.ok else None)
                 row = pose_row(fr.index, res, vel)
@@ -142,8 +155,11 @@ def _cmd_estimate(a: argparse.Namespace) -> int:
             logger.close()
     if a.npz:
         save_poses_npz(a.npz, rows)
-    print(f"{len(rows)} frames: " + ", ".join(f"{k}={v}" for k, v in sorted(counts.items()))
-          + f" -> {a.out}")
+    print(
+        f"{len(rows)} frames: "
+        + ", ".join(f"{k}={v}" for k, v in sorted(counts.items()))
+        + f" -> {a.out}"
+    )
     return 0
 
 
@@ -157,17 +173,22 @@ def _cmd_synth(a: argparse.Namespace) -> int:
     cam = Camera(intr, look_at((0.0, -0.35, 1.5), (0.0, 0.0, 0.0)))
     save_calibration(outdir / "calib.json", Calibration(intr, cam.extrinsics, 0.0, 0.0))
     geom = VehicleGeometry()
-    r = SceneRenderer(cam, geom, RenderConfig(noise_std_dn=a.noise, blur_sigma_px=a.blur,
-                                              n_distractors=a.distractors, seed=a.seed))
+    r = SceneRenderer(
+        cam,
+        geom,
+        RenderConfig(
+            noise_std_dn=a.noise, blur_sigma_px=a.blur, n_distractors=a.distractors, seed=a.seed
+        ),
+    )
     t, q, u = slalom_trajectory(a.frames, 1.0 / a.fps)
     with open(outdir / "truth.csv", "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["frame", "t_s", "x_m", "y_m", "theta1_rad", "theta0_rad", "u1_mps",
-                    "u2_radps"])
+        w.writerow(["frame", "t_s", "x_m", "y_m", "theta1_rad", "theta0_rad", "u1_mps", "u2_radps"])
         for k in range(a.frames):
             cv2.imwrite(str(outdir / f"frame_{k:05d}.png"), r.render(q[k]))
-            w.writerow([k, repr(t[k]), *(repr(float(v)) for v in q[k]),
-                        *(repr(float(v)) for v in u[k])])
+            w.writerow(
+                [k, repr(t[k]), *(repr(float(v)) for v in q[k]), *(repr(float(v)) for v in u[k])]
+            )
     print(f"{a.frames} frames -> {outdir}/frame_%05d.png, calib.json, truth.csv")
     return 0
 
@@ -176,8 +197,12 @@ def _cmd_loop(a: argparse.Namespace) -> int:
     from .in_the_loop import LoopConfig, compare_feedback, default_stepper_factory
     from .render import RenderConfig
 
-    cfg = LoopConfig(frames=a.frames, period_s=a.period_ms / 1e3, latency_s=a.latency_ms / 1e3,
-                     render=RenderConfig(noise_std_dn=a.noise, blur_sigma_px=0.6))
+    cfg = LoopConfig(
+        frames=a.frames,
+        period_s=a.period_ms / 1e3,
+        latency_s=a.latency_ms / 1e3,
+        render=RenderConfig(noise_std_dn=a.noise, blur_sigma_px=0.6),
+    )
     cmp = compare_feedback(default_stepper_factory(a.scenario, a.controller), cfg)
     md = cmp.markdown()
     print(md)
@@ -190,8 +215,9 @@ def _cmd_loop(a: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of ``python -m ttwr.vision``."""
-    p = argparse.ArgumentParser(prog="python -m ttwr.vision",
-                                description="Camera pose estimation of the tractor-trailer.")
+    p = argparse.ArgumentParser(
+        prog="python -m ttwr.vision", description="Camera pose estimation of the tractor-trailer."
+    )
     sub = p.add_subparsers(dest="cmd", required=True)
 
     c = sub.add_parser("calibrate", help="intrinsics from chessboard images")
@@ -209,8 +235,9 @@ def build_parser() -> argparse.ArgumentParser:
     src.add_argument("--points", help="CSV with columns u,v,X,Y[,Z]")
     f.add_argument("--pattern", type=_pattern)
     f.add_argument("--square", type=float, help="square size [m]")
-    f.add_argument("--origin", type=_pair, default=(0.0, 0.0),
-                   help="floor X,Y [m] of the first corner")
+    f.add_argument(
+        "--origin", type=_pair, default=(0.0, 0.0), help="floor X,Y [m] of the first corner"
+    )
     f.add_argument("--yaw-deg", type=float, default=0.0, help="board first axis direction")
     f.add_argument("--out", help="output file (default: overwrite --calib)")
     f.set_defaults(func=_cmd_floor)

@@ -175,9 +175,7 @@ class PoseEstimator:
             for box in boxes:
                 b = refine_blob(image, box, lab, seg, self._planes[lab], self._area[lab])
                 # Two coarse boxes can refine to the same blob (a split component).
-                if b is not None and all(
-                    math.dist(b.pixel_uv, o.pixel_uv) > 1.0 for o in blobs
-                ):
+                if b is not None and all(math.dist(b.pixel_uv, o.pixel_uv) > 1.0 for o in blobs):
                     blobs.append(b)
             cands[lab] = tuple(blobs)
         return self._decide(cands, t_s, roi is not None)
@@ -202,15 +200,27 @@ class PoseEstimator:
 
     def _decide(self, cands, t_s, tracked) -> PoseResult:
         unique = {k: v[0] for k, v in cands.items() if len(v) == 1}
-        common = dict(candidates=cands, t_s=t_s, tracked=tracked)
+        common = {"candidates": cands, "t_s": t_s, "tracked": tracked}
         missing = tuple(k for k in LABELS if not cands[k])
         if missing:
-            return PoseResult(FrameStatus.MISSING_LABEL, f"no blob for label(s): "
-                              f"{', '.join(missing)}", None, unique, missing=missing, **common)
+            return PoseResult(
+                FrameStatus.MISSING_LABEL,
+                f"no blob for label(s): {', '.join(missing)}",
+                None,
+                unique,
+                missing=missing,
+                **common,
+            )
         multi = tuple(k for k in LABELS if len(cands[k]) > 1)
         if multi and not self.config.resolve_duplicates_by_geometry:
-            return PoseResult(FrameStatus.DUPLICATE_LABEL, "several blobs for label(s): "
-                              f"{', '.join(multi)}", None, unique, duplicates=multi, **common)
+            return PoseResult(
+                FrameStatus.DUPLICATE_LABEL,
+                f"several blobs for label(s): {', '.join(multi)}",
+                None,
+                unique,
+                duplicates=multi,
+                **common,
+            )
         good = []
         best = None
         for combo in itertools.product(*(cands[k] for k in LABELS)):
@@ -225,14 +235,19 @@ class PoseEstimator:
             msg = "ok"
             if multi:
                 msg = f"ok; rejected inconsistent extra blob(s) for {', '.join(multi)}"
-            return PoseResult(FrameStatus.OK, msg, pose, dict(zip(LABELS, combo, strict=True)),
-                              **common)
+            return PoseResult(
+                FrameStatus.OK, msg, pose, dict(zip(LABELS, combo, strict=True)), **common
+            )
         if len(good) > 1:
-            dup = tuple(lab for i, lab in enumerate(LABELS)
-                        if len({id(c[i]) for c, _ in good}) > 1)
-            return PoseResult(FrameStatus.DUPLICATE_LABEL, f"{len(good)} consistent label "
-                              f"assignments; ambiguous label(s): {', '.join(dup)}", None, unique,
-                              duplicates=dup, **common)
+            dup = tuple(lab for i, lab in enumerate(LABELS) if len({id(c[i]) for c, _ in good}) > 1)
+            return PoseResult(
+                FrameStatus.DUPLICATE_LABEL,
+                f"{len(good)} consistent label assignments; ambiguous label(s): {', '.join(dup)}",
+                None,
+                unique,
+                duplicates=dup,
+                **common,
+            )
         _, wb, hitch, psi = best
         g = self.config.geometry
         return PoseResult(
@@ -241,4 +256,7 @@ class PoseEstimator:
             f"{2e3 * g.label_offset_m:.0f} mm, red–P0 off by {hitch * 1e3:.1f} mm of "
             f"{g.d1_m * 1e3:.0f} mm, hitch angle {math.degrees(psi):.0f}° "
             f"(limit {math.degrees(self.config.max_hitch_angle_rad):.0f}°))",
-            None, unique, **common)
+            None,
+            unique,
+            **common,
+        )

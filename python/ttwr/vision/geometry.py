@@ -47,9 +47,9 @@ class VehicleGeometry:
     trailer_label_height_m: float = 0.05
     tractor_label_height_m: float = 0.06
     tractor_length_m: float = 0.15
-    tractor_width_m: float = 0.11
+    tractor_width_m: float = 0.13
     trailer_length_m: float = 0.12
-    trailer_width_m: float = 0.10
+    trailer_width_m: float = 0.11
     wheel_width_m: float = 0.014
 
     def __post_init__(self) -> None:
@@ -70,8 +70,14 @@ class VehicleGeometry:
     def from_params(cls, params: dict, **overrides: float) -> VehicleGeometry:
         """Geometry from a ``ttwr`` parameter dict (keys ``d``/``d1``, ``d0``, ``r``, ``b``, ...)."""
         kw: dict[str, float] = {}
-        mapping = {"d1": "d1_m", "d0": "d0_m", "a0": "a0_m", "a1": "a1_m",
-                   "r": "wheel_radius_m", "b": "half_track_m"}
+        mapping = {
+            "d1": "d1_m",
+            "d0": "d0_m",
+            "a0": "a0_m",
+            "a1": "a1_m",
+            "r": "wheel_radius_m",
+            "b": "half_track_m",
+        }
         if "d" in params and "d1" not in params:
             kw["d1_m"] = float(params["d"])
         for key, name in mapping.items():
@@ -85,8 +91,10 @@ def label_positions(q: np.ndarray, geom: VehicleGeometry) -> dict[str, np.ndarra
     """World positions (3,) of the red, white and blue label centres for state ``q`` (eq. (68))."""
     x, y, th1, th0 = (float(v) for v in np.asarray(q, dtype=np.float64).ravel()[:4])
     p1 = np.array([x, y])
-    p0 = p1 + geom.d1_m * np.array([math.cos(th1), math.sin(th1)]) + geom.d0_m * np.array(
-        [math.cos(th0), math.sin(th0)]
+    p0 = (
+        p1
+        + geom.d1_m * np.array([math.cos(th1), math.sin(th1)])
+        + geom.d0_m * np.array([math.cos(th0), math.sin(th0)])
     )
     right = np.array([math.sin(th0), -math.cos(th0)])
     white = p0 + geom.label_offset_m * right

@@ -82,7 +82,8 @@ class LoopConfig:
     hfov_deg: float = 60.0
     lens_dist: tuple[float, float, float, float, float] = (-0.12, 0.03, 0.0, 0.0, 0.0)
     render: RenderConfig = field(
-        default_factory=lambda: RenderConfig(noise_std_dn=2.0, blur_sigma_px=0.6))
+        default_factory=lambda: RenderConfig(noise_std_dn=2.0, blur_sigma_px=0.6)
+    )
     estimator: EstimatorConfig | None = None
     velocity: VelocityFilterConfig = field(default_factory=VelocityFilterConfig)
 
@@ -111,15 +112,19 @@ class LoopTrace:
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The samples as arrays (missing estimates/references as NaN rows)."""
+
         def stack(xs: list, n: int) -> np.ndarray:
-            return np.array([x if x is not None else np.full(n, np.nan) for x in xs]).reshape(
-                -1, n)
+            return np.array([x if x is not None else np.full(n, np.nan) for x in xs]).reshape(-1, n)
+
         return {
-            "t_s": np.asarray(self.t_s), "q_true": stack(self.q_true, 4),
-            "q_ref": stack(self.q_ref, 4), "frame_t_s": np.asarray(self.frame_t_s),
-            "frame_q_true": stack(self.frame_q_true, 4), "frame_u_true": stack(
-                self.frame_u_true, 2),
-            "frame_q_est": stack(self.frame_q_est, 4), "frame_u_est": stack(self.frame_u_est, 2),
+            "t_s": np.asarray(self.t_s),
+            "q_true": stack(self.q_true, 4),
+            "q_ref": stack(self.q_ref, 4),
+            "frame_t_s": np.asarray(self.frame_t_s),
+            "frame_q_true": stack(self.frame_q_true, 4),
+            "frame_u_true": stack(self.frame_u_true, 2),
+            "frame_q_est": stack(self.frame_q_est, 4),
+            "frame_u_est": stack(self.frame_u_est, 2),
         }
 
 
@@ -142,7 +147,9 @@ def _reference(out: Any, t_s: float, reference_fn) -> np.ndarray | None:
 
 
 def auto_camera(
-    points_xy_m: np.ndarray, hfov_deg: float = 60.0, margin_m: float = 0.3,
+    points_xy_m: np.ndarray,
+    hfov_deg: float = 60.0,
+    margin_m: float = 0.3,
     intrinsics: CameraIntrinsics | None = None,
 ) -> Camera:
     """A straight-down camera (640×480) high enough to see all ``points_xy_m`` plus a margin."""
@@ -163,12 +170,14 @@ def auto_camera(
 
 def default_stepper_factory(scenario: str, controller: str) -> Callable[[], StepperLike]:
     """Factory of ``ttwr.Stepper(scenario, controller=controller)`` (needs the bindings)."""
+
     def make() -> StepperLike:
         import ttwr
 
         if not hasattr(ttwr, "Stepper"):
             raise ConfigError("ttwr.Stepper is not available (compiled bindings not built)")
         return ttwr.Stepper(scenario, controller=controller)
+
     return make
 
 
@@ -224,8 +233,11 @@ def run_loop(
             trace.dropped_frames += 1
         trace.t_s.append(t_c)
         trace.q_true.append(np.array(st.q, dtype=np.float64))
-        trace.q_ref.append(_reference(out, t_c, reference_fn) if out is not None or
-                           reference_fn is not None else None)
+        trace.q_ref.append(
+            _reference(out, t_c, reference_fn)
+            if out is not None or reference_fn is not None
+            else None
+        )
         if isinstance(out, dict) and out.get("failure"):
             trace.failure = str(out["failure"])
             break
@@ -239,12 +251,22 @@ def run_loop(
 def _err_stats(q: np.ndarray, q_ref: np.ndarray) -> dict[str, float]:
     ok = np.isfinite(q_ref).all(axis=1) & np.isfinite(q).all(axis=1)
     if not ok.any():
-        return dict.fromkeys(("pos_rms_mm", "pos_max_mm", "th1_rms_deg", "th1_max_deg",
-                              "th0_rms_deg", "th0_max_deg"), math.nan)
+        return dict.fromkeys(
+            (
+                "pos_rms_mm",
+                "pos_max_mm",
+                "th1_rms_deg",
+                "th1_max_deg",
+                "th0_rms_deg",
+                "th0_max_deg",
+            ),
+            math.nan,
+        )
     e_pos = np.linalg.norm(q[ok, :2] - q_ref[ok, :2], axis=1) * 1e3
     e_th = np.degrees(np.abs(wrap_angle(q[ok, 2:] - q_ref[ok, 2:])))
     return {
-        "pos_rms_mm": float(np.sqrt(np.mean(e_pos**2))), "pos_max_mm": float(e_pos.max()),
+        "pos_rms_mm": float(np.sqrt(np.mean(e_pos**2))),
+        "pos_max_mm": float(e_pos.max()),
         "th1_rms_deg": float(np.sqrt(np.mean(e_th[:, 0] ** 2))),
         "th1_max_deg": float(e_th[:, 0].max()),
         "th0_rms_deg": float(np.sqrt(np.mean(e_th[:, 1] ** 2))),
@@ -271,6 +293,7 @@ class LoopComparison:
             if isinstance(v, float):
                 return "n/a" if math.isnan(v) else f"{v:.3g}"
             return str(v)
+
         lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
         lines += ["| " + " | ".join(fmt(r[c]) for c in cols) + " |" for r in self.rows]
         return "\n".join(lines) + f"\n\nTracking error against: {self.reference}.\n"
@@ -321,10 +344,16 @@ def compare_feedback(
     if cam is None:
         st = make_stepper()
         geom = VehicleGeometry.from_params(dict(st.params))
-        pts = [p[:2] for q in perfect.q_true + perfect.frame_q_true
-               for p in label_positions(q, geom).values()]
-        cam = auto_camera(np.array(pts), cfg.hfov_deg,
-                          intrinsics=CameraIntrinsics.from_fov(cfg.hfov_deg, dist=cfg.lens_dist))
+        pts = [
+            p[:2]
+            for q in perfect.q_true + perfect.frame_q_true
+            for p in label_positions(q, geom).values()
+        ]
+        cam = auto_camera(
+            np.array(pts),
+            cfg.hfov_deg,
+            intrinsics=CameraIntrinsics.from_fov(cfg.hfov_deg, dist=cfg.lens_dist),
+        )
     vision = run_loop(make_stepper, cfg, "vision", camera=cam, reference_fn=reference_fn)
     pa, va = perfect.arrays(), vision.arrays()
     have_ref = np.isfinite(pa["q_ref"]).any()
@@ -353,14 +382,28 @@ def compare_feedback(
 
     def rms(a: np.ndarray) -> float:
         return float(np.sqrt(np.mean(a**2))) if a.size else nan
+
     base = {"frames": len(perfect.frame_t_s), "dropped": 0, "failure": perfect.failure or "-"}
     rows = [
-        {"feedback": "perfect state", **base, **p_stats, "est_pos_rms_mm": nan,
-         "est_heading_rms_deg": nan, "est_u1_rms_mps": nan, "est_u2_rms_radps": nan},
-        {"feedback": f"vision ({cfg.period_s * 1e3:.0f} ms, {cfg.latency_s * 1e3:.0f} ms late)",
-         "frames": len(vision.frame_t_s), "dropped": vision.dropped_frames,
-         "failure": vision.failure or "-", **v_stats, "est_pos_rms_mm": rms(e_est),
-         "est_heading_rms_deg": rms(e_h), "est_u1_rms_mps": rms(ue[:, 0]) if ue.size else nan,
-         "est_u2_rms_radps": rms(ue[:, 1]) if ue.size else nan},
+        {
+            "feedback": "perfect state",
+            **base,
+            **p_stats,
+            "est_pos_rms_mm": nan,
+            "est_heading_rms_deg": nan,
+            "est_u1_rms_mps": nan,
+            "est_u2_rms_radps": nan,
+        },
+        {
+            "feedback": f"vision ({cfg.period_s * 1e3:.0f} ms, {cfg.latency_s * 1e3:.0f} ms late)",
+            "frames": len(vision.frame_t_s),
+            "dropped": vision.dropped_frames,
+            "failure": vision.failure or "-",
+            **v_stats,
+            "est_pos_rms_mm": rms(e_est),
+            "est_heading_rms_deg": rms(e_h),
+            "est_u1_rms_mps": rms(ue[:, 0]) if ue.size else nan,
+            "est_u2_rms_radps": rms(ue[:, 1]) if ue.size else nan,
+        },
     ]
     return LoopComparison(perfect, vision, cam, cfg, rows, reference)

@@ -13,6 +13,7 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Self
 
 import cv2
 import numpy as np
@@ -34,8 +35,16 @@ __all__ = [
 
 #: Column order of CSV and NumPy pose logs.
 POSE_COLUMNS: tuple[str, ...] = (
-    "frame", "t_s", "status", "x_m", "y_m", "theta1_rad", "theta0_rad",
-    "u1_mps", "u2_radps", "u_valid",
+    "frame",
+    "t_s",
+    "status",
+    "x_m",
+    "y_m",
+    "theta1_rad",
+    "theta0_rad",
+    "u1_mps",
+    "u2_radps",
+    "u_valid",
     *(f"{lab}_{c}_px" for lab in LABELS for c in ("u", "v")),
     "message",
 )
@@ -56,7 +65,8 @@ class VideoSource:
 
     ``source`` is a path, or an int / decimal string for a device index. Timestamps come from
     the container (``CAP_PROP_POS_MSEC``) when it provides increasing ones, else from the
-    frame index and ``fps`` (the stream's own rate when known, else the argument).
+    frame index and ``fps`` (a video file's own rate when known, else the argument); live
+    devices are stamped with the arrival time.
     """
 
     def __init__(self, source: str | int | os.PathLike, fps: float = 30.0) -> None:
@@ -68,7 +78,10 @@ class VideoSource:
         if not self._cap.isOpened():
             raise VideoSourceError(f"{source}: cannot open video source")
         native = float(self._cap.get(cv2.CAP_PROP_FPS) or 0.0)
-        self.fps = native if 1.0 <= native <= 1000.0 else float(fps)
+        # Image sequences report a made-up rate (25); only trust a video container's.
+        trust = not self.device and "%" not in str(source)
+        self._trust_container = trust
+        self.fps = native if trust and 1.0 <= native <= 1000.0 else float(fps)
 
     def __iter__(self) -> Iterator[Frame]:
         idx, last_t, t0 = 0, -math.inf, None
@@ -83,7 +96,7 @@ class VideoSource:
                 t = now - t0
             else:
                 t = float(self._cap.get(cv2.CAP_PROP_POS_MSEC)) / 1e3
-                if not t > last_t:  # container without usable timestamps (image sequences)
+                if not self._trust_container or not t > last_t:
                     t = idx / self.fps
                 if not t > last_t:
                     t = last_t + 1.0 / self.fps
@@ -95,7 +108,7 @@ class VideoSource:
         """Release the capture."""
         self._cap.release()
 
-    def __enter__(self) -> VideoSource:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -109,7 +122,10 @@ def pose_row(frame: int, result: PoseResult, vel: VelocityEstimate | None = None
         "frame": int(frame),
         "t_s": float(result.t_s) if result.t_s is not None else math.nan,
         "status": result.status.value,
-        "x_m": q[0], "y_m": q[1], "theta1_rad": q[2], "theta0_rad": q[3],
+        "x_m": q[0],
+        "y_m": q[1],
+        "theta1_rad": q[2],
+        "theta0_rad": q[3],
         "u1_mps": vel.u1_mps if vel is not None and vel.valid else math.nan,
         "u2_radps": vel.u2_radps if vel is not None and vel.valid else math.nan,
         "u_valid": int(vel is not None and vel.valid),
@@ -132,14 +148,18 @@ class PoseCsvWriter:
 
     def write(self, row: dict) -> None:
         """Append one row (from :func:`pose_row`)."""
-        self._w.writerow({k: (repr(float(v)) if isinstance(v, float | np.floating) else v)
-                          for k, v in row.items()})
+        self._w.writerow(
+            {
+                k: (repr(float(v)) if isinstance(v, float | np.floating) else v)
+                for k, v in row.items()
+            }
+        )
 
     def close(self) -> None:
         """Flush and close the file."""
         self._f.close()
 
-    def __enter__(self) -> PoseCsvWriter:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc: object) -> None:

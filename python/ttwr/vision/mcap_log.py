@@ -12,7 +12,7 @@ import base64
 import json
 import math
 import os
-from typing import Any
+from typing import Any, Self
 
 import cv2
 import numpy as np
@@ -35,10 +35,16 @@ POSE_SCHEMA: dict[str, Any] = {
         "frame": {"type": "integer"},
         "t_s": {"type": "number"},
         "status": {"type": "string"},
-        "status_code": {"type": "integer", "description": "0 ok, 1 missing, 2 duplicate, "
-                        "3 implausible"},
-        "x_m": _NUM, "y_m": _NUM, "theta1_rad": _NUM, "theta0_rad": _NUM,
-        "u1_mps": _NUM, "u2_radps": _NUM,
+        "status_code": {
+            "type": "integer",
+            "description": "0 ok, 1 missing, 2 duplicate, 3 implausible",
+        },
+        "x_m": _NUM,
+        "y_m": _NUM,
+        "theta1_rad": _NUM,
+        "theta0_rad": _NUM,
+        "u1_mps": _NUM,
+        "u2_radps": _NUM,
         "message": {"type": "string"},
     },
 }
@@ -72,15 +78,22 @@ def _json_num(v: Any) -> float | None:
 class McapLogger:
     """Writes pose rows and annotated frames to an MCAP file; a context manager."""
 
-    def __init__(self, path: str | os.PathLike, start_ns: int = 0, frame_id: str = "camera",
-                 jpeg_quality: int = 85) -> None:
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        start_ns: int = 0,
+        frame_id: str = "camera",
+        jpeg_quality: int = 85,
+    ) -> None:
         self._f = open(path, "wb")  # noqa: SIM115 - closed in close()
         self._w = Writer(self._f)
         self._w.start(profile="", library="ttwr.vision")
         pose_schema = self._w.register_schema(
-            "ttwr.vision.Pose", "jsonschema", json.dumps(POSE_SCHEMA).encode())
+            "ttwr.vision.Pose", "jsonschema", json.dumps(POSE_SCHEMA).encode()
+        )
         img_schema = self._w.register_schema(
-            "foxglove.CompressedImage", "jsonschema", json.dumps(IMAGE_SCHEMA).encode())
+            "foxglove.CompressedImage", "jsonschema", json.dumps(IMAGE_SCHEMA).encode()
+        )
         self._pose_ch = self._w.register_channel(POSE_TOPIC, "json", pose_schema)
         self._img_ch = self._w.register_channel(IMAGE_TOPIC, "json", img_schema)
         self.start_ns = int(start_ns)
@@ -101,10 +114,15 @@ class McapLogger:
         """Log a row from :func:`ttwr.vision.io.pose_row`; returns its log time (ns)."""
         ns = self._time_ns(row["t_s"])
         msg = {
-            "frame": int(row["frame"]), "t_s": float(row["t_s"]), "status": row["status"],
-            "status_code": _STATUS_CODE[row["status"]], "message": row["message"],
-            **{k: _json_num(row[k]) for k in ("x_m", "y_m", "theta1_rad", "theta0_rad",
-                                              "u1_mps", "u2_radps")},
+            "frame": int(row["frame"]),
+            "t_s": float(row["t_s"]),
+            "status": row["status"],
+            "status_code": _STATUS_CODE[row["status"]],
+            "message": row["message"],
+            **{
+                k: _json_num(row[k])
+                for k in ("x_m", "y_m", "theta1_rad", "theta0_rad", "u1_mps", "u2_radps")
+            },
         }
         self._w.add_message(self._pose_ch, ns, json.dumps(msg).encode(), ns, self._seq)
         self._seq += 1
@@ -132,7 +150,7 @@ class McapLogger:
             self._w.finish()
             self._f.close()
 
-    def __enter__(self) -> McapLogger:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc: object) -> None:

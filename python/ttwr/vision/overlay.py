@@ -12,8 +12,12 @@ from .estimator import FrameStatus, PoseResult
 __all__ = ["draw_detections"]
 
 _COL = {"red": (0, 0, 255), "white": (255, 255, 255), "blue": (255, 128, 0)}
-_STATUS_COL = {FrameStatus.OK: (0, 200, 0), FrameStatus.MISSING_LABEL: (0, 165, 255),
-               FrameStatus.DUPLICATE_LABEL: (255, 0, 255), FrameStatus.IMPLAUSIBLE: (0, 0, 255)}
+_STATUS_COL = {
+    FrameStatus.OK: (0, 200, 0),
+    FrameStatus.MISSING_LABEL: (0, 165, 255),
+    FrameStatus.DUPLICATE_LABEL: (255, 0, 255),
+    FrameStatus.IMPLAUSIBLE: (0, 0, 255),
+}
 
 
 def draw_detections(image: np.ndarray, result: PoseResult) -> np.ndarray:
@@ -32,14 +36,30 @@ def draw_detections(image: np.ndarray, result: PoseResult) -> np.ndarray:
         b = np.array(result.labels["blue"].pixel_uv)
         r = np.array(result.labels["red"].pixel_uv)
         p0 = 0.5 * (w + b)
-        cv2.line(out, tuple(np.round(r).astype(int)), tuple(np.round(p0).astype(int)),
-                 (0, 255, 255), 1, cv2.LINE_AA)
+        cv2.line(
+            out,
+            tuple(np.round(r).astype(int)),
+            tuple(np.round(p0).astype(int)),
+            (0, 255, 255),
+            1,
+            cv2.LINE_AA,
+        )
     text = result.status.value
     if result.pose is not None:
         p = result.pose
-        text += (f"  x={p.x_m:+.4f} y={p.y_m:+.4f} th1={math.degrees(p.theta1_rad):+.1f}"
-                 f" th0={math.degrees(p.theta0_rad):+.1f}")
+        text += (
+            f"  x={p.x_m:+.4f} y={p.y_m:+.4f} th1={math.degrees(p.theta1_rad):+.1f}"
+            f" th0={math.degrees(p.theta0_rad):+.1f}"
+        )
     cv2.putText(out, text, (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 3, cv2.LINE_AA)
-    cv2.putText(out, text, (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, _STATUS_COL[result.status], 1,
-                cv2.LINE_AA)
+    cv2.putText(
+        out,
+        text,
+        (6, 18),
+        cv2.FONT_HERSHEY_SIMPLEX,
+        0.5,
+        _STATUS_COL[result.status],
+        1,
+        cv2.LINE_AA,
+    )
     return out

@@ -43,10 +43,10 @@ def fill_polygons(
     if not polys:
         return
     allp = np.vstack(polys)
-    x0 = max(int(math.floor(allp[:, 0].min())) - 1, 0)
-    y0 = max(int(math.floor(allp[:, 1].min())) - 1, 0)
-    x1 = min(int(math.ceil(allp[:, 0].max())) + 2, w)
-    y1 = min(int(math.ceil(allp[:, 1].max())) + 2, h)
+    x0 = max(math.floor(allp[:, 0].min()) - 1, 0)
+    y0 = max(math.floor(allp[:, 1].min()) - 1, 0)
+    x1 = min(math.ceil(allp[:, 0].max()) + 2, w)
+    y1 = min(math.ceil(allp[:, 1].max()) + 2, h)
     if x1 <= x0 or y1 <= y0:
         return
     bw, bh = x1 - x0, y1 - y0

@@ -107,8 +107,14 @@ def _rect(centre: np.ndarray, heading: float, length: float, width: float) -> np
     e = np.array([math.cos(heading), math.sin(heading)])
     n = np.array([-e[1], e[0]])
     hl, hw = 0.5 * length, 0.5 * width
-    return np.array([centre + hl * e + hw * n, centre - hl * e + hw * n,
-                     centre - hl * e - hw * n, centre + hl * e - hw * n])
+    return np.array(
+        [
+            centre + hl * e + hw * n,
+            centre - hl * e + hw * n,
+            centre - hl * e - hw * n,
+            centre + hl * e - hw * n,
+        ]
+    )
 
 
 @dataclass
@@ -162,8 +168,9 @@ class SceneRenderer:
     def _box(self, img: np.ndarray, corners_xy: np.ndarray, z0: float, z1: float, top) -> None:
         bottom = np.column_stack([corners_xy, np.full(4, z0)])
         topc = np.column_stack([corners_xy, np.full(4, z1)])
-        sides = [np.array([bottom[i], bottom[(i + 1) % 4], topc[(i + 1) % 4], topc[i]])
-                 for i in range(4)]
+        sides = [
+            np.array([bottom[i], bottom[(i + 1) % 4], topc[(i + 1) % 4], topc[i]]) for i in range(4)
+        ]
         self._fill_world(img, sides, _BODY_SIDE)
         self._fill_world(img, [topc], top)
 
@@ -172,14 +179,20 @@ class SceneRenderer:
         n = np.array([-math.sin(heading), math.cos(heading)])
         for side in (1.0, -1.0):
             c = axle_mid + side * g.half_track_m * n
-            self._box(img, _rect(c, heading, 2 * g.wheel_radius_m, g.wheel_width_m),
-                      0.0, 2 * g.wheel_radius_m * 0.9, _WHEEL)
+            self._box(
+                img,
+                _rect(c, heading, 2 * g.wheel_radius_m, g.wheel_width_m),
+                0.0,
+                2 * g.wheel_radius_m * 0.9,
+                _WHEEL,
+            )
 
     def _label(self, img: np.ndarray, color: str, centre: np.ndarray, radius: float) -> None:
         disc = _disc(centre[0], centre[1], centre[2], radius, self.config.disc_vertices)
         px = self.camera.project(disc)
-        fill_polygons(img, [px], np.asarray(LABEL_COLORS_BGR[color], np.float32),
-                      self.config.supersample)
+        fill_polygons(
+            img, [px], np.asarray(LABEL_COLORS_BGR[color], np.float32), self.config.supersample
+        )
 
     # -- public -------------------------------------------------------------------------------
     def render(self, q: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
@@ -204,25 +217,38 @@ class SceneRenderer:
         bar = _rect(0.5 * (p1 + hitch), th1, g.d1_m, 0.016)
         self._box(img, bar, 0.02, 0.03, _BODY_SIDE)
         trailer_c = p1 + g.a1_m * np.array([math.cos(th1), math.sin(th1)])
-        self._box(img, _rect(trailer_c, th1, g.trailer_length_m, g.trailer_width_m),
-                  0.015, g.trailer_label_height_m, _TRAILER_TOP)
+        self._box(
+            img,
+            _rect(trailer_c, th1, g.trailer_length_m, g.trailer_width_m),
+            0.015,
+            g.trailer_label_height_m,
+            _TRAILER_TOP,
+        )
         if "red" not in cfg.hidden_labels:
             self._label(img, "red", labels["red"], g.label_radius_m)
         # Tractor.
         self._wheels(img, p0, th0)
         tractor_c = p0 + g.a0_m * np.array([math.cos(th0), math.sin(th0)])
-        self._box(img, _rect(tractor_c, th0, g.tractor_length_m, g.tractor_width_m),
-                  0.015, g.tractor_label_height_m, _TRACTOR_TOP)
+        self._box(
+            img,
+            _rect(tractor_c, th0, g.tractor_length_m, g.tractor_width_m),
+            0.015,
+            g.tractor_label_height_m,
+            _TRACTOR_TOP,
+        )
         for lab in ("white", "blue"):
             if lab not in cfg.hidden_labels:
                 self._label(img, lab, labels[lab], g.label_radius_m)
 
         for disc in cfg.extra_discs:
-            self._label(img, disc.color, np.array([disc.x_m, disc.y_m, disc.height_m]),
-                        disc.radius_m)
+            self._label(
+                img, disc.color, np.array([disc.x_m, disc.y_m, disc.height_m]), disc.radius_m
+            )
         if cfg.occluders:
-            polys = [np.column_stack([np.asarray(p, float)[:, :2], np.full(len(p), 0.3)])
-                     for p in cfg.occluders]
+            polys = [
+                np.column_stack([np.asarray(p, float)[:, :2], np.full(len(p), 0.3)])
+                for p in cfg.occluders
+            ]
             self._fill_world(img, polys, _OCCLUDER)
         if cfg.occlusion_prob > 0 and rng.random() < cfg.occlusion_prob:
             target = labels[LABELS[int(rng.integers(0, 3))]]
@@ -284,17 +310,31 @@ def render_chessboard(
     w, h = intrinsics.size
     img = np.full((h, w), 70.0, dtype=np.float32)
     s = square_m
-    paper = np.array([[-2 * s, -2 * s, 0], [(cols + 1) * s, -2 * s, 0],
-                      [(cols + 1) * s, (rows + 1) * s, 0], [-2 * s, (rows + 1) * s, 0]])
+    paper = np.array(
+        [
+            [-2 * s, -2 * s, 0],
+            [(cols + 1) * s, -2 * s, 0],
+            [(cols + 1) * s, (rows + 1) * s, 0],
+            [-2 * s, (rows + 1) * s, 0],
+        ]
+    )
     fill_polygons(img, [cam.project(densify_polygon(paper, 24))], np.float32(225.0), supersample)
-    blacks = []
+    # Squares one at a time on a finer grid: corner positions are what calibration measures,
+    # and a 4× grid would quantize axis-aligned edges to a quarter pixel.
     for a in range(-1, cols):
         for b in range(-1, rows):
             if (a + b) % 2 == 0:
-                sq = np.array([[a * s, b * s, 0], [(a + 1) * s, b * s, 0],
-                               [(a + 1) * s, (b + 1) * s, 0], [a * s, (b + 1) * s, 0]])
-                blacks.append(cam.project(densify_polygon(sq, 4)))
-    fill_polygons(img, blacks, np.float32(25.0), supersample)
+                sq = np.array(
+                    [
+                        [a * s, b * s, 0],
+                        [(a + 1) * s, b * s, 0],
+                        [(a + 1) * s, (b + 1) * s, 0],
+                        [a * s, (b + 1) * s, 0],
+                    ]
+                )
+                fill_polygons(
+                    img, [cam.project(densify_polygon(sq, 4))], np.float32(25.0), 4 * supersample
+                )
     if noise_std_dn > 0:
         rng = np.random.default_rng(0) if rng is None else rng
         img += rng.normal(0.0, noise_std_dn, img.shape).astype(np.float32)
@@ -328,14 +368,18 @@ def random_board_poses(
         rx, ry = np.radians(rng.uniform(-max_tilt_deg, max_tilt_deg, 2))
         rz = np.radians(rng.uniform(-20, 20))
         rot = cv2.Rodrigues(np.array([rx, ry, rz]))[0]
-        dist = intrinsics.fx_px * size_m / (w * rng.uniform(0.45, 0.8))
-        offs = rng.uniform(-0.25, 0.25, 2) * dist
+        dist = intrinsics.fx_px * size_m / (w * rng.uniform(0.4, 0.75))
+        offs = rng.uniform(-0.45, 0.45, 2) * dist
         t = np.array([offs[0], offs[1], dist]) - rot @ centre
         pose = CameraExtrinsics.from_rt(rot, t)
         px = Camera(intrinsics, pose).project(margin)
-        if np.isfinite(px).all() and (px[:, 0] > 2).all() and (px[:, 0] < w - 3).all() and (
-            px[:, 1] > 2
-        ).all() and (px[:, 1] < h - 3).all():
+        if (
+            np.isfinite(px).all()
+            and (px[:, 0] > 2).all()
+            and (px[:, 0] < w - 3).all()
+            and (px[:, 1] > 2).all()
+            and (px[:, 1] < h - 3).all()
+        ):
             poses.append(pose)
     if len(poses) < n:
         raise ConfigError("could not place the requested number of chessboard views")

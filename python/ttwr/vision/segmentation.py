@@ -6,10 +6,12 @@ Pipeline (paper Sec. VII.A, with refinements for sub-millimetre accuracy):
    previous detection), connected components, and removal of blobs too small or too large for
    a label (the paper's "image restoration").
 2. For each surviving blob, at full resolution: a soft coverage weight per pixel,
-   ``α = ((p − B)·(L − B)) / |L − B|²`` with ``L`` the label colour (blob core) and ``B`` the
-   local background (median of a ring around the blob). Unlike a binary mask, ``α`` is linear
-   in the fraction of the pixel the label covers, so edge pixels count by their true coverage
-   and brightness changes cancel out.
+   ``α = ((p − B)·δ) / ((L − B)·δ)`` with ``L`` the label colour (blob core), ``B`` the local
+   background (median of a ring around the blob) and ``δ`` the chroma part of ``L − B`` (its
+   component orthogonal to grey) for red and blue, or ``L − B`` itself for white. Unlike a
+   binary mask, ``α`` is linear in the fraction of the pixel the label covers, so edge pixels
+   count by their true coverage; brightness changes cancel out, and for coloured labels any
+   neutral background, whatever its grey level, gets zero weight.
 3. The centroid is taken **on the label's plane**, not in the image: each pixel's plane
    position and plane footprint come from a per-pixel lookup (:class:`PlaneMap`) built through
    the full distortion model, and ``c = Σ α·A·X / Σ α·A``. This is the area centroid of the
@@ -110,8 +112,11 @@ def find_candidates(
     h, w = image.shape[:2]
     if roi is None:
         f = cfg.downsample
-        src = image if f == 1 else cv2.resize(
-            image, (w // f, h // f), interpolation=cv2.INTER_NEAREST)
+        src = (
+            image
+            if f == 1
+            else cv2.resize(image, (w // f, h // f), interpolation=cv2.INTER_NEAREST)
+        )
         ox = oy = 0
     else:
         f = 1
@@ -178,6 +183,13 @@ def refine_blob(
     dd = float(d @ d)
     if dd < 400.0:  # < 20 DN of contrast: not a label on a body
         return None
+    # For a coloured label, measure coverage along the chroma of L − B only: a neutral
+    # background (floor, body, shadow) of any grey level then has exactly zero weight, so a
+    # label near the edge of its body (floor showing through the ring) is not pulled outwards.
+    d_chroma = d - d.mean()
+    if float(d_chroma @ d_chroma) >= 1600.0:  # ≥ 40 DN of chroma
+        d = d_chroma
+        dd = float(d @ d)
     alpha = ((pf - bg_col) @ (d / dd)).astype(np.float32)
     # Upper clip loose: noise on interior pixels is symmetric about the centre.
     np.clip(alpha, 0.0, 2.0, out=alpha)

@@ -37,8 +37,9 @@ def slalom_trajectory(
 
     def f(t: float, q: np.ndarray) -> np.ndarray:
         u1, u2 = u_of(t)
-        return np.array([u1 * math.cos(q[2]), u1 * math.sin(q[2]),
-                         u1 * math.tan(q[3] - q[2]) / d1_m, u2])
+        return np.array(
+            [u1 * math.cos(q[2]), u1 * math.sin(q[2]), u1 * math.tan(q[3] - q[2]) / d1_m, u2]
+        )
 
     h = dt_s / substeps
     q = np.array(q0, dtype=np.float64)

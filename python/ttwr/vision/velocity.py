@@ -30,13 +30,18 @@ class VelocityFilterConfig:
 
     accel_std_mps2: float = 1.0
     ang_accel_std_radps2: float = 4.0
-    meas_std_m: float = 0.0003
-    meas_std_rad: float = 0.003
+    meas_std_m: float = 0.0001
+    meas_std_rad: float = 0.0015
     max_gap_s: float = 0.5
 
     def __post_init__(self) -> None:
-        vals = (self.accel_std_mps2, self.ang_accel_std_radps2, self.meas_std_m,
-                self.meas_std_rad, self.max_gap_s)
+        vals = (
+            self.accel_std_mps2,
+            self.ang_accel_std_radps2,
+            self.meas_std_m,
+            self.meas_std_rad,
+            self.max_gap_s,
+        )
         if not all(math.isfinite(v) and v > 0 for v in vals):
             raise ConfigError("VelocityFilterConfig values must be positive and finite")
 

@@ -1,0 +1,98 @@
+//! Which controller and which control mode a run uses.
+
+use std::fmt;
+use std::str::FromStr;
+use ttwr_core::dynamic_control::{ControllerKind, RobustTerm};
+
+use crate::error::SimError;
+use crate::scenario::ControllerSpec;
+
+/// The dynamic controller of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ControllerChoice {
+    /// FLDC (52).
+    Fldc,
+    /// RAFLDC (57)–(58) as printed, with sgn(ε).
+    Rafldc,
+    /// RAFLDC with the boundary layer sat(ε/φ) (our named deviation from the printed law).
+    RafldcSat,
+}
+
+impl ControllerChoice {
+    /// Every controller, in report order.
+    pub const ALL: [ControllerChoice; 3] =
+        [ControllerChoice::Fldc, ControllerChoice::Rafldc, ControllerChoice::RafldcSat];
+
+    /// The name used on the command line and in logs.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ControllerChoice::Fldc => "fldc",
+            ControllerChoice::Rafldc => "rafldc",
+            ControllerChoice::RafldcSat => "rafldc-sat",
+        }
+    }
+
+    /// The core controller kind with the scenario's β and φ.
+    pub fn kind(&self, spec: &ControllerSpec) -> ControllerKind<f64> {
+        match self {
+            ControllerChoice::Fldc => ControllerKind::Fldc,
+            ControllerChoice::Rafldc => ControllerKind::Rafldc { beta: spec.beta, robust: RobustTerm::Sign },
+            ControllerChoice::RafldcSat => ControllerKind::Rafldc {
+                beta: spec.beta,
+                robust: RobustTerm::BoundaryLayer { phi: spec.phi },
+            },
+        }
+    }
+}
+
+impl FromStr for ControllerChoice {
+    type Err = SimError;
+    fn from_str(s: &str) -> Result<Self, SimError> {
+        ControllerChoice::ALL
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| SimError::UnknownController(s.into()))
+    }
+}
+
+impl fmt::Display for ControllerChoice {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// How the controller is connected to the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Mode {
+    /// Evaluated at every RK4 stage; γ̂ integrated with the plant.
+    Continuous,
+    /// Zero-order hold at the scenario's sample period; γ̂ advanced once per period.
+    Sampled,
+}
+
+impl Mode {
+    /// The name used on the command line and in logs.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Mode::Continuous => "continuous",
+            Mode::Sampled => "sampled",
+        }
+    }
+}
+
+impl FromStr for Mode {
+    type Err = SimError;
+    fn from_str(s: &str) -> Result<Self, SimError> {
+        match s {
+            "continuous" => Ok(Mode::Continuous),
+            "sampled" => Ok(Mode::Sampled),
+            _ => Err(SimError::UnknownMode(s.into())),
+        }
+    }
+}
+
+impl fmt::Display for Mode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}

@@ -1,0 +1,46 @@
+//! Errors of the simulator and its inputs.
+
+use thiserror::Error;
+
+/// Everything that can stop the simulator before or while it runs.
+#[derive(Debug, Error)]
+pub enum SimError {
+    /// A scenario field is out of range.
+    #[error("invalid scenario field `{field}`: {reason}")]
+    InvalidScenario {
+        /// The field.
+        field: String,
+        /// Why.
+        reason: String,
+    },
+    /// The TOML document does not parse into a scenario.
+    #[error("malformed scenario TOML: {0}")]
+    Toml(String),
+    /// No built-in scenario of that name.
+    #[error("unknown scenario `{0}` (try `ttwr-sim scenarios`)")]
+    UnknownScenario(String),
+    /// No controller of that name.
+    #[error("unknown controller `{0}`: expected fldc, rafldc or rafldc-sat")]
+    UnknownController(String),
+    /// No mode of that name.
+    #[error("unknown mode `{0}`: expected continuous or sampled")]
+    UnknownMode(String),
+    /// A core computation refused its input while building the run.
+    #[error("{0}")]
+    Core(#[from] ttwr_core::Error),
+    /// File or log I/O.
+    #[error("i/o: {0}")]
+    Io(#[from] std::io::Error),
+    /// The MCAP writer failed.
+    #[error("mcap: {0}")]
+    Mcap(#[from] mcap::McapError),
+    /// JSON encoding failed.
+    #[error("json: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+impl SimError {
+    pub(crate) fn invalid(field: &str, reason: &str) -> Self {
+        SimError::InvalidScenario { field: field.to_owned(), reason: reason.to_owned() }
+    }
+}

@@ -1,0 +1,27 @@
+//! # ttwr-sim
+//!
+//! The closed-loop simulator of ttwr: the true plant (reduced dynamics in tractor velocities,
+//! regular at every hitch angle) integrated with fixed-step RK4, the FLDC/RAFLDC controllers of
+//! `ttwr-core` in continuous or sampled mode, disturbances, parameter jumps, torque saturation
+//! and an off-axle hitch; the paper's case studies as built-in [`scenario::Scenario`]s; and an
+//! MCAP log of every control loop.
+
+pub mod builtins;
+pub mod choice;
+pub mod control_message;
+pub mod error;
+pub mod mcap_log;
+pub mod plant;
+pub mod record;
+pub mod recorder;
+pub mod runner;
+pub mod scenario;
+pub mod sim;
+pub mod stepper;
+pub mod summary;
+
+pub use choice::{ControllerChoice, Mode};
+pub use error::SimError;
+pub use scenario::Scenario;
+pub use sim::Simulation;
+pub use summary::Summary;

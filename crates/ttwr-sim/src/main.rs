@@ -1,0 +1,138 @@
+//! `ttwr-sim`: runs the paper's case studies and user scenarios, writes MCAP logs and summaries.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use ttwr_sim::builtins::{self, NAMES};
+use ttwr_sim::runner::{Job, mcap_path, run_jobs, table};
+use ttwr_sim::{ControllerChoice, Mode};
+
+/// Tractor–trailer robot simulator: the paper's FLDC and RAFLDC on an RK4 plant.
+#[derive(Parser)]
+#[command(name = "ttwr-sim", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Runs every built-in paper scenario with every controller; writes one MCAP per run,
+    /// DIR/summary.json, and prints a table.
+    Paper {
+        /// Output folder.
+        #[arg(long, default_value = "out/paper")]
+        out: PathBuf,
+        /// Control mode.
+        #[arg(long, default_value = "continuous")]
+        mode: String,
+        /// Worker threads (default: every core).
+        #[arg(long)]
+        workers: Option<usize>,
+    },
+    /// Runs one scenario (a built-in name or a TOML file).
+    Run {
+        /// Built-in name or path to a TOML scenario.
+        scenario: String,
+        /// fldc, rafldc or rafldc-sat.
+        #[arg(long, default_value = "rafldc-sat")]
+        controller: String,
+        /// continuous or sampled.
+        #[arg(long, default_value = "continuous")]
+        mode: String,
+        /// Where the MCAP log goes (default out/<scenario>__<controller>__<mode>.mcap).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Lists the built-in scenarios.
+    Scenarios,
+    /// Prints a built-in scenario as TOML, every field written out, to edit and run.
+    Show {
+        /// Built-in name.
+        name: String,
+    },
+}
+
+fn progress_bar(n: usize) -> ProgressBar {
+    let bar = ProgressBar::new(n as u64);
+    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} runs [{elapsed_precise}] {msg}") {
+        bar.set_style(style);
+    }
+    bar
+}
+
+fn paper(out: PathBuf, mode: &str, workers: Option<usize>) -> Result<()> {
+    let mode: Mode = mode.parse()?;
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let mut jobs = Vec::new();
+    for name in NAMES {
+        let scenario = builtins::builtin(name)?;
+        for controller in ControllerChoice::ALL {
+            jobs.push(Job {
+                mcap: Some(mcap_path(&out, name, controller, mode)),
+                scenario: scenario.clone(),
+                controller,
+                mode,
+            });
+        }
+    }
+    let bar = progress_bar(jobs.len());
+    let results = run_jobs(&jobs, workers, &|| bar.inc(1));
+    bar.finish_and_clear();
+    let mut summaries = Vec::new();
+    for (job, r) in jobs.iter().zip(results) {
+        summaries.push(r.with_context(|| format!("{} with {}", job.scenario.name, job.controller))?);
+    }
+    let path = out.join("summary.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&summaries)?)
+        .with_context(|| format!("writing {}", path.display()))?;
+    print!("{}", table(&summaries));
+    println!("\n{} runs; logs and summary.json in {}", summaries.len(), out.display());
+    Ok(())
+}
+
+fn run(scenario: &str, controller: &str, mode: &str, out: Option<PathBuf>) -> Result<()> {
+    let s = builtins::resolve(scenario)?;
+    let controller: ControllerChoice = controller.parse()?;
+    let mode: Mode = mode.parse()?;
+    let path = out.unwrap_or_else(|| mcap_path(&PathBuf::from("out"), &s.name, controller, mode));
+    let job = Job { scenario: s, controller, mode, mcap: Some(path.clone()) };
+    let bar = progress_bar(1);
+    let results = run_jobs(std::slice::from_ref(&job), Some(1), &|| bar.inc(1));
+    bar.finish_and_clear();
+    let summary = results.into_iter().next().context("no result")??;
+    print!("{}", table(std::slice::from_ref(&summary)));
+    println!("log: {}", path.display());
+    if !summary.survived {
+        bail!("the run stopped early: {}", summary.failure.unwrap_or_default());
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Paper { out, mode, workers } => paper(out, &mode, workers),
+        Command::Run { scenario, controller, mode, out } => run(&scenario, &controller, &mode, out),
+        Command::Scenarios => {
+            for name in NAMES {
+                let d = builtins::builtin(name).map(|s| s.description).unwrap_or_default();
+                println!("{name:<26} {d}");
+            }
+            Ok(())
+        }
+        Command::Show { name } => {
+            builtins::builtin(&name).and_then(|s| s.to_toml()).map(|t| print!("{t}")).map_err(Into::into)
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,312 @@
+//! The MCAP log of a run: every control loop on `/ttwr/control` (protobuf `ttwr.ControlLoop`),
+//! and Foxglove's well-known `foxglove.FrameTransforms` on `/tf` and `foxglove.SceneUpdate` on
+//! `/scene` (JSON) so that the robot moves in Foxglove's 3D panel. Scenario, parameters, gains,
+//! software version and the run's result are MCAP metadata.
+
+use serde_json::json;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Seek, Write};
+use std::path::Path;
+use ttwr_core::flat::FlatOutput;
+
+use crate::control_message::{self, FIELDS};
+use crate::error::SimError;
+use crate::record::{LoopRecord, Sink};
+use crate::sim::Simulation;
+use crate::summary::Summary;
+
+/// Topic of the per-loop control message.
+pub const CONTROL_TOPIC: &str = "/ttwr/control";
+/// Topic of the frame transforms.
+pub const TF_TOPIC: &str = "/tf";
+/// Topic of the scene.
+pub const SCENE_TOPIC: &str = "/scene";
+
+const FRAME_TRANSFORMS_SCHEMA: &str = r#"{"title":"foxglove.FrameTransforms","type":"object","properties":{"transforms":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}},"parent_frame_id":{"type":"string"},"child_frame_id":{"type":"string"},"translation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},"rotation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}}}}"#;
+const SCENE_UPDATE_SCHEMA: &str = r#"{"title":"foxglove.SceneUpdate","type":"object","properties":{"deletions":{"type":"array"},"entities":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object"},"frame_id":{"type":"string"},"id":{"type":"string"},"lifetime":{"type":"object"},"frame_locked":{"type":"boolean"},"metadata":{"type":"array"},"arrows":{"type":"array"},"cubes":{"type":"array"},"spheres":{"type":"array"},"cylinders":{"type":"array"},"lines":{"type":"array"},"triangles":{"type":"array"},"texts":{"type":"array"},"models":{"type":"array"}}}}}}"#;
+
+/// Writes one run to an MCAP file. The writer is finished in [`Sink::end`], and also when the
+/// sink is dropped early, so that a file is always complete and readable.
+pub struct McapSink<W: Write + Seek> {
+    writer: Option<mcap::Writer<W>>,
+    control: u16,
+    tf: u16,
+    scene: u16,
+    sequence: u32,
+    dt_ns: u64,
+    viz_every: u64,
+    buf: Vec<u8>,
+    metadata: BTreeMap<String, BTreeMap<String, String>>,
+    geometry: Geometry,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Geometry {
+    d1: f64,
+    d0: f64,
+    b: f64,
+}
+
+fn ns(step: u64, dt_ns: u64) -> u64 {
+    step * dt_ns
+}
+
+fn stamp(t_ns: u64) -> serde_json::Value {
+    json!({"sec": t_ns / 1_000_000_000, "nsec": t_ns % 1_000_000_000})
+}
+
+fn yaw_quaternion(yaw: f64) -> serde_json::Value {
+    let (s, c) = (0.5 * yaw).sin_cos();
+    json!({"x": 0.0, "y": 0.0, "z": s, "w": c})
+}
+
+fn transform(t_ns: u64, child: &str, x: f64, y: f64, yaw: f64) -> serde_json::Value {
+    json!({
+        "timestamp": stamp(t_ns), "parent_frame_id": "world", "child_frame_id": child,
+        "translation": {"x": x, "y": y, "z": 0.0}, "rotation": yaw_quaternion(yaw),
+    })
+}
+
+fn color(r: f64, g: f64, b: f64, a: f64) -> serde_json::Value {
+    json!({"r": r, "g": g, "b": b, "a": a})
+}
+
+fn pose(x: f64, y: f64, z: f64) -> serde_json::Value {
+    json!({"position": {"x": x, "y": y, "z": z}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}})
+}
+
+fn entity(
+    frame: &str,
+    id: &str,
+    cubes: serde_json::Value,
+    lines: serde_json::Value,
+    spheres: serde_json::Value,
+) -> serde_json::Value {
+    json!({
+        "timestamp": stamp(0), "frame_id": frame, "id": id, "lifetime": {"sec": 0, "nsec": 0},
+        "frame_locked": true, "metadata": [], "arrows": [], "cubes": cubes, "spheres": spheres,
+        "cylinders": [], "lines": lines, "triangles": [], "texts": [], "models": [],
+    })
+}
+
+impl McapSink<BufWriter<File>> {
+    /// Creates the file at `path` for `sim`.
+    ///
+    /// # Errors
+    /// I/O and MCAP errors.
+    pub fn create(path: &Path, sim: &Simulation) -> Result<Self, SimError> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)?;
+        }
+        Self::new(BufWriter::with_capacity(1 << 20, File::create(path)?), sim)
+    }
+}
+
+impl<W: Write + Seek> McapSink<W> {
+    /// Starts an MCAP stream on `w` for `sim`: schemas, channels, metadata, and the static scene.
+    ///
+    /// # Errors
+    /// MCAP and JSON errors.
+    pub fn new(w: W, sim: &Simulation) -> Result<Self, SimError> {
+        let mut writer = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Lz4))
+            .profile("")
+            .chunk_size(Some(4 << 20))
+            .create(w)?;
+        let control_schema = writer.add_schema(
+            control_message::SCHEMA_NAME,
+            "protobuf",
+            &control_message::descriptor_set(),
+        )?;
+        let tf_schema = writer.add_schema(
+            "foxglove.FrameTransforms",
+            "jsonschema",
+            FRAME_TRANSFORMS_SCHEMA.as_bytes(),
+        )?;
+        let scene_schema =
+            writer.add_schema("foxglove.SceneUpdate", "jsonschema", SCENE_UPDATE_SCHEMA.as_bytes())?;
+        let no_meta = BTreeMap::new();
+        let control = writer.add_channel(control_schema, CONTROL_TOPIC, "protobuf", &no_meta)?;
+        let tf = writer.add_channel(tf_schema, TF_TOPIC, "json", &no_meta)?;
+        let scene = writer.add_channel(scene_schema, SCENE_TOPIC, "json", &no_meta)?;
+        let s = sim.scenario();
+        let dt_ns = (s.dt_s * 1e9).round() as u64;
+        let viz_every = (s.viz_period_s / s.dt_s).round().max(1.0) as u64;
+        let mut metadata = BTreeMap::new();
+        metadata.insert(
+            "ttwr".to_owned(),
+            BTreeMap::from([
+                ("software".to_owned(), format!("ttwr-sim {}", env!("CARGO_PKG_VERSION"))),
+                ("scenario".to_owned(), s.name.clone()),
+                ("controller".to_owned(), sim.choice().name().to_owned()),
+                ("mode".to_owned(), sim.mode().name().to_owned()),
+                ("dt_s".to_owned(), s.dt_s.to_string()),
+                ("fields".to_owned(), FIELDS.join(",")),
+            ]),
+        );
+        metadata.insert("scenario_toml".to_owned(), BTreeMap::from([("toml".to_owned(), s.to_toml()?)]));
+        metadata.insert("plant_params".to_owned(), json_map(&serde_json::to_value(s.plant)?));
+        metadata.insert("controller".to_owned(), json_map(&serde_json::to_value(&s.controller)?));
+        let geometry = Geometry { d1: s.plant.d1_m, d0: s.plant.d0_m, b: s.plant.b_m };
+        let mut sink = Self {
+            writer: Some(writer),
+            control,
+            tf,
+            scene,
+            sequence: 0,
+            dt_ns,
+            viz_every,
+            buf: Vec::with_capacity(1024),
+            metadata,
+            geometry,
+        };
+        sink.write_scene(sim)?;
+        Ok(sink)
+    }
+
+    fn write(&mut self, channel: u16, log_time: u64, data: &[u8]) -> Result<(), SimError> {
+        self.sequence = self.sequence.wrapping_add(1);
+        if let Some(w) = self.writer.as_mut() {
+            w.write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: channel,
+                    sequence: self.sequence,
+                    log_time,
+                    publish_time: log_time,
+                },
+                data,
+            )?;
+        }
+        Ok(())
+    }
+
+    fn write_scene(&mut self, sim: &Simulation) -> Result<(), SimError> {
+        let g = self.geometry;
+        let s = sim.scenario();
+        // The reference path, sampled every 50 ms over the run.
+        let flat = s.trajectory.to_core();
+        let n = ((s.duration_s / 0.05).ceil() as usize).clamp(2, 20_000);
+        let points: Vec<_> = (0..=n)
+            .map(|i| {
+                let f = flat.sample(s.duration_s * i as f64 / n as f64);
+                json!({"x": f.x[0], "y": f.y[0], "z": 0.0})
+            })
+            .collect();
+        let line = |points: serde_json::Value, c: serde_json::Value, thickness: f64| {
+            json!({"type": 0, "pose": pose(0.0, 0.0, 0.0), "thickness": thickness, "scale_invariant": false,
+                   "points": points, "color": c, "colors": [], "indices": []})
+        };
+        let cube = |x: f64, y: f64, sx: f64, sy: f64, c: serde_json::Value| json!({"pose": pose(x, y, 0.02), "size": {"x": sx, "y": sy, "z": 0.04}, "color": c});
+        let trailer = entity(
+            "trailer",
+            "trailer",
+            json!([cube(0.04, 0.0, 0.10, 0.10, color(0.8, 0.2, 0.2, 0.8))]),
+            json!([line(
+                json!([{"x": 0.0, "y": 0.0, "z": 0.03}, {"x": g.d1, "y": 0.0, "z": 0.03}]),
+                color(0.9, 0.9, 0.9, 1.0),
+                0.008
+            )]),
+            json!([]),
+        );
+        let tractor = entity(
+            "tractor",
+            "tractor",
+            json!([
+                cube(0.03, 0.0, 0.10, 2.0 * g.b - 0.02, color(0.2, 0.4, 0.9, 0.8)),
+                cube(0.0, g.b, 0.052, 0.012, color(0.1, 0.1, 0.1, 1.0)),
+                cube(0.0, -g.b, 0.052, 0.012, color(0.1, 0.1, 0.1, 1.0))
+            ]),
+            json!([line(
+                json!([{"x": 0.0, "y": 0.0, "z": 0.03}, {"x": -g.d0, "y": 0.0, "z": 0.03}]),
+                color(0.9, 0.9, 0.9, 1.0),
+                0.008
+            )]),
+            json!([]),
+        );
+        let reference = entity(
+            "reference",
+            "reference",
+            json!([]),
+            json!([]),
+            json!([{"pose": pose(0.0, 0.0, 0.01), "size": {"x": 0.02, "y": 0.02, "z": 0.02}, "color": color(0.1, 0.9, 0.2, 1.0)}]),
+        );
+        let path = entity(
+            "world",
+            "reference-path",
+            json!([]),
+            json!([line(json!(points), color(0.1, 0.8, 0.2, 0.6), 0.004)]),
+            json!([]),
+        );
+        let scene = json!({"deletions": [], "entities": [path, trailer, tractor, reference]});
+        let bytes = serde_json::to_vec(&scene)?;
+        let ch = self.scene;
+        self.write(ch, 0, &bytes)
+    }
+
+    fn write_transforms(&mut self, r: &LoopRecord<'_>) -> Result<(), SimError> {
+        let g = self.geometry;
+        let t_ns = ns(r.step, self.dt_ns);
+        let (x, y, th1, th0) = (r.q[0], r.q[1], r.q[2], r.q[3]);
+        let p0x = x + g.d1 * th1.cos() + g.d0 * th0.cos();
+        let p0y = y + g.d1 * th1.sin() + g.d0 * th0.sin();
+        let rf = &r.out.reference;
+        let msg = json!({"transforms": [
+            transform(t_ns, "trailer", x, y, th1),
+            transform(t_ns, "tractor", p0x, p0y, th0),
+            transform(t_ns, "reference", rf.xr, rf.yr, rf.th1r),
+        ]});
+        let bytes = serde_json::to_vec(&msg)?;
+        let ch = self.tf;
+        self.write(ch, t_ns, &bytes)
+    }
+
+    /// Finishes the file (idempotent).
+    ///
+    /// # Errors
+    /// MCAP errors.
+    pub fn finish(&mut self) -> Result<(), SimError> {
+        if let Some(mut w) = self.writer.take() {
+            for (name, map) in std::mem::take(&mut self.metadata) {
+                w.write_metadata(&mcap::records::Metadata { name, metadata: map })?;
+            }
+            w.finish()?;
+        }
+        Ok(())
+    }
+}
+
+fn json_map(v: &serde_json::Value) -> BTreeMap<String, String> {
+    match v {
+        serde_json::Value::Object(m) => m.iter().map(|(k, v)| (k.clone(), v.to_string())).collect(),
+        other => BTreeMap::from([("value".to_owned(), other.to_string())]),
+    }
+}
+
+impl<W: Write + Seek> Sink for McapSink<W> {
+    fn on_loop(&mut self, r: &LoopRecord<'_>) -> Result<(), SimError> {
+        let values = control_message::values(r);
+        let mut buf = std::mem::take(&mut self.buf);
+        control_message::encode(&values, &mut buf);
+        let ch = self.control;
+        let res = self.write(ch, ns(r.step, self.dt_ns), &buf);
+        self.buf = buf;
+        res?;
+        if r.step % self.viz_every == 0 {
+            self.write_transforms(r)?;
+        }
+        Ok(())
+    }
+
+    fn end(&mut self, summary: &Summary) -> Result<(), SimError> {
+        self.metadata.insert("result".to_owned(), json_map(&serde_json::to_value(summary)?));
+        self.finish()
+    }
+}
+
+impl<W: Write + Seek> Drop for McapSink<W> {
+    fn drop(&mut self) {
+        // An early exit must still leave a readable file; errors here have nowhere to go.
+        let _ = self.finish();
+    }
+}

@@ -1,0 +1,132 @@
+//! Running scenarios to files: one MCAP log per run, many runs in parallel, and the table and
+//! `summary.json` of the `paper` command.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use crate::choice::{ControllerChoice, Mode};
+use crate::error::SimError;
+use crate::mcap_log::McapSink;
+use crate::scenario::Scenario;
+use crate::sim::Simulation;
+use crate::summary::Summary;
+
+/// One run to do: a scenario, a controller, a mode, and where its log goes (none: no log).
+#[derive(Debug, Clone)]
+pub struct Job {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// The controller.
+    pub controller: ControllerChoice,
+    /// The mode.
+    pub mode: Mode,
+    /// The MCAP file to write.
+    pub mcap: Option<PathBuf>,
+}
+
+/// Runs one job.
+///
+/// # Errors
+/// Invalid scenario, I/O and MCAP errors (a run's own failure is in the summary).
+pub fn run_job(job: &Job) -> Result<Summary, SimError> {
+    let sim = Simulation::new(&job.scenario, job.controller, job.mode)?;
+    match &job.mcap {
+        Some(path) => {
+            let mut sink = McapSink::create(path, &sim)?;
+            sim.run(&mut sink)
+        }
+        None => sim.run(&mut crate::record::NullSink),
+    }
+}
+
+/// Runs `jobs` on `workers` threads (all cores when `None`), calling `progress` after each;
+/// results come back in the order of `jobs`.
+pub fn run_jobs(
+    jobs: &[Job],
+    workers: Option<usize>,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<Result<Summary, SimError>> {
+    let workers = workers
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, jobs.len().max(1));
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<Result<Summary, SimError>>>> =
+        Mutex::new((0..jobs.len()).map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(job) = jobs.get(i) else { break };
+                    let r = run_job(job);
+                    if let Ok(mut all) = results.lock() {
+                        all[i] = Some(r);
+                    }
+                    progress();
+                }
+            });
+        }
+    });
+    results
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|| Err(SimError::invalid("job", "worker stopped before running it"))))
+        .collect()
+}
+
+/// The MCAP file name of a run inside an output folder.
+pub fn mcap_path(dir: &Path, scenario: &str, controller: ControllerChoice, mode: Mode) -> PathBuf {
+    dir.join(format!("{scenario}__{}__{}.mcap", controller.name(), mode.name()))
+}
+
+fn fmt_opt(v: Option<f64>, scale: f64) -> String {
+    v.map_or_else(|| "-".into(), |x| format!("{:.3}", x * scale))
+}
+
+/// A plain-text table of summaries: survival, RMS position error over the whole run and the last
+/// window, heading errors, torque use and failures.
+pub fn table(summaries: &[Summary]) -> String {
+    let mut out = String::new();
+    out.push_str(&format!(
+        "{:<26} {:<11} {:<10} {:>5} {:>7} {:>9} {:>9} {:>9} {:>10} {:>9} {:>7}  {}\n",
+        "scenario",
+        "controller",
+        "mode",
+        "ok",
+        "t_end",
+        "rms_ey",
+        "rms_ey",
+        "rms_eth0",
+        "max|tau|",
+        "sat",
+        "gamma0",
+        "failure"
+    ));
+    out.push_str(&format!(
+        "{:<26} {:<11} {:<10} {:>5} {:>7} {:>9} {:>9} {:>9} {:>10} {:>9} {:>7}\n",
+        "", "", "", "", "[s]", "0-50 [mm]", "40-50[mm]", "40-50[°]", "[N·m]", "[%]", ""
+    ));
+    for s in summaries {
+        let all = s.windows.get("0-50").copied().flatten();
+        let last = s.windows.get("40-50").copied().flatten();
+        let fail = s.failure.as_deref().unwrap_or("");
+        out.push_str(&format!(
+            "{:<26} {:<11} {:<10} {:>5} {:>7.2} {:>9} {:>9} {:>9} {:>10} {:>9} {:>7.3}  {}\n",
+            s.scenario,
+            s.controller,
+            s.mode,
+            if s.survived { "yes" } else { "NO" },
+            s.t_end,
+            fmt_opt(all.map(|w| w.rms_ey), 1e3),
+            fmt_opt(last.map(|w| w.rms_ey), 1e3),
+            fmt_opt(last.map(|w| w.rms_eth0), 180.0 / std::f64::consts::PI),
+            fmt_opt(all.map(|w| w.max_abs_tau_cmd[0].max(w.max_abs_tau_cmd[1])), 1.0),
+            fmt_opt(all.map(|w| w.frac_saturated), 100.0),
+            s.gamma_hat[0],
+            fail
+        ));
+    }
+    out
+}

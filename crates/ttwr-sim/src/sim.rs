@@ -1,0 +1,388 @@
+//! The closed-loop simulator: classical fixed-step RK4 of the true plant with the controller
+//! either evaluated at every stage (continuous) or held over a sample period (sampled).
+
+use nalgebra::Vector4;
+use ttwr_core::dynamic_control::{ControlOutput, Controller, ControllerConfig, SampledController};
+use ttwr_core::flat::Trajectory;
+use ttwr_core::kinematic_law::{DomainLimits, KinematicGains, tracking_error};
+use ttwr_core::{Config, Torque};
+
+use crate::choice::{ControllerChoice, Mode};
+use crate::error::SimError;
+use crate::plant::{Plant, PlantRates, PlantState, StepContext};
+use crate::record::{LoopRecord, SampleRecord, Sink};
+use crate::scenario::Scenario;
+use crate::summary::{MetricsAccumulator, Summary};
+
+/// Above these the run is declared diverged: |v0| [m/s], |ω0| [rad/s], |x|, |y| [m].
+const DIVERGED_SPEED_MPS: f64 = 20.0;
+const DIVERGED_YAW_RATE_RADPS: f64 = 500.0;
+const DIVERGED_POSITION_M: f64 = 100.0;
+
+/// The controller of a scenario, for a given choice of law.
+///
+/// # Errors
+/// [`SimError::Core`] if the controller configuration is invalid.
+pub fn build_controller(
+    scenario: &Scenario,
+    choice: ControllerChoice,
+) -> Result<Controller<f64, Trajectory<f64>>, SimError> {
+    let c = &scenario.controller;
+    let config = ControllerConfig {
+        params: c.params.into(),
+        kinematic_gains: KinematicGains { k1: c.k_kinematic[0], k2: c.k_kinematic[1], k3: c.k_kinematic[2] },
+        limits: DomainLimits {
+            max_abs_e_theta1_rad: c.max_abs_e_theta1_rad,
+            max_abs_psi_rad: c.max_abs_psi_rad,
+        },
+        k_dynamic: c.k_dynamic,
+        kind: choice.kind(c),
+        min_ref_speed_mps: c.min_ref_speed_mps,
+    };
+    Ok(Controller::new(config, scenario.trajectory.to_core())?)
+}
+
+/// A run: scenario, controller and mode, validated and ready. Running it does not change it,
+/// so the same simulation can be run many times (and gives the same bits each time).
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    scenario: Scenario,
+    choice: ControllerChoice,
+    mode: Mode,
+    plant: Plant,
+    controller: Controller<f64, Trajectory<f64>>,
+}
+
+/// One evaluation of the closed loop at a stage.
+struct Stage {
+    out: ControlOutput<f64>,
+    rates: PlantRates,
+    tau_applied: Torque<f64>,
+    saturated: [bool; 2],
+}
+
+fn diverged(state: &PlantState) -> Option<String> {
+    let finite = state.q.iter().chain(state.nu.iter()).all(|v| v.is_finite());
+    if !finite {
+        return Some("diverged: the plant state is no longer finite".into());
+    }
+    if state.nu[0].abs() > DIVERGED_SPEED_MPS {
+        return Some(format!(
+            "diverged: |v0| = {:.3e} m/s exceeds {DIVERGED_SPEED_MPS} m/s",
+            state.nu[0].abs()
+        ));
+    }
+    if state.nu[1].abs() > DIVERGED_YAW_RATE_RADPS {
+        return Some(format!(
+            "diverged: |omega0| = {:.3e} rad/s exceeds {DIVERGED_YAW_RATE_RADPS} rad/s",
+            state.nu[1].abs()
+        ));
+    }
+    if state.q[0].abs().max(state.q[1].abs()) > DIVERGED_POSITION_M {
+        return Some(format!("diverged: the robot left the {DIVERGED_POSITION_M} m box"));
+    }
+    None
+}
+
+fn add(state: &PlantState, rates: &PlantRates, h: f64) -> PlantState {
+    PlantState { q: state.q + rates.q_dot * h, nu: state.nu + rates.nu_dot * h }
+}
+
+impl Simulation {
+    /// Validates `scenario` and builds the plant and the controller.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidScenario`] or [`SimError::Core`] naming what is wrong.
+    pub fn new(scenario: &Scenario, choice: ControllerChoice, mode: Mode) -> Result<Self, SimError> {
+        scenario.validate()?;
+        let plant = Plant::new(scenario)?;
+        let controller = build_controller(scenario, choice)?;
+        Ok(Self { scenario: scenario.clone(), choice, mode, plant, controller })
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The controller choice.
+    pub fn choice(&self) -> ControllerChoice {
+        self.choice
+    }
+
+    /// The mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &Controller<f64, Trajectory<f64>> {
+        &self.controller
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    fn stage(
+        &self,
+        ctx: &StepContext<'_>,
+        t: f64,
+        state: &PlantState,
+        gamma: &Vector4<f64>,
+    ) -> Result<Stage, String> {
+        let u = self.plant.measured_u(ctx, state);
+        let out = self.controller.update(t, &state.q, &u, gamma).map_err(|e| format!("controller: {e}"))?;
+        let (tau_applied, saturated) = self.plant.saturate(&out.tau);
+        let rates = self.plant.rates(ctx, t, state, &tau_applied).map_err(|e| format!("plant: {e}"))?;
+        Ok(Stage { out, rates, tau_applied, saturated })
+    }
+
+    /// Runs the simulation, reporting to `sink`. A run that leaves the controller's domain or
+    /// diverges stops with its reason in [`Summary::failure`]; the sink has seen every sample up
+    /// to then and its `end` is always called.
+    ///
+    /// # Errors
+    /// Only the sink's own errors (e.g. I/O); the run's failures are part of the summary.
+    pub fn run<S: Sink>(&self, sink: &mut S) -> Result<Summary, SimError> {
+        sink.begin()?;
+        let q0 = Config::from(self.scenario.initial.q);
+        let u0 = self.scenario.initial.u.into();
+        let mut metrics = MetricsAccumulator::new(&self.scenario.windows);
+        let (failure, t_end, gamma) = match self.plant.initial_state(q0, u0) {
+            Err(e) => {
+                (Some(format!("initial state: {e}")), 0.0, Vector4::from(self.scenario.controller.gamma_hat0))
+            }
+            Ok(state) => match self.mode {
+                Mode::Continuous => self.run_continuous(state, sink, &mut metrics)?,
+                Mode::Sampled => self.run_sampled(state, sink, &mut metrics)?,
+            },
+        };
+        let summary = Summary {
+            scenario: self.scenario.name.clone(),
+            controller: self.choice.name().into(),
+            mode: self.mode.name().into(),
+            survived: failure.is_none(),
+            t_end,
+            failure,
+            gamma_hat: gamma.into(),
+            windows: metrics.finish(),
+        };
+        sink.end(&summary)?;
+        Ok(summary)
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn run_continuous<S: Sink>(
+        &self,
+        mut state: PlantState,
+        sink: &mut S,
+        metrics: &mut MetricsAccumulator,
+    ) -> Result<(Option<String>, f64, Vector4<f64>), SimError> {
+        let dt = self.scenario.dt_s;
+        let steps = self.scenario.steps();
+        let mut gamma = Vector4::from(self.scenario.controller.gamma_hat0);
+        let mut t_last = 0.0;
+        for k in 0..=steps {
+            let t = k as f64 * dt;
+            let ctx = self.plant.context(t);
+            let s1 = match self.stage(&ctx, t, &state, &gamma) {
+                Ok(s) => s,
+                Err(reason) => return Ok((Some(format!("t = {t:.3} s: {reason}")), t_last, gamma)),
+            };
+            let u = self.plant.measured_u(&ctx, &state);
+            sink.on_loop(&LoopRecord {
+                t_s: t,
+                step: k,
+                q: state.q,
+                u,
+                nu: state.nu,
+                out: &s1.out,
+                gamma_hat: gamma,
+                tau_applied: s1.tau_applied,
+                saturated: s1.saturated,
+                disturbance_torque: s1.rates.disturbance_torque,
+                plant_params: ctx.model.params(),
+            })?;
+            let sample = SampleRecord {
+                t_s: t,
+                step: k,
+                q: state.q,
+                q_ref: s1.out.reference.q(),
+                u,
+                u_c: s1.out.kinematic.u_c,
+                e: s1.out.kinematic.e,
+                tau_cmd: s1.out.tau,
+                tau_applied: s1.tau_applied,
+                saturated: s1.saturated,
+                gamma_hat: gamma,
+            };
+            metrics.add(&sample);
+            sink.on_sample(&sample)?;
+            t_last = t;
+            if k == steps {
+                break;
+            }
+            let half = 0.5 * dt;
+            let step = || -> Result<(PlantState, Vector4<f64>), String> {
+                let g1 = s1.out.gamma_dot;
+                let s2 = self.stage(&ctx, t + half, &add(&state, &s1.rates, half), &(gamma + g1 * half))?;
+                let g2 = s2.out.gamma_dot;
+                let s3 = self.stage(&ctx, t + half, &add(&state, &s2.rates, half), &(gamma + g2 * half))?;
+                let g3 = s3.out.gamma_dot;
+                let s4 = self.stage(&ctx, t + dt, &add(&state, &s3.rates, dt), &(gamma + g3 * dt))?;
+                let g4 = s4.out.gamma_dot;
+                let sixth = dt / 6.0;
+                let next = PlantState {
+                    q: state.q
+                        + (s1.rates.q_dot + (s2.rates.q_dot + s3.rates.q_dot) * 2.0 + s4.rates.q_dot) * sixth,
+                    nu: state.nu
+                        + (s1.rates.nu_dot + (s2.rates.nu_dot + s3.rates.nu_dot) * 2.0 + s4.rates.nu_dot)
+                            * sixth,
+                };
+                Ok((next, gamma + (g1 + (g2 + g3) * 2.0 + g4) * sixth))
+            };
+            match step() {
+                Ok((next, g)) => {
+                    if let Some(reason) = diverged(&next) {
+                        return Ok((Some(format!("t = {:.3} s: {reason}", t + dt)), t_last, gamma));
+                    }
+                    state = next;
+                    gamma = g;
+                }
+                Err(reason) => {
+                    return Ok((Some(format!("t = {t:.3} s (inside the RK4 step): {reason}")), t_last, gamma));
+                }
+            }
+        }
+        Ok((None, t_last, gamma))
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn run_sampled<S: Sink>(
+        &self,
+        mut state: PlantState,
+        sink: &mut S,
+        metrics: &mut MetricsAccumulator,
+    ) -> Result<(Option<String>, f64, Vector4<f64>), SimError> {
+        let dt = self.scenario.dt_s;
+        let steps = self.scenario.steps();
+        let per_sample = self.scenario.steps_per_sample();
+        let mut sampled = SampledController::new(
+            self.controller,
+            self.scenario.controller.sample_period_s,
+            Vector4::from(self.scenario.controller.gamma_hat0),
+        )?;
+        let mut held: Option<(ControlOutput<f64>, Torque<f64>, [bool; 2])> = None;
+        let mut t_last = 0.0;
+        for k in 0..=steps {
+            let t = k as f64 * dt;
+            let ctx = self.plant.context(t);
+            let u = self.plant.measured_u(&ctx, &state);
+            if k % per_sample == 0 {
+                let gamma_used = *sampled.gamma_hat();
+                match sampled.step(t, &state.q, &u) {
+                    Ok(out) => {
+                        let (tau_applied, saturated) = self.plant.saturate(&out.tau);
+                        let disturbance_torque = match self.plant.rates(&ctx, t, &state, &tau_applied) {
+                            Ok(r) => r.disturbance_torque,
+                            Err(e) => {
+                                return Ok((Some(format!("t = {t:.3} s: plant: {e}")), t_last, gamma_used));
+                            }
+                        };
+                        sink.on_loop(&LoopRecord {
+                            t_s: t,
+                            step: k,
+                            q: state.q,
+                            u,
+                            nu: state.nu,
+                            out: &out,
+                            gamma_hat: gamma_used,
+                            tau_applied,
+                            saturated,
+                            disturbance_torque,
+                            plant_params: ctx.model.params(),
+                        })?;
+                        held = Some((out, tau_applied, saturated));
+                    }
+                    Err(e) => {
+                        return Ok((Some(format!("t = {t:.3} s: controller: {e}")), t_last, gamma_used));
+                    }
+                }
+            }
+            let Some((out, tau_applied, saturated)) = held else {
+                return Ok((Some("no control sample at t = 0".into()), t_last, *sampled.gamma_hat()));
+            };
+            let (q_ref, e) = match self.controller.reference(t) {
+                Ok(r) => (r.q(), tracking_error(&r, &state.q)),
+                Err(err) => {
+                    return Ok((
+                        Some(format!("t = {t:.3} s: reference: {err}")),
+                        t_last,
+                        *sampled.gamma_hat(),
+                    ));
+                }
+            };
+            let sample = SampleRecord {
+                t_s: t,
+                step: k,
+                q: state.q,
+                q_ref,
+                u,
+                u_c: out.kinematic.u_c,
+                e,
+                tau_cmd: out.tau,
+                tau_applied,
+                saturated,
+                gamma_hat: *sampled.gamma_hat(),
+            };
+            metrics.add(&sample);
+            sink.on_sample(&sample)?;
+            t_last = t;
+            if k == steps {
+                break;
+            }
+            match self.hold_step(&ctx, t, &state, &tau_applied) {
+                Ok(next) => {
+                    if let Some(reason) = diverged(&next) {
+                        return Ok((
+                            Some(format!("t = {:.3} s: {reason}", t + dt)),
+                            t_last,
+                            *sampled.gamma_hat(),
+                        ));
+                    }
+                    state = next;
+                }
+                Err(e) => {
+                    return Ok((Some(format!("t = {t:.3} s: plant: {e}")), t_last, *sampled.gamma_hat()));
+                }
+            }
+        }
+        Ok((None, t_last, *sampled.gamma_hat()))
+    }
+
+    /// One RK4 step of the plant alone with a held (already saturated) torque.
+    ///
+    /// # Errors
+    /// The plant's errors (non-finite state, singular acceleration-level disturbance).
+    pub fn hold_step(
+        &self,
+        ctx: &StepContext<'_>,
+        t: f64,
+        state: &PlantState,
+        tau_applied: &Torque<f64>,
+    ) -> Result<PlantState, ttwr_core::Error> {
+        let dt = self.scenario.dt_s;
+        let half = 0.5 * dt;
+        let r1 = self.plant.rates(ctx, t, state, tau_applied)?;
+        let r2 = self.plant.rates(ctx, t + half, &add(state, &r1, half), tau_applied)?;
+        let r3 = self.plant.rates(ctx, t + half, &add(state, &r2, half), tau_applied)?;
+        let r4 = self.plant.rates(ctx, t + dt, &add(state, &r3, dt), tau_applied)?;
+        let sixth = dt / 6.0;
+        Ok(PlantState {
+            q: state.q + (r1.q_dot + (r2.q_dot + r3.q_dot) * 2.0 + r4.q_dot) * sixth,
+            nu: state.nu + (r1.nu_dot + (r2.nu_dot + r3.nu_dot) * 2.0 + r4.nu_dot) * sixth,
+        })
+    }
+}

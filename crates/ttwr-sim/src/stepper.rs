@@ -1,0 +1,138 @@
+//! A plant you step by hand and a sampled controller you feed with your own measurements: the
+//! building block of loops closed through something else (a camera, a network, hardware).
+
+use nalgebra::Vector4;
+use ttwr_core::dynamic_control::{ControlOutput, SampledController};
+use ttwr_core::flat::Trajectory;
+use ttwr_core::{Config, Torque, Velocity};
+
+use crate::choice::{ControllerChoice, Mode};
+use crate::error::SimError;
+use crate::plant::PlantState;
+use crate::scenario::Scenario;
+use crate::sim::Simulation;
+
+/// The scenario's plant and a sampled controller, advanced explicitly: [`Stepper::control`]
+/// evaluates the controller once on a measured state at the current time and latches the torque
+/// (zero-order hold); [`Stepper::advance`] integrates the plant with it.
+#[derive(Debug, Clone)]
+pub struct Stepper {
+    sim: Simulation,
+    sampled: SampledController<f64, Trajectory<f64>>,
+    state: PlantState,
+    step: u64,
+    tau_cmd: Torque<f64>,
+    tau_applied: Torque<f64>,
+    failure: Option<String>,
+}
+
+impl Stepper {
+    /// The plant of `scenario` at its initial state, zero torque latched.
+    ///
+    /// # Errors
+    /// The scenario's validation errors and an initial state at a singularity.
+    pub fn new(scenario: &Scenario, choice: ControllerChoice) -> Result<Self, SimError> {
+        let sim = Simulation::new(scenario, choice, Mode::Sampled)?;
+        let sampled = SampledController::new(
+            *sim.controller(),
+            scenario.controller.sample_period_s,
+            Vector4::from(scenario.controller.gamma_hat0),
+        )?;
+        let state = sim.plant().initial_state(Config::from(scenario.initial.q), scenario.initial.u.into())?;
+        Ok(Self {
+            sim,
+            sampled,
+            state,
+            step: 0,
+            tau_cmd: Torque::zeros(),
+            tau_applied: Torque::zeros(),
+            failure: None,
+        })
+    }
+
+    /// Current plant time [s].
+    pub fn t(&self) -> f64 {
+        self.step as f64 * self.sim.scenario().dt_s
+    }
+
+    /// The true plant state.
+    pub fn state(&self) -> &PlantState {
+        &self.state
+    }
+
+    /// The true u = (speed of P1, tractor yaw rate).
+    pub fn u(&self) -> Velocity<f64> {
+        let ctx = self.sim.plant().context(self.t());
+        self.sim.plant().measured_u(&ctx, &self.state)
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        self.sim.scenario()
+    }
+
+    /// Current γ̂.
+    pub fn gamma_hat(&self) -> &Vector4<f64> {
+        self.sampled.gamma_hat()
+    }
+
+    /// Latched commanded and applied torques.
+    pub fn torques(&self) -> (Torque<f64>, Torque<f64>) {
+        (self.tau_cmd, self.tau_applied)
+    }
+
+    /// Why the run stopped, if it did.
+    pub fn failure(&self) -> Option<&str> {
+        self.failure.as_deref()
+    }
+
+    /// Evaluates the controller at the current time on a measured (q, u) and latches its
+    /// torque. On a controller error the stepper records the failure and keeps the old torque.
+    ///
+    /// # Errors
+    /// The failure reason.
+    pub fn control(&mut self, q: &Config<f64>, u: &Velocity<f64>) -> Result<ControlOutput<f64>, String> {
+        if let Some(f) = &self.failure {
+            return Err(f.clone());
+        }
+        let t = self.t();
+        match self.sampled.step(t, q, u) {
+            Ok(out) => {
+                self.tau_cmd = out.tau;
+                self.tau_applied = self.sim.plant().saturate(&out.tau).0;
+                Ok(out)
+            }
+            Err(e) => {
+                let reason = format!("t = {t:.3} s: controller: {e}");
+                self.failure = Some(reason.clone());
+                Err(reason)
+            }
+        }
+    }
+
+    /// Integrates the plant for `duration_s` (rounded to whole steps) with the latched torque.
+    /// Does nothing once the run has failed.
+    pub fn advance(&mut self, duration_s: f64) {
+        let dt = self.sim.scenario().dt_s;
+        if !(duration_s.is_finite() && duration_s >= 0.0) {
+            self.failure.get_or_insert_with(|| format!("advance: invalid duration {duration_s}"));
+            return;
+        }
+        let steps = (duration_s / dt).round() as u64;
+        for _ in 0..steps {
+            if self.failure.is_some() {
+                return;
+            }
+            let t = self.t();
+            let ctx = self.sim.plant().context(t);
+            match self.sim.hold_step(&ctx, t, &self.state, &self.tau_applied) {
+                Ok(next) if next.q.iter().chain(next.nu.iter()).all(|v| v.is_finite()) => {
+                    self.state = next;
+                    self.step += 1;
+                }
+                Ok(_) => self.failure = Some(format!("t = {t:.3} s: diverged: plant state not finite")),
+                Err(e) => self.failure = Some(format!("t = {t:.3} s: plant: {e}")),
+            }
+        }
+    }
+}

@@ -1,0 +1,128 @@
+//! The outcome of a run: the documented `summary.json` record and the window metrics behind it.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+use crate::record::SampleRecord;
+
+/// Tracking and effort statistics over one time window (1 ms samples, both ends included).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WindowMetrics {
+    /// RMS of e_x [m].
+    pub rms_ex: f64,
+    /// max |e_x| [m].
+    pub max_ex: f64,
+    /// RMS of e_y [m].
+    pub rms_ey: f64,
+    /// max |e_y| [m].
+    pub max_ey: f64,
+    /// RMS of e_θ1 (wrapped) [rad].
+    pub rms_eth1: f64,
+    /// max |e_θ1| [rad].
+    pub max_eth1: f64,
+    /// RMS of e_θ0 (wrapped) [rad].
+    pub rms_eth0: f64,
+    /// max |e_θ0| [rad].
+    pub max_eth0: f64,
+    /// max |τ_cmd| per wheel [right, left] [N·m].
+    pub max_abs_tau_cmd: [f64; 2],
+    /// Fraction of samples with at least one wheel saturated.
+    pub frac_saturated: f64,
+    /// Number of samples in the window.
+    pub samples: u64,
+}
+
+/// One `summary.json` entry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// `fldc`, `rafldc` or `rafldc-sat`.
+    pub controller: String,
+    /// `continuous` or `sampled`.
+    pub mode: String,
+    /// Whether the run reached its end.
+    pub survived: bool,
+    /// Time of the last sample [s].
+    pub t_end: f64,
+    /// Why the run stopped early, or `null`.
+    pub failure: Option<String>,
+    /// Final γ̂ (4 values).
+    pub gamma_hat: [f64; 4],
+    /// Keyed "start-end" in seconds; `null` for a window whose start the run did not reach.
+    pub windows: BTreeMap<String, Option<WindowMetrics>>,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Accumulator {
+    sum_sq: [f64; 4],
+    max_abs: [f64; 4],
+    max_tau: [f64; 2],
+    saturated: u64,
+    samples: u64,
+}
+
+/// Accumulates [`WindowMetrics`] for a fixed set of windows, one sample at a time, without
+/// allocating.
+#[derive(Debug, Clone)]
+pub struct MetricsAccumulator {
+    windows: Vec<[f64; 2]>,
+    acc: Vec<Accumulator>,
+}
+
+impl MetricsAccumulator {
+    /// Windows as [start, end] in seconds.
+    pub fn new(windows: &[[f64; 2]]) -> Self {
+        Self { windows: windows.to_vec(), acc: vec![Accumulator::default(); windows.len()] }
+    }
+
+    /// Adds one sample to every window that contains its time.
+    pub fn add(&mut self, r: &SampleRecord) {
+        // Half a microsecond of slack makes both ends inclusive despite k·dt round-off.
+        let eps = 5e-7;
+        for (w, a) in self.windows.iter().zip(self.acc.iter_mut()) {
+            if r.t_s + eps < w[0] || r.t_s - eps > w[1] {
+                continue;
+            }
+            for i in 0..4 {
+                let e = r.e[i];
+                a.sum_sq[i] += e * e;
+                a.max_abs[i] = a.max_abs[i].max(e.abs());
+            }
+            for i in 0..2 {
+                a.max_tau[i] = a.max_tau[i].max(r.tau_cmd[i].abs());
+            }
+            a.saturated += u64::from(r.saturated[0] || r.saturated[1]);
+            a.samples += 1;
+        }
+    }
+
+    /// The metrics, keyed "start-end"; `None` for windows with no sample.
+    pub fn finish(&self) -> BTreeMap<String, Option<WindowMetrics>> {
+        self.windows
+            .iter()
+            .zip(self.acc.iter())
+            .map(|(w, a)| {
+                let key = format!("{}-{}", w[0], w[1]);
+                let metrics = (a.samples > 0).then(|| {
+                    let n = a.samples as f64;
+                    let rms = |i: usize| (a.sum_sq[i] / n).sqrt();
+                    WindowMetrics {
+                        rms_ex: rms(0),
+                        max_ex: a.max_abs[0],
+                        rms_ey: rms(1),
+                        max_ey: a.max_abs[1],
+                        rms_eth1: rms(2),
+                        max_eth1: a.max_abs[2],
+                        rms_eth0: rms(3),
+                        max_eth0: a.max_abs[3],
+                        max_abs_tau_cmd: a.max_tau,
+                        frac_saturated: a.saturated as f64 / n,
+                        samples: a.samples,
+                    }
+                });
+                (key, metrics)
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,23 @@
+//! Footprint of one f32 controller (sampled RAFLDC on the paper path): the same frame as
+//! footprint-none plus one controller update (scripts/bench-embedded.sh).
+#![no_std]
+#![no_main]
+
+use cortex_m_rt::entry;
+use cortex_m_semihosting::hprintln;
+use ttwr_firmware::finish;
+use ttwr_firmware::footprint::{controller_digest, digest, inputs};
+
+#[entry]
+fn main() -> ! {
+    // The other type's inputs are digested as in footprint-none, so that only the controller
+    // differs between the two binaries.
+    let (t, q, u) = inputs::<f64>();
+    let other = digest(core::iter::once(t).chain(q.iter().copied()).chain(u.iter().copied()));
+    let Some(controller) = controller_digest::<f32>() else {
+        hprintln!("footprint-f32: controller error");
+        finish(false)
+    };
+    hprintln!("footprint-f32: {:016x} {:016x}", controller, other);
+    finish(true)
+}

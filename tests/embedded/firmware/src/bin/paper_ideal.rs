@@ -1,0 +1,18 @@
+//! The paper-ideal closed loop in f32 and in f64, reported for the host to check
+//! (scripts/embedded.sh).
+#![no_std]
+#![no_main]
+
+use cortex_m_rt::entry;
+use cortex_m_semihosting::hprintln;
+use ttwr_firmware::{check_fpu, finish, report};
+use ttwr_loop::{Scenario, run};
+
+#[entry]
+fn main() -> ! {
+    hprintln!("ttwr firmware: paper-ideal closed loop (RAFLDC sat, Ts 33 ms, RK4 1 ms, 91 periods)");
+    let fpu = check_fpu();
+    let single = report(&run::<f32>(&Scenario::paper_ideal()));
+    let double = report(&run::<f64>(&Scenario::paper_ideal()));
+    finish(fpu && single && double)
+}

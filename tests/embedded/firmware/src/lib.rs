@@ -1,0 +1,116 @@
+//! # ttwr-firmware
+//!
+//! Cortex-M4F firmware for QEMU's `mps2-an386` that runs the ttwr closed loop
+//! ([`ttwr_loop`]) and reports over semihosting. This library holds what every binary shares:
+//! the exit path, the fault handlers, the report lines, and the measuring tools of the
+//! benchmark ([`measure`]).
+//!
+//! Every way out ends in a semihosting exit, which QEMU turns into its own exit status: 0 only
+//! when [`finish`] is called with success, 1 on an error value, a panic or a hard fault. A
+//! firmware that hangs instead is caught by the caller's timeout.
+#![no_std]
+
+pub mod measure;
+
+use core::panic::PanicInfo;
+use cortex_m::peripheral::SCB;
+use cortex_m::peripheral::scb::FpuAccessMode;
+use cortex_m_rt::{ExceptionFrame, exception};
+use cortex_m_semihosting::{debug, hprintln};
+use ttwr_loop::report::{ErrorLine, Readable, STATUS_OK, StateLine};
+use ttwr_loop::{FinalState, LoopError, Real};
+
+/// Ends the program through semihosting: QEMU exits with status 0 if `success`, else 1.
+pub fn exit(success: bool) -> ! {
+    debug::exit(if success { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
+    // Only reached without a semihosting host (a board with no debugger attached).
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
+
+/// Prints the closing status line ([`STATUS_OK`] on success) and exits with the matching status.
+pub fn finish(success: bool) -> ! {
+    if success {
+        hprintln!("{}", STATUS_OK);
+    } else {
+        hprintln!("status failed");
+    }
+    exit(success)
+}
+
+/// Prints the FPU's access mode and whether float code may run. cortex-m-rt's reset handler
+/// sets CPACR.CP10/CP11 for `-eabihf` targets; this makes that visible in the log.
+pub fn check_fpu() -> bool {
+    let enabled = matches!(SCB::fpu_access_mode(), FpuAccessMode::Enabled);
+    hprintln!("fpu: {}", if enabled { "enabled (CPACR CP10/CP11 full access)" } else { "NOT enabled" });
+    enabled
+}
+
+/// Prints a run's result as report lines ([`ttwr_loop::report`]); true on success.
+pub fn report<T: Real>(result: &Result<FinalState<T>, LoopError>) -> bool {
+    match result {
+        Ok(state) => {
+            hprintln!("{}", Readable(state));
+            hprintln!("{}", StateLine(state));
+            true
+        }
+        Err(error) => {
+            hprintln!("{}", ErrorLine(T::NAME, error));
+            false
+        }
+    }
+}
+
+#[panic_handler]
+fn panic(info: &PanicInfo) -> ! {
+    hprintln!("panic: {}", info);
+    exit(false)
+}
+
+// Without these, a fault would spin in cortex-m-rt's default handler until the caller's
+// timeout; reporting it ends the run at once with the faulting address.
+#[exception]
+unsafe fn HardFault(frame: &ExceptionFrame) -> ! {
+    hprintln!("hard fault: pc={:#010x} lr={:#010x}", frame.pc(), frame.lr());
+    exit(false)
+}
+
+#[exception]
+unsafe fn DefaultHandler(irqn: i16) {
+    hprintln!("unexpected exception or interrupt {}", irqn);
+    exit(false)
+}
+
+/// The pieces of the footprint binaries: the same inputs and output digest with and without the
+/// controller, so that the difference of their section sizes is the controller's footprint.
+pub mod footprint {
+    use core::hint::black_box;
+    use ttwr_core::dynamic_control::{Controller, ControllerConfig, ControllerKind, SampledController};
+    use ttwr_core::flat::{PaperPath, Trajectory};
+    use ttwr_core::math::lit;
+    use ttwr_core::{Config, Velocity};
+    use ttwr_loop::{Real, Scenario};
+
+    /// A sample (t, q, u) hidden from the optimiser, so that nothing is evaluated at compile time.
+    pub fn inputs<T: Real>() -> (T, Config<T>, Velocity<T>) {
+        let q0 = Scenario::<T>::paper_ideal().q0;
+        black_box((lit(0.5), q0, Velocity::new(lit(0.02), lit(0.3))))
+    }
+
+    /// Folds bit patterns into one word, so that the values must be computed and cannot be
+    /// discarded.
+    pub fn digest<T: Real>(values: impl IntoIterator<Item = T>) -> u64 {
+        values.into_iter().fold(0, |acc, v| acc.rotate_left(7) ^ v.to_bits_u64())
+    }
+
+    /// One sampled RAFLDC update (Ts = 33 ms, γ̂ = 0) on [`inputs`], digested; `None` on error.
+    pub fn controller_digest<T: Real>() -> Option<u64> {
+        let (t, q, u) = inputs::<T>();
+        let config = ControllerConfig::<T>::paper(ControllerKind::rafldc_sat());
+        let controller = Controller::new(config, Trajectory::Paper(PaperPath::default())).ok()?;
+        let mut sampled = SampledController::new(controller, lit(0.033), nalgebra::Vector4::zeros()).ok()?;
+        let out = sampled.step(t, &q, &u).ok()?;
+        Some(digest(out.tau.iter().copied().chain(sampled.gamma_hat().iter().copied())))
+    }
+}

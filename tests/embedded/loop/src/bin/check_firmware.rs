@@ -1,0 +1,91 @@
+//! Checks what the firmware printed under QEMU against the same computation on the host.
+//!
+//! Usage: `check-firmware <firmware-output-file> <check>...` with checks
+//! - `status`: the firmware's last line is `status ok`;
+//! - `f32-exact`, `f64-exact`: its final state equals the host's bit for bit;
+//! - `f32-vs-f64`: its f32 state lies within [`F32_VS_F64`] of its f64 state.
+//!
+//! Prints `PASS <check>` or `FAIL <check>` with the evidence; exits 0 only if all pass, 1 if
+//! any fails, 2 on a usage or I/O error.
+
+use std::process::ExitCode;
+use ttwr_loop::compare::{F32_VS_F64, f32_vs_f64, mismatches};
+use ttwr_loop::report::{Readable, parse_state, status_ok};
+use ttwr_loop::{FinalState, Real, Scenario, run};
+
+fn exact<T: Real>(firmware_text: &str) -> Result<String, String> {
+    let firmware = parse_state::<T>(firmware_text).map_err(|e| format!("firmware output: {e}"))?;
+    let host = run(&Scenario::<T>::paper_ideal()).map_err(|e| format!("host run: {e}"))?;
+    let mut problems: Vec<String> = mismatches(&firmware, &host)
+        .map(|m| format!("  {}: firmware {} host {} ({} ulp)", m.field, m.left, m.right, m.ulps))
+        .collect();
+    if firmware.steps != host.steps {
+        problems.insert(0, format!("  steps: firmware {} host {}", firmware.steps, host.steps));
+    }
+    if problems.is_empty() {
+        Ok(format!("  {} (firmware == host, all {} bit patterns)", Readable(&host), firmware.values().len()))
+    } else {
+        Err(format!("{} of the firmware's {} values differ from the host's:\n{}", problems.len(), T::NAME, problems.join("\n")))
+    }
+}
+
+fn single_vs_double(firmware_text: &str) -> Result<String, String> {
+    let single: FinalState<f32> = parse_state(firmware_text).map_err(|e| format!("firmware output: {e}"))?;
+    let double: FinalState<f64> = parse_state(firmware_text).map_err(|e| format!("firmware output: {e}"))?;
+    let rows = f32_vs_f64(&single, &double, &F32_VS_F64);
+    let table: Vec<String> = rows
+        .iter()
+        .map(|d| {
+            let mark = if d.ok() { "" } else { "  <-- over the bound" };
+            format!("  {:>7}: f32 {:>+.9e} f64 {:>+.9e} |diff| {:.3e} bound {:.1e}{mark}", d.field, d.single, d.double, d.abs, d.bound)
+        })
+        .collect();
+    let over = rows.iter().filter(|d| !d.ok()).count();
+    if over == 0 && single.steps == double.steps {
+        Ok(table.join("\n"))
+    } else {
+        Err(format!("{over} field(s) over the bound, steps {} vs {}:\n{}", single.steps, double.steps, table.join("\n")))
+    }
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let Some((path, checks)) = args.split_first().filter(|(_, c)| !c.is_empty()) else {
+        eprintln!("usage: check-firmware <firmware-output-file> <status|f32-exact|f64-exact|f32-vs-f64>...");
+        return ExitCode::from(2);
+    };
+    let text = match std::fs::read_to_string(path) {
+        Ok(text) => text,
+        Err(e) => {
+            eprintln!("check-firmware: cannot read {path}: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let mut failed = 0;
+    for check in checks {
+        let outcome = match check.as_str() {
+            "status" => {
+                if status_ok(&text) {
+                    Ok("  the firmware's last line is `status ok`".to_string())
+                } else {
+                    Err("the firmware's last line is not `status ok`".to_string())
+                }
+            }
+            "f32-exact" => exact::<f32>(&text),
+            "f64-exact" => exact::<f64>(&text),
+            "f32-vs-f64" => single_vs_double(&text),
+            other => {
+                eprintln!("check-firmware: unknown check `{other}`");
+                return ExitCode::from(2);
+            }
+        };
+        match outcome {
+            Ok(detail) => println!("PASS {check}\n{detail}"),
+            Err(detail) => {
+                failed += 1;
+                println!("FAIL {check}: {detail}");
+            }
+        }
+    }
+    if failed == 0 { ExitCode::SUCCESS } else { ExitCode::from(1) }
+}

@@ -1,0 +1,179 @@
+//! Judging two final states: exact agreement of the same computation on two machines, and the
+//! agreement of the f32 computation with the f64 one.
+
+use crate::{FIELD_COUNT, FIELD_NAMES, FinalState, Real};
+
+/// Distance in units in the last place between two values of the same type: the number of
+/// representable values between them (0 iff the bit patterns are equal, or for +0 and −0).
+/// Any NaN is `u64::MAX` away from everything but its own bit pattern.
+pub fn ulp_distance<T: Real>(a: T, b: T) -> u64 {
+    let (ba, bb) = (a.to_bits_u64(), b.to_bits_u64());
+    if ba == bb {
+        return 0;
+    }
+    if a.is_nan() || b.is_nan() {
+        return u64::MAX;
+    }
+    // Sign-magnitude to a monotonic integer line: −x maps to −|bits(x)|.
+    let sign = 1u64 << (T::BITS - 1);
+    let line = |bits: u64| -> i128 {
+        let magnitude = i128::from(bits & !sign);
+        if bits & sign != 0 { -magnitude } else { magnitude }
+    };
+    u64::try_from((line(ba) - line(bb)).unsigned_abs()).unwrap_or(u64::MAX)
+}
+
+/// One field whose bit patterns differ.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mismatch<T> {
+    /// The field's name (one of [`FIELD_NAMES`]).
+    pub field: &'static str,
+    /// The value on the first side (the firmware).
+    pub left: T,
+    /// The value on the second side (the host).
+    pub right: T,
+    /// Their [`ulp_distance`].
+    pub ulps: u64,
+}
+
+/// The fields whose bit patterns differ between `left` and `right`, in [`FIELD_NAMES`] order.
+/// The step counts are compared separately, with `==`.
+pub fn mismatches<T: Real>(
+    left: &FinalState<T>,
+    right: &FinalState<T>,
+) -> impl Iterator<Item = Mismatch<T>> + use<T> {
+    FIELD_NAMES.into_iter().zip(left.values()).zip(right.values()).filter_map(|((field, l), r)| {
+        let ulps = ulp_distance(l, r);
+        (l.to_bits_u64() != r.to_bits_u64()).then_some(Mismatch { field, left: l, right: r, ulps })
+    })
+}
+
+/// The bound on |x_f32 − x_f64| for one field: `abs + rel·|x_f64|`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerance {
+    /// Absolute part, in the field's unit.
+    pub abs: f64,
+    /// Relative part.
+    pub rel: f64,
+}
+
+/// The f32-vs-f64 bounds of the paper-ideal run, per field in [`FIELD_NAMES`] order.
+///
+/// Why these sizes: f32 carries 24 bits (ε ≈ 6·10⁻⁸); over 91 periods × 33 RK4 steps the
+/// rounding of the plant and of the controller (whose u̇_c goes through 1/cos⁵ e_θ1 and a
+/// quotient of nearly cancelling terms) adds up to a few 10⁻⁶ relative in the state. The
+/// measured differences (docs/embedded.md) are at most about 2·10⁻⁵ of a field's scale; the
+/// bounds below leave a factor of about 10 for other rounding paths, and are still four orders
+/// of magnitude below what a wrong computation produces (a one-step timing slip moves x by
+/// about 10⁻² m).
+pub const F32_VS_F64: [Tolerance; FIELD_COUNT] = [
+    Tolerance { abs: 0.0, rel: 1e-6 },  // t [s]: k·Ts, one rounding
+    Tolerance { abs: 2e-6, rel: 0.0 },  // x [m]
+    Tolerance { abs: 2e-6, rel: 0.0 },  // y [m]
+    Tolerance { abs: 2e-5, rel: 0.0 },  // θ1 [rad]
+    Tolerance { abs: 2e-5, rel: 0.0 },  // θ0 [rad]
+    Tolerance { abs: 2e-5, rel: 0.0 },  // v0 [m/s]
+    Tolerance { abs: 2e-4, rel: 0.0 },  // ω0 [rad/s]
+    Tolerance { abs: 2e-5, rel: 0.0 },  // u1 [m/s]
+    Tolerance { abs: 2e-4, rel: 0.0 },  // u2 [rad/s]
+    Tolerance { abs: 1e-6, rel: 1e-4 }, // γ̂0
+    Tolerance { abs: 1e-6, rel: 1e-4 }, // γ̂1
+    Tolerance { abs: 1e-6, rel: 1e-4 }, // γ̂2
+    Tolerance { abs: 1e-6, rel: 1e-4 }, // γ̂3
+    Tolerance { abs: 1e-4, rel: 0.0 },  // τ_r [N·m]
+    Tolerance { abs: 1e-4, rel: 0.0 },  // τ_l [N·m]
+    Tolerance { abs: 2e-6, rel: 0.0 },  // e_pos [m]
+];
+
+/// One field of the f32-vs-f64 comparison.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Deviation {
+    /// The field's name.
+    pub field: &'static str,
+    /// The f32 value (exactly widened).
+    pub single: f64,
+    /// The f64 value.
+    pub double: f64,
+    /// |single − double|.
+    pub abs: f64,
+    /// The allowed bound for this field.
+    pub bound: f64,
+}
+
+impl Deviation {
+    /// Whether the deviation is within its bound (false for a NaN on either side).
+    pub fn ok(&self) -> bool {
+        self.abs <= self.bound
+    }
+}
+
+/// The f32-vs-f64 deviation of every field against `tolerance`.
+pub fn f32_vs_f64(
+    single: &FinalState<f32>,
+    double: &FinalState<f64>,
+    tolerance: &[Tolerance; FIELD_COUNT],
+) -> [Deviation; FIELD_COUNT] {
+    let (s, d) = (single.values(), double.values());
+    core::array::from_fn(|i| {
+        let (a, b) = (f64::from(s[i]), d[i]);
+        let t = tolerance[i];
+        Deviation { field: FIELD_NAMES[i], single: a, double: b, abs: (a - b).abs(), bound: t.abs + t.rel * b.abs() }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::{StateLine, parse_state};
+    use crate::{Scenario, run};
+    use std::string::ToString;
+    use std::vec::Vec;
+
+    #[test]
+    fn ulp_distance_counts_representable_values() {
+        assert_eq!(ulp_distance(1.0_f32, 1.0), 0);
+        assert_eq!(ulp_distance(0.0_f32, -0.0), 0);
+        assert_eq!(ulp_distance(1.0_f32, f32::from_bits(1.0_f32.to_bits() + 3)), 3);
+        assert_eq!(ulp_distance(f32::from_bits(1), -f32::from_bits(1)), 2);
+        assert_eq!(ulp_distance(-1.0_f64, f64::from_bits((-1.0_f64).to_bits() + 1)), 1);
+        assert_eq!(ulp_distance(f64::NAN, 1.0), u64::MAX);
+    }
+
+    #[test]
+    fn a_one_ulp_perturbation_is_caught_in_every_field() {
+        let state = run(&Scenario::<f32>::paper_ideal()).unwrap();
+        for i in 0..FIELD_COUNT {
+            let mut values = state.values();
+            values[i] = f32::from_bits(values[i].to_bits() ^ 1);
+            let perturbed = FinalState::from_values(state.steps, &values);
+            // Through the text, as the firmware's output reaches the host.
+            let read = parse_state::<f32>(&StateLine(&perturbed).to_string()).unwrap();
+            let found: Vec<_> = mismatches(&read, &state).collect();
+            assert_eq!(found.len(), 1, "field {}", FIELD_NAMES[i]);
+            assert_eq!((found[0].field, found[0].ulps), (FIELD_NAMES[i], 1));
+        }
+    }
+
+    #[test]
+    fn f32_agrees_with_f64_within_the_bounds_and_not_much_better() {
+        let single = run(&Scenario::<f32>::paper_ideal()).unwrap();
+        let double = run(&Scenario::<f64>::paper_ideal()).unwrap();
+        let dev = f32_vs_f64(&single, &double, &F32_VS_F64);
+        for d in &dev {
+            assert!(d.ok(), "{d:?}");
+        }
+        // The comparison is not vacuous: f32 does differ from f64.
+        assert!(dev.iter().any(|d| d.abs > 0.0));
+    }
+
+    #[test]
+    fn a_wrong_computation_fails_the_f32_vs_f64_bounds() {
+        // One period fewer is the kind of slip (an off-by-one in the loop) the bounds must see.
+        let mut scenario = Scenario::<f32>::paper_ideal();
+        scenario.control_steps -= 1;
+        let short = run(&scenario).unwrap();
+        let double = run(&Scenario::<f64>::paper_ideal()).unwrap();
+        let failing = f32_vs_f64(&short, &double, &F32_VS_F64).iter().filter(|d| !d.ok()).count();
+        assert!(failing >= 10, "{failing}");
+    }
+}

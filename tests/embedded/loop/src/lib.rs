@@ -1,0 +1,437 @@
+//! # ttwr-embedded-loop
+//!
+//! The closed loop that the Cortex-M firmware runs and the host re-runs to check it: the
+//! scenario "paper-ideal" (nominal plant = controller model, Table I; q(0) = (0.35, −0.58,
+//! 0.4π, 0.4π); ν(0) = 0; the paper's reference path; RAFLDC with the boundary layer φ = 0.05;
+//! γ̂(0) = 0; no disturbance, no saturation).
+//!
+//! - The controller is [`ttwr_core::dynamic_control::SampledController`] at Ts = 33 ms: it
+//!   samples (t, q, u) and its torque is held (zero-order hold) for one period.
+//! - The plant is the regular ν-form of the reduced dynamics
+//!   ([`ttwr_core::dynamics::ReducedNu`]) integrated by classical RK4 at 1 ms with the held
+//!   torque, 33 steps per period.
+//!
+//! Everything is generic over [`Real`] (`f32`, `f64`), `no_std`, allocation-free and
+//! panic-free, so the same code is compiled for the firmware and for the host; [`report`]
+//! prints a final state so that it can be read back bit for bit, and [`compare`] judges two
+//! of them.
+#![no_std]
+#![forbid(unsafe_code)]
+
+#[cfg(test)]
+extern crate std;
+
+pub mod compare;
+pub mod report;
+
+use core::fmt;
+use nalgebra::{RealField, Vector2, Vector4};
+use ttwr_core::dynamic_control::{
+    ControlOutput, Controller, ControllerConfig, ControllerKind, SampledController,
+};
+use ttwr_core::dynamics::ReducedNu;
+use ttwr_core::flat::{PaperPath, Trajectory};
+use ttwr_core::kinematics::{Trig, u_from_nu};
+use ttwr_core::math::lit;
+use ttwr_core::model::Model;
+use ttwr_core::{Config, Error, Torque, Velocity};
+
+/// A float type the loop runs in, with the exact bit access the report needs.
+pub trait Real: RealField + Copy {
+    /// `"f32"` or `"f64"`: the tag of this type's lines in a report.
+    const NAME: &'static str;
+    /// Width of the bit pattern: 32 or 64.
+    const BITS: u32;
+    /// The IEEE-754 bit pattern, zero-extended to 64 bits.
+    fn to_bits_u64(self) -> u64;
+    /// The value with bit pattern `bits`, or `None` if `bits` does not fit the type.
+    fn from_bits_u64(bits: u64) -> Option<Self>;
+    /// The value as an `f64` (exact for both implementors).
+    fn to_f64(self) -> f64;
+}
+
+impl Real for f32 {
+    const NAME: &'static str = "f32";
+    const BITS: u32 = 32;
+    fn to_bits_u64(self) -> u64 {
+        u64::from(self.to_bits())
+    }
+    fn from_bits_u64(bits: u64) -> Option<Self> {
+        u32::try_from(bits).ok().map(f32::from_bits)
+    }
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+}
+
+impl Real for f64 {
+    const NAME: &'static str = "f64";
+    const BITS: u32 = 64;
+    fn to_bits_u64(self) -> u64 {
+        self.to_bits()
+    }
+    fn from_bits_u64(bits: u64) -> Option<Self> {
+        Some(f64::from_bits(bits))
+    }
+    fn to_f64(self) -> f64 {
+        self
+    }
+}
+
+/// The closed-loop scenario: initial state, controller and timing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scenario<T> {
+    /// q(0) = (x, y, θ1, θ0) [m, m, rad, rad].
+    pub q0: Config<T>,
+    /// ν(0) = (v0, ω0) [m/s, rad/s].
+    pub nu0: Vector2<T>,
+    /// γ̂(0), the adaptive estimates of (58).
+    pub gamma_hat0: Vector4<T>,
+    /// Which dynamic controller (FLDC or RAFLDC with its robust term).
+    pub kind: ControllerKind<T>,
+    /// Controller sampling period Ts [s].
+    pub period_s: T,
+    /// RK4 steps of the plant per sampling period.
+    pub substeps: u32,
+    /// Number of controller updates (sampling periods) to run.
+    pub control_steps: u32,
+}
+
+impl<T: Real> Scenario<T> {
+    /// "paper-ideal": Ts = 33 ms, plant RK4 at 1 ms, 91 periods (3.003 s, the first period
+    /// boundary at or after 3 s).
+    pub fn paper_ideal() -> Self {
+        Self {
+            q0: Config::new(
+                lit(0.35),
+                lit(-0.58),
+                lit(0.4 * core::f64::consts::PI),
+                lit(0.4 * core::f64::consts::PI),
+            ),
+            nu0: Vector2::zeros(),
+            gamma_hat0: Vector4::zeros(),
+            kind: ControllerKind::rafldc_sat(),
+            period_s: lit(0.033),
+            substeps: 33,
+            control_steps: 91,
+        }
+    }
+}
+
+/// Where in the loop an error arose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// Building the controller or the loop.
+    Setup,
+    /// A controller update.
+    Control,
+    /// The plant integration over a period.
+    Plant,
+    /// Evaluating the final tracking error.
+    Final,
+}
+
+/// An error of the closed loop: the core's error, with the period and stage it came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LoopError {
+    /// The sampling period (0-based) in which it happened.
+    pub step: u32,
+    /// The stage that failed.
+    pub stage: Stage,
+    /// The core's error.
+    pub error: Error,
+}
+
+impl fmt::Display for LoopError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{:?} failed at period {}: {}", self.stage, self.step, self.error)
+    }
+}
+
+/// The state at the end of a run, with everything the firmware reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FinalState<T> {
+    /// Controller updates done.
+    pub steps: u32,
+    /// Final time [s].
+    pub t_s: T,
+    /// Final configuration q.
+    pub q: Config<T>,
+    /// Final tractor velocities ν = (v0, ω0).
+    pub nu: Vector2<T>,
+    /// Final u = J(ψ)·ν, what the controller would measure next.
+    pub u: Velocity<T>,
+    /// γ̂ after the last update.
+    pub gamma_hat: Vector4<T>,
+    /// The last commanded (held) torque τ.
+    pub tau: Torque<T>,
+    /// Distance from the trailer axle P1 to the reference point at the final time [m].
+    pub position_error_m: T,
+}
+
+/// The number of reported values of a [`FinalState`] besides `steps`.
+pub const FIELD_COUNT: usize = 16;
+
+/// The names of [`FinalState::values`], in order.
+pub const FIELD_NAMES: [&str; FIELD_COUNT] = [
+    "t", "x", "y", "theta1", "theta0", "v0", "omega0", "u1", "u2", "gamma0", "gamma1", "gamma2", "gamma3",
+    "tau_r", "tau_l", "e_pos",
+];
+
+impl<T: Real> FinalState<T> {
+    /// The reported values in the order of [`FIELD_NAMES`].
+    pub fn values(&self) -> [T; FIELD_COUNT] {
+        let (q, g) = (&self.q, &self.gamma_hat);
+        [
+            self.t_s,
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            self.nu[0],
+            self.nu[1],
+            self.u[0],
+            self.u[1],
+            g[0],
+            g[1],
+            g[2],
+            g[3],
+            self.tau[0],
+            self.tau[1],
+            self.position_error_m,
+        ]
+    }
+
+    /// The inverse of [`FinalState::values`].
+    pub fn from_values(steps: u32, v: &[T; FIELD_COUNT]) -> Self {
+        Self {
+            steps,
+            t_s: v[0],
+            q: Config::new(v[1], v[2], v[3], v[4]),
+            nu: Vector2::new(v[5], v[6]),
+            u: Velocity::new(v[7], v[8]),
+            gamma_hat: Vector4::new(v[9], v[10], v[11], v[12]),
+            tau: Torque::new(v[13], v[14]),
+            position_error_m: v[15],
+        }
+    }
+}
+
+/// The sampled controller on the reference path, as the loop holds it.
+pub type LoopController<T> = SampledController<T, Trajectory<T>>;
+
+/// The closed loop: a sampled controller, a zero-order hold and the RK4 plant.
+///
+/// [`ClosedLoop::step`] is one sampling period; the pieces ([`ClosedLoop::measurement`],
+/// [`ClosedLoop::controller_mut`], [`ClosedLoop::hold`], [`ClosedLoop::advance`]) are public so
+/// that the benchmark can time the controller update alone.
+#[derive(Debug, Clone, Copy)]
+pub struct ClosedLoop<T: Real> {
+    plant: Model<T>,
+    controller: LoopController<T>,
+    q: Config<T>,
+    nu: Vector2<T>,
+    tau: Torque<T>,
+    steps: u32,
+    period_s: T,
+    substeps: u32,
+    h_s: T,
+}
+
+/// (q̇, ν̇) of the plant with the held torque.
+fn derivative<T: Real>(
+    model: &Model<T>,
+    q: &Config<T>,
+    nu: &Vector2<T>,
+    tau: &Torque<T>,
+) -> Result<(Config<T>, Vector2<T>), Error> {
+    let reduced = ReducedNu::from_trig(model, &Trig::new(q), nu);
+    Ok((reduced.s_nu * nu, reduced.nu_dot(nu, tau)?))
+}
+
+impl<T: Real> ClosedLoop<T> {
+    /// Builds the loop for `scenario`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for a bad controller configuration, period or γ̂(0), or for
+    /// zero substeps.
+    pub fn new(scenario: &Scenario<T>) -> Result<Self, Error> {
+        let config = ControllerConfig::<T>::paper(scenario.kind);
+        let controller = Controller::new(config, Trajectory::Paper(PaperPath::default()))?;
+        let controller = SampledController::new(controller, scenario.period_s, scenario.gamma_hat0)?;
+        if scenario.substeps == 0 {
+            return Err(Error::InvalidParameter { name: "substeps" });
+        }
+        let period_s = scenario.period_s;
+        Ok(Self {
+            plant: Model::paper(),
+            controller,
+            q: scenario.q0,
+            nu: scenario.nu0,
+            tau: Torque::zeros(),
+            steps: 0,
+            period_s,
+            substeps: scenario.substeps,
+            h_s: period_s / nalgebra::convert(f64::from(scenario.substeps)),
+        })
+    }
+
+    /// The time of the current sampling instant, k·Ts (a product, so that no rounding
+    /// accumulates over the periods).
+    pub fn time_s(&self) -> T {
+        self.period_s * nalgebra::convert(f64::from(self.steps))
+    }
+
+    /// What the controller samples now: (t, q, u) with u = J(ψ)·ν.
+    pub fn measurement(&self) -> (T, Config<T>, Velocity<T>) {
+        (self.time_s(), self.q, u_from_nu(&self.plant, &self.q, &self.nu))
+    }
+
+    /// The sampled controller (it owns γ̂).
+    pub fn controller_mut(&mut self) -> &mut LoopController<T> {
+        &mut self.controller
+    }
+
+    /// Sets the torque that the zero-order hold applies over the next period.
+    pub fn hold(&mut self, tau: Torque<T>) {
+        self.tau = tau;
+    }
+
+    /// One controller update on the current measurement; its torque is held.
+    ///
+    /// # Errors
+    /// As [`SampledController::step`].
+    pub fn control(&mut self) -> Result<ControlOutput<T>, Error> {
+        let (t, q, u) = self.measurement();
+        let out = self.controller.step(t, &q, &u)?;
+        self.hold(out.tau);
+        Ok(out)
+    }
+
+    /// Integrates the plant over one period with the held torque and counts the period.
+    ///
+    /// # Errors
+    /// [`Error::Singular`] if the plant's mass matrix is singular (only on non-finite state).
+    pub fn advance(&mut self) -> Result<(), Error> {
+        let h = self.h_s;
+        let half: T = lit(0.5);
+        let sixth: T = lit(1.0 / 6.0);
+        let two: T = lit(2.0);
+        let (m, tau) = (&self.plant, &self.tau);
+        for _ in 0..self.substeps {
+            let (q, nu) = (self.q, self.nu);
+            let (k1q, k1v) = derivative(m, &q, &nu, tau)?;
+            let (k2q, k2v) = derivative(m, &(q + k1q * (h * half)), &(nu + k1v * (h * half)), tau)?;
+            let (k3q, k3v) = derivative(m, &(q + k2q * (h * half)), &(nu + k2v * (h * half)), tau)?;
+            let (k4q, k4v) = derivative(m, &(q + k3q * h), &(nu + k3v * h), tau)?;
+            self.q = q + (k1q + (k2q + k3q) * two + k4q) * (h * sixth);
+            self.nu = nu + (k1v + (k2v + k3v) * two + k4v) * (h * sixth);
+        }
+        self.steps += 1;
+        Ok(())
+    }
+
+    /// One sampling period: controller update, then the plant over Ts.
+    ///
+    /// # Errors
+    /// The failing stage's error, tagged with the period.
+    pub fn step(&mut self) -> Result<(), LoopError> {
+        let tag = |stage, step| move |error| LoopError { step, stage, error };
+        self.control().map_err(tag(Stage::Control, self.steps))?;
+        self.advance().map_err(tag(Stage::Plant, self.steps))
+    }
+
+    /// Periods completed so far.
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    /// The state now.
+    ///
+    /// # Errors
+    /// [`Stage::Final`]: the reference at the current time could not be evaluated.
+    pub fn state(&self) -> Result<FinalState<T>, LoopError> {
+        let (t_s, q, u) = self.measurement();
+        let reference = self.controller.controller().reference(t_s).map_err(|error| LoopError {
+            step: self.steps,
+            stage: Stage::Final,
+            error,
+        })?;
+        let (dx, dy) = (q[0] - reference.xr, q[1] - reference.yr);
+        Ok(FinalState {
+            steps: self.steps,
+            t_s,
+            q,
+            nu: self.nu,
+            u,
+            gamma_hat: *self.controller.gamma_hat(),
+            tau: self.tau,
+            position_error_m: (dx * dx + dy * dy).sqrt(),
+        })
+    }
+}
+
+/// Runs `scenario` to the end and returns the final state.
+///
+/// # Errors
+/// The first [`LoopError`].
+pub fn run<T: Real>(scenario: &Scenario<T>) -> Result<FinalState<T>, LoopError> {
+    let mut closed = ClosedLoop::new(scenario).map_err(|error| LoopError { step: 0, stage: Stage::Setup, error })?;
+    for _ in 0..scenario.control_steps {
+        closed.step()?;
+    }
+    closed.state()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_ideal_tracks_the_reference() {
+        let scenario = Scenario::<f64>::paper_ideal();
+        let start = ClosedLoop::new(&scenario).unwrap().state().unwrap();
+        let end = run(&scenario).unwrap();
+        assert_eq!(end.steps, 91);
+        assert!((end.t_s - 3.003).abs() < 1e-12);
+        assert!(start.position_error_m > 0.5, "{}", start.position_error_m);
+        assert!(end.position_error_m < 0.1 * start.position_error_m, "{}", end.position_error_m);
+        assert!(end.gamma_hat.iter().all(|g| *g > 0.0), "γ̂ adapts upward: {:?}", end.gamma_hat);
+    }
+
+    #[test]
+    fn runs_are_deterministic() {
+        let scenario = Scenario::<f32>::paper_ideal();
+        let (a, b) = (run(&scenario).unwrap(), run(&scenario).unwrap());
+        assert_eq!(a.values().map(f32::to_bits), b.values().map(f32::to_bits));
+    }
+
+    #[test]
+    fn setup_errors_are_reported_as_such() {
+        let mut scenario = Scenario::<f32>::paper_ideal();
+        scenario.period_s = 0.0;
+        let err = run(&scenario).unwrap_err();
+        assert_eq!(err.stage, Stage::Setup);
+        assert_eq!(err.error, Error::InvalidParameter { name: "period_s" });
+        scenario = Scenario::paper_ideal();
+        scenario.substeps = 0;
+        assert_eq!(run(&scenario).unwrap_err().error, Error::InvalidParameter { name: "substeps" });
+    }
+
+    #[test]
+    fn a_domain_error_names_its_period() {
+        // A trailer heading 0.55π off the reference is outside the kinematic law's domain.
+        let mut scenario = Scenario::<f64>::paper_ideal();
+        scenario.q0[2] = -0.05 * core::f64::consts::PI;
+        scenario.q0[3] = scenario.q0[2];
+        let err = run(&scenario).unwrap_err();
+        assert_eq!((err.step, err.stage), (0, Stage::Control));
+        assert_eq!(err.error, Error::TrailerHeadingErrorLimit);
+    }
+
+    #[test]
+    fn values_round_trip() {
+        let s = run(&Scenario::<f64>::paper_ideal()).unwrap();
+        assert_eq!(FinalState::from_values(s.steps, &s.values()), s);
+    }
+}

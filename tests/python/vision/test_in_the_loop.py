@@ -1,0 +1,169 @@
+"""Vision-in-the-loop logic with a fake plant, and a short run with the real ttwr.Stepper."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from ttwr.vision import ConfigError, RenderConfig
+from ttwr.vision.in_the_loop import LoopConfig, auto_camera, compare_feedback, run_loop
+
+
+def _wrap(a):
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+class FakeStepper:
+    """Kinematic tractor–trailer (d0 = 0) whose 'torque' is a velocity command, tracking a
+    straight reference at 0.1 m/s with a simple steering law; records every control call."""
+
+    dt = 0.001
+
+    def __init__(self) -> None:
+        self.t = 0.0
+        self.q = np.array([-0.3, -0.04, 0.0, 0.1])
+        self.u = np.zeros(2)
+        self.params = {
+            "d": 0.17,
+            "d0": 0.0,
+            "d1": 0.17,
+            "r": 0.026,
+            "b": 0.0595,
+            "a0": 0.029,
+            "a1": 0.0,
+            "m0": 1.0,
+            "m1": 0.5,
+            "I0": 0.01,
+            "I1": 0.005,
+        }
+        self.failure: str | None = None
+        self._cmd = np.zeros(2)
+        self.calls: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
+
+    def ref(self, t: float) -> np.ndarray:
+        return np.array([-0.3 + 0.1 * t, 0.0, 0.0, 0.0])
+
+    def control(self, q_meas, u_meas) -> dict:
+        q_meas, u_meas = np.asarray(q_meas, float), np.asarray(u_meas, float)
+        self.calls.append((self.t, q_meas.copy(), u_meas.copy(), self.q.copy()))
+        r = self.ref(self.t)
+        u1 = 0.1 + 1.0 * (r[0] - q_meas[0])
+        th0_des = -math.atan(4.0 * (q_meas[1] - r[1])) - 0.5 * q_meas[2]
+        self._cmd = np.array([u1, 4.0 * _wrap(th0_des - q_meas[3])])
+        return {"tau": self._cmd.copy(), "failure": None, "q_ref": r}
+
+    def advance(self, duration_s: float) -> None:
+        n = round(duration_s / self.dt)
+        assert abs(n * self.dt - duration_s) < 1e-9, "duration not a multiple of dt"
+        for _ in range(n):
+            u1, u2 = self._cmd
+            th1, th0 = self.q[2:]
+            self.q = self.q + self.dt * np.array(
+                [u1 * math.cos(th1), u1 * math.sin(th1), u1 * math.tan(th0 - th1) / 0.17, u2]
+            )
+            self.u = self._cmd.copy()
+            self.t += self.dt
+
+
+CAM = auto_camera(np.array([[-0.5, -0.25], [0.2, 0.25]]))
+CFG = LoopConfig(frames=20, render=RenderConfig(noise_std_dn=2.0))
+
+
+def test_vision_loop_timing_and_latency():
+    steppers: list[FakeStepper] = []
+
+    def make():
+        steppers.append(FakeStepper())
+        return steppers[-1]
+
+    tr = run_loop(make, CFG, "vision", camera=CAM)
+    st = steppers[0]
+    assert len(st.calls) == 20 and tr.dropped_frames == 0
+    times = np.array([c[0] for c in st.calls])
+    assert times == pytest.approx(0.033 * np.arange(20) + 0.010, abs=1e-9)
+    assert st.t == pytest.approx(20 * 0.033)
+    for k, (_, q_meas, _, q_at_control) in enumerate(st.calls):
+        # The measurement is of the frame instant, i.e. 10 ms old when the controller uses it.
+        assert np.hypot(*(q_meas[:2] - tr.frame_q_true[k][:2])) < 3e-4
+        if k > 0:  # from rest, the first latency interval has no motion
+            assert np.hypot(*(q_meas[:2] - q_at_control[:2])) > 5e-4
+    assert st.calls[0][2] == pytest.approx([0.0, 0.0])  # no velocity before two frames
+    u1_meas = [c[2][0] for c in st.calls[5:]]
+    assert u1_meas == pytest.approx([tr.frame_u_true[k][0] for k in range(5, 20)], abs=0.02)
+
+
+def test_perfect_loop_uses_true_state():
+    steppers: list[FakeStepper] = []
+
+    def make():
+        steppers.append(FakeStepper())
+        return steppers[-1]
+
+    run_loop(make, CFG, "perfect")
+    for _, q_meas, _, q_true in steppers[0].calls:
+        assert np.array_equal(q_meas, q_true)
+
+
+def test_dropped_frames_hold_torque():
+    steppers: list[FakeStepper] = []
+
+    def make():
+        steppers.append(FakeStepper())
+        return steppers[-1]
+
+    cfg = LoopConfig(frames=5, render=RenderConfig(hidden_labels=("white",)))
+    tr = run_loop(make, cfg, "vision", camera=CAM)
+    assert tr.dropped_frames == 5 and steppers[0].calls == []
+    assert all(e is None for e in tr.frame_q_est)
+
+
+def test_compare_feedback_table_and_figure(tmp_path):
+    cmp = compare_feedback(FakeStepper, LoopConfig(frames=30))
+    assert [r["frames"] for r in cmp.rows] == [30, 30]
+    perfect, vision = cmp.rows
+    assert cmp.reference == "the controller's reference"
+    for k in ("pos_rms_mm", "pos_max_mm", "th1_rms_deg", "th0_max_deg"):
+        assert math.isfinite(perfect[k]) and math.isfinite(vision[k])
+    assert vision["est_pos_rms_mm"] < 1.0 and vision["dropped"] == 0
+    # Same plant, same reference: vision feedback is close to, not better than, perfect.
+    assert abs(vision["pos_rms_mm"] - perfect["pos_rms_mm"]) < 5.0
+    md = cmp.markdown()
+    assert md.count("\n|") >= 3 and "vision (33 ms, 10 ms late)" in md
+    pytest.importorskip("matplotlib")
+    assert cmp.figure(str(tmp_path / "f.png")) and (tmp_path / "f.png").stat().st_size > 1000
+
+
+def test_timing_validation():
+    with pytest.raises(ConfigError, match="multiple"):
+        run_loop(FakeStepper, LoopConfig(frames=1, latency_s=0.0105), "perfect")
+    with pytest.raises(ConfigError):
+        LoopConfig(latency_s=0.05, period_s=0.033)
+
+
+def test_real_stepper_short_run():
+    ttwr = pytest.importorskip("ttwr")
+    if not hasattr(ttwr, "Stepper"):
+        pytest.skip("ttwr.Stepper not built")
+
+    def make():
+        return ttwr.Stepper("paper-ideal", controller="rafldc-sat")
+
+    cmp = compare_feedback(make, LoopConfig(frames=30, latency_s=0.010))
+    perfect, vision = cmp.rows
+    assert vision["frames"] == 30 and perfect["failure"] == "-"
+    assert vision["dropped"] <= 3, cmp.markdown()
+    assert vision["est_pos_rms_mm"] < 3.0
+    assert math.isfinite(vision["pos_rms_mm"])
+
+
+def test_loop_cli(tmp_path, capsys):
+    import ttwr
+    from ttwr.vision.cli import main
+
+    md = tmp_path / "loop.md"
+    rc = main(["loop", "--frames", "5", "--markdown", str(md)])
+    if hasattr(ttwr, "Stepper"):
+        assert rc == 0 and "perfect state" in md.read_text()
+    else:
+        assert rc == 2 and "Stepper" in capsys.readouterr().err

@@ -1,0 +1,159 @@
+"""Pose logs (CSV, NumPy, MCAP), video sources and the command line."""
+
+from __future__ import annotations
+
+import base64
+import csv
+import math
+
+import cv2
+import numpy as np
+import pytest
+from ttwr.vision import (
+    PoseEstimator,
+    RenderConfig,
+    SceneRenderer,
+    VelocityFilter,
+    VideoSourceError,
+    random_board_poses,
+    render_chessboard,
+)
+from ttwr.vision.cli import main
+from ttwr.vision.io import (
+    POSE_COLUMNS,
+    PoseCsvWriter,
+    VideoSource,
+    pose_row,
+    read_poses_csv,
+    save_poses_npz,
+)
+from ttwr.vision.mcap_log import IMAGE_TOPIC, POSE_TOPIC, McapLogger, read_mcap
+
+
+@pytest.fixture
+def results(cam_tilted):
+    r = SceneRenderer(cam_tilted, config=RenderConfig(noise_std_dn=2.0))
+    hidden = SceneRenderer(cam_tilted, config=RenderConfig(hidden_labels=("blue",)))
+    est, vf = PoseEstimator(cam_tilted), VelocityFilter()
+    out = []
+    for k in range(5):
+        q = np.array([0.01 * k, 0.0, 0.3, 0.4])
+        img = (hidden if k == 3 else r).render(q)
+        res = est.estimate(img, k / 30)
+        out.append((img, res, vf.update(k / 30, res.pose.as_array() if res.ok else None)))
+    return out
+
+
+def test_csv_and_npz_round_trip(tmp_path, results):
+    rows = [pose_row(k, res, vel) for k, (_, res, vel) in enumerate(results)]
+    with PoseCsvWriter(tmp_path / "p.csv") as w:
+        for row in rows:
+            w.write(row)
+    back = read_poses_csv(tmp_path / "p.csv")
+    assert list(back["frame"]) == [0, 1, 2, 3, 4]
+    assert list(back["status"]) == ["ok", "ok", "ok", "missing_label", "ok"]
+    assert back["x_m"][2] == rows[2]["x_m"]  # repr() keeps full precision
+    assert math.isnan(back["x_m"][3]) and back["u_valid"][0] == 0 and back["u_valid"][2] == 1
+    save_poses_npz(tmp_path / "p.npz", rows)
+    z = np.load(tmp_path / "p.npz")
+    assert set(z.files) == set(POSE_COLUMNS)
+    assert z["theta0_rad"][4] == rows[4]["theta0_rad"]
+
+
+def test_mcap_round_trip(tmp_path, results):
+    start = 1_700_000_000_123_456_789
+    with McapLogger(tmp_path / "log.mcap", start_ns=start) as log:
+        for k, (img, res, vel) in enumerate(results):
+            log.log_pose(pose_row(k, res, vel))
+            log.log_image(res.t_s, img)
+    msgs = read_mcap(tmp_path / "log.mcap")
+    poses = [m for m in msgs if m[0] == POSE_TOPIC]
+    images = [m for m in msgs if m[0] == IMAGE_TOPIC]
+    assert len(poses) == len(images) == 5
+    expect = [start + round(k / 30 * 1e9) for k in range(5)]
+    assert [m[1] for m in poses] == expect and [m[1] for m in images] == expect
+    assert poses[3][2]["status"] == "missing_label" and poses[3][2]["x_m"] is None
+    assert poses[0][2]["x_m"] == pytest.approx(0.0, abs=1e-3)
+    img = images[1][2]
+    assert img["format"] == "jpeg" and img["frame_id"] == "camera"
+    assert img["timestamp"]["sec"] * 10**9 + img["timestamp"]["nsec"] == expect[1]
+    jpg = cv2.imdecode(np.frombuffer(base64.b64decode(img["data"]), np.uint8), cv2.IMREAD_COLOR)
+    assert jpg.shape == (480, 640, 3)
+
+
+def test_video_source_errors(tmp_path):
+    with pytest.raises(VideoSourceError, match="not found"):
+        VideoSource(tmp_path / "missing.mp4")
+
+
+def test_video_file_timestamps(tmp_path, cam_down):
+    path = str(tmp_path / "v.avi")
+    w = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*"MJPG"), 30.0, (640, 480))
+    r = SceneRenderer(cam_down)
+    for k in range(4):
+        w.write(r.render(np.array([0.01 * k, 0, 0, 0])))
+    w.release()
+    with VideoSource(path) as src:
+        frames = list(src)
+    assert len(frames) == 4
+    assert [f.t_s for f in frames] == pytest.approx([0, 1 / 30, 2 / 30, 3 / 30], abs=1e-3)
+
+
+def test_cli_synth_estimate_mcap(tmp_path, capsys):
+    d = tmp_path / "synth"
+    assert main(["synth", str(d), "--frames", "12"]) == 0
+    out = tmp_path / "poses.csv"
+    mc = tmp_path / "poses.mcap"
+    rc = main(
+        [
+            "estimate",
+            str(d / "frame_%05d.png"),
+            "--calib",
+            str(d / "calib.json"),
+            "--out",
+            str(out),
+            "--mcap",
+            str(mc),
+            "--npz",
+            str(tmp_path / "p.npz"),
+        ]
+    )
+    assert rc == 0, capsys.readouterr().err
+    got = read_poses_csv(out)
+    with open(d / "truth.csv", newline="") as f:
+        truth = list(csv.DictReader(f))
+    assert len(got["frame"]) == 12 and (got["status"] == "ok").all()
+    err = [
+        math.hypot(got["x_m"][k] - float(t["x_m"]), got["y_m"][k] - float(t["y_m"]))
+        for k, t in enumerate(truth)
+    ]
+    assert max(err) < 2e-3
+    assert got["t_s"] == pytest.approx([k / 30 for k in range(12)])
+    msgs = read_mcap(mc)
+    assert sum(m[0] == POSE_TOPIC for m in msgs) == 12
+    assert sum(m[0] == IMAGE_TOPIC for m in msgs) == 12
+
+
+def test_cli_calibrate_and_floor(tmp_path, cam_tilted, capsys):
+    intr = cam_tilted.intrinsics
+    paths = []
+    for i, p in enumerate(random_board_poses(intr, 8, rng=np.random.default_rng(2))):
+        paths.append(str(tmp_path / f"b{i}.png"))
+        cv2.imwrite(paths[-1], render_chessboard(intr, p))
+    calib = tmp_path / "c.json"
+    assert (
+        main(["calibrate", *paths, "--pattern", "9x6", "--square", "0.03", "--out", str(calib)])
+        == 0
+    )
+    world = np.array([[x, y, 0.0] for x in (-0.5, 0.0, 0.5) for y in (-0.3, 0.3)])
+    px = cam_tilted.project(world)
+    pts = tmp_path / "pts.csv"
+    with open(pts, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["u", "v", "X", "Y"])
+        w.writerows([[*a, *b[:2]] for a, b in zip(px, world, strict=True)])
+    assert main(["floor", "--calib", str(calib), "--points", str(pts)]) == 0
+    assert "floor residual" in capsys.readouterr().out
+    (tmp_path / "bad.json").write_text("{")
+    assert main(["floor", "--calib", str(tmp_path / "bad.json"), "--points", str(pts)]) == 2
+    assert "not valid JSON" in capsys.readouterr().err
