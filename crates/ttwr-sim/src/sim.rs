@@ -252,7 +252,11 @@ impl Simulation {
                     gamma = g;
                 }
                 Err(reason) => {
-                    return Ok((Some(format!("t = {t:.3} s (inside the RK4 step): {reason}")), t_last, gamma));
+                    return Ok((
+                        Some(format!("t = {t:.3} s (inside the RK4 step): {reason}")),
+                        t_last,
+                        gamma,
+                    ));
                 }
             }
         }

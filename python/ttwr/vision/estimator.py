@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .calibration import load_calibration
 from .camera import Camera
 from .errors import ConfigError, ImageFormatError
 from .geometry import LABELS, VehicleGeometry, pose_from_labels, wrap_angle
@@ -127,6 +128,11 @@ class PoseEstimator:
                 lo, hi = self._area[lab]
                 self._area[lab] = (seg.min_area_px or lo, seg.max_area_px or hi)
         self._prev: dict[str, tuple[float, float]] | None = None
+
+    @classmethod
+    def from_calibration(cls, path: str, config: EstimatorConfig | None = None) -> PoseEstimator:
+        """Estimator for the camera of a calibration file (see :func:`load_calibration`)."""
+        return cls(load_calibration(path).camera(), config)
 
     def _area_limits(self, label: str) -> tuple[float, float]:
         pm = self._planes[label]

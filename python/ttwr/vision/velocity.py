@@ -24,7 +24,8 @@ class VelocityFilterConfig:
     """Noise model of the constant-velocity filter.
 
     ``accel_std_*`` is the white-acceleration process noise (how fast velocity may change);
-    ``meas_std_*`` the pose measurement noise. ``max_gap_s``: after a longer gap without a
+    ``meas_std_*`` the pose measurement noise (defaults: about twice what the estimator shows
+    on noisy synthetic frames, see docs/vision.md). ``max_gap_s``: after a longer gap without a
     valid pose the filter restarts rather than extrapolating.
     """
 

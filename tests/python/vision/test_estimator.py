@@ -9,6 +9,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from ttwr.vision import (
+    Camera,
+    CameraIntrinsics,
     EstimatorConfig,
     ExtraDisc,
     FrameStatus,
@@ -18,6 +20,7 @@ from ttwr.vision import (
     SceneRenderer,
     VehicleGeometry,
     label_positions,
+    look_at,
 )
 
 NOISY = RenderConfig(noise_std_dn=3.0, blur_sigma_px=0.8, gain=1.1, gain_jitter=0.15, seed=3)
@@ -209,3 +212,24 @@ def test_bad_image_rejected(cam_down):
         est.estimate(np.zeros((240, 320, 3), np.uint8))
     with pytest.raises(ImageFormatError):
         est.estimate(np.zeros((480, 640, 3), np.float32))
+
+
+def test_plane_moments_remove_perspective_bias():
+    """Large labels, oblique distorted view: mapping the image centroid to the plane is biased
+    by ~0.7 mm; the plane-weighted moments are not."""
+    g = VehicleGeometry(
+        label_radius_m=0.04, label_offset_m=0.05, tractor_width_m=0.2, tractor_length_m=0.16
+    )
+    cam = Camera(
+        CameraIntrinsics.from_fov(70.0, dist=(-0.25, 0.08, 0, 0, 0)),
+        look_at((0.0, -1.2, 1.0), (0.0, 0.0, 0.0)),
+    )
+    q = np.array([0.35, 0.25, 0.3, 0.4])
+    res = PoseEstimator(cam, EstimatorConfig(geometry=g)).estimate(SceneRenderer(cam, g).render(q))
+    assert res.ok, res.message
+    truth = label_positions(q, g)
+    for k, b in res.labels.items():
+        ours = np.hypot(*(np.array(b.plane_xy_m) - truth[k][:2]))
+        naive_xy = cam.pixels_to_plane(np.array([b.pixel_uv]), truth[k][2])[0]
+        naive = np.hypot(*(naive_xy - truth[k][:2]))
+        assert ours < 0.15e-3 and naive > 0.4e-3, (k, ours, naive)

@@ -69,13 +69,16 @@ fn panic(info: &PanicInfo) -> ! {
 }
 
 // Without these, a fault would spin in cortex-m-rt's default handler until the caller's
-// timeout; reporting it ends the run at once with the faulting address.
+// timeout; reporting it ends the run at once with the faulting address. cortex-m-rt requires
+// both handlers to be declared `unsafe`.
+#[allow(unsafe_code)]
 #[exception]
 unsafe fn HardFault(frame: &ExceptionFrame) -> ! {
     hprintln!("hard fault: pc={:#010x} lr={:#010x}", frame.pc(), frame.lr());
     exit(false)
 }
 
+#[allow(unsafe_code)]
 #[exception]
 unsafe fn DefaultHandler(irqn: i16) {
     hprintln!("unexpected exception or interrupt {}", irqn);

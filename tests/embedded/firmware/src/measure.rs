@@ -148,6 +148,7 @@ const WINDOW_BYTES: usize = 64 * 1024;
 /// Words kept unpainted below the painter's own stack pointer, for its own prologue spills.
 const GUARD_BYTES: usize = 64;
 
+#[allow(unsafe_code)]
 unsafe extern "C" {
     /// The lowest address the stack may grow to (cortex-m-rt's linker script: end of .bss).
     static _stack_end: u32;

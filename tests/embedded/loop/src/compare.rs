@@ -11,7 +11,8 @@ pub fn ulp_distance<T: Real>(a: T, b: T) -> u64 {
     if ba == bb {
         return 0;
     }
-    if a.is_nan() || b.is_nan() {
+    // Unordered iff either side is NaN.
+    if a.partial_cmp(&b).is_none() {
         return u64::MAX;
     }
     // Sign-magnitude to a monotonic integer line: −x maps to −|bits(x)|.

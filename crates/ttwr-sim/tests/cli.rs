@@ -1,0 +1,119 @@
+//! The `ttwr-sim` binary run as a process: listing, showing, running, the paper command and its
+//! summary.json, and clear errors with a non-zero exit for bad input.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::process::Command;
+
+fn ttwr_sim(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_ttwr-sim")).args(args).output().unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+#[test]
+fn scenarios_and_show() {
+    let (ok, out, _) = ttwr_sim(&["scenarios"]);
+    assert!(ok);
+    for name in ttwr_sim::builtins::NAMES {
+        assert!(out.contains(name), "{name} missing from `scenarios`");
+    }
+    let (ok, toml, _) = ttwr_sim(&["show", "paper-case3"]);
+    assert!(ok);
+    assert!(toml.contains("d0_m = 0.04"));
+    let (ok, _, err) = ttwr_sim(&["show", "nope"]);
+    assert!(!ok && err.contains("unknown scenario `nope`"), "{err}");
+}
+
+#[test]
+fn run_a_toml_file_and_reject_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("short.toml");
+    std::fs::write(
+        &scenario,
+        "name = \"short\"\nduration_s = 0.5\n[disturbance]\nonset_s = 0.1\nlevel = \"acceleration\"\n",
+    )
+    .unwrap();
+    let log = dir.path().join("short.mcap");
+    let (ok, out, err) = ttwr_sim(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--controller",
+        "fldc",
+        "--mode",
+        "sampled",
+        "--out",
+        log.to_str().unwrap(),
+    ]);
+    assert!(ok, "{out}\n{err}");
+    assert!(out.contains("short") && log.exists());
+    assert!(std::fs::metadata(&log).unwrap().len() > 1000);
+
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "dt_s = [1, 2]").unwrap();
+    let (ok, _, err) = ttwr_sim(&["run", bad.to_str().unwrap()]);
+    assert!(!ok && err.contains("malformed scenario TOML"), "{err}");
+    std::fs::write(&bad, "[plant]\nr_m = -1.0").unwrap();
+    let (ok, _, err) = ttwr_sim(&["run", bad.to_str().unwrap()]);
+    assert!(!ok && err.contains("r_m"), "{err}");
+    let (ok, _, err) = ttwr_sim(&["run", "paper-ideal", "--controller", "pid"]);
+    assert!(!ok && err.contains("unknown controller `pid`"), "{err}");
+    let (ok, _, err) = ttwr_sim(&["run", "paper-ideal", "--mode", "fast"]);
+    assert!(!ok && err.contains("unknown mode"), "{err}");
+    // a run that fails still writes its log and exits non-zero with the reason
+    let failing = dir.path().join("case2.mcap");
+    let (ok, _, err) = ttwr_sim(&["run", "paper-case2", "--out", failing.to_str().unwrap()]);
+    assert!(!ok && err.contains("e_theta1"), "{err}");
+    assert!(failing.exists());
+}
+
+#[test]
+fn paper_writes_every_run_and_a_documented_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ok, out, err) = ttwr_sim(&["paper", "--out", dir.path().to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(out.contains("18 runs"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
+    let runs = summary.as_array().unwrap();
+    assert_eq!(runs.len(), 18);
+    for run in runs {
+        for key in ["scenario", "controller", "mode", "survived", "t_end", "failure", "gamma_hat", "windows"]
+        {
+            assert!(run.get(key).is_some(), "{key} missing");
+        }
+        assert_eq!(run["gamma_hat"].as_array().unwrap().len(), 4);
+        let windows = run["windows"].as_object().unwrap();
+        assert_eq!(windows.keys().collect::<Vec<_>>(), ["0-50", "25-50", "40-50"]);
+        if let Some(w) = windows["0-50"].as_object() {
+            for key in [
+                "rms_ex",
+                "max_ex",
+                "rms_ey",
+                "max_ey",
+                "rms_eth1",
+                "max_eth1",
+                "rms_eth0",
+                "max_eth0",
+                "max_abs_tau_cmd",
+                "frac_saturated",
+            ] {
+                assert!(w.contains_key(key), "{key}");
+            }
+        }
+        let name = format!(
+            "{}__{}__{}.mcap",
+            run["scenario"].as_str().unwrap(),
+            run["controller"].as_str().unwrap(),
+            run["mode"].as_str().unwrap()
+        );
+        assert!(dir.path().join(name).exists());
+    }
+    let ideal_fldc =
+        runs.iter().find(|r| r["scenario"] == "paper-ideal" && r["controller"] == "fldc").unwrap();
+    assert_eq!(ideal_fldc["survived"], true);
+    assert!(ideal_fldc["failure"].is_null());
+}

@@ -1,0 +1,274 @@
+//! The simulator: the plant against the u-coordinate model, switch timing, determinism, the
+//! paper-ideal tracking, failures that stop cleanly, and the MCAP log read back.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use nalgebra::{Vector2, Vector4};
+use ttwr_core::Config;
+use ttwr_core::dynamics::Reduced;
+use ttwr_core::kinematics::{Trig, u_from_nu_matrix};
+use ttwr_core::model::Model;
+use ttwr_sim::builtins::{NAMES, builtin, resolve};
+use ttwr_sim::control_message::{self, FIELDS};
+use ttwr_sim::mcap_log::{CONTROL_TOPIC, McapSink, SCENE_TOPIC, TF_TOPIC};
+use ttwr_sim::plant::{Plant, PlantState};
+use ttwr_sim::record::NullSink;
+use ttwr_sim::recorder::Recorder;
+use ttwr_sim::scenario::Scenario;
+use ttwr_sim::{ControllerChoice, Mode, SimError, Simulation};
+
+fn short(name: &str, duration_s: f64) -> Scenario {
+    let mut s = builtin(name).unwrap();
+    s.duration_s = duration_s;
+    s
+}
+
+#[test]
+fn plant_agrees_with_the_u_coordinate_dynamics_to_round_off() {
+    // Integrate the ν-plant and, independently, the paper's u-dynamics (27) with the same RK4 and
+    // the same torque profile, on- and off-axle, away from |ψ| = π/2.
+    for d0 in [0.0, 0.04] {
+        let mut s = Scenario::default();
+        s.plant.d0_m = d0;
+        let plant = Plant::new(&s).unwrap();
+        let ctx = plant.context(0.0);
+        let model = Model::new(s.plant.into()).unwrap();
+        let tau = |t: f64| Vector2::new(0.02 * (1.3 * t).sin(), 0.015 * (0.7 * t).cos());
+        let mut state = PlantState { q: Config::new(0.1, 0.2, 0.3, 0.5), nu: Vector2::new(0.05, 0.1) };
+        let mut q = state.q;
+        let mut u = u_from_nu_matrix(&model, &Trig::new(&q)) * state.nu;
+        let f = |t: f64, q: &Config<f64>, u: &Vector2<f64>| {
+            let r = Reduced::new(&model, q, u).unwrap();
+            (r.s * u, r.u_dot(u, &tau(t)).unwrap())
+        };
+        let dt = 1e-3;
+        let mut worst: f64 = 0.0;
+        for k in 0..3000 {
+            let t = k as f64 * dt;
+            let r = |t: f64, st: &PlantState| plant.rates(&ctx, t, st, &tau(t)).unwrap();
+            let a = |st: &PlantState, r: &ttwr_sim::plant::PlantRates, h: f64| PlantState {
+                q: st.q + r.q_dot * h,
+                nu: st.nu + r.nu_dot * h,
+            };
+            let r1 = r(t, &state);
+            let r2 = r(t + dt / 2.0, &a(&state, &r1, dt / 2.0));
+            let r3 = r(t + dt / 2.0, &a(&state, &r2, dt / 2.0));
+            let r4 = r(t + dt, &a(&state, &r3, dt));
+            state.q += (r1.q_dot + (r2.q_dot + r3.q_dot) * 2.0 + r4.q_dot) * (dt / 6.0);
+            state.nu += (r1.nu_dot + (r2.nu_dot + r3.nu_dot) * 2.0 + r4.nu_dot) * (dt / 6.0);
+            let (a1, b1) = f(t, &q, &u);
+            let (a2, b2) = f(t + dt / 2.0, &(q + a1 * dt / 2.0), &(u + b1 * dt / 2.0));
+            let (a3, b3) = f(t + dt / 2.0, &(q + a2 * dt / 2.0), &(u + b2 * dt / 2.0));
+            let (a4, b4) = f(t + dt, &(q + a3 * dt), &(u + b3 * dt));
+            q += (a1 + (a2 + a3) * 2.0 + a4) * (dt / 6.0);
+            u += (b1 + (b2 + b3) * 2.0 + b4) * (dt / 6.0);
+            let u_plant = u_from_nu_matrix(&model, &Trig::new(&state.q)) * state.nu;
+            worst = worst.max((state.q - q).abs().max()).max((u_plant - u).abs().max());
+        }
+        eprintln!("d0 = {d0}: nu-plant vs u-dynamics over 3 s: max difference {worst:.2e}");
+        assert!(worst < 1e-10, "d0 = {d0}: {worst}");
+    }
+}
+
+#[test]
+fn switches_take_effect_from_the_first_step_starting_at_their_time() {
+    let s = builtin("paper-case1").unwrap();
+    let plant = Plant::new(&s).unwrap();
+    let dt = s.dt_s;
+    let before = plant.context(24_999.0 * dt);
+    let at = plant.context(25_000.0 * dt);
+    assert!(!before.disturbance_on && at.disturbance_on);
+    assert_eq!(plant.disturbance(&before, 24.9995), Vector2::zeros());
+    assert!(plant.disturbance(&at, 25.0).norm() > 0.0);
+    let m_before = plant.context(39_999.0 * dt).model.params().m0_kg;
+    let m_at = plant.context(40_000.0 * dt).model.params().m0_kg;
+    assert_eq!((m_before, m_at), (0.9, 0.9 * 1.5));
+    assert_eq!(plant.context(40_000.0 * dt).model.params().i0_kgm2, 0.0035, "inertias unchanged");
+    let (applied, flags) = plant.saturate(&Vector2::new(1.5, -0.3));
+    assert_eq!((applied, flags), (Vector2::new(1.0, -0.3), [true, false]));
+}
+
+#[test]
+fn paper_ideal_tracks_with_fldc_and_rafldc_sat() {
+    for choice in [ControllerChoice::Fldc, ControllerChoice::RafldcSat] {
+        let sim = Simulation::new(&builtin("paper-ideal").unwrap(), choice, Mode::Continuous).unwrap();
+        let summary = sim.run(&mut NullSink).unwrap();
+        assert!(summary.survived, "{choice}: {:?}", summary.failure);
+        assert!((summary.t_end - 50.0).abs() < 1e-9);
+        let w = summary.windows["40-50"].unwrap();
+        assert_eq!(w.samples, 10_001, "both ends included");
+        assert!(w.rms_ex < 5e-3 && w.rms_ey < 5e-3, "{choice}: {w:?}");
+        assert!(w.rms_eth1 < 0.01 && w.rms_eth0 < 0.01, "{choice}: {w:?}");
+        assert_eq!(summary.windows["0-50"].unwrap().samples, 50_001);
+    }
+}
+
+#[test]
+fn fldc_on_the_exact_plant_drives_eps_like_e_to_the_minus_kt() {
+    // Start with u(0) = 0 ≠ u_c(0): ε must decay as e^{-20 t} on the nominal plant.
+    let sim = Simulation::new(&short("paper-ideal", 0.3), ControllerChoice::Fldc, Mode::Continuous).unwrap();
+    struct Eps(Vec<(f64, f64)>);
+    impl ttwr_sim::record::Sink for Eps {
+        fn on_loop(&mut self, r: &ttwr_sim::record::LoopRecord<'_>) -> Result<(), SimError> {
+            self.0.push((r.t_s, r.out.eps.norm()));
+            Ok(())
+        }
+    }
+    let mut eps = Eps(Vec::new());
+    sim.run(&mut eps).unwrap();
+    let e0 = eps.0[0].1;
+    for &(t, e) in eps.0.iter().step_by(50) {
+        let expected = e0 * (-20.0 * t).exp();
+        assert!((e - expected).abs() < 1e-6 * e0, "t = {t}: |eps| = {e}, expected {expected}");
+    }
+}
+
+#[test]
+fn runs_are_deterministic_bit_for_bit() {
+    for mode in [Mode::Continuous, Mode::Sampled] {
+        let sim = Simulation::new(&short("paper-case1", 27.0), ControllerChoice::RafldcSat, mode).unwrap();
+        let (mut a, mut b) = (Recorder::default(), Recorder::default());
+        let sa = sim.run(&mut a).unwrap();
+        let sb = sim.run(&mut b).unwrap();
+        assert_eq!(sa, sb);
+        assert_eq!(a, b);
+        assert_eq!(a.len(), b.len());
+    }
+}
+
+#[test]
+fn the_printed_failures_stop_cleanly_with_a_reason() {
+    // RAFLDC with sgn(ε) diverges within about a second even without uncertainty (ERRATA).
+    let sim = Simulation::new(&builtin("paper-ideal").unwrap(), ControllerChoice::Rafldc, Mode::Continuous)
+        .unwrap();
+    let mut rec = Recorder::default();
+    let s = sim.run(&mut rec).unwrap();
+    assert!(!s.survived && s.t_end < 2.0, "{s:?}");
+    assert!(
+        s.failure.as_deref().unwrap().contains("diverged") || s.failure.as_deref().unwrap().contains("limit")
+    );
+    assert_eq!(rec.len() as f64, (s.t_end / 1e-3).round() + 1.0);
+    assert!(s.windows["25-50"].is_none() && s.windows["0-50"].is_some());
+    // Case 2's initial condition is on the law's singularity: stops at t = 0 with the reason.
+    let sim =
+        Simulation::new(&builtin("paper-case2").unwrap(), ControllerChoice::Fldc, Mode::Continuous).unwrap();
+    let s = sim.run(&mut NullSink).unwrap();
+    assert!(!s.survived && s.t_end == 0.0);
+    assert!(s.failure.unwrap().contains("e_theta1"));
+}
+
+#[test]
+fn sampled_mode_holds_the_torque_and_advances_gamma_once_per_period() {
+    // With Table II's β the sampled RAFLDC diverges within 0.1 s (ERRATA); small β keep it alive.
+    let mut scenario = short("paper-ideal", 2.0);
+    scenario.controller.beta = [0.5, 0.5, 0.5, 0.5];
+    let sim = Simulation::new(&scenario, ControllerChoice::RafldcSat, Mode::Sampled).unwrap();
+    let mut rec = Recorder::default();
+    let s = sim.run(&mut rec).unwrap();
+    assert!(s.survived, "{:?}", s.failure);
+    let tau: Vec<_> = rec.tau_cmd.chunks(2).collect();
+    let gamma: Vec<_> = rec.gamma_hat.chunks(4).collect();
+    for k in 1..tau.len() {
+        if k % 33 != 0 {
+            assert_eq!(tau[k], tau[k - 1], "torque changed inside a period at step {k}");
+            assert_eq!(gamma[k], gamma[k - 1]);
+        }
+    }
+    assert_ne!(tau[33], tau[32]);
+    assert_ne!(gamma[33], gamma[32]);
+    let printed =
+        Simulation::new(&short("paper-ideal", 2.0), ControllerChoice::RafldcSat, Mode::Sampled).unwrap();
+    assert!(!printed.run(&mut NullSink).unwrap().survived, "ERRATA: the printed RAFLDC fails when sampled");
+}
+
+fn read_log(bytes: &[u8]) -> (Vec<(String, u64, Vec<u8>)>, std::collections::BTreeMap<String, String>) {
+    let mut msgs = Vec::new();
+    for m in mcap::MessageStream::new(bytes).unwrap() {
+        let m = m.unwrap();
+        msgs.push((m.channel.topic.clone(), m.log_time, m.data.into_owned()));
+    }
+    let summary = mcap::Summary::read(bytes).unwrap().unwrap();
+    let mut result = std::collections::BTreeMap::new();
+    for idx in &summary.metadata_indexes {
+        let md = mcap::read::metadata(bytes, idx).unwrap();
+        if md.name == "result" {
+            result = md.metadata;
+        }
+    }
+    (msgs, result)
+}
+
+#[test]
+fn mcap_logs_every_loop_and_is_complete_after_a_failure() {
+    // A surviving continuous run: one control message per plant step, transforms every 20 ms.
+    let sim = Simulation::new(&short("paper-ideal", 1.0), ControllerChoice::Fldc, Mode::Continuous).unwrap();
+    let mut buf = std::io::Cursor::new(Vec::new());
+    let s = {
+        let mut sink = McapSink::new(&mut buf, &sim).unwrap();
+        sim.run(&mut sink).unwrap()
+    };
+    let (msgs, result) = read_log(buf.get_ref());
+    let control: Vec<_> = msgs.iter().filter(|m| m.0 == CONTROL_TOPIC).collect();
+    assert_eq!(control.len(), 1001);
+    assert_eq!(msgs.iter().filter(|m| m.0 == TF_TOPIC).count(), 51);
+    assert_eq!(msgs.iter().filter(|m| m.0 == SCENE_TOPIC).count(), 1);
+    for (k, m) in control.iter().enumerate() {
+        assert_eq!(m.1, k as u64 * 1_000_000, "integer-nanosecond times from the step counter");
+    }
+    let last = control_message::decode(&control.last().unwrap().2).unwrap();
+    assert_eq!(last[0], 1.0);
+    let t_idx = FIELDS.iter().position(|f| *f == "tau_cmd_r").unwrap();
+    assert!(last[t_idx].is_finite());
+    assert_eq!(result["survived"], "true");
+    assert!(s.survived);
+    // A failing run still leaves a finished, readable file with its reason.
+    let sim = Simulation::new(&builtin("paper-ideal").unwrap(), ControllerChoice::Rafldc, Mode::Continuous)
+        .unwrap();
+    let mut buf = std::io::Cursor::new(Vec::new());
+    let s = {
+        let mut sink = McapSink::new(&mut buf, &sim).unwrap();
+        sim.run(&mut sink).unwrap()
+    };
+    let (msgs, result) = read_log(buf.get_ref());
+    let n = msgs.iter().filter(|m| m.0 == CONTROL_TOPIC).count();
+    assert_eq!(n as f64, (s.t_end / 1e-3).round() + 1.0);
+    assert_eq!(result["survived"], "false");
+    assert!(result["failure"].contains("diverged") || result["failure"].contains("limit"));
+}
+
+#[test]
+fn invalid_scenarios_are_rejected_with_the_field_named() {
+    let cases = [
+        ("dt_s = 0.0", "dt_s"),
+        ("duration_s = -1.0", "duration_s"),
+        ("[plant]\nm0_kg = -0.9", "plant"),
+        ("[controller.params]\nd0_m = 0.04", "controller.params.d0_m"),
+        ("[controller]\nsample_period_s = 0.0335", "controller.sample_period_s"),
+        ("tau_max_nm = 0.0", "tau_max_nm"),
+        ("[initial]\nq = [0.0, 0.0, nan, 0.0]", "initial.q"),
+    ];
+    for (toml, field) in cases {
+        match Scenario::from_toml(toml) {
+            Err(SimError::InvalidScenario { field: f, .. }) => assert_eq!(f, field, "{toml}"),
+            other => panic!("{toml}: {other:?}"),
+        }
+    }
+    assert!(matches!(Scenario::from_toml("dt_s = \"fast\""), Err(SimError::Toml(_))));
+    assert!(matches!(Scenario::from_toml("no_such_field = 1"), Err(SimError::Toml(_))));
+    assert!(matches!(resolve("no-such-scenario"), Err(SimError::UnknownScenario(_))));
+    assert!(matches!("pid".parse::<ControllerChoice>(), Err(SimError::UnknownController(_))));
+}
+
+#[test]
+fn every_builtin_round_trips_through_toml() {
+    for name in NAMES {
+        let s = builtin(name).unwrap();
+        let back = Scenario::from_toml(&s.to_toml().unwrap()).unwrap();
+        assert_eq!(back, s, "{name}");
+    }
+    // and the accel variant differs from case 1 only by the disturbance level
+    let (a, b) = (builtin("paper-case1").unwrap(), builtin("paper-case1-accel").unwrap());
+    assert_ne!(a.disturbance, b.disturbance);
+    assert_eq!(a.parameter_jumps, b.parameter_jumps);
+    let _ = Vector4::<f64>::zeros();
+}
