@@ -181,7 +181,10 @@ fn sampled_mode_holds_the_torque_and_advances_gamma_once_per_period() {
     assert!(!printed.run(&mut NullSink).unwrap().survived, "ERRATA: the printed RAFLDC fails when sampled");
 }
 
-fn read_log(bytes: &[u8]) -> (Vec<(String, u64, Vec<u8>)>, std::collections::BTreeMap<String, String>) {
+/// (topic, log time, payload) of every message, and the `result` metadata.
+type Log = (Vec<(String, u64, Vec<u8>)>, std::collections::BTreeMap<String, String>);
+
+fn read_log(bytes: &[u8]) -> Log {
     let mut msgs = Vec::new();
     for m in mcap::MessageStream::new(bytes).unwrap() {
         let m = m.unwrap();
