@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use crate::choice::{ControllerChoice, Mode};
 use crate::error::SimError;
 use crate::mcap_log::McapSink;
+use crate::recorder::Recorder;
 use crate::scenario::Scenario;
 use crate::sim::Simulation;
 use crate::summary::Summary;
@@ -47,33 +48,57 @@ pub fn run_jobs(
     workers: Option<usize>,
     progress: &(dyn Fn() + Sync),
 ) -> Vec<Result<Summary, SimError>> {
+    parallel_map(jobs, workers, run_job, progress)
+}
+
+/// Runs one job, also recording every plant sample in memory.
+///
+/// # Errors
+/// As [`run_job`].
+pub fn run_job_recorded(job: &Job) -> Result<(Summary, Recorder), SimError> {
+    let sim = Simulation::new(&job.scenario, job.controller, job.mode)?;
+    let rows = usize::try_from(job.scenario.steps()).unwrap_or(0).saturating_add(1);
+    let mut recorder = Recorder::with_capacity(rows);
+    let summary = match &job.mcap {
+        Some(path) => {
+            let mut sink = (McapSink::create(path, &sim)?, &mut recorder);
+            sim.run(&mut sink)?
+        }
+        None => sim.run(&mut recorder)?,
+    };
+    Ok((summary, recorder))
+}
+
+/// Maps `f` over `items` on `workers` threads (all cores when `None`), calling `progress` after
+/// each item; results come back in the order of `items`.
+pub fn parallel_map<T: Sync, R: Send>(
+    items: &[T],
+    workers: Option<usize>,
+    f: impl Fn(&T) -> R + Sync,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<R> {
     let workers = workers
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .clamp(1, jobs.len().max(1));
+        .clamp(1, items.len().max(1));
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Result<Summary, SimError>>>> =
-        Mutex::new((0..jobs.len()).map(|_| None).collect());
+    let slots: Vec<Mutex<Option<R>>> = (0..items.len()).map(|_| Mutex::new(None)).collect();
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| {
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(job) = jobs.get(i) else { break };
-                    let r = run_job(job);
-                    if let Ok(mut all) = results.lock() {
-                        all[i] = Some(r);
+                    let Some(item) = items.get(i) else { break };
+                    let r = f(item);
+                    if let Ok(mut slot) = slots[i].lock() {
+                        *slot = Some(r);
                     }
                     progress();
                 }
             });
         }
     });
-    results
-        .into_inner()
-        .unwrap_or_else(|e| e.into_inner())
-        .into_iter()
-        .map(|r| r.unwrap_or_else(|| Err(SimError::invalid("job", "worker stopped before running it"))))
-        .collect()
+    // Every index below items.len() was taken by exactly one worker, which filled its slot.
+    slots.into_iter().filter_map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner())).collect()
 }
 
 /// The MCAP file name of a run inside an output folder.

@@ -1,0 +1,479 @@
+//! Python bindings of ttwr: thin adapters from Python types to `ttwr-core` and `ttwr-sim`. No
+//! numerics live here. Scenarios cross the boundary as JSON (the serde form of
+//! `ttwr_sim::Scenario`); results come back as numpy arrays that own the simulator's buffers.
+
+use std::cell::RefCell;
+
+use nalgebra::{Matrix2, Vector2, Vector4};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::create_exception;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use ttwr_core::dynamic_control::{ControlOutput, Controller, ControllerConfig};
+use ttwr_core::dynamics::Reduced;
+use ttwr_core::flat::{FlatOutput, FlatSample};
+use ttwr_core::kinematic_law::{DomainLimits, KinematicGains};
+use ttwr_core::{Config, Velocity};
+use ttwr_sim::ControllerChoice;
+use ttwr_sim::builtins;
+use ttwr_sim::control_message::{self, FIELDS};
+use ttwr_sim::recorder::Recorder;
+use ttwr_sim::runner::{Job, parallel_map, run_job_recorded};
+use ttwr_sim::scenario::{ControllerSpec, Scenario, TrajectorySpec};
+
+create_exception!(_ttwr, TtwrError, PyValueError, "An error reported by the ttwr Rust core (a ValueError).");
+
+fn err(e: impl std::fmt::Display) -> PyErr {
+    TtwrError::new_err(e.to_string())
+}
+
+fn parse_scenario(json: &str) -> PyResult<Scenario> {
+    let s: Scenario = serde_json::from_str(json).map_err(|e| err(format!("malformed scenario: {e}")))?;
+    s.validate().map_err(err)?;
+    Ok(s)
+}
+
+fn vec2<'py>(py: Python<'py>, v: &Vector2<f64>) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, v.as_slice())
+}
+
+fn vec4<'py>(py: Python<'py>, v: &Vector4<f64>) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, v.as_slice())
+}
+
+/// A row-major 2-D array from a column-major nalgebra matrix.
+fn matrix<'py, const R: usize, const C: usize>(
+    py: Python<'py>,
+    m: &nalgebra::SMatrix<f64, R, C>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let rows: Vec<f64> = (0..R).flat_map(|i| (0..C).map(move |j| m[(i, j)])).collect();
+    Ok(PyArray1::from_vec(py, rows).reshape([R, C])?.into_any())
+}
+
+/// Moves a row-major buffer into a numpy array of shape (rows, width) without copying.
+fn columns<'py>(py: Python<'py>, data: Vec<f64>, width: usize) -> PyResult<Bound<'py, PyAny>> {
+    if width == 1 {
+        return Ok(PyArray1::from_vec(py, data).into_any());
+    }
+    let rows = data.len() / width;
+    Ok(PyArray1::from_vec(py, data).reshape([rows, width])?.into_any())
+}
+
+fn recorder_dict<'py>(py: Python<'py>, r: Recorder) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("t", columns(py, r.t, 1)?)?;
+    d.set_item("q", columns(py, r.q, 4)?)?;
+    d.set_item("q_ref", columns(py, r.q_ref, 4)?)?;
+    d.set_item("u", columns(py, r.u, 2)?)?;
+    d.set_item("u_c", columns(py, r.u_c, 2)?)?;
+    d.set_item("tau_cmd", columns(py, r.tau_cmd, 2)?)?;
+    d.set_item("tau", columns(py, r.tau, 2)?)?;
+    d.set_item("gamma_hat", columns(py, r.gamma_hat, 4)?)?;
+    d.set_item("e", columns(py, r.e, 4)?)?;
+    Ok(d)
+}
+
+/// Names of the built-in scenarios.
+#[pyfunction]
+fn builtin_names() -> Vec<&'static str> {
+    builtins::NAMES.to_vec()
+}
+
+/// A built-in scenario as JSON.
+#[pyfunction]
+fn builtin_scenario(name: &str) -> PyResult<String> {
+    let s = builtins::builtin(name).map_err(err)?;
+    serde_json::to_string(&s).map_err(err)
+}
+
+/// Parses and validates a TOML scenario; returns its JSON with every default filled in.
+#[pyfunction]
+fn scenario_from_toml(text: &str) -> PyResult<String> {
+    let s = Scenario::from_toml(text).map_err(err)?;
+    serde_json::to_string(&s).map_err(err)
+}
+
+/// Validates a JSON scenario (partial documents take defaults); returns the complete JSON.
+#[pyfunction]
+fn normalize_scenario(json: &str) -> PyResult<String> {
+    serde_json::to_string(&parse_scenario(json)?).map_err(err)
+}
+
+/// A JSON scenario as TOML.
+#[pyfunction]
+fn scenario_to_toml(json: &str) -> PyResult<String> {
+    parse_scenario(json)?.to_toml().map_err(err)
+}
+
+fn job(json: &str, controller: &str, mode: &str, mcap: Option<String>) -> PyResult<Job> {
+    Ok(Job {
+        scenario: parse_scenario(json)?,
+        controller: controller.parse().map_err(err)?,
+        mode: mode.parse().map_err(err)?,
+        mcap: mcap.map(Into::into),
+    })
+}
+
+/// Runs one simulation with the GIL released; returns (summary JSON, columns).
+#[pyfunction]
+#[pyo3(signature = (scenario_json, controller, mode, mcap=None))]
+fn simulate<'py>(
+    py: Python<'py>,
+    scenario_json: &str,
+    controller: &str,
+    mode: &str,
+    mcap: Option<String>,
+) -> PyResult<(String, Bound<'py, PyDict>)> {
+    let job = job(scenario_json, controller, mode, mcap)?;
+    let (summary, recorder) = py.detach(|| run_job_recorded(&job)).map_err(err)?;
+    Ok((serde_json::to_string(&summary).map_err(err)?, recorder_dict(py, recorder)?))
+}
+
+/// Runs many simulations on `workers` threads with the GIL released, calling `progress()` (if
+/// given) after each. Returns a list of (summary JSON, columns) in input order.
+#[pyfunction]
+#[pyo3(signature = (runs, workers=None, progress=None))]
+fn simulate_many<'py>(
+    py: Python<'py>,
+    runs: Vec<(String, String, String, Option<String>)>,
+    workers: Option<usize>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyList>> {
+    let jobs: Vec<Job> = runs.into_iter().map(|(s, c, m, p)| job(&s, &c, &m, p)).collect::<PyResult<_>>()?;
+    let tick = || {
+        if let Some(cb) = &progress {
+            Python::attach(|py| {
+                if let Err(e) = cb.call0(py) {
+                    e.write_unraisable(py, None);
+                }
+            });
+        }
+    };
+    let results = py.detach(|| parallel_map(&jobs, workers, run_job_recorded, &tick));
+    let out = PyList::empty(py);
+    for (i, r) in results.into_iter().enumerate() {
+        let (summary, recorder) = r.map_err(|e| err(format!("run {i}: {e}")))?;
+        out.append((serde_json::to_string(&summary).map_err(err)?, recorder_dict(py, recorder)?))?;
+    }
+    Ok(out)
+}
+
+/// A flat output whose samples come from a Python callable `f(t) -> (x[5], y[5])`. A Python
+/// error is kept and re-raised after the core call, which meanwhile sees a non-finite sample.
+struct PyFlat {
+    f: Py<PyAny>,
+    error: RefCell<Option<PyErr>>,
+}
+
+impl FlatOutput<f64> for PyFlat {
+    fn sample(&self, t_s: f64) -> FlatSample<f64> {
+        let r = Python::attach(|py| -> PyResult<FlatSample<f64>> {
+            let (x, y): ([f64; 5], [f64; 5]) = self.f.call1(py, (t_s,))?.extract(py)?;
+            Ok(FlatSample { x, y })
+        });
+        r.unwrap_or_else(|e| {
+            self.error.borrow_mut().get_or_insert(e);
+            FlatSample { x: [f64::NAN; 5], y: [f64::NAN; 5] }
+        })
+    }
+}
+
+/// Either a built-in trajectory or a Python callable.
+enum AnyFlat {
+    Builtin(ttwr_core::flat::Trajectory<f64>),
+    Python(PyFlat),
+}
+
+impl FlatOutput<f64> for AnyFlat {
+    fn sample(&self, t_s: f64) -> FlatSample<f64> {
+        match self {
+            AnyFlat::Builtin(b) => b.sample(t_s),
+            AnyFlat::Python(p) => p.sample(t_s),
+        }
+    }
+}
+
+impl AnyFlat {
+    fn take_error(&self) -> Option<PyErr> {
+        match self {
+            AnyFlat::Builtin(_) => None,
+            AnyFlat::Python(p) => p.error.borrow_mut().take(),
+        }
+    }
+}
+
+fn controller_config(spec: &ControllerSpec, choice: ControllerChoice) -> ControllerConfig<f64> {
+    ControllerConfig {
+        params: spec.params.into(),
+        kinematic_gains: KinematicGains {
+            k1: spec.k_kinematic[0],
+            k2: spec.k_kinematic[1],
+            k3: spec.k_kinematic[2],
+        },
+        limits: DomainLimits {
+            max_abs_e_theta1_rad: spec.max_abs_e_theta1_rad,
+            max_abs_psi_rad: spec.max_abs_psi_rad,
+        },
+        k_dynamic: spec.k_dynamic,
+        kind: choice.kind(spec),
+        min_ref_speed_mps: spec.min_ref_speed_mps,
+    }
+}
+
+fn update(
+    spec: &ControllerSpec,
+    choice: ControllerChoice,
+    flat: &AnyFlat,
+    t: f64,
+    q: &Config<f64>,
+    u: &Velocity<f64>,
+    g: &Vector4<f64>,
+) -> PyResult<ControlOutput<f64>> {
+    let c = Controller::new(controller_config(spec, choice), flat).map_err(err)?;
+    let out = c.update(t, q, u, g);
+    if let Some(e) = flat.take_error() {
+        return Err(e);
+    }
+    out.map_err(err)
+}
+
+fn reference_dict<'py>(
+    py: Python<'py>,
+    r: &ttwr_core::reference::Reference<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (k, v) in [
+        ("xr", r.xr),
+        ("yr", r.yr),
+        ("th1r", r.th1r),
+        ("th0r", r.th0r),
+        ("u1r", r.u1r),
+        ("w1r", r.w1r),
+        ("u2r", r.u2r),
+        ("du1r", r.du1r),
+        ("dw1r", r.dw1r),
+        ("du2r", r.du2r),
+    ] {
+        d.set_item(k, v)?;
+    }
+    Ok(d)
+}
+
+/// Every intermediate quantity of one control step (see the Python `ttwr.evaluate`).
+#[pyfunction]
+#[pyo3(signature = (t, q, u, gamma_hat, controller_json, trajectory_json=None, flat=None))]
+#[allow(clippy::too_many_arguments)]
+fn evaluate<'py>(
+    py: Python<'py>,
+    t: f64,
+    q: [f64; 4],
+    u: [f64; 2],
+    gamma_hat: [f64; 4],
+    controller_json: &str,
+    trajectory_json: Option<&str>,
+    flat: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let spec: ControllerSpec = serde_json::from_str(controller_json)
+        .map_err(|e| err(format!("malformed controller settings: {e}")))?;
+    let flat = match (trajectory_json, flat) {
+        (_, Some(f)) => AnyFlat::Python(PyFlat { f, error: RefCell::new(None) }),
+        (Some(j), None) => {
+            let t: TrajectorySpec =
+                serde_json::from_str(j).map_err(|e| err(format!("malformed trajectory: {e}")))?;
+            AnyFlat::Builtin(t.to_core())
+        }
+        (None, None) => AnyFlat::Builtin(TrajectorySpec::default().to_core()),
+    };
+    let (q, u, g) = (Config::from(q), Velocity::from(u), Vector4::from(gamma_hat));
+    let fl = update(&spec, ControllerChoice::Fldc, &flat, t, &q, &u, &g)?;
+    let ra = update(&spec, ControllerChoice::Rafldc, &flat, t, &q, &u, &g)?;
+    let rs = update(&spec, ControllerChoice::RafldcSat, &flat, t, &q, &u, &g)?;
+    let model = ttwr_core::model::Model::new(spec.params.into()).map_err(err)?;
+    let red = Reduced::new(&model, &q, &u).map_err(err)?;
+    let dag = red.dagger().map_err(err)?;
+    let d = PyDict::new(py);
+    d.set_item("ref", reference_dict(py, &fl.reference)?)?;
+    d.set_item("S", matrix::<4, 2>(py, &red.s)?)?;
+    d.set_item("Sdot", matrix::<4, 2>(py, &red.s_dot)?)?;
+    d.set_item("Sdot_norm", fl.s_dot_norm)?;
+    let m2 = |m: &Matrix2<f64>| matrix::<2, 2>(py, m);
+    d.set_item("M1bar", m2(&red.m1bar)?)?;
+    d.set_item("M2bar", m2(&red.m2bar)?)?;
+    d.set_item("Cbar", vec2(py, &red.cbar))?;
+    d.set_item("Bbar", m2(&red.bbar)?)?;
+    d.set_item("M1dag", m2(&dag.m1dag)?)?;
+    d.set_item("M2dag", m2(&dag.m2dag)?)?;
+    d.set_item("Cdag", vec2(py, &dag.cdag))?;
+    let k = &fl.kinematic;
+    d.set_item("e", vec4(py, &k.e))?;
+    d.set_item("z", vec4(py, &k.z))?;
+    d.set_item("w", vec2(py, &k.w))?;
+    d.set_item("u_c", vec2(py, &k.u_c))?;
+    d.set_item("du_c", vec2(py, &k.du_c))?;
+    d.set_item("eps", vec2(py, &fl.eps))?;
+    d.set_item("tau_fldc", vec2(py, &fl.tau))?;
+    d.set_item("tau_rafldc", vec2(py, &ra.tau))?;
+    d.set_item("tau_rafldc_sat", vec2(py, &rs.tau))?;
+    d.set_item("gamma_dot", vec4(py, &ra.gamma_dot))?;
+    d.set_item("rho", ra.rho)?;
+    d.set_item("V1", k.v1)?;
+    Ok(d)
+}
+
+/// Reads a `ttwr-sim` MCAP log: (metadata {name: {key: value}}, columns {field: array}) of the
+/// `/ttwr/control` channel, one row per logged control loop.
+#[pyfunction]
+fn read_mcap<'py>(py: Python<'py>, path: &str) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+    let bytes = std::fs::read(path).map_err(|e| err(format!("{path}: {e}")))?;
+    let (metadata, cols) = py.detach(|| decode_log(&bytes)).map_err(|e| err(format!("{path}: {e}")))?;
+    let md = PyDict::new(py);
+    for (name, map) in metadata {
+        let inner = PyDict::new(py);
+        for (k, v) in map {
+            inner.set_item(k, v)?;
+        }
+        md.set_item(name, inner)?;
+    }
+    let d = PyDict::new(py);
+    for (name, col) in FIELDS.iter().zip(cols) {
+        d.set_item(*name, PyArray1::from_vec(py, col))?;
+    }
+    Ok((md, d))
+}
+
+type Metadata = Vec<(String, std::collections::BTreeMap<String, String>)>;
+
+fn decode_log(bytes: &[u8]) -> Result<(Metadata, Vec<Vec<f64>>), String> {
+    let summary = mcap::Summary::read(bytes)
+        .map_err(|e| format!("not a readable MCAP file ({e})"))?
+        .ok_or("MCAP file has no summary section (was the writer finished?)")?;
+    let mut metadata = Vec::new();
+    for idx in &summary.metadata_indexes {
+        let m = mcap::read::metadata(bytes, idx).map_err(|e| e.to_string())?;
+        metadata.push((m.name, m.metadata));
+    }
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); FIELDS.len()];
+    let mut found = false;
+    for m in mcap::MessageStream::new(bytes).map_err(|e| e.to_string())? {
+        let m = m.map_err(|e| format!("corrupt MCAP file: {e}"))?;
+        if m.channel.topic != ttwr_sim::mcap_log::CONTROL_TOPIC {
+            continue;
+        }
+        if m.channel.schema.as_ref().is_none_or(|s| s.name != control_message::SCHEMA_NAME) {
+            return Err(format!("{} is not a {} channel", m.channel.topic, control_message::SCHEMA_NAME));
+        }
+        found = true;
+        let v = control_message::decode(&m.data)?;
+        for (c, x) in cols.iter_mut().zip(v) {
+            c.push(x);
+        }
+    }
+    if !found {
+        return Err(format!("no {} messages: not a ttwr-sim log", ttwr_sim::mcap_log::CONTROL_TOPIC));
+    }
+    Ok((metadata, cols))
+}
+
+/// A plant stepped by hand with a sampled controller fed by your own measurements.
+#[pyclass(name = "Stepper", module = "ttwr._ttwr")]
+struct PyStepper {
+    inner: ttwr_sim::stepper::Stepper,
+}
+
+#[pymethods]
+impl PyStepper {
+    #[new]
+    #[pyo3(signature = (scenario_json, controller="rafldc-sat"))]
+    fn new(scenario_json: &str, controller: &str) -> PyResult<Self> {
+        let scenario = parse_scenario(scenario_json)?;
+        let choice: ControllerChoice = controller.parse().map_err(err)?;
+        Ok(Self { inner: ttwr_sim::stepper::Stepper::new(&scenario, choice).map_err(err)? })
+    }
+
+    /// Plant time [s].
+    #[getter]
+    fn t(&self) -> f64 {
+        self.inner.t()
+    }
+
+    /// True configuration q.
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec4(py, &self.inner.state().q)
+    }
+
+    /// True velocities u.
+    #[getter]
+    fn u<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec2(py, &self.inner.u())
+    }
+
+    /// Current γ̂.
+    #[getter]
+    fn gamma_hat<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec4(py, self.inner.gamma_hat())
+    }
+
+    /// The plant's true parameters (initial set) as JSON.
+    #[getter]
+    fn params_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.inner.scenario().plant).map_err(err)
+    }
+
+    /// The failure reason, or None.
+    #[getter]
+    fn failure(&self) -> Option<String> {
+        self.inner.failure().map(str::to_owned)
+    }
+
+    /// Evaluates the controller on a measured state and latches its torque.
+    fn control<'py>(&mut self, py: Python<'py>, q: [f64; 4], u: [f64; 2]) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        match self.inner.control(&Config::from(q), &Velocity::from(u)) {
+            Ok(out) => {
+                let (_, applied) = self.inner.torques();
+                d.set_item("tau", vec2(py, &applied))?;
+                d.set_item("tau_cmd", vec2(py, &out.tau))?;
+                d.set_item("u_c", vec2(py, &out.kinematic.u_c))?;
+                d.set_item("eps", vec2(py, &out.eps))?;
+                d.set_item("e", vec4(py, &out.kinematic.e))?;
+                d.set_item("q_ref", vec4(py, &out.reference.q()))?;
+                d.set_item("rho", out.rho)?;
+                d.set_item("gamma_hat", vec4(py, self.inner.gamma_hat()))?;
+                d.set_item("failure", py.None())?;
+            }
+            Err(reason) => {
+                let (_, applied) = self.inner.torques();
+                d.set_item("tau", vec2(py, &applied))?;
+                d.set_item("failure", reason)?;
+            }
+        }
+        Ok(d)
+    }
+
+    /// Integrates the plant with the latched torque for `duration_s`.
+    fn advance(&mut self, py: Python<'_>, duration_s: f64) {
+        let inner = &mut self.inner;
+        py.detach(|| inner.advance(duration_s));
+    }
+}
+
+/// The native module `ttwr._ttwr`.
+#[pymodule]
+fn _ttwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("TtwrError", m.py().get_type::<TtwrError>())?;
+    m.add("FIELDS", FIELDS.to_vec())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(builtin_names, m)?)?;
+    m.add_function(wrap_pyfunction!(builtin_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario_from_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(normalize_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario_to_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(read_mcap, m)?)?;
+    m.add_class::<PyStepper>()?;
+    Ok(())
+}

@@ -1,0 +1,38 @@
+"""ttwr: tractor–trailer wheeled robots, scripted from Python over a Rust core.
+
+The numerics (model, flatness reference, kinematic law, FLDC/RAFLDC, RK4 simulator, MCAP logs)
+live in Rust (`ttwr._ttwr`); this package adapts them to numpy, matplotlib and plain Python.
+
+>>> import ttwr
+>>> res = ttwr.simulate("paper-ideal", controller="fldc")
+>>> res.survived, round(res.metrics["windows"]["40-50"]["rms_ey"] * 1e3, 1)  # doctest: +SKIP
+(True, 1.8)
+"""
+
+from ttwr._ttwr import FIELDS, TtwrError, __version__
+from ttwr.api import Stepper, evaluate, read_mcap, simulate, simulate_many
+from ttwr.params import Gains, VehicleParams
+from ttwr.result import SimResult
+from ttwr.scenario import Scenario, builtin_names
+from ttwr.trajectories import Circle, FlatFunction, Lemniscate, Line, PaperPath
+
+__all__ = [
+    "FIELDS",
+    "Circle",
+    "FlatFunction",
+    "Gains",
+    "Lemniscate",
+    "Line",
+    "PaperPath",
+    "Scenario",
+    "SimResult",
+    "Stepper",
+    "TtwrError",
+    "VehicleParams",
+    "__version__",
+    "builtin_names",
+    "evaluate",
+    "read_mcap",
+    "simulate",
+    "simulate_many",
+]

@@ -1,0 +1,39 @@
+"""``python -m ttwr plot DIR``: renders every figure of a ``ttwr-sim paper`` run to PNG files."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point."""
+    parser = argparse.ArgumentParser(prog="python -m ttwr", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("plot", help="render the figures of a ttwr-sim paper output folder")
+    p.add_argument("folder", type=Path, help="folder with the *.mcap logs (e.g. out/paper)")
+    p.add_argument("--out", type=Path, default=None, help="where the PNGs go (FOLDER/figures)")
+    p.add_argument("--dpi", type=int, default=110)
+    args = parser.parse_args(argv)
+    from ttwr import TtwrError
+    from ttwr.plot import paper_figures
+
+    if not args.folder.is_dir():
+        print(f"error: {args.folder} is not a folder", file=sys.stderr)
+        return 2
+    try:
+        written = paper_figures(args.folder, args.out or args.folder / "figures", dpi=args.dpi)
+    except TtwrError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if not written:
+        print(f"error: no ttwr-sim logs (*.mcap) in {args.folder}", file=sys.stderr)
+        return 2
+    for w in written:
+        print(w)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

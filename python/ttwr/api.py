@@ -1,0 +1,236 @@
+"""The scripting API: evaluate one control step, simulate, run many in parallel, read logs."""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
+
+import numpy as np
+
+from ttwr import _ttwr
+from ttwr.params import Gains, VehicleParams
+from ttwr.result import SimResult
+from ttwr.scenario import Scenario
+from ttwr.trajectories import FlatFunction, PaperPath, Trajectory
+
+ScenarioLike = str | os.PathLike[str] | Scenario
+
+
+def evaluate(
+    t: float,
+    q: Sequence[float],
+    u: Sequence[float],
+    gamma_hat: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
+    *,
+    params: VehicleParams | None = None,
+    gains: Gains | None = None,
+    trajectory: Trajectory | FlatFunction | None = None,
+    phi: float | None = None,
+) -> dict[str, Any]:
+    """Every intermediate quantity of one control step at time ``t`` for state ``q``, ``u``.
+
+    Keys: ``ref`` (dict ``xr, yr, th1r, th0r, u1r, w1r, u2r, du1r, dw1r, du2r``), ``S``,
+    ``Sdot``, ``Sdot_norm``, ``M1bar``, ``M2bar``, ``Cbar``, ``Bbar``, ``M1dag``, ``M2dag``,
+    ``Cdag``, ``e``, ``z``, ``w``, ``u_c``, ``du_c`` (along q̇ = S(q)·u), ``eps``, ``tau_fldc``,
+    ``tau_rafldc`` (sgn), ``tau_rafldc_sat``, ``gamma_dot``, ``rho``, ``V1``. Defaults: nominal
+    parameters (d0 = 0), the paper's path, Table II gains.
+    """
+    g = gains or Gains()
+    if phi is not None:
+        g = Gains(**{**{k: getattr(g, k) for k in g.__dataclass_fields__}, "phi": phi})
+    controller = json.dumps(g.controller_dict(params))
+    traj = PaperPath() if trajectory is None else trajectory
+    vecs = [np.asarray(v, dtype=float).tolist() for v in (q, u, gamma_hat)]
+    if isinstance(traj, FlatFunction):
+        return dict(_ttwr.evaluate(t, *vecs, controller, flat=traj))
+    return dict(_ttwr.evaluate(t, *vecs, controller, trajectory_json=json.dumps(traj.spec())))
+
+
+def _result(summary_json: str, cols: dict[str, np.ndarray]) -> SimResult:
+    return SimResult(metrics=json.loads(summary_json), **cols)
+
+
+def simulate(
+    scenario: ScenarioLike,
+    *,
+    controller: str = "rafldc-sat",
+    mode: str = "continuous",
+    mcap: str | os.PathLike[str] | None = None,
+) -> SimResult:
+    """Runs one simulation (GIL released) and returns its :class:`SimResult`.
+
+    ``scenario``: a built-in name, a TOML path or a :class:`Scenario`; ``controller``: ``fldc``,
+    ``rafldc`` (sgn, as printed) or ``rafldc-sat`` (boundary layer); ``mode``: ``continuous`` or
+    ``sampled``; ``mcap``: where to write the log, if anywhere.
+    """
+    s = Scenario.resolve(scenario)
+    path = None if mcap is None else os.fspath(mcap)
+    return _result(*_ttwr.simulate(s.to_json(), controller, mode, path))
+
+
+def simulate_many(
+    runs: Iterable[ScenarioLike | tuple[Any, ...] | dict[str, Any]],
+    *,
+    workers: int | None = None,
+    progress: bool | Callable[[], None] = False,
+) -> list[SimResult]:
+    """Runs many simulations in parallel on every core (or ``workers``), GIL released.
+
+    Each run is a scenario, a tuple ``(scenario, controller[, mode[, mcap]])`` or a dict with
+    the keywords of :func:`simulate`. ``progress=True`` prints a progress bar on stderr; a
+    callable is called after each run. Results come back in input order.
+    """
+    items: list[tuple[str, str, str, str | None]] = []
+    for run in runs:
+        if isinstance(run, dict):
+            kw = dict(run)
+            s = Scenario.resolve(kw.pop("scenario"))
+            c, m = kw.pop("controller", "rafldc-sat"), kw.pop("mode", "continuous")
+            p = kw.pop("mcap", None)
+            if kw:
+                raise _ttwr.TtwrError(f"simulate_many: unknown run keys {sorted(kw)}")
+        elif isinstance(run, tuple):
+            s = Scenario.resolve(run[0])
+            c = run[1] if len(run) > 1 else "rafldc-sat"
+            m = run[2] if len(run) > 2 else "continuous"
+            p = run[3] if len(run) > 3 else None
+        else:
+            s, c, m, p = Scenario.resolve(run), "rafldc-sat", "continuous", None
+        items.append((s.to_json(), c, m, None if p is None else os.fspath(p)))
+    callback: Callable[[], None] | None
+    if progress is True:
+        callback = _ProgressBar(len(items))
+    elif callable(progress):
+        callback = progress
+    else:
+        callback = None
+    out = _ttwr.simulate_many(items, workers, callback)
+    if isinstance(callback, _ProgressBar):
+        callback.close()
+    return [_result(s, c) for s, c in out]
+
+
+class _ProgressBar:
+    """A dependency-free text progress bar on stderr."""
+
+    def __init__(self, total: int):
+        self.total = max(total, 1)
+        self.done = 0
+
+    def __call__(self) -> None:
+        import sys
+
+        self.done += 1
+        filled = int(30 * self.done / self.total)
+        sys.stderr.write(f"\r[{'#' * filled}{'.' * (30 - filled)}] {self.done}/{self.total} runs")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        import sys
+
+        sys.stderr.write("\n")
+
+
+def read_mcap(path: str | os.PathLike[str]) -> SimResult:
+    """Reads a log written by ``ttwr-sim`` or :func:`simulate` back into a :class:`SimResult`.
+
+    Rows are the logged control loops (every plant step in continuous mode, every sample in
+    sampled mode). Every logged field is also in ``SimResult.extra`` by its name
+    (``ttwr.FIELDS``); the MCAP metadata is in ``metrics["metadata"]``.
+    """
+    md, cols = _ttwr.read_mcap(os.fspath(path))
+
+    def stack(*names: str) -> np.ndarray:
+        return np.stack([cols[n] for n in names], axis=1)
+
+    result = md.get("result", {})
+    metrics: dict[str, Any] = {k: json.loads(v) for k, v in result.items()}
+    if not metrics:
+        ttwr_md = md.get("ttwr", {})
+        metrics = {
+            "scenario": ttwr_md.get("scenario"),
+            "controller": ttwr_md.get("controller"),
+            "mode": ttwr_md.get("mode"),
+            "survived": False,
+            "failure": "log has no result metadata",
+            "windows": {},
+        }
+    metrics["metadata"] = md
+    return SimResult(
+        t=cols["t"],
+        q=stack("x", "y", "th1", "th0"),
+        q_ref=stack("xr", "yr", "th1r", "th0r"),
+        u=stack("u1", "u2"),
+        u_c=stack("u1c", "u2c"),
+        tau_cmd=stack("tau_cmd_r", "tau_cmd_l"),
+        tau=stack("tau_r", "tau_l"),
+        gamma_hat=stack("gamma0", "gamma1", "gamma2", "gamma3"),
+        e=stack("ex", "ey", "eth1", "eth0"),
+        metrics=metrics,
+        extra=dict(cols),
+    )
+
+
+class Stepper:
+    """A scenario's plant stepped by hand, with a sampled controller fed your measurements.
+
+    ``control(q_meas, u_meas)`` evaluates the controller at the current time and latches the
+    torque (zero-order hold); ``advance(duration_s)`` integrates the plant with it. Used to close
+    the loop through something else, e.g. :mod:`ttwr.vision`'s synthetic camera.
+    """
+
+    def __init__(self, scenario: ScenarioLike = "paper-ideal", *, controller: str = "rafldc-sat"):
+        self._scenario = Scenario.resolve(scenario)
+        self._inner = _ttwr.Stepper(self._scenario.to_json(), controller)
+
+    @property
+    def t(self) -> float:
+        """Plant time [s]."""
+        return float(self._inner.t)
+
+    @property
+    def q(self) -> np.ndarray:
+        """True configuration (x, y, θ1, θ0)."""
+        return np.asarray(self._inner.q)
+
+    @property
+    def u(self) -> np.ndarray:
+        """True velocities (u1, u2)."""
+        return np.asarray(self._inner.u)
+
+    @property
+    def gamma_hat(self) -> np.ndarray:
+        """Current adaptive estimates."""
+        return np.asarray(self._inner.gamma_hat)
+
+    @property
+    def params(self) -> dict[str, float]:
+        """The plant's true parameters, with ``d`` (= d1) added for convenience."""
+        p: dict[str, float] = json.loads(self._inner.params_json)
+        out = {k.rsplit("_", 1)[0]: v for k, v in p.items()}
+        out["d"] = out["d1"]
+        return out
+
+    @property
+    def scenario(self) -> Scenario:
+        """The scenario."""
+        return self._scenario
+
+    @property
+    def failure(self) -> str | None:
+        """Why the run stopped, or None."""
+        f = self._inner.failure
+        return None if f is None else str(f)
+
+    def control(self, q_meas: Sequence[float], u_meas: Sequence[float]) -> dict[str, Any]:
+        """Evaluates the controller on a measured state; returns ``tau``, ``tau_cmd``, ``u_c``,
+        ``eps``, ``e``, ``q_ref``, ``rho``, ``gamma_hat`` and ``failure`` (None or a reason)."""
+        q = [float(v) for v in q_meas]
+        u = [float(v) for v in u_meas]
+        return dict(self._inner.control(q, u))
+
+    def advance(self, duration_s: float) -> None:
+        """Integrates the plant for ``duration_s`` (whole plant steps) with the latched torque."""
+        self._inner.advance(float(duration_s))

@@ -1,0 +1,83 @@
+"""The result of a simulation: numpy arrays per sample, the summary metrics, and pandas."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+@dataclass
+class SimResult:
+    """One run. Arrays have one row per plant sample (1 ms) for :func:`ttwr.simulate`, and one
+    per logged control loop for :func:`ttwr.read_mcap` (the same in continuous mode).
+
+    ``q``, ``q_ref``, ``e``: (n, 4) as (x, y, θ1, θ0) [m, m, rad, rad], e angles wrapped;
+    ``u``, ``u_c``: (n, 2) [m/s, rad/s]; ``tau_cmd``, ``tau``: (n, 2) commanded and applied wheel
+    torques (right, left) [N·m]; ``gamma_hat``: (n, 4). ``metrics`` holds the fields of
+    ``summary.json`` (``scenario``, ``controller``, ``mode``, ``survived``, ``t_end``,
+    ``failure``, ``gamma_hat``, ``windows``).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    q_ref: np.ndarray
+    u: np.ndarray
+    u_c: np.ndarray
+    tau_cmd: np.ndarray
+    tau: np.ndarray
+    gamma_hat: np.ndarray
+    e: np.ndarray
+    metrics: dict[str, Any]
+    extra: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+
+    @property
+    def survived(self) -> bool:
+        """Whether the run reached its end."""
+        return bool(self.metrics["survived"])
+
+    @property
+    def failure(self) -> str | None:
+        """Why the run stopped early, or None."""
+        f = self.metrics.get("failure")
+        return None if f is None else str(f)
+
+    @property
+    def scenario(self) -> str:
+        """The scenario's name."""
+        return str(self.metrics["scenario"])
+
+    @property
+    def controller(self) -> str:
+        """The controller's name."""
+        return str(self.metrics["controller"])
+
+    def window(self, key: str = "0-50") -> dict[str, Any] | None:
+        """The metrics of one window (``"0-50"``, ``"25-50"``, ``"40-50"``), or None."""
+        w = self.metrics["windows"].get(key)
+        return None if w is None else dict(w)
+
+    def to_pandas(self) -> Any:
+        """A pandas DataFrame indexed by time, one column per scalar signal."""
+        import pandas as pd
+
+        cols: dict[str, np.ndarray] = {}
+        names = {
+            "q": ("x", "y", "th1", "th0"),
+            "q_ref": ("xr", "yr", "th1r", "th0r"),
+            "e": ("ex", "ey", "eth1", "eth0"),
+            "u": ("u1", "u2"),
+            "u_c": ("u1c", "u2c"),
+            "tau_cmd": ("tau_cmd_r", "tau_cmd_l"),
+            "tau": ("tau_r", "tau_l"),
+            "gamma_hat": ("gamma0", "gamma1", "gamma2", "gamma3"),
+        }
+        for attr, labels in names.items():
+            arr = getattr(self, attr)
+            for i, label in enumerate(labels):
+                cols[label] = arr[:, i]
+        return pd.DataFrame(cols, index=pd.Index(self.t, name="t_s"))
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])

@@ -1,0 +1,118 @@
+"""Scenarios: the built-ins of ``ttwr-sim``, TOML files, or objects built in Python.
+
+A :class:`Scenario` is a nested dict in the scenario format of ``ttwr-sim show NAME`` (every
+field documented there); Rust fills in the defaults and validates it.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+from typing import Any
+
+from ttwr import _ttwr
+from ttwr.params import Gains, VehicleParams
+from ttwr.trajectories import Trajectory
+
+
+def builtin_names() -> list[str]:
+    """Names of the built-in scenarios (the paper's case studies)."""
+    return list(_ttwr.builtin_names())
+
+
+class Scenario:
+    """A validated simulation scenario.
+
+    Build one from a built-in (:meth:`builtin`), a TOML file or text (:meth:`from_toml`), or
+    keywords: ``Scenario(name="mine", duration_s=20, trajectory=ttwr.Circle(), plant=
+    ttwr.VehicleParams(d0_m=0.04), gains=ttwr.Gains(phi=0.1), tau_max_nm=1.0)``. Any other
+    field of the scenario format may be given as a keyword with its TOML value.
+    """
+
+    def __init__(
+        self,
+        *,
+        trajectory: Trajectory | None = None,
+        plant: VehicleParams | None = None,
+        gains: Gains | None = None,
+        controller_params: VehicleParams | None = None,
+        **fields: Any,
+    ):
+        data: dict[str, Any] = dict(fields)
+        if trajectory is not None:
+            data["trajectory"] = trajectory.spec()
+        if plant is not None:
+            data["plant"] = plant.to_dict()
+        if gains is not None or controller_params is not None:
+            data["controller"] = (gains or Gains()).controller_dict(controller_params)
+        self._data: dict[str, Any] = json.loads(_ttwr.normalize_scenario(json.dumps(data)))
+
+    @classmethod
+    def _from_json(cls, text: str) -> Scenario:
+        s = cls.__new__(cls)
+        s._data = json.loads(_ttwr.normalize_scenario(text))
+        return s
+
+    @classmethod
+    def builtin(cls, name: str) -> Scenario:
+        """A built-in scenario by name (see :func:`builtin_names`)."""
+        return cls._from_json(_ttwr.builtin_scenario(name))
+
+    @classmethod
+    def from_toml(cls, text_or_path: str | os.PathLike[str]) -> Scenario:
+        """A scenario from TOML text or a ``.toml`` file path."""
+        text = str(text_or_path)
+        if isinstance(text_or_path, os.PathLike) or (
+            text.endswith(".toml") and "\n" not in text and os.path.exists(text)
+        ):
+            with open(text_or_path, encoding="utf-8") as f:
+                text = f.read()
+        return cls._from_json(_ttwr.scenario_from_toml(text))
+
+    @classmethod
+    def resolve(cls, scenario: str | os.PathLike[str] | Scenario) -> Scenario:
+        """A built-in name, a TOML path or a Scenario, as a Scenario."""
+        if isinstance(scenario, Scenario):
+            return scenario
+        if isinstance(scenario, str) and scenario in builtin_names():
+            return cls.builtin(scenario)
+        if isinstance(scenario, os.PathLike) or str(scenario).endswith(".toml"):
+            if not os.path.exists(scenario):
+                raise _ttwr.TtwrError(f"scenario file not found: {scenario}")
+            return cls.from_toml(os.fspath(scenario))
+        raise _ttwr.TtwrError(
+            f"unknown scenario `{scenario}` (built-ins: {', '.join(builtin_names())})"
+        )
+
+    def replace(self, **changes: Any) -> Scenario:
+        """A copy with top-level fields replaced (nested tables are replaced whole)."""
+        data = copy.deepcopy(self._data)
+        data.update(changes)
+        return Scenario._from_json(json.dumps(data))
+
+    def to_dict(self) -> dict[str, Any]:
+        """A deep copy of the scenario as a nested dict."""
+        return copy.deepcopy(self._data)
+
+    def to_json(self) -> str:
+        """The scenario as JSON (what crosses into Rust)."""
+        return json.dumps(self._data)
+
+    def to_toml(self) -> str:
+        """The scenario as TOML, every field written out."""
+        return str(_ttwr.scenario_to_toml(self.to_json()))
+
+    @property
+    def name(self) -> str:
+        """The scenario's name."""
+        return str(self._data["name"])
+
+    def __getitem__(self, key: str) -> Any:
+        return copy.deepcopy(self._data[key])
+
+    def __repr__(self) -> str:
+        return f"Scenario({self.name!r}, duration_s={self._data['duration_s']})"
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Scenario) and self._data == other._data

@@ -1,0 +1,113 @@
+"""Flat outputs (x_r(t), y_r(t)) to track: the paper's path and friends, or your own function."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+
+@dataclass(frozen=True)
+class PaperPath:
+    """The paper's reference (Sec. VII.B): x = s(R + cos(36t/T))cos(6t/T), y likewise with sin.
+
+    ``R`` is dimensionless (ERRATA 5); the path radius is ``scale_m * (R ± 1)``.
+    """
+
+    R: float = 20.0
+    T: float = 50.0
+    scale_m: float = 0.02
+
+    def spec(self) -> dict[str, Any]:
+        """The scenario format's ``[trajectory]`` table."""
+        return {"kind": "paper", "r": self.R, "period_s": self.T, "scale_m": self.scale_m}
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A circle of ``radius_m`` about (``cx_m``, ``cy_m``) at ``rate_radps`` from ``phase_rad``."""
+
+    radius_m: float = 0.5
+    rate_radps: float = 0.2
+    cx_m: float = 0.0
+    cy_m: float = 0.0
+    phase_rad: float = 0.0
+
+    def spec(self) -> dict[str, Any]:
+        """The scenario format's ``[trajectory]`` table."""
+        return {
+            "kind": "circle",
+            "cx_m": self.cx_m,
+            "cy_m": self.cy_m,
+            "radius_m": self.radius_m,
+            "rate_radps": self.rate_radps,
+            "phase_rad": self.phase_rad,
+        }
+
+
+@dataclass(frozen=True)
+class Line:
+    """A straight line at constant velocity from (``x0_m``, ``y0_m``)."""
+
+    vx_mps: float = 0.05
+    vy_mps: float = 0.0
+    x0_m: float = 0.0
+    y0_m: float = 0.0
+
+    def spec(self) -> dict[str, Any]:
+        """The scenario format's ``[trajectory]`` table."""
+        return {
+            "kind": "line",
+            "x0_m": self.x0_m,
+            "y0_m": self.y0_m,
+            "vx_mps": self.vx_mps,
+            "vy_mps": self.vy_mps,
+        }
+
+
+@dataclass(frozen=True)
+class Lemniscate:
+    """A figure-eight: x = cx + a sin(ωt), y = cy + (a/2) sin(2ωt); its speed never vanishes."""
+
+    half_width_m: float = 0.6
+    rate_radps: float = 0.15
+    cx_m: float = 0.0
+    cy_m: float = 0.0
+
+    def spec(self) -> dict[str, Any]:
+        """The scenario format's ``[trajectory]`` table."""
+        return {
+            "kind": "lemniscate",
+            "cx_m": self.cx_m,
+            "cy_m": self.cy_m,
+            "half_width_m": self.half_width_m,
+            "rate_radps": self.rate_radps,
+        }
+
+
+Derivatives = Sequence[float]
+
+
+class FlatFunction:
+    """A flat output from Python callables.
+
+    ``x(t)`` and ``y(t)`` each return the value and its first four time derivatives (five
+    numbers): the flatness map needs up to the fourth (ERRATA 2). Usable with
+    :func:`ttwr.evaluate`; simulations take the built-in trajectories of the scenario format.
+    """
+
+    def __init__(self, x: Callable[[float], Derivatives], y: Callable[[float], Derivatives]):
+        self._x = x
+        self._y = y
+
+    def __call__(self, t: float) -> tuple[list[float], list[float]]:
+        xs = [float(v) for v in self._x(t)]
+        ys = [float(v) for v in self._y(t)]
+        if len(xs) != 5 or len(ys) != 5:
+            raise ValueError(
+                "FlatFunction: x(t) and y(t) must each return 5 numbers (value and 4 derivatives)"
+            )
+        return xs, ys
+
+
+Trajectory = PaperPath | Circle | Line | Lemniscate
