@@ -22,3 +22,20 @@ cargo test --workspace --release
 step "no_std core for Cortex-M4F and Cortex-M0"
 cargo build -p ttwr-core --no-default-features --features libm --target thumbv7em-none-eabihf --release
 cargo build -p ttwr-core --no-default-features --features libm --target thumbv6m-none-eabi --release
+
+step "Python: virtual environment, the ttwr package (maturin) and its test dependencies"
+if [ ! -x .venv/bin/python ]; then
+  python3 -m venv .venv
+fi
+export VIRTUAL_ENV="$PWD/.venv"
+export PATH="$VIRTUAL_ENV/bin:$PATH"
+python -m pip install -q --upgrade pip
+python -m pip install -q "maturin>=1.16,<2"
+maturin develop --release -E test
+
+step "ruff (lint and format)"
+ruff check python tests/python benches/python
+ruff format --check python tests/python benches/python
+
+step "pytest (API, parity with the binary, MCAP read back, figures, stub, README, vision)"
+python -m pytest tests/python

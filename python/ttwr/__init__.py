@@ -9,8 +9,9 @@ live in Rust (`ttwr._ttwr`); this package adapts them to numpy, matplotlib and p
 (True, 1.8)
 """
 
+from ttwr import plot
 from ttwr._ttwr import FIELDS, TtwrError, __version__
-from ttwr.api import Stepper, evaluate, read_mcap, simulate, simulate_many
+from ttwr.api import Stepper, evaluate, read_mcap, reference, simulate, simulate_many
 from ttwr.params import Gains, VehicleParams
 from ttwr.result import SimResult
 from ttwr.scenario import Scenario, builtin_names
@@ -32,7 +33,9 @@ __all__ = [
     "__version__",
     "builtin_names",
     "evaluate",
+    "plot",
     "read_mcap",
+    "reference",
     "simulate",
     "simulate_many",
 ]

@@ -48,6 +48,22 @@ def evaluate(
     return dict(_ttwr.evaluate(t, *vecs, controller, trajectory_json=json.dumps(traj.spec())))
 
 
+def reference(
+    t: float,
+    *,
+    trajectory: Trajectory | FlatFunction | None = None,
+    params: VehicleParams | None = None,
+) -> dict[str, float]:
+    """The reference of the flatness map (7)–(10) at time ``t``: ``xr, yr, th1r, th0r, u1r, w1r,
+    u2r, du1r, dw1r, du2r`` (ERRATA 2, 3). ``params.d1_m`` is the trailer length it is feasible for.
+    """
+    d = (params or VehicleParams()).d1_m
+    traj = PaperPath() if trajectory is None else trajectory
+    if isinstance(traj, FlatFunction):
+        return dict(_ttwr.reference(t, d, flat=traj))
+    return dict(_ttwr.reference(t, d, trajectory_json=json.dumps(traj.spec())))
+
+
 def _result(summary_json: str, cols: dict[str, np.ndarray]) -> SimResult:
     return SimResult(metrics=json.loads(summary_json), **cols)
 

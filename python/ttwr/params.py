@@ -12,7 +12,7 @@ from typing import Any
 
 @dataclass(frozen=True, kw_only=True)
 class VehicleParams:
-    """Physical parameters of a TTWR, SI units (Table I defaults; ``d0_m`` is the off-axle hitch)."""
+    """Physical parameters of a TTWR, SI units (Table I defaults; ``d0_m``: off-axle hitch)."""
 
     m0_kg: float = 0.9
     m1_kg: float = 0.33

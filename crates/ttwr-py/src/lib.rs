@@ -321,6 +321,43 @@ fn evaluate<'py>(
     Ok(d)
 }
 
+/// The flatness map (7)–(10) at `t` for a trailer length `d_m`: the reference dict of
+/// `evaluate`.
+#[pyfunction]
+#[pyo3(signature = (t, d_m, trajectory_json=None, flat=None, min_speed_mps=1e-3))]
+fn reference<'py>(
+    py: Python<'py>,
+    t: f64,
+    d_m: f64,
+    trajectory_json: Option<&str>,
+    flat: Option<Py<PyAny>>,
+    min_speed_mps: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let flat = any_flat(trajectory_json, flat)?;
+    let cfg = ttwr_core::reference::ReferenceConfig {
+        d_m,
+        min_speed_mps,
+        direction: ttwr_core::reference::Direction::Forward,
+    };
+    cfg.validate().map_err(err)?;
+    let r = ttwr_core::reference::Reference::at(&flat, t, &cfg);
+    if let Some(e) = flat.take_error() {
+        return Err(e);
+    }
+    reference_dict(py, &r.map_err(err)?)
+}
+
+fn any_flat(trajectory_json: Option<&str>, flat: Option<Py<PyAny>>) -> PyResult<AnyFlat> {
+    Ok(match (trajectory_json, flat) {
+        (_, Some(f)) => AnyFlat::Python(PyFlat { f, error: RefCell::new(None) }),
+        (Some(j), None) => {
+            let t: TrajectorySpec = serde_json::from_str(j).map_err(|e| err(format!("malformed trajectory: {e}")))?;
+            AnyFlat::Builtin(t.to_core())
+        }
+        (None, None) => AnyFlat::Builtin(TrajectorySpec::default().to_core()),
+    })
+}
+
 /// Reads a `ttwr-sim` MCAP log: (metadata {name: {key: value}}, columns {field: array}) of the
 /// `/ttwr/control` channel, one row per logged control loop.
 #[pyfunction]
@@ -353,24 +390,28 @@ fn decode_log(bytes: &[u8]) -> Result<(Metadata, Vec<Vec<f64>>), String> {
         let m = mcap::read::metadata(bytes, idx).map_err(|e| e.to_string())?;
         metadata.push((m.name, m.metadata));
     }
+    let has_control = summary.channels.values().any(|c| {
+        c.topic == ttwr_sim::mcap_log::CONTROL_TOPIC
+            && c.schema.as_ref().is_some_and(|s| s.name == control_message::SCHEMA_NAME)
+    });
+    if !has_control {
+        return Err(format!(
+            "no {} channel of schema {}: not a ttwr-sim log",
+            ttwr_sim::mcap_log::CONTROL_TOPIC,
+            control_message::SCHEMA_NAME
+        ));
+    }
+    // A run that failed at t = 0 has the channel but no message: zero rows, not an error.
     let mut cols: Vec<Vec<f64>> = vec![Vec::new(); FIELDS.len()];
-    let mut found = false;
     for m in mcap::MessageStream::new(bytes).map_err(|e| e.to_string())? {
         let m = m.map_err(|e| format!("corrupt MCAP file: {e}"))?;
         if m.channel.topic != ttwr_sim::mcap_log::CONTROL_TOPIC {
             continue;
         }
-        if m.channel.schema.as_ref().is_none_or(|s| s.name != control_message::SCHEMA_NAME) {
-            return Err(format!("{} is not a {} channel", m.channel.topic, control_message::SCHEMA_NAME));
-        }
-        found = true;
         let v = control_message::decode(&m.data)?;
         for (c, x) in cols.iter_mut().zip(v) {
             c.push(x);
         }
-    }
-    if !found {
-        return Err(format!("no {} messages: not a ttwr-sim log", ttwr_sim::mcap_log::CONTROL_TOPIC));
     }
     Ok((metadata, cols))
 }
@@ -474,6 +515,7 @@ fn _ttwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(read_mcap, m)?)?;
+    m.add_function(wrap_pyfunction!(reference, m)?)?;
     m.add_class::<PyStepper>()?;
     Ok(())
 }

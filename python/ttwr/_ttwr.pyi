@@ -1,0 +1,116 @@
+"""The native module of ttwr (Rust, pyo3): thin adapters over ttwr-core and ttwr-sim.
+
+Use the curated API in :mod:`ttwr` instead; these signatures take and return JSON strings,
+lists and numpy arrays.
+"""
+
+from collections.abc import Callable, Sequence
+from typing import Any, final
+
+import numpy as np
+
+__all__ = [
+    "FIELDS",
+    "__version__",
+    "Stepper",
+    "TtwrError",
+    "builtin_names",
+    "builtin_scenario",
+    "evaluate",
+    "normalize_scenario",
+    "read_mcap",
+    "reference",
+    "scenario_from_toml",
+    "scenario_to_toml",
+    "simulate",
+    "simulate_many",
+]
+
+FIELDS: list[str]
+"""Field names of the ``/ttwr/control`` log message ``ttwr.ControlLoop``, in field-number order."""
+
+__version__: str
+
+class TtwrError(ValueError):
+    """An error reported by the ttwr Rust core (a ValueError)."""
+
+def builtin_names() -> list[str]:
+    """Names of the built-in scenarios."""
+
+def builtin_scenario(name: str) -> str:
+    """A built-in scenario as JSON."""
+
+def scenario_from_toml(text: str) -> str:
+    """Parses and validates a TOML scenario; returns its JSON with every default filled in."""
+
+def normalize_scenario(json: str) -> str:
+    """Validates a JSON scenario (partial documents take defaults); returns the complete JSON."""
+
+def scenario_to_toml(json: str) -> str:
+    """A JSON scenario as TOML."""
+
+def simulate(
+    scenario_json: str, controller: str, mode: str, mcap: str | None = None
+) -> tuple[str, dict[str, np.ndarray]]:
+    """Runs one simulation with the GIL released; returns (summary JSON, columns)."""
+
+def simulate_many(
+    runs: Sequence[tuple[str, str, str, str | None]],
+    workers: int | None = None,
+    progress: Callable[[], Any] | None = None,
+) -> list[tuple[str, dict[str, np.ndarray]]]:
+    """Runs many simulations on `workers` threads with the GIL released, calling `progress()` (if
+    given) after each. Returns a list of (summary JSON, columns) in input order."""
+
+def evaluate(
+    t: float,
+    q: Sequence[float],
+    u: Sequence[float],
+    gamma_hat: Sequence[float],
+    controller_json: str,
+    trajectory_json: str | None = None,
+    flat: Callable[[float], Any] | None = None,
+) -> dict[str, Any]:
+    """Every intermediate quantity of one control step (see the Python `ttwr.evaluate`)."""
+
+def read_mcap(path: str) -> tuple[dict[str, dict[str, str]], dict[str, np.ndarray]]:
+    """Reads a `ttwr-sim` MCAP log: (metadata {name: {key: value}}, columns {field: array}) of the
+    `/ttwr/control` channel, one row per logged control loop."""
+
+def reference(
+    t: float,
+    d_m: float,
+    trajectory_json: str | None = None,
+    flat: Callable[[float], Any] | None = None,
+    min_speed_mps: float = 1e-3,
+) -> dict[str, float]:
+    """The flatness map (7)–(10) at `t` for a trailer length `d_m`: the reference dict of
+    `evaluate`."""
+
+@final
+class Stepper:
+    """A plant stepped by hand with a sampled controller fed by your own measurements."""
+
+    def __new__(cls, scenario_json: str, controller: str = "rafldc-sat") -> Stepper: ...
+    @property
+    def t(self) -> float:
+        """Plant time [s]."""
+    @property
+    def q(self) -> np.ndarray:
+        """True configuration q."""
+    @property
+    def u(self) -> np.ndarray:
+        """True velocities u."""
+    @property
+    def gamma_hat(self) -> np.ndarray:
+        """Current γ̂."""
+    @property
+    def params_json(self) -> str:
+        """The plant's true parameters (initial set) as JSON."""
+    @property
+    def failure(self) -> str | None:
+        """The failure reason, or None."""
+    def control(self, q: Sequence[float], u: Sequence[float]) -> dict[str, Any]:
+        """Evaluates the controller on a measured state and latches its torque."""
+    def advance(self, duration_s: float) -> None:
+        """Integrates the plant with the latched torque for `duration_s`."""

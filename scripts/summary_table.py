@@ -1,0 +1,45 @@
+#!/usr/bin/env python3
+"""Prints a `ttwr-sim paper` summary.json as the Markdown table of the README.
+
+Usage: python3 scripts/summary_table.py out/paper/summary.json
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+
+def fmt(v: float | None, scale: float = 1.0, digits: int = 2) -> str:
+    if v is None or not math.isfinite(v):
+        return "–"
+    x = v * scale
+    if abs(x) >= 1e4:
+        return f"{x:.1e}"
+    return f"{x:.{digits}f}"
+
+
+def main(path: str) -> None:
+    runs = json.load(open(path, encoding="utf-8"))
+    print(
+        "| scenario | controller | mode | survived | t_end [s] | RMS e_y 0–50 [mm] "
+        "| RMS e_y 40–50 [mm] | RMS e_θ0 40–50 [°] | max τ_cmd [N·m] | saturated [%] | failure |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in runs:
+        w_all = r["windows"].get("0-50")
+        w_end = r["windows"].get("40-50")
+        tau = max(w_all["max_abs_tau_cmd"]) if w_all else None
+        fail = (r["failure"] or "").replace("|", "\\|")
+        print(
+            f"| {r['scenario']} | {r['controller']} | {r['mode']} | "
+            f"{'yes' if r['survived'] else '**no**'} | {r['t_end']:.2f} | "
+            f"{fmt(w_all and w_all['rms_ey'], 1e3)} | {fmt(w_end and w_end['rms_ey'], 1e3)} | "
+            f"{fmt(w_end and w_end['rms_eth0'], 180 / math.pi)} | {fmt(tau)} | "
+            f"{fmt(w_all and w_all['frac_saturated'], 100, 1)} | {fail} |"
+        )
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else "out/paper/summary.json")

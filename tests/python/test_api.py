@@ -1,0 +1,191 @@
+"""The scripting API: evaluate, simulate, simulate_many, Scenario, Stepper, and their errors."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import ttwr
+
+
+def test_evaluate_returns_every_documented_key() -> None:
+    d = ttwr.evaluate(3.0, [0.38, 0.2, 2.0, 2.1], [0.05, 0.2], [0.1, 0.2, 0.3, 0.4])
+    expected = {
+        "ref", "S", "Sdot", "Sdot_norm", "M1bar", "M2bar", "Cbar", "Bbar", "M1dag", "M2dag",
+        "Cdag", "e", "z", "w", "u_c", "du_c", "eps", "tau_fldc", "tau_rafldc", "tau_rafldc_sat",
+        "gamma_dot", "rho", "V1",
+    }  # fmt: skip
+    assert set(d) == expected
+    assert set(d["ref"]) == {
+        "xr",
+        "yr",
+        "th1r",
+        "th0r",
+        "u1r",
+        "w1r",
+        "u2r",
+        "du1r",
+        "dw1r",
+        "du2r",
+    }
+    assert d["S"].shape == (4, 2) and d["M1bar"].shape == (2, 2) and d["e"].shape == (4,)
+    assert isinstance(d["rho"], float) and isinstance(d["V1"], float)
+
+
+def test_evaluate_terms_are_consistent() -> None:
+    q, u, g = np.array([0.38, 0.2, 2.0, 2.1]), np.array([0.05, 0.2]), np.array([0.1, 0.2, 0.3, 0.4])
+    d = ttwr.evaluate(3.0, q, u, g)
+    k = np.array([20.0, 20.0])
+    fldc = d["M1dag"] @ (d["du_c"] + k * d["eps"]) + d["M2dag"] @ u + d["Cdag"]
+    np.testing.assert_allclose(d["tau_fldc"], fldc, rtol=1e-12, atol=1e-15)
+    sat = np.clip(d["eps"] / 0.05, -1, 1)
+    np.testing.assert_allclose(
+        d["tau_rafldc_sat"] - d["tau_fldc"], d["M1dag"] @ sat * d["rho"], atol=1e-12
+    )
+    np.testing.assert_allclose(
+        d["tau_rafldc"] - d["tau_fldc"], d["M1dag"] @ np.sign(d["eps"]) * d["rho"], atol=1e-12
+    )
+    np.testing.assert_allclose(d["M1dag"], np.linalg.solve(d["Bbar"], d["M1bar"]), rtol=1e-12)
+    z = d["z"]
+    assert d["V1"] == pytest.approx(0.5 * (z[0] ** 2 + z[1] ** 2 + z[2] ** 2 + z[3] ** 2 / 35.0))
+    assert d["Sdot_norm"] == pytest.approx(np.linalg.norm(d["Sdot"], 2))
+
+
+def test_evaluate_with_a_python_flat_output_matches_the_builtin() -> None:
+    c = ttwr.Circle(radius_m=0.5, rate_radps=0.2)
+
+    def xs(t: float) -> list[float]:
+        w = 0.2
+        return [0.5 * math.cos(w * t), -0.5 * w * math.sin(w * t), -0.5 * w**2 * math.cos(w * t),
+                0.5 * w**3 * math.sin(w * t), 0.5 * w**4 * math.cos(w * t)]  # fmt: skip
+
+    def ys(t: float) -> list[float]:
+        w = 0.2
+        return [0.5 * math.sin(w * t), 0.5 * w * math.cos(w * t), -0.5 * w**2 * math.sin(w * t),
+                -0.5 * w**3 * math.cos(w * t), 0.5 * w**4 * math.sin(w * t)]  # fmt: skip
+
+    args = (2.0, [0.4, 0.3, 2.5, 2.6], [0.08, 0.1])
+    a = ttwr.evaluate(*args, trajectory=c)
+    b = ttwr.evaluate(*args, trajectory=ttwr.FlatFunction(xs, ys))
+    for key in ("u_c", "du_c", "tau_fldc", "e"):
+        np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-14)
+
+
+def test_python_flat_output_errors_surface() -> None:
+    def boom(t: float) -> list[float]:
+        raise RuntimeError("user function failed")
+
+    f = ttwr.FlatFunction(boom, lambda t: [0.0] * 5)
+    with pytest.raises(RuntimeError, match="user function failed"):
+        ttwr.evaluate(0.0, [0, 0, 0, 0], [0, 0], trajectory=f)
+    short = ttwr.FlatFunction(lambda t: [0.0] * 3, lambda t: [0.0] * 5)
+    with pytest.raises(ValueError, match="5 numbers"):
+        ttwr.evaluate(0.0, [0, 0, 0, 0], [0, 0], trajectory=short)
+
+
+def test_out_of_domain_and_invalid_inputs_raise_ttwr_errors() -> None:
+    with pytest.raises(ttwr.TtwrError, match="e_theta1"):
+        ttwr.evaluate(0.0, [0.35, -0.58, -math.pi, 0.4 * math.pi], [0, 0])
+    with pytest.raises(ttwr.TtwrError, match="non-finite"):
+        ttwr.evaluate(0.0, [float("nan"), 0, 0, 0], [0, 0])
+    with pytest.raises(ttwr.TtwrError, match="m0_kg"):
+        ttwr.evaluate(0.0, [0.42, 0, 1.57, 1.57], [0, 0], params=ttwr.VehicleParams(m0_kg=-1.0))
+    with pytest.raises(ttwr.TtwrError, match="speed"):
+        ttwr.evaluate(0.0, [0, 0, 0, 0], [0, 0], trajectory=ttwr.Line(vx_mps=0.0))
+    with pytest.raises(ttwr.TtwrError, match="unknown scenario"):
+        ttwr.simulate("no-such-scenario")
+    with pytest.raises(ttwr.TtwrError, match="unknown controller"):
+        ttwr.simulate("paper-ideal", controller="pid")
+    with pytest.raises(ttwr.TtwrError, match="dt_s"):
+        ttwr.Scenario(dt_s=0.0)
+    with pytest.raises(ttwr.TtwrError, match="malformed"):
+        ttwr.Scenario(no_such_field=1)
+    assert issubclass(ttwr.TtwrError, ValueError)
+
+
+def test_simulate_returns_arrays_and_metrics() -> None:
+    s = ttwr.Scenario.builtin("paper-ideal").replace(duration_s=5.0, windows=[[0.0, 5.0]])
+    r = ttwr.simulate(s, controller="fldc")
+    assert r.survived and r.failure is None and len(r) == 5001
+    assert r.q.shape == (5001, 4) and r.u.shape == (5001, 2) and r.gamma_hat.shape == (5001, 4)
+    assert r.t[0] == 0.0 and r.t[-1] == pytest.approx(5.0)
+    np.testing.assert_allclose(r.q[0], [0.35, -0.58, 0.4 * math.pi, 0.4 * math.pi])
+    w = r.window("0-5")
+    assert w is not None and w["rms_ey"] == pytest.approx(np.sqrt(np.mean(r.e[:, 1] ** 2)))
+    df = r.to_pandas()
+    assert df.shape == (5001, 24) and df.index.name == "t_s"
+
+
+def test_simulate_reports_the_printed_failures() -> None:
+    r = ttwr.simulate("paper-ideal", controller="rafldc")
+    assert not r.survived and "diverged" in (r.failure or "") + "limit"
+    r = ttwr.simulate("paper-case2", controller="fldc")
+    assert not r.survived and r.metrics["t_end"] == 0.0
+
+
+def test_simulate_many_keeps_order_and_matches_simulate() -> None:
+    s = ttwr.Scenario.builtin("paper-case1").replace(duration_s=3.0)
+    runs = [(s, "fldc"), {"scenario": s, "controller": "rafldc-sat"}, (s, "fldc", "sampled")]
+    calls: list[int] = []
+    results = ttwr.simulate_many(runs, workers=2, progress=lambda: calls.append(1))
+    assert [r.controller for r in results] == ["fldc", "rafldc-sat", "fldc"]
+    assert results[2].metrics["mode"] == "sampled" and len(calls) == 3
+    single = ttwr.simulate(s, controller="rafldc-sat")
+    assert single.metrics == results[1].metrics
+    np.testing.assert_array_equal(single.q, results[1].q)
+
+
+def test_scenarios_round_trip(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    assert "paper-case3" in ttwr.builtin_names()
+    s = ttwr.Scenario.builtin("paper-case3")
+    assert s["plant"]["d0_m"] == 0.04
+    path = tmp_path / "case3.toml"
+    path.write_text(s.to_toml())
+    assert ttwr.Scenario.from_toml(path) == s
+    assert ttwr.Scenario.resolve(str(path)) == s
+    mine = ttwr.Scenario(
+        name="mine",
+        duration_s=10.0,
+        trajectory=ttwr.Lemniscate(),
+        plant=ttwr.VehicleParams(m1_kg=0.5),
+        gains=ttwr.Gains(phi=0.1),
+        initial={"q": [0.0, 0.0, 0.6, 0.6]},
+    )
+    assert mine["trajectory"]["kind"] == "lemniscate" and mine["controller"]["phi"] == 0.1
+    r = ttwr.simulate(mine, controller="rafldc-sat")
+    assert len(r) == 10001
+
+
+def test_stepper_closes_a_loop_by_hand() -> None:
+    st = ttwr.Stepper("paper-ideal", controller="fldc")
+    assert st.t == 0.0 and st.params["d"] == 0.17
+    for _ in range(30):
+        out = st.control(st.q, st.u)
+        assert out["failure"] is None and set(out) >= {"tau", "q_ref", "e", "u_c"}
+        st.advance(0.033)
+    assert st.t == pytest.approx(0.99)
+    # the same loop in the simulator's sampled mode gives the same state (same code path)
+    s = ttwr.Scenario.builtin("paper-ideal").replace(duration_s=0.99)
+    r = ttwr.simulate(s, controller="fldc", mode="sampled")
+    np.testing.assert_allclose(r.q[-1], st.q, rtol=0, atol=1e-12)
+    bad = st.control([float("nan"), 0, 0, 0], [0, 0])
+    assert bad["failure"] is not None and st.failure is not None
+
+
+def test_read_mcap_round_trips_a_simulation(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    s = ttwr.Scenario.builtin("paper-case1").replace(duration_s=2.0)
+    path = tmp_path / "run.mcap"
+    r = ttwr.simulate(s, controller="rafldc-sat", mcap=path)
+    back = ttwr.read_mcap(path)
+    assert len(back) == len(r) and back.metrics["survived"] == r.survived
+    np.testing.assert_array_equal(back.q, r.q)
+    np.testing.assert_array_equal(back.tau_cmd, r.tau_cmd)
+    assert back.metrics["windows"] == r.metrics["windows"]
+    assert set(ttwr.FIELDS) <= set(back.extra)
+    (tmp_path / "corrupt.mcap").write_bytes(b"\x89MCAP0\r\n" + b"garbage" * 10)
+    with pytest.raises(ttwr.TtwrError, match="corrupt.mcap"):
+        ttwr.read_mcap(tmp_path / "corrupt.mcap")
+    with pytest.raises(ttwr.TtwrError, match="No such file"):
+        ttwr.read_mcap(tmp_path / "missing.mcap")
