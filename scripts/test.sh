@@ -23,6 +23,9 @@ step "no_std core for Cortex-M4F and Cortex-M0"
 cargo build -p ttwr-core --no-default-features --features libm --target thumbv7em-none-eabihf --release
 cargo build -p ttwr-core --no-default-features --features libm --target thumbv6m-none-eabi --release
 
+step "embedded: Cortex-M4F firmware under QEMU against the host, core for Cortex-M0"
+scripts/embedded.sh
+
 step "Python: virtual environment, the ttwr package (maturin) and its test dependencies"
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv

@@ -72,7 +72,13 @@ def tracking(runs: Sequence[SimResult], title: str = "Tracking of x, y, θ1, θ0
         a = ax[i // 2, i % 2]
         if runs:
             ref = runs[0].q_ref[:, i]
-            a.plot(runs[0].t, _unwrap(ref) if i >= 2 else ref, color="tab:green", lw=2.0, label="reference")
+            a.plot(
+                runs[0].t,
+                _unwrap(ref) if i >= 2 else ref,
+                color="tab:green",
+                lw=2.0,
+                label="reference",
+            )
         for r in runs:
             c, ls = _style(r)
             v = r.q[:, i]
@@ -146,7 +152,11 @@ _NAME = re.compile(r"^(?P<scenario>.+)__(?P<controller>[a-z-]+)__(?P<mode>[a-z]+
 
 #: Which figure of the paper each scenario's plots stand for.
 _PAPER_FIGURES = {
-    "paper-case1": ("Fig. 6: tracking, case 1", "Fig. 7: torques, case 1", "Fig. 5: estimates, case 1"),
+    "paper-case1": (
+        "Fig. 6: tracking, case 1",
+        "Fig. 7: torques, case 1",
+        "Fig. 5: estimates, case 1",
+    ),
     "paper-case2": ("Fig. 8: tracking, case 2 (large initial mismatch)", None, None),
     "paper-case3": ("Tracking, case 3 (off-axle)", None, None),
 }
@@ -188,7 +198,9 @@ def paper_figures(
             "tracking": tracking(runs, names[0] or f"{scenario}: tracking"),
             "errors": errors(runs, f"{scenario}: tracking errors (Fig. 9 style)"),
             "torques": torques(runs, names[1] or f"{scenario}: wheel torques (Fig. 7 style)"),
-            "estimates": estimates(runs, names[2] or f"{scenario}: RAFLDC estimates (Fig. 5 style)"),
+            "estimates": estimates(
+                runs, names[2] or f"{scenario}: RAFLDC estimates (Fig. 5 style)"
+            ),
         }
         for kind, fig in figs.items():
             p = out / f"{scenario}__{kind}.png"

@@ -212,12 +212,31 @@ impl<T: RealField + Copy, F: FlatOutput<T>> Controller<T, F> {
         u: &Velocity<T>,
         gamma_hat: &Vector4<T>,
     ) -> Result<ControlOutput<T>, Error> {
+        let reference = self.reference(t_s)?;
+        self.update_with(&reference, q, &Trig::new(q), u, gamma_hat)
+    }
+
+    /// As [`Controller::update`] with the reference already evaluated (`reference` must be
+    /// [`Controller::reference`] at the update's time) and the trigonometry of q shared with the
+    /// caller (`trig` must be `Trig::new(q)`): an RK4 integrator evaluates the reference once for
+    /// its two mid-step stages and the plant shares the sines and cosines of the state.
+    ///
+    /// # Errors
+    /// As [`Controller::update`].
+    pub fn update_with(
+        &self,
+        reference: &Reference<T>,
+        q: &Config<T>,
+        trig: &Trig<T>,
+        u: &Velocity<T>,
+        gamma_hat: &Vector4<T>,
+    ) -> Result<ControlOutput<T>, Error> {
         if !gamma_hat.iter().all(|v| v.is_finite()) {
             return Err(Error::NonFinite { what: "gamma_hat" });
         }
-        let reference = self.reference(t_s)?;
-        let kinematic = self.law.evaluate(&reference, q, u)?;
-        let trig = Trig::new(q);
+        let reference = *reference;
+        let kinematic = self.law.evaluate_trig(&reference, q, trig, u)?;
+        let trig = *trig;
         let reduced = Reduced::from_trig(&self.model, &trig, u)?;
         let dagger = reduced.dagger()?;
         let eps = kinematic.u_c - u;

@@ -3,6 +3,7 @@
 //! that the dynamic controllers (52), (57) feed forward.
 
 use crate::error::Error;
+use crate::kinematics::Trig;
 use crate::math::{lit, wrap_angle};
 use crate::reference::Reference;
 use crate::{Config, Velocity};
@@ -67,7 +68,7 @@ pub struct KinematicOutput<T> {
 
 /// The error (12)–(13) with the angle errors wrapped to (−π, π] (ERRATA: order e_θ1, e_θ0).
 pub fn tracking_error<T: RealField + Copy>(r: &Reference<T>, q: &Config<T>) -> Vector4<T> {
-    let (s, c) = r.th1r.sin_cos();
+    let (s, c) = (r.sin_th1r, r.cos_th1r);
     let dx = q[0] - r.xr;
     let dy = q[1] - r.yr;
     Vector4::new(c * dx + s * dy, -s * dx + c * dy, wrap_angle(q[2] - r.th1r), wrap_angle(q[3] - r.th0r))
@@ -114,6 +115,21 @@ impl<T: RealField + Copy> KinematicLaw<T> {
         q: &Config<T>,
         u: &Velocity<T>,
     ) -> Result<KinematicOutput<T>, Error> {
+        self.evaluate_trig(r, q, &Trig::new(q), u)
+    }
+
+    /// As [`KinematicLaw::evaluate`] with the trigonometry of q already evaluated (`trig` must be
+    /// `Trig::new(q)`): the law then needs no further sine or cosine.
+    ///
+    /// # Errors
+    /// As [`KinematicLaw::evaluate`].
+    pub fn evaluate_trig(
+        &self,
+        r: &Reference<T>,
+        q: &Config<T>,
+        trig: &Trig<T>,
+        u: &Velocity<T>,
+    ) -> Result<KinematicOutput<T>, Error> {
         if !q.iter().all(|v| v.is_finite()) {
             return Err(Error::NonFinite { what: "configuration q" });
         }
@@ -135,9 +151,10 @@ impl<T: RealField + Copy> KinematicLaw<T> {
         let d = self.d_m;
         let (one, two, three): (T, T, T) = (T::one(), lit(2.0), lit(3.0));
         let (ex, ey) = (e[0], e[1]);
-        let (s, c) = e[2].sin_cos();
-        let (sp, cp) = psi.sin_cos();
-        let tp = sp / cp;
+        // sin, cos of e_θ1 = θ1 − θ1r by the difference formulas; of ψ from the configuration.
+        let s = trig.s1 * r.cos_th1r - trig.c1 * r.sin_th1r;
+        let c = trig.c1 * r.cos_th1r + trig.s1 * r.sin_th1r;
+        let tp = trig.sp / trig.cp;
         let (tr, tr_dot, tr_ddot) = (r.tan_psi_r, r.dtan_psi_r, r.ddtan_psi_r);
         let (u1r, w1r) = (r.u1r, r.w1r);
         let inv_c = one / c;

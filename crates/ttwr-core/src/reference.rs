@@ -61,6 +61,10 @@ pub struct Reference<T> {
     pub yr: T,
     /// θ1r = atan2(ẏ, ẋ) (7) [rad], in (−π, π].
     pub th1r: T,
+    /// sin θ1r = ±ẏ/|Ṗ1| (no trigonometry needed).
+    pub sin_th1r: T,
+    /// cos θ1r = ±ẋ/|Ṗ1|.
+    pub cos_th1r: T,
     /// θ0r = θ1r + atan(d·ω1r/u1r) (8) [rad], in (−π, π].
     pub th0r: T,
     /// u1r = ±√(ẋ² + ẏ²) (9) [m/s].
@@ -140,6 +144,8 @@ impl<T: RealField + Copy> Reference<T> {
             xr: x0,
             yr: y0,
             th1r,
+            sin_th1r: sign * y1 / v,
+            cos_th1r: sign * x1 / v,
             th0r: wrap_angle(th1r + tan_psi_r.atan()),
             u1r: u1,
             w1r: w,

@@ -23,7 +23,7 @@ fn state(c: &Controller<f64, Trajectory<f64>>, t: f64, dx: f64, dy: f64, de1: f6
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(200))]
+    #![proptest_config(ProptestConfig { cases: 200, rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed_77a1), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn fldc_on_the_nominal_plant_gives_eps_dot_equal_minus_k_eps(

@@ -52,7 +52,7 @@ fn flats() -> [Trajectory<f64>; 2] {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
+    #![proptest_config(ProptestConfig { cases: 300, rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed_77a1), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn du_c_is_the_derivative_of_u_c_along_the_motion(

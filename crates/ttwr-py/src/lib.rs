@@ -351,7 +351,8 @@ fn any_flat(trajectory_json: Option<&str>, flat: Option<Py<PyAny>>) -> PyResult<
     Ok(match (trajectory_json, flat) {
         (_, Some(f)) => AnyFlat::Python(PyFlat { f, error: RefCell::new(None) }),
         (Some(j), None) => {
-            let t: TrajectorySpec = serde_json::from_str(j).map_err(|e| err(format!("malformed trajectory: {e}")))?;
+            let t: TrajectorySpec =
+                serde_json::from_str(j).map_err(|e| err(format!("malformed trajectory: {e}")))?;
             AnyFlat::Builtin(t.to_core())
         }
         (None, None) => AnyFlat::Builtin(TrajectorySpec::default().to_core()),

@@ -188,11 +188,17 @@ pub fn values(r: &LoopRecord<'_>) -> [f64; FIELDS.len()] {
     ]
 }
 
-/// Appends the protobuf encoding of `values` to `buf` (cleared first): for each field a tag
-/// (varint of number·8 + 1, wire type 64-bit) and the little-endian double.
+/// Writes the protobuf encoding of `values` to `buf` (cleared first): for each non-zero field a
+/// tag (varint of number·8 + 1, wire type 64-bit) and the little-endian double. Zeros are left
+/// out, as proto3 does: every reader decodes an absent double as 0 (a quarter of the fields of an
+/// FLDC run are zero: γ̂, γ̂̇, the robust torque, the disturbance, d0, the saturation flags).
 pub fn encode(values: &[f64; FIELDS.len()], buf: &mut Vec<u8>) {
     buf.clear();
     for (i, v) in values.iter().enumerate() {
+        // `-0.0 == 0.0`: a negative zero also reads back as +0, which no plot can tell apart.
+        if *v == 0.0 {
+            continue;
+        }
         let tag = ((i as u32 + 1) << 3) | 1;
         if tag < 0x80 {
             buf.push(tag as u8);
@@ -253,6 +259,11 @@ mod tests {
         let mut buf = Vec::new();
         encode(&v, &mut buf);
         assert_eq!(buf.len(), 15 * 9 + (FIELDS.len() - 15) * 10);
+        assert_eq!(decode(&buf).unwrap(), v);
+        v[3] = 0.0;
+        v[40] = 0.0;
+        encode(&v, &mut buf);
+        assert_eq!(buf.len(), 14 * 9 + (FIELDS.len() - 16) * 10, "zeros are left out");
         assert_eq!(decode(&buf).unwrap(), v);
         assert!(decode(&buf[..buf.len() - 1]).is_err());
         let set = FileDescriptorSet::decode(descriptor_set().as_slice()).unwrap();

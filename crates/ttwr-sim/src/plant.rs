@@ -128,7 +128,23 @@ impl Plant {
         state: &PlantState,
         tau_applied: &Torque<f64>,
     ) -> Result<PlantRates, ttwr_core::Error> {
-        let trig = Trig::new(&state.q);
+        self.rates_trig(ctx, t_s, state, &Trig::new(&state.q), tau_applied)
+    }
+
+    /// As [`Plant::rates`] with the trigonometry of the state shared with the caller (`trig`
+    /// must be `Trig::new(&state.q)`).
+    ///
+    /// # Errors
+    /// As [`Plant::rates`].
+    pub fn rates_trig(
+        &self,
+        ctx: &StepContext<'_>,
+        t_s: f64,
+        state: &PlantState,
+        trig: &Trig<f64>,
+        tau_applied: &Torque<f64>,
+    ) -> Result<PlantRates, ttwr_core::Error> {
+        let trig = *trig;
         let reduced = ReducedNu::from_trig(ctx.model, &trig, &state.nu);
         let d = self.disturbance(ctx, t_s);
         let disturbance_torque = match self.disturbance.map(|d| d.level) {

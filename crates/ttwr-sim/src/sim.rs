@@ -5,7 +5,9 @@ use nalgebra::Vector4;
 use ttwr_core::dynamic_control::{ControlOutput, Controller, ControllerConfig, SampledController};
 use ttwr_core::flat::Trajectory;
 use ttwr_core::kinematic_law::{DomainLimits, KinematicGains, tracking_error};
-use ttwr_core::{Config, Torque};
+use ttwr_core::kinematics::{Trig, u_from_nu_matrix};
+use ttwr_core::reference::Reference;
+use ttwr_core::{Config, Torque, Velocity};
 
 use crate::choice::{ControllerChoice, Mode};
 use crate::error::SimError;
@@ -56,6 +58,7 @@ pub struct Simulation {
 /// One evaluation of the closed loop at a stage.
 struct Stage {
     out: ControlOutput<f64>,
+    u: Velocity<f64>,
     rates: PlantRates,
     tau_applied: Torque<f64>,
     saturated: [bool; 2],
@@ -129,14 +132,26 @@ impl Simulation {
         &self,
         ctx: &StepContext<'_>,
         t: f64,
+        reference: &Reference<f64>,
         state: &PlantState,
         gamma: &Vector4<f64>,
     ) -> Result<Stage, String> {
-        let u = self.plant.measured_u(ctx, state);
-        let out = self.controller.update(t, &state.q, &u, gamma).map_err(|e| format!("controller: {e}"))?;
+        // One evaluation of the state's sines and cosines serves the measurement, the controller
+        // and the plant.
+        let trig = Trig::new(&state.q);
+        let u = u_from_nu_matrix(ctx.model, &trig) * state.nu;
+        let out = self
+            .controller
+            .update_with(reference, &state.q, &trig, &u, gamma)
+            .map_err(|e| format!("controller: {e}"))?;
         let (tau_applied, saturated) = self.plant.saturate(&out.tau);
-        let rates = self.plant.rates(ctx, t, state, &tau_applied).map_err(|e| format!("plant: {e}"))?;
-        Ok(Stage { out, rates, tau_applied, saturated })
+        let rates =
+            self.plant.rates_trig(ctx, t, state, &trig, &tau_applied).map_err(|e| format!("plant: {e}"))?;
+        Ok(Stage { out, rates, tau_applied, saturated, u })
+    }
+
+    fn reference(&self, t: f64) -> Result<Reference<f64>, String> {
+        self.controller.reference(t).map_err(|e| format!("reference: {e}"))
     }
 
     /// Runs the simulation, reporting to `sink`. A run that leaves the controller's domain or
@@ -184,19 +199,23 @@ impl Simulation {
         let steps = self.scenario.steps();
         let mut gamma = Vector4::from(self.scenario.controller.gamma_hat0);
         let mut t_last = 0.0;
+        // The reference at the end of a step is the one at the start of the next.
+        let mut r_start = match self.reference(0.0) {
+            Ok(r) => r,
+            Err(reason) => return Ok((Some(format!("t = 0.000 s: {reason}")), t_last, gamma)),
+        };
         for k in 0..=steps {
             let t = k as f64 * dt;
             let ctx = self.plant.context(t);
-            let s1 = match self.stage(&ctx, t, &state, &gamma) {
+            let s1 = match self.stage(&ctx, t, &r_start, &state, &gamma) {
                 Ok(s) => s,
                 Err(reason) => return Ok((Some(format!("t = {t:.3} s: {reason}")), t_last, gamma)),
             };
-            let u = self.plant.measured_u(&ctx, &state);
             sink.on_loop(&LoopRecord {
                 t_s: t,
                 step: k,
                 q: state.q,
-                u,
+                u: s1.u,
                 nu: state.nu,
                 out: &s1.out,
                 gamma_hat: gamma,
@@ -210,7 +229,7 @@ impl Simulation {
                 step: k,
                 q: state.q,
                 q_ref: s1.out.reference.q(),
-                u,
+                u: s1.u,
                 u_c: s1.out.kinematic.u_c,
                 e: s1.out.kinematic.e,
                 tau_cmd: s1.out.tau,
@@ -225,13 +244,18 @@ impl Simulation {
                 break;
             }
             let half = 0.5 * dt;
-            let step = || -> Result<(PlantState, Vector4<f64>), String> {
+            let t_end = (k + 1) as f64 * dt;
+            let step = || -> Result<(PlantState, Vector4<f64>, Reference<f64>), String> {
+                let r_mid = self.reference(t + half)?;
+                let r_end = self.reference(t_end)?;
                 let g1 = s1.out.gamma_dot;
-                let s2 = self.stage(&ctx, t + half, &add(&state, &s1.rates, half), &(gamma + g1 * half))?;
+                let s2 =
+                    self.stage(&ctx, t + half, &r_mid, &add(&state, &s1.rates, half), &(gamma + g1 * half))?;
                 let g2 = s2.out.gamma_dot;
-                let s3 = self.stage(&ctx, t + half, &add(&state, &s2.rates, half), &(gamma + g2 * half))?;
+                let s3 =
+                    self.stage(&ctx, t + half, &r_mid, &add(&state, &s2.rates, half), &(gamma + g2 * half))?;
                 let g3 = s3.out.gamma_dot;
-                let s4 = self.stage(&ctx, t + dt, &add(&state, &s3.rates, dt), &(gamma + g3 * dt))?;
+                let s4 = self.stage(&ctx, t_end, &r_end, &add(&state, &s3.rates, dt), &(gamma + g3 * dt))?;
                 let g4 = s4.out.gamma_dot;
                 let sixth = dt / 6.0;
                 let next = PlantState {
@@ -241,15 +265,16 @@ impl Simulation {
                         + (s1.rates.nu_dot + (s2.rates.nu_dot + s3.rates.nu_dot) * 2.0 + s4.rates.nu_dot)
                             * sixth,
                 };
-                Ok((next, gamma + (g1 + (g2 + g3) * 2.0 + g4) * sixth))
+                Ok((next, gamma + (g1 + (g2 + g3) * 2.0 + g4) * sixth, r_end))
             };
             match step() {
-                Ok((next, g)) => {
+                Ok((next, g, r_end)) => {
                     if let Some(reason) = diverged(&next) {
-                        return Ok((Some(format!("t = {:.3} s: {reason}", t + dt)), t_last, gamma));
+                        return Ok((Some(format!("t = {t_end:.3} s: {reason}")), t_last, gamma));
                     }
                     state = next;
                     gamma = g;
+                    r_start = r_end;
                 }
                 Err(reason) => {
                     return Ok((

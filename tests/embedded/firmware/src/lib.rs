@@ -107,12 +107,13 @@ pub mod footprint {
         values.into_iter().fold(0, |acc, v| acc.rotate_left(7) ^ v.to_bits_u64())
     }
 
-    /// One sampled RAFLDC update (Ts = 33 ms, γ̂ = 0) on [`inputs`], digested; `None` on error.
+    /// One sampled RAFLDC update (Ts = 1 ms as in paper-ideal, γ̂ = 0) on [`inputs`], digested;
+    /// `None` on error.
     pub fn controller_digest<T: Real>() -> Option<u64> {
         let (t, q, u) = inputs::<T>();
         let config = ControllerConfig::<T>::paper(ControllerKind::rafldc_sat());
         let controller = Controller::new(config, Trajectory::Paper(PaperPath::default())).ok()?;
-        let mut sampled = SampledController::new(controller, lit(0.033), nalgebra::Vector4::zeros()).ok()?;
+        let mut sampled = SampledController::new(controller, lit(0.001), nalgebra::Vector4::zeros()).ok()?;
         let out = sampled.step(t, &q, &u).ok()?;
         Some(digest(out.tau.iter().copied().chain(sampled.gamma_hat().iter().copied())))
     }

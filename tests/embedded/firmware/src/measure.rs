@@ -41,12 +41,14 @@ impl Clock {
         start.wrapping_sub(end) & SYSTICK_MASK
     }
 
-    /// Runs `f` and returns its result with the ticks it took. The black boxes keep the
-    /// optimiser from moving `f`'s work across the counter reads.
+    /// Runs `f` on `input` and returns its result with the ticks it took. The input passes
+    /// through a black box after the first counter read and the result through one before the
+    /// second: the optimiser may move pure arithmetic across a volatile read, but not across
+    /// these, so everything that depends on `input` is counted.
     #[inline(always)]
-    pub fn time<R>(&self, f: impl FnOnce() -> R) -> (R, u32) {
+    pub fn time<A, R>(&self, input: A, f: impl FnOnce(A) -> R) -> (R, u32) {
         let start = self.now();
-        let out = black_box(f());
+        let out = black_box(f(black_box(input)));
         let end = self.now();
         (out, Self::ticks(start, end))
     }
@@ -85,9 +87,9 @@ impl Calibration {
     pub fn measure(clock: &Clock) -> Self {
         const N1: u32 = 10_000;
         const N2: u32 = 1_010_000;
-        let ((), t1) = clock.time(|| spin(black_box(N1)));
-        let ((), t2) = clock.time(|| spin(black_box(N2)));
-        let ((), overhead_ticks) = clock.time(|| ());
+        let ((), t1) = clock.time(N1, spin);
+        let ((), t2) = clock.time(N2, spin);
+        let ((), overhead_ticks) = clock.time((), |()| ());
         Self {
             instructions: 2 * u64::from(N2 - N1),
             ticks: u64::from(t2.saturating_sub(t1)).max(1),

@@ -60,30 +60,31 @@ pub struct Tolerance {
 
 /// The f32-vs-f64 bounds of the paper-ideal run, per field in [`FIELD_NAMES`] order.
 ///
-/// Why these sizes: f32 carries 24 bits (ε ≈ 6·10⁻⁸); over 91 periods × 33 RK4 steps the
-/// rounding of the plant and of the controller (whose u̇_c goes through 1/cos⁵ e_θ1 and a
-/// quotient of nearly cancelling terms) adds up to a few 10⁻⁶ relative in the state. The
-/// measured differences (docs/embedded.md) are at most about 2·10⁻⁵ of a field's scale; the
-/// bounds below leave a factor of about 10 for other rounding paths, and are still four orders
-/// of magnitude below what a wrong computation produces (a one-step timing slip moves x by
-/// about 10⁻² m).
+/// Why these sizes: f32 carries 24 bits (unit round-off u ≈ 6·10⁻⁸). The state q, ν is
+/// pulled back to the reference by the feedback every period, so its rounding does not grow
+/// with the run: measured |f32 − f64| is at most 3·10⁻⁶ (m, rad, m/s, rad/s), and the bounds
+/// allow about ten times that. γ̂ is a running sum of 3000 Euler increments rounded in f32,
+/// whose error can grow like 3000·u ≈ 2·10⁻⁴ of its value; measured 7·10⁻⁵, bound 5·10⁻⁴. τ
+/// is small at the end (10⁻³ N·m), so its bound is absolute. The measured values are in
+/// docs/embedded.md. A run one period short already breaks nine of the bounds (test
+/// `a_wrong_computation_fails_the_f32_vs_f64_bounds`).
 pub const F32_VS_F64: [Tolerance; FIELD_COUNT] = [
-    Tolerance { abs: 0.0, rel: 1e-6 },  // t [s]: k·Ts, one rounding
-    Tolerance { abs: 2e-6, rel: 0.0 },  // x [m]
-    Tolerance { abs: 2e-6, rel: 0.0 },  // y [m]
-    Tolerance { abs: 2e-5, rel: 0.0 },  // θ1 [rad]
-    Tolerance { abs: 2e-5, rel: 0.0 },  // θ0 [rad]
-    Tolerance { abs: 2e-5, rel: 0.0 },  // v0 [m/s]
-    Tolerance { abs: 2e-4, rel: 0.0 },  // ω0 [rad/s]
-    Tolerance { abs: 2e-5, rel: 0.0 },  // u1 [m/s]
-    Tolerance { abs: 2e-4, rel: 0.0 },  // u2 [rad/s]
-    Tolerance { abs: 1e-6, rel: 1e-4 }, // γ̂0
-    Tolerance { abs: 1e-6, rel: 1e-4 }, // γ̂1
-    Tolerance { abs: 1e-6, rel: 1e-4 }, // γ̂2
-    Tolerance { abs: 1e-6, rel: 1e-4 }, // γ̂3
-    Tolerance { abs: 1e-4, rel: 0.0 },  // τ_r [N·m]
-    Tolerance { abs: 1e-4, rel: 0.0 },  // τ_l [N·m]
-    Tolerance { abs: 2e-6, rel: 0.0 },  // e_pos [m]
+    Tolerance { abs: 0.0, rel: 1e-6 }, // t [s]: k·Ts, one rounding
+    Tolerance { abs: 1e-5, rel: 0.0 }, // x [m]
+    Tolerance { abs: 1e-5, rel: 0.0 }, // y [m]
+    Tolerance { abs: 1e-5, rel: 0.0 }, // θ1 [rad]
+    Tolerance { abs: 3e-5, rel: 0.0 }, // θ0 [rad]
+    Tolerance { abs: 5e-6, rel: 0.0 }, // v0 [m/s]
+    Tolerance { abs: 3e-5, rel: 0.0 }, // ω0 [rad/s]
+    Tolerance { abs: 5e-6, rel: 0.0 }, // u1 [m/s]
+    Tolerance { abs: 3e-5, rel: 0.0 }, // u2 [rad/s]
+    Tolerance { abs: 0.0, rel: 5e-4 }, // γ̂0
+    Tolerance { abs: 0.0, rel: 5e-4 }, // γ̂1
+    Tolerance { abs: 0.0, rel: 5e-4 }, // γ̂2
+    Tolerance { abs: 0.0, rel: 5e-4 }, // γ̂3
+    Tolerance { abs: 3e-5, rel: 0.0 }, // τ_r [N·m]
+    Tolerance { abs: 3e-5, rel: 0.0 }, // τ_l [N·m]
+    Tolerance { abs: 1e-5, rel: 0.0 }, // e_pos [m]
 ];
 
 /// One field of the f32-vs-f64 comparison.
@@ -118,7 +119,13 @@ pub fn f32_vs_f64(
     core::array::from_fn(|i| {
         let (a, b) = (f64::from(s[i]), d[i]);
         let t = tolerance[i];
-        Deviation { field: FIELD_NAMES[i], single: a, double: b, abs: (a - b).abs(), bound: t.abs + t.rel * b.abs() }
+        Deviation {
+            field: FIELD_NAMES[i],
+            single: a,
+            double: b,
+            abs: (a - b).abs(),
+            bound: t.abs + t.rel * b.abs(),
+        }
     })
 }
 
@@ -156,7 +163,7 @@ mod tests {
     }
 
     #[test]
-    fn f32_agrees_with_f64_within_the_bounds_and_not_much_better() {
+    fn f32_agrees_with_f64_within_the_bounds() {
         let single = run(&Scenario::<f32>::paper_ideal()).unwrap();
         let double = run(&Scenario::<f64>::paper_ideal()).unwrap();
         let dev = f32_vs_f64(&single, &double, &F32_VS_F64);
@@ -169,12 +176,13 @@ mod tests {
 
     #[test]
     fn a_wrong_computation_fails_the_f32_vs_f64_bounds() {
-        // One period fewer is the kind of slip (an off-by-one in the loop) the bounds must see.
+        // One period fewer is the kind of slip (an off-by-one in the loop) the bounds must see:
+        // it moves t, q, ν and u (γ̂ and τ change by less than f32's own rounding).
         let mut scenario = Scenario::<f32>::paper_ideal();
         scenario.control_steps -= 1;
         let short = run(&scenario).unwrap();
         let double = run(&Scenario::<f64>::paper_ideal()).unwrap();
         let failing = f32_vs_f64(&short, &double, &F32_VS_F64).iter().filter(|d| !d.ok()).count();
-        assert!(failing >= 10, "{failing}");
+        assert!(failing >= 9, "{failing}");
     }
 }

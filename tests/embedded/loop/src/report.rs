@@ -3,8 +3,8 @@
 //! A final state is printed as two lines:
 //!
 //! ```text
-//! f32 t=3.003 x=0.41... y=... (readable, never parsed)
-//! state f32 steps=91 bits=4040312f,3ed6...,...
+//! f32 steps=3000 t=3.0000002 x=0.29048735 ... (readable, never parsed)
+//! state f32 steps=3000 bits=40400001,3e94bac2,3c893943,...
 //! ```
 //!
 //! The `state` line carries the exact IEEE-754 bit patterns, in the order of
@@ -164,7 +164,7 @@ mod tests {
         let pb = parse_state::<f64>(&text).unwrap();
         assert_eq!(pa.values().map(f32::to_bits), a.values().map(f32::to_bits));
         assert_eq!(pb.values().map(f64::to_bits), b.values().map(f64::to_bits));
-        assert_eq!((pa.steps, pb.steps), (91, 91));
+        assert_eq!((pa.steps, pb.steps), (3000, 3000));
         assert!(status_ok(&text));
         assert!(status_ok(&text.replace('\n', "\r\n")));
     }
@@ -183,7 +183,7 @@ mod tests {
         let short_hex = line.replacen(",", ",0", 1);
         assert!(matches!(parse_state::<f32>(&short_hex), Err(ParseError::Malformed { .. })));
         assert!(matches!(
-            parse_state::<f32>(&line.replace("steps=91", "steps=-1")),
+            parse_state::<f32>(&line.replace("steps=3000", "steps=-1")),
             Err(ParseError::Malformed { .. })
         ));
     }

@@ -11,6 +11,9 @@ use core::hint::black_box;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
 use ttwr_core::dynamic_control::ControlOutput;
+use ttwr_core::dynamics::Reduced;
+use ttwr_core::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw};
+use ttwr_core::math::lit;
 use ttwr_core::{Config, Error, Velocity};
 use ttwr_firmware::measure::{Calibration, Clock, StackProbe, Stats};
 use ttwr_firmware::{check_fpu, finish, report};
@@ -28,7 +31,7 @@ fn controller_step<T: Real>(
     controller.step(t, q, u)
 }
 
-/// The plant over one period (33 RK4 steps).
+/// The plant over one period (the scenario's RK4 steps).
 #[inline(never)]
 fn plant_period<T: Real>(closed: &mut ClosedLoop<T>) -> Result<(), Error> {
     closed.advance()
@@ -40,6 +43,76 @@ fn whole_run<T: Real>() -> Result<FinalState<T>, LoopError> {
     run(&Scenario::paper_ideal())
 }
 
+/// Where a controller update's instructions go: its three big stages, timed separately on the
+/// same inputs (the remainder is ε, the torque sums, ‖q‖, ‖u‖, ‖Ṡ‖ and dγ̂/dt).
+#[derive(Default)]
+struct Breakdown {
+    reference: Stats,
+    kinematic_law: Stats,
+    reduced_model: Stats,
+}
+
+impl Breakdown {
+    fn add<T: Real>(&mut self, closed: &mut ClosedLoop<T>, clock: &Clock, cal: &Calibration) {
+        let (t, q, u) = closed.measurement();
+        let controller = closed.controller_mut().controller();
+        let (reference, ticks) = clock.time(t, |t| controller.reference(t));
+        self.reference.add(cal.instructions(ticks) as u32);
+        let (Ok(reference), Ok(law)) =
+            (reference, KinematicLaw::new(KinematicGains::default(), DomainLimits::default(), lit(0.17)))
+        else {
+            return;
+        };
+        let (_, ticks) = clock.time((reference, q, u), |(r, q, u)| law.evaluate(&r, &q, &u));
+        self.kinematic_law.add(cal.instructions(ticks) as u32);
+        let model = controller.model();
+        let (_, ticks) = clock.time((q, u), |(q, u)| Reduced::new(model, &q, &u).and_then(|r| r.dagger()));
+        self.reduced_model.add(cal.instructions(ticks) as u32);
+    }
+
+    fn print(&self, name: &str, total: &Stats) {
+        let parts = self.reference.mean() + self.kinematic_law.mean() + self.reduced_model.mean();
+        hprintln!(
+            "bench {} controller-update breakdown (mean): reference {} kinematic-law {} reduced-model+dagger {} rest {}",
+            name,
+            self.reference.mean(),
+            self.kinematic_law.mean(),
+            self.reduced_model.mean(),
+            total.mean().saturating_sub(parts)
+        );
+    }
+}
+
+/// Mean instructions of the float functions the controller calls, through the same
+/// nalgebra/libm paths, over 256 arguments spread like the loop's (angles up to ±4, lengths
+/// around 1).
+fn float_function_costs<T: Real>(clock: &Clock, cal: &Calibration) {
+    let mut stats = [Stats::default(); 5];
+    for i in 0..256_u32 {
+        let x: T = lit::<T>(f64::from(i) / 32.0 - 4.0) + lit(0.01);
+        let y: T = lit::<T>(f64::from(i % 17) / 8.0 - 1.0) + lit(0.003);
+        let samples = [
+            clock.time(x, |x| x.sin_cos()).1,
+            clock.time(x * x, |x| x.sqrt()).1,
+            clock.time((y, x), |(y, x)| y.atan2(x)).1,
+            clock.time(x, |x| x.atan()).1,
+            clock.time(x, |x| x.ceil()).1,
+        ];
+        for (stat, ticks) in stats.iter_mut().zip(samples) {
+            stat.add(cal.instructions(ticks) as u32);
+        }
+    }
+    hprintln!(
+        "bench {} float functions (mean): sin_cos {} sqrt {} atan2 {} atan {} ceil {}",
+        T::NAME,
+        stats[0].mean(),
+        stats[1].mean(),
+        stats[2].mean(),
+        stats[3].mean(),
+        stats[4].mean()
+    );
+}
+
 /// The paper-ideal loop with the controller update and the plant period timed separately.
 fn timed_run<T: Real>(clock: &Clock, cal: &Calibration) -> bool {
     let scenario = Scenario::<T>::paper_ideal();
@@ -48,16 +121,18 @@ fn timed_run<T: Real>(clock: &Clock, cal: &Calibration) -> bool {
         Ok(closed) => closed,
         Err(error) => return fail(0, Stage::Setup, error),
     };
-    let (mut control, mut plant) = (Stats::default(), Stats::default());
+    let (mut control, mut plant, mut breakdown) = (Stats::default(), Stats::default(), Breakdown::default());
     for step in 0..scenario.control_steps {
-        let (t, q, u) = black_box(closed.measurement());
-        let (out, ticks) = clock.time(|| controller_step(closed.controller_mut(), t, &q, &u));
+        breakdown.add(&mut closed, clock, cal);
+        let (t, q, u) = closed.measurement();
+        let controller = closed.controller_mut();
+        let (out, ticks) = clock.time((t, q, u), |(t, q, u)| controller_step(controller, t, &q, &u));
         control.add(cal.instructions(ticks) as u32);
         match out {
             Ok(out) => closed.hold(out.tau),
             Err(error) => return fail(step, Stage::Control, error),
         }
-        let (done, ticks) = clock.time(|| plant_period(&mut closed));
+        let (done, ticks) = clock.time(&mut closed, plant_period);
         plant.add(cal.instructions(ticks) as u32);
         if let Err(error) = done {
             return fail(step, Stage::Plant, error);
@@ -72,13 +147,16 @@ fn timed_run<T: Real>(clock: &Clock, cal: &Calibration) -> bool {
         control.max,
         control.count
     );
+    breakdown.print(name, &control);
     hprintln!(
-        "bench {} plant-period instructions: mean {} min {} max {} (33 RK4 steps)",
+        "bench {} plant-period instructions: mean {} min {} max {} ({} RK4 step(s))",
         name,
         plant.mean(),
         plant.min,
-        plant.max
+        plant.max,
+        scenario.substeps
     );
+    float_function_costs::<T>(clock, cal);
     report(&closed.state())
 }
 

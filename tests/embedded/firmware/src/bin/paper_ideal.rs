@@ -10,7 +10,13 @@ use ttwr_loop::{Scenario, run};
 
 #[entry]
 fn main() -> ! {
-    hprintln!("ttwr firmware: paper-ideal closed loop (RAFLDC sat, Ts 33 ms, RK4 1 ms, 91 periods)");
+    let scenario = Scenario::<f64>::paper_ideal();
+    hprintln!(
+        "ttwr firmware: paper-ideal closed loop, RAFLDC with boundary layer, Ts = {} s, {} RK4 step(s) per period, {} periods",
+        scenario.period_s,
+        scenario.substeps,
+        scenario.control_steps
+    );
     let fpu = check_fpu();
     let single = report(&run::<f32>(&Scenario::paper_ideal()));
     let double = report(&run::<f64>(&Scenario::paper_ideal()));

@@ -25,7 +25,12 @@ fn exact<T: Real>(firmware_text: &str) -> Result<String, String> {
     if problems.is_empty() {
         Ok(format!("  {} (firmware == host, all {} bit patterns)", Readable(&host), firmware.values().len()))
     } else {
-        Err(format!("{} of the firmware's {} values differ from the host's:\n{}", problems.len(), T::NAME, problems.join("\n")))
+        Err(format!(
+            "{} of the firmware's {} values differ from the host's:\n{}",
+            problems.len(),
+            T::NAME,
+            problems.join("\n")
+        ))
     }
 }
 
@@ -37,14 +42,22 @@ fn single_vs_double(firmware_text: &str) -> Result<String, String> {
         .iter()
         .map(|d| {
             let mark = if d.ok() { "" } else { "  <-- over the bound" };
-            format!("  {:>7}: f32 {:>+.9e} f64 {:>+.9e} |diff| {:.3e} bound {:.1e}{mark}", d.field, d.single, d.double, d.abs, d.bound)
+            format!(
+                "  {:>7}: f32 {:>+.9e} f64 {:>+.9e} |diff| {:.3e} bound {:.1e}{mark}",
+                d.field, d.single, d.double, d.abs, d.bound
+            )
         })
         .collect();
     let over = rows.iter().filter(|d| !d.ok()).count();
     if over == 0 && single.steps == double.steps {
         Ok(table.join("\n"))
     } else {
-        Err(format!("{over} field(s) over the bound, steps {} vs {}:\n{}", single.steps, double.steps, table.join("\n")))
+        Err(format!(
+            "{over} field(s) over the bound, steps {} vs {}:\n{}",
+            single.steps,
+            double.steps,
+            table.join("\n")
+        ))
     }
 }
 
