@@ -112,6 +112,7 @@ fn job(json: &str, controller: &str, mode: &str, mcap: Option<String>) -> PyResu
         controller: controller.parse().map_err(err)?,
         mode: mode.parse().map_err(err)?,
         mcap: mcap.map(Into::into),
+        compression: ttwr_sim::mcap_log::LogCompression::default(),
     })
 }
 

@@ -9,7 +9,7 @@ use std::hint::black_box;
 use std::io::Cursor;
 use ttwr_core::Velocity;
 use ttwr_sim::builtins::builtin;
-use ttwr_sim::mcap_log::McapSink;
+use ttwr_sim::mcap_log::{LogCompression, McapSink};
 use ttwr_sim::plant::PlantState;
 use ttwr_sim::record::NullSink;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
@@ -36,6 +36,13 @@ fn benches(c: &mut Criterion) {
     group.bench_function("mcap_in_memory", |b| {
         b.iter(|| {
             let mut sink = McapSink::new(Cursor::new(Vec::with_capacity(40 << 20)), &sim).unwrap();
+            sim.run(&mut sink).unwrap()
+        })
+    });
+    group.bench_function("mcap_in_memory_uncompressed", |b| {
+        b.iter(|| {
+            let buf = Cursor::new(Vec::with_capacity(40 << 20));
+            let mut sink = McapSink::with_compression(buf, &sim, LogCompression::None).unwrap();
             sim.run(&mut sink).unwrap()
         })
     });

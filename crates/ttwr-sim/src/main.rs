@@ -7,6 +7,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use ttwr_sim::builtins::{self, NAMES};
+use ttwr_sim::mcap_log::LogCompression;
 use ttwr_sim::runner::{Job, mcap_path, run_jobs, table};
 use ttwr_sim::{ControllerChoice, Mode};
 
@@ -32,6 +33,9 @@ enum Command {
         /// Worker threads (default: every core).
         #[arg(long)]
         workers: Option<usize>,
+        /// MCAP chunk compression: lz4 or none.
+        #[arg(long, default_value = "lz4")]
+        compression: String,
     },
     /// Runs one scenario (a built-in name or a TOML file).
     Run {
@@ -46,6 +50,9 @@ enum Command {
         /// Where the MCAP log goes (default out/<scenario>__<controller>__<mode>.mcap).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// MCAP chunk compression: lz4 or none.
+        #[arg(long, default_value = "lz4")]
+        compression: String,
     },
     /// Lists the built-in scenarios.
     Scenarios,
@@ -64,8 +71,9 @@ fn progress_bar(n: usize) -> ProgressBar {
     bar
 }
 
-fn paper(out: PathBuf, mode: &str, workers: Option<usize>) -> Result<()> {
+fn paper(out: PathBuf, mode: &str, workers: Option<usize>, compression: &str) -> Result<()> {
     let mode: Mode = mode.parse()?;
+    let compression: LogCompression = compression.parse()?;
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let mut jobs = Vec::new();
     for name in NAMES {
@@ -76,6 +84,7 @@ fn paper(out: PathBuf, mode: &str, workers: Option<usize>) -> Result<()> {
                 scenario: scenario.clone(),
                 controller,
                 mode,
+                compression,
             });
         }
     }
@@ -94,12 +103,13 @@ fn paper(out: PathBuf, mode: &str, workers: Option<usize>) -> Result<()> {
     Ok(())
 }
 
-fn run(scenario: &str, controller: &str, mode: &str, out: Option<PathBuf>) -> Result<()> {
+fn run(scenario: &str, controller: &str, mode: &str, out: Option<PathBuf>, compression: &str) -> Result<()> {
     let s = builtins::resolve(scenario)?;
     let controller: ControllerChoice = controller.parse()?;
     let mode: Mode = mode.parse()?;
     let path = out.unwrap_or_else(|| mcap_path(&PathBuf::from("out"), &s.name, controller, mode));
-    let job = Job { scenario: s, controller, mode, mcap: Some(path.clone()) };
+    let job =
+        Job { scenario: s, controller, mode, mcap: Some(path.clone()), compression: compression.parse()? };
     let bar = progress_bar(1);
     let results = run_jobs(std::slice::from_ref(&job), Some(1), &|| bar.inc(1));
     bar.finish_and_clear();
@@ -115,8 +125,10 @@ fn run(scenario: &str, controller: &str, mode: &str, out: Option<PathBuf>) -> Re
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Paper { out, mode, workers } => paper(out, &mode, workers),
-        Command::Run { scenario, controller, mode, out } => run(&scenario, &controller, &mode, out),
+        Command::Paper { out, mode, workers, compression } => paper(out, &mode, workers, &compression),
+        Command::Run { scenario, controller, mode, out, compression } => {
+            run(&scenario, &controller, &mode, out, &compression)
+        }
         Command::Scenarios => {
             for name in NAMES {
                 let d = builtins::builtin(name).map(|s| s.description).unwrap_or_default();

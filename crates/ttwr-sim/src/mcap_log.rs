@@ -26,6 +26,28 @@ pub const SCENE_TOPIC: &str = "/scene";
 const FRAME_TRANSFORMS_SCHEMA: &str = r#"{"title":"foxglove.FrameTransforms","type":"object","properties":{"transforms":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}},"parent_frame_id":{"type":"string"},"child_frame_id":{"type":"string"},"translation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},"rotation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}}}}"#;
 const SCENE_UPDATE_SCHEMA: &str = r#"{"title":"foxglove.SceneUpdate","type":"object","properties":{"deletions":{"type":"array"},"entities":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object"},"frame_id":{"type":"string"},"id":{"type":"string"},"lifetime":{"type":"object"},"frame_locked":{"type":"boolean"},"metadata":{"type":"array"},"arrows":{"type":"array"},"cubes":{"type":"array"},"spheres":{"type":"array"},"cylinders":{"type":"array"},"lines":{"type":"array"},"triangles":{"type":"array"},"texts":{"type":"array"},"models":{"type":"array"}}}}}}"#;
 
+/// Chunk compression of a log: LZ4 (default) makes files ~2× smaller and costs about as much
+/// time as the simulation itself; none is the fastest.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LogCompression {
+    /// Uncompressed chunks.
+    None,
+    /// LZ4-compressed chunks.
+    #[default]
+    Lz4,
+}
+
+impl std::str::FromStr for LogCompression {
+    type Err = SimError;
+    fn from_str(s: &str) -> Result<Self, SimError> {
+        match s {
+            "none" => Ok(LogCompression::None),
+            "lz4" => Ok(LogCompression::Lz4),
+            _ => Err(SimError::invalid("compression", "expected none or lz4")),
+        }
+    }
+}
+
 /// Writes one run to an MCAP file. The writer is finished in [`Sink::end`], and also when the
 /// sink is dropped early, so that a file is always complete and readable.
 pub struct McapSink<W: Write + Seek> {
@@ -95,11 +117,11 @@ impl McapSink<BufWriter<File>> {
     ///
     /// # Errors
     /// I/O and MCAP errors.
-    pub fn create(path: &Path, sim: &Simulation) -> Result<Self, SimError> {
+    pub fn create(path: &Path, sim: &Simulation, compression: LogCompression) -> Result<Self, SimError> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir)?;
         }
-        Self::new(BufWriter::with_capacity(1 << 20, File::create(path)?), sim)
+        Self::with_compression(BufWriter::with_capacity(1 << 20, File::create(path)?), sim, compression)
     }
 }
 
@@ -109,8 +131,20 @@ impl<W: Write + Seek> McapSink<W> {
     /// # Errors
     /// MCAP and JSON errors.
     pub fn new(w: W, sim: &Simulation) -> Result<Self, SimError> {
+        Self::with_compression(w, sim, LogCompression::default())
+    }
+
+    /// As [`McapSink::new`] with the given chunk compression.
+    ///
+    /// # Errors
+    /// MCAP and JSON errors.
+    pub fn with_compression(w: W, sim: &Simulation, compression: LogCompression) -> Result<Self, SimError> {
+        let compression = match compression {
+            LogCompression::None => None,
+            LogCompression::Lz4 => Some(mcap::Compression::Lz4),
+        };
         let mut writer = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Lz4))
+            .compression(compression)
             .profile("")
             .chunk_size(Some(4 << 20))
             .create(w)?;

@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::choice::{ControllerChoice, Mode};
 use crate::error::SimError;
-use crate::mcap_log::McapSink;
+use crate::mcap_log::{LogCompression, McapSink};
 use crate::recorder::Recorder;
 use crate::scenario::Scenario;
 use crate::sim::Simulation;
@@ -24,6 +24,8 @@ pub struct Job {
     pub mode: Mode,
     /// The MCAP file to write.
     pub mcap: Option<PathBuf>,
+    /// Its chunk compression.
+    pub compression: LogCompression,
 }
 
 /// Runs one job.
@@ -34,7 +36,7 @@ pub fn run_job(job: &Job) -> Result<Summary, SimError> {
     let sim = Simulation::new(&job.scenario, job.controller, job.mode)?;
     match &job.mcap {
         Some(path) => {
-            let mut sink = McapSink::create(path, &sim)?;
+            let mut sink = McapSink::create(path, &sim, job.compression)?;
             sim.run(&mut sink)
         }
         None => sim.run(&mut crate::record::NullSink),
@@ -61,7 +63,7 @@ pub fn run_job_recorded(job: &Job) -> Result<(Summary, Recorder), SimError> {
     let mut recorder = Recorder::with_capacity(rows);
     let summary = match &job.mcap {
         Some(path) => {
-            let mut sink = (McapSink::create(path, &sim)?, &mut recorder);
+            let mut sink = (McapSink::create(path, &sim, job.compression)?, &mut recorder);
             sim.run(&mut sink)?
         }
         None => sim.run(&mut recorder)?,

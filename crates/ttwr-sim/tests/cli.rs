@@ -47,6 +47,8 @@ fn run_a_toml_file_and_reject_bad_input() {
         "sampled",
         "--out",
         log.to_str().unwrap(),
+        "--compression",
+        "none",
     ]);
     assert!(ok, "{out}\n{err}");
     assert!(out.contains("short") && log.exists());
