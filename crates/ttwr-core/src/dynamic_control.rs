@@ -7,12 +7,13 @@ use crate::error::Error;
 use crate::flat::FlatOutput;
 use crate::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw, KinematicOutput};
 use crate::kinematics::Trig;
+use crate::math::Real;
 use crate::math::{lit, sat_unit, signum0, spectral_norm_4x2, wrap_angle};
 use crate::model::Model;
 use crate::params::VehicleParams;
 use crate::reference::{Reference, ReferenceConfig};
 use crate::{Config, Torque, Velocity};
-use nalgebra::{RealField, Vector2, Vector4};
+use nalgebra::{Vector2, Vector4};
 
 /// The robust term's switching function in (57).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,7 +42,7 @@ pub enum ControllerKind<T> {
     },
 }
 
-impl<T: RealField + Copy> ControllerKind<T> {
+impl<T: Real> ControllerKind<T> {
     /// The β of Table II.
     pub fn paper_beta() -> [T; 4] {
         [lit(100.0), lit(1000.0), lit(1000.0), lit(90.0)]
@@ -79,7 +80,7 @@ pub struct ControllerConfig<T> {
     pub min_ref_speed_mps: T,
 }
 
-impl<T: RealField + Copy> ControllerConfig<T> {
+impl<T: Real> ControllerConfig<T> {
     /// The paper's configuration (Tables I and II) for the given kind.
     pub fn paper(kind: ControllerKind<T>) -> Self {
         Self {
@@ -131,7 +132,7 @@ pub struct Controller<T, F> {
     flat: F,
 }
 
-impl<T: RealField + Copy, F: FlatOutput<T>> Controller<T, F> {
+impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
     /// Validates `config` and builds the controller.
     ///
     /// # Errors
@@ -290,7 +291,7 @@ pub struct SampledController<T, F> {
     period_s: T,
 }
 
-impl<T: RealField + Copy, F: FlatOutput<T>> SampledController<T, F> {
+impl<T: Real, F: FlatOutput<T>> SampledController<T, F> {
     /// Wraps `controller` with sampling period `period_s` and initial estimates `gamma_hat0`.
     ///
     /// # Errors

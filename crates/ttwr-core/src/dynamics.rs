@@ -3,16 +3,17 @@
 
 use crate::error::Error;
 use crate::kinematics::{Trig, s_dot_trig, s_matrix_trig, s_nu_dot, s_nu_matrix, u_from_nu_matrix};
+use crate::math::Real;
 use crate::model::Model;
 use crate::{Config, Torque, Velocity};
-use nalgebra::{Matrix2, Matrix4, Matrix4x2, RealField, Vector2, Vector4};
+use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2, Vector4};
 
 /// Inertia matrix M(q) of (26), for a general hitch (a0 → a0 + d0, d → d1; ERRATA).
-pub fn mass_matrix<T: RealField + Copy>(model: &Model<T>, q: &Config<T>) -> Matrix4<T> {
+pub fn mass_matrix<T: Real>(model: &Model<T>, q: &Config<T>) -> Matrix4<T> {
     mass_matrix_trig(model, &Trig::new(q))
 }
 
-pub(crate) fn mass_matrix_trig<T: RealField + Copy>(model: &Model<T>, t: &Trig<T>) -> Matrix4<T> {
+pub(crate) fn mass_matrix_trig<T: Real>(model: &Model<T>, t: &Trig<T>) -> Matrix4<T> {
     let p = model.params();
     let m = model.mass_total;
     let a = model.mass_moment_trailer;
@@ -41,15 +42,11 @@ pub(crate) fn mass_matrix_trig<T: RealField + Copy>(model: &Model<T>, t: &Trig<T
 }
 
 /// Centripetal and Coriolis vector C(q, q̇) of (26), general hitch.
-pub fn coriolis<T: RealField + Copy>(model: &Model<T>, q: &Config<T>, q_dot: &Config<T>) -> Vector4<T> {
+pub fn coriolis<T: Real>(model: &Model<T>, q: &Config<T>, q_dot: &Config<T>) -> Vector4<T> {
     coriolis_trig(model, &Trig::new(q), q_dot)
 }
 
-pub(crate) fn coriolis_trig<T: RealField + Copy>(
-    model: &Model<T>,
-    t: &Trig<T>,
-    q_dot: &Config<T>,
-) -> Vector4<T> {
+pub(crate) fn coriolis_trig<T: Real>(model: &Model<T>, t: &Trig<T>, q_dot: &Config<T>) -> Vector4<T> {
     let p = model.params();
     let a = model.mass_moment_trailer;
     let m0l0 = model.m0_l0;
@@ -61,11 +58,11 @@ pub(crate) fn coriolis_trig<T: RealField + Copy>(
 
 /// Input matrix B(q) of (26): traction τ/r at each wheel along e(θ0), yaw moment ±b·τ/r.
 /// It does not change with d0 (ERRATA).
-pub fn input_matrix<T: RealField + Copy>(model: &Model<T>, q: &Config<T>) -> Matrix4x2<T> {
+pub fn input_matrix<T: Real>(model: &Model<T>, q: &Config<T>) -> Matrix4x2<T> {
     input_matrix_trig(model, &Trig::new(q))
 }
 
-pub(crate) fn input_matrix_trig<T: RealField + Copy>(model: &Model<T>, t: &Trig<T>) -> Matrix4x2<T> {
+pub(crate) fn input_matrix_trig<T: Real>(model: &Model<T>, t: &Trig<T>) -> Matrix4x2<T> {
     let p = model.params();
     let inv_r = T::one() / p.r_m;
     let (bx, by, bth1, bth0) = (t.c0 * inv_r, t.s0 * inv_r, p.d1_m * t.sp * inv_r, p.b_m * inv_r);
@@ -103,7 +100,7 @@ pub struct Dagger<T> {
     pub bbar_inv: Matrix2<T>,
 }
 
-fn inverse2<T: RealField + Copy>(m: &Matrix2<T>, what: &'static str) -> Result<Matrix2<T>, Error> {
+fn inverse2<T: Real>(m: &Matrix2<T>, what: &'static str) -> Result<Matrix2<T>, Error> {
     let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
     let scale = m.abs().max();
     if !(det.is_finite() && det.abs() > scale * scale * crate::math::lit(1e-14)) {
@@ -113,7 +110,7 @@ fn inverse2<T: RealField + Copy>(m: &Matrix2<T>, what: &'static str) -> Result<M
     Ok(Matrix2::new(m[(1, 1)], -m[(0, 1)], -m[(1, 0)], m[(0, 0)]) * inv_det)
 }
 
-impl<T: RealField + Copy> Reduced<T> {
+impl<T: Real> Reduced<T> {
     /// Evaluates the reduced model at (q, u).
     ///
     /// # Errors
@@ -190,7 +187,7 @@ pub struct ReducedNu<T> {
     pub s_nu: Matrix4x2<T>,
 }
 
-impl<T: RealField + Copy> ReducedNu<T> {
+impl<T: Real> ReducedNu<T> {
     /// Evaluates the ν-form at (q, ν).
     pub fn new(model: &Model<T>, q: &Config<T>, nu: &Vector2<T>) -> Self {
         Self::from_trig(model, &Trig::new(q), nu)
@@ -227,7 +224,7 @@ impl<T: RealField + Copy> ReducedNu<T> {
 ///
 /// # Errors
 /// [`Error::HitchAngleLimit`] where the u-coordinates are singular.
-pub fn torque_equivalent_of_acceleration<T: RealField + Copy>(
+pub fn torque_equivalent_of_acceleration<T: Real>(
     model: &Model<T>,
     t: &Trig<T>,
     u: &Velocity<T>,
@@ -239,7 +236,7 @@ pub fn torque_equivalent_of_acceleration<T: RealField + Copy>(
 }
 
 /// u̇ from ν and ν̇: u̇ = J(ψ)·ν̇ + J̇·ν with J̇ = [[−sin ψ·ψ̇, d0·cos ψ·ψ̇], [0, 0]].
-pub fn u_dot_from_nu<T: RealField + Copy>(
+pub fn u_dot_from_nu<T: Real>(
     model: &Model<T>,
     t: &Trig<T>,
     nu: &Vector2<T>,

@@ -1,8 +1,8 @@
 //! Flat outputs (6), (11): the trailer point P1 = (x_r(t), y_r(t)) and its time derivatives up to
 //! the fourth, which the flatness map and ů_c need (ERRATA 2).
 
+use crate::math::Real;
 use crate::math::lit;
-use nalgebra::RealField;
 
 /// A flat-output sample: `x[k]`, `y[k]` are the k-th time derivatives (k = 0..=4) [m/sᵏ].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -26,8 +26,8 @@ impl<T, F: FlatOutput<T> + ?Sized> FlatOutput<T> for &F {
 }
 
 /// Derivatives 0..=4 of cos(ω t + φ) and sin(ω t + φ).
-fn harmonic<T: RealField + Copy>(omega: T, angle: T) -> ([T; 5], [T; 5]) {
-    let (s, c) = angle.sin_cos();
+fn harmonic<T: Real>(omega: T, angle: T) -> ([T; 5], [T; 5]) {
+    let (s, c) = angle.sin_cos_fast();
     let w2 = omega * omega;
     let w3 = w2 * omega;
     let w4 = w2 * w2;
@@ -35,7 +35,7 @@ fn harmonic<T: RealField + Copy>(omega: T, angle: T) -> ([T; 5], [T; 5]) {
 }
 
 /// Leibniz rule for the derivatives 0..=4 of a product f·g.
-fn product<T: RealField + Copy>(f: &[T; 5], g: &[T; 5]) -> [T; 5] {
+fn product<T: Real>(f: &[T; 5], g: &[T; 5]) -> [T; 5] {
     let two: T = lit(2.0);
     let three: T = lit(3.0);
     let four: T = lit(4.0);
@@ -62,13 +62,13 @@ pub struct PaperPath<T> {
     pub scale_m: T,
 }
 
-impl<T: RealField + Copy> Default for PaperPath<T> {
+impl<T: Real> Default for PaperPath<T> {
     fn default() -> Self {
         Self { r: lit(20.0), period_s: lit(50.0), scale_m: lit(0.02) }
     }
 }
 
-impl<T: RealField + Copy> FlatOutput<T> for PaperPath<T> {
+impl<T: Real> FlatOutput<T> for PaperPath<T> {
     fn sample(&self, t_s: T) -> FlatSample<T> {
         let wobble_rate = lit::<T>(36.0) / self.period_s;
         let orbit_rate = lit::<T>(6.0) / self.period_s;
@@ -101,7 +101,7 @@ pub struct Circle<T> {
     pub phase_rad: T,
 }
 
-impl<T: RealField + Copy> FlatOutput<T> for Circle<T> {
+impl<T: Real> FlatOutput<T> for Circle<T> {
     fn sample(&self, t_s: T) -> FlatSample<T> {
         let (c, s) = harmonic(self.rate_radps, self.rate_radps * t_s + self.phase_rad);
         let mut x = c.map(|v| v * self.radius_m);
@@ -125,7 +125,7 @@ pub struct Line<T> {
     pub vy_mps: T,
 }
 
-impl<T: RealField + Copy> FlatOutput<T> for Line<T> {
+impl<T: Real> FlatOutput<T> for Line<T> {
     fn sample(&self, t_s: T) -> FlatSample<T> {
         let z = T::zero();
         FlatSample {
@@ -149,7 +149,7 @@ pub struct Lemniscate<T> {
     pub rate_radps: T,
 }
 
-impl<T: RealField + Copy> FlatOutput<T> for Lemniscate<T> {
+impl<T: Real> FlatOutput<T> for Lemniscate<T> {
     fn sample(&self, t_s: T) -> FlatSample<T> {
         let (_, s1) = harmonic(self.rate_radps, self.rate_radps * t_s);
         let two_rate = self.rate_radps * lit(2.0);
@@ -186,13 +186,13 @@ pub enum Trajectory<T> {
     Lemniscate(Lemniscate<T>),
 }
 
-impl<T: RealField + Copy> Default for Trajectory<T> {
+impl<T: Real> Default for Trajectory<T> {
     fn default() -> Self {
         Trajectory::Paper(PaperPath::default())
     }
 }
 
-impl<T: RealField + Copy> FlatOutput<T> for Trajectory<T> {
+impl<T: Real> FlatOutput<T> for Trajectory<T> {
     fn sample(&self, t_s: T) -> FlatSample<T> {
         match self {
             Trajectory::Paper(p) => p.sample(t_s),

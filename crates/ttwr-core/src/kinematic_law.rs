@@ -4,10 +4,11 @@
 
 use crate::error::Error;
 use crate::kinematics::Trig;
+use crate::math::Real;
 use crate::math::{lit, wrap_angle};
 use crate::reference::Reference;
 use crate::{Config, Velocity};
-use nalgebra::{RealField, Vector2, Vector4};
+use nalgebra::{Vector2, Vector4};
 
 /// Gains of (18), Table II: k1 = 10, k2 = 35, k3 = 15.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -20,7 +21,7 @@ pub struct KinematicGains<T> {
     pub k3: T,
 }
 
-impl<T: RealField + Copy> Default for KinematicGains<T> {
+impl<T: Real> Default for KinematicGains<T> {
     fn default() -> Self {
         Self { k1: lit(10.0), k2: lit(35.0), k3: lit(15.0) }
     }
@@ -35,7 +36,7 @@ pub struct DomainLimits<T> {
     pub max_abs_psi_rad: T,
 }
 
-impl<T: RealField + Copy> Default for DomainLimits<T> {
+impl<T: Real> Default for DomainLimits<T> {
     fn default() -> Self {
         Self { max_abs_e_theta1_rad: lit(1.5), max_abs_psi_rad: lit(1.5) }
     }
@@ -67,14 +68,14 @@ pub struct KinematicOutput<T> {
 }
 
 /// The error (12)–(13) with the angle errors wrapped to (−π, π] (ERRATA: order e_θ1, e_θ0).
-pub fn tracking_error<T: RealField + Copy>(r: &Reference<T>, q: &Config<T>) -> Vector4<T> {
+pub fn tracking_error<T: Real>(r: &Reference<T>, q: &Config<T>) -> Vector4<T> {
     let (s, c) = (r.sin_th1r, r.cos_th1r);
     let dx = q[0] - r.xr;
     let dy = q[1] - r.yr;
     Vector4::new(c * dx + s * dy, -s * dx + c * dy, wrap_angle(q[2] - r.th1r), wrap_angle(q[3] - r.th0r))
 }
 
-impl<T: RealField + Copy> KinematicLaw<T> {
+impl<T: Real> KinematicLaw<T> {
     /// Validates the configuration.
     ///
     /// # Errors

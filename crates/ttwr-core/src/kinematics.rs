@@ -3,13 +3,14 @@
 //! the regular form in tractor velocities ν = (v0, ω0).
 
 use crate::error::Error;
+use crate::math::Real;
 use crate::math::lit;
 use crate::model::Model;
 use crate::{Config, Velocity};
-use nalgebra::{Matrix2, Matrix2x4, Matrix4x2, RealField, Vector2};
+use nalgebra::{Matrix2, Matrix2x4, Matrix4x2, Vector2};
 
 /// Below this |cos ψ| the u-coordinates are treated as singular (ψ = ±π/2 exactly, to round-off).
-pub(crate) fn singular_cos<T: RealField + Copy>() -> T {
+pub(crate) fn singular_cos<T: Real>() -> T {
     lit(1e-9)
 }
 
@@ -30,12 +31,12 @@ pub struct Trig<T> {
     pub cp: T,
 }
 
-impl<T: RealField + Copy> Trig<T> {
+impl<T: Real> Trig<T> {
     /// Evaluates the trigonometry of q = (x, y, θ1, θ0).
     #[inline]
     pub fn new(q: &Config<T>) -> Self {
-        let (s1, c1) = q[2].sin_cos();
-        let (s0, c0) = q[3].sin_cos();
+        let (s1, c1) = q[2].sin_cos_fast();
+        let (s0, c0) = q[3].sin_cos_fast();
         Self { s1, c1, s0, c0, sp: s0 * c1 - c0 * s1, cp: c0 * c1 + s0 * s1 }
     }
 
@@ -52,7 +53,7 @@ impl<T: RealField + Copy> Trig<T> {
 
 /// Constraint matrix A(q) of (1), general hitch: rows are the no-side-slip conditions of the
 /// tractor axle (P0) and of the trailer axle (P1); A(q)·q̇ = 0. With d0 = 0 this is the paper's (1).
-pub fn constraint_matrix<T: RealField + Copy>(model: &Model<T>, q: &Config<T>) -> Matrix2x4<T> {
+pub fn constraint_matrix<T: Real>(model: &Model<T>, q: &Config<T>) -> Matrix2x4<T> {
     let p = model.params();
     let t = Trig::new(q);
     Matrix2x4::new(
@@ -72,14 +73,11 @@ pub fn constraint_matrix<T: RealField + Copy>(model: &Model<T>, q: &Config<T>) -
 ///
 /// # Errors
 /// [`Error::HitchAngleLimit`] where cos ψ = 0 (the u-coordinates are singular there).
-pub fn s_matrix<T: RealField + Copy>(model: &Model<T>, q: &Config<T>) -> Result<Matrix4x2<T>, Error> {
+pub fn s_matrix<T: Real>(model: &Model<T>, q: &Config<T>) -> Result<Matrix4x2<T>, Error> {
     s_matrix_trig(model, &Trig::new(q))
 }
 
-pub(crate) fn s_matrix_trig<T: RealField + Copy>(
-    model: &Model<T>,
-    t: &Trig<T>,
-) -> Result<Matrix4x2<T>, Error> {
+pub(crate) fn s_matrix_trig<T: Real>(model: &Model<T>, t: &Trig<T>) -> Result<Matrix4x2<T>, Error> {
     let p = model.params();
     let (tp, sec) = t.tan_sec_psi()?;
     let inv_d1 = T::one() / p.d1_m;
@@ -97,7 +95,7 @@ pub(crate) fn s_matrix_trig<T: RealField + Copy>(
 
 /// The rates (θ̇1, ψ̇) of (71): θ̇1 = (u1·tan ψ − d0·u2·sec ψ)/d1, ψ̇ = u2 − θ̇1.
 #[inline]
-pub(crate) fn angle_rates<T: RealField + Copy>(model: &Model<T>, tp: T, sec: T, u: &Velocity<T>) -> (T, T) {
+pub(crate) fn angle_rates<T: Real>(model: &Model<T>, tp: T, sec: T, u: &Velocity<T>) -> (T, T) {
     let p = model.params();
     let th1_dot = (u[0] * tp - p.d0_m * u[1] * sec) / p.d1_m;
     (th1_dot, u[1] - th1_dot)
@@ -107,11 +105,7 @@ pub(crate) fn angle_rates<T: RealField + Copy>(model: &Model<T>, tp: T, sec: T, 
 ///
 /// # Errors
 /// [`Error::HitchAngleLimit`] where cos ψ = 0.
-pub fn q_dot<T: RealField + Copy>(
-    model: &Model<T>,
-    q: &Config<T>,
-    u: &Velocity<T>,
-) -> Result<Config<T>, Error> {
+pub fn q_dot<T: Real>(model: &Model<T>, q: &Config<T>, u: &Velocity<T>) -> Result<Config<T>, Error> {
     Ok(s_matrix(model, q)? * u)
 }
 
@@ -119,15 +113,11 @@ pub fn q_dot<T: RealField + Copy>(
 ///
 /// # Errors
 /// [`Error::HitchAngleLimit`] where cos ψ = 0.
-pub fn s_dot<T: RealField + Copy>(
-    model: &Model<T>,
-    q: &Config<T>,
-    u: &Velocity<T>,
-) -> Result<Matrix4x2<T>, Error> {
+pub fn s_dot<T: Real>(model: &Model<T>, q: &Config<T>, u: &Velocity<T>) -> Result<Matrix4x2<T>, Error> {
     s_dot_trig(model, &Trig::new(q), u)
 }
 
-pub(crate) fn s_dot_trig<T: RealField + Copy>(
+pub(crate) fn s_dot_trig<T: Real>(
     model: &Model<T>,
     t: &Trig<T>,
     u: &Velocity<T>,
@@ -152,13 +142,13 @@ pub(crate) fn s_dot_trig<T: RealField + Copy>(
 /// The map J(ψ) from tractor velocities ν = (v0, ω0) (speed of P0 along e(θ0), yaw rate) to
 /// u = (u1, u2): u1 = v0·cos ψ + d0·ω0·sin ψ, u2 = ω0 (ERRATA, singularities). Regular everywhere.
 #[inline]
-pub fn u_from_nu_matrix<T: RealField + Copy>(model: &Model<T>, t: &Trig<T>) -> Matrix2<T> {
+pub fn u_from_nu_matrix<T: Real>(model: &Model<T>, t: &Trig<T>) -> Matrix2<T> {
     Matrix2::new(t.cp, model.params().d0_m * t.sp, T::zero(), T::one())
 }
 
 /// u = J(ψ)·ν for tractor velocities ν = (v0, ω0).
 #[inline]
-pub fn u_from_nu<T: RealField + Copy>(model: &Model<T>, q: &Config<T>, nu: &Vector2<T>) -> Velocity<T> {
+pub fn u_from_nu<T: Real>(model: &Model<T>, q: &Config<T>, nu: &Vector2<T>) -> Velocity<T> {
     u_from_nu_matrix(model, &Trig::new(q)) * nu
 }
 
@@ -166,11 +156,7 @@ pub fn u_from_nu<T: RealField + Copy>(model: &Model<T>, q: &Config<T>, nu: &Vect
 ///
 /// # Errors
 /// [`Error::HitchAngleLimit`] where cos ψ = 0: there u1 no longer determines v0.
-pub fn nu_from_u<T: RealField + Copy>(
-    model: &Model<T>,
-    q: &Config<T>,
-    u: &Velocity<T>,
-) -> Result<Vector2<T>, Error> {
+pub fn nu_from_u<T: Real>(model: &Model<T>, q: &Config<T>, u: &Velocity<T>) -> Result<Vector2<T>, Error> {
     let t = Trig::new(q);
     let (_, sec) = t.tan_sec_psi()?;
     let omega0 = u[1];
@@ -179,7 +165,7 @@ pub fn nu_from_u<T: RealField + Copy>(
 
 /// S_ν(q) = S(q)·J(ψ): q̇ = S_ν(q)·ν, regular for every ψ. Columns
 /// (cos ψ cos θ1, cos ψ sin θ1, sin ψ / d1, 0) and (d0 sin ψ cos θ1, d0 sin ψ sin θ1, −d0 cos ψ / d1, 1).
-pub fn s_nu_matrix<T: RealField + Copy>(model: &Model<T>, t: &Trig<T>) -> Matrix4x2<T> {
+pub fn s_nu_matrix<T: Real>(model: &Model<T>, t: &Trig<T>) -> Matrix4x2<T> {
     let p = model.params();
     let inv_d1 = T::one() / p.d1_m;
     Matrix4x2::new(
@@ -196,14 +182,14 @@ pub fn s_nu_matrix<T: RealField + Copy>(model: &Model<T>, t: &Trig<T>) -> Matrix
 
 /// (θ̇1, ψ̇) in tractor velocities: θ̇1 = (v0·sin ψ − d0·ω0·cos ψ)/d1, ψ̇ = ω0 − θ̇1.
 #[inline]
-pub fn angle_rates_nu<T: RealField + Copy>(model: &Model<T>, t: &Trig<T>, nu: &Vector2<T>) -> (T, T) {
+pub fn angle_rates_nu<T: Real>(model: &Model<T>, t: &Trig<T>, nu: &Vector2<T>) -> (T, T) {
     let p = model.params();
     let th1_dot = (nu[0] * t.sp - p.d0_m * nu[1] * t.cp) / p.d1_m;
     (th1_dot, nu[1] - th1_dot)
 }
 
 /// Ṡ_ν = dS_ν/dt along q̇ = S_ν(q)·ν.
-pub fn s_nu_dot<T: RealField + Copy>(model: &Model<T>, t: &Trig<T>, nu: &Vector2<T>) -> Matrix4x2<T> {
+pub fn s_nu_dot<T: Real>(model: &Model<T>, t: &Trig<T>, nu: &Vector2<T>) -> Matrix4x2<T> {
     let p = model.params();
     let (th1_dot, psi_dot) = angle_rates_nu(model, t, nu);
     let inv_d1 = T::one() / p.d1_m;
@@ -222,10 +208,7 @@ pub fn s_nu_dot<T: RealField + Copy>(model: &Model<T>, t: &Trig<T>, nu: &Vector2
 
 /// Tractor velocities from wheel rates: v0 = r(φ̇_r + φ̇_l)/2, ω0 = r(φ̇_r − φ̇_l)/(2b).
 #[inline]
-pub fn nu_from_wheel_rates<T: RealField + Copy>(
-    model: &Model<T>,
-    wheel_rates_radps: &Vector2<T>,
-) -> Vector2<T> {
+pub fn nu_from_wheel_rates<T: Real>(model: &Model<T>, wheel_rates_radps: &Vector2<T>) -> Vector2<T> {
     let p = model.params();
     let half_r: T = p.r_m * lit(0.5);
     Vector2::new(
@@ -236,7 +219,7 @@ pub fn nu_from_wheel_rates<T: RealField + Copy>(
 
 /// Wheel rates (φ̇_r, φ̇_l) from tractor velocities, the inverse of [`nu_from_wheel_rates`].
 #[inline]
-pub fn wheel_rates_from_nu<T: RealField + Copy>(model: &Model<T>, nu: &Vector2<T>) -> Vector2<T> {
+pub fn wheel_rates_from_nu<T: Real>(model: &Model<T>, nu: &Vector2<T>) -> Vector2<T> {
     let p = model.params();
     let bw = p.b_m * nu[1];
     Vector2::new((nu[0] + bw) / p.r_m, (nu[0] - bw) / p.r_m)
@@ -244,7 +227,7 @@ pub fn wheel_rates_from_nu<T: RealField + Copy>(model: &Model<T>, nu: &Vector2<T
 
 /// u from wheel rates, eq. (3) with the sign of u2 corrected (ERRATA 1):
 /// u1 = (r/2)(φ̇_r + φ̇_l)·cos ψ (+ d0·ω0·sin ψ off-axle), u2 = (r/2b)(φ̇_r − φ̇_l).
-pub fn u_from_wheel_rates<T: RealField + Copy>(
+pub fn u_from_wheel_rates<T: Real>(
     model: &Model<T>,
     q: &Config<T>,
     wheel_rates_radps: &Vector2<T>,
@@ -256,7 +239,7 @@ pub fn u_from_wheel_rates<T: RealField + Copy>(
 ///
 /// # Errors
 /// [`Error::HitchAngleLimit`] where cos ψ = 0.
-pub fn wheel_rates_from_u<T: RealField + Copy>(
+pub fn wheel_rates_from_u<T: Real>(
     model: &Model<T>,
     q: &Config<T>,
     u: &Velocity<T>,

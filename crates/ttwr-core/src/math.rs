@@ -1,6 +1,53 @@
 //! Small numeric helpers shared by the model and the laws.
 
-use nalgebra::{Matrix4x2, RealField};
+use nalgebra::{ComplexField, Matrix4x2, RealField};
+
+/// The float types of the core: nalgebra's `RealField` plus a sine–cosine that can be made fast
+/// per type. `f64` uses the platform's `sin_cos`; `f32` a single-precision Cody–Waite reduction
+/// with minimax polynomials, because libm's `sinf`/`cosf` work in f64 internally, which costs
+/// ~2,250 instructions on a Cortex-M4F that has only a single-precision FPU.
+pub trait Real: RealField + Copy {
+    /// (sin x, cos x).
+    fn sin_cos_fast(self) -> (Self, Self);
+}
+
+impl Real for f64 {
+    #[inline]
+    fn sin_cos_fast(self) -> (f64, f64) {
+        ComplexField::sin_cos(self)
+    }
+}
+
+impl Real for f32 {
+    #[inline]
+    fn sin_cos_fast(self) -> (f32, f32) {
+        sin_cos_f32(self)
+    }
+}
+
+/// sin and cos in f32 to a few ulp for |x| ≤ 8192 (Cody–Waite reduction to [−π/4, π/4] with a
+/// three-part π/2, Cephes' minimax polynomials); larger or non-finite x take the libm path.
+pub fn sin_cos_f32(x: f32) -> (f32, f32) {
+    // Below 2^13 the products k·P1 are exact in f32 (P1 has 8 significant bits, k ≤ 2^13).
+    if x.is_nan() || x.abs() > 8192.0 {
+        return ComplexField::sin_cos(x);
+    }
+    const FRAC_2_PI: f32 = core::f32::consts::FRAC_2_PI;
+    const P1: f32 = 1.5703125;
+    const P2: f32 = 4.837_513e-4;
+    const P3: f32 = 7.549_79e-8;
+    let k = ComplexField::round(x * FRAC_2_PI);
+    let r = ((x - k * P1) - k * P2) - k * P3;
+    let z = r * r;
+    let s = ((-1.951_529_6e-4 * z + 8.332_161e-3) * z - 1.666_665_5e-1) * z * r + r;
+    let c = ((2.443_315_7e-5 * z - 1.388_731_6e-3) * z + 4.166_664_6e-2) * z * z - 0.5 * z + 1.0;
+    match (k as i32) & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
 
 /// Converts an `f64` literal into the working float type.
 #[inline(always)]
@@ -10,7 +57,7 @@ pub fn lit<T: RealField>(x: f64) -> T {
 
 /// Wraps an angle to (−π, π].
 #[inline]
-pub fn wrap_angle<T: RealField + Copy>(angle_rad: T) -> T {
+pub fn wrap_angle<T: Real>(angle_rad: T) -> T {
     let two_pi = T::two_pi();
     angle_rad - two_pi * ((angle_rad - T::pi()) / two_pi).ceil()
 }
@@ -18,7 +65,7 @@ pub fn wrap_angle<T: RealField + Copy>(angle_rad: T) -> T {
 /// Spectral norm (largest singular value) of a 4×2 matrix, in closed form from the 2×2 Gram
 /// matrix MᵀM, so that it needs no iteration and cannot fail.
 #[inline]
-pub fn spectral_norm_4x2<T: RealField + Copy>(m: &Matrix4x2<T>) -> T {
+pub fn spectral_norm_4x2<T: Real>(m: &Matrix4x2<T>) -> T {
     let c0 = m.column(0);
     let c1 = m.column(1);
     let a = c0.dot(&c0);
@@ -32,7 +79,7 @@ pub fn spectral_norm_4x2<T: RealField + Copy>(m: &Matrix4x2<T>) -> T {
 
 /// Sign with sgn(0) = 0 (the paper's signum in (57)).
 #[inline]
-pub fn signum0<T: RealField + Copy>(x: T) -> T {
+pub fn signum0<T: Real>(x: T) -> T {
     if x > T::zero() {
         T::one()
     } else if x < T::zero() {
@@ -44,13 +91,13 @@ pub fn signum0<T: RealField + Copy>(x: T) -> T {
 
 /// Saturation sat(x) = clamp(x, −1, 1), the boundary-layer replacement of sgn.
 #[inline]
-pub fn sat_unit<T: RealField + Copy>(x: T) -> T {
+pub fn sat_unit<T: Real>(x: T) -> T {
     x.clamp(-T::one(), T::one())
 }
 
 /// Checks that every component is finite.
 #[inline]
-pub fn all_finite<T: RealField + Copy, I: IntoIterator<Item = T>>(values: I) -> bool {
+pub fn all_finite<T: Real, I: IntoIterator<Item = T>>(values: I) -> bool {
     values.into_iter().all(|v| v.is_finite())
 }
 
@@ -78,6 +125,22 @@ mod tests {
         let svd = m.svd(false, false);
         let expected = svd.singular_values.max();
         assert!((spectral_norm_4x2(&m) - expected).abs() < 1e-12);
+    }
+
+    #[test]
+    fn fast_f32_sin_cos_is_accurate() {
+        let mut worst = 0.0f64;
+        for i in -200_000..=200_000 {
+            let x = i as f32 * 0.0413;
+            let (s, c) = sin_cos_f32(x);
+            let xd = x as f64;
+            worst = worst.max((s as f64 - xd.sin()).abs()).max((c as f64 - xd.cos()).abs());
+        }
+        assert!(worst < 3e-7, "worst error {worst}");
+        let (s, c) = sin_cos_f32(1.0e6);
+        assert!((s as f64 - 1.0e6f64.sin()).abs() < 1e-6 && (c as f64 - 1.0e6f64.cos()).abs() < 1e-6);
+        assert!(sin_cos_f32(f32::NAN).0.is_nan());
+        assert_eq!(sin_cos_f32(0.0), (0.0, 1.0));
     }
 
     #[test]

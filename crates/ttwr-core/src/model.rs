@@ -1,8 +1,8 @@
 //! A validated vehicle model: the parameters plus the constant groups of (26).
 
 use crate::error::Error;
+use crate::math::Real;
 use crate::params::VehicleParams;
-use nalgebra::RealField;
 
 /// Vehicle parameters that passed [`VehicleParams::validate`], with the lumped constants of (26)
 /// precomputed. Build it once with [`Model::new`]; every model function then takes `&Model` and
@@ -24,7 +24,7 @@ pub struct Model<T> {
     pub(crate) inertia_theta0: T,
 }
 
-impl<T: RealField + Copy> Model<T> {
+impl<T: Real> Model<T> {
     /// Validates `params` and precomputes the constants.
     ///
     /// # Errors

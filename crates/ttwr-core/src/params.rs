@@ -1,8 +1,8 @@
 //! Vehicle parameters (Table I) and their one-time validation.
 
 use crate::error::Error;
+use crate::math::Real;
 use crate::math::lit;
-use nalgebra::RealField;
 
 /// Physical parameters of a TTWR (Table I), SI units.
 ///
@@ -33,7 +33,7 @@ pub struct VehicleParams<T> {
     pub a1_m: T,
 }
 
-impl<T: RealField + Copy> VehicleParams<T> {
+impl<T: Real> VehicleParams<T> {
     /// The nominal values of Table I: m0 = 0.9 kg, m1 = 0.33 kg, I0 = 0.0035 kg·m²,
     /// I1 = 0.00078 kg·m², d = 0.17 m, r = 0.026 m, 2b = 0.119 m, a0 = 0.029 m, a1 = 0, d0 = 0.
     pub fn paper() -> Self {
@@ -79,7 +79,7 @@ impl<T: RealField + Copy> VehicleParams<T> {
     }
 
     /// Converts to another float type (e.g. the f64 defaults to f32 for an embedded target).
-    pub fn cast<U: RealField + Copy>(&self) -> VehicleParams<U>
+    pub fn cast<U: Real>(&self) -> VehicleParams<U>
     where
         T: Into<f64>,
     {
@@ -99,7 +99,7 @@ impl<T: RealField + Copy> VehicleParams<T> {
     }
 }
 
-impl<T: RealField + Copy> Default for VehicleParams<T> {
+impl<T: Real> Default for VehicleParams<T> {
     fn default() -> Self {
         Self::paper()
     }

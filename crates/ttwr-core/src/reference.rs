@@ -3,9 +3,9 @@
 
 use crate::error::Error;
 use crate::flat::FlatOutput;
+use crate::math::Real;
 use crate::math::{lit, wrap_angle};
 use crate::{Config, Velocity};
-use nalgebra::RealField;
 
 /// Which way the trailer moves along the flat output: u1 = ±√(ẋ² + ẏ²) in (9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -29,7 +29,7 @@ pub struct ReferenceConfig<T> {
     pub direction: Direction,
 }
 
-impl<T: RealField + Copy> ReferenceConfig<T> {
+impl<T: Real> ReferenceConfig<T> {
     /// Forward motion with trailer length `d_m` and a minimum speed of 1 mm/s.
     pub fn new(d_m: T) -> Self {
         Self { d_m, min_speed_mps: lit(1e-3), direction: Direction::Forward }
@@ -87,7 +87,7 @@ pub struct Reference<T> {
     pub ddtan_psi_r: T,
 }
 
-impl<T: RealField + Copy> Reference<T> {
+impl<T: Real> Reference<T> {
     /// Evaluates the flatness map for `flat` at `t_s`.
     ///
     /// # Errors

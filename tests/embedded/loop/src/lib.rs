@@ -31,7 +31,7 @@ pub mod compare;
 pub mod report;
 
 use core::fmt;
-use nalgebra::{RealField, Vector2, Vector4};
+use nalgebra::{Vector2, Vector4};
 use ttwr_core::dynamic_control::{
     ControlOutput, Controller, ControllerConfig, ControllerKind, SampledController,
 };
@@ -43,7 +43,7 @@ use ttwr_core::model::Model;
 use ttwr_core::{Config, Error, Torque, Velocity};
 
 /// A float type the loop runs in, with the exact bit access the report needs.
-pub trait Real: RealField + Copy {
+pub trait Real: ttwr_core::math::Real {
     /// `"f32"` or `"f64"`: the tag of this type's lines in a report.
     const NAME: &'static str;
     /// Width of the bit pattern: 32 or 64.
