@@ -17,6 +17,7 @@ import math
 
 import _bootstrap  # noqa: F401
 import numpy as np
+
 from ttwr.vision import (
     Camera,
     CameraExtrinsics,

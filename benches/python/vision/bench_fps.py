@@ -2,11 +2,11 @@
 
     python benches/python/vision/bench_fps.py [--frames 300] [--repeat 3]
 
-Frames are pre-rendered along a slalom at 0.15 m/s, 30 frames/s (noisy: σ = 3 DN, 0.8 px blur, tilted distorted
-camera), so only estimation is timed: ``PoseEstimator.estimate`` plus the velocity filter.
-OpenCV is limited to one thread and the process is pinned to one CPU. Reported: frames per
-second from the median and the 99th-percentile per-frame time, with ROI tracking (the
-default) and with a full-frame search of every frame (downsampled by 2).
+Frames are pre-rendered along a slalom at 0.15 m/s, 30 frames/s (noisy: σ = 3 DN, 0.8 px
+blur, tilted distorted camera), so only estimation is timed: ``PoseEstimator.estimate`` plus
+the velocity filter. OpenCV is limited to one thread and the process is pinned to one CPU.
+Reported: frames per second from the median and the 99th-percentile per-frame time, with ROI
+tracking (the default) and with a full-frame search of every frame (downsampled by 2).
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import time
 import _bootstrap  # noqa: F401
 import cv2
 import numpy as np
+
 from ttwr.vision import (
     Camera,
     CameraIntrinsics,

@@ -5,41 +5,51 @@ label segmentation and pose estimation (:mod:`.segmentation`, :mod:`.estimator`)
 filtering (:mod:`.velocity`), logs (:mod:`.io`, :mod:`.mcap_log`) and vision-in-the-loop
 simulation (:mod:`.in_the_loop`). Depends only on numpy and OpenCV (``mcap`` for MCAP logs,
 matplotlib optionally for figures); nothing else from ``ttwr`` is imported, except
-``ttwr.Stepper`` by the vision-in-the-loop runner when it is asked for the real plant.
+``ttwr.Stepper``, ``ttwr.reference`` and ``ttwr.VehicleParams`` by the vision-in-the-loop
+runner when it is asked for the real plant.
+
+Names are imported lazily (PEP 562): ``import ttwr.vision`` loads neither OpenCV nor the
+submodules until a name is used, so ``ttwr`` users who never touch the camera pay nothing.
 """
 
-from .calibration import (
-    Calibration,
-    calibrate_floor,
-    calibrate_intrinsics,
-    detect_chessboard,
-    floor_homography,
-    floor_points_from_chessboard,
-    load_calibration,
-    save_calibration,
-)
-from .camera import Camera, CameraExtrinsics, CameraIntrinsics, PlaneMap, look_at
-from .errors import (
-    CalibrationError,
-    CalibrationFileError,
-    ConfigError,
-    ImageFormatError,
-    VideoSourceError,
-    VisionError,
-)
-from .estimator import EstimatorConfig, FrameStatus, Pose, PoseEstimator, PoseResult
-from .geometry import LABELS, VehicleGeometry, label_positions, pose_from_labels, wrap_angle
-from .render import (
-    ExtraDisc,
-    RenderConfig,
-    SceneRenderer,
-    chessboard_object_points,
-    random_board_poses,
-    render_chessboard,
-)
-from .segmentation import Blob, HsvRange, SegmentationConfig
-from .trajectory import slalom_trajectory
-from .velocity import VelocityEstimate, VelocityFilter, VelocityFilterConfig
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .calibration import (
+        Calibration,
+        calibrate_floor,
+        calibrate_intrinsics,
+        detect_chessboard,
+        floor_homography,
+        floor_points_from_chessboard,
+        load_calibration,
+        save_calibration,
+    )
+    from .camera import Camera, CameraExtrinsics, CameraIntrinsics, PlaneMap, look_at
+    from .errors import (
+        CalibrationError,
+        CalibrationFileError,
+        ConfigError,
+        ImageFormatError,
+        VideoSourceError,
+        VisionError,
+    )
+    from .estimator import EstimatorConfig, FrameStatus, Pose, PoseEstimator, PoseResult
+    from .geometry import LABELS, VehicleGeometry, label_positions, pose_from_labels, wrap_angle
+    from .render import (
+        ExtraDisc,
+        RenderConfig,
+        SceneRenderer,
+        chessboard_object_points,
+        random_board_poses,
+        render_chessboard,
+    )
+    from .segmentation import Blob, HsvRange, SegmentationConfig
+    from .trajectory import slalom_trajectory
+    from .velocity import VelocityEstimate, VelocityFilter, VelocityFilterConfig
 
 __all__ = [
     "LABELS",
@@ -85,3 +95,86 @@ __all__ = [
     "slalom_trajectory",
     "wrap_angle",
 ]
+
+#: Where each public name lives.
+_LAZY: dict[str, str] = {
+    "Blob": "segmentation",
+    "Calibration": "calibration",
+    "CalibrationError": "errors",
+    "CalibrationFileError": "errors",
+    "Camera": "camera",
+    "CameraExtrinsics": "camera",
+    "CameraIntrinsics": "camera",
+    "ConfigError": "errors",
+    "EstimatorConfig": "estimator",
+    "ExtraDisc": "render",
+    "FrameStatus": "estimator",
+    "HsvRange": "segmentation",
+    "ImageFormatError": "errors",
+    "LABELS": "geometry",
+    "PlaneMap": "camera",
+    "Pose": "estimator",
+    "PoseEstimator": "estimator",
+    "PoseResult": "estimator",
+    "RenderConfig": "render",
+    "SceneRenderer": "render",
+    "SegmentationConfig": "segmentation",
+    "VehicleGeometry": "geometry",
+    "VelocityEstimate": "velocity",
+    "VelocityFilter": "velocity",
+    "VelocityFilterConfig": "velocity",
+    "VideoSourceError": "errors",
+    "VisionError": "errors",
+    "calibrate_floor": "calibration",
+    "calibrate_intrinsics": "calibration",
+    "chessboard_object_points": "render",
+    "detect_chessboard": "calibration",
+    "floor_homography": "calibration",
+    "floor_points_from_chessboard": "calibration",
+    "label_positions": "geometry",
+    "load_calibration": "calibration",
+    "look_at": "camera",
+    "pose_from_labels": "geometry",
+    "random_board_poses": "render",
+    "render_chessboard": "render",
+    "save_calibration": "calibration",
+    "slalom_trajectory": "trajectory",
+    "wrap_angle": "geometry",
+}
+
+
+_SUBMODULES = frozenset(
+    (
+        "calibration",
+        "camera",
+        "cli",
+        "errors",
+        "estimator",
+        "geometry",
+        "in_the_loop",
+        "io",
+        "mcap_log",
+        "overlay",
+        "raster",
+        "render",
+        "segmentation",
+        "trajectory",
+        "velocity",
+    )
+)
+
+
+def __getattr__(name: str) -> Any:
+    mod = _LAZY.get(name)
+    if mod is not None:
+        value = getattr(importlib.import_module(f".{mod}", __name__), name)
+    elif name in _SUBMODULES:
+        value = importlib.import_module(f".{name}", __name__)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

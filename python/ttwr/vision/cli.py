@@ -142,7 +142,8 @@ def _cmd_estimate(a: argparse.Namespace) -> int:
                         f"{cam.intrinsics.width_px}x{cam.intrinsics.height_px}"
                     )
                 res = est.estimate(fr.image, fr.t_s)
-                vel = vf.update(fr.t_s, res.pose.as_array() if res.ok else None)
+                q_est = res.pose.as_array() if res.ok and res.pose is not None else None
+                vel = vf.update(fr.t_s, q_est)
                 row = pose_row(fr.index, res, vel)
                 out.write(row)
                 rows.append(row)
@@ -197,14 +198,18 @@ def _cmd_loop(a: argparse.Namespace) -> int:
     from .in_the_loop import LoopConfig, compare_feedback, default_stepper_factory
     from .render import RenderConfig
 
-    cfg = LoopConfig(
-        frames=a.frames,
-        period_s=a.period_ms / 1e3,
-        latency_s=a.latency_ms / 1e3,
-        render=RenderConfig(noise_std_dn=a.noise, blur_sigma_px=0.6),
+    render = RenderConfig(
+        noise_std_dn=a.noise, blur_sigma_px=a.blur, gain_jitter=a.gain_jitter, seed=a.seed
     )
+    timing = dict(
+        period_s=a.period_ms / 1e3, latency_s=a.latency_ms / 1e3, settle_s=a.settle, render=render
+    )
+    if a.duration is not None:
+        cfg = LoopConfig.for_duration(a.duration, **timing)
+    else:
+        cfg = LoopConfig(frames=a.frames, **timing)
     cmp = compare_feedback(default_stepper_factory(a.scenario, a.controller), cfg)
-    md = cmp.markdown()
+    md = f"controller {a.controller}, scenario {a.scenario}\n\n" + cmp.markdown()
     print(md)
     if a.markdown:
         Path(a.markdown).write_text(md)
@@ -274,9 +279,18 @@ def build_parser() -> argparse.ArgumentParser:
     lo.add_argument("--latency-ms", type=float, default=10.0)
     lo.add_argument("--period-ms", type=float, default=33.0)
     lo.add_argument("--frames", type=int, default=150)
-    lo.add_argument("--scenario", default="paper-ideal")
-    lo.add_argument("--controller", default="rafldc-sat")
+    lo.add_argument("--duration", type=float, help="simulated time [s] (overrides --frames)")
+    lo.add_argument("--settle", type=float, help="start of the steady-state window [s]")
+    lo.add_argument("--scenario", default="paper-ideal", help="built-in name or TOML file")
+    lo.add_argument(
+        "--controller",
+        default="fldc",
+        help="fldc (default), rafldc-sat, rafldc, ... (RAFLDC sampled at 33 ms diverges)",
+    )
     lo.add_argument("--noise", type=float, default=2.0, help="sensor noise [DN]")
+    lo.add_argument("--blur", type=float, default=0.6, help="optical blur sigma [px]")
+    lo.add_argument("--gain-jitter", type=float, default=0.0, help="per-frame gain jitter")
+    lo.add_argument("--seed", type=int, default=0)
     lo.add_argument("--figure", help="PNG to write (needs matplotlib)")
     lo.add_argument("--markdown", help="write the table to this file")
     lo.set_defaults(func=_cmd_loop)

@@ -68,7 +68,7 @@ class VehicleGeometry:
 
     @classmethod
     def from_params(cls, params: dict, **overrides: float) -> VehicleGeometry:
-        """Geometry from a ``ttwr`` parameter dict (keys ``d``/``d1``, ``d0``, ``r``, ``b``, ...)."""
+        """Geometry from a ``ttwr`` parameter dict (keys ``d``/``d1``, ``d0``, ``r``, ``b`` …)."""
         kw: dict[str, float] = {}
         mapping = {
             "d1": "d1_m",

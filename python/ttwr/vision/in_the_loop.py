@@ -12,16 +12,21 @@ A frame without an OK pose does not update the torque (zero-order hold continues
 what a real system without a measurement would do. Tracking errors use the *true* state.
 
 The plant is any object with the ``ttwr.Stepper`` interface (``t``, ``q``, ``u``, ``params``,
-``control(q, u) -> dict``, ``advance(duration_s)``, ``failure``). The reference is taken from
-the controller's output when it carries one (keys in :data:`REFERENCE_KEYS`), or from a
-``reference_fn(t) -> q_ref``; without either, the vision run is compared to the perfect-
-feedback run at the same instants (and the baseline's error is reported as n/a).
+``control(q, u) -> dict``, ``advance(duration_s)``, ``failure``; optionally ``scenario``). The
+reference is, in order of preference: a ``reference_fn(t) -> q_ref``; the scenario's reference
+(``ttwr.reference`` on ``stepper.scenario["trajectory"]``, see :func:`scenario_reference_fn`);
+the controller's output (keys in :data:`REFERENCE_KEYS`). Without any, the vision run is
+compared to the perfect-feedback run at the same instants (the baseline's error is n/a).
+
+The default controller is ``fldc``: with the paper's gains, ``rafldc``/``rafldc-sat`` *sampled*
+at 33 ms diverge within ~0.1 s even with perfect state feedback (ERRATA), while FLDC sampled at
+33 ms tracks the paper's path (docs/vision.md).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -35,6 +40,7 @@ from .render import RenderConfig, SceneRenderer
 from .velocity import VelocityFilter, VelocityFilterConfig
 
 __all__ = [
+    "DEFAULT_CONTROLLER",
     "REFERENCE_KEYS",
     "LoopComparison",
     "LoopConfig",
@@ -42,24 +48,40 @@ __all__ = [
     "StepperLike",
     "auto_camera",
     "compare_feedback",
+    "comparison_figure",
     "default_stepper_factory",
     "run_loop",
+    "scenario_reference_fn",
 ]
 
 #: Keys of the controller output searched, in order, for the reference state (4,).
 REFERENCE_KEYS: tuple[str, ...] = ("q_ref", "qr", "q_r", "q_d", "reference")
 
+#: Controller of :func:`default_stepper_factory` and ``python -m ttwr.vision loop``.
+DEFAULT_CONTROLLER = "fldc"
+
+ReferenceFn = Callable[[float], np.ndarray]
+
 
 class StepperLike(Protocol):
     """The subset of ``ttwr.Stepper`` the loop uses."""
 
-    t: float
-    q: np.ndarray
-    u: np.ndarray
-    params: dict
-    failure: str | None
+    @property
+    def t(self) -> float: ...
 
-    def control(self, q_meas: np.ndarray, u_meas: np.ndarray) -> dict: ...
+    @property
+    def q(self) -> np.ndarray: ...
+
+    @property
+    def u(self) -> np.ndarray: ...
+
+    @property
+    def params(self) -> dict: ...
+
+    @property
+    def failure(self) -> str | None: ...
+
+    def control(self, q_meas: Any, u_meas: Any) -> dict[str, Any]: ...
 
     def advance(self, duration_s: float) -> None: ...
 
@@ -68,19 +90,22 @@ class StepperLike(Protocol):
 class LoopConfig:
     """Timing, scene and estimator settings of a vision-in-the-loop run.
 
-    ``dt_s`` is used only when the stepper has no ``dt`` attribute; period and latency must be
-    multiples of the plant step. ``camera=None`` places a straight-down camera over the
-    perfect-feedback trajectory (see :func:`auto_camera`). ``estimator=None`` uses the default
-    estimator with the plant's geometry (``d1``, ``d0`` … from ``stepper.params``).
+    The plant step is the stepper's ``dt``, else its scenario's ``dt_s``, else ``dt_s``; period
+    and latency must be multiples of it. ``camera=None`` places a straight-down camera over the
+    run (see :func:`compare_feedback`). ``estimator=None`` uses the default estimator with the
+    plant's geometry (``d1``, ``d0`` … from ``stepper.params``). Tracking errors are also given
+    over ``t >= settle_s`` (``None``: the second half of the run), after the initial transient.
     """
 
     frames: int = 150
     period_s: float = 0.033
     latency_s: float = 0.010
     dt_s: float = 0.001
+    settle_s: float | None = None
     camera: Camera | None = None
     hfov_deg: float = 60.0
     lens_dist: tuple[float, float, float, float, float] = (-0.12, 0.03, 0.0, 0.0, 0.0)
+    margin_m: float = 0.3
     render: RenderConfig = field(
         default_factory=lambda: RenderConfig(noise_std_dn=2.0, blur_sigma_px=0.6)
     )
@@ -92,6 +117,23 @@ class LoopConfig:
             raise ConfigError("frames must be >= 1")
         if not (0 <= self.latency_s < self.period_s) or self.dt_s <= 0:
             raise ConfigError("need 0 <= latency_s < period_s and dt_s > 0")
+        if self.margin_m < 0:
+            raise ConfigError("margin_m must be >= 0")
+
+    @classmethod
+    def for_duration(cls, duration_s: float, period_s: float = 0.033, **kw: Any) -> LoopConfig:
+        """A config with as many frames as fit in ``duration_s`` (at least one)."""
+        return cls(frames=max(1, int(round(duration_s / period_s))), period_s=period_s, **kw)
+
+    @property
+    def duration_s(self) -> float:
+        """Simulated time of a full run."""
+        return self.frames * self.period_s
+
+    @property
+    def settle_start_s(self) -> float:
+        """Start of the steady-state window."""
+        return 0.5 * self.duration_s if self.settle_s is None else float(self.settle_s)
 
 
 @dataclass
@@ -135,7 +177,17 @@ def _steps(duration_s: float, dt_s: float, what: str) -> float:
     return round(n) * dt_s
 
 
-def _reference(out: Any, t_s: float, reference_fn) -> np.ndarray | None:
+def _plant_dt(st: Any, cfg: LoopConfig) -> float:
+    dt = getattr(st, "dt", None)
+    if dt is None:
+        try:
+            dt = st.scenario["dt_s"]
+        except (AttributeError, KeyError, TypeError):
+            dt = cfg.dt_s
+    return float(dt)
+
+
+def _reference(out: Any, t_s: float, reference_fn: ReferenceFn | None) -> np.ndarray | None:
     if reference_fn is not None:
         return np.asarray(reference_fn(t_s), dtype=np.float64).ravel()[:4]
     if isinstance(out, dict):
@@ -144,6 +196,44 @@ def _reference(out: Any, t_s: float, reference_fn) -> np.ndarray | None:
             if v is not None:
                 return np.asarray(v, dtype=np.float64).ravel()[:4]
     return None
+
+
+def scenario_reference_fn(stepper: Any) -> ReferenceFn | None:
+    """``t -> (xr, yr, θ1r, θ0r)`` of the stepper's scenario, or None if it has none.
+
+    Uses ``ttwr.reference`` with the scenario's ``trajectory`` table and the controller's model
+    parameters (the reference is feasible for the controller's ``d1``), i.e. exactly the
+    ``q_ref`` that ``Stepper.control`` reports, but available at any time (dropped frames, after
+    a failure, for framing the camera).
+    """
+    sc = getattr(stepper, "scenario", None)
+    if sc is None:
+        return None
+    try:
+        traj = sc["trajectory"]
+        cparams = sc["controller"]["params"]
+    except (KeyError, TypeError):
+        return None
+    import ttwr
+
+    if not hasattr(ttwr, "reference"):
+        return None
+    try:
+        params = ttwr.VehicleParams(**cparams)
+    except TypeError:
+        params = ttwr.VehicleParams(d1_m=float(cparams["d1_m"]))
+
+    class _Spec:
+        def spec(self) -> dict:
+            return traj
+
+    spec = _Spec()
+
+    def ref(t_s: float) -> np.ndarray:
+        r = ttwr.reference(float(t_s), trajectory=spec, params=params)  # type: ignore[arg-type]
+        return np.array([r["xr"], r["yr"], r["th1r"], r["th0r"]], dtype=np.float64)
+
+    return ref
 
 
 def auto_camera(
@@ -168,8 +258,13 @@ def auto_camera(
     return Camera(intr, look_at((centre[0], centre[1], height), (centre[0], centre[1], 0.0)))
 
 
-def default_stepper_factory(scenario: str, controller: str) -> Callable[[], StepperLike]:
-    """Factory of ``ttwr.Stepper(scenario, controller=controller)`` (needs the bindings)."""
+def default_stepper_factory(
+    scenario: Any = "paper-ideal", controller: str = DEFAULT_CONTROLLER
+) -> Callable[[], StepperLike]:
+    """Factory of ``ttwr.Stepper(scenario, controller=controller)`` (needs the bindings).
+
+    ``scenario`` is a built-in name, a TOML path or a ``ttwr.Scenario``.
+    """
 
     def make() -> StepperLike:
         import ttwr
@@ -186,13 +281,19 @@ def run_loop(
     cfg: LoopConfig,
     mode: str = "vision",
     camera: Camera | None = None,
-    reference_fn: Callable[[float], np.ndarray] | None = None,
+    reference_fn: ReferenceFn | None = None,
 ) -> LoopTrace:
-    """Run one closed loop; ``mode`` is ``"vision"`` or ``"perfect"`` (state feedback)."""
-    if mode not in ("vision", "perfect"):
-        raise ConfigError(f"mode must be 'vision' or 'perfect', got {mode!r}")
+    """Run one closed loop; ``mode`` is ``"vision"``, ``"perfect"`` (state feedback at the
+    control instant) or ``"delayed"`` (the true state of the frame instant, i.e. perfect
+    measurements with the vision run's latency: separates the latency from the camera).
+
+    Stops early on a controller failure (``failure`` in the ``control()`` output) or a plant
+    failure (``stepper.failure``); ``LoopTrace.failure`` says which.
+    """
+    if mode not in ("vision", "perfect", "delayed"):
+        raise ConfigError(f"mode must be 'vision', 'perfect' or 'delayed', got {mode!r}")
     st = make_stepper()
-    dt = float(getattr(st, "dt", cfg.dt_s))
+    dt = _plant_dt(st, cfg)
     period = _steps(cfg.period_s, dt, "period_s")
     latency = _steps(cfg.latency_s, dt, "latency_s")
     geom = VehicleGeometry.from_params(dict(st.params))
@@ -212,9 +313,11 @@ def run_loop(
         trace.frame_q_true.append(q_true)
         trace.frame_u_true.append(np.array(st.u, dtype=np.float64))
         q_meas = u_meas = None
-        if mode == "vision":
+        if mode == "delayed":
+            q_meas, u_meas = q_true.copy(), trace.frame_u_true[-1].copy()
+        elif mode == "vision":
             res = estimator.estimate(renderer.render(q_true), t_frame)
-            q_meas = res.pose.as_array() if res.ok else None
+            q_meas = res.pose.as_array() if res.ok and res.pose is not None else None
             vel = vfilter.update(t_frame, q_meas)
             u_meas = vel.u if vel.valid else np.zeros(2)
             trace.frame_q_est.append(q_meas)
@@ -227,7 +330,7 @@ def run_loop(
         out = None
         if mode == "perfect":
             out = st.control(np.array(st.q, dtype=np.float64), np.array(st.u, dtype=np.float64))
-        elif q_meas is not None:
+        elif q_meas is not None and u_meas is not None:  # vision or delayed
             out = st.control(q_meas, u_meas)
         else:
             trace.dropped_frames += 1
@@ -248,20 +351,24 @@ def run_loop(
     return trace
 
 
-def _err_stats(q: np.ndarray, q_ref: np.ndarray) -> dict[str, float]:
+_STAT_KEYS = (
+    "pos_rms_mm",
+    "pos_max_mm",
+    "th1_rms_deg",
+    "th1_max_deg",
+    "th0_rms_deg",
+    "th0_max_deg",
+)
+
+
+def _err_stats(
+    q: np.ndarray, q_ref: np.ndarray, mask: np.ndarray | None = None
+) -> dict[str, float]:
     ok = np.isfinite(q_ref).all(axis=1) & np.isfinite(q).all(axis=1)
+    if mask is not None:
+        ok &= mask
     if not ok.any():
-        return dict.fromkeys(
-            (
-                "pos_rms_mm",
-                "pos_max_mm",
-                "th1_rms_deg",
-                "th1_max_deg",
-                "th0_rms_deg",
-                "th0_max_deg",
-            ),
-            math.nan,
-        )
+        return dict.fromkeys(_STAT_KEYS, math.nan)
     e_pos = np.linalg.norm(q[ok, :2] - q_ref[ok, :2], axis=1) * 1e3
     e_th = np.degrees(np.abs(wrap_angle(q[ok, 2:] - q_ref[ok, 2:])))
     return {
@@ -274,9 +381,34 @@ def _err_stats(q: np.ndarray, q_ref: np.ndarray) -> dict[str, float]:
     }
 
 
+def _tracking_reference(
+    trace: LoopTrace, baseline: LoopTrace | None, reference_fn: ReferenceFn | None
+) -> np.ndarray:
+    """Reference (n, 4) at the trace's control instants: the function, else the controller's
+    output, with the baseline's reference where the controller was not called (dropped frame)."""
+    t = np.asarray(trace.t_s)
+    if reference_fn is not None:
+        return np.array([reference_fn(float(tk)) for tk in t]).reshape(-1, 4)
+    ref = trace.arrays()["q_ref"]
+    if baseline is not None:
+        bref = baseline.arrays()["q_ref"]
+        n = min(len(ref), len(bref))
+        bad = ~np.isfinite(ref[:n]).all(axis=1)
+        ref[:n][bad] = bref[:n][bad]
+    return ref
+
+
 @dataclass
 class LoopComparison:
-    """Vision-in-the-loop vs perfect feedback: traces, the metrics table and the camera."""
+    """Vision-in-the-loop vs perfect feedback: traces, the metrics table and the camera.
+
+    Row keys: ``feedback, frames, dropped, failure``; tracking errors over the whole run
+    (``pos_rms_mm, pos_max_mm, th1_rms_deg, th1_max_deg, th0_rms_deg, th0_max_deg``) and over
+    ``t >= settle_s`` (the same with prefix ``ss_``); the vision run's deviation from the
+    perfect-feedback run at the same instants (``dev_pos_rms_mm, dev_pos_max_mm,
+    dev_th1_rms_deg, dev_th0_rms_deg``); and estimation errors of the vision run
+    (``est_pos_rms_mm, est_heading_rms_deg, est_u1_rms_mps, est_u2_rms_radps``).
+    """
 
     perfect: LoopTrace
     vision: LoopTrace
@@ -284,95 +416,178 @@ class LoopComparison:
     config: LoopConfig
     rows: list[dict[str, Any]]
     reference: str
+    reference_fn: ReferenceFn | None = None
 
-    def markdown(self) -> str:
-        """The table as Markdown."""
-        cols = list(self.rows[0].keys())
-
-        def fmt(v: Any) -> str:
-            if isinstance(v, float):
-                return "n/a" if math.isnan(v) else f"{v:.3g}"
-            return str(v)
-
+    def markdown(self, columns: Sequence[str] | None = None) -> str:
+        """The table as Markdown (all columns, or the given ones)."""
+        cols = list(columns or self.rows[0].keys())
         lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-        lines += ["| " + " | ".join(fmt(r[c]) for c in cols) + " |" for r in self.rows]
-        return "\n".join(lines) + f"\n\nTracking error against: {self.reference}.\n"
+        lines += ["| " + " | ".join(_fmt(r[c]) for c in cols) + " |" for r in self.rows]
+        return (
+            "\n".join(lines)
+            + f"\n\nTracking error against: {self.reference}; ss_* over"
+            + f" t >= {self.config.settle_start_s:g} s.\n"
+        )
 
     def figure(self, path: str) -> bool:
         """Save trajectories and errors to ``path`` (PNG); False if matplotlib is missing."""
-        try:
-            import matplotlib
+        return comparison_figure([self], path)
 
-            matplotlib.use("Agg")
-            import matplotlib.pyplot as plt
-        except ImportError:
-            return False
-        p, v = self.perfect.arrays(), self.vision.arrays()
-        fig, ax = plt.subplots(1, 2, figsize=(11, 4.5))
-        ref = p["q_ref"] if np.isfinite(p["q_ref"]).any() else v["q_ref"]
-        if np.isfinite(ref).any():
-            ax[0].plot(ref[:, 0], ref[:, 1], "k--", lw=1, label="reference")
-        ax[0].plot(p["q_true"][:, 0], p["q_true"][:, 1], label="perfect feedback")
-        ax[0].plot(v["q_true"][:, 0], v["q_true"][:, 1], label="vision feedback")
-        ax[0].set_xlabel("x [m]")
-        ax[0].set_ylabel("y [m]")
-        ax[0].axis("equal")
-        ax[0].legend()
-        for name, a in (("perfect", p), ("vision", v)):
-            r = a["q_ref"] if np.isfinite(a["q_ref"]).any() else p["q_true"][: len(a["t_s"])]
-            n = min(len(r), len(a["q_true"]))
-            e = np.linalg.norm(a["q_true"][:n, :2] - r[:n, :2], axis=1) * 1e3
-            ax[1].plot(a["t_s"][:n], e, label=f"{name}: position error")
-        ax[1].set_xlabel("t [s]")
-        ax[1].set_ylabel("|P1 − P1,ref| [mm]")
-        ax[1].legend()
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        return True
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, float):
+        return "n/a" if math.isnan(v) else f"{v:.3g}"
+    return str(v)
+
+
+def comparison_figure(
+    comparisons: Sequence[LoopComparison],
+    path: str,
+    labels: Sequence[str] | None = None,
+    title: str | None = None,
+) -> bool:
+    """Trajectories, position and heading errors of one perfect-feedback run (the first
+    comparison's) and every comparison's vision run, saved to ``path`` (PNG).
+
+    Returns False if matplotlib is missing.
+    """
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return False
+    if not comparisons:
+        raise ConfigError("no comparison to draw")
+    base = comparisons[0]
+    labels = list(labels) if labels is not None else [c.rows[1]["feedback"] for c in comparisons]
+    runs = [("perfect state", base.perfect, base)] + [
+        (lab, c.vision, c) for lab, c in zip(labels, comparisons, strict=True)
+    ]
+    fig, ax = plt.subplots(1, 3, figsize=(16, 5))
+    pa = base.perfect.arrays()
+    t_end = max(pa["t_s"][-1] if len(pa["t_s"]) else 0.0, base.config.duration_s)
+    if base.reference_fn is not None:
+        tt = np.linspace(0.0, t_end, max(200, int(t_end / 0.02)))
+        ref = np.array([base.reference_fn(float(t)) for t in tt])
+    else:
+        ref = pa["q_ref"]
+    if np.isfinite(ref).any():
+        ax[0].plot(ref[:, 0], ref[:, 1], "k--", lw=1, label="reference")
+    for k, (lab, tr, c) in enumerate(runs):
+        a = tr.arrays()
+        style = {"lw": 1.6, "color": "k", "alpha": 0.5} if k == 0 else {"lw": 0.9}
+        ax[0].plot(a["q_true"][:, 0], a["q_true"][:, 1], label=lab, **style)
+        r = _tracking_reference(tr, c.perfect if k else None, c.reference_fn)
+        n = min(len(r), len(a["q_true"]))
+        if not np.isfinite(r[:n]).any():  # no reference at all: deviation from the baseline
+            r = pa["q_true"]
+            n = min(n, len(r))
+        e = np.linalg.norm(a["q_true"][:n, :2] - r[:n, :2], axis=1) * 1e3
+        ax[1].semilogy(a["t_s"][:n], np.maximum(e, 1e-3), label=lab, **style)
+        e_th = np.degrees(np.abs(wrap_angle(a["q_true"][:n, 2:] - r[:n, 2:])))
+        ax[2].semilogy(a["t_s"][:n], np.maximum(e_th[:, 0], 1e-4), label=f"{lab}: θ1", **style)
+        if k == 0:
+            ax[2].semilogy(
+                a["t_s"][:n],
+                np.maximum(e_th[:, 1], 1e-4),
+                ":",
+                color="k",
+                lw=1.2,
+                label=f"{lab}: θ0",
+            )
+    y0 = np.array(pa["q_true"][:1])
+    if len(y0):
+        ax[0].plot(y0[0, 0], y0[0, 1], "ko", ms=4, label="start")
+    ax[0].set_xlabel("x [m]")
+    ax[0].set_ylabel("y [m]")
+    ax[0].axis("equal")
+    ax[0].legend(fontsize=7)
+    ax[0].set_title("trailer axle midpoint P1")
+    ax[1].set_xlabel("t [s]")
+    ax[1].set_ylabel("|P1 − P1,ref| [mm]")
+    ax[1].set_title("position tracking error")
+    ax[1].legend(fontsize=7)
+    ax[2].set_xlabel("t [s]")
+    ax[2].set_ylabel("|θ − θref| [°]")
+    ax[2].set_title("heading tracking error")
+    ax[2].legend(fontsize=7)
+    for a_ in ax[1:]:
+        a_.grid(True, which="both", alpha=0.3)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+def _frame_camera(
+    cfg: LoopConfig,
+    st0: StepperLike,
+    perfect: LoopTrace,
+    reference_fn: ReferenceFn | None,
+) -> Camera:
+    """A straight-down camera over the initial state, the reference over the run and, when it
+    did not fail, the perfect-feedback trajectory (a diverging run is not chased)."""
+    geom = VehicleGeometry.from_params(dict(st0.params))
+    qs: list[np.ndarray] = [np.asarray(st0.q, dtype=np.float64)]
+    if reference_fn is not None:
+        for t in np.arange(0.0, cfg.duration_s + 1e-9, 0.05):
+            qs.append(np.asarray(reference_fn(float(t)), dtype=np.float64))
+    else:
+        qs += [q for q in perfect.q_ref if q is not None]
+    if perfect.failure is None:
+        qs += perfect.q_true + perfect.frame_q_true
+    pts = [p[:2] for q in qs if np.isfinite(q).all() for p in label_positions(q, geom).values()]
+    return auto_camera(
+        np.array(pts),
+        cfg.hfov_deg,
+        margin_m=cfg.margin_m,
+        intrinsics=CameraIntrinsics.from_fov(cfg.hfov_deg, dist=cfg.lens_dist),
+    )
 
 
 def compare_feedback(
     make_stepper: Callable[[], StepperLike],
     cfg: LoopConfig | None = None,
-    reference_fn: Callable[[float], np.ndarray] | None = None,
+    reference_fn: ReferenceFn | None = None,
 ) -> LoopComparison:
-    """Run perfect feedback, then vision feedback, and tabulate tracking and estimation errors."""
+    """Run perfect feedback, then vision feedback, and tabulate tracking and estimation errors.
+
+    Without ``reference_fn`` the scenario's reference is used when the stepper has a scenario
+    (:func:`scenario_reference_fn`). Without ``cfg.camera`` a straight-down camera is placed to
+    see the initial state, the reference over the run and the perfect-feedback trajectory.
+    """
     cfg = cfg or LoopConfig()
+    st0 = make_stepper()
+    if reference_fn is None:
+        reference_fn = scenario_reference_fn(st0)
     perfect = run_loop(make_stepper, cfg, "perfect", reference_fn=reference_fn)
-    cam = cfg.camera
-    if cam is None:
-        st = make_stepper()
-        geom = VehicleGeometry.from_params(dict(st.params))
-        pts = [
-            p[:2]
-            for q in perfect.q_true + perfect.frame_q_true
-            for p in label_positions(q, geom).values()
-        ]
-        cam = auto_camera(
-            np.array(pts),
-            cfg.hfov_deg,
-            intrinsics=CameraIntrinsics.from_fov(cfg.hfov_deg, dist=cfg.lens_dist),
-        )
+    cam = cfg.camera or _frame_camera(cfg, st0, perfect, reference_fn)
     vision = run_loop(make_stepper, cfg, "vision", camera=cam, reference_fn=reference_fn)
     pa, va = perfect.arrays(), vision.arrays()
-    have_ref = np.isfinite(pa["q_ref"]).any()
+    settle = cfg.settle_start_s
+    have_ref = reference_fn is not None or np.isfinite(pa["q_ref"]).any()
     if have_ref:
-        reference = "the controller's reference"
-        p_stats = _err_stats(pa["q_true"], pa["q_ref"])
-        v_stats = _err_stats(va["q_true"], va["q_ref"])
-        if not np.isfinite(va["q_ref"]).all():
-            # Dropped frames have no controller output; use the baseline's reference there.
-            n = min(len(va["q_ref"]), len(pa["q_ref"]))
-            ref = va["q_ref"][:n].copy()
-            bad = ~np.isfinite(ref).all(axis=1)
-            ref[bad] = pa["q_ref"][:n][bad]
-            v_stats = _err_stats(va["q_true"][:n], ref)
+        reference = (
+            "the scenario's reference" if reference_fn is not None else "the controller's reference"
+        )
+        p_ref = _tracking_reference(perfect, None, reference_fn)
+        v_ref = _tracking_reference(vision, perfect, reference_fn)
+        p_stats = _err_stats(pa["q_true"], p_ref)
+        v_stats = _err_stats(va["q_true"], v_ref)
+        p_ss = _err_stats(pa["q_true"], p_ref, pa["t_s"] >= settle - 1e-9)
+        v_ss = _err_stats(va["q_true"], v_ref, va["t_s"] >= settle - 1e-9)
     else:
         reference = "the perfect-feedback trajectory (no reference available)"
         n = min(len(pa["q_true"]), len(va["q_true"]))
-        p_stats = _err_stats(pa["q_true"][:0], pa["q_true"][:0])
+        p_stats = p_ss = dict.fromkeys(_STAT_KEYS, math.nan)
         v_stats = _err_stats(va["q_true"][:n], pa["q_true"][:n])
+        v_ss = _err_stats(va["q_true"][:n], pa["q_true"][:n], va["t_s"][:n] >= settle - 1e-9)
+    n = min(len(pa["q_true"]), len(va["q_true"]))
+    dev = _err_stats(va["q_true"][:n], pa["q_true"][:n])
     est = va["frame_q_est"]
     ok = np.isfinite(est).all(axis=1)
     e_est = np.linalg.norm(est[ok, :2] - va["frame_q_true"][ok, :2], axis=1) * 1e3
@@ -383,12 +598,21 @@ def compare_feedback(
     def rms(a: np.ndarray) -> float:
         return float(np.sqrt(np.mean(a**2))) if a.size else nan
 
-    base = {"frames": len(perfect.frame_t_s), "dropped": 0, "failure": perfect.failure or "-"}
+    def ss(stats: dict[str, float]) -> dict[str, float]:
+        return {f"ss_{k}": v for k, v in stats.items()}
+
     rows = [
         {
             "feedback": "perfect state",
-            **base,
+            "frames": len(perfect.frame_t_s),
+            "dropped": 0,
+            "failure": perfect.failure or "-",
             **p_stats,
+            **ss(p_ss),
+            "dev_pos_rms_mm": nan,
+            "dev_pos_max_mm": nan,
+            "dev_th1_rms_deg": nan,
+            "dev_th0_rms_deg": nan,
             "est_pos_rms_mm": nan,
             "est_heading_rms_deg": nan,
             "est_u1_rms_mps": nan,
@@ -400,10 +624,15 @@ def compare_feedback(
             "dropped": vision.dropped_frames,
             "failure": vision.failure or "-",
             **v_stats,
+            **ss(v_ss),
+            "dev_pos_rms_mm": dev["pos_rms_mm"],
+            "dev_pos_max_mm": dev["pos_max_mm"],
+            "dev_th1_rms_deg": dev["th1_rms_deg"],
+            "dev_th0_rms_deg": dev["th0_rms_deg"],
             "est_pos_rms_mm": rms(e_est),
             "est_heading_rms_deg": rms(e_h),
             "est_u1_rms_mps": rms(ue[:, 0]) if ue.size else nan,
             "est_u2_rms_radps": rms(ue[:, 1]) if ue.size else nan,
         },
     ]
-    return LoopComparison(perfect, vision, cam, cfg, rows, reference)
+    return LoopComparison(perfect, vision, cam, cfg, rows, reference, reference_fn)

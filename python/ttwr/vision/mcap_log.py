@@ -161,7 +161,7 @@ def read_mcap(path: str | os.PathLike) -> list[tuple[str, int, dict]]:
     """All messages of a JSON-encoded MCAP as ``(topic, log_time_ns, decoded_json)``."""
     out = []
     with open(path, "rb") as f:
-        for schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
+        for _schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
             if channel.message_encoding != "json":
                 raise VisionError(f"{path}: channel {channel.topic} is not JSON-encoded")
             out.append((channel.topic, int(message.log_time), json.loads(message.data)))

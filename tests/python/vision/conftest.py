@@ -1,29 +1,8 @@
-"""Make ``ttwr.vision`` importable when the ``ttwr`` package itself cannot be imported.
-
-``python/ttwr/__init__.py`` may import a compiled module that is not built in every test
-environment; ``ttwr.vision`` does not need it, so a bare package object pointing at
-``python/ttwr`` is installed in that case only.
-"""
+"""Shared fixtures of the vision tests (``ttwr`` is installed, bindings included)."""
 
 from __future__ import annotations
 
-import sys
-import types
-from pathlib import Path
-
 import pytest
-
-_PKG = Path(__file__).resolve().parents[3] / "python" / "ttwr"
-
-try:
-    import ttwr  # noqa: F401
-except Exception:  # noqa: BLE001 - any failure of the native import means: use the bare package
-    for name in [n for n in sys.modules if n == "ttwr" or n.startswith("ttwr.")]:
-        del sys.modules[name]
-    bare = types.ModuleType("ttwr")
-    bare.__path__ = [str(_PKG)]
-    bare.__file__ = None
-    sys.modules["ttwr"] = bare
 
 from ttwr.vision import Camera, CameraIntrinsics, look_at
 

@@ -6,8 +6,18 @@ import math
 
 import numpy as np
 import pytest
-from ttwr.vision import ConfigError, RenderConfig
-from ttwr.vision.in_the_loop import LoopConfig, auto_camera, compare_feedback, run_loop
+
+import ttwr
+from ttwr.vision import ConfigError, RenderConfig, VehicleGeometry, label_positions
+from ttwr.vision.in_the_loop import (
+    LoopConfig,
+    _frame_camera,
+    auto_camera,
+    compare_feedback,
+    default_stepper_factory,
+    run_loop,
+    scenario_reference_fn,
+)
 
 
 def _wrap(a):
@@ -105,6 +115,21 @@ def test_perfect_loop_uses_true_state():
         assert np.array_equal(q_meas, q_true)
 
 
+def test_delayed_loop_uses_frame_state():
+    steppers: list[FakeStepper] = []
+
+    def make():
+        steppers.append(FakeStepper())
+        return steppers[-1]
+
+    tr = run_loop(make, CFG, "delayed")
+    for k, (t, q_meas, _, _) in enumerate(steppers[0].calls):
+        assert t == pytest.approx(tr.frame_t_s[k] + 0.010)
+        assert np.array_equal(q_meas, tr.frame_q_true[k])
+    with pytest.raises(ConfigError, match="mode"):
+        run_loop(make, CFG, "psychic")
+
+
 def test_dropped_frames_hold_torque():
     steppers: list[FakeStepper] = []
 
@@ -141,29 +166,70 @@ def test_timing_validation():
         LoopConfig(latency_s=0.05, period_s=0.033)
 
 
-def test_real_stepper_short_run():
-    ttwr = pytest.importorskip("ttwr")
-    if not hasattr(ttwr, "Stepper"):
-        pytest.skip("ttwr.Stepper not built")
+def _paper(controller: str):
+    return default_stepper_factory("paper-ideal", controller)
 
-    def make():
-        return ttwr.Stepper("paper-ideal", controller="rafldc-sat")
 
-    cmp = compare_feedback(make, LoopConfig(frames=30, latency_s=0.010))
+def test_scenario_reference_matches_controller():
+    st = ttwr.Stepper("paper-ideal", controller="fldc")
+    ref = scenario_reference_fn(st)
+    assert ref is not None
+    for _ in range(60):
+        out = st.control(st.q, st.u)
+        assert out["failure"] is None
+        assert np.abs(out["q_ref"] - ref(st.t)).max() < 1e-12
+        st.advance(0.033)
+    assert scenario_reference_fn(FakeStepper()) is None
+
+
+def test_camera_sees_start_and_whole_reference():
+    """The auto camera frames the initial condition (0.58 m off the path) and the full lap."""
+    cfg = LoopConfig.for_duration(50.0)
+    make = _paper("fldc")
+    st0 = make()
+    ref = scenario_reference_fn(st0)
+    perfect = run_loop(make, LoopConfig(frames=3), "perfect", reference_fn=ref)
+    cam = _frame_camera(cfg, st0, perfect, ref)
+    geom = VehicleGeometry.from_params(st0.params)
+    qs = [np.asarray(st0.q)] + [ref(t) for t in np.arange(0.0, 50.0, 0.25)]
+    for q in qs:
+        for p in label_positions(q, geom).values():
+            u, v = cam.project(p[None, :])[0]
+            assert 20 < u < 620 and 20 < v < 460, (q, u, v)
+
+
+def test_real_stepper_fldc_short_run():
+    """FLDC sampled at 33 ms with the camera in the loop stays close to perfect feedback."""
+    cmp = compare_feedback(_paper("fldc"), LoopConfig(frames=60, latency_s=0.010))
     perfect, vision = cmp.rows
-    assert vision["frames"] == 30 and perfect["failure"] == "-"
-    assert vision["dropped"] <= 3, cmp.markdown()
-    assert vision["est_pos_rms_mm"] < 3.0
-    assert math.isfinite(vision["pos_rms_mm"])
+    assert cmp.reference == "the scenario's reference"
+    assert perfect["frames"] == vision["frames"] == 60, cmp.markdown()
+    assert perfect["failure"] == "-" and vision["failure"] == "-", cmp.markdown()
+    assert vision["dropped"] == 0, cmp.markdown()
+    assert vision["est_pos_rms_mm"] < 1.0 and vision["est_heading_rms_deg"] < 0.2
+    # The initial error is 0.58 m; 2 s later both are on their way in, a few mm apart.
+    assert perfect["pos_max_mm"] == pytest.approx(584.1, abs=1.0)
+    assert vision["ss_pos_max_mm"] < 0.8 * perfect["pos_max_mm"]
+    assert vision["dev_pos_rms_mm"] < 15.0 and vision["dev_th1_rms_deg"] < 2.0
 
 
-def test_loop_cli(tmp_path, capsys):
-    import ttwr
+def test_real_stepper_rafldc_sat_diverges_when_sampled():
+    """Documented finding (ERRATA): rafldc-sat with the printed gains, sampled at 33 ms,
+    diverges within ~0.15 s with perfect feedback and with the camera alike; the loop stops
+    and reports why instead of running on."""
+    cmp = compare_feedback(_paper("rafldc-sat"), LoopConfig(frames=30))
+    perfect, vision = cmp.rows
+    assert perfect["frames"] < 10 and vision["frames"] < 10
+    assert perfect["failure"] != "-" and vision["failure"] != "-"
+    assert perfect["pos_max_mm"] > 600.0
+
+
+def test_loop_cli(tmp_path):
     from ttwr.vision.cli import main
 
     md = tmp_path / "loop.md"
-    rc = main(["loop", "--frames", "5", "--markdown", str(md)])
-    if hasattr(ttwr, "Stepper"):
-        assert rc == 0 and "perfect state" in md.read_text()
-    else:
-        assert rc == 2 and "Stepper" in capsys.readouterr().err
+    fig = tmp_path / "loop.png"
+    rc = main(["loop", "--duration", "0.2", "--markdown", str(md), "--figure", str(fig)])
+    text = md.read_text()
+    assert rc == 0 and "perfect state" in text and "controller fldc" in text
+    assert "| 6 | 0 | - |" in text and fig.stat().st_size > 1000

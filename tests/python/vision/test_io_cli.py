@@ -9,6 +9,7 @@ import math
 import cv2
 import numpy as np
 import pytest
+
 from ttwr.vision import (
     PoseEstimator,
     RenderConfig,

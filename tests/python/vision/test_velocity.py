@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from ttwr.vision import ConfigError, VelocityFilter, slalom_trajectory
 
 
