@@ -10,6 +10,11 @@ use crate::math::lit;
 /// P0 = H + d0·e(θ0), tractor centroid C0 = P0 + a0·e(θ0), trailer centroid C1 = P1 + a1·e(θ1).
 /// The paper's model is d0 = 0, d1 = d.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub struct VehicleParams<T> {
     /// Tractor mass m0 [kg].
     pub m0_kg: T,

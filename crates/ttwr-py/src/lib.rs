@@ -10,10 +10,9 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use ttwr_core::dynamic_control::{ControlOutput, Controller, ControllerConfig};
+use ttwr_core::dynamic_control::{ControlOutput, Controller};
 use ttwr_core::dynamics::Reduced;
 use ttwr_core::flat::{FlatOutput, FlatSample};
-use ttwr_core::kinematic_law::{DomainLimits, KinematicGains};
 use ttwr_core::{Config, Velocity};
 use ttwr_sim::ControllerChoice;
 use ttwr_sim::builtins;
@@ -204,24 +203,6 @@ impl AnyFlat {
     }
 }
 
-fn controller_config(spec: &ControllerSpec, choice: ControllerChoice) -> ControllerConfig<f64> {
-    ControllerConfig {
-        params: spec.params.into(),
-        kinematic_gains: KinematicGains {
-            k1: spec.k_kinematic[0],
-            k2: spec.k_kinematic[1],
-            k3: spec.k_kinematic[2],
-        },
-        limits: DomainLimits {
-            max_abs_e_theta1_rad: spec.max_abs_e_theta1_rad,
-            max_abs_psi_rad: spec.max_abs_psi_rad,
-        },
-        k_dynamic: spec.k_dynamic,
-        kind: choice.kind(spec),
-        min_ref_speed_mps: spec.min_ref_speed_mps,
-    }
-}
-
 fn update(
     spec: &ControllerSpec,
     choice: ControllerChoice,
@@ -231,7 +212,7 @@ fn update(
     u: &Velocity<f64>,
     g: &Vector4<f64>,
 ) -> PyResult<ControlOutput<f64>> {
-    let c = Controller::new(controller_config(spec, choice), flat).map_err(err)?;
+    let c = Controller::new(ttwr_sim::sim::controller_config(spec, choice), flat).map_err(err)?;
     let out = c.update(t, q, u, g);
     if let Some(e) = flat.take_error() {
         return Err(e);
@@ -277,20 +258,12 @@ fn evaluate<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec: ControllerSpec = serde_json::from_str(controller_json)
         .map_err(|e| err(format!("malformed controller settings: {e}")))?;
-    let flat = match (trajectory_json, flat) {
-        (_, Some(f)) => AnyFlat::Python(PyFlat { f, error: RefCell::new(None) }),
-        (Some(j), None) => {
-            let t: TrajectorySpec =
-                serde_json::from_str(j).map_err(|e| err(format!("malformed trajectory: {e}")))?;
-            AnyFlat::Builtin(t.to_core())
-        }
-        (None, None) => AnyFlat::Builtin(TrajectorySpec::default().to_core()),
-    };
+    let flat = any_flat(trajectory_json, flat)?;
     let (q, u, g) = (Config::from(q), Velocity::from(u), Vector4::from(gamma_hat));
     let fl = update(&spec, ControllerChoice::Fldc, &flat, t, &q, &u, &g)?;
     let ra = update(&spec, ControllerChoice::Rafldc, &flat, t, &q, &u, &g)?;
     let rs = update(&spec, ControllerChoice::RafldcSat, &flat, t, &q, &u, &g)?;
-    let model = ttwr_core::model::Model::new(spec.params.into()).map_err(err)?;
+    let model = ttwr_core::model::Model::new(spec.params).map_err(err)?;
     let red = Reduced::new(&model, &q, &u).map_err(err)?;
     let dag = red.dagger().map_err(err)?;
     let d = PyDict::new(py);

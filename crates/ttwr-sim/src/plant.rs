@@ -57,7 +57,7 @@ impl Plant {
     /// # Errors
     /// [`SimError::Core`] if a parameter set is invalid.
     pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
-        let mut params: VehicleParams<f64> = scenario.plant.into();
+        let mut params: VehicleParams<f64> = scenario.plant;
         let mut phases = vec![(f64::NEG_INFINITY, Model::new(params)?)];
         let mut jumps = scenario.parameter_jumps.clone();
         jumps.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));

@@ -176,71 +176,9 @@ impl TrajectorySpec {
     }
 }
 
-/// Vehicle parameters as written in a scenario (names and units of [`VehicleParams`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct ParamsSpec {
-    /// Tractor mass [kg] (0.9).
-    pub m0_kg: f64,
-    /// Trailer mass [kg] (0.33).
-    pub m1_kg: f64,
-    /// Tractor yaw inertia [kg·m²] (0.0035).
-    pub i0_kgm2: f64,
-    /// Trailer yaw inertia [kg·m²] (0.00078).
-    pub i1_kgm2: f64,
-    /// Trailer length d1 [m] (0.17).
-    pub d1_m: f64,
-    /// Off-axle hitch offset d0 [m] (0).
-    pub d0_m: f64,
-    /// Wheel radius [m] (0.026).
-    pub r_m: f64,
-    /// Half track b [m] (0.0595).
-    pub b_m: f64,
-    /// P0 → C0 [m] (0.029).
-    pub a0_m: f64,
-    /// P1 → C1 [m] (0).
-    pub a1_m: f64,
-}
-
-impl Default for ParamsSpec {
-    fn default() -> Self {
-        Self::from(VehicleParams::paper())
-    }
-}
-
-impl From<VehicleParams<f64>> for ParamsSpec {
-    fn from(p: VehicleParams<f64>) -> Self {
-        Self {
-            m0_kg: p.m0_kg,
-            m1_kg: p.m1_kg,
-            i0_kgm2: p.i0_kgm2,
-            i1_kgm2: p.i1_kgm2,
-            d1_m: p.d1_m,
-            d0_m: p.d0_m,
-            r_m: p.r_m,
-            b_m: p.b_m,
-            a0_m: p.a0_m,
-            a1_m: p.a1_m,
-        }
-    }
-}
-
-impl From<ParamsSpec> for VehicleParams<f64> {
-    fn from(p: ParamsSpec) -> Self {
-        Self {
-            m0_kg: p.m0_kg,
-            m1_kg: p.m1_kg,
-            i0_kgm2: p.i0_kgm2,
-            i1_kgm2: p.i1_kgm2,
-            d1_m: p.d1_m,
-            d0_m: p.d0_m,
-            r_m: p.r_m,
-            b_m: p.b_m,
-            a0_m: p.a0_m,
-            a1_m: p.a1_m,
-        }
-    }
-}
+/// Vehicle parameters as written in a scenario: the fields of [`VehicleParams`] (SI units,
+/// Table I defaults, e.g. `m0_kg = 0.9`, `d0_m = 0.04` for the off-axle hitch).
+pub type ParamsSpec = VehicleParams<f64>;
 
 /// Controller settings: the nominal model it believes in and its gains (Table II defaults).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -437,10 +375,10 @@ impl Scenario {
         for (name, v) in self.trajectory.numbers() {
             finite(name, v)?;
         }
-        let plant: VehicleParams<f64> = self.plant.into();
+        let plant: VehicleParams<f64> = self.plant;
         plant.validate().map_err(|e| SimError::invalid("plant", &e.to_string()))?;
         let c = &self.controller;
-        let nominal: VehicleParams<f64> = c.params.into();
+        let nominal: VehicleParams<f64> = c.params;
         nominal.validate().map_err(|e| SimError::invalid("controller.params", &e.to_string()))?;
         if nominal.d0_m != 0.0 {
             return Err(SimError::invalid(

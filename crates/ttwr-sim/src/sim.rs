@@ -13,13 +13,32 @@ use crate::choice::{ControllerChoice, Mode};
 use crate::error::SimError;
 use crate::plant::{Plant, PlantRates, PlantState, StepContext};
 use crate::record::{LoopRecord, SampleRecord, Sink};
-use crate::scenario::Scenario;
+use crate::scenario::{ControllerSpec, Scenario};
 use crate::summary::{MetricsAccumulator, Summary};
 
 /// Above these the run is declared diverged: |v0| [m/s], |ω0| [rad/s], |x|, |y| [m].
 const DIVERGED_SPEED_MPS: f64 = 20.0;
 const DIVERGED_YAW_RATE_RADPS: f64 = 500.0;
 const DIVERGED_POSITION_M: f64 = 100.0;
+
+/// The core controller configuration of a scenario's controller settings for a choice of law.
+pub fn controller_config(spec: &ControllerSpec, choice: ControllerChoice) -> ControllerConfig<f64> {
+    ControllerConfig {
+        params: spec.params,
+        kinematic_gains: KinematicGains {
+            k1: spec.k_kinematic[0],
+            k2: spec.k_kinematic[1],
+            k3: spec.k_kinematic[2],
+        },
+        limits: DomainLimits {
+            max_abs_e_theta1_rad: spec.max_abs_e_theta1_rad,
+            max_abs_psi_rad: spec.max_abs_psi_rad,
+        },
+        k_dynamic: spec.k_dynamic,
+        kind: choice.kind(spec),
+        min_ref_speed_mps: spec.min_ref_speed_mps,
+    }
+}
 
 /// The controller of a scenario, for a given choice of law.
 ///
@@ -29,19 +48,7 @@ pub fn build_controller(
     scenario: &Scenario,
     choice: ControllerChoice,
 ) -> Result<Controller<f64, Trajectory<f64>>, SimError> {
-    let c = &scenario.controller;
-    let config = ControllerConfig {
-        params: c.params.into(),
-        kinematic_gains: KinematicGains { k1: c.k_kinematic[0], k2: c.k_kinematic[1], k3: c.k_kinematic[2] },
-        limits: DomainLimits {
-            max_abs_e_theta1_rad: c.max_abs_e_theta1_rad,
-            max_abs_psi_rad: c.max_abs_psi_rad,
-        },
-        k_dynamic: c.k_dynamic,
-        kind: choice.kind(c),
-        min_ref_speed_mps: c.min_ref_speed_mps,
-    };
-    Ok(Controller::new(config, scenario.trajectory.to_core())?)
+    Ok(Controller::new(controller_config(&scenario.controller, choice), scenario.trajectory.to_core())?)
 }
 
 /// A run: scenario, controller and mode, validated and ready. Running it does not change it,

@@ -32,7 +32,7 @@ fn plant_agrees_with_the_u_coordinate_dynamics_to_round_off() {
         s.plant.d0_m = d0;
         let plant = Plant::new(&s).unwrap();
         let ctx = plant.context(0.0);
-        let model = Model::new(s.plant.into()).unwrap();
+        let model = Model::new(s.plant).unwrap();
         let tau = |t: f64| Vector2::new(0.02 * (1.3 * t).sin(), 0.015 * (0.7 * t).cos());
         let mut state = PlantState { q: Config::new(0.1, 0.2, 0.3, 0.5), nu: Vector2::new(0.05, 0.1) };
         let mut q = state.q;
