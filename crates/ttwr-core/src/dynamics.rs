@@ -160,6 +160,20 @@ impl<T: Real> Reduced<T> {
         Ok(m1_inv * (self.bbar * tau - self.m2bar * u - self.cbar))
     }
 
+    /// Forward dynamics with a disturbance D entering as in (33), τ = M1†u̇ + M2†u + C† + D:
+    /// u̇ = M̄1⁻¹(B̄·(τ − D) − M̄2·u − C̄).
+    ///
+    /// # Errors
+    /// [`Error::Singular`] if M̄1 is singular.
+    pub fn u_dot_disturbed(
+        &self,
+        u: &Velocity<T>,
+        tau: &Torque<T>,
+        d: &Torque<T>,
+    ) -> Result<Velocity<T>, Error> {
+        self.u_dot(u, &(tau - d))
+    }
+
     /// Inverse dynamics (29): τ = B̄⁻¹(M̄1·u̇ + M̄2·u + C̄).
     ///
     /// # Errors
@@ -207,6 +221,19 @@ impl<T: Real> ReducedNu<T> {
             b: st * input_matrix_trig(model, t),
             s_nu,
         }
+    }
+
+    /// ν̇ with a torque-level disturbance D as in (33): ν̇ = M̄1ν⁻¹(B̄ν·(τ − D) − M̄2ν·ν − C̄ν).
+    ///
+    /// # Errors
+    /// As [`ReducedNu::nu_dot`].
+    pub fn nu_dot_disturbed(
+        &self,
+        nu: &Vector2<T>,
+        tau: &Torque<T>,
+        d: &Torque<T>,
+    ) -> Result<Vector2<T>, Error> {
+        self.nu_dot(nu, &(tau - d))
     }
 
     /// ν̇ = M̄1ν⁻¹(B̄ν·τ − M̄2ν·ν − C̄ν).

@@ -199,6 +199,9 @@ proptest! {
         let d = r.dagger().unwrap();
         let tau30 = d.m1dag * ud + d.m2dag * u + d.cdag;
         prop_assert!((tau30 - tau).abs().max() < 1e-12);
+        // (33): with a disturbance D the same acceleration needs τ + D
+        let dist = Vector2::new(0.3 * a1, -0.2 * a2);
+        prop_assert!((r.u_dot_disturbed(&u, &(tau + dist), &dist).unwrap() - ud).abs().max() < 1e-9);
     }
 
     #[test]

@@ -154,7 +154,7 @@ impl Plant {
             }
             _ => d,
         };
-        let nu_dot = reduced.nu_dot(&state.nu, &(tau_applied - disturbance_torque))?;
+        let nu_dot = reduced.nu_dot_disturbed(&state.nu, tau_applied, &disturbance_torque)?;
         Ok(PlantRates { q_dot: reduced.s_nu * state.nu, nu_dot, disturbance_torque })
     }
 }
