@@ -16,6 +16,30 @@
 //! u1 the speed of P1 and u2 = θ̇0, τ = (τ_right, τ_left). Everything is generic over the float
 //! type (`f32`, `f64`) through [`nalgebra::RealField`], uses fixed-size matrices only, never
 //! allocates and never panics: inputs outside a law's domain are [`Error`] values.
+//!
+//! ```
+//! use ttwr_core::dynamic_control::{Controller, ControllerConfig, ControllerKind};
+//! use ttwr_core::flat::{PaperPath, Trajectory};
+//! use ttwr_core::nalgebra::Vector4;
+//! use ttwr_core::{Config, Velocity};
+//!
+//! let controller: Controller<f64, _> = Controller::new(
+//!     ControllerConfig::paper(ControllerKind::Fldc),
+//!     Trajectory::Paper(PaperPath::default()),
+//! )?;
+//! // The paper's reference starts at (0.42, 0) heading north at 0.02·21·6/50 = 0.0504 m/s.
+//! let r = controller.reference(0.0)?;
+//! assert!((r.xr - 0.42).abs() < 1e-12 && (r.u1r - 0.0504).abs() < 1e-12);
+//! // One update from the initial condition (69), at rest.
+//! let q0 = Config::new(0.35, -0.58, 0.4 * core::f64::consts::PI, 0.4 * core::f64::consts::PI);
+//! let out = controller.update(0.0, &q0, &Velocity::zeros(), &Vector4::zeros())?;
+//! assert!(out.tau.iter().all(|t| t.is_finite()) && out.kinematic.v1 > 0.9);
+//! // (70) is on the law's singularity and says so.
+//! let q70 = Config::new(0.35, -0.58, -core::f64::consts::PI, 0.4 * core::f64::consts::PI);
+//! let err = controller.update(0.0, &q70, &Velocity::zeros(), &Vector4::zeros()).unwrap_err();
+//! assert_eq!(err, ttwr_core::Error::TrailerHeadingErrorLimit);
+//! # Ok::<(), ttwr_core::Error>(())
+//! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 
 #[cfg(not(any(feature = "std", feature = "libm")))]
