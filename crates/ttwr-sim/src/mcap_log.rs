@@ -59,6 +59,7 @@ pub struct McapSink<W: Write + Seek> {
     dt_ns: u64,
     viz_every: u64,
     buf: Vec<u8>,
+    text: String,
     metadata: BTreeMap<String, BTreeMap<String, String>>,
     geometry: Geometry,
 }
@@ -78,16 +79,35 @@ fn stamp(t_ns: u64) -> serde_json::Value {
     json!({"sec": t_ns / 1_000_000_000, "nsec": t_ns % 1_000_000_000})
 }
 
-fn yaw_quaternion(yaw: f64) -> serde_json::Value {
-    let (s, c) = (0.5 * yaw).sin_cos();
-    json!({"x": 0.0, "y": 0.0, "z": s, "w": c})
+/// A number as JSON: Rust's `Display` of a finite f64 is a valid JSON number (never an
+/// exponent, never `inf`); non-finite values, which JSON cannot hold, become null.
+fn write_number(out: &mut String, v: f64) {
+    use std::fmt::Write as _;
+    if v.is_finite() {
+        let _ = write!(out, "{v}");
+    } else {
+        out.push_str("null");
+    }
 }
 
-fn transform(t_ns: u64, child: &str, x: f64, y: f64, yaw: f64) -> serde_json::Value {
-    json!({
-        "timestamp": stamp(t_ns), "parent_frame_id": "world", "child_frame_id": child,
-        "translation": {"x": x, "y": y, "z": 0.0}, "rotation": yaw_quaternion(yaw),
-    })
+/// One `foxglove.FrameTransform` (world → `child`) as JSON, without allocating.
+fn write_transform(out: &mut String, t_ns: u64, child: &str, x: f64, y: f64, yaw: f64) {
+    use std::fmt::Write as _;
+    let (s, c) = (0.5 * yaw).sin_cos();
+    let _ = write!(
+        out,
+        "{{\"timestamp\":{{\"sec\":{},\"nsec\":{}}},\"parent_frame_id\":\"world\",\"child_frame_id\":\"{child}\",\"translation\":{{\"x\":",
+        t_ns / 1_000_000_000,
+        t_ns % 1_000_000_000,
+    );
+    write_number(out, x);
+    out.push_str(",\"y\":");
+    write_number(out, y);
+    out.push_str(",\"z\":0.0},\"rotation\":{\"x\":0.0,\"y\":0.0,\"z\":");
+    write_number(out, s);
+    out.push_str(",\"w\":");
+    write_number(out, c);
+    out.push_str("}}");
 }
 
 fn color(r: f64, g: f64, b: f64, a: f64) -> serde_json::Value {
@@ -192,6 +212,7 @@ impl<W: Write + Seek> McapSink<W> {
             dt_ns,
             viz_every,
             buf: Vec::with_capacity(1024),
+            text: String::with_capacity(1024),
             metadata,
             geometry,
         };
@@ -285,14 +306,26 @@ impl<W: Write + Seek> McapSink<W> {
         let p0x = x + g.d1 * th1.cos() + g.d0 * th0.cos();
         let p0y = y + g.d1 * th1.sin() + g.d0 * th0.sin();
         let rf = &r.out.reference;
-        let msg = json!({"transforms": [
-            transform(t_ns, "trailer", x, y, th1),
-            transform(t_ns, "tractor", p0x, p0y, th0),
-            transform(t_ns, "reference", rf.xr, rf.yr, rf.th1r),
-        ]});
-        let bytes = serde_json::to_vec(&msg)?;
+        // Written by hand into a reused buffer: a serde_json::Value tree would allocate dozens of
+        // times per message.
+        let mut text = std::mem::take(&mut self.text);
+        text.clear();
+        text.push_str("{\"transforms\":[");
+        for (i, (child, x, y, yaw)) in
+            [("trailer", x, y, th1), ("tractor", p0x, p0y, th0), ("reference", rf.xr, rf.yr, rf.th1r)]
+                .into_iter()
+                .enumerate()
+        {
+            if i > 0 {
+                text.push(',');
+            }
+            write_transform(&mut text, t_ns, child, x, y, yaw);
+        }
+        text.push_str("]}");
         let ch = self.tf;
-        self.write(ch, t_ns, &bytes)
+        let res = self.write(ch, t_ns, text.as_bytes());
+        self.text = text;
+        res
     }
 
     /// Finishes the file (idempotent).

@@ -213,7 +213,22 @@ fn mcap_logs_every_loop_and_is_complete_after_a_failure() {
     let (msgs, result) = read_log(buf.get_ref());
     let control: Vec<_> = msgs.iter().filter(|m| m.0 == CONTROL_TOPIC).collect();
     assert_eq!(control.len(), 1001);
-    assert_eq!(msgs.iter().filter(|m| m.0 == TF_TOPIC).count(), 51);
+    let tf: Vec<_> = msgs.iter().filter(|m| m.0 == TF_TOPIC).collect();
+    assert_eq!(tf.len(), 51);
+    for m in &tf {
+        let v: serde_json::Value = serde_json::from_slice(&m.2).expect("tf is JSON");
+        let transforms = v["transforms"].as_array().unwrap();
+        assert_eq!(transforms.len(), 3);
+        let w = transforms[0]["rotation"]["w"].as_f64().unwrap();
+        let z = transforms[0]["rotation"]["z"].as_f64().unwrap();
+        assert!((w * w + z * z - 1.0).abs() < 1e-12, "unit quaternion");
+        assert_eq!(transforms[1]["child_frame_id"], "tractor");
+        assert_eq!(
+            transforms[0]["timestamp"]["nsec"].as_u64().unwrap() as u128
+                + transforms[0]["timestamp"]["sec"].as_u64().unwrap() as u128 * 1_000_000_000,
+            m.1 as u128
+        );
+    }
     assert_eq!(msgs.iter().filter(|m| m.0 == SCENE_TOPIC).count(), 1);
     for (k, m) in control.iter().enumerate() {
         assert_eq!(m.1, k as u64 * 1_000_000, "integer-nanosecond times from the step counter");
