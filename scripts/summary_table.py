@@ -2,6 +2,8 @@
 """Prints a `ttwr-sim paper` summary.json as the Markdown table of the README.
 
 Usage: python3 scripts/summary_table.py out/paper/summary.json
+
+A value marked * covers only the part of its window the run reached before it stopped.
 """
 
 from __future__ import annotations
@@ -9,6 +11,14 @@ from __future__ import annotations
 import json
 import math
 import sys
+
+
+def window_value(w: dict | None, key: str, scale: float, digits: int = 2) -> str:
+    """A window metric, starred when the run stopped inside the window (partial window)."""
+    if w is None:
+        return "–"
+    text = fmt(w[key], scale, digits)
+    return text if w.get("complete", True) else f"{text}*"
 
 
 def fmt(v: float | None, scale: float = 1.0, digits: int = 2) -> str:
@@ -35,9 +45,9 @@ def main(path: str) -> None:
         print(
             f"| {r['scenario']} | {r['controller']} | {r['mode']} | "
             f"{'yes' if r['survived'] else '**no**'} | {r['t_end']:.2f} | "
-            f"{fmt(w_all and w_all['rms_ey'], 1e3)} | {fmt(w_end and w_end['rms_ey'], 1e3)} | "
-            f"{fmt(w_end and w_end['rms_eth0'], 180 / math.pi)} | {fmt(tau)} | "
-            f"{fmt(w_all and w_all['frac_saturated'], 100, 1)} | {fail} |"
+            f"{window_value(w_all, 'rms_ey', 1e3)} | {window_value(w_end, 'rms_ey', 1e3)} | "
+            f"{window_value(w_end, 'rms_eth0', 180 / math.pi)} | {fmt(tau)} | "
+            f"{window_value(w_all, 'frac_saturated', 100, 1)} | {fail} |"
         )
 
 

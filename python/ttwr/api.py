@@ -223,7 +223,8 @@ class Stepper:
 
     @property
     def params(self) -> dict[str, float]:
-        """The plant's true parameters, with ``d`` (= d1) added for convenience."""
+        """The plant's true parameters at t = 0 (before any parameter jump of the scenario),
+        keyed without units (``m0``, ``i0``, ``d1``, ...), with ``d`` (= d1) added."""
         p: dict[str, float] = json.loads(self._inner.params_json)
         out = {k.rsplit("_", 1)[0]: v for k, v in p.items()}
         out["d"] = out["d1"]
@@ -241,8 +242,12 @@ class Stepper:
         return None if f is None else str(f)
 
     def control(self, q_meas: Sequence[float], u_meas: Sequence[float]) -> dict[str, Any]:
-        """Evaluates the controller on a measured state; returns ``tau``, ``tau_cmd``, ``u_c``,
-        ``eps``, ``e``, ``q_ref``, ``rho``, ``gamma_hat`` and ``failure`` (None or a reason)."""
+        """Evaluates the controller on a measured state at the current time and latches its
+        torque. Returns ``tau`` (applied, after saturation), ``tau_cmd``, ``u_c``, ``eps``, ``e``,
+        ``q_ref``, ``rho``, ``gamma_hat`` (the estimates this update used) and ``failure`` (None).
+        When the controller refuses the state, only ``tau`` (the torque still latched) and
+        ``failure`` (the reason) are returned, and the stepper stops. The adaptive estimates
+        advance by the time elapsed since the previous call (forward Euler)."""
         q = [float(v) for v in q_meas]
         u = [float(v) for v in u_meas]
         return dict(self._inner.control(q, u))

@@ -63,10 +63,11 @@ class Scenario:
     def from_toml(cls, text_or_path: str | os.PathLike[str]) -> Scenario:
         """A scenario from TOML text or a ``.toml`` file path."""
         text = str(text_or_path)
-        if isinstance(text_or_path, os.PathLike) or (
-            text.endswith(".toml") and "\n" not in text and os.path.exists(text)
-        ):
-            with open(text_or_path, encoding="utf-8") as f:
+        looks_like_path = "\n" not in text and text.endswith(".toml")
+        if isinstance(text_or_path, os.PathLike) or looks_like_path:
+            if not os.path.exists(text):
+                raise _ttwr.TtwrError(f"scenario file not found: {text}")
+            with open(text, encoding="utf-8") as f:
                 text = f.read()
         return cls._from_json(_ttwr.scenario_from_toml(text))
 
@@ -77,10 +78,11 @@ class Scenario:
             return scenario
         if isinstance(scenario, str) and scenario in builtin_names():
             return cls.builtin(scenario)
-        if isinstance(scenario, os.PathLike) or str(scenario).endswith(".toml"):
-            if not os.path.exists(scenario):
-                raise _ttwr.TtwrError(f"scenario file not found: {scenario}")
-            return cls.from_toml(os.fspath(scenario))
+        if isinstance(scenario, os.PathLike) or os.path.isfile(scenario):
+            with open(scenario, encoding="utf-8") as f:
+                return cls._from_json(_ttwr.scenario_from_toml(f.read()))
+        if scenario.endswith(".toml"):
+            raise _ttwr.TtwrError(f"scenario file not found: {scenario}")
         raise _ttwr.TtwrError(
             f"unknown scenario `{scenario}` (built-ins: {', '.join(builtin_names())})"
         )

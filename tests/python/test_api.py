@@ -120,7 +120,7 @@ def test_simulate_returns_arrays_and_metrics() -> None:
 
 def test_simulate_reports_the_printed_failures() -> None:
     r = ttwr.simulate("paper-ideal", controller="rafldc")
-    assert not r.survived and "diverged" in (r.failure or "") + "limit"
+    assert not r.survived and any(k in (r.failure or "") for k in ("diverged", "limit"))
     r = ttwr.simulate("paper-case2", controller="fldc")
     assert not r.survived and r.metrics["t_end"] == 0.0
 
@@ -145,6 +145,11 @@ def test_scenarios_round_trip(tmp_path) -> None:  # type: ignore[no-untyped-def]
     path.write_text(s.to_toml())
     assert ttwr.Scenario.from_toml(path) == s
     assert ttwr.Scenario.resolve(str(path)) == s
+    plain = tmp_path / "case3.scenario"
+    plain.write_text(s.to_toml())
+    assert ttwr.Scenario.resolve(str(plain)) == s
+    with pytest.raises(ttwr.TtwrError, match="not found"):
+        ttwr.Scenario.from_toml(str(tmp_path / "missing.toml"))
     mine = ttwr.Scenario(
         name="mine",
         duration_s=10.0,

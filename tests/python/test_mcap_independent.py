@@ -43,7 +43,9 @@ def test_every_paper_log_is_complete_and_timed(paper_out: Path) -> None:
                 for cid in s.channels
             }
             metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-        expected = round(run["t_end"] / 1e-3) + 1 if run["t_end"] > 0 or run["survived"] else 0
+        # the 0-50 window exists iff at least one sample was logged
+        logged = run["windows"]["0-50"] is not None
+        expected = round(run["t_end"] / 1e-3) + 1 if logged else 0
         assert counts.get("/ttwr/control", 0) == expected, path.name
         assert schemas["/tf"] == "foxglove.FrameTransforms"
         assert schemas["/scene"] == "foxglove.SceneUpdate"

@@ -12,7 +12,7 @@ use ttwr_core::flat::FlatOutput;
 
 use crate::control_message::{self, FIELDS};
 use crate::error::SimError;
-use crate::record::{LoopRecord, Sink};
+use crate::record::{LoopRecord, SampleRecord, Sink};
 use crate::sim::Simulation;
 use crate::summary::Summary;
 
@@ -299,20 +299,20 @@ impl<W: Write + Seek> McapSink<W> {
         self.write(ch, 0, &bytes)
     }
 
-    fn write_transforms(&mut self, r: &LoopRecord<'_>) -> Result<(), SimError> {
+    fn write_transforms(&mut self, r: &SampleRecord) -> Result<(), SimError> {
         let g = self.geometry;
         let t_ns = ns(r.step, self.dt_ns);
         let (x, y, th1, th0) = (r.q[0], r.q[1], r.q[2], r.q[3]);
         let p0x = x + g.d1 * th1.cos() + g.d0 * th0.cos();
         let p0y = y + g.d1 * th1.sin() + g.d0 * th0.sin();
-        let rf = &r.out.reference;
+        let (xr, yr, th1r) = (r.q_ref[0], r.q_ref[1], r.q_ref[2]);
         // Written by hand into a reused buffer: a serde_json::Value tree would allocate dozens of
         // times per message.
         let mut text = std::mem::take(&mut self.text);
         text.clear();
         text.push_str("{\"transforms\":[");
         for (i, (child, x, y, yaw)) in
-            [("trailer", x, y, th1), ("tractor", p0x, p0y, th0), ("reference", rf.xr, rf.yr, rf.th1r)]
+            [("trailer", x, y, th1), ("tractor", p0x, p0y, th0), ("reference", xr, yr, th1r)]
                 .into_iter()
                 .enumerate()
         {
@@ -358,7 +358,11 @@ impl<W: Write + Seek> Sink for McapSink<W> {
         let ch = self.control;
         let res = self.write(ch, ns(r.step, self.dt_ns), &buf);
         self.buf = buf;
-        res?;
+        res
+    }
+
+    // The 3D view follows the plant at its own rate, whatever the controller's.
+    fn on_sample(&mut self, r: &SampleRecord) -> Result<(), SimError> {
         if r.step % self.viz_every == 0 {
             self.write_transforms(r)?;
         }

@@ -59,7 +59,9 @@ pub fn run_jobs(
 /// As [`run_job`].
 pub fn run_job_recorded(job: &Job) -> Result<(Summary, Recorder), SimError> {
     let sim = Simulation::new(&job.scenario, job.controller, job.mode)?;
-    let rows = usize::try_from(job.scenario.steps()).unwrap_or(0).saturating_add(1);
+    // Room for the whole run up to ~17 min of 1 ms samples; longer runs grow the buffers (a
+    // run that fails early must not have reserved gigabytes).
+    let rows = usize::try_from(job.scenario.steps()).unwrap_or(0).saturating_add(1).min(1 << 20);
     let mut recorder = Recorder::with_capacity(rows);
     let summary = match &job.mcap {
         Some(path) => {

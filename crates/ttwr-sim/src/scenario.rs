@@ -434,12 +434,15 @@ impl Scenario {
         if let Some(t) = self.tau_max_nm {
             positive("tau_max_nm", t)?;
         }
-        for w in &self.windows {
+        for (i, w) in self.windows.iter().enumerate() {
             if !(w[0].is_finite() && w[1].is_finite() && w[0] >= 0.0 && w[1] >= w[0]) {
                 return Err(SimError::invalid(
                     "windows",
                     "each window is [start, end] with 0 <= start <= end",
                 ));
+            }
+            if self.windows[..i].contains(w) {
+                return Err(SimError::invalid("windows", "a window is listed twice"));
             }
         }
         positive("viz_period_s", self.viz_period_s)?;

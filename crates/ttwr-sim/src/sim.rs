@@ -171,7 +171,7 @@ impl Simulation {
         sink.begin()?;
         let q0 = Config::from(self.scenario.initial.q);
         let u0 = self.scenario.initial.u.into();
-        let mut metrics = MetricsAccumulator::new(&self.scenario.windows);
+        let mut metrics = MetricsAccumulator::new(&self.scenario.windows, self.scenario.dt_s);
         let (failure, t_end, gamma) = match self.plant.initial_state(q0, u0) {
             Err(e) => {
                 (Some(format!("initial state: {e}")), 0.0, Vector4::from(self.scenario.controller.gamma_hat0))
@@ -310,7 +310,7 @@ impl Simulation {
             self.scenario.controller.sample_period_s,
             Vector4::from(self.scenario.controller.gamma_hat0),
         )?;
-        let mut held: Option<(ControlOutput<f64>, Torque<f64>, [bool; 2])> = None;
+        let mut held: Option<(ControlOutput<f64>, Torque<f64>, [bool; 2], Vector4<f64>)> = None;
         let mut t_last = 0.0;
         for k in 0..=steps {
             let t = k as f64 * dt;
@@ -340,14 +340,14 @@ impl Simulation {
                             disturbance_torque,
                             plant_params: ctx.model.params(),
                         })?;
-                        held = Some((out, tau_applied, saturated));
+                        held = Some((out, tau_applied, saturated, gamma_used));
                     }
                     Err(e) => {
                         return Ok((Some(format!("t = {t:.3} s: controller: {e}")), t_last, gamma_used));
                     }
                 }
             }
-            let Some((out, tau_applied, saturated)) = held else {
+            let Some((out, tau_applied, saturated, gamma_used)) = held else {
                 return Ok((Some("no control sample at t = 0".into()), t_last, *sampled.gamma_hat()));
             };
             let (q_ref, e) = match self.controller.reference(t) {
@@ -371,7 +371,7 @@ impl Simulation {
                 tau_cmd: out.tau,
                 tau_applied,
                 saturated,
-                gamma_hat: *sampled.gamma_hat(),
+                gamma_hat: gamma_used,
             };
             metrics.add(&sample);
             sink.on_sample(&sample)?;

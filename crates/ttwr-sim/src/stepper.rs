@@ -2,7 +2,7 @@
 //! building block of loops closed through something else (a camera, a network, hardware).
 
 use nalgebra::Vector4;
-use ttwr_core::dynamic_control::{ControlOutput, SampledController};
+use ttwr_core::dynamic_control::{ControlOutput, Controller};
 use ttwr_core::flat::Trajectory;
 use ttwr_core::{Config, Torque, Velocity};
 
@@ -15,10 +15,17 @@ use crate::sim::Simulation;
 /// The scenario's plant and a sampled controller, advanced explicitly: [`Stepper::control`]
 /// evaluates the controller once on a measured state at the current time and latches the torque
 /// (zero-order hold); [`Stepper::advance`] integrates the plant with it.
+///
+/// The adaptive estimates are advanced by forward Euler over the time that actually passed: each
+/// `control` first adds (t − t_previous)·dγ̂/dt of the previous update, then evaluates. With
+/// calls every Ts this is exactly the simulator's sampled mode, whatever Ts the caller uses.
 #[derive(Debug, Clone)]
 pub struct Stepper {
     sim: Simulation,
-    sampled: SampledController<f64, Trajectory<f64>>,
+    controller: Controller<f64, Trajectory<f64>>,
+    gamma_hat: Vector4<f64>,
+    /// Time and dγ̂/dt of the last successful update.
+    last_update: Option<(f64, Vector4<f64>)>,
     state: PlantState,
     step: u64,
     tau_cmd: Torque<f64>,
@@ -33,15 +40,13 @@ impl Stepper {
     /// The scenario's validation errors and an initial state at a singularity.
     pub fn new(scenario: &Scenario, choice: ControllerChoice) -> Result<Self, SimError> {
         let sim = Simulation::new(scenario, choice, Mode::Sampled)?;
-        let sampled = SampledController::new(
-            *sim.controller(),
-            scenario.controller.sample_period_s,
-            Vector4::from(scenario.controller.gamma_hat0),
-        )?;
+        let controller = *sim.controller();
         let state = sim.plant().initial_state(Config::from(scenario.initial.q), scenario.initial.u.into())?;
         Ok(Self {
             sim,
-            sampled,
+            controller,
+            gamma_hat: Vector4::from(scenario.controller.gamma_hat0),
+            last_update: None,
             state,
             step: 0,
             tau_cmd: Torque::zeros(),
@@ -73,7 +78,7 @@ impl Stepper {
 
     /// Current γ̂.
     pub fn gamma_hat(&self) -> &Vector4<f64> {
-        self.sampled.gamma_hat()
+        &self.gamma_hat
     }
 
     /// Latched commanded and applied torques.
@@ -96,8 +101,14 @@ impl Stepper {
             return Err(f.clone());
         }
         let t = self.t();
-        match self.sampled.step(t, q, u) {
+        let gamma = match self.last_update {
+            Some((t_prev, rate)) => self.gamma_hat + rate * (t - t_prev),
+            None => self.gamma_hat,
+        };
+        match self.controller.update(t, q, u, &gamma) {
             Ok(out) => {
+                self.gamma_hat = gamma;
+                self.last_update = Some((t, out.gamma_dot));
                 self.tau_cmd = out.tau;
                 self.tau_applied = self.sim.plant().saturate(&out.tau).0;
                 Ok(out)

@@ -30,6 +30,8 @@ pub struct WindowMetrics {
     pub frac_saturated: f64,
     /// Number of samples in the window.
     pub samples: u64,
+    /// Whether the run reached the window's end (false: the metrics cover only its start).
+    pub complete: bool,
 }
 
 /// One `summary.json` entry.
@@ -68,18 +70,26 @@ struct Accumulator {
 pub struct MetricsAccumulator {
     windows: Vec<[f64; 2]>,
     acc: Vec<Accumulator>,
+    half_dt: f64,
+    t_last: f64,
 }
 
 impl MetricsAccumulator {
-    /// Windows as [start, end] in seconds.
-    pub fn new(windows: &[[f64; 2]]) -> Self {
-        Self { windows: windows.to_vec(), acc: vec![Accumulator::default(); windows.len()] }
+    /// Windows as [start, end] in seconds, for samples every `dt_s`.
+    pub fn new(windows: &[[f64; 2]], dt_s: f64) -> Self {
+        Self {
+            windows: windows.to_vec(),
+            acc: vec![Accumulator::default(); windows.len()],
+            half_dt: 0.5 * dt_s,
+            t_last: f64::NEG_INFINITY,
+        }
     }
 
     /// Adds one sample to every window that contains its time.
     pub fn add(&mut self, r: &SampleRecord) {
-        // Half a microsecond of slack makes both ends inclusive despite k·dt round-off.
-        let eps = 5e-7;
+        // Half a step of slack makes both ends inclusive despite k·dt round-off, and no more.
+        let eps = self.half_dt;
+        self.t_last = r.t_s;
         for (w, a) in self.windows.iter().zip(self.acc.iter_mut()) {
             if r.t_s + eps < w[0] || r.t_s - eps > w[1] {
                 continue;
@@ -119,6 +129,7 @@ impl MetricsAccumulator {
                         max_abs_tau_cmd: a.max_tau,
                         frac_saturated: a.saturated as f64 / n,
                         samples: a.samples,
+                        complete: self.t_last + self.half_dt >= w[1],
                     }
                 });
                 (key, metrics)

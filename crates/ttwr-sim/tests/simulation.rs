@@ -97,8 +97,10 @@ fn paper_ideal_tracks_with_fldc_and_rafldc_sat() {
         assert!((summary.t_end - 50.0).abs() < 1e-9);
         let w = summary.windows["40-50"].unwrap();
         assert_eq!(w.samples, 10_001, "both ends included");
-        assert!(w.rms_ex < 5e-3 && w.rms_ey < 5e-3, "{choice}: {w:?}");
-        assert!(w.rms_eth1 < 0.01 && w.rms_eth0 < 0.01, "{choice}: {w:?}");
+        // observed: rms_ey ≈ 1.8 mm, heading errors ≈ 5e-4 rad
+        assert!(w.rms_ex < 2.5e-3 && w.rms_ey < 2.5e-3, "{choice}: {w:?}");
+        assert!(w.rms_eth1 < 1e-3 && w.rms_eth0 < 1e-3, "{choice}: {w:?}");
+        assert!(w.complete);
         assert_eq!(summary.windows["0-50"].unwrap().samples, 50_001);
     }
 }
@@ -149,6 +151,7 @@ fn the_printed_failures_stop_cleanly_with_a_reason() {
     );
     assert_eq!(rec.len() as f64, (s.t_end / 1e-3).round() + 1.0);
     assert!(s.windows["25-50"].is_none() && s.windows["0-50"].is_some());
+    assert!(!s.windows["0-50"].unwrap().complete, "a window the run did not finish is marked partial");
     // Case 2's initial condition is on the law's singularity: stops at t = 0 with the reason.
     let sim =
         Simulation::new(&builtin("paper-case2").unwrap(), ControllerChoice::Fldc, Mode::Continuous).unwrap();
@@ -176,6 +179,8 @@ fn sampled_mode_holds_the_torque_and_advances_gamma_once_per_period() {
     }
     assert_ne!(tau[33], tau[32]);
     assert_ne!(gamma[33], gamma[32]);
+    // each sample records the γ̂ its held torque was computed with: γ̂(0) for the first period
+    assert!(gamma[..33].iter().all(|g| g.iter().all(|v| *v == 0.0)));
     let printed =
         Simulation::new(&short("paper-ideal", 2.0), ControllerChoice::RafldcSat, Mode::Sampled).unwrap();
     assert!(!printed.run(&mut NullSink).unwrap().survived, "ERRATA: the printed RAFLDC fails when sampled");
@@ -255,6 +260,79 @@ fn mcap_logs_every_loop_and_is_complete_after_a_failure() {
 }
 
 #[test]
+fn disturbances_reach_the_plant_at_their_level() {
+    // Torque level (33): the wheels feel τ − D. Acceleration level: u̇ shifts by exactly −D.
+    use ttwr_core::dynamics::{ReducedNu, u_dot_from_nu};
+    for name in ["paper-case1", "paper-case1-accel"] {
+        let s = builtin(name).unwrap();
+        let plant = Plant::new(&s).unwrap();
+        let on = plant.context(30.0);
+        let mut quiet = s.clone();
+        quiet.disturbance = None;
+        let calm = Plant::new(&quiet).unwrap();
+        let off = calm.context(30.0);
+        let state = PlantState { q: Config::new(0.1, 0.3, 1.0, 1.4), nu: Vector2::new(0.06, 0.3) };
+        let tau = Vector2::new(0.2, -0.1);
+        let t = 30.0;
+        let with = plant.rates(&on, t, &state, &tau).unwrap();
+        let without = calm.rates(&off, t, &state, &tau).unwrap();
+        let d = plant.disturbance(&on, t);
+        assert!(d.norm() > 0.1);
+        let trig = Trig::new(&state.q);
+        let u_dot = |r: &ttwr_sim::plant::PlantRates| u_dot_from_nu(on.model, &trig, &state.nu, &r.nu_dot);
+        if name.ends_with("accel") {
+            let shift = u_dot(&with) - u_dot(&without);
+            assert!((shift + d).abs().max() < 1e-9, "{name}: u̇ shifted by {shift}, D = {d}");
+        } else {
+            let rn = ReducedNu::from_trig(on.model, &trig, &state.nu);
+            let expected = rn.nu_dot(&state.nu, &(tau - d)).unwrap();
+            assert!((with.nu_dot - expected).abs().max() < 1e-12);
+            assert_eq!(with.disturbance_torque, d);
+        }
+    }
+}
+
+#[test]
+fn sampled_logs_keep_the_3d_view_at_its_own_rate() {
+    let sim = Simulation::new(&short("paper-ideal", 5.0), ControllerChoice::Fldc, Mode::Sampled).unwrap();
+    let mut buf = std::io::Cursor::new(Vec::new());
+    {
+        let mut sink = McapSink::new(&mut buf, &sim).unwrap();
+        sim.run(&mut sink).unwrap();
+    }
+    let (msgs, _) = read_log(buf.get_ref());
+    assert_eq!(msgs.iter().filter(|m| m.0 == TF_TOPIC).count(), 251, "every 20 ms over 5 s");
+    assert_eq!(
+        msgs.iter().filter(|m| m.0 == CONTROL_TOPIC).count(),
+        5000 / 33 + 1,
+        "every controller sample"
+    );
+}
+
+#[test]
+fn the_stepper_matches_the_sampled_mode_and_adapts_over_the_elapsed_time() {
+    let mut scenario = short("paper-ideal", 0.99);
+    scenario.controller.beta = [0.5, 0.5, 0.5, 0.5];
+    let sim = Simulation::new(&scenario, ControllerChoice::RafldcSat, Mode::Sampled).unwrap();
+    let mut rec = Recorder::default();
+    sim.run(&mut rec).unwrap();
+    let mut st = ttwr_sim::stepper::Stepper::new(&scenario, ControllerChoice::RafldcSat).unwrap();
+    for _ in 0..30 {
+        let (q, u) = (st.state().q, st.u());
+        st.control(&q, &u).unwrap();
+        st.advance(0.033);
+    }
+    let last = rec.len() - 1;
+    assert!((st.state().q - Config::from_column_slice(&rec.q[4 * last..])).abs().max() < 1e-12);
+    // calling control twice at the same instant does not adapt twice
+    let (q, u) = (st.state().q, st.u());
+    st.control(&q, &u).unwrap();
+    let g1 = *st.gamma_hat();
+    st.control(&q, &u).unwrap();
+    assert_eq!(*st.gamma_hat(), g1);
+}
+
+#[test]
 fn invalid_scenarios_are_rejected_with_the_field_named() {
     let cases = [
         ("dt_s = 0.0", "dt_s"),
@@ -263,6 +341,7 @@ fn invalid_scenarios_are_rejected_with_the_field_named() {
         ("[controller.params]\nd0_m = 0.04", "controller.params.d0_m"),
         ("[controller]\nsample_period_s = 0.0335", "controller.sample_period_s"),
         ("tau_max_nm = 0.0", "tau_max_nm"),
+        ("windows = [[0.0, 10.0], [0.0, 10.0]]", "windows"),
         ("[initial]\nq = [0.0, 0.0, nan, 0.0]", "initial.q"),
     ];
     for (toml, field) in cases {
