@@ -41,6 +41,11 @@ class Scenario:
     ):
         data: dict[str, Any] = dict(fields)
         if trajectory is not None:
+            if not hasattr(trajectory, "spec"):
+                raise _ttwr.TtwrError(
+                    "a scenario takes a built-in trajectory (PaperPath, Circle, Line, Lemniscate); "
+                    "a FlatFunction works with ttwr.evaluate and ttwr.reference"
+                )
             data["trajectory"] = trajectory.spec()
         if plant is not None:
             data["plant"] = plant.to_dict()
