@@ -50,9 +50,15 @@ def scenario_to_toml(json: str) -> str:
     """A JSON scenario as TOML."""
 
 def simulate(
-    scenario_json: str, controller: str, mode: str, mcap: str | None = None
+    scenario_json: str,
+    controller: str,
+    mode: str,
+    mcap: str | None = None,
+    flat: Callable[[float], Any] | None = None,
 ) -> tuple[str, dict[str, np.ndarray]]:
-    """Runs one simulation with the GIL released; returns (summary JSON, columns)."""
+    """Runs one simulation with the GIL released; returns (summary JSON, columns). With `flat`, a
+    Python callable `f(t) -> (x[5], y[5])`, the run tracks it instead of the scenario's
+    trajectory (the GIL is taken back for each of its calls)."""
 
 def simulate_many(
     runs: Sequence[tuple[str, str, str, str | None]],

@@ -74,15 +74,23 @@ def simulate(
     controller: str = "rafldc-sat",
     mode: str = "continuous",
     mcap: str | os.PathLike[str] | None = None,
+    trajectory: Trajectory | FlatFunction | None = None,
 ) -> SimResult:
     """Runs one simulation (GIL released) and returns its :class:`SimResult`.
 
     ``scenario``: a built-in name, a TOML path or a :class:`Scenario`; ``controller``: ``fldc``,
     ``rafldc`` (sgn, as printed) or ``rafldc-sat`` (boundary layer); ``mode``: ``continuous`` or
-    ``sampled``; ``mcap``: where to write the log, if anywhere.
+    ``sampled``; ``mcap``: where to write the log, if anywhere; ``trajectory``: a flat output to
+    track instead of the scenario's — a built-in one or any :class:`FlatFunction` (Python is
+    then called for every reference evaluation, about 100,000 times per simulated 50 s, so
+    such runs are slower; an exception it raises is re-raised here).
     """
     s = Scenario.resolve(scenario)
     path = None if mcap is None else os.fspath(mcap)
+    if isinstance(trajectory, FlatFunction):
+        return _result(*_ttwr.simulate(s.to_json(), controller, mode, path, flat=trajectory))
+    if trajectory is not None:
+        s = s.replace(trajectory=trajectory.spec())
     return _result(*_ttwr.simulate(s.to_json(), controller, mode, path))
 
 

@@ -44,7 +44,7 @@ class Scenario:
             if not hasattr(trajectory, "spec"):
                 raise _ttwr.TtwrError(
                     "a scenario takes a built-in trajectory (PaperPath, Circle, Line, Lemniscate); "
-                    "a FlatFunction works with ttwr.evaluate and ttwr.reference"
+                    "pass a FlatFunction to ttwr.simulate(..., trajectory=...) instead"
                 )
             data["trajectory"] = trajectory.spec()
         if plant is not None:

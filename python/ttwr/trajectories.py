@@ -93,7 +93,8 @@ class FlatFunction:
 
     ``x(t)`` and ``y(t)`` each return the value and its first four time derivatives (five
     numbers): the flatness map needs up to the fourth (ERRATA 2). Usable with
-    :func:`ttwr.evaluate`; simulations take the built-in trajectories of the scenario format.
+    :func:`ttwr.evaluate`, :func:`ttwr.reference` and ``ttwr.simulate(..., trajectory=...)``;
+    scenarios (TOML, ``simulate_many``) take the built-in trajectories.
     """
 
     def __init__(self, x: Callable[[float], Derivatives], y: Callable[[float], Derivatives]):

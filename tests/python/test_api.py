@@ -73,6 +73,37 @@ def test_evaluate_with_a_python_flat_output_matches_the_builtin() -> None:
         np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-14)
 
 
+def test_simulate_tracks_a_python_flat_output() -> None:
+    w, rad = 0.2, 0.5
+
+    def xs(t: float) -> list[float]:
+        c, s = math.cos(w * t), math.sin(w * t)
+        return [rad * c, -rad * w * s, -rad * w**2 * c, rad * w**3 * s, rad * w**4 * c]
+
+    def ys(t: float) -> list[float]:
+        c, s = math.cos(w * t), math.sin(w * t)
+        return [rad * s, rad * w * c, -rad * w**2 * s, -rad * w**3 * c, rad * w**4 * s]
+
+    base = ttwr.Scenario.builtin("paper-ideal").replace(
+        duration_s=5.0, initial={"q": [0.5, -0.05, 1.5, 1.5]}
+    )
+    ours = ttwr.simulate(base, controller="fldc", trajectory=ttwr.FlatFunction(xs, ys))
+    builtin = ttwr.simulate(
+        base, controller="fldc", trajectory=ttwr.Circle(radius_m=rad, rate_radps=w)
+    )
+    assert ours.survived and builtin.survived
+    np.testing.assert_allclose(ours.q, builtin.q, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ours.q_ref, builtin.q_ref, rtol=0, atol=1e-12)
+
+    def boom(t: float) -> list[float]:
+        if t > 1.0:
+            raise RuntimeError("the user's trajectory broke")
+        return xs(t)
+
+    with pytest.raises(RuntimeError, match="trajectory broke"):
+        ttwr.simulate(base, controller="fldc", trajectory=ttwr.FlatFunction(boom, ys))
+
+
 def test_python_flat_output_errors_surface() -> None:
     def boom(t: float) -> list[float]:
         raise RuntimeError("user function failed")

@@ -2,7 +2,7 @@
 //! numerics live here. Scenarios cross the boundary as JSON (the serde form of
 //! `ttwr_sim::Scenario`); results come back as numpy arrays that own the simulator's buffers.
 
-use std::cell::RefCell;
+use std::sync::Mutex;
 
 use nalgebra::{Matrix2, Vector2, Vector4};
 use numpy::{PyArray1, PyArrayMethods};
@@ -115,18 +115,33 @@ fn job(json: &str, controller: &str, mode: &str, mcap: Option<String>) -> PyResu
     })
 }
 
-/// Runs one simulation with the GIL released; returns (summary JSON, columns).
+/// Runs one simulation with the GIL released; returns (summary JSON, columns). With `flat`, a
+/// Python callable `f(t) -> (x[5], y[5])`, the run tracks it instead of the scenario's
+/// trajectory (the GIL is taken back for each of its calls).
 #[pyfunction]
-#[pyo3(signature = (scenario_json, controller, mode, mcap=None))]
+#[pyo3(signature = (scenario_json, controller, mode, mcap=None, flat=None))]
 fn simulate<'py>(
     py: Python<'py>,
     scenario_json: &str,
     controller: &str,
     mode: &str,
     mcap: Option<String>,
+    flat: Option<Py<PyAny>>,
 ) -> PyResult<(String, Bound<'py, PyDict>)> {
     let job = job(scenario_json, controller, mode, mcap)?;
-    let (summary, recorder) = py.detach(|| run_job_recorded(&job)).map_err(err)?;
+    let (summary, recorder) = match flat {
+        None => py.detach(|| run_job_recorded(&job)).map_err(err)?,
+        Some(f) => {
+            let flat = PyFlat { f, error: Mutex::new(None) };
+            let sim = ttwr_sim::Simulation::with_flat(&job.scenario, job.controller, job.mode, &flat)
+                .map_err(err)?;
+            let r = py.detach(|| ttwr_sim::runner::run_recorded(&sim, job.mcap.as_deref(), job.compression));
+            if let Some(e) = flat.take_error() {
+                return Err(e);
+            }
+            r.map_err(err)?
+        }
+    };
     Ok((serde_json::to_string(&summary).map_err(err)?, recorder_dict(py, recorder)?))
 }
 
@@ -163,7 +178,13 @@ fn simulate_many<'py>(
 /// error is kept and re-raised after the core call, which meanwhile sees a non-finite sample.
 struct PyFlat {
     f: Py<PyAny>,
-    error: RefCell<Option<PyErr>>,
+    error: Mutex<Option<PyErr>>,
+}
+
+impl PyFlat {
+    fn take_error(&self) -> Option<PyErr> {
+        self.error.lock().map_or(None, |mut e| e.take())
+    }
 }
 
 impl FlatOutput<f64> for PyFlat {
@@ -173,7 +194,9 @@ impl FlatOutput<f64> for PyFlat {
             Ok(FlatSample { x, y })
         });
         r.unwrap_or_else(|e| {
-            self.error.borrow_mut().get_or_insert(e);
+            if let Ok(mut slot) = self.error.lock() {
+                slot.get_or_insert(e);
+            }
             FlatSample { x: [f64::NAN; 5], y: [f64::NAN; 5] }
         })
     }
@@ -198,7 +221,7 @@ impl AnyFlat {
     fn take_error(&self) -> Option<PyErr> {
         match self {
             AnyFlat::Builtin(_) => None,
-            AnyFlat::Python(p) => p.error.borrow_mut().take(),
+            AnyFlat::Python(p) => p.take_error(),
         }
     }
 }
@@ -323,7 +346,7 @@ fn reference<'py>(
 
 fn any_flat(trajectory_json: Option<&str>, flat: Option<Py<PyAny>>) -> PyResult<AnyFlat> {
     Ok(match (trajectory_json, flat) {
-        (_, Some(f)) => AnyFlat::Python(PyFlat { f, error: RefCell::new(None) }),
+        (_, Some(f)) => AnyFlat::Python(PyFlat { f, error: Mutex::new(None) }),
         (Some(j), None) => {
             let t: TrajectorySpec =
                 serde_json::from_str(j).map_err(|e| err(format!("malformed trajectory: {e}")))?;

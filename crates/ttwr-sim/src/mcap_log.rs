@@ -137,7 +137,11 @@ impl McapSink<BufWriter<File>> {
     ///
     /// # Errors
     /// I/O and MCAP errors.
-    pub fn create(path: &Path, sim: &Simulation, compression: LogCompression) -> Result<Self, SimError> {
+    pub fn create<F: FlatOutput<f64> + Clone>(
+        path: &Path,
+        sim: &Simulation<F>,
+        compression: LogCompression,
+    ) -> Result<Self, SimError> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir)?;
         }
@@ -150,7 +154,7 @@ impl<W: Write + Seek> McapSink<W> {
     ///
     /// # Errors
     /// MCAP and JSON errors.
-    pub fn new(w: W, sim: &Simulation) -> Result<Self, SimError> {
+    pub fn new<F: FlatOutput<f64> + Clone>(w: W, sim: &Simulation<F>) -> Result<Self, SimError> {
         Self::with_compression(w, sim, LogCompression::default())
     }
 
@@ -158,7 +162,11 @@ impl<W: Write + Seek> McapSink<W> {
     ///
     /// # Errors
     /// MCAP and JSON errors.
-    pub fn with_compression(w: W, sim: &Simulation, compression: LogCompression) -> Result<Self, SimError> {
+    pub fn with_compression<F: FlatOutput<f64> + Clone>(
+        w: W,
+        sim: &Simulation<F>,
+        compression: LogCompression,
+    ) -> Result<Self, SimError> {
         let compression = match compression {
             LogCompression::None => None,
             LogCompression::Lz4 => Some(mcap::Compression::Lz4),
@@ -236,11 +244,11 @@ impl<W: Write + Seek> McapSink<W> {
         Ok(())
     }
 
-    fn write_scene(&mut self, sim: &Simulation) -> Result<(), SimError> {
+    fn write_scene<F: FlatOutput<f64> + Clone>(&mut self, sim: &Simulation<F>) -> Result<(), SimError> {
         let g = self.geometry;
         let s = sim.scenario();
         // The reference path, sampled every 50 ms over the run.
-        let flat = s.trajectory.to_core();
+        let flat = sim.controller().flat();
         let n = ((s.duration_s / 0.05).ceil() as usize).clamp(2, 20_000);
         let points: Vec<_> = (0..=n)
             .map(|i| {

@@ -7,6 +7,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::choice::{ControllerChoice, Mode};
 use crate::error::SimError;
+use ttwr_core::flat::FlatOutput;
+
 use crate::mcap_log::{LogCompression, McapSink};
 use crate::recorder::Recorder;
 use crate::scenario::Scenario;
@@ -59,13 +61,26 @@ pub fn run_jobs(
 /// As [`run_job`].
 pub fn run_job_recorded(job: &Job) -> Result<(Summary, Recorder), SimError> {
     let sim = Simulation::new(&job.scenario, job.controller, job.mode)?;
+    run_recorded(&sim, job.mcap.as_deref(), job.compression)
+}
+
+/// Runs `sim` (with any flat output), recording every plant sample in memory and, if `mcap` is
+/// given, logging to that file.
+///
+/// # Errors
+/// I/O and MCAP errors.
+pub fn run_recorded<F: FlatOutput<f64> + Clone>(
+    sim: &Simulation<F>,
+    mcap: Option<&Path>,
+    compression: LogCompression,
+) -> Result<(Summary, Recorder), SimError> {
     // Room for the whole run up to ~17 min of 1 ms samples; longer runs grow the buffers (a
     // run that fails early must not have reserved gigabytes).
-    let rows = usize::try_from(job.scenario.steps()).unwrap_or(0).saturating_add(1).min(1 << 20);
+    let rows = usize::try_from(sim.scenario().steps()).unwrap_or(0).saturating_add(1).min(1 << 20);
     let mut recorder = Recorder::with_capacity(rows);
-    let summary = match &job.mcap {
+    let summary = match mcap {
         Some(path) => {
-            let mut sink = (McapSink::create(path, &sim, job.compression)?, &mut recorder);
+            let mut sink = (McapSink::create(path, sim, compression)?, &mut recorder);
             sim.run(&mut sink)?
         }
         None => sim.run(&mut recorder)?,

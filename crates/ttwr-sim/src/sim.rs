@@ -3,7 +3,7 @@
 
 use nalgebra::Vector4;
 use ttwr_core::dynamic_control::{ControlOutput, Controller, ControllerConfig, SampledController};
-use ttwr_core::flat::Trajectory;
+use ttwr_core::flat::{FlatOutput, Trajectory};
 use ttwr_core::kinematic_law::{DomainLimits, KinematicGains, tracking_error};
 use ttwr_core::kinematics::{Trig, u_from_nu_matrix};
 use ttwr_core::reference::Reference;
@@ -53,13 +53,26 @@ pub fn build_controller(
 
 /// A run: scenario, controller and mode, validated and ready. Running it does not change it,
 /// so the same simulation can be run many times (and gives the same bits each time).
-#[derive(Debug, Clone)]
-pub struct Simulation {
+///
+/// `F` is the flat output tracked: the scenario's built-in trajectory by default, or any
+/// [`FlatOutput`] given to [`Simulation::with_flat`] (a closure, a Python function, a spline).
+#[derive(Clone)]
+pub struct Simulation<F = Trajectory<f64>> {
     scenario: Scenario,
     choice: ControllerChoice,
     mode: Mode,
     plant: Plant,
-    controller: Controller<f64, Trajectory<f64>>,
+    controller: Controller<f64, F>,
+}
+
+impl<F> std::fmt::Debug for Simulation<F> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulation")
+            .field("scenario", &self.scenario.name)
+            .field("controller", &self.choice)
+            .field("mode", &self.mode)
+            .finish_non_exhaustive()
+    }
 }
 
 /// One evaluation of the closed loop at a stage.
@@ -99,14 +112,31 @@ fn add(state: &PlantState, rates: &PlantRates, h: f64) -> PlantState {
 }
 
 impl Simulation {
-    /// Validates `scenario` and builds the plant and the controller.
+    /// Validates `scenario` and builds the plant and the controller tracking the scenario's
+    /// trajectory.
     ///
     /// # Errors
     /// [`SimError::InvalidScenario`] or [`SimError::Core`] naming what is wrong.
     pub fn new(scenario: &Scenario, choice: ControllerChoice, mode: Mode) -> Result<Self, SimError> {
+        Simulation::with_flat(scenario, choice, mode, scenario.trajectory.to_core())
+    }
+}
+
+impl<F: FlatOutput<f64> + Clone> Simulation<F> {
+    /// As [`Simulation::new`], tracking `flat` instead of the scenario's trajectory (which is
+    /// then ignored).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidScenario`] or [`SimError::Core`] naming what is wrong.
+    pub fn with_flat(
+        scenario: &Scenario,
+        choice: ControllerChoice,
+        mode: Mode,
+        flat: F,
+    ) -> Result<Self, SimError> {
         scenario.validate()?;
         let plant = Plant::new(scenario)?;
-        let controller = build_controller(scenario, choice)?;
+        let controller = Controller::new(controller_config(&scenario.controller, choice), flat)?;
         Ok(Self { scenario: scenario.clone(), choice, mode, plant, controller })
     }
 
@@ -126,7 +156,7 @@ impl Simulation {
     }
 
     /// The controller.
-    pub fn controller(&self) -> &Controller<f64, Trajectory<f64>> {
+    pub fn controller(&self) -> &Controller<f64, F> {
         &self.controller
     }
 
@@ -306,7 +336,7 @@ impl Simulation {
         let steps = self.scenario.steps();
         let per_sample = self.scenario.steps_per_sample();
         let mut sampled = SampledController::new(
-            self.controller,
+            self.controller.clone(),
             self.scenario.controller.sample_period_s,
             Vector4::from(self.scenario.controller.gamma_hat0),
         )?;
