@@ -8,7 +8,6 @@ from hypothesis import strategies as st
 
 import ttwr
 
-finite = st.floats(allow_nan=False, allow_infinity=False)
 
 
 @st.composite

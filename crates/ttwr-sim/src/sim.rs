@@ -107,6 +107,29 @@ fn diverged(state: &PlantState) -> Option<String> {
     None
 }
 
+/// How a run's step loop ended: the failure (if any), the time of the last sample and the
+/// final estimates γ̂.
+struct LoopEnd {
+    failure: Option<String>,
+    t_end: f64,
+    gamma: Vector4<f64>,
+}
+
+/// Shorthand for the loops' `return Ok(end(...))`.
+fn end(failure: Option<String>, t_end: f64, gamma: Vector4<f64>) -> LoopEnd {
+    LoopEnd { failure, t_end, gamma }
+}
+
+/// The sampled mode's zero-order hold: the last controller output, the torque it applies, which
+/// wheels saturate, and the γ̂ that output was computed with.
+#[derive(Clone, Copy)]
+struct Held {
+    out: ControlOutput<f64>,
+    tau_applied: Torque<f64>,
+    saturated: [bool; 2],
+    gamma_used: Vector4<f64>,
+}
+
 fn add(state: &PlantState, rates: &PlantRates, h: f64) -> PlantState {
     PlantState { q: state.q + rates.q_dot * h, nu: state.nu + rates.nu_dot * h }
 }
@@ -202,10 +225,12 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
         let q0 = Config::from(self.scenario.initial.q);
         let u0 = self.scenario.initial.u.into();
         let mut metrics = MetricsAccumulator::new(&self.scenario.windows, self.scenario.dt_s);
-        let (failure, t_end, gamma) = match self.plant.initial_state(q0, u0) {
-            Err(e) => {
-                (Some(format!("initial state: {e}")), 0.0, Vector4::from(self.scenario.controller.gamma_hat0))
-            }
+        let LoopEnd { failure, t_end, gamma } = match self.plant.initial_state(q0, u0) {
+            Err(e) => end(
+                Some(format!("initial state: {e}")),
+                0.0,
+                Vector4::from(self.scenario.controller.gamma_hat0),
+            ),
             Ok(state) => match self.mode {
                 Mode::Continuous => self.run_continuous(state, sink, &mut metrics)?,
                 Mode::Sampled => self.run_sampled(state, sink, &mut metrics)?,
@@ -225,13 +250,12 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
         Ok(summary)
     }
 
-    #[allow(clippy::type_complexity)]
     fn run_continuous<S: Sink>(
         &self,
         mut state: PlantState,
         sink: &mut S,
         metrics: &mut MetricsAccumulator,
-    ) -> Result<(Option<String>, f64, Vector4<f64>), SimError> {
+    ) -> Result<LoopEnd, SimError> {
         let dt = self.scenario.dt_s;
         let steps = self.scenario.steps();
         let mut gamma = Vector4::from(self.scenario.controller.gamma_hat0);
@@ -239,14 +263,14 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
         // The reference at the end of a step is the one at the start of the next.
         let mut r_start = match self.reference(0.0) {
             Ok(r) => r,
-            Err(reason) => return Ok((Some(format!("t = 0.000 s: {reason}")), t_last, gamma)),
+            Err(reason) => return Ok(end(Some(format!("t = 0.000 s: {reason}")), t_last, gamma)),
         };
         for k in 0..=steps {
             let t = k as f64 * dt;
             let ctx = self.plant.context(t);
             let s1 = match self.stage(&ctx, t, &r_start, &state, &gamma) {
                 Ok(s) => s,
-                Err(reason) => return Ok((Some(format!("t = {t:.3} s: {reason}")), t_last, gamma)),
+                Err(reason) => return Ok(end(Some(format!("t = {t:.3} s: {reason}")), t_last, gamma)),
             };
             sink.on_loop(&LoopRecord {
                 t_s: t,
@@ -307,14 +331,14 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
             match step() {
                 Ok((next, g, r_end)) => {
                     if let Some(reason) = diverged(&next) {
-                        return Ok((Some(format!("t = {t_end:.3} s: {reason}")), t_last, gamma));
+                        return Ok(end(Some(format!("t = {t_end:.3} s: {reason}")), t_last, gamma));
                     }
                     state = next;
                     gamma = g;
                     r_start = r_end;
                 }
                 Err(reason) => {
-                    return Ok((
+                    return Ok(end(
                         Some(format!("t = {t:.3} s (inside the RK4 step): {reason}")),
                         t_last,
                         gamma,
@@ -322,16 +346,15 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
                 }
             }
         }
-        Ok((None, t_last, gamma))
+        Ok(end(None, t_last, gamma))
     }
 
-    #[allow(clippy::type_complexity)]
     fn run_sampled<S: Sink>(
         &self,
         mut state: PlantState,
         sink: &mut S,
         metrics: &mut MetricsAccumulator,
-    ) -> Result<(Option<String>, f64, Vector4<f64>), SimError> {
+    ) -> Result<LoopEnd, SimError> {
         let dt = self.scenario.dt_s;
         let steps = self.scenario.steps();
         let per_sample = self.scenario.steps_per_sample();
@@ -340,7 +363,7 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
             self.scenario.controller.sample_period_s,
             Vector4::from(self.scenario.controller.gamma_hat0),
         )?;
-        let mut held: Option<(ControlOutput<f64>, Torque<f64>, [bool; 2], Vector4<f64>)> = None;
+        let mut held: Option<Held> = None;
         let mut t_last = 0.0;
         for k in 0..=steps {
             let t = k as f64 * dt;
@@ -354,7 +377,11 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
                         let disturbance_torque = match self.plant.rates(&ctx, t, &state, &tau_applied) {
                             Ok(r) => r.disturbance_torque,
                             Err(e) => {
-                                return Ok((Some(format!("t = {t:.3} s: plant: {e}")), t_last, gamma_used));
+                                return Ok(end(
+                                    Some(format!("t = {t:.3} s: plant: {e}")),
+                                    t_last,
+                                    gamma_used,
+                                ));
                             }
                         };
                         sink.on_loop(&LoopRecord {
@@ -370,20 +397,20 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
                             disturbance_torque,
                             plant_params: ctx.model.params(),
                         })?;
-                        held = Some((out, tau_applied, saturated, gamma_used));
+                        held = Some(Held { out, tau_applied, saturated, gamma_used });
                     }
                     Err(e) => {
-                        return Ok((Some(format!("t = {t:.3} s: controller: {e}")), t_last, gamma_used));
+                        return Ok(end(Some(format!("t = {t:.3} s: controller: {e}")), t_last, gamma_used));
                     }
                 }
             }
-            let Some((out, tau_applied, saturated, gamma_used)) = held else {
-                return Ok((Some("no control sample at t = 0".into()), t_last, *sampled.gamma_hat()));
+            let Some(Held { out, tau_applied, saturated, gamma_used }) = held else {
+                return Ok(end(Some("no control sample at t = 0".into()), t_last, *sampled.gamma_hat()));
             };
             let (q_ref, e) = match self.controller.reference(t) {
                 Ok(r) => (r.q(), tracking_error(&r, &state.q)),
                 Err(err) => {
-                    return Ok((
+                    return Ok(end(
                         Some(format!("t = {t:.3} s: reference: {err}")),
                         t_last,
                         *sampled.gamma_hat(),
@@ -412,7 +439,7 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
             match self.hold_step(&ctx, t, &state, &tau_applied) {
                 Ok(next) => {
                     if let Some(reason) = diverged(&next) {
-                        return Ok((
+                        return Ok(end(
                             Some(format!("t = {:.3} s: {reason}", t + dt)),
                             t_last,
                             *sampled.gamma_hat(),
@@ -421,11 +448,11 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
                     state = next;
                 }
                 Err(e) => {
-                    return Ok((Some(format!("t = {t:.3} s: plant: {e}")), t_last, *sampled.gamma_hat()));
+                    return Ok(end(Some(format!("t = {t:.3} s: plant: {e}")), t_last, *sampled.gamma_hat()));
                 }
             }
         }
-        Ok((None, t_last, *sampled.gamma_hat()))
+        Ok(end(None, t_last, *sampled.gamma_hat()))
     }
 
     /// One RK4 step of the plant alone with a held (already saturated) torque.
