@@ -9,7 +9,6 @@ from hypothesis import strategies as st
 import ttwr
 
 
-
 @st.composite
 def states(draw):  # type: ignore[no-untyped-def]
     t = draw(st.floats(0.0, 50.0))
