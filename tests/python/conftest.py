@@ -27,7 +27,7 @@ def ttwr_sim_binary() -> Path:
 
 @pytest.fixture(scope="session")
 def paper_out(tmp_path_factory: pytest.TempPathFactory, ttwr_sim_binary: Path) -> Path:
-    """A `ttwr-sim paper` output folder (18 runs, MCAP logs and summary.json)."""
+    """A `ttwr-sim paper` output folder (24 runs, MCAP logs and summary.json)."""
     out = tmp_path_factory.mktemp("paper")
     subprocess.run([str(ttwr_sim_binary), "paper", "--out", str(out)], check=True)
     return out

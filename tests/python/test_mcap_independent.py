@@ -28,7 +28,7 @@ def _read(path: Path):  # type: ignore[no-untyped-def]
 
 def test_every_paper_log_is_complete_and_timed(paper_out: Path) -> None:
     summary = json.loads((paper_out / "summary.json").read_text())
-    assert len(summary) == 18
+    assert len(summary) == 24
     for run in summary:
         path = paper_out / f"{run['scenario']}__{run['controller']}__{run['mode']}.mcap"
         with open(path, "rb") as f:

@@ -100,7 +100,7 @@ pub struct Dagger<T> {
     pub bbar_inv: Matrix2<T>,
 }
 
-fn inverse2<T: Real>(m: &Matrix2<T>, what: &'static str) -> Result<Matrix2<T>, Error> {
+pub(crate) fn inverse2<T: Real>(m: &Matrix2<T>, what: &'static str) -> Result<Matrix2<T>, Error> {
     let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
     let scale = m.abs().max();
     if !(det.is_finite() && det.abs() > scale * scale * crate::math::lit(1e-14)) {

@@ -55,6 +55,7 @@ pub mod math;
 pub mod model;
 pub mod params;
 pub mod reference;
+pub mod robust;
 
 pub use error::Error;
 pub use nalgebra;

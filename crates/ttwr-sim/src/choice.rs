@@ -16,12 +16,19 @@ pub enum ControllerChoice {
     Rafldc,
     /// RAFLDC with the boundary layer sat(ε/φ) (our named deviation from the printed law).
     RafldcSat,
+    /// The recommended controller `robust` (not in the paper): disturbance observer, yaw-priority
+    /// allocation and recovery supervisor on the paper's kinematic law (docs/robust.md).
+    Robust,
 }
 
 impl ControllerChoice {
     /// Every controller, in report order.
-    pub const ALL: [ControllerChoice; 3] =
-        [ControllerChoice::Fldc, ControllerChoice::Rafldc, ControllerChoice::RafldcSat];
+    pub const ALL: [ControllerChoice; 4] = [
+        ControllerChoice::Fldc,
+        ControllerChoice::Rafldc,
+        ControllerChoice::RafldcSat,
+        ControllerChoice::Robust,
+    ];
 
     /// The name used on the command line and in logs.
     pub fn name(&self) -> &'static str {
@@ -29,13 +36,15 @@ impl ControllerChoice {
             ControllerChoice::Fldc => "fldc",
             ControllerChoice::Rafldc => "rafldc",
             ControllerChoice::RafldcSat => "rafldc-sat",
+            ControllerChoice::Robust => "robust",
         }
     }
 
-    /// The core controller kind with the scenario's β and φ.
+    /// The core controller kind with the scenario's β and φ. `robust` is not one of the paper's
+    /// kinds: its paper-form counterpart is FLDC, whose reference and kinematic law it shares.
     pub fn kind(&self, spec: &ControllerSpec) -> ControllerKind<f64> {
         match self {
-            ControllerChoice::Fldc => ControllerKind::Fldc,
+            ControllerChoice::Fldc | ControllerChoice::Robust => ControllerKind::Fldc,
             ControllerChoice::Rafldc => ControllerKind::Rafldc { beta: spec.beta, robust: RobustTerm::Sign },
             ControllerChoice::RafldcSat => ControllerKind::Rafldc {
                 beta: spec.beta,

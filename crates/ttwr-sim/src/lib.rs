@@ -15,6 +15,7 @@ pub mod plant;
 pub mod record;
 pub mod recorder;
 pub mod runner;
+pub mod sampled_law;
 pub mod scenario;
 pub mod sim;
 pub mod stepper;

@@ -7,6 +7,8 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use ttwr_core::flat::{Circle, Lemniscate, Line, PaperPath, Trajectory};
 use ttwr_core::params::VehicleParams;
+use ttwr_core::robust::RobustConfig;
+use ttwr_core::robust::supervisor::SupervisorConfig;
 
 use crate::error::SimError;
 
@@ -204,6 +206,8 @@ pub struct ControllerSpec {
     pub max_abs_psi_rad: f64,
     /// Smallest reference speed [m/s] (0.001).
     pub min_ref_speed_mps: f64,
+    /// Settings of the `robust` controller that the paper has no value for (docs/robust.md).
+    pub robust: RobustSpec,
 }
 
 impl Default for ControllerSpec {
@@ -219,6 +223,35 @@ impl Default for ControllerSpec {
             max_abs_e_theta1_rad: 1.5,
             max_abs_psi_rad: 1.5,
             min_ref_speed_mps: 1e-3,
+            robust: RobustSpec::default(),
+        }
+    }
+}
+
+/// The `robust` controller's own settings (its kinematic law, Table I model and velocity gain
+/// K = `k_dynamic` are shared with the paper's controllers). Defaults: docs/robust.md, §6.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RobustSpec {
+    /// Bandwidth ω_o of the disturbance observer [rad/s] (default 50).
+    pub observer_bandwidth_radps: f64,
+    /// Bound of each component of the disturbance estimate [N·m] (default 1).
+    pub disturbance_max_nm: f64,
+    /// The actuator limit the controller allocates within [N·m] (default 1, the robot's rating;
+    /// independent of the scenario's `tau_max_nm`, which is the plant's).
+    pub tau_max_nm: f64,
+    /// The recovery supervisor.
+    pub supervisor: SupervisorConfig<f64>,
+}
+
+impl Default for RobustSpec {
+    fn default() -> Self {
+        let c = RobustConfig::<f64>::paper(0.001);
+        Self {
+            observer_bandwidth_radps: c.observer_bandwidth_radps,
+            disturbance_max_nm: c.disturbance_max_nm,
+            tau_max_nm: c.tau_max_nm,
+            supervisor: c.supervisor,
         }
     }
 }
@@ -415,6 +448,10 @@ impl Scenario {
             }
         }
         positive("controller.min_ref_speed_mps", c.min_ref_speed_mps)?;
+        positive("controller.robust.observer_bandwidth_radps", c.robust.observer_bandwidth_radps)?;
+        positive("controller.robust.disturbance_max_nm", c.robust.disturbance_max_nm)?;
+        positive("controller.robust.tau_max_nm", c.robust.tau_max_nm)?;
+        c.robust.supervisor.validate().map_err(|e| SimError::invalid("controller.robust", &e.to_string()))?;
         if let Some(d) = &self.disturbance {
             finite("disturbance.amplitude", d.amplitude)?;
             finite("disturbance.onset_s", d.onset_s)?;

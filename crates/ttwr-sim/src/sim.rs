@@ -7,12 +7,14 @@ use ttwr_core::flat::{FlatOutput, Trajectory};
 use ttwr_core::kinematic_law::{DomainLimits, KinematicGains, tracking_error};
 use ttwr_core::kinematics::{Trig, u_from_nu_matrix};
 use ttwr_core::reference::Reference;
+use ttwr_core::robust::{RobustConfig, RobustController};
 use ttwr_core::{Config, Torque, Velocity};
 
 use crate::choice::{ControllerChoice, Mode};
 use crate::error::SimError;
 use crate::plant::{Plant, PlantRates, PlantState, StepContext};
 use crate::record::{LoopRecord, SampleRecord, Sink};
+use crate::sampled_law::{RobustLaw, SampledLaw};
 use crate::scenario::{ControllerSpec, Scenario};
 use crate::summary::{MetricsAccumulator, Summary};
 
@@ -40,6 +42,24 @@ pub fn controller_config(spec: &ControllerSpec, choice: ControllerChoice) -> Con
     }
 }
 
+/// The `robust` controller's configuration of a scenario's controller settings at sample
+/// period `period_s` (the plant step in continuous mode, the sample period in sampled mode).
+pub fn robust_config(spec: &ControllerSpec, period_s: f64) -> RobustConfig<f64> {
+    let c = controller_config(spec, ControllerChoice::Robust);
+    RobustConfig {
+        params: c.params,
+        kinematic_gains: c.kinematic_gains,
+        limits: c.limits,
+        min_ref_speed_mps: c.min_ref_speed_mps,
+        k_velocity_per_s: c.k_dynamic,
+        observer_bandwidth_radps: spec.robust.observer_bandwidth_radps,
+        disturbance_max_nm: spec.robust.disturbance_max_nm,
+        tau_max_nm: spec.robust.tau_max_nm,
+        period_s,
+        supervisor: spec.robust.supervisor,
+    }
+}
+
 /// The controller of a scenario, for a given choice of law.
 ///
 /// # Errors
@@ -63,6 +83,8 @@ pub struct Simulation<F = Trajectory<f64>> {
     mode: Mode,
     plant: Plant,
     controller: Controller<f64, F>,
+    /// The `robust` controller when it is the choice (`controller` then only gives references).
+    robust: Option<RobustController<f64, F>>,
 }
 
 impl<F> std::fmt::Debug for Simulation<F> {
@@ -159,8 +181,18 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
     ) -> Result<Self, SimError> {
         scenario.validate()?;
         let plant = Plant::new(scenario)?;
+        let robust = match choice {
+            ControllerChoice::Robust => {
+                let period_s = match mode {
+                    Mode::Continuous => scenario.dt_s,
+                    Mode::Sampled => scenario.controller.sample_period_s,
+                };
+                Some(RobustController::new(robust_config(&scenario.controller, period_s), flat.clone())?)
+            }
+            _ => None,
+        };
         let controller = Controller::new(controller_config(&scenario.controller, choice), flat)?;
-        Ok(Self { scenario: scenario.clone(), choice, mode, plant, controller })
+        Ok(Self { scenario: scenario.clone(), choice, mode, plant, controller, robust })
     }
 
     /// The scenario.
@@ -231,9 +263,25 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
                 0.0,
                 Vector4::from(self.scenario.controller.gamma_hat0),
             ),
-            Ok(state) => match self.mode {
-                Mode::Continuous => self.run_continuous(state, sink, &mut metrics)?,
-                Mode::Sampled => self.run_sampled(state, sink, &mut metrics)?,
+            Ok(state) => match (&self.robust, self.mode) {
+                (Some(controller), mode) => {
+                    // A sampled-data controller by construction: in continuous mode it samples at
+                    // every plant step.
+                    let per_sample =
+                        if mode == Mode::Continuous { 1 } else { self.scenario.steps_per_sample() };
+                    let state0 = controller.initial_state();
+                    let mut law = RobustLaw { controller: controller.clone(), state: state0 };
+                    self.run_sampled(&mut law, per_sample, state, sink, &mut metrics)?
+                }
+                (None, Mode::Continuous) => self.run_continuous(state, sink, &mut metrics)?,
+                (None, Mode::Sampled) => {
+                    let mut law = SampledController::new(
+                        self.controller.clone(),
+                        self.scenario.controller.sample_period_s,
+                        Vector4::from(self.scenario.controller.gamma_hat0),
+                    )?;
+                    self.run_sampled(&mut law, self.scenario.steps_per_sample(), state, sink, &mut metrics)?
+                }
             },
         };
         let summary = Summary {
@@ -349,20 +397,16 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
         Ok(end(None, t_last, gamma))
     }
 
-    fn run_sampled<S: Sink>(
+    fn run_sampled<S: Sink, L: SampledLaw>(
         &self,
+        sampled: &mut L,
+        per_sample: u64,
         mut state: PlantState,
         sink: &mut S,
         metrics: &mut MetricsAccumulator,
     ) -> Result<LoopEnd, SimError> {
         let dt = self.scenario.dt_s;
         let steps = self.scenario.steps();
-        let per_sample = self.scenario.steps_per_sample();
-        let mut sampled = SampledController::new(
-            self.controller.clone(),
-            self.scenario.controller.sample_period_s,
-            Vector4::from(self.scenario.controller.gamma_hat0),
-        )?;
         let mut held: Option<Held> = None;
         let mut t_last = 0.0;
         for k in 0..=steps {
@@ -370,8 +414,8 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
             let ctx = self.plant.context(t);
             let u = self.plant.measured_u(&ctx, &state);
             if k % per_sample == 0 {
-                let gamma_used = *sampled.gamma_hat();
-                match sampled.step(t, &state.q, &u) {
+                let gamma_used = sampled.estimates();
+                match sampled.sample(t, &state, &u) {
                     Ok(out) => {
                         let (tau_applied, saturated) = self.plant.saturate(&out.tau);
                         let disturbance_torque = match self.plant.rates(&ctx, t, &state, &tau_applied) {
@@ -405,7 +449,7 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
                 }
             }
             let Some(Held { out, tau_applied, saturated, gamma_used }) = held else {
-                return Ok(end(Some("no control sample at t = 0".into()), t_last, *sampled.gamma_hat()));
+                return Ok(end(Some("no control sample at t = 0".into()), t_last, sampled.estimates()));
             };
             let (q_ref, e) = match self.controller.reference(t) {
                 Ok(r) => (r.q(), tracking_error(&r, &state.q)),
@@ -413,7 +457,7 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
                     return Ok(end(
                         Some(format!("t = {t:.3} s: reference: {err}")),
                         t_last,
-                        *sampled.gamma_hat(),
+                        sampled.estimates(),
                     ));
                 }
             };
@@ -442,17 +486,17 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
                         return Ok(end(
                             Some(format!("t = {:.3} s: {reason}", t + dt)),
                             t_last,
-                            *sampled.gamma_hat(),
+                            sampled.estimates(),
                         ));
                     }
                     state = next;
                 }
                 Err(e) => {
-                    return Ok(end(Some(format!("t = {t:.3} s: plant: {e}")), t_last, *sampled.gamma_hat()));
+                    return Ok(end(Some(format!("t = {t:.3} s: plant: {e}")), t_last, sampled.estimates()));
                 }
             }
         }
-        Ok(end(None, t_last, *sampled.gamma_hat()))
+        Ok(end(None, t_last, sampled.estimates()))
     }
 
     /// One RK4 step of the plant alone with a held (already saturated) torque.

@@ -77,11 +77,11 @@ fn paper_writes_every_run_and_a_documented_summary() {
     let dir = tempfile::tempdir().unwrap();
     let (ok, out, err) = ttwr_sim(&["paper", "--out", dir.path().to_str().unwrap()]);
     assert!(ok, "{err}");
-    assert!(out.contains("18 runs"));
+    assert!(out.contains("24 runs"));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
     let runs = summary.as_array().unwrap();
-    assert_eq!(runs.len(), 18);
+    assert_eq!(runs.len(), 24);
     for run in runs {
         for key in ["scenario", "controller", "mode", "survived", "t_end", "failure", "gamma_hat", "windows"]
         {

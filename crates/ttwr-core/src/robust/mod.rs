@@ -1,0 +1,342 @@
+//! `robust`: the controller that keeps the paper's promise under its literal uncertainties
+//! (docs/robust.md). It keeps the paper's structure — the Lyapunov kinematic law (18) gives the
+//! velocity command, a computed-torque inner loop tracks it — and changes four things:
+//!
+//! 1. the inner loop works in tractor velocities ν = (v0, ω0), where the reduced dynamics are
+//!    regular at every hitch angle, and its gain is the exact discretisation of K at the sample
+//!    period, K_d = (1 − e^(−K·h))/h, so the loop has the designed pole e^(−K·h) at 1 ms and at
+//!    33 ms alike ([`RobustConfig::velocity_gain`]);
+//! 2. the robust term of (57) is replaced by a disturbance observer ([`observer`]) that estimates
+//!    the lumped torque-level disturbance per wheel and cancels it;
+//! 3. the torque is fitted into the actuator limit keeping the yaw (differential) torque first
+//!    ([`allocation`]), and the observer sees the torque actually applied, so saturation cannot
+//!    wind it up;
+//! 4. a supervisor ([`supervisor`]) takes over with a manoeuvre in ν outside the kinematic law's
+//!    domain (the paper's case 2 starts there) and hands back to tracking inside it.
+//!
+//! The controller is a sampled-data controller by construction: [`RobustController::step`] is
+//! called once per sample with the measured configuration q and tractor velocities ν (wheel
+//! encoders give ν directly), and its state ([`RobustState`]) is kept apart from its
+//! configuration.
+
+pub mod allocation;
+pub mod observer;
+pub mod supervisor;
+
+use nalgebra::{Matrix2, Vector2};
+
+use crate::dynamics::{ReducedNu, inverse2};
+use crate::error::Error;
+use crate::flat::FlatOutput;
+use crate::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw, KinematicOutput, tracking_error};
+use crate::kinematics::{Trig, angle_rates_nu, u_from_nu_matrix};
+use crate::math::{Real, all_finite, lit, wrap_angle};
+use crate::model::Model;
+use crate::params::VehicleParams;
+use crate::reference::{Reference, ReferenceConfig};
+use crate::{Config, Torque};
+
+use allocation::allocate_yaw_priority;
+use observer::DisturbanceObserver;
+use supervisor::{SupervisorConfig, SupervisorMode};
+
+/// Every setting of the robust controller. The defaults ([`RobustConfig::paper`]) follow one
+/// rule (docs/robust.md, §6) and are the same in every scenario and mode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobustConfig<T> {
+    /// The controller's nominal vehicle parameters (Table I); d0 must be 0.
+    pub params: VehicleParams<T>,
+    /// Kinematic gains of (18), Table II.
+    pub kinematic_gains: KinematicGains<T>,
+    /// Domain limits of the kinematic law.
+    pub limits: DomainLimits<T>,
+    /// Minimum reference speed [m/s].
+    pub min_ref_speed_mps: T,
+    /// Continuous-time velocity-loop gains K = diag(k_v0, k_ω0) [1/s] (Table II's 20, 20).
+    pub k_velocity_per_s: [T; 2],
+    /// Bandwidth ω_o of the disturbance observer [rad/s] (default 50).
+    pub observer_bandwidth_radps: T,
+    /// Bound δ_max of each component of the disturbance estimate [N·m] (default 1).
+    pub disturbance_max_nm: T,
+    /// The actuator limit |τ_r|, |τ_l| ≤ τ_max the allocation respects [N·m] (default 1).
+    pub tau_max_nm: T,
+    /// The sample period h the controller is run at [s].
+    pub period_s: T,
+    /// The recovery supervisor.
+    pub supervisor: SupervisorConfig<T>,
+}
+
+impl<T: Real> RobustConfig<T> {
+    /// The recommended configuration at sample period `period_s`: Table I/II where the paper has
+    /// a value, ω_o = 50 rad/s, δ_max = τ_max = 1 N·m, the default supervisor.
+    pub fn paper(period_s: T) -> Self {
+        Self {
+            params: VehicleParams::paper(),
+            kinematic_gains: KinematicGains::default(),
+            limits: DomainLimits::default(),
+            min_ref_speed_mps: lit(1e-3),
+            k_velocity_per_s: [lit(20.0), lit(20.0)],
+            observer_bandwidth_radps: lit(50.0),
+            disturbance_max_nm: lit(1.0),
+            tau_max_nm: lit(1.0),
+            period_s,
+            supervisor: SupervisorConfig::default(),
+        }
+    }
+
+    /// The discrete velocity-loop gains K_d,i = (1 − e^(−K_i·h))/h [1/s]: with them the error
+    /// ε = ν_c − ν of a held-acceleration step contracts by exactly e^(−K_i·h) per sample.
+    pub fn velocity_gain(&self) -> Vector2<T> {
+        let h = self.period_s;
+        Vector2::new(self.k_velocity_per_s[0], self.k_velocity_per_s[1])
+            .map(|k| (T::one() - (-k * h).exp()) / h)
+    }
+
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the field; [`Error::OffAxleModel`] if d0 ≠ 0.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.params.validate()?;
+        if self.params.d0_m != T::zero() {
+            return Err(Error::OffAxleModel);
+        }
+        let positive = |v: T| v.is_finite() && v > T::zero();
+        let checks = [
+            ("k_velocity_per_s[0]", self.k_velocity_per_s[0]),
+            ("k_velocity_per_s[1]", self.k_velocity_per_s[1]),
+            ("observer_bandwidth_radps", self.observer_bandwidth_radps),
+            ("disturbance_max_nm", self.disturbance_max_nm),
+            ("tau_max_nm", self.tau_max_nm),
+            ("period_s", self.period_s),
+        ];
+        if let Some((name, _)) = checks.iter().find(|(_, v)| !positive(*v)) {
+            return Err(Error::InvalidParameter { name });
+        }
+        self.supervisor.validate()
+    }
+}
+
+/// The robust controller's state: the disturbance observer and the supervisor's mode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobustState<T> {
+    observer: DisturbanceObserver<T>,
+    mode: SupervisorMode,
+}
+
+impl<T: Real> RobustState<T> {
+    /// The state before the first sample: δ̂ = 0, tracking.
+    pub fn new(config: &RobustConfig<T>) -> Self {
+        Self {
+            observer: DisturbanceObserver::new(config.observer_bandwidth_radps, config.disturbance_max_nm),
+            mode: SupervisorMode::Tracking,
+        }
+    }
+
+    /// The disturbance observer (estimate δ̂, its rate, the compensation).
+    pub fn observer(&self) -> &DisturbanceObserver<T> {
+        &self.observer
+    }
+
+    /// Which law is in charge.
+    pub fn mode(&self) -> SupervisorMode {
+        self.mode
+    }
+
+    /// Forgets the last sample: the next step does not update δ̂ (after a measurement gap).
+    pub fn forget_sample(&mut self) {
+        self.observer.forget_sample();
+    }
+}
+
+/// Everything one robust update computed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobustOutput<T> {
+    /// The reference at this sample.
+    pub reference: Reference<T>,
+    /// The kinematic law's output while tracking; during recovery e is the tracking error,
+    /// u_c = J(ψ)·ν_c, and z, w, u̇_c and V1 are zero.
+    pub kinematic: KinematicOutput<T>,
+    /// Which law produced ν_c.
+    pub mode: SupervisorMode,
+    /// The velocity command ν_c = (v0c, ω0c).
+    pub nu_c: Vector2<T>,
+    /// Its rate ν̇_c.
+    pub nu_c_dot: Vector2<T>,
+    /// ε = ν_c − ν.
+    pub eps: Vector2<T>,
+    /// B̄ν⁻¹(M̄1ν·ν̇_c + M̄2ν·ν + C̄ν) [N·m].
+    pub tau_feedforward: Torque<T>,
+    /// B̄ν⁻¹M̄1ν·K_d·ε [N·m].
+    pub tau_feedback: Torque<T>,
+    /// The disturbance compensation δ̂ [N·m].
+    pub tau_compensation: Torque<T>,
+    /// The sum of the three before allocation [N·m].
+    pub tau_unallocated: Torque<T>,
+    /// The torque to apply, inside |τ| ≤ τ_max [N·m].
+    pub tau: Torque<T>,
+    /// Whether the allocation had to reshape the command.
+    pub limited: bool,
+    /// The raw one-period disturbance measurement δ_k of the observer, if it had a sample.
+    pub disturbance_measured_nm: Option<Torque<T>>,
+}
+
+/// The robust controller on a flat-output reference `F` (configuration only; the state is a
+/// [`RobustState`]).
+#[derive(Debug, Clone, Copy)]
+pub struct RobustController<T, F> {
+    config: RobustConfig<T>,
+    model: Model<T>,
+    law: KinematicLaw<T>,
+    reference: ReferenceConfig<T>,
+    k_discrete: Vector2<T>,
+    flat: F,
+}
+
+impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
+    /// Validates `config` and builds the controller.
+    ///
+    /// # Errors
+    /// As [`RobustConfig::validate`] and [`KinematicLaw::new`].
+    pub fn new(config: RobustConfig<T>, flat: F) -> Result<Self, Error> {
+        config.validate()?;
+        let model = Model::new(config.params)?;
+        let d = config.params.d1_m;
+        let law = KinematicLaw::new(config.kinematic_gains, config.limits, d)?;
+        let mut reference = ReferenceConfig::new(d);
+        reference.min_speed_mps = config.min_ref_speed_mps;
+        reference.validate()?;
+        Ok(Self { k_discrete: config.velocity_gain(), config, model, law, reference, flat })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &RobustConfig<T> {
+        &self.config
+    }
+
+    /// The nominal model.
+    pub fn model(&self) -> &Model<T> {
+        &self.model
+    }
+
+    /// The flat output being tracked.
+    pub fn flat(&self) -> &F {
+        &self.flat
+    }
+
+    /// A fresh state for this controller.
+    pub fn initial_state(&self) -> RobustState<T> {
+        RobustState::new(&self.config)
+    }
+
+    /// The reference at `t_s`.
+    ///
+    /// # Errors
+    /// As [`Reference::at`].
+    pub fn reference(&self, t_s: T) -> Result<Reference<T>, Error> {
+        Reference::at(&self.flat, t_s, &self.reference)
+    }
+
+    /// One sample at time `t_s` with the measured configuration `q` and tractor velocities `nu`:
+    /// observer correction, supervisor, velocity command, computed torque with compensation,
+    /// allocation. `state` is advanced only when the update succeeds.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] for non-finite inputs; the reference's errors. Leaving the kinematic
+    /// law's domain is not an error: the supervisor takes over.
+    pub fn step(
+        &self,
+        state: &mut RobustState<T>,
+        t_s: T,
+        q: &Config<T>,
+        nu: &Vector2<T>,
+    ) -> Result<RobustOutput<T>, Error> {
+        if !all_finite(q.iter().copied()) {
+            return Err(Error::NonFinite { what: "configuration q" });
+        }
+        if !(t_s.is_finite() && all_finite(nu.iter().copied())) {
+            return Err(Error::NonFinite { what: "time or tractor velocities nu" });
+        }
+        let reference = self.reference(t_s)?;
+        let mut next = *state;
+        let disturbance_measured_nm = next.observer.correct(t_s, nu);
+        let trig = Trig::new(q);
+        let e = tracking_error(&reference, q);
+        let psi = wrap_angle(q[3] - q[2]);
+        let mut mode = self.config.supervisor.next_mode(state.mode, e[2], psi);
+        let j = u_from_nu_matrix(&self.model, &trig);
+        let u = j * nu;
+        let tracking = match mode {
+            SupervisorMode::Tracking => self.law.evaluate_trig(&reference, q, &trig, &u).ok(),
+            SupervisorMode::Recovering => None,
+        };
+        let (kinematic, nu_c, nu_c_dot) = match tracking {
+            Some(k) => {
+                let (nu_c, nu_c_dot) = self.nu_command(&trig, nu, &k)?;
+                (k, nu_c, nu_c_dot)
+            }
+            None => {
+                mode = SupervisorMode::Recovering;
+                let nu_c =
+                    self.config.supervisor.recovery_command(e[2], psi, trig.sp, self.config.params.d1_m);
+                let kinematic = KinematicOutput {
+                    e,
+                    z: nalgebra::Vector4::zeros(),
+                    w: Vector2::zeros(),
+                    u_c: j * nu_c,
+                    du_c: Vector2::zeros(),
+                    v1: T::zero(),
+                };
+                (kinematic, nu_c, Vector2::zeros())
+            }
+        };
+        let reduced = ReducedNu::from_trig(&self.model, &trig, nu);
+        let b_inv = inverse2(&reduced.b, "Bnu")?;
+        let gain = b_inv * reduced.m1;
+        let bias = b_inv * (reduced.m2 * nu + reduced.c);
+        let eps = nu_c - nu;
+        let tau_feedforward = gain * nu_c_dot + bias;
+        let tau_feedback = gain * self.k_discrete.component_mul(&eps);
+        let tau_compensation = next.observer.compensation_nm();
+        let tau_unallocated = tau_feedforward + tau_feedback + tau_compensation;
+        if !all_finite(tau_unallocated.iter().copied()) {
+            return Err(Error::NonFinite { what: "torque command" });
+        }
+        let allocation = allocate_yaw_priority(&tau_unallocated, self.config.tau_max_nm);
+        next.observer.record(t_s, nu, &allocation.tau, &gain, &bias);
+        next.mode = mode;
+        *state = next;
+        Ok(RobustOutput {
+            reference,
+            kinematic,
+            mode,
+            nu_c,
+            nu_c_dot,
+            eps,
+            tau_feedforward,
+            tau_feedback,
+            tau_compensation,
+            tau_unallocated,
+            tau: allocation.tau,
+            limited: allocation.limited,
+            disturbance_measured_nm,
+        })
+    }
+
+    /// ν_c = J⁻¹u_c and ν̇_c = J⁻¹(u̇_c − J̇·ν_c) with J(ψ) = [[cos ψ, 0], [0, 1]] (on-axle) and
+    /// J̇ = [[−sin ψ·ψ̇, 0], [0, 0]], ψ̇ along the measured motion.
+    fn nu_command(
+        &self,
+        trig: &Trig<T>,
+        nu: &Vector2<T>,
+        k: &KinematicOutput<T>,
+    ) -> Result<(Vector2<T>, Vector2<T>), Error> {
+        let (_, psi_dot) = angle_rates_nu(&self.model, trig, nu);
+        let j = u_from_nu_matrix(&self.model, trig);
+        let j_inv = inverse2(&j, "J(psi)")?;
+        let nu_c = j_inv * k.u_c;
+        let j_dot = Matrix2::new(-trig.sp * psi_dot, T::zero(), T::zero(), T::zero());
+        let nu_c_dot = j_inv * (k.du_c - j_dot * nu_c);
+        Ok((nu_c, nu_c_dot))
+    }
+}
