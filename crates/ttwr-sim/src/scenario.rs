@@ -242,6 +242,8 @@ pub struct RobustSpec {
     pub tau_max_nm: f64,
     /// The recovery supervisor.
     pub supervisor: SupervisorConfig<f64>,
+    /// The hitch offset d0 the kinematic law corrects for [m] (default 0).
+    pub hitch_offset_m: f64,
 }
 
 impl Default for RobustSpec {
@@ -252,6 +254,7 @@ impl Default for RobustSpec {
             disturbance_max_nm: c.disturbance_max_nm,
             tau_max_nm: c.tau_max_nm,
             supervisor: c.supervisor,
+            hitch_offset_m: c.hitch_offset_m,
         }
     }
 }
@@ -451,6 +454,7 @@ impl Scenario {
         positive("controller.robust.observer_bandwidth_radps", c.robust.observer_bandwidth_radps)?;
         positive("controller.robust.disturbance_max_nm", c.robust.disturbance_max_nm)?;
         positive("controller.robust.tau_max_nm", c.robust.tau_max_nm)?;
+        finite("controller.robust.hitch_offset_m", c.robust.hitch_offset_m)?;
         c.robust.supervisor.validate().map_err(|e| SimError::invalid("controller.robust", &e.to_string()))?;
         if let Some(d) = &self.disturbance {
             finite("disturbance.amplitude", d.amplitude)?;

@@ -57,6 +57,7 @@ pub fn robust_config(spec: &ControllerSpec, period_s: f64) -> RobustConfig<f64> 
         tau_max_nm: spec.robust.tau_max_nm,
         period_s,
         supervisor: spec.robust.supervisor,
+        hitch_offset_m: spec.robust.hitch_offset_m,
     }
 }
 

@@ -9,8 +9,11 @@ use ttwr_core::{Config, Torque, Velocity};
 use crate::choice::{ControllerChoice, Mode};
 use crate::error::SimError;
 use crate::plant::PlantState;
+use crate::sampled_law::{RobustLaw, control_output};
 use crate::scenario::Scenario;
-use crate::sim::Simulation;
+use crate::sim::{Simulation, robust_config};
+use ttwr_core::kinematics::nu_from_u;
+use ttwr_core::robust::RobustController;
 
 /// The scenario's plant and a sampled controller, advanced explicitly: [`Stepper::control`]
 /// evaluates the controller once on a measured state at the current time and latches the torque
@@ -23,6 +26,8 @@ use crate::sim::Simulation;
 pub struct Stepper {
     sim: Simulation,
     controller: Controller<f64, Trajectory<f64>>,
+    /// The `robust` controller and its state when it is the choice.
+    robust: Option<RobustLaw<Trajectory<f64>>>,
     gamma_hat: Vector4<f64>,
     /// Time and dγ̂/dt of the last successful update.
     last_update: Option<(f64, Vector4<f64>)>,
@@ -41,10 +46,20 @@ impl Stepper {
     pub fn new(scenario: &Scenario, choice: ControllerChoice) -> Result<Self, SimError> {
         let sim = Simulation::new(scenario, choice, Mode::Sampled)?;
         let controller = *sim.controller();
+        let robust = match choice {
+            ControllerChoice::Robust => {
+                // Designed for the scenario's sample period, the period a camera loop runs at.
+                let config = robust_config(&scenario.controller, scenario.controller.sample_period_s);
+                let controller = RobustController::new(config, scenario.trajectory.to_core())?;
+                Some(RobustLaw { state: controller.initial_state(), controller })
+            }
+            _ => None,
+        };
         let state = sim.plant().initial_state(Config::from(scenario.initial.q), scenario.initial.u.into())?;
         Ok(Self {
             sim,
             controller,
+            robust,
             gamma_hat: Vector4::from(scenario.controller.gamma_hat0),
             last_update: None,
             state,
@@ -101,6 +116,23 @@ impl Stepper {
             return Err(f.clone());
         }
         let t = self.t();
+        if let Some(law) = &mut self.robust {
+            // robust measures ν; from the measured u with the controller's (on-axle) model.
+            let result = nu_from_u(law.controller.model(), q, u)
+                .and_then(|nu| law.controller.step(&mut law.state, t, q, &nu));
+            return match result {
+                Ok(out) => {
+                    self.tau_cmd = out.tau;
+                    self.tau_applied = self.sim.plant().saturate(&out.tau).0;
+                    Ok(control_output(&out))
+                }
+                Err(e) => {
+                    let reason = format!("t = {t:.3} s: controller: {e}");
+                    self.failure = Some(reason.clone());
+                    Err(reason)
+                }
+            };
+        }
         let gamma = match self.last_update {
             Some((t_prev, rate)) => self.gamma_hat + rate * (t - t_prev),
             None => self.gamma_hat,

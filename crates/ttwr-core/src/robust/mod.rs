@@ -21,6 +21,7 @@
 
 pub mod allocation;
 pub mod observer;
+pub mod offaxle;
 pub mod supervisor;
 
 use nalgebra::{Matrix2, Vector2};
@@ -29,7 +30,7 @@ use crate::dynamics::{ReducedNu, inverse2};
 use crate::error::Error;
 use crate::flat::FlatOutput;
 use crate::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw, KinematicOutput, tracking_error};
-use crate::kinematics::{Trig, angle_rates_nu, u_from_nu_matrix};
+use crate::kinematics::Trig;
 use crate::math::{Real, all_finite, lit, wrap_angle};
 use crate::model::Model;
 use crate::params::VehicleParams;
@@ -64,6 +65,9 @@ pub struct RobustConfig<T> {
     pub period_s: T,
     /// The recovery supervisor.
     pub supervisor: SupervisorConfig<T>,
+    /// The hitch offset d0 the kinematic law corrects for [m] (0: the paper's on-axle law; the
+    /// dynamic model stays on-axle, the observer absorbs the rest).
+    pub hitch_offset_m: T,
 }
 
 impl<T: Real> RobustConfig<T> {
@@ -81,6 +85,7 @@ impl<T: Real> RobustConfig<T> {
             tau_max_nm: lit(1.0),
             period_s,
             supervisor: SupervisorConfig::default(),
+            hitch_offset_m: T::zero(),
         }
     }
 
@@ -181,6 +186,11 @@ pub struct RobustOutput<T> {
     pub disturbance_measured_nm: Option<Torque<T>>,
 }
 
+/// J(ψ) = [[cos ψ, d0·sin ψ], [0, 1]]: u = J·ν for a hitch offset d0.
+fn hitch_jacobian<T: Real>(trig: &Trig<T>, d0_m: T) -> Matrix2<T> {
+    Matrix2::new(trig.cp, d0_m * trig.sp, T::zero(), T::one())
+}
+
 /// The robust controller on a flat-output reference `F` (configuration only; the state is a
 /// [`RobustState`]).
 #[derive(Debug, Clone, Copy)]
@@ -264,10 +274,27 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         let e = tracking_error(&reference, q);
         let psi = wrap_angle(q[3] - q[2]);
         let mut mode = self.config.supervisor.next_mode(state.mode, e[2], psi);
-        let j = u_from_nu_matrix(&self.model, &trig);
+        let d0 = self.config.hitch_offset_m;
+        let j = hitch_jacobian(&trig, d0);
         let u = j * nu;
+        let (skew, skew_rate) = if d0 == T::zero() {
+            (T::zero(), T::zero())
+        } else {
+            offaxle::skew_and_rate(|t| self.reference(t), &reference, d0, lit(1e-3))?
+        };
         let tracking = match mode {
-            SupervisorMode::Tracking => self.law.evaluate_trig(&reference, q, &trig, &u).ok(),
+            SupervisorMode::Tracking if d0 == T::zero() => {
+                self.law.evaluate_trig(&reference, q, &trig, &u).ok()
+            }
+            SupervisorMode::Tracking => {
+                // The law sees the hitch angle of the towing point's velocity (offaxle.rs).
+                let q_law = Config::new(q[0], q[1], q[2], q[3] - skew);
+                let u_law = Vector2::new(u[0], u[1] - skew_rate);
+                self.law.evaluate(&reference, &q_law, &u_law).ok().map(|mut k| {
+                    k.u_c[1] += skew_rate;
+                    k
+                })
+            }
             SupervisorMode::Recovering => None,
         };
         let (kinematic, nu_c, nu_c_dot) = match tracking {
@@ -323,19 +350,22 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         })
     }
 
-    /// ν_c = J⁻¹u_c and ν̇_c = J⁻¹(u̇_c − J̇·ν_c) with J(ψ) = [[cos ψ, 0], [0, 1]] (on-axle) and
-    /// J̇ = [[−sin ψ·ψ̇, 0], [0, 0]], ψ̇ along the measured motion.
+    /// ν_c = J⁻¹u_c and ν̇_c = J⁻¹(u̇_c − J̇·ν_c) with J(ψ) = [[cos ψ, d0·sin ψ], [0, 1]] and
+    /// J̇ = [[−sin ψ·ψ̇, d0·cos ψ·ψ̇], [0, 0]], ψ̇ along the measured motion.
     fn nu_command(
         &self,
         trig: &Trig<T>,
         nu: &Vector2<T>,
         k: &KinematicOutput<T>,
     ) -> Result<(Vector2<T>, Vector2<T>), Error> {
-        let (_, psi_dot) = angle_rates_nu(&self.model, trig, nu);
-        let j = u_from_nu_matrix(&self.model, trig);
+        let d0 = self.config.hitch_offset_m;
+        let d1 = self.config.params.d1_m;
+        // ψ̇ = ω0 − θ̇1 with θ̇1 = (v0·sin ψ − d0·ω0·cos ψ)/d1.
+        let psi_dot = nu[1] - (nu[0] * trig.sp - d0 * nu[1] * trig.cp) / d1;
+        let j = hitch_jacobian(trig, d0);
         let j_inv = inverse2(&j, "J(psi)")?;
         let nu_c = j_inv * k.u_c;
-        let j_dot = Matrix2::new(-trig.sp * psi_dot, T::zero(), T::zero(), T::zero());
+        let j_dot = Matrix2::new(-trig.sp * psi_dot, d0 * trig.cp * psi_dot, T::zero(), T::zero());
         let nu_c_dot = j_inv * (k.du_c - j_dot * nu_c);
         Ok((nu_c, nu_c_dot))
     }

@@ -1,0 +1,221 @@
+//! The `robust` controller closed on the simulator's plant: the issue's scenario table as a
+//! survival test with generous error bounds (the exact figures are in the README), the
+//! supervisor's hand-over on case 2, bounded estimates under sustained saturation, the inner
+//! loop's discrete-time design at 33 ms, and f32 against f64.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use nalgebra::{Matrix4, Vector2};
+use ttwr_core::flat::Trajectory;
+use ttwr_core::robust::supervisor::SupervisorMode;
+use ttwr_core::robust::{RobustConfig, RobustController};
+use ttwr_core::{Config, Torque};
+use ttwr_sim::builtins::{NAMES, builtin};
+use ttwr_sim::plant::PlantState;
+use ttwr_sim::record::NullSink;
+use ttwr_sim::scenario::Scenario;
+use ttwr_sim::sim::robust_config;
+use ttwr_sim::{ControllerChoice, Mode, Simulation};
+
+/// RMS (e_x, e_y) over 40–50 s [m], or `None` if the run did not survive.
+fn rms_40_50(name: &str, mode: Mode) -> Option<(f64, f64)> {
+    let scenario = builtin(name).unwrap();
+    let summary =
+        Simulation::new(&scenario, ControllerChoice::Robust, mode).unwrap().run(&mut NullSink).unwrap();
+    if !summary.survived {
+        return None;
+    }
+    let w = summary.windows.get("40-50").unwrap().as_ref().unwrap();
+    Some((w.rms_ex, w.rms_ey))
+}
+
+#[test]
+fn robust_survives_every_paper_scenario_in_both_modes() {
+    // Generous bounds: the goals of the issue are 2–20 mm; the off-axle scenarios are bounded
+    // only loosely because the kinematic law is on-axle (README).
+    for mode in [Mode::Continuous, Mode::Sampled] {
+        for name in NAMES {
+            let (ex, ey) = rms_40_50(name, mode).unwrap_or_else(|| panic!("{name} {mode}: did not survive"));
+            let bound = if name.contains("case3") { 0.3 } else { 0.02 };
+            assert!(ex < bound && ey < bound, "{name} {mode}: rms e_x {ex}, e_y {ey}");
+        }
+    }
+}
+
+/// Steps the robust controller by hand on a scenario's plant with a zero-order hold of
+/// `per_sample` plant steps; calls `each` after every sample.
+fn closed_loop(
+    scenario: &Scenario,
+    period_s: f64,
+    mut each: impl FnMut(
+        f64,
+        &PlantState,
+        &ttwr_core::robust::RobustOutput<f64>,
+        &ttwr_core::robust::RobustState<f64>,
+    ),
+) -> PlantState {
+    let sim = Simulation::new(scenario, ControllerChoice::Fldc, Mode::Sampled).unwrap();
+    let controller =
+        RobustController::new(robust_config(&scenario.controller, period_s), scenario.trajectory.to_core())
+            .unwrap();
+    let mut state = controller.initial_state();
+    let mut plant =
+        sim.plant().initial_state(Config::from(scenario.initial.q), scenario.initial.u.into()).unwrap();
+    let dt = scenario.dt_s;
+    let per_sample = (period_s / dt).round() as u64;
+    let mut held = Torque::zeros();
+    for k in 0..scenario.steps() {
+        let t = k as f64 * dt;
+        if k % per_sample == 0 {
+            let out = controller.step(&mut state, t, &plant.q, &plant.nu).unwrap();
+            let (tau, _) = sim.plant().saturate(&out.tau);
+            each(t, &plant, &out, &state);
+            held = tau;
+        }
+        let ctx = sim.plant().context(t);
+        plant = sim.hold_step(&ctx, t, &plant, &held).unwrap();
+    }
+    plant
+}
+
+#[test]
+fn supervisor_recovers_case_2_and_hands_over_once() {
+    let scenario = builtin("paper-case2").unwrap();
+    for period_s in [0.001, 0.033] {
+        let mut modes: Vec<(f64, SupervisorMode)> = Vec::new();
+        closed_loop(&scenario, period_s, |t, _, out, _| {
+            if modes.last().is_none_or(|(_, m)| *m != out.mode) {
+                modes.push((t, out.mode));
+            }
+        });
+        // (70) lies on the law's singularity: recovery from the first sample, hand-over within
+        // 20 s, tracking at the end (the disturbance step at 25 s may call the supervisor in
+        // again for a moment: that is its job).
+        assert_eq!(modes[0], (0.0, SupervisorMode::Recovering));
+        let (t_hand, mode) = modes[1];
+        assert_eq!(mode, SupervisorMode::Tracking);
+        assert!(t_hand > 1.0 && t_hand < 20.0, "h = {period_s}: hand-over at {t_hand} s");
+        assert_eq!(modes.last().unwrap().1, SupervisorMode::Tracking, "h = {period_s}: {modes:?}");
+        assert!(modes.len() <= 4, "h = {period_s}: the supervisor chatters: {modes:?}");
+    }
+}
+
+#[test]
+fn estimates_stay_bounded_under_sustained_saturation() {
+    // A disturbance three times the actuator limit: nothing can reject it. The estimate, its
+    // rate and the torque must stay bounded and finite whatever happens to the tracking.
+    let mut scenario = builtin("paper-case1").unwrap();
+    scenario.duration_s = 35.0;
+    scenario.disturbance.as_mut().unwrap().amplitude = 3.0;
+    let bound = scenario.controller.robust.disturbance_max_nm;
+    let mut samples = 0;
+    closed_loop(&scenario, 0.033, |_, plant, out, state| {
+        samples += 1;
+        let obs = state.observer();
+        assert!(obs.estimate_nm().iter().all(|v| v.abs() <= bound), "{:?}", obs.estimate_nm());
+        assert!(obs.compensation_nm().iter().all(|v| v.abs() <= bound));
+        assert!(obs.rate_nmps().iter().all(|v| v.is_finite() && v.abs() <= bound / 0.033 + 1e-9));
+        assert!(out.tau.iter().all(|v| v.abs() <= 1.0 + 1e-12));
+        assert!(plant.nu.iter().all(|v| v.is_finite()));
+    });
+    assert_eq!(samples, (35.0_f64 / 0.033).ceil() as usize);
+}
+
+#[test]
+fn inner_loop_error_dynamics_are_stable_at_33_ms() {
+    // The linearised error dynamics of one channel at period h (docs/robust.md, §3):
+    // x = (ε, e_δ, e_δ̇) with ε the velocity error in units of torque (G·ε), e the observer errors.
+    //   ε⁺ = p_K·ε + h·(e_δ + h·e_δ̇)      (the compensation misses by the prediction error)
+    //   (e_δ, e_δ̇)⁺ = [[1 − α, h(1 − α)], [−β/h, 1 − β]]·(e_δ, e_δ̇)
+    // The spectral radius must be max(e^(−K h), e^(−ω_o h)) < 1 with the configured gains.
+    for h in [0.001, 0.033, 0.1] {
+        let config = RobustConfig::<f64>::paper(h);
+        let kd = config.velocity_gain()[1];
+        let p_k = 1.0 - kd * h;
+        let obs = ttwr_core::robust::observer::DisturbanceObserver::<f64>::new(
+            config.observer_bandwidth_radps,
+            1.0,
+        );
+        let (alpha, beta) = obs.gains_for_period(h);
+        let a = Matrix4::new(
+            p_k,
+            h,
+            h * h,
+            0.0, //
+            0.0,
+            1.0 - alpha,
+            h * (1.0 - alpha),
+            0.0, //
+            0.0,
+            -beta / h,
+            1.0 - beta,
+            0.0, //
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        );
+        let radius = a.complex_eigenvalues().iter().map(|e| e.norm()).fold(0.0, f64::max);
+        let expected = (-20.0 * h).exp().max((-config.observer_bandwidth_radps * h).exp());
+        assert!((radius - expected).abs() < 1e-6 && radius < 1.0, "h = {h}: {radius} vs {expected}");
+    }
+    // And on the real plant: a 0.5 N·m differential torque step at 33 ms is rejected: the yaw-rate
+    // error is back below 0.01 rad/s within 0.5 s of the onset.
+    let mut scenario = builtin("paper-ideal").unwrap();
+    scenario.duration_s = 12.0;
+    scenario.disturbance = Some(ttwr_sim::scenario::DisturbanceSpec {
+        amplitude: 0.5,
+        rates_radps: [0.0, 0.0],
+        onset_s: 10.0,
+        level: ttwr_sim::scenario::DisturbanceLevel::Torque,
+    });
+    // D = 0.5·(sin(πt/20), −sin(πt/20)): a ≈ ±0.5 N·m differential step at 10 s (sin = 1 there).
+    scenario.disturbance.as_mut().unwrap().rates_radps =
+        [std::f64::consts::PI / 20.0, -std::f64::consts::PI / 20.0];
+    let mut worst_late = 0.0_f64;
+    let mut worst_early = 0.0_f64;
+    closed_loop(&scenario, 0.033, |t, _, out, _| {
+        if t > 10.5 {
+            worst_late = worst_late.max(out.eps.amax());
+        } else if t > 10.0 {
+            worst_early = worst_early.max(out.eps.amax());
+        }
+    });
+    assert!(worst_early > 0.05, "the step must be felt: {worst_early}");
+    assert!(worst_late < 0.01, "velocity error after the step: {worst_late}");
+}
+
+#[test]
+fn f32_and_f64_controllers_close_the_same_loop() {
+    // Two closed loops on the same f64 plant, one with the controller in f32: the loop is
+    // contracting, so round-off must not move the robot by more than a millimetre.
+    let scenario = builtin("paper-case1").unwrap();
+    let c32 = RobustController::<f32, Trajectory<f32>>::new(
+        RobustConfig::paper(0.033_f32),
+        Trajectory::Paper(ttwr_core::flat::PaperPath::default()),
+    )
+    .unwrap();
+    let mut path64 = Vec::new();
+    closed_loop(&scenario, 0.033, |_, plant, _, _| path64.push(plant.q));
+    let sim = Simulation::new(&scenario, ControllerChoice::Fldc, Mode::Sampled).unwrap();
+    let mut s32 = c32.initial_state();
+    let mut plant =
+        sim.plant().initial_state(Config::from(scenario.initial.q), scenario.initial.u.into()).unwrap();
+    let mut held = Torque::zeros();
+    let mut worst = 0.0_f64;
+    let mut sample = 0;
+    for k in 0..scenario.steps() {
+        let t = k as f64 * scenario.dt_s;
+        if k % 33 == 0 {
+            let q = plant.q.map(|v| v as f32);
+            let nu = Vector2::new(plant.nu[0] as f32, plant.nu[1] as f32);
+            let out = c32.step(&mut s32, t as f32, &q, &nu).unwrap();
+            held = sim.plant().saturate(&out.tau.map(f64::from)).0;
+            worst = worst.max((plant.q.xy() - path64[sample].xy()).amax());
+            sample += 1;
+        }
+        plant = sim.hold_step(&sim.plant().context(t), t, &plant, &held).unwrap();
+    }
+    assert_eq!(sample, path64.len());
+    assert!(worst < 1e-3, "f32 and f64 loops differ by {worst} m");
+}
