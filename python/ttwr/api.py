@@ -79,9 +79,10 @@ def simulate(
     """Runs one simulation (GIL released) and returns its :class:`SimResult`.
 
     ``scenario``: a built-in name, a TOML path or a :class:`Scenario`; ``controller``: ``fldc``,
-    ``rafldc`` (sgn, as printed) or ``rafldc-sat`` (boundary layer); ``mode``: ``continuous`` or
-    ``sampled``; ``mcap``: where to write the log, if anywhere; ``trajectory``: a flat output to
-    track instead of the scenario's — a built-in one or any :class:`FlatFunction` (Python is
+    ``rafldc`` (sgn, as printed), ``rafldc-sat`` (boundary layer) or ``robust`` (disturbance
+    observer, yaw-priority allocation and recovery supervisor, docs/robust.md); ``mode``:
+    ``continuous`` or ``sampled``; ``mcap``: where to write the log, if anywhere; ``trajectory``:
+    a flat output to track instead of the scenario's — a built-in one or any :class:`FlatFunction` (Python is
     then called for every reference evaluation, about 100,000 times per simulated 50 s, so
     such runs are slower; an exception it raises is re-raised here).
     """

@@ -16,7 +16,12 @@ import numpy as np
 
 from ttwr.result import SimResult
 
-_STYLE = {"fldc": ("tab:orange", "--"), "rafldc": ("tab:red", ":"), "rafldc-sat": ("tab:blue", "-")}
+_STYLE = {
+    "fldc": ("tab:orange", "--"),
+    "rafldc": ("tab:red", ":"),
+    "rafldc-sat": ("tab:blue", "-"),
+    "robust": ("tab:green", "-."),
+}
 _COORDS = (
     ("x", "x [m]"),
     ("y", "y [m]"),
@@ -173,7 +178,7 @@ def load_runs(folder: str | os.PathLike[str]) -> dict[str, list[SimResult]]:
             continue
         key = m["scenario"] if m["mode"] == "continuous" else f"{m['scenario']}__{m['mode']}"
         groups.setdefault(key, []).append(read_mcap(p))
-    order = {"fldc": 0, "rafldc": 1, "rafldc-sat": 2}
+    order = {"fldc": 0, "rafldc": 1, "rafldc-sat": 2, "robust": 3}
     for runs in groups.values():
         runs.sort(key=lambda r: order.get(r.controller, 9))
     return groups
