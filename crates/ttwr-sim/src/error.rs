@@ -20,7 +20,7 @@ pub enum SimError {
     #[error("unknown scenario `{0}` (try `ttwr-sim scenarios`)")]
     UnknownScenario(String),
     /// No controller of that name.
-    #[error("unknown controller `{0}`: expected fldc, rafldc or rafldc-sat")]
+    #[error("unknown controller `{0}`: expected fldc, rafldc, rafldc-sat or robust")]
     UnknownController(String),
     /// No mode of that name.
     #[error("unknown mode `{0}`: expected continuous or sampled")]

@@ -41,7 +41,7 @@ enum Command {
     Run {
         /// Built-in name or path to a TOML scenario.
         scenario: String,
-        /// fldc, rafldc or rafldc-sat.
+        /// fldc, rafldc, rafldc-sat or robust (docs/robust.md).
         #[arg(long, default_value = "rafldc-sat")]
         controller: String,
         /// continuous or sampled.
