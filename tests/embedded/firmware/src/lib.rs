@@ -17,7 +17,8 @@ use cortex_m::peripheral::SCB;
 use cortex_m::peripheral::scb::FpuAccessMode;
 use cortex_m_rt::{ExceptionFrame, exception};
 use cortex_m_semihosting::{debug, hprintln};
-use ttwr_loop::report::{ErrorLine, Readable, STATUS_OK, StateLine};
+use ttwr_loop::report::{ErrorLine, Readable, RobustLine, STATUS_OK, StateLine};
+use ttwr_loop::robust::RobustFinal;
 use ttwr_loop::{FinalState, LoopError, Real};
 
 /// Ends the program through semihosting: QEMU exits with status 0 if `success`, else 1.
@@ -53,6 +54,21 @@ pub fn report<T: Real>(result: &Result<FinalState<T>, LoopError>) -> bool {
         Ok(state) => {
             hprintln!("{}", Readable(state));
             hprintln!("{}", StateLine(state));
+            true
+        }
+        Err(error) => {
+            hprintln!("{}", ErrorLine(T::NAME, error));
+            false
+        }
+    }
+}
+
+/// Prints a robust run's result as report lines ([`ttwr_loop::report`]); true on success.
+pub fn report_robust<T: Real>(result: &Result<RobustFinal<T>, LoopError>) -> bool {
+    match result {
+        Ok(state) => {
+            hprintln!("{}", state);
+            hprintln!("{}", RobustLine(state));
             true
         }
         Err(error) => {

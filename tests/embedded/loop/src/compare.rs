@@ -43,7 +43,17 @@ pub fn mismatches<T: Real>(
     left: &FinalState<T>,
     right: &FinalState<T>,
 ) -> impl Iterator<Item = Mismatch<T>> + use<T> {
-    FIELD_NAMES.into_iter().zip(left.values()).zip(right.values()).filter_map(|((field, l), r)| {
+    mismatches_of(FIELD_NAMES, left.values(), right.values())
+}
+
+/// The fields whose bit patterns differ between two value lists of the same loop (`names` in
+/// their order): [`mismatches`] for any loop.
+pub fn mismatches_of<T: Real, const N: usize>(
+    names: [&'static str; N],
+    left: [T; N],
+    right: [T; N],
+) -> impl Iterator<Item = Mismatch<T>> + use<T, N> {
+    names.into_iter().zip(left).zip(right).filter_map(|((field, l), r)| {
         let ulps = ulp_distance(l, r);
         (l.to_bits_u64() != r.to_bits_u64()).then_some(Mismatch { field, left: l, right: r, ulps })
     })
@@ -87,6 +97,39 @@ pub const F32_VS_F64: [Tolerance; FIELD_COUNT] = [
     Tolerance { abs: 1e-5, rel: 0.0 }, // e_pos [m]
 ];
 
+/// The f32-vs-f64 bounds of the robust paper-case1 run, per field in
+/// [`crate::robust::ROBUST_FIELD_NAMES`] order.
+///
+/// Why these sizes: as in paper-ideal, the feedback pulls q and ν back to the reference every
+/// sample, and the observer's δ̂ follows the (same) plant, so the rounding of f32 does not grow
+/// over the 1,515 samples. Measured |f32 − f64| at 49.995 s: at most 7·10⁻⁶ in q and ν (θ0 and
+/// ω0 the largest), 3·10⁻⁷ in δ̂, 2·10⁻⁶ in δ̂̇, 4·10⁻⁷ in τ, 2·10⁻⁶ in e_pos; the bounds are
+/// about ten times that. t is k·dt, one rounding: relative. The supervisor's mode and the
+/// counts of reshaped and recovering samples must be equal (abs 0): a different count would mean
+/// that f32 took a different branch. The measured values are in docs/embedded.md. A run one
+/// sample short breaks at least ten of the bounds (test
+/// `robust::tests::a_wrong_computation_fails_the_robust_bounds`).
+pub const ROBUST_F32_VS_F64: [Tolerance; crate::robust::ROBUST_FIELD_COUNT] = [
+    Tolerance { abs: 0.0, rel: 1e-6 }, // t [s]: j·dt, one rounding
+    Tolerance { abs: 2e-5, rel: 0.0 }, // x [m]
+    Tolerance { abs: 2e-5, rel: 0.0 }, // y [m]
+    Tolerance { abs: 1e-5, rel: 0.0 }, // θ1 [rad]
+    Tolerance { abs: 1e-4, rel: 0.0 }, // θ0 [rad]
+    Tolerance { abs: 5e-6, rel: 0.0 }, // v0 [m/s]
+    Tolerance { abs: 5e-5, rel: 0.0 }, // ω0 [rad/s]
+    Tolerance { abs: 5e-6, rel: 0.0 }, // δ̂_r [N·m]
+    Tolerance { abs: 5e-6, rel: 0.0 }, // δ̂_l [N·m]
+    Tolerance { abs: 3e-5, rel: 0.0 }, // δ̂̇_r [N·m/s]
+    Tolerance { abs: 3e-5, rel: 0.0 }, // δ̂̇_l [N·m/s]
+    Tolerance { abs: 5e-6, rel: 0.0 }, // τ_r [N·m]
+    Tolerance { abs: 5e-6, rel: 0.0 }, // τ_l [N·m]
+    Tolerance { abs: 2e-5, rel: 0.0 }, // e_pos [m]
+    Tolerance { abs: 1e-6, rel: 0.0 }, // e_θ1 [rad]
+    Tolerance { abs: 0.0, rel: 0.0 },  // mode
+    Tolerance { abs: 0.0, rel: 0.0 },  // samples reshaped by the allocation
+    Tolerance { abs: 0.0, rel: 0.0 },  // samples in recovery
+];
+
 /// One field of the f32-vs-f64 comparison.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Deviation {
@@ -115,12 +158,22 @@ pub fn f32_vs_f64(
     double: &FinalState<f64>,
     tolerance: &[Tolerance; FIELD_COUNT],
 ) -> [Deviation; FIELD_COUNT] {
-    let (s, d) = (single.values(), double.values());
+    f32_vs_f64_of(&FIELD_NAMES, &single.values(), &double.values(), tolerance)
+}
+
+/// [`f32_vs_f64`] for any loop's value lists (`names` in their order).
+pub fn f32_vs_f64_of<const N: usize>(
+    names: &[&'static str; N],
+    single: &[f32; N],
+    double: &[f64; N],
+    tolerance: &[Tolerance; N],
+) -> [Deviation; N] {
+    let (s, d) = (single, double);
     core::array::from_fn(|i| {
         let (a, b) = (f64::from(s[i]), d[i]);
         let t = tolerance[i];
         Deviation {
-            field: FIELD_NAMES[i],
+            field: names[i],
             single: a,
             double: b,
             abs: (a - b).abs(),

@@ -29,6 +29,7 @@ extern crate std;
 
 pub mod compare;
 pub mod report;
+pub mod robust;
 
 use core::fmt;
 use nalgebra::{Vector2, Vector4};

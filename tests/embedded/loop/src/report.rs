@@ -11,9 +11,24 @@
 //! [`crate::FIELD_NAMES`], so that the comparison with the host is exact and cannot be masked by
 //! decimal rounding. Decimal output would need a correctly rounded shortest-repr printer on both
 //! sides to be trusted; hex bit patterns need nothing.
+//!
+//! The robust loop ([`crate::robust`]) reports the same way, with its own keyword and fields
+//! ([`crate::robust::ROBUST_FIELD_NAMES`]):
+//!
+//! ```text
+//! robust f32 steps=1515 t=49.995 x=... (readable, never parsed)
+//! state-robust f32 steps=1515 bits=...
+//! ```
 
+use crate::robust::{ROBUST_FIELD_COUNT, RobustFinal};
 use crate::{FIELD_COUNT, FIELD_NAMES, FinalState, LoopError, Real};
 use core::fmt;
+
+/// The keyword of the paper-ideal loop's exact line.
+pub const STATE: &str = "state";
+
+/// The keyword of the robust loop's exact line.
+pub const STATE_ROBUST: &str = "state-robust";
 
 /// The line a firmware prints last when every run succeeded.
 pub const STATUS_OK: &str = "status ok";
@@ -36,9 +51,35 @@ pub struct StateLine<'a, T>(pub &'a FinalState<T>);
 
 impl<T: Real> fmt::Display for StateLine<'_, T> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        BitsLine { keyword: STATE, steps: self.0.steps, values: &self.0.values() }.fmt(f)
+    }
+}
+
+/// The exact line of a robust loop's final state (keyword [`STATE_ROBUST`]).
+pub struct RobustLine<'a, T>(pub &'a RobustFinal<T>);
+
+impl<T: Real> fmt::Display for RobustLine<'_, T> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        BitsLine { keyword: STATE_ROBUST, steps: self.0.steps, values: &self.0.values() }.fmt(f)
+    }
+}
+
+/// An exact line: `{keyword} {type} steps={steps} bits={hex},{hex},...`, every value as its
+/// full-width IEEE-754 bit pattern.
+pub struct BitsLine<'a, T> {
+    /// The line's first word ([`STATE`], [`STATE_ROBUST`]).
+    pub keyword: &'static str,
+    /// The step count.
+    pub steps: u32,
+    /// The values, in their loop's field order.
+    pub values: &'a [T],
+}
+
+impl<T: Real> fmt::Display for BitsLine<'_, T> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let width = (T::BITS / 4) as usize;
-        write!(f, "state {} steps={} bits=", T::NAME, self.0.steps)?;
-        for (i, value) in self.0.values().iter().enumerate() {
+        write!(f, "{} {} steps={} bits=", self.keyword, T::NAME, self.steps)?;
+        for (i, value) in self.values.iter().enumerate() {
             let sep = if i == 0 { "" } else { "," };
             write!(f, "{sep}{:0width$x}", value.to_bits_u64())?;
         }
@@ -58,18 +99,24 @@ impl fmt::Display for ErrorLine<'_> {
 /// Why a report could not be read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ParseError {
-    /// No `state <type>` line.
+    /// No `<keyword> <type>` line.
     Missing {
+        /// The line's keyword.
+        keyword: &'static str,
         /// The float type looked for.
         ty: &'static str,
     },
-    /// More than one `state <type>` line: which one to trust is not for the reader to guess.
+    /// More than one `<keyword> <type>` line: which one to trust is not for the reader to guess.
     Duplicate {
+        /// The line's keyword.
+        keyword: &'static str,
         /// The float type.
         ty: &'static str,
     },
     /// The line is there but does not have the expected shape.
     Malformed {
+        /// The line's keyword.
+        keyword: &'static str,
         /// The float type.
         ty: &'static str,
         /// What is wrong.
@@ -80,9 +127,11 @@ pub enum ParseError {
 impl fmt::Display for ParseError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ParseError::Missing { ty } => write!(f, "no `state {ty}` line"),
-            ParseError::Duplicate { ty } => write!(f, "more than one `state {ty}` line"),
-            ParseError::Malformed { ty, what } => write!(f, "malformed `state {ty}` line: {what}"),
+            ParseError::Missing { keyword, ty } => write!(f, "no `{keyword} {ty}` line"),
+            ParseError::Duplicate { keyword, ty } => write!(f, "more than one `{keyword} {ty}` line"),
+            ParseError::Malformed { keyword, ty, what } => {
+                write!(f, "malformed `{keyword} {ty}` line: {what}")
+            }
         }
     }
 }
@@ -93,29 +142,53 @@ impl fmt::Display for ParseError {
 /// # Errors
 /// [`ParseError`] if the `state` line of `T` is missing, repeated or malformed.
 pub fn parse_state<T: Real>(text: &str) -> Result<FinalState<T>, ParseError> {
+    let (steps, values) = parse_bits::<T, FIELD_COUNT>(text, STATE)?;
+    Ok(FinalState::from_values(steps, &values))
+}
+
+/// Reads the robust loop's final state of type `T` (its [`STATE_ROBUST`] line) from a report.
+///
+/// # Errors
+/// [`ParseError`] if the line is missing, repeated or malformed.
+pub fn parse_robust<T: Real>(text: &str) -> Result<RobustFinal<T>, ParseError> {
+    let (steps, values) = parse_bits::<T, ROBUST_FIELD_COUNT>(text, STATE_ROBUST)?;
+    Ok(RobustFinal::from_values(steps, &values))
+}
+
+/// Reads the step count and the `N` values of the `{keyword} {type}` line of a report.
+///
+/// # Errors
+/// [`ParseError`] if the line is missing, repeated or malformed (a value count other than `N`
+/// included).
+pub fn parse_bits<T: Real, const N: usize>(
+    text: &str,
+    keyword: &'static str,
+) -> Result<(u32, [T; N]), ParseError> {
     let ty = T::NAME;
-    let malformed = |what| ParseError::Malformed { ty, what };
+    let malformed = |what| ParseError::Malformed { keyword, ty, what };
     let mut found = None;
     for line in text.lines() {
         let line = line.trim_end_matches('\r');
-        let Some(rest) = line.strip_prefix("state ").and_then(|r| r.strip_prefix(ty)) else {
+        let Some(rest) =
+            line.strip_prefix(keyword).and_then(|r| r.strip_prefix(' ')).and_then(|r| r.strip_prefix(ty))
+        else {
             continue;
         };
         let Some(rest) = rest.strip_prefix(' ') else {
             continue;
         };
         if found.is_some() {
-            return Err(ParseError::Duplicate { ty });
+            return Err(ParseError::Duplicate { keyword, ty });
         }
         found = Some(rest);
     }
-    let rest = found.ok_or(ParseError::Missing { ty })?;
+    let rest = found.ok_or(ParseError::Missing { keyword, ty })?;
     let (steps, bits) = rest.split_once(' ').ok_or(malformed("expected `steps=N bits=...`"))?;
     let steps = steps.strip_prefix("steps=").ok_or(malformed("expected `steps=`"))?;
     let steps: u32 = steps.parse().map_err(|_| malformed("steps is not an unsigned integer"))?;
     let bits = bits.strip_prefix("bits=").ok_or(malformed("expected `bits=`"))?;
     let width = (T::BITS / 4) as usize;
-    let mut values = [T::zero(); FIELD_COUNT];
+    let mut values = [T::zero(); N];
     let mut fields = bits.split(',');
     for value in values.iter_mut() {
         let hex = fields.next().ok_or(malformed("too few values"))?;
@@ -128,7 +201,7 @@ pub fn parse_state<T: Real>(text: &str) -> Result<FinalState<T>, ParseError> {
     if fields.next().is_some() {
         return Err(malformed("too many values"));
     }
-    Ok(FinalState::from_values(steps, &values))
+    Ok((steps, values))
 }
 
 /// Whether the report's last non-empty line is [`STATUS_OK`]: a firmware that stopped early
@@ -172,9 +245,9 @@ mod tests {
     #[test]
     fn missing_duplicate_and_malformed_lines_are_rejected() {
         let (a, _, text) = report();
-        assert_eq!(parse_state::<f32>("status ok\n"), Err(ParseError::Missing { ty: "f32" }));
+        assert_eq!(parse_state::<f32>("status ok\n"), Err(ParseError::Missing { keyword: STATE, ty: "f32" }));
         let twice = format!("{text}{}\n", StateLine(&a));
-        assert_eq!(parse_state::<f32>(&twice), Err(ParseError::Duplicate { ty: "f32" }));
+        assert_eq!(parse_state::<f32>(&twice), Err(ParseError::Duplicate { keyword: STATE, ty: "f32" }));
         let line = StateLine(&a).to_string();
         let cut = &line[..line.len() - 9];
         assert!(matches!(parse_state::<f32>(cut), Err(ParseError::Malformed { .. })));

@@ -1,0 +1,25 @@
+//! The robust loop on paper-case1 at Ts = 33 ms (disturbance from 25 s, masses × 1.5 from 40 s,
+//! |τ| ≤ 1 N·m) in f32 and in f64, reported for the host to check (scripts/embedded.sh).
+#![no_std]
+#![no_main]
+
+use cortex_m_rt::entry;
+use cortex_m_semihosting::hprintln;
+use ttwr_firmware::{check_fpu, finish, report_robust};
+use ttwr_loop::robust::{RobustScenario, run_robust};
+
+#[entry]
+fn main() -> ! {
+    let scenario = RobustScenario::<f64>::paper_case1();
+    hprintln!(
+        "ttwr firmware: paper-case1 closed loop, robust controller, Ts = {} s, {} RK4 steps of {} s per period, {} periods",
+        scenario.period_s(),
+        scenario.substeps,
+        scenario.plant_step_s,
+        scenario.control_steps
+    );
+    let fpu = check_fpu();
+    let single = report_robust(&run_robust::<f32>(&RobustScenario::paper_case1()));
+    let double = report_robust(&run_robust::<f64>(&RobustScenario::paper_case1()));
+    finish(fpu && single && double)
+}
