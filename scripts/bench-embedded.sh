@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Benchmark of the Cortex-M4F firmware (a measurement, not a test; docs/embedded.md):
+# Benchmark of the Cortex-M4F firmware (a measurement, not a test; docs/embedded.md), for the
+# paper-ideal RAFLDC loop (bench, footprint-f32/-f64) and the robust paper-case1 loop at 33 ms
+# (bench-robust, footprint-robust-f32/-f64):
 # - instructions per controller update and per plant step, f32 and f64, under QEMU with
 #   -icount shift=0 (1 ns of virtual time per instruction, read through SysTick and calibrated
 #   against a loop of known length);
@@ -42,24 +44,37 @@ mkdir -p "$OUT"
 
 step "Build (release)"
 cargo build --manifest-path "$MANIFEST" --release -p ttwr-firmware --target thumbv7em-none-eabihf \
-    --bin bench --bin paper-ideal --bin footprint-none --bin footprint-f32 --bin footprint-f64
+    --bin bench --bin paper-ideal --bin footprint-none --bin footprint-f32 --bin footprint-f64 \
+    --bin bench-robust --bin paper-case1-robust --bin footprint-robust-f32 --bin footprint-robust-f64
 cargo build --manifest-path "$MANIFEST" --release -p ttwr-embedded-loop --bin check-firmware
 
+# Runs benchmark firmware $1 twice under -icount shift=0, prints its lines and whether the counts
+# repeat, and checks its final states against the host with check-firmware checks $2 and $3.
+bench_run() {
+    local bin=$1 run start
+    for run in 1 2; do
+        start=$SECONDS
+        timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
+            -semihosting-config enable=on,target=native -icount shift=0 -kernel "$FIRMWARE/$bin" \
+            </dev/null >"$OUT/$bin-$run.out" 2>&1 || die "$bin firmware failed (run $run): $(tail -n 3 "$OUT/$bin-$run.out")"
+        echo "($bin run $run: $((SECONDS - start)) s under QEMU -icount)"
+    done
+    grep -E '^(calibration|bench) ' "$OUT/$bin-1.out"
+    if diff <(grep '^bench ' "$OUT/$bin-1.out") <(grep '^bench ' "$OUT/$bin-2.out") >/dev/null; then
+        echo "(the second run gave the same counts)"
+    else
+        echo "the second run's counts differ:"
+        diff <(grep '^bench ' "$OUT/$bin-1.out") <(grep '^bench ' "$OUT/$bin-2.out") || true
+    fi
+    # The timed loop must be the tested computation: its final states equal the host's bit for bit.
+    "$CHECK" "$OUT/$bin-1.out" "$2" "$3" | grep -E '^(PASS|FAIL)' || die "the benchmarked loop is not the tested one"
+}
+
 step "Instructions and stack (qemu -icount shift=0), twice to show the counts repeat"
-for run in 1 2; do
-    timeout 300 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic \
-        -semihosting-config enable=on,target=native -icount shift=0 -kernel "$FIRMWARE/bench" \
-        </dev/null >"$OUT/bench-$run.out" 2>&1 || die "bench firmware failed (run $run): $(tail -n 3 "$OUT/bench-$run.out")"
-done
-grep -E '^(calibration|bench) ' "$OUT/bench-1.out"
-if diff <(grep '^bench ' "$OUT/bench-1.out") <(grep '^bench ' "$OUT/bench-2.out") >/dev/null; then
-    echo "(the second run gave the same counts)"
-else
-    echo "the second run's counts differ:"
-    diff <(grep '^bench ' "$OUT/bench-1.out") <(grep '^bench ' "$OUT/bench-2.out") || true
-fi
-# The timed loop must be the tested computation: its final states equal the host's bit for bit.
-"$CHECK" "$OUT/bench-1.out" f32-exact f64-exact | grep -E '^(PASS|FAIL)' || die "the benchmarked loop is not the tested one"
+bench_run bench f32-exact f64-exact
+
+step "The robust loop (paper-case1, Ts = 33 ms): instructions and stack, twice"
+bench_run bench-robust robust-f32-exact robust-f64-exact
 
 step "Flash and static RAM (readelf section sizes, bytes)"
 # Flash: allocated sections below the RAM base (0x2000_0000) plus .data's load image; RAM: the
@@ -78,8 +93,9 @@ sizes() {
     echo "$flash $ram"
 }
 read -r base_flash base_ram < <(sizes "$FIRMWARE/footprint-none")
-printf '%-16s %10s %10s %16s %14s\n' binary flash ram "flash - none" "ram - none"
-for bin in footprint-none footprint-f32 footprint-f64 paper-ideal bench; do
+printf '%-20s %10s %10s %16s %14s\n' binary flash ram "flash - none" "ram - none"
+for bin in footprint-none footprint-f32 footprint-f64 footprint-robust-f32 footprint-robust-f64 \
+    paper-ideal paper-case1-robust bench bench-robust; do
     read -r flash ram < <(sizes "$FIRMWARE/$bin")
-    printf '%-16s %10d %10d %16d %14d\n' "$bin" "$flash" "$ram" $((flash - base_flash)) $((ram - base_ram))
+    printf '%-20s %10d %10d %16d %14d\n' "$bin" "$flash" "$ram" $((flash - base_flash)) $((ram - base_ram))
 done

@@ -108,6 +108,7 @@ pub mod footprint {
     use ttwr_core::dynamic_control::{Controller, ControllerConfig, ControllerKind, SampledController};
     use ttwr_core::flat::{PaperPath, Trajectory};
     use ttwr_core::math::lit;
+    use ttwr_core::robust::{RobustConfig, RobustController};
     use ttwr_core::{Config, Velocity};
     use ttwr_loop::{Real, Scenario};
 
@@ -132,5 +133,21 @@ pub mod footprint {
         let mut sampled = SampledController::new(controller, lit(0.001), nalgebra::Vector4::zeros()).ok()?;
         let out = sampled.step(t, &q, &u).ok()?;
         Some(digest(out.tau.iter().copied().chain(sampled.gamma_hat().iter().copied())))
+    }
+
+    /// Two robust updates (Ts = 33 ms as in paper-case1) on [`inputs`] (u read as ν) and on a
+    /// second sample one period later, digested; `None` on error. Two, so that the observer's
+    /// correction, which needs a previous sample, is part of the code.
+    pub fn robust_digest<T: Real>() -> Option<u64> {
+        let (t, q, nu) = inputs::<T>();
+        let period: T = lit(0.033);
+        let controller =
+            RobustController::new(RobustConfig::paper(period), Trajectory::Paper(PaperPath::default()))
+                .ok()?;
+        let mut state = controller.initial_state();
+        controller.step(&mut state, t, &q, &nu).ok()?;
+        let (t2, q2, nu2) = black_box((t + period, q, nu * lit::<T>(1.01)));
+        let out = controller.step(&mut state, t2, &q2, &nu2).ok()?;
+        Some(digest(out.tau.iter().copied().chain(state.observer().estimate_nm().iter().copied())))
     }
 }
