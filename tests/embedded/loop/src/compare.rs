@@ -107,7 +107,7 @@ pub const F32_VS_F64: [Tolerance; FIELD_COUNT] = [
 /// about ten times that. t is k·dt, one rounding: relative. The supervisor's mode and the
 /// counts of reshaped and recovering samples must be equal (abs 0): a different count would mean
 /// that f32 took a different branch. The measured values are in docs/embedded.md. A run one
-/// sample short breaks at least ten of the bounds (test
+/// sample short breaks 14 of the 18 bounds, all but δ̂̇_l and the three counts (test
 /// `robust::tests::a_wrong_computation_fails_the_robust_bounds`).
 pub const ROBUST_F32_VS_F64: [Tolerance; crate::robust::ROBUST_FIELD_COUNT] = [
     Tolerance { abs: 0.0, rel: 1e-6 }, // t [s]: j·dt, one rounding

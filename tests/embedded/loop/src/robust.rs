@@ -566,8 +566,9 @@ mod tests {
         let short = run_robust(&scenario).unwrap();
         let double = run_robust(&RobustScenario::<f64>::paper_case1()).unwrap();
         let dev = f32_vs_f64_of(&ROBUST_FIELD_NAMES, &short.values(), &double.values(), &ROBUST_F32_VS_F64);
-        let failing = dev.iter().filter(|d| !d.ok()).count();
-        assert!(failing >= 10, "{failing}");
+        let failing: Vec<_> = dev.iter().filter(|d| !d.ok()).map(|d| d.field).collect();
+        println!("one sample short, over the bounds: {failing:?}");
+        assert!(failing.len() >= 10, "{failing:?}");
     }
 
     #[test]
