@@ -1,7 +1,8 @@
 //! # ttwr-firmware
 //!
-//! Cortex-M4F firmware for QEMU's `mps2-an386` that runs the ttwr closed loop
-//! ([`ttwr_loop`]) and reports over semihosting. This library holds what every binary shares:
+//! Cortex-M4F firmware for QEMU's `mps2-an386` that runs the ttwr closed loops
+//! ([`ttwr_loop`]: paper-ideal, and the robust loop on paper-case1) and reports over
+//! semihosting. This library holds what every binary shares:
 //! the exit path, the fault handlers, the report lines, and the measuring tools of the
 //! benchmark ([`measure`]).
 //!

@@ -17,6 +17,10 @@
 //! sampled mode shows the same (`ttwr-sim run paper-ideal --mode sampled`). At 1 ms the loop
 //! tracks over the 3 s run (test `sampling_at_33_ms_diverges` pins the difference).
 //!
+//! A second loop, [`robust`], runs the `robust` controller ([`ttwr_core::robust`]) on the
+//! scenario paper-case1 (disturbance from 25 s, masses × 1.5 from 40 s, |τ| ≤ 1 N·m) sampled at
+//! the camera's 33 ms, for the whole 50 s.
+//!
 //! Everything is generic over [`Real`] (`f32`, `f64`), `no_std`, allocation-free and
 //! panic-free, so the same code is compiled for the firmware and for the host; [`report`]
 //! prints a final state so that it can be read back bit for bit, and [`compare`] judges two

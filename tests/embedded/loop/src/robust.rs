@@ -20,6 +20,10 @@
 //!
 //! The run is 1,515 samples of 33 ms (49.995 s): the whole of paper-case1 (ttwr-sim's last
 //! sample is the same, at 49.995 s; its remaining five 1 ms steps to 50 s carry no new control).
+//!
+//! In f64 the final state agrees with ttwr-sim's state at its last sample to about 10⁻¹⁵ (checked
+//! once by hand, docs/embedded.md); not bit for bit, because ttwr-sim's sines are std's and these
+//! are libm's.
 
 use core::fmt;
 use nalgebra::Vector2;
