@@ -242,8 +242,13 @@ pub struct RobustSpec {
     pub tau_max_nm: f64,
     /// The recovery supervisor.
     pub supervisor: SupervisorConfig<f64>,
-    /// The hitch offset d0 the kinematic law corrects for [m] (default 0).
+    /// The hitch offset d0 the kinematic law corrects for, or the estimator's starting value
+    /// [m] (default 0).
     pub hitch_offset_m: f64,
+    /// Whether d0 is estimated online (default true).
+    pub estimate_hitch_offset: bool,
+    /// Forgetting time constant of the d0 estimator [s] (default 5).
+    pub hitch_forgetting_s: f64,
 }
 
 impl Default for RobustSpec {
@@ -255,6 +260,8 @@ impl Default for RobustSpec {
             tau_max_nm: c.tau_max_nm,
             supervisor: c.supervisor,
             hitch_offset_m: c.hitch_offset_m,
+            estimate_hitch_offset: c.estimate_hitch_offset,
+            hitch_forgetting_s: c.hitch_forgetting_s,
         }
     }
 }
@@ -455,6 +462,7 @@ impl Scenario {
         positive("controller.robust.disturbance_max_nm", c.robust.disturbance_max_nm)?;
         positive("controller.robust.tau_max_nm", c.robust.tau_max_nm)?;
         finite("controller.robust.hitch_offset_m", c.robust.hitch_offset_m)?;
+        positive("controller.robust.hitch_forgetting_s", c.robust.hitch_forgetting_s)?;
         c.robust.supervisor.validate().map_err(|e| SimError::invalid("controller.robust", &e.to_string()))?;
         if let Some(d) = &self.disturbance {
             finite("disturbance.amplitude", d.amplitude)?;

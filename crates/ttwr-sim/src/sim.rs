@@ -58,6 +58,8 @@ pub fn robust_config(spec: &ControllerSpec, period_s: f64) -> RobustConfig<f64> 
         period_s,
         supervisor: spec.robust.supervisor,
         hitch_offset_m: spec.robust.hitch_offset_m,
+        estimate_hitch_offset: spec.robust.estimate_hitch_offset,
+        hitch_forgetting_s: spec.robust.hitch_forgetting_s,
     }
 }
 

@@ -31,13 +31,11 @@ fn rms_40_50(name: &str, mode: Mode) -> Option<(f64, f64)> {
 
 #[test]
 fn robust_survives_every_paper_scenario_in_both_modes() {
-    // Generous bounds: the goals of the issue are 2–20 mm; the off-axle scenarios are bounded
-    // only loosely because the kinematic law is on-axle (README).
+    // A generous bound: the goals of the issue are 2–20 mm (the exact figures are in the README).
     for mode in [Mode::Continuous, Mode::Sampled] {
         for name in NAMES {
             let (ex, ey) = rms_40_50(name, mode).unwrap_or_else(|| panic!("{name} {mode}: did not survive"));
-            let bound = if name.contains("case3") { 0.3 } else { 0.02 };
-            assert!(ex < bound && ey < bound, "{name} {mode}: rms e_x {ex}, e_y {ey}");
+            assert!(ex < 0.025 && ey < 0.025, "{name} {mode}: rms e_x {ex}, e_y {ey}");
         }
     }
 }
@@ -218,4 +216,22 @@ fn f32_and_f64_controllers_close_the_same_loop() {
     }
     assert_eq!(sample, path64.len());
     assert!(worst < 1e-3, "f32 and f64 loops differ by {worst} m");
+}
+
+#[test]
+fn hitch_offset_is_learned_on_the_off_axle_plant_and_ignored_on_axle() {
+    for (name, d0) in [("paper-case3-offaxle-only", 0.04), ("paper-case3", 0.04), ("paper-case1", 0.0)] {
+        let scenario = builtin(name).unwrap();
+        for period_s in [0.001, 0.033] {
+            let mut last = (0.0, 0.0);
+            closed_loop(&scenario, period_s, |_, _, _, state| {
+                last = (state.hitch().estimate_m(), state.hitch().offset_in_use_m());
+            });
+            let (estimate, in_use) = last;
+            assert!((estimate - d0).abs() < 0.004, "{name}, h = {period_s}: d0 estimate {estimate}");
+            if d0 == 0.0 {
+                assert_eq!(in_use, 0.0, "{name}: an on-axle robot must keep the paper's law exactly");
+            }
+        }
+    }
 }

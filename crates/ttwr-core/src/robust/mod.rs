@@ -20,6 +20,7 @@
 //! configuration.
 
 pub mod allocation;
+pub mod hitch_estimator;
 pub mod observer;
 pub mod offaxle;
 pub mod supervisor;
@@ -38,6 +39,7 @@ use crate::reference::{Reference, ReferenceConfig};
 use crate::{Config, Torque};
 
 use allocation::allocate_yaw_priority;
+use hitch_estimator::HitchEstimator;
 use observer::DisturbanceObserver;
 use supervisor::{SupervisorConfig, SupervisorMode};
 
@@ -65,9 +67,14 @@ pub struct RobustConfig<T> {
     pub period_s: T,
     /// The recovery supervisor.
     pub supervisor: SupervisorConfig<T>,
-    /// The hitch offset d0 the kinematic law corrects for [m] (0: the paper's on-axle law; the
-    /// dynamic model stays on-axle, the observer absorbs the rest).
+    /// The hitch offset d0 the kinematic law corrects for [m], or the estimator's starting
+    /// value when `estimate_hitch_offset` (0: the paper's on-axle law; the dynamic model stays
+    /// on-axle either way, the observer absorbs the rest).
     pub hitch_offset_m: T,
+    /// Whether d0 is estimated online ([`hitch_estimator`]; default true).
+    pub estimate_hitch_offset: bool,
+    /// Forgetting time constant T_f of the d0 estimator [s] (default 5).
+    pub hitch_forgetting_s: T,
 }
 
 impl<T: Real> RobustConfig<T> {
@@ -86,6 +93,8 @@ impl<T: Real> RobustConfig<T> {
             period_s,
             supervisor: SupervisorConfig::default(),
             hitch_offset_m: T::zero(),
+            estimate_hitch_offset: true,
+            hitch_forgetting_s: lit(5.0),
         }
     }
 
@@ -114,18 +123,25 @@ impl<T: Real> RobustConfig<T> {
             ("disturbance_max_nm", self.disturbance_max_nm),
             ("tau_max_nm", self.tau_max_nm),
             ("period_s", self.period_s),
+            ("hitch_forgetting_s", self.hitch_forgetting_s),
         ];
         if let Some((name, _)) = checks.iter().find(|(_, v)| !positive(*v)) {
             return Err(Error::InvalidParameter { name });
+        }
+        let half_d1 = self.params.d1_m * lit(0.5);
+        if !(self.hitch_offset_m.is_finite() && self.hitch_offset_m.abs() <= half_d1) {
+            return Err(Error::InvalidParameter { name: "hitch_offset_m" });
         }
         self.supervisor.validate()
     }
 }
 
-/// The robust controller's state: the disturbance observer and the supervisor's mode.
+/// The robust controller's state: the disturbance observer, the hitch-offset estimator and the
+/// supervisor's mode.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RobustState<T> {
     observer: DisturbanceObserver<T>,
+    hitch: HitchEstimator<T>,
     mode: SupervisorMode,
 }
 
@@ -134,6 +150,7 @@ impl<T: Real> RobustState<T> {
     pub fn new(config: &RobustConfig<T>) -> Self {
         Self {
             observer: DisturbanceObserver::new(config.observer_bandwidth_radps, config.disturbance_max_nm),
+            hitch: HitchEstimator::new(config.hitch_offset_m, config.hitch_forgetting_s, config.params.d1_m),
             mode: SupervisorMode::Tracking,
         }
     }
@@ -141,6 +158,11 @@ impl<T: Real> RobustState<T> {
     /// The disturbance observer (estimate δ̂, its rate, the compensation).
     pub fn observer(&self) -> &DisturbanceObserver<T> {
         &self.observer
+    }
+
+    /// The hitch-offset estimator.
+    pub fn hitch(&self) -> &HitchEstimator<T> {
+        &self.hitch
     }
 
     /// Which law is in charge.
@@ -274,13 +296,18 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         let e = tracking_error(&reference, q);
         let psi = wrap_angle(q[3] - q[2]);
         let mut mode = self.config.supervisor.next_mode(state.mode, e[2], psi);
-        let d0 = self.config.hitch_offset_m;
+        let d0 = if self.config.estimate_hitch_offset {
+            next.hitch.update(t_s, q[2], trig.sp, trig.cp, nu);
+            next.hitch.offset_in_use_m()
+        } else {
+            self.config.hitch_offset_m
+        };
         let j = hitch_jacobian(&trig, d0);
         let u = j * nu;
         let (skew, skew_rate) = if d0 == T::zero() {
             (T::zero(), T::zero())
         } else {
-            offaxle::skew_and_rate(|t| self.reference(t), &reference, d0, lit(1e-3))?
+            offaxle::skew_by_stable_inversion(|t| self.reference(t), &reference, d0, lit(4.0), 20)?
         };
         let tracking = match mode {
             SupervisorMode::Tracking if d0 == T::zero() => {
@@ -299,7 +326,7 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         };
         let (kinematic, nu_c, nu_c_dot) = match tracking {
             Some(k) => {
-                let (nu_c, nu_c_dot) = self.nu_command(&trig, nu, &k)?;
+                let (nu_c, nu_c_dot) = self.nu_command(&trig, nu, &k, d0)?;
                 (k, nu_c, nu_c_dot)
             }
             None => {
@@ -357,8 +384,8 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         trig: &Trig<T>,
         nu: &Vector2<T>,
         k: &KinematicOutput<T>,
+        d0: T,
     ) -> Result<(Vector2<T>, Vector2<T>), Error> {
-        let d0 = self.config.hitch_offset_m;
         let d1 = self.config.params.d1_m;
         // ψ̇ = ω0 − θ̇1 with θ̇1 = (v0·sin ψ − d0·ω0·cos ψ)/d1.
         let psi_dot = nu[1] - (nu[0] * trig.sp - d0 * nu[1] * trig.cp) / d1;

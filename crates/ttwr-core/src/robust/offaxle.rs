@@ -1,41 +1,101 @@
-//! The off-axle correction of the kinematic law (docs/robust.md, §4).
+//! The off-axle correction of the kinematic law (docs/robust.md, §6).
 //!
 //! With the hitch H a distance d0 behind the tractor axle, the trailer is towed by H, whose
 //! velocity v_H = v0·e(θ0) − d0·ω0·e⊥(θ0) is not along the tractor: it makes the angle
-//! −atan2(d0·ω0, v0) with it. The trailer's own kinematics are those of an on-axle trailer whose
-//! "tractor heading" is the direction of v_H:
+//! χ = atan2(d0·ω0, v0) with it. The trailer's own kinematics are those of an on-axle trailer
+//! whose "tractor heading" is the direction of v_H:
 //!
-//!   u1 = v0·cos ψ + d0·ω0·sin ψ,   θ̇1 = u1·tan(ψ − χ)/d1,   χ = atan2(d0·ω0, v0).
+//!   u1 = v0·cos ψ + d0·ω0·sin ψ,   θ̇1 = u1·tan(ψ − χ)/d1.
 //!
-//! The kinematic law (15)–(18) is written for χ = 0. Along the reference the skew is the known
-//! function χr(t) = atan2(d0·ω0r, v0r) (ω0r = u2r, v0r = u1r·√(1 + tan²ψr)), so the law is fed the
-//! shifted hitch angle ψ − χr(t) and its yaw-rate command is shifted back by χ̇r. Near the
-//! reference the remaining mismatch χ − χr is proportional to the velocity error, which the inner
-//! loop removes; with d0 = 0 the correction vanishes and the law is the paper's.
+//! The kinematic law (15)–(18) is written for χ = 0. Along the reference the skew χr(t) that the
+//! tractor must hold is known in advance ([`skew_by_stable_inversion`]), so the law is fed the
+//! hitch angle ψ − χr(t) and its yaw-rate command is shifted back by χ̇r. Near the reference the
+//! remaining mismatch χ − χr is proportional to the velocity error, which the inner loop removes;
+//! with d0 = 0 the correction vanishes and the law is the paper's.
 
 use crate::error::Error;
 use crate::math::{Real, lit};
 use crate::reference::Reference;
 
-/// χr = atan2(d0·u2r, v0r) at one reference sample.
-pub fn reference_skew_rad<T: Real>(r: &Reference<T>, d0_m: T) -> T {
+/// a(t) = v0r/d0 and u2r at one reference sample: the coefficients of the skew dynamics
+/// χ̇ = a·tan χ − u2r.
+fn skew_coefficients<T: Real>(r: &Reference<T>, d0_m: T) -> (T, T) {
     let v0r = r.u1r * (T::one() + r.tan_psi_r * r.tan_psi_r).sqrt();
-    (d0_m * r.u2r).atan2(v0r)
+    (v0r / d0_m, r.u2r)
 }
 
-/// χr and χ̇r at `t_s`, the rate by a central difference of the (smooth, analytic) reference
-/// over ±`half_step_s`.
+/// The skew χr(t) that the tractor must hold for the trailer to follow the reference exactly,
+/// and its rate, by stable inversion of the non-minimum-phase hitch dynamics.
+///
+/// With ψ = ψr_on + χ (ψr_on the on-axle reference hitch angle), the tractor's yaw rate is
+/// ω0 = u2r + χ̇ and the skew is tan χ = d0·ω0/v0, so χ̇ = a·tan χ − u2r with a = v0r/d0 > 0
+/// (forward motion): unstable forward in time — the hitch behind the axle swings out before the
+/// trailer turns. Its bounded solution is the one integrated *backward* from the future
+/// (stable that way): classical RK4 in `steps` steps over the reference's next `horizon_s`,
+/// started from the quasi-static value tan χ = u2r/a at the end (its error decays as e^(−a·H)).
 ///
 /// # Errors
-/// The reference's errors at t ± half_step.
-pub fn skew_and_rate<T: Real>(
+/// The reference's errors over [t, t + horizon].
+pub fn skew_by_stable_inversion<T: Real>(
     reference: impl Fn(T) -> Result<Reference<T>, Error>,
     now: &Reference<T>,
     d0_m: T,
-    half_step_s: T,
+    horizon_s: T,
+    steps: u32,
 ) -> Result<(T, T), Error> {
-    let skew = reference_skew_rad(now, d0_m);
-    let before = reference_skew_rad(&reference(now.t_s - half_step_s)?, d0_m);
-    let after = reference_skew_rad(&reference(now.t_s + half_step_s)?, d0_m);
-    Ok((skew, (after - before) / (half_step_s * lit(2.0))))
+    let f = |coefficients: (T, T), chi: T| coefficients.0 * chi.tan() - coefficients.1;
+    let h = horizon_s / nalgebra::convert::<f64, T>(f64::from(steps.max(1)));
+    let half: T = lit(0.5);
+    let t0 = now.t_s;
+    let at = |k: u32| t0 + h * nalgebra::convert::<f64, T>(f64::from(k));
+    let mut end = skew_coefficients(&reference(at(steps))?, d0_m);
+    let mut chi = (end.1 / end.0).atan();
+    for k in (0..steps).rev() {
+        let start =
+            if k == 0 { skew_coefficients(now, d0_m) } else { skew_coefficients(&reference(at(k))?, d0_m) };
+        let mid = skew_coefficients(&reference(at(k) + h * half)?, d0_m);
+        // Backward in time: dχ/d(−t) = −f.
+        let k1 = -f(end, chi);
+        let k2 = -f(mid, chi + k1 * h * half);
+        let k3 = -f(mid, chi + k2 * h * half);
+        let k4 = -f(start, chi + k3 * h);
+        chi += (k1 + (k2 + k3) * lit(2.0) + k4) * h / lit(6.0);
+        end = start;
+    }
+    Ok((chi, f(skew_coefficients(now, d0_m), chi)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::flat::{Circle, PaperPath};
+    use crate::reference::ReferenceConfig;
+
+    #[test]
+    fn on_a_circle_the_skew_is_the_steady_one() {
+        let circle = Circle { cx_m: 0.0, cy_m: 0.0, radius_m: 0.5, rate_radps: 0.1, phase_rad: 0.0 };
+        let cfg = ReferenceConfig::new(0.17);
+        let r = |t: f64| Reference::at(&circle, t, &cfg);
+        let now = r(3.0).unwrap();
+        let (chi, chi_dot) = skew_by_stable_inversion(r, &now, 0.04, 4.0, 20).unwrap();
+        let (a, u2r) = skew_coefficients(&now, 0.04);
+        assert!((chi - (u2r / a).atan()).abs() < 1e-12 && chi_dot.abs() < 1e-12, "{chi} {chi_dot}");
+        assert!(
+            chi > 0.0,
+            "turning left, the tractor points further left than an on-axle one (psi = psi_r + chi)"
+        );
+    }
+
+    #[test]
+    fn the_returned_rate_is_the_derivative_of_the_skew() {
+        let path = PaperPath::default();
+        let cfg = ReferenceConfig::new(0.17);
+        let r = |t: f64| Reference::at(&path, t, &cfg);
+        for t in [5.0, 12.3, 31.0] {
+            let skew = |t: f64| skew_by_stable_inversion(r, &r(t).unwrap(), 0.04, 6.0, 60).unwrap();
+            let (_, rate) = skew(t);
+            let fd = (skew(t + 1e-3).0 - skew(t - 1e-3).0) / 2e-3;
+            assert!((rate - fd).abs() < 2e-3 * (1.0 + fd.abs()), "t = {t}: {rate} vs {fd}");
+        }
+    }
 }
