@@ -1,6 +1,6 @@
 //! `robust`: the controller that keeps the paper's promise under its literal uncertainties
 //! (docs/robust.md). It keeps the paper's structure — the Lyapunov kinematic law (18) gives the
-//! velocity command, a computed-torque inner loop tracks it — and changes four things:
+//! velocity command, a computed-torque inner loop tracks it — and changes five things:
 //!
 //! 1. the inner loop works in tractor velocities ν = (v0, ω0), where the reduced dynamics are
 //!    regular at every hitch angle, and its gain is the exact discretisation of K at the sample
@@ -12,7 +12,10 @@
 //!    ([`allocation`]), and the observer sees the torque actually applied, so saturation cannot
 //!    wind it up;
 //! 4. a supervisor ([`supervisor`]) takes over with a manoeuvre in ν outside the kinematic law's
-//!    domain (the paper's case 2 starts there) and hands back to tracking inside it.
+//!    domain (the paper's case 2 starts there) and hands back to tracking inside it;
+//! 5. an off-axle hitch is estimated online ([`hitch_estimator`]) and the kinematic law is fed
+//!    the hitch angle the tractor must hold, found by stable inversion of the skew dynamics over
+//!    the reference's next seconds ([`offaxle`]).
 //!
 //! The controller is a sampled-data controller by construction: [`RobustController::step`] is
 //! called once per sample with the measured configuration q and tractor velocities ν (wheel
