@@ -8,6 +8,9 @@ Per camera period ``T`` (default 33 ms) with latency ``L``:
 4. ``advance(T − L)``.
 
 The same loop with ``control(st.q, st.u)`` at step 3 is the perfect-state-feedback baseline.
+``L`` may be a whole period (``L = T``: the measurement of frame ``k`` is used at frame
+``k + 1``). With ``LoopConfig(predict_latency=True)`` (off by default) the measurement is
+predicted forward by ``L`` before step 3, Smith-predictor style (:class:`LatencyPredictor`).
 A frame without an OK pose does not update the torque (zero-order hold continues), which is
 what a real system without a measurement would do. Tracking errors use the *true* state.
 
@@ -43,6 +46,7 @@ __all__ = [
     "DEFAULT_CONTROLLER",
     "REFERENCE_KEYS",
     "LoopComparison",
+    "LatencyPredictor",
     "LoopConfig",
     "LoopTrace",
     "StepperLike",
@@ -91,10 +95,14 @@ class LoopConfig:
     """Timing, scene and estimator settings of a vision-in-the-loop run.
 
     The plant step is the stepper's ``dt``, else its scenario's ``dt_s``, else ``dt_s``; period
-    and latency must be multiples of it. ``camera=None`` places a straight-down camera over the
-    run (see :func:`compare_feedback`). ``estimator=None`` uses the default estimator with the
-    plant's geometry (``d1``, ``d0`` … from ``stepper.params``). Tracking errors are also given
-    over ``t >= settle_s`` (``None``: the second half of the run), after the initial transient.
+    and latency must be multiples of it, ``0 <= latency_s <= period_s``. ``camera=None``
+    places a straight-down camera over the run (see :func:`compare_feedback`).
+    ``estimator=None`` uses the default estimator with the plant's geometry (``d1``, ``d0`` …
+    from ``stepper.params``). Tracking errors are also given over ``t >= settle_s``
+    (``None``: the second half of the run), after the initial transient.
+    ``predict_latency`` (off by default) predicts each measurement forward by the latency
+    (:class:`LatencyPredictor`, in the ``vision`` and ``delayed`` modes), with a torque-level
+    disturbance estimate of gain ``predict_disturbance_gain`` per frame (0: none).
     """
 
     frames: int = 150
@@ -111,12 +119,16 @@ class LoopConfig:
     )
     estimator: EstimatorConfig | None = None
     velocity: VelocityFilterConfig = field(default_factory=VelocityFilterConfig)
+    predict_latency: bool = False
+    predict_disturbance_gain: float = 0.5
 
     def __post_init__(self) -> None:
         if self.frames < 1:
             raise ConfigError("frames must be >= 1")
-        if not (0 <= self.latency_s < self.period_s) or self.dt_s <= 0:
-            raise ConfigError("need 0 <= latency_s < period_s and dt_s > 0")
+        if not (0 <= self.latency_s <= self.period_s) or self.period_s <= 0 or self.dt_s <= 0:
+            raise ConfigError("need 0 <= latency_s <= period_s, period_s > 0 and dt_s > 0")
+        if not (0.0 <= self.predict_disturbance_gain <= 1.0):
+            raise ConfigError("predict_disturbance_gain must lie in [0, 1]")
         if self.margin_m < 0:
             raise ConfigError("margin_m must be >= 0")
 
@@ -306,6 +318,7 @@ def run_loop(
         renderer = SceneRenderer(cam, est_cfg.geometry, cfg.render)
         estimator = PoseEstimator(cam, est_cfg)
         vfilter = VelocityFilter(cfg.velocity)
+    predictor = LatencyPredictor(st, cfg) if cfg.predict_latency and mode != "perfect" else None
     for _ in range(cfg.frames):
         t_frame = float(st.t)
         q_true = np.array(st.q, dtype=np.float64)
@@ -322,6 +335,8 @@ def run_loop(
             u_meas = vel.u if vel.valid else np.zeros(2)
             trace.frame_q_est.append(q_meas)
             trace.frame_u_est.append(u_meas if q_meas is not None else None)
+        if predictor is not None and q_meas is not None and u_meas is not None:
+            q_meas, u_meas = predictor.predict(t_frame, q_meas, u_meas, latency)
         if latency > 0:
             st.advance(latency)
             if st.failure:
@@ -344,11 +359,124 @@ def run_loop(
         if isinstance(out, dict) and out.get("failure"):
             trace.failure = str(out["failure"])
             break
-        st.advance(period - latency)
+        if predictor is not None and isinstance(out, dict) and out.get("tau") is not None:
+            predictor.applied(t_c, out["tau"])
+        if period - latency > 0:
+            st.advance(period - latency)
         if st.failure:
             break
     trace.failure = trace.failure or (str(st.failure) if st.failure else None)
     return trace
+
+
+class LatencyPredictor:
+    """Smith-predictor-style latency compensation: the measurement ``(q̂, û)`` of the frame at
+    ``t_k`` is integrated forward to the control instant ``t_k + L`` through the controller's
+    nominal reduced model (27), ``q̇ = S(q)·u``, ``M̄1·u̇ + M̄2·u + C̄ = B̄·(τ − D̂)`` (RK4, steps of
+    at most 5 ms), with the torques actually applied over that interval (recorded by
+    :meth:`applied`).
+
+    ``D̂`` is a torque-level disturbance estimate: each new measurement is compared with the
+    prediction of it from the previous one (over the frame period, with the torques applied in
+    between), and the velocity residual ``Δu`` is read as a torque,
+    ``D̂ += g·(−B̄⁻¹M̄1·Δu/Δt)``, ``g = predict_disturbance_gain``, ``|D̂_i|`` ≤ 1 N·m. With the
+    exact model, no disturbance and a true delayed state the prediction is exact. Needs
+    ``ttwr.evaluate`` (the compiled bindings); where it refuses a state (outside the kinematic
+    law's domain) the measurement is passed on unchanged.
+    """
+
+    MAX_STEP_S = 0.005
+    MAX_DISTURBANCE_NM = 1.0
+
+    def __init__(self, stepper: Any, cfg: LoopConfig):
+        import ttwr
+
+        self._ttwr = ttwr
+        self.gain = float(cfg.predict_disturbance_gain)
+        sc: Any = getattr(stepper, "scenario", None)
+        self._params = None
+        self._trajectory = None
+        try:
+            self._params = ttwr.VehicleParams(**sc["controller"]["params"])
+            traj = sc["trajectory"]
+
+            class _Spec:
+                def spec(self) -> dict:
+                    return traj
+
+            self._trajectory = _Spec()
+        except (KeyError, TypeError):
+            pass
+        #: Applied torque segments (start time, τ), the first from t = −∞.
+        self._segments: list[tuple[float, np.ndarray]] = [(-math.inf, np.zeros(2))]
+        self.d_hat = np.zeros(2)
+        self._last: tuple[float, np.ndarray, np.ndarray] | None = None
+
+    def applied(self, t_s: float, tau: Any) -> None:
+        """Record that ``tau`` is applied from ``t_s`` on (the controller's latched torque)."""
+        self._segments.append((float(t_s), np.asarray(tau, dtype=np.float64).ravel()[:2]))
+        if len(self._segments) > 8:
+            del self._segments[:-8]
+
+    def _model(self, t: float, q: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, ...]:
+        kw: dict[str, Any] = {"params": self._params}
+        if self._trajectory is not None:
+            kw["trajectory"] = self._trajectory
+        r = self._ttwr.evaluate(t, q.tolist(), u.tolist(), **kw)
+        return tuple(
+            np.asarray(r[k], dtype=np.float64) for k in ("S", "M1bar", "M2bar", "Cbar", "Bbar")
+        )
+
+    def _rhs(self, t: float, q: np.ndarray, u: np.ndarray, tau: np.ndarray):
+        s, m1, m2, c, b = self._model(t, q, u)
+        return s @ u, np.linalg.solve(m1, b @ (tau - self.d_hat) - m2 @ u - c)
+
+    def _propagate(
+        self, t0: float, t1: float, q: np.ndarray, u: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Integrate from ``t0`` to ``t1`` with the recorded torques."""
+        q, u = q.copy(), u.copy()
+        starts = [ts for ts, _ in self._segments]
+        cuts = sorted({t0, t1, *(ts for ts in starts if t0 < ts < t1)})
+        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            tau = next(tt for ts, tt in reversed(self._segments) if ts <= a + 1e-12)
+            n = max(1, math.ceil((b - a) / self.MAX_STEP_S - 1e-9))
+            h = (b - a) / n
+            for _ in range(n):
+                k1 = self._rhs(t0, q, u, tau)
+                k2 = self._rhs(t0, q + h / 2 * k1[0], u + h / 2 * k1[1], tau)
+                k3 = self._rhs(t0, q + h / 2 * k2[0], u + h / 2 * k2[1], tau)
+                k4 = self._rhs(t0, q + h * k3[0], u + h * k3[1], tau)
+                q = q + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+                u = u + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        return q, u
+
+    def predict(
+        self, t_s: float, q_meas: Any, u_meas: Any, latency_s: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The state at ``t_s + latency_s`` predicted from the measurement of ``t_s``."""
+        q = np.asarray(q_meas, dtype=np.float64).ravel()[:4]
+        u = np.asarray(u_meas, dtype=np.float64).ravel()[:2]
+        try:
+            if self.gain > 0 and self._last is not None:
+                t_prev, q_prev, u_prev = self._last
+                if t_s > t_prev:
+                    _, u_pred = self._propagate(t_prev, t_s, q_prev, u_prev)
+                    _, m1, _, _, b = self._model(t_s, q, u)
+                    dd = -np.linalg.solve(b, m1 @ (u - u_pred)) / (t_s - t_prev)
+                    lim = self.MAX_DISTURBANCE_NM
+                    self.d_hat = np.clip(self.d_hat + self.gain * dd, -lim, lim)
+            self._last = (t_s, q, u)
+            if latency_s <= 0:
+                return q, u
+            qp, up = self._propagate(t_s, t_s + latency_s, q, u)
+        except (self._ttwr.TtwrError, np.linalg.LinAlgError):
+            self._last = (t_s, q, u)
+            return q, u
+        if not (np.isfinite(qp).all() and np.isfinite(up).all()):
+            return q, u
+        qp[2:] = wrap_angle(qp[2:])
+        return qp, up
 
 
 _STAT_KEYS = (
