@@ -431,6 +431,15 @@ def machine() -> str:
     return f"nproc = {n}, {model}"
 
 
+def _bindings() -> str:
+    """Which compiled bindings made the runs (path and build time)."""
+    from ttwr import _ttwr
+
+    path = Path(str(_ttwr.__file__))
+    built = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(path.stat().st_mtime))
+    return f"`{path.name}` built {built}"
+
+
 def notes(res: dict[Pair, Margin], tol: float, what: str = "survives") -> list[str]:
     """Plain facts about the search results (failures at A = 0, non-monotone results)."""
     out = []
@@ -562,6 +571,14 @@ def _document(
         "(searched the same way, reusing the runs already made). RMS e_y is the lateral error "
         'in the reference frame (`windows["40-50"].rms_ey` of the summary); * marks a run '
         "that stopped inside the window (value over 40 s to its end).",
+        "",
+        "Above the tracking margin the runs that survive do so in the supervisor's recovery",
+        "manoeuvre, metres off the path; there survival is chaotic in A (non-monotone, see the",
+        "last column) and, like the near-jackknife failures in the README, sensitive to",
+        "round-off-level changes of the code, so the survival margins of `robust` are not a",
+        "stable property of the controller; the tracking margins and the A = 0.65 values are.",
+        "",
+        f"Bindings: {_bindings()}.",
         "",
     ]
     for title, tab, facts in sections:
