@@ -11,7 +11,15 @@ live in Rust (`ttwr._ttwr`); this package adapts them to numpy, matplotlib and p
 
 from ttwr import plot
 from ttwr._ttwr import FIELDS, TtwrError, __version__
-from ttwr.api import Stepper, evaluate, read_mcap, reference, simulate, simulate_many
+from ttwr.api import (
+    Stepper,
+    evaluate,
+    read_mcap,
+    recover_mcap,
+    reference,
+    simulate,
+    simulate_many,
+)
 from ttwr.params import Gains, VehicleParams
 from ttwr.result import SimResult
 from ttwr.scenario import Scenario, builtin_names
@@ -35,6 +43,7 @@ __all__ = [
     "evaluate",
     "plot",
     "read_mcap",
+    "recover_mcap",
     "reference",
     "simulate",
     "simulate_many",

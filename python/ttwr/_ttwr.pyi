@@ -19,6 +19,7 @@ __all__ = [
     "evaluate",
     "normalize_scenario",
     "read_mcap",
+    "recover_mcap",
     "reference",
     "scenario_from_toml",
     "scenario_to_toml",
@@ -79,9 +80,17 @@ def evaluate(
 ) -> dict[str, Any]:
     """Every intermediate quantity of one control step (see the Python `ttwr.evaluate`)."""
 
-def read_mcap(path: str) -> tuple[dict[str, dict[str, str]], dict[str, np.ndarray]]:
-    """Reads a `ttwr-sim` MCAP log: (metadata {name: {key: value}}, columns {field: array}) of the
-    `/ttwr/control` channel, one row per logged control loop."""
+def read_mcap(
+    path: str,
+) -> tuple[dict[str, dict[str, str]], dict[str, np.ndarray], dict[str, Any]]:
+    """Reads a `ttwr-sim` MCAP log: (metadata {name: {key: value}}, columns {field: array}, status)
+    of the `/ttwr/control` channel, one row per logged control loop. A log without footer (a
+    killed run) gives every complete chunk; `status` says so (`complete`, `truncated`,
+    `problem`, `rows`, `messages`, `chunks`, `damaged_chunks`)."""
+
+def recover_mcap(source: str, out: str) -> int:
+    """Rewrites the log at `source` as a finished, valid MCAP file at `out`; returns the number of
+    messages kept."""
 
 def reference(
     t: float,

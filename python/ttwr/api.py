@@ -163,8 +163,13 @@ def read_mcap(path: str | os.PathLike[str]) -> SimResult:
     Rows are the logged control loops (every plant step in continuous mode, every sample in
     sampled mode). Every logged field is also in ``SimResult.extra`` by its name
     (``ttwr.FIELDS``); the MCAP metadata is in ``metrics["metadata"]``.
+
+    A log without footer (a killed run) is read chunk by chunk: every complete chunk comes
+    back, ``metrics["truncated"]`` is then True and ``metrics["read_status"]`` says what was
+    found (``complete``, ``problem``, ``rows``, ``messages``, ``chunks``, ``damaged_chunks``).
+    Any other unreadable file raises :class:`TtwrError`.
     """
-    md, cols = _ttwr.read_mcap(os.fspath(path))
+    md, cols, status = _ttwr.read_mcap(os.fspath(path))
 
     def stack(*names: str) -> np.ndarray:
         return np.stack([cols[n] for n in names], axis=1)
@@ -178,10 +183,16 @@ def read_mcap(path: str | os.PathLike[str]) -> SimResult:
             "controller": ttwr_md.get("controller"),
             "mode": ttwr_md.get("mode"),
             "survived": False,
-            "failure": "log has no result metadata",
+            "failure": (
+                f"log is truncated: {status['problem']}"
+                if status["truncated"]
+                else "log has no result metadata"
+            ),
             "windows": {},
         }
     metrics["metadata"] = md
+    metrics["truncated"] = bool(status["truncated"])
+    metrics["read_status"] = dict(status)
     return SimResult(
         t=cols["t"],
         q=stack("x", "y", "th1", "th0"),
@@ -195,6 +206,22 @@ def read_mcap(path: str | os.PathLike[str]) -> SimResult:
         metrics=metrics,
         extra=dict(cols),
     )
+
+
+def recover_mcap(
+    path: str | os.PathLike[str], out: str | os.PathLike[str] | None = None
+) -> int:
+    """Rewrites a log that a killed run left without footer as a finished, valid MCAP file at
+    ``out`` (default: ``<name>.recovered.mcap`` beside it), keeping every complete chunk, and
+    returns the number of messages kept (as ``ttwr-sim recover``)."""
+    src = os.fspath(path)
+    dst = os.fspath(out) if out is not None else _recovered_name(src)
+    return int(_ttwr.recover_mcap(src, dst))
+
+
+def _recovered_name(src: str) -> str:
+    root, ext = os.path.splitext(src)
+    return f"{root}.recovered{ext or '.mcap'}"
 
 
 class Stepper:

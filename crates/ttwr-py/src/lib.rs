@@ -16,7 +16,7 @@ use ttwr_core::flat::{FlatOutput, FlatSample};
 use ttwr_core::{Config, Velocity};
 use ttwr_sim::ControllerChoice;
 use ttwr_sim::builtins;
-use ttwr_sim::control_message::{self, FIELDS};
+use ttwr_sim::control_message::FIELDS;
 use ttwr_sim::recorder::Recorder;
 use ttwr_sim::runner::{Job, parallel_map, run_job_recorded};
 use ttwr_sim::scenario::{ControllerSpec, Scenario, TrajectorySpec};
@@ -356,14 +356,18 @@ fn any_flat(trajectory_json: Option<&str>, flat: Option<Py<PyAny>>) -> PyResult<
     })
 }
 
-/// Reads a `ttwr-sim` MCAP log: (metadata {name: {key: value}}, columns {field: array}) of the
-/// `/ttwr/control` channel, one row per logged control loop.
+/// Reads a `ttwr-sim` MCAP log: (metadata {name: {key: value}}, columns {field: array}, status)
+/// of the `/ttwr/control` channel, one row per logged control loop. A log without footer (a
+/// killed run) gives every complete chunk; `status` says so (`complete`, `truncated`,
+/// `problem`, `rows`, `messages`, `chunks`, `damaged_chunks`).
 #[pyfunction]
-fn read_mcap<'py>(py: Python<'py>, path: &str) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
-    let bytes = std::fs::read(path).map_err(|e| err(format!("{path}: {e}")))?;
-    let (metadata, cols) = py.detach(|| decode_log(&bytes)).map_err(|e| err(format!("{path}: {e}")))?;
+fn read_mcap<'py>(
+    py: Python<'py>,
+    path: &str,
+) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+    let log = py.detach(|| ttwr_sim::log_reader::read_log_file(std::path::Path::new(path))).map_err(err)?;
     let md = PyDict::new(py);
-    for (name, map) in metadata {
+    for (name, map) in log.metadata {
         let inner = PyDict::new(py);
         for (k, v) in map {
             inner.set_item(k, v)?;
@@ -371,47 +375,28 @@ fn read_mcap<'py>(py: Python<'py>, path: &str) -> PyResult<(Bound<'py, PyDict>, 
         md.set_item(name, inner)?;
     }
     let d = PyDict::new(py);
-    for (name, col) in FIELDS.iter().zip(cols) {
+    for (name, col) in FIELDS.iter().zip(log.columns) {
         d.set_item(*name, PyArray1::from_vec(py, col))?;
     }
-    Ok((md, d))
+    let st = &log.status;
+    let status = PyDict::new(py);
+    status.set_item("complete", st.complete)?;
+    status.set_item("truncated", st.truncated())?;
+    status.set_item("problem", st.problem.clone())?;
+    status.set_item("rows", st.rows)?;
+    status.set_item("messages", st.messages)?;
+    status.set_item("chunks", st.chunks)?;
+    status.set_item("damaged_chunks", st.damaged_chunks)?;
+    Ok((md, d, status))
 }
 
-type Metadata = Vec<(String, std::collections::BTreeMap<String, String>)>;
-
-fn decode_log(bytes: &[u8]) -> Result<(Metadata, Vec<Vec<f64>>), String> {
-    let summary = mcap::Summary::read(bytes)
-        .map_err(|e| format!("not a readable MCAP file ({e})"))?
-        .ok_or("MCAP file has no summary section (was the writer finished?)")?;
-    let mut metadata = Vec::new();
-    for idx in &summary.metadata_indexes {
-        let m = mcap::read::metadata(bytes, idx).map_err(|e| e.to_string())?;
-        metadata.push((m.name, m.metadata));
-    }
-    let has_control = summary.channels.values().any(|c| {
-        c.topic == ttwr_sim::mcap_log::CONTROL_TOPIC
-            && c.schema.as_ref().is_some_and(|s| s.name == control_message::SCHEMA_NAME)
-    });
-    if !has_control {
-        return Err(format!(
-            "no {} channel of schema {}: not a ttwr-sim log",
-            ttwr_sim::mcap_log::CONTROL_TOPIC,
-            control_message::SCHEMA_NAME
-        ));
-    }
-    // A run that failed at t = 0 has the channel but no message: zero rows, not an error.
-    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); FIELDS.len()];
-    for m in mcap::MessageStream::new(bytes).map_err(|e| e.to_string())? {
-        let m = m.map_err(|e| format!("corrupt MCAP file: {e}"))?;
-        if m.channel.topic != ttwr_sim::mcap_log::CONTROL_TOPIC {
-            continue;
-        }
-        let v = control_message::decode(&m.data)?;
-        for (c, x) in cols.iter_mut().zip(v) {
-            c.push(x);
-        }
-    }
-    Ok((metadata, cols))
+/// Rewrites the log at `source` as a finished, valid MCAP file at `out`; returns the number of
+/// messages kept.
+#[pyfunction]
+fn recover_mcap(py: Python<'_>, source: &str, out: &str) -> PyResult<u64> {
+    let r = py
+        .detach(|| ttwr_sim::recover::recover_file(std::path::Path::new(source), std::path::Path::new(out)));
+    Ok(r.map_err(err)?.messages)
 }
 
 /// A plant stepped by hand with a sampled controller fed by your own measurements.
@@ -513,6 +498,7 @@ fn _ttwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(read_mcap, m)?)?;
+    m.add_function(wrap_pyfunction!(recover_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(reference, m)?)?;
     m.add_class::<PyStepper>()?;
     Ok(())

@@ -1,5 +1,6 @@
 //! Errors of the simulator and its inputs.
 
+use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 /// Everything that can stop the simulator before or while it runs.
@@ -37,9 +38,39 @@ pub enum SimError {
     /// JSON encoding failed.
     #[error("json: {0}")]
     Json(#[from] serde_json::Error),
+    /// An I/O error on a named file (the path is said once, the error once).
+    #[error("{}: {error}", path.display())]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        error: std::io::Error,
+    },
+    /// Any other error about a named file.
+    #[error("{}: {error}", path.display())]
+    InFile {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        error: Box<SimError>,
+    },
 }
 
 impl SimError {
+    /// An I/O error on `path`.
+    pub fn file(path: &Path, error: std::io::Error) -> Self {
+        SimError::File { path: path.to_owned(), error }
+    }
+
+    /// `error` about `path` (an error that already names a file is kept as it is).
+    pub fn in_file(path: &Path, error: SimError) -> Self {
+        match error {
+            SimError::Io(e) => Self::file(path, e),
+            e @ (SimError::File { .. } | SimError::InFile { .. }) => e,
+            e => SimError::InFile { path: path.to_owned(), error: Box::new(e) },
+        }
+    }
+
     pub(crate) fn invalid(field: &str, reason: &str) -> Self {
         SimError::InvalidScenario { field: field.to_owned(), reason: reason.to_owned() }
     }

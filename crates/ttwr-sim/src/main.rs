@@ -54,6 +54,15 @@ enum Command {
         #[arg(long, default_value = "lz4")]
         compression: String,
     },
+    /// Rewrites a log that a killed run left without footer (or with damaged chunks) as a
+    /// valid one, keeping every complete chunk.
+    Recover {
+        /// The damaged log.
+        file: PathBuf,
+        /// Where the valid log goes (default <name>.recovered.mcap beside it).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Lists the built-in scenarios.
     Scenarios,
     /// Prints a built-in scenario as TOML, every field written out, to edit and run.
@@ -122,6 +131,23 @@ fn run(scenario: &str, controller: &str, mode: &str, out: Option<PathBuf>, compr
     Ok(())
 }
 
+fn recover(file: &std::path::Path, out: Option<PathBuf>) -> Result<()> {
+    let out = out.unwrap_or_else(|| ttwr_sim::recover::default_output(file));
+    let r = ttwr_sim::recover::recover_file(file, &out)?;
+    let state = match &r.problem {
+        None => "the source was complete".to_owned(),
+        Some(p) => format!("the source was damaged: {p}"),
+    };
+    println!(
+        "{} messages from {} chunks ({} damaged chunks skipped) written to {}; {state}",
+        r.messages,
+        r.chunks,
+        r.damaged_chunks,
+        out.display()
+    );
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -129,6 +155,7 @@ fn main() -> ExitCode {
         Command::Run { scenario, controller, mode, out, compression } => {
             run(&scenario, &controller, &mode, out, &compression)
         }
+        Command::Recover { file, out } => recover(&file, out),
         Command::Scenarios => {
             for name in NAMES {
                 let d = builtins::builtin(name).map(|s| s.description).unwrap_or_default();

@@ -119,3 +119,26 @@ fn paper_writes_every_run_and_a_documented_summary() {
     assert_eq!(ideal_fldc["survived"], true);
     assert!(ideal_fldc["failure"].is_null());
 }
+
+#[test]
+fn recover_rewrites_a_log_cut_short_as_a_valid_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("ten.toml");
+    std::fs::write(&scenario, "name = \"ten\"\nduration_s = 10.0\n").unwrap();
+    let log = dir.path().join("ten.mcap");
+    let (ok, _, err) = ttwr_sim(&["run", scenario.to_str().unwrap(), "--out", log.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let bytes = std::fs::read(&log).unwrap();
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let part = ttwr_sim::log_reader::read_log_file(&cut).unwrap();
+    assert!(part.status.truncated() && part.status.rows > 0);
+    let (ok, out, err) = ttwr_sim(&["recover", cut.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(out.contains(&format!("{} messages", part.status.messages)), "{out}");
+    let fixed = ttwr_sim::log_reader::read_log_file(&dir.path().join("cut.recovered.mcap")).unwrap();
+    assert!(fixed.status.complete && fixed.status.rows == part.status.rows);
+    let (ok, _, err) = ttwr_sim(&["recover", scenario.to_str().unwrap()]);
+    assert!(!ok && err.contains("ten.toml") && err.contains("not an MCAP file"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}
