@@ -208,9 +208,7 @@ def read_mcap(path: str | os.PathLike[str]) -> SimResult:
     )
 
 
-def recover_mcap(
-    path: str | os.PathLike[str], out: str | os.PathLike[str] | None = None
-) -> int:
+def recover_mcap(path: str | os.PathLike[str], out: str | os.PathLike[str] | None = None) -> int:
     """Rewrites a log that a killed run left without footer as a finished, valid MCAP file at
     ``out`` (default: ``<name>.recovered.mcap`` beside it), keeping every complete chunk, and
     returns the number of messages kept (as ``ttwr-sim recover``)."""

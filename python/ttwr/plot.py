@@ -204,6 +204,20 @@ def paper_figures(
         }
         for kind, fig in figs.items():
             p = out / f"{scenario}__{kind}.png"
-            fig.savefig(p, dpi=dpi)
+            save(fig, p, dpi=dpi)
             written.append(p)
     return written
+
+
+def save(fig, path: str | os.PathLike[str], dpi: int = 110) -> Path:  # type: ignore[no-untyped-def]
+    """Writes ``fig`` to ``path`` through ``<path>.incomplete`` in the same folder, renamed into
+    place once complete: an interrupted run never leaves a partial figure in place of a whole
+    one. The format follows the extension (PNG when there is none)."""
+    p = Path(path)
+    tmp = p.with_name(p.name + ".incomplete")
+    try:
+        fig.savefig(tmp, dpi=dpi, format=p.suffix.lstrip(".") or "png")
+        os.replace(tmp, p)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return p

@@ -52,3 +52,25 @@ def test_python_m_ttwr_plot_renders_every_figure(paper_out: Path, tmp_path: Path
         text=True,
     )
     assert bad.returncode == 2 and "not a folder" in bad.stderr
+
+
+def test_a_figure_is_replaced_whole_or_not_at_all(tmp_path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure()
+    fig.add_subplot().plot([0, 1], [1, 0])
+    target = tmp_path / "f.png"
+    plot.save(fig, target, dpi=30)
+    before = target.read_bytes()
+
+    class Broken:
+        def savefig(self, fname: Path, **kw: object) -> None:
+            Path(fname).write_bytes(b"half a png")
+            raise KeyboardInterrupt
+
+    try:
+        plot.save(Broken(), target)
+    except KeyboardInterrupt:
+        pass
+    assert target.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.png"]

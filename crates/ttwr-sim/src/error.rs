@@ -38,6 +38,12 @@ pub enum SimError {
     /// JSON encoding failed.
     #[error("json: {0}")]
     Json(#[from] serde_json::Error),
+    /// Another run holds the output folder's lock.
+    #[error(
+        "output folder {} is in use by another ttwr-sim run (its lock file .ttwr-sim.lock is held); wait for that run or choose another --out",
+        .0.display()
+    )]
+    FolderInUse(PathBuf),
     /// An I/O error on a named file (the path is said once, the error once).
     #[error("{}: {error}", path.display())]
     File {

@@ -6,10 +6,12 @@
 //! and an off-axle hitch; the paper's case studies as built-in [`scenario::Scenario`]s; and an
 //! MCAP log of every control loop.
 
+pub mod atomic;
 pub mod builtins;
 pub mod choice;
 pub mod control_message;
 pub mod error;
+pub mod folder_lock;
 pub mod log_reader;
 pub mod mcap_log;
 pub mod mcap_read;

@@ -6,7 +6,9 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use ttwr_sim::atomic;
 use ttwr_sim::builtins::{self, NAMES};
+use ttwr_sim::folder_lock::FolderLock;
 use ttwr_sim::mcap_log::LogCompression;
 use ttwr_sim::runner::{Job, mcap_path, run_jobs, table};
 use ttwr_sim::{ControllerChoice, Mode};
@@ -83,7 +85,7 @@ fn progress_bar(n: usize) -> ProgressBar {
 fn paper(out: PathBuf, mode: &str, workers: Option<usize>, compression: &str) -> Result<()> {
     let mode: Mode = mode.parse()?;
     let compression: LogCompression = compression.parse()?;
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let _lock = FolderLock::acquire(&out)?;
     let mut jobs = Vec::new();
     for name in NAMES {
         let scenario = builtins::builtin(name)?;
@@ -105,8 +107,7 @@ fn paper(out: PathBuf, mode: &str, workers: Option<usize>, compression: &str) ->
         summaries.push(r.with_context(|| format!("{} with {}", job.scenario.name, job.controller))?);
     }
     let path = out.join("summary.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&summaries)?)
-        .with_context(|| format!("writing {}", path.display()))?;
+    atomic::write(&path, serde_json::to_string_pretty(&summaries)?.as_bytes())?;
     print!("{}", table(&summaries));
     println!("\n{} runs; logs and summary.json in {}", summaries.len(), out.display());
     Ok(())
@@ -117,6 +118,8 @@ fn run(scenario: &str, controller: &str, mode: &str, out: Option<PathBuf>, compr
     let controller: ControllerChoice = controller.parse()?;
     let mode: Mode = mode.parse()?;
     let path = out.unwrap_or_else(|| mcap_path(&PathBuf::from("out"), &s.name, controller, mode));
+    let folder = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let _lock = FolderLock::acquire(folder)?;
     let job =
         Job { scenario: s, controller, mode, mcap: Some(path.clone()), compression: compression.parse()? };
     let bar = progress_bar(1);

@@ -7,9 +7,10 @@ use serde_json::json;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use ttwr_core::flat::FlatOutput;
 
+use crate::atomic;
 use crate::control_message::{self, FIELDS};
 use crate::error::SimError;
 use crate::record::{LoopRecord, SampleRecord, Sink};
@@ -49,7 +50,11 @@ impl std::str::FromStr for LogCompression {
 }
 
 /// Writes one run to an MCAP file. The writer is finished in [`Sink::end`], and also when the
-/// sink is dropped early, so that a file is always complete and readable.
+/// sink is dropped early, so that a file is always finished and readable. A file made by
+/// [`McapSink::create`] is written as `<path>.incomplete` and renamed to `path` when the run
+/// ends, or to `<stem>.partial.mcap` when it stops early (an error or a signal), so that a
+/// complete log already at `path` is never replaced by a partial one; a killed process leaves
+/// the `.incomplete` file, which `ttwr-sim recover` rewrites as a valid log.
 pub struct McapSink<W: Write + Seek> {
     writer: Option<mcap::Writer<W>>,
     control: u16,
@@ -62,6 +67,13 @@ pub struct McapSink<W: Write + Seek> {
     text: String,
     metadata: BTreeMap<String, BTreeMap<String, String>>,
     geometry: Geometry,
+    placement: Option<Placement>,
+}
+
+/// Where a created file is written and where it goes once finished.
+struct Placement {
+    tmp: PathBuf,
+    dest: PathBuf,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -142,10 +154,17 @@ impl McapSink<BufWriter<File>> {
         sim: &Simulation<F>,
         compression: LogCompression,
     ) -> Result<Self, SimError> {
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)?;
+        let (file, tmp) = atomic::create_temp(path)?;
+        match Self::with_compression(BufWriter::with_capacity(1 << 20, file), sim, compression) {
+            Ok(mut sink) => {
+                sink.placement = Some(Placement { tmp, dest: path.to_owned() });
+                Ok(sink)
+            }
+            Err(e) => {
+                let _ = std::fs::remove_file(&tmp);
+                Err(SimError::in_file(path, e))
+            }
         }
-        Self::with_compression(BufWriter::with_capacity(1 << 20, File::create(path)?), sim, compression)
     }
 }
 
@@ -223,6 +242,7 @@ impl<W: Write + Seek> McapSink<W> {
             text: String::with_capacity(1024),
             metadata,
             geometry,
+            placement: None,
         };
         sink.write_scene(sim)?;
         Ok(sink)
@@ -336,18 +356,35 @@ impl<W: Write + Seek> McapSink<W> {
         res
     }
 
-    /// Finishes the file (idempotent).
+    /// Finishes the file as complete (idempotent).
     ///
     /// # Errors
-    /// MCAP errors.
+    /// MCAP and I/O errors.
     pub fn finish(&mut self) -> Result<(), SimError> {
-        if let Some(mut w) = self.writer.take() {
-            for (name, map) in std::mem::take(&mut self.metadata) {
+        self.close(true)
+    }
+
+    /// Finishes the file; a created one goes to its place (`complete`) or beside it.
+    fn close(&mut self, complete: bool) -> Result<(), SimError> {
+        let Some(mut w) = self.writer.take() else { return Ok(()) };
+        let metadata = std::mem::take(&mut self.metadata);
+        let written = (|| -> Result<(), SimError> {
+            for (name, map) in metadata {
                 w.write_metadata(&mcap::records::Metadata { name, metadata: map })?;
             }
             w.finish()?;
+            w.into_inner().flush()?;
+            Ok(())
+        })();
+        let Some(p) = self.placement.take() else { return written };
+        match written {
+            Ok(()) if complete => atomic::place(&p.tmp, &p.dest),
+            Ok(()) => atomic::place(&p.tmp, &atomic::tagged_path(&p.dest, "partial")),
+            Err(e) => {
+                let _ = std::fs::remove_file(&p.tmp);
+                Err(SimError::in_file(&p.dest, e))
+            }
         }
-        Ok(())
     }
 }
 
@@ -371,7 +408,7 @@ impl<W: Write + Seek> Sink for McapSink<W> {
 
     // The 3D view follows the plant at its own rate, whatever the controller's.
     fn on_sample(&mut self, r: &SampleRecord) -> Result<(), SimError> {
-        if r.step % self.viz_every == 0 {
+        if r.step.is_multiple_of(self.viz_every) {
             self.write_transforms(r)?;
         }
         Ok(())
@@ -386,6 +423,6 @@ impl<W: Write + Seek> Sink for McapSink<W> {
 impl<W: Write + Seek> Drop for McapSink<W> {
     fn drop(&mut self) {
         // An early exit must still leave a readable file; errors here have nowhere to go.
-        let _ = self.finish();
+        let _ = self.close(false);
     }
 }

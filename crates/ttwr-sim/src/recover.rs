@@ -110,15 +110,23 @@ pub fn default_output(source: &Path) -> std::path::PathBuf {
 }
 
 /// Recovers the log at `source` into the file `out` (which may be `source` itself: the source
-/// is read whole first).
+/// is read whole first), written under a temporary name and renamed into place.
 ///
 /// # Errors
 /// As [`recover_into`], naming the file.
 pub fn recover_file(source: &Path, out: &Path) -> Result<Recovery, SimError> {
     let bytes = std::fs::read(source).map_err(|e| SimError::file(source, e))?;
-    let file = std::fs::File::create(out).map_err(|e| SimError::file(out, e))?;
+    let (file, tmp) = crate::atomic::create_temp(out)?;
     let mut w = std::io::BufWriter::new(file);
-    let r = recover_into(&bytes, &mut w).map_err(|e| SimError::in_file(source, e))?;
-    w.flush().map_err(|e| SimError::file(out, e))?;
-    Ok(r)
+    let r = recover_into(&bytes, &mut w)
+        .map_err(|e| SimError::in_file(source, e))
+        .and_then(|r| w.flush().map(|()| r).map_err(|e| SimError::file(&tmp, e)));
+    drop(w);
+    match r {
+        Ok(r) => crate::atomic::place(&tmp, out).map(|()| r),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
 }

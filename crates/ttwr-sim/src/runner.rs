@@ -39,7 +39,7 @@ pub fn run_job(job: &Job) -> Result<Summary, SimError> {
     match &job.mcap {
         Some(path) => {
             let mut sink = McapSink::create(path, &sim, job.compression)?;
-            sim.run(&mut sink)
+            sim.run(&mut sink).map_err(|e| SimError::in_file(path, e))
         }
         None => sim.run(&mut crate::record::NullSink),
     }
@@ -81,7 +81,7 @@ pub fn run_recorded<F: FlatOutput<f64> + Clone>(
     let summary = match mcap {
         Some(path) => {
             let mut sink = (McapSink::create(path, sim, compression)?, &mut recorder);
-            sim.run(&mut sink)?
+            sim.run(&mut sink).map_err(|e| SimError::in_file(path, e))?
         }
         None => sim.run(&mut recorder)?,
     };

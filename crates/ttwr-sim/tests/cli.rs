@@ -118,6 +118,66 @@ fn paper_writes_every_run_and_a_documented_summary() {
         runs.iter().find(|r| r["scenario"] == "paper-ideal" && r["controller"] == "fldc").unwrap();
     assert_eq!(ideal_fldc["survived"], true);
     assert!(ideal_fldc["failure"].is_null());
+    a_second_run_is_refused_and_a_killed_one_damages_nothing(dir.path());
+}
+
+/// Every file of `dir` but the lock and the `.incomplete` ones, with a CRC of its bytes.
+fn snapshot(dir: &std::path::Path) -> std::collections::BTreeMap<String, u32> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file())
+        .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), p))
+        .filter(|(n, _)| !n.ends_with(".incomplete") && n != ttwr_sim::folder_lock::LOCK_FILE)
+        .map(|(n, p)| (n, crc32fast::hash(&std::fs::read(p).unwrap())))
+        .collect()
+}
+
+/// On a folder holding a complete `paper` output: a re-run is started, a concurrent one is
+/// refused at once with one line, the re-run is killed (SIGKILL) while it writes, and every
+/// complete output of the first run is still there, byte for byte.
+fn a_second_run_is_refused_and_a_killed_one_damages_nothing(dir: &std::path::Path) {
+    let before = snapshot(dir);
+    assert_eq!(before.len(), 19, "{before:?}");
+    let mut rerun = Command::new(env!("CARGO_BIN_EXE_ttwr-sim"))
+        .args(["paper", "--out", dir.to_str().unwrap()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let incomplete = || {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .filter(|e| e.as_ref().unwrap().path().to_string_lossy().ends_with(".incomplete"))
+            .count()
+    };
+    let t0 = std::time::Instant::now();
+    while incomplete() == 0 {
+        assert!(t0.elapsed().as_secs() < 60, "the re-run never started writing");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let (ok, _, err) = ttwr_sim(&["paper", "--out", dir.to_str().unwrap()]);
+    assert!(!ok && err.contains("is in use by another ttwr-sim run"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    rerun.kill().unwrap();
+    rerun.wait().unwrap();
+    assert_eq!(snapshot(dir), before, "a killed re-run changed a complete output");
+    // What the killed run was writing is left as .incomplete files, read back as truncated.
+    let mut recovered = 0;
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if !p.to_string_lossy().ends_with(".incomplete") {
+            continue;
+        }
+        if let Ok(log) = ttwr_sim::log_reader::read_log_file(&p) {
+            assert!(log.status.truncated());
+            recovered += log.status.rows;
+        }
+    }
+    eprintln!("killed re-run: {} .incomplete logs, {recovered} rows recoverable", incomplete());
+    // Once the re-run is gone, the folder is free again.
+    drop(ttwr_sim::folder_lock::FolderLock::acquire(dir).unwrap());
 }
 
 #[test]

@@ -1,0 +1,86 @@
+//! Outputs that appear whole or not at all: a file is written under a temporary name in its
+//! own folder (`<name>.incomplete`) and renamed into place once complete, so that an
+//! interrupted re-run never replaces an earlier complete output with a partial one.
+
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::error::SimError;
+
+/// Suffix of a file being written.
+pub const INCOMPLETE_SUFFIX: &str = ".incomplete";
+
+/// The temporary name of `dest` while it is written: `<dest>.incomplete`, same folder.
+pub fn temp_path(dest: &Path) -> PathBuf {
+    let mut name = dest.file_name().map(std::ffi::OsStr::to_os_string).unwrap_or_default();
+    name.push(INCOMPLETE_SUFFIX);
+    dest.with_file_name(name)
+}
+
+/// `dest` with `tag` before its extension: `run.mcap` → `run.<tag>.mcap`.
+pub fn tagged_path(dest: &Path, tag: &str) -> PathBuf {
+    let stem = dest.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    match dest.extension() {
+        Some(ext) => dest.with_file_name(format!("{stem}.{tag}.{}", ext.to_string_lossy())),
+        None => dest.with_file_name(format!("{stem}.{tag}")),
+    }
+}
+
+/// Creates `temp_path(dest)` (and `dest`'s folder) for writing.
+///
+/// # Errors
+/// I/O errors, naming the file.
+pub fn create_temp(dest: &Path) -> Result<(File, PathBuf), SimError> {
+    if let Some(dir) = dest.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| SimError::file(dir, e))?;
+    }
+    let tmp = temp_path(dest);
+    let f = File::create(&tmp).map_err(|e| SimError::file(&tmp, e))?;
+    Ok((f, tmp))
+}
+
+/// Moves the finished temporary file `tmp` to `dest`: its data reach the disk first, so that
+/// `dest` is always either the old file or the new one, whole.
+///
+/// # Errors
+/// I/O errors, naming the file.
+pub fn place(tmp: &Path, dest: &Path) -> Result<(), SimError> {
+    File::open(tmp).and_then(|f| f.sync_all()).map_err(|e| SimError::file(tmp, e))?;
+    std::fs::rename(tmp, dest).map_err(|e| SimError::file(dest, e))
+}
+
+/// Writes `bytes` to `dest` through a temporary file.
+///
+/// # Errors
+/// I/O errors, naming the file; the temporary file is then removed.
+pub fn write(dest: &Path, bytes: &[u8]) -> Result<(), SimError> {
+    let (mut f, tmp) = create_temp(dest)?;
+    let r = f.write_all(bytes).map_err(|e| SimError::file(&tmp, e));
+    drop(f);
+    let r = r.and_then(|()| place(&tmp, dest));
+    if r.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    r
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn names_and_replacement() {
+        assert_eq!(temp_path(Path::new("o/a.mcap")), Path::new("o/a.mcap.incomplete"));
+        assert_eq!(tagged_path(Path::new("o/a.mcap"), "partial"), Path::new("o/a.partial.mcap"));
+        assert_eq!(tagged_path(Path::new("o/a"), "partial"), Path::new("o/a.partial"));
+        let dir = std::env::temp_dir().join(format!("ttwr-atomic-{}", std::process::id()));
+        let dest = dir.join("s.json");
+        write(&dest, b"one").unwrap();
+        write(&dest, b"two").unwrap();
+        assert_eq!(std::fs::read(&dest).unwrap(), b"two");
+        assert!(!temp_path(&dest).exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
