@@ -38,6 +38,14 @@ pub enum SimError {
     /// JSON encoding failed.
     #[error("json: {0}")]
     Json(#[from] serde_json::Error),
+    /// A signal asked the run to stop: at `t_s` [s] of simulated time, or before it started.
+    #[error("{}", interrupted_message(*signal, *t_s))]
+    Interrupted {
+        /// The signal's number.
+        signal: i32,
+        /// When the run stopped, `None` if it never started.
+        t_s: Option<f64>,
+    },
     /// Another run holds the output folder's lock.
     #[error(
         "output folder {} is in use by another ttwr-sim run (its lock file .ttwr-sim.lock is held); wait for that run or choose another --out",
@@ -62,6 +70,14 @@ pub enum SimError {
     },
 }
 
+fn interrupted_message(signal: i32, t_s: Option<f64>) -> String {
+    let name = crate::interrupt::signal_name(signal);
+    match t_s {
+        Some(t) => format!("interrupted by {name} at t = {t:.3} s"),
+        None => format!("not run: interrupted by {name} before it started"),
+    }
+}
+
 impl SimError {
     /// An I/O error on `path`.
     pub fn file(path: &Path, error: std::io::Error) -> Self {
@@ -72,7 +88,10 @@ impl SimError {
     pub fn in_file(path: &Path, error: SimError) -> Self {
         match error {
             SimError::Io(e) => Self::file(path, e),
-            e @ (SimError::File { .. } | SimError::InFile { .. }) => e,
+            e @ (SimError::File { .. }
+            | SimError::InFile { .. }
+            | SimError::Interrupted { .. }
+            | SimError::FolderInUse(_)) => e,
             e => SimError::InFile { path: path.to_owned(), error: Box::new(e) },
         }
     }

@@ -12,6 +12,7 @@ pub mod choice;
 pub mod control_message;
 pub mod error;
 pub mod folder_lock;
+pub mod interrupt;
 pub mod log_reader;
 pub mod mcap_log;
 pub mod mcap_read;

@@ -9,9 +9,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use ttwr_sim::atomic;
 use ttwr_sim::builtins::{self, NAMES};
 use ttwr_sim::folder_lock::FolderLock;
+use ttwr_sim::interrupt;
 use ttwr_sim::mcap_log::LogCompression;
-use ttwr_sim::runner::{Job, mcap_path, run_jobs, table};
-use ttwr_sim::{ControllerChoice, Mode};
+use ttwr_sim::runner::{Job, is_unfinished, mcap_path, run_jobs, table, unfinished_summary};
+use ttwr_sim::{ControllerChoice, Mode, SimError};
 
 /// Tractor–trailer robot simulator: the paper's FLDC and RAFLDC on an RK4 plant.
 #[derive(Parser)]
@@ -82,7 +83,7 @@ fn progress_bar(n: usize) -> ProgressBar {
     bar
 }
 
-fn paper(out: PathBuf, mode: &str, workers: Option<usize>, compression: &str) -> Result<()> {
+fn paper(out: PathBuf, mode: &str, workers: Option<usize>, compression: &str) -> Result<ExitCode> {
     let mode: Mode = mode.parse()?;
     let compression: LogCompression = compression.parse()?;
     let _lock = FolderLock::acquire(&out)?;
@@ -103,17 +104,43 @@ fn paper(out: PathBuf, mode: &str, workers: Option<usize>, compression: &str) ->
     let results = run_jobs(&jobs, workers, &|| bar.inc(1));
     bar.finish_and_clear();
     let mut summaries = Vec::new();
+    let mut stopped_by = None;
     for (job, r) in jobs.iter().zip(results) {
-        summaries.push(r.with_context(|| format!("{} with {}", job.scenario.name, job.controller))?);
+        match r {
+            Ok(s) => summaries.push(s),
+            Err(e @ SimError::Interrupted { signal, .. }) => {
+                stopped_by = Some(signal);
+                summaries.push(unfinished_summary(job, &e));
+            }
+            Err(e) => {
+                return Err(e).with_context(|| format!("{} with {}", job.scenario.name, job.controller));
+            }
+        }
     }
     let path = out.join("summary.json");
     atomic::write(&path, serde_json::to_string_pretty(&summaries)?.as_bytes())?;
     print!("{}", table(&summaries));
+    if let Some(signal) = stopped_by {
+        let done = summaries.iter().filter(|s| !is_unfinished(s)).count();
+        eprintln!(
+            "error: interrupted by {}: {done} of {} runs complete; summary.json lists them and the unfinished ones; logs of the interrupted runs are <name>.interrupted.mcap in {}",
+            interrupt::signal_name(signal),
+            summaries.len(),
+            out.display()
+        );
+        return Ok(ExitCode::from(interrupt::exit_code(signal)));
+    }
     println!("\n{} runs; logs and summary.json in {}", summaries.len(), out.display());
-    Ok(())
+    Ok(ExitCode::SUCCESS)
 }
 
-fn run(scenario: &str, controller: &str, mode: &str, out: Option<PathBuf>, compression: &str) -> Result<()> {
+fn run(
+    scenario: &str,
+    controller: &str,
+    mode: &str,
+    out: Option<PathBuf>,
+    compression: &str,
+) -> Result<ExitCode> {
     let s = builtins::resolve(scenario)?;
     let controller: ControllerChoice = controller.parse()?;
     let mode: Mode = mode.parse()?;
@@ -125,13 +152,20 @@ fn run(scenario: &str, controller: &str, mode: &str, out: Option<PathBuf>, compr
     let bar = progress_bar(1);
     let results = run_jobs(std::slice::from_ref(&job), Some(1), &|| bar.inc(1));
     bar.finish_and_clear();
-    let summary = results.into_iter().next().context("no result")??;
+    let summary = match results.into_iter().next().context("no result")? {
+        Ok(s) => s,
+        Err(e @ SimError::Interrupted { signal, .. }) => {
+            eprintln!("error: {e}; log: {}", ttwr_sim::atomic::tagged_path(&path, "interrupted").display());
+            return Ok(ExitCode::from(interrupt::exit_code(signal)));
+        }
+        Err(e) => return Err(e.into()),
+    };
     print!("{}", table(std::slice::from_ref(&summary)));
     println!("log: {}", path.display());
     if !summary.survived {
         bail!("the run stopped early: {}", summary.failure.unwrap_or_default());
     }
-    Ok(())
+    Ok(ExitCode::SUCCESS)
 }
 
 fn recover(file: &std::path::Path, out: Option<PathBuf>) -> Result<()> {
@@ -153,25 +187,29 @@ fn recover(file: &std::path::Path, out: Option<PathBuf>) -> Result<()> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Err(e) = interrupt::install() {
+        eprintln!("warning: SIGINT/SIGTERM will stop at once, logs unfinished: {e}");
+    }
+    let done = |r: Result<()>| r.map(|()| ExitCode::SUCCESS);
     let result = match cli.command {
         Command::Paper { out, mode, workers, compression } => paper(out, &mode, workers, &compression),
         Command::Run { scenario, controller, mode, out, compression } => {
             run(&scenario, &controller, &mode, out, &compression)
         }
-        Command::Recover { file, out } => recover(&file, out),
+        Command::Recover { file, out } => done(recover(&file, out)),
         Command::Scenarios => {
             for name in NAMES {
                 let d = builtins::builtin(name).map(|s| s.description).unwrap_or_default();
                 println!("{name:<26} {d}");
             }
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
-        Command::Show { name } => {
-            builtins::builtin(&name).and_then(|s| s.to_toml()).map(|t| print!("{t}")).map_err(Into::into)
-        }
+        Command::Show { name } => done(
+            builtins::builtin(&name).and_then(|s| s.to_toml()).map(|t| print!("{t}")).map_err(Into::into),
+        ),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

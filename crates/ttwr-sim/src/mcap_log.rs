@@ -379,7 +379,10 @@ impl<W: Write + Seek> McapSink<W> {
         let Some(p) = self.placement.take() else { return written };
         match written {
             Ok(()) if complete => atomic::place(&p.tmp, &p.dest),
-            Ok(()) => atomic::place(&p.tmp, &atomic::tagged_path(&p.dest, "partial")),
+            Ok(()) => {
+                let tag = if crate::interrupt::requested().is_some() { "interrupted" } else { "partial" };
+                atomic::place(&p.tmp, &atomic::tagged_path(&p.dest, tag))
+            }
             Err(e) => {
                 let _ = std::fs::remove_file(&p.tmp);
                 Err(SimError::in_file(&p.dest, e))
@@ -395,8 +398,27 @@ fn json_map(v: &serde_json::Value) -> BTreeMap<String, String> {
     }
 }
 
+impl<W: Write + Seek> McapSink<W> {
+    /// Records in the `result` metadata that `signal` stopped the run at `t_s`, as a failed run
+    /// (`survived` false, `interrupted` true, the time in `t_end` and `failure`).
+    fn mark_interrupted(&mut self, signal: i32, t_s: f64) -> SimError {
+        let e = SimError::Interrupted { signal, t_s: Some(t_s) };
+        let ttwr = self.metadata.get("ttwr").cloned().unwrap_or_default();
+        let name = |k: &str| serde_json::Value::from(ttwr.get(k).cloned().unwrap_or_default());
+        let result = json!({
+            "scenario": name("scenario"), "controller": name("controller"), "mode": name("mode"),
+            "survived": false, "interrupted": true, "t_end": t_s, "failure": e.to_string(),
+        });
+        self.metadata.insert("result".to_owned(), json_map(&result));
+        e
+    }
+}
+
 impl<W: Write + Seek> Sink for McapSink<W> {
     fn on_loop(&mut self, r: &LoopRecord<'_>) -> Result<(), SimError> {
+        if let Some(signal) = crate::interrupt::requested() {
+            return Err(self.mark_interrupted(signal, r.t_s));
+        }
         let values = control_message::values(r);
         let mut buf = std::mem::take(&mut self.buf);
         control_message::encode(&values, &mut buf);

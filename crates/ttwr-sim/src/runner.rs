@@ -35,6 +35,9 @@ pub struct Job {
 /// # Errors
 /// Invalid scenario, I/O and MCAP errors (a run's own failure is in the summary).
 pub fn run_job(job: &Job) -> Result<Summary, SimError> {
+    if let Some(signal) = crate::interrupt::requested() {
+        return Err(SimError::Interrupted { signal, t_s: None });
+    }
     let sim = Simulation::new(&job.scenario, job.controller, job.mode)?;
     match &job.mcap {
         Some(path) => {
@@ -118,6 +121,33 @@ pub fn parallel_map<T: Sync, R: Send>(
     });
     // Every index below items.len() was taken by exactly one worker, which filled its slot.
     slots.into_iter().filter_map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner())).collect()
+}
+
+/// The `summary.json` entry of a run that did not complete (`error`: why): not survived, its
+/// time if it started, the reason in `failure`, γ̂ zero and every window empty.
+pub fn unfinished_summary(job: &Job, error: &SimError) -> Summary {
+    let t_end = match error {
+        SimError::Interrupted { t_s, .. } => t_s.unwrap_or(0.0),
+        _ => 0.0,
+    };
+    Summary {
+        scenario: job.scenario.name.clone(),
+        controller: job.controller.name().to_owned(),
+        mode: job.mode.name().to_owned(),
+        survived: false,
+        t_end,
+        failure: Some(format!("{UNFINISHED}{error}")),
+        gamma_hat: [0.0; 4],
+        windows: job.scenario.windows.iter().map(|w| (format!("{}-{}", w[0], w[1]), None)).collect(),
+    }
+}
+
+/// How the `failure` of an [`unfinished_summary`] starts.
+pub const UNFINISHED: &str = "unfinished: ";
+
+/// Whether `s` is an [`unfinished_summary`].
+pub fn is_unfinished(s: &Summary) -> bool {
+    s.failure.as_deref().is_some_and(|f| f.starts_with(UNFINISHED))
 }
 
 /// The MCAP file name of a run inside an output folder.

@@ -1,0 +1,75 @@
+//! Stopping runs cleanly on SIGINT or SIGTERM: the first signal is recorded here, each run's
+//! MCAP sink sees it at its next control loop, marks its log `interrupted` with the time and
+//! finishes it, and runs not yet started do not start; a second signal exits at once.
+
+use std::sync::Arc;
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use crate::error::SimError;
+
+/// SIGINT's number.
+pub const SIGINT: i32 = signal_hook::consts::SIGINT;
+/// SIGTERM's number.
+pub const SIGTERM: i32 = signal_hook::consts::SIGTERM;
+
+fn flag() -> &'static Arc<AtomicUsize> {
+    static FLAG: OnceLock<Arc<AtomicUsize>> = OnceLock::new();
+    FLAG.get_or_init(|| Arc::new(AtomicUsize::new(0)))
+}
+
+/// The signal that asked the runs to stop, if any.
+pub fn requested() -> Option<i32> {
+    match flag().load(Ordering::Relaxed) {
+        0 => None,
+        s => i32::try_from(s).ok(),
+    }
+}
+
+/// Asks the runs to stop as if `signal` had arrived (tests, embedding programs).
+pub fn request(signal: i32) {
+    flag().store(usize::try_from(signal).unwrap_or(1), Ordering::Relaxed);
+}
+
+/// The name of a signal number.
+pub fn signal_name(signal: i32) -> String {
+    match signal {
+        SIGINT => "SIGINT".to_owned(),
+        SIGTERM => "SIGTERM".to_owned(),
+        s => format!("signal {s}"),
+    }
+}
+
+/// The exit code of a process stopped by `signal`: 128 + its number (130, 143).
+pub fn exit_code(signal: i32) -> u8 {
+    u8::try_from(128 + signal).unwrap_or(1)
+}
+
+/// Installs the handlers of SIGINT and SIGTERM: the first one is recorded for [`requested`];
+/// any later one exits the process at once with its code.
+///
+/// # Errors
+/// The handlers could not be installed.
+pub fn install() -> Result<(), SimError> {
+    let armed = Arc::new(AtomicBool::new(false));
+    for signal in [SIGINT, SIGTERM] {
+        let code = i32::from(exit_code(signal));
+        // Registered first, so it runs before this signal arms it: only a later one exits.
+        signal_hook::flag::register_conditional_shutdown(signal, code, Arc::clone(&armed))?;
+        signal_hook::flag::register_usize(signal, Arc::clone(flag()), usize::try_from(signal).unwrap_or(1))?;
+        signal_hook::flag::register(signal, Arc::clone(&armed))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_and_codes() {
+        assert_eq!(exit_code(SIGINT), 130);
+        assert_eq!(exit_code(SIGTERM), 143);
+        assert_eq!(signal_name(SIGTERM), "SIGTERM");
+    }
+}
