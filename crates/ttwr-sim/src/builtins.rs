@@ -98,8 +98,8 @@ pub fn resolve(name_or_path: &str) -> Result<Scenario, SimError> {
     }
     let path = std::path::Path::new(name_or_path);
     if path.extension().is_some_and(|e| e == "toml") || path.exists() {
-        let text = std::fs::read_to_string(path)?;
-        return Scenario::from_toml(&text);
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::file(path, e))?;
+        return Scenario::from_toml(&text).map_err(|e| SimError::in_file(path, e));
     }
     Err(SimError::UnknownScenario(name_or_path.to_owned()))
 }

@@ -16,6 +16,7 @@ pub mod interrupt;
 pub mod log_reader;
 pub mod mcap_log;
 pub mod mcap_read;
+pub mod name;
 pub mod plant;
 pub mod record;
 pub mod recorder;

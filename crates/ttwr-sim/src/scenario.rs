@@ -360,6 +360,7 @@ impl Scenario {
     /// # Errors
     /// [`SimError::InvalidScenario`] naming the field.
     pub fn validate(&self) -> Result<(), SimError> {
+        crate::name::validate_name(&self.name)?;
         positive("duration_s", self.duration_s)?;
         positive("dt_s", self.dt_s)?;
         let steps = self.duration_s / self.dt_s;

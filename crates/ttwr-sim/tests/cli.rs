@@ -202,3 +202,39 @@ fn recover_rewrites_a_log_cut_short_as_a_valid_one() {
     assert!(!ok && err.contains("ten.toml") && err.contains("not an MCAP file"), "{err}");
     assert_eq!(err.trim().lines().count(), 1, "{err}");
 }
+
+#[test]
+fn unsafe_scenario_names_are_refused_and_nothing_is_written_outside_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let inner = dir.path().join("a").join("b");
+    std::fs::create_dir_all(&inner).unwrap();
+    for (name, expected) in [
+        ("../../escaped/x", "character '/' at position 3"),
+        ("/tmp/ttwr-absolute", "character '/' at position 1"),
+        ("", "must not be empty"),
+        ("..", "contains `..`"),
+        ("a b", "character ' ' at position 2"),
+    ] {
+        let toml = inner.join("s.toml");
+        std::fs::write(&toml, format!("name = {name:?}\nduration_s = 0.1\n")).unwrap();
+        let (ok, _, err) = Command::new(env!("CARGO_BIN_EXE_ttwr-sim"))
+            .current_dir(&inner)
+            .args(["run", "s.toml"])
+            .output()
+            .map(|o| (o.status.success(), (), String::from_utf8_lossy(&o.stderr).into_owned()))
+            .unwrap();
+        assert!(!ok && err.contains(expected) && err.contains("s.toml"), "{name:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+    // Nothing at all was created: no escaped/, no out/, no log.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    assert_eq!(std::fs::read_dir(&inner).unwrap().count(), 1, "only s.toml");
+    assert!(!std::path::Path::new("/tmp/ttwr-absolute__rafldc-sat__continuous.mcap").exists());
+    // Every output path of a valid name stays inside the folder.
+    for name in ttwr_sim::builtins::NAMES.iter().copied().chain(["x", "a.b-c_d"]) {
+        for c in ttwr_sim::ControllerChoice::ALL {
+            let p = ttwr_sim::runner::mcap_path(dir.path(), name, c, ttwr_sim::Mode::Sampled);
+            assert_eq!(p.parent(), Some(dir.path()));
+        }
+    }
+}
