@@ -1,4 +1,7 @@
-"""``python -m ttwr plot DIR``: renders every figure of a ``ttwr-sim paper`` run to PNG files."""
+"""``python -m ttwr plot DIR``: renders every figure of a ``ttwr-sim paper`` run to PNG files.
+
+Every readable log is rendered; the unreadable ones are listed on stderr and make the exit
+code 1 (2 when nothing could be rendered)."""
 
 from __future__ import annotations
 
@@ -22,16 +25,28 @@ def main(argv: list[str] | None = None) -> int:
     if not args.folder.is_dir():
         print(f"error: {args.folder} is not a folder", file=sys.stderr)
         return 2
+    unreadable: list[tuple[Path, str]] = []
     try:
-        written = paper_figures(args.folder, args.out or args.folder / "figures", dpi=args.dpi)
+        written = paper_figures(
+            args.folder, args.out or args.folder / "figures", dpi=args.dpi, unreadable=unreadable
+        )
     except TtwrError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    if not written:
-        print(f"error: no ttwr-sim logs (*.mcap) in {args.folder}", file=sys.stderr)
-        return 2
     for w in written:
         print(w)
+    for _, reason in unreadable:
+        print(f"skipped: {reason}", file=sys.stderr)
+    if not written:
+        what = "readable " if unreadable else ""
+        print(f"error: no {what}ttwr-sim logs (*.mcap) in {args.folder}", file=sys.stderr)
+        return 2
+    if unreadable:
+        print(
+            f"error: {len(unreadable)} unreadable log(s) skipped, {len(written)} figures written",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 

@@ -65,9 +65,10 @@ def simulate_many(
     runs: Sequence[tuple[str, str, str, str | None]],
     workers: int | None = None,
     progress: Callable[[], Any] | None = None,
-) -> list[tuple[str, dict[str, np.ndarray]]]:
+) -> list[tuple[str, dict[str, np.ndarray]] | str]:
     """Runs many simulations on `workers` threads with the GIL released, calling `progress()` (if
-    given) after each. Returns a list of (summary JSON, columns) in input order."""
+    given) after each. Returns, in input order, (summary JSON, columns) for each run that ran and
+    the error message (a str) for each that could not."""
 
 def evaluate(
     t: float,

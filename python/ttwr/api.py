@@ -99,30 +99,31 @@ def simulate_many(
     *,
     workers: int | None = None,
     progress: bool | Callable[[], None] = False,
+    raise_on_error: bool = False,
 ) -> list[SimResult]:
     """Runs many simulations in parallel on every core (or ``workers``), GIL released.
 
     Each run is a scenario, a tuple ``(scenario, controller[, mode[, mcap]])`` or a dict with
     the keywords of :func:`simulate`. ``progress=True`` prints a progress bar on stderr; a
-    callable is called after each run. Results come back in input order.
+    callable is called after each run. Results come back in input order, one per run: a run
+    that cannot run (a bad scenario, controller or log path) gives a result whose ``error``
+    says why, with empty arrays and ``survived`` False, and the others are not lost. With
+    ``raise_on_error=True`` the first such run raises :class:`TtwrError` instead.
     """
+    if isinstance(runs, (str, bytes, os.PathLike, Scenario, dict)):
+        raise TypeError(
+            "simulate_many takes an iterable of runs (e.g. a list); for one run use simulate()"
+        )
     items: list[tuple[str, str, str, str | None]] = []
-    for run in runs:
-        if isinstance(run, dict):
-            kw = dict(run)
-            s = Scenario.resolve(kw.pop("scenario"))
-            c, m = kw.pop("controller", "rafldc-sat"), kw.pop("mode", "continuous")
-            p = kw.pop("mcap", None)
-            if kw:
-                raise _ttwr.TtwrError(f"simulate_many: unknown run keys {sorted(kw)}")
-        elif isinstance(run, tuple):
-            s = Scenario.resolve(run[0])
-            c = run[1] if len(run) > 1 else "rafldc-sat"
-            m = run[2] if len(run) > 2 else "continuous"
-            p = run[3] if len(run) > 3 else None
-        else:
-            s, c, m, p = Scenario.resolve(run), "rafldc-sat", "continuous", None
-        items.append((s.to_json(), c, m, None if p is None else os.fspath(p)))
+    slots: list[SimResult | int] = []
+    for i, run in enumerate(runs):
+        try:
+            items.append(_run_item(run))
+            slots.append(len(items) - 1)
+        except (_ttwr.TtwrError, TypeError, ValueError, OSError) as e:
+            if raise_on_error:
+                raise _ttwr.TtwrError(f"run {i}: {e}") from e
+            slots.append(_failed(run, str(e)))
     callback: Callable[[], None] | None
     if progress is True:
         callback = _ProgressBar(len(items))
@@ -133,7 +134,85 @@ def simulate_many(
     out = _ttwr.simulate_many(items, workers, callback)
     if isinstance(callback, _ProgressBar):
         callback.close()
-    return [_result(s, c) for s, c in out]
+    results: list[SimResult] = []
+    for i, slot in enumerate(slots):
+        if isinstance(slot, SimResult):
+            results.append(slot)
+            continue
+        r = out[slot]
+        if isinstance(r, str):
+            if raise_on_error:
+                raise _ttwr.TtwrError(f"run {i}: {r}")
+            s, c, m, _ = items[slot]
+            results.append(_failed_result(json.loads(s).get("name"), c, m, r))
+        else:
+            results.append(_result(*r))
+    return results
+
+
+def _run_item(run: Any) -> tuple[str, str, str, str | None]:
+    """One run of :func:`simulate_many` as the native module takes it."""
+    if isinstance(run, dict):
+        kw = dict(run)
+        s = Scenario.resolve(kw.pop("scenario"))
+        c, m = kw.pop("controller", "rafldc-sat"), kw.pop("mode", "continuous")
+        p = kw.pop("mcap", None)
+        if kw:
+            raise _ttwr.TtwrError(f"simulate_many: unknown run keys {sorted(kw)}")
+    elif isinstance(run, tuple):
+        s = Scenario.resolve(run[0])
+        c = run[1] if len(run) > 1 else "rafldc-sat"
+        m = run[2] if len(run) > 2 else "continuous"
+        p = run[3] if len(run) > 3 else None
+    else:
+        s, c, m, p = Scenario.resolve(run), "rafldc-sat", "continuous", None
+    return (s.to_json(), str(c), str(m), None if p is None else os.fspath(p))
+
+
+def _failed(run: Any, error: str) -> SimResult:
+    """The result of a run that could not be set up."""
+    if isinstance(run, dict):
+        name, c, m = run.get("scenario"), run.get("controller"), run.get("mode")
+    elif isinstance(run, tuple):
+        name = run[0] if run else None
+        c = run[1] if len(run) > 1 else None
+        m = run[2] if len(run) > 2 else None
+    else:
+        name, c, m = run, None, None
+    if isinstance(name, Scenario):
+        name = name.name
+    return _failed_result(
+        None if name is None else str(name), c or "rafldc-sat", m or "continuous", error
+    )
+
+
+def _failed_result(scenario: str | None, controller: str, mode: str, error: str) -> SimResult:
+    def empty(width: int) -> np.ndarray:
+        return np.zeros((0, width))
+
+    metrics: dict[str, Any] = {
+        "scenario": scenario,
+        "controller": controller,
+        "mode": mode,
+        "survived": False,
+        "t_end": 0.0,
+        "failure": f"error: {error}",
+        "error": error,
+        "gamma_hat": [0.0, 0.0, 0.0, 0.0],
+        "windows": {},
+    }
+    return SimResult(
+        t=np.zeros(0),
+        q=empty(4),
+        q_ref=empty(4),
+        u=empty(2),
+        u_c=empty(2),
+        tau_cmd=empty(2),
+        tau=empty(2),
+        gamma_hat=empty(4),
+        e=empty(4),
+        metrics=metrics,
+    )
 
 
 class _ProgressBar:

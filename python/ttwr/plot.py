@@ -162,8 +162,15 @@ _PAPER_FIGURES = {
 }
 
 
-def load_runs(folder: str | os.PathLike[str]) -> dict[str, list[SimResult]]:
-    """Every ``SCENARIO__CONTROLLER__MODE.mcap`` in ``folder``, grouped by scenario and mode."""
+def load_runs(
+    folder: str | os.PathLike[str], unreadable: list[tuple[Path, str]] | None = None
+) -> dict[str, list[SimResult]]:
+    """Every ``SCENARIO__CONTROLLER__MODE.mcap`` in ``folder``, grouped by scenario and mode.
+
+    A log that cannot be read raises :class:`ttwr.TtwrError`, unless ``unreadable`` is a list:
+    then it is skipped and ``(path, reason)`` appended there. A truncated log (a killed run) is
+    read as far as it goes."""
+    from ttwr._ttwr import TtwrError
     from ttwr.api import read_mcap
 
     groups: dict[str, list[SimResult]] = {}
@@ -172,7 +179,14 @@ def load_runs(folder: str | os.PathLike[str]) -> dict[str, list[SimResult]]:
         if not m:
             continue
         key = m["scenario"] if m["mode"] == "continuous" else f"{m['scenario']}__{m['mode']}"
-        groups.setdefault(key, []).append(read_mcap(p))
+        try:
+            run = read_mcap(p)
+        except TtwrError as e:
+            if unreadable is None:
+                raise
+            unreadable.append((p, str(e)))
+            continue
+        groups.setdefault(key, []).append(run)
     order = {"fldc": 0, "rafldc": 1, "rafldc-sat": 2}
     for runs in groups.values():
         runs.sort(key=lambda r: order.get(r.controller, 9))
@@ -183,11 +197,12 @@ def paper_figures(
     source: str | os.PathLike[str] | dict[str, list[SimResult]],
     out_dir: str | os.PathLike[str],
     dpi: int = 110,
+    unreadable: list[tuple[Path, str]] | None = None,
 ) -> list[Path]:
     """Renders every figure of every scenario (path, tracking, errors, torques, estimates) to PNG
     files in ``out_dir``; returns their paths. ``source`` is a ``ttwr-sim paper`` folder or the
-    dict of :func:`load_runs`."""
-    groups = load_runs(source) if not isinstance(source, dict) else source
+    dict of :func:`load_runs`; ``unreadable`` as for :func:`load_runs`."""
+    groups = load_runs(source, unreadable) if not isinstance(source, dict) else source
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []

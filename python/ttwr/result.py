@@ -38,6 +38,13 @@ class SimResult:
         return bool(self.metrics["survived"])
 
     @property
+    def error(self) -> str | None:
+        """Why the run could not run at all (a result of :func:`ttwr.simulate_many` without
+        ``raise_on_error``: its arrays are empty), or None."""
+        e = self.metrics.get("error")
+        return None if e is None else str(e)
+
+    @property
     def failure(self) -> str | None:
         """Why the run stopped early, or None."""
         f = self.metrics.get("failure")

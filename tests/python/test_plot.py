@@ -74,3 +74,23 @@ def test_a_figure_is_replaced_whole_or_not_at_all(tmp_path: Path) -> None:
         pass
     assert target.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.png"]
+
+
+def test_plot_renders_every_readable_log_and_lists_the_others(
+    paper_out: Path, tmp_path: Path
+) -> None:
+    import shutil
+
+    folder = tmp_path / "logs"
+    folder.mkdir()
+    for p in sorted(paper_out.glob("paper-case1__*.mcap")):
+        shutil.copy(p, folder / p.name)
+    (folder / "paper-case3__fldc__continuous.mcap").write_bytes(b"not a log at all")
+    args = [str(folder), "--out", str(tmp_path / "f"), "--dpi", "40"]
+    done = subprocess.run(
+        [sys.executable, "-m", "ttwr", "plot", *args], capture_output=True, text=True
+    )
+    assert done.returncode == 1, done.stderr
+    assert len(list((tmp_path / "f").glob("paper-case1__*.png"))) == 5
+    assert "skipped:" in done.stderr and "paper-case3__fldc__continuous.mcap" in done.stderr
+    assert "1 unreadable log(s) skipped, 5 figures written" in done.stderr

@@ -146,7 +146,8 @@ fn simulate<'py>(
 }
 
 /// Runs many simulations on `workers` threads with the GIL released, calling `progress()` (if
-/// given) after each. Returns a list of (summary JSON, columns) in input order.
+/// given) after each. Returns, in input order, (summary JSON, columns) for each run that ran and
+/// the error message (a str) for each that could not.
 #[pyfunction]
 #[pyo3(signature = (runs, workers=None, progress=None))]
 fn simulate_many<'py>(
@@ -155,7 +156,8 @@ fn simulate_many<'py>(
     workers: Option<usize>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyList>> {
-    let jobs: Vec<Job> = runs.into_iter().map(|(s, c, m, p)| job(&s, &c, &m, p)).collect::<PyResult<_>>()?;
+    let jobs: Vec<Result<Job, String>> =
+        runs.into_iter().map(|(s, c, m, p)| job(&s, &c, &m, p).map_err(|e| message(py, &e))).collect();
     let tick = || {
         if let Some(cb) = &progress {
             Python::attach(|py| {
@@ -165,13 +167,26 @@ fn simulate_many<'py>(
             });
         }
     };
-    let results = py.detach(|| parallel_map(&jobs, workers, run_job_recorded, &tick));
+    let one = |j: &Result<Job, String>| match j {
+        Ok(j) => run_job_recorded(j).map_err(|e| e.to_string()),
+        Err(e) => Err(e.clone()),
+    };
+    let results = py.detach(|| parallel_map(&jobs, workers, one, &tick));
     let out = PyList::empty(py);
-    for (i, r) in results.into_iter().enumerate() {
-        let (summary, recorder) = r.map_err(|e| err(format!("run {i}: {e}")))?;
-        out.append((serde_json::to_string(&summary).map_err(err)?, recorder_dict(py, recorder)?))?;
+    for r in results {
+        match r {
+            Ok((summary, recorder)) => {
+                out.append((serde_json::to_string(&summary).map_err(err)?, recorder_dict(py, recorder)?))?
+            }
+            Err(e) => out.append(e)?,
+        }
     }
     Ok(out)
+}
+
+/// The message of a Python exception, without its type.
+fn message(py: Python<'_>, e: &PyErr) -> String {
+    e.value(py).str().map_or_else(|_| e.to_string(), |s| s.to_string())
 }
 
 /// A flat output whose samples come from a Python callable `f(t) -> (x[5], y[5])`. A Python

@@ -105,21 +105,30 @@ fn paper(out: PathBuf, mode: &str, workers: Option<usize>, compression: &str) ->
     bar.finish_and_clear();
     let mut summaries = Vec::new();
     let mut stopped_by = None;
+    let mut failed = Vec::new();
     for (job, r) in jobs.iter().zip(results) {
         match r {
             Ok(s) => summaries.push(s),
-            Err(e @ SimError::Interrupted { signal, .. }) => {
-                stopped_by = Some(signal);
-                summaries.push(unfinished_summary(job, &e));
-            }
             Err(e) => {
-                return Err(e).with_context(|| format!("{} with {}", job.scenario.name, job.controller));
+                match e {
+                    SimError::Interrupted { signal, .. } => stopped_by = Some(signal),
+                    _ => failed.push(format!("{} with {} ({e})", job.scenario.name, job.controller)),
+                }
+                summaries.push(unfinished_summary(job, &e));
             }
         }
     }
     let path = out.join("summary.json");
     atomic::write(&path, serde_json::to_string_pretty(&summaries)?.as_bytes())?;
     print!("{}", table(&summaries));
+    if !failed.is_empty() {
+        eprintln!(
+            "error: {} of {} runs failed (summary.json has every run): {}",
+            failed.len(),
+            summaries.len(),
+            failed.join("; ")
+        );
+    }
     if let Some(signal) = stopped_by {
         let done = summaries.iter().filter(|s| !is_unfinished(s)).count();
         eprintln!(
@@ -129,6 +138,9 @@ fn paper(out: PathBuf, mode: &str, workers: Option<usize>, compression: &str) ->
             out.display()
         );
         return Ok(ExitCode::from(interrupt::exit_code(signal)));
+    }
+    if !failed.is_empty() {
+        return Ok(ExitCode::FAILURE);
     }
     println!("\n{} runs; logs and summary.json in {}", summaries.len(), out.display());
     Ok(ExitCode::SUCCESS)

@@ -238,3 +238,26 @@ fn unsafe_scenario_names_are_refused_and_nothing_is_written_outside_out() {
         }
     }
 }
+
+#[test]
+fn paper_with_one_blocked_log_writes_every_summary_and_names_the_failed_run() {
+    let dir = tempfile::tempdir().unwrap();
+    // A folder where one run's temporary log must go: that run cannot write its log.
+    std::fs::create_dir(dir.path().join("paper-ideal__fldc__continuous.mcap.incomplete")).unwrap();
+    let (ok, out, err) = ttwr_sim(&["paper", "--out", dir.path().to_str().unwrap()]);
+    assert!(!ok);
+    assert!(err.contains("1 of 18 runs failed") && err.contains("paper-ideal with fldc ("), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert_eq!(out.lines().filter(|l| l.starts_with("paper-")).count(), 18, "the table has every run");
+    let summary: Vec<ttwr_sim::Summary> =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary.len(), 18);
+    let unfinished: Vec<_> = summary.iter().filter(|s| ttwr_sim::runner::is_unfinished(s)).collect();
+    assert_eq!(unfinished.len(), 1);
+    assert_eq!((unfinished[0].scenario.as_str(), unfinished[0].controller.as_str()), ("paper-ideal", "fldc"));
+    let logs = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "mcap"))
+        .count();
+    assert_eq!(logs, 17);
+}
