@@ -56,19 +56,28 @@ def simulate(
     mode: str,
     mcap: str | None = None,
     flat: Callable[[float], Any] | None = None,
+    record_every: int = 1,
+    max_log_bytes: int | None = None,
+    max_memory_bytes: int | None = None,
 ) -> tuple[str, dict[str, np.ndarray]]:
     """Runs one simulation with the GIL released; returns (summary JSON, columns). With `flat`, a
     Python callable `f(t) -> (x[5], y[5])`, the run tracks it instead of the scenario's
-    trajectory (the GIL is taken back for each of its calls)."""
+    trajectory (the GIL is taken back for each of its calls). Every `record_every`-th plant
+    sample is kept; a run whose log or record would exceed `max_log_bytes` (default 2 GiB) or
+    `max_memory_bytes` (default 1 GiB) is refused before it starts."""
 
 def simulate_many(
     runs: Sequence[tuple[str, str, str, str | None]],
     workers: int | None = None,
     progress: Callable[[], Any] | None = None,
+    record_every: int = 1,
+    max_log_bytes: int | None = None,
+    max_memory_bytes: int | None = None,
 ) -> list[tuple[str, dict[str, np.ndarray]] | str]:
     """Runs many simulations on `workers` threads with the GIL released, calling `progress()` (if
     given) after each. Returns, in input order, (summary JSON, columns) for each run that ran and
-    the error message (a str) for each that could not."""
+    the error message (a str) for each that could not. `record_every` and the limits as for
+    `simulate`, for every run."""
 
 def evaluate(
     t: float,

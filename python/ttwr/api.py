@@ -75,6 +75,9 @@ def simulate(
     mode: str = "continuous",
     mcap: str | os.PathLike[str] | None = None,
     trajectory: Trajectory | FlatFunction | None = None,
+    record_every: int = 1,
+    max_log_bytes: int | None = None,
+    max_memory_bytes: int | None = None,
 ) -> SimResult:
     """Runs one simulation (GIL released) and returns its :class:`SimResult`.
 
@@ -83,15 +86,34 @@ def simulate(
     ``sampled``; ``mcap``: where to write the log, if anywhere; ``trajectory``: a flat output to
     track instead of the scenario's — a built-in one or any :class:`FlatFunction` (Python is
     then called for every reference evaluation, about 100,000 times per simulated 50 s, so
-    such runs are slower; an exception it raises is re-raised here).
+    such runs are slower; an exception it raises is re-raised here); ``record_every``: keep
+    every k-th plant sample in the result (the log, if any, has every loop). A run whose log
+    or in-memory result would exceed ``max_log_bytes`` (default 2 GiB) or ``max_memory_bytes``
+    (default 1 GiB) is refused before it starts, with the estimate.
     """
     s = Scenario.resolve(scenario)
     path = None if mcap is None else os.fspath(mcap)
+    kw: dict[str, Any] = {
+        "record_every": _count(record_every, "record_every"),
+        "max_log_bytes": None if max_log_bytes is None else _count(max_log_bytes, "max_log_bytes"),
+        "max_memory_bytes": (
+            None if max_memory_bytes is None else _count(max_memory_bytes, "max_memory_bytes")
+        ),
+    }
     if isinstance(trajectory, FlatFunction):
-        return _result(*_ttwr.simulate(s.to_json(), controller, mode, path, flat=trajectory))
+        return _result(*_ttwr.simulate(s.to_json(), controller, mode, path, flat=trajectory, **kw))
     if trajectory is not None:
         s = s.replace(trajectory=trajectory.spec())
-    return _result(*_ttwr.simulate(s.to_json(), controller, mode, path))
+    return _result(*_ttwr.simulate(s.to_json(), controller, mode, path, **kw))
+
+
+def _count(v: Any, name: str) -> int:
+    """A positive whole number argument, or a clear error."""
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+        raise TypeError(f"{name} must be a whole number, not {type(v).__name__}")
+    if v < 1:
+        raise ValueError(f"{name} must be at least 1, not {v}")
+    return int(v)
 
 
 def simulate_many(
@@ -100,6 +122,9 @@ def simulate_many(
     workers: int | None = None,
     progress: bool | Callable[[], None] = False,
     raise_on_error: bool = False,
+    record_every: int = 1,
+    max_log_bytes: int | None = None,
+    max_memory_bytes: int | None = None,
 ) -> list[SimResult]:
     """Runs many simulations in parallel on every core (or ``workers``), GIL released.
 
@@ -109,6 +134,8 @@ def simulate_many(
     that cannot run (a bad scenario, controller or log path) gives a result whose ``error``
     says why, with empty arrays and ``survived`` False, and the others are not lost. With
     ``raise_on_error=True`` the first such run raises :class:`TtwrError` instead.
+    ``record_every``, ``max_log_bytes``, ``max_memory_bytes``: as for :func:`simulate`, for
+    every run.
     """
     if isinstance(runs, (str, bytes, os.PathLike, Scenario, dict)):
         raise TypeError(
@@ -131,7 +158,16 @@ def simulate_many(
         callback = progress
     else:
         callback = None
-    out = _ttwr.simulate_many(items, workers, callback)
+    out = _ttwr.simulate_many(
+        items,
+        workers,
+        callback,
+        record_every=_count(record_every, "record_every"),
+        max_log_bytes=None if max_log_bytes is None else _count(max_log_bytes, "max_log_bytes"),
+        max_memory_bytes=(
+            None if max_memory_bytes is None else _count(max_memory_bytes, "max_memory_bytes")
+        ),
+    )
     if isinstance(callback, _ProgressBar):
         callback.close()
     results: list[SimResult] = []

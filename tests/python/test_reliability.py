@@ -3,6 +3,7 @@ limits; every failure is a TtwrError (a ValueError) with a message."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import ttwr
@@ -51,3 +52,34 @@ def test_simulate_many_returns_a_result_per_run_and_keeps_the_good_ones(tmp_path
         )
     with pytest.raises(TypeError, match="iterable of runs"):
         ttwr.simulate_many("paper-ideal")  # type: ignore[arg-type]
+
+
+def test_size_limits_refuse_a_run_before_it_starts(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    huge = ttwr.Scenario.builtin("paper-ideal").replace(duration_s=1e6)
+    with pytest.raises(ttwr.TtwrError, match=r"GiB of memory .*record_every.*max_memory_bytes"):
+        ttwr.simulate(huge)
+    log = tmp_path / "huge.mcap"
+    with pytest.raises(ttwr.TtwrError, match=r"684\.5 GiB.*max_log_bytes"):
+        ttwr.simulate(huge, mcap=log, record_every=10_000)
+    assert list(tmp_path.iterdir()) == []
+    s = ttwr.Scenario.builtin("paper-ideal").replace(duration_s=1.0)
+    with pytest.raises(ttwr.TtwrError, match="over the limit"):
+        ttwr.simulate(s, max_memory_bytes=1000)
+    with pytest.raises(ttwr.TtwrError, match="over the limit"):
+        ttwr.simulate(s, mcap=log, max_log_bytes=1_000_000)
+    (bad,) = ttwr.simulate_many([s], max_memory_bytes=1000)
+    assert "over the limit" in (bad.error or "")
+    with pytest.raises(ValueError, match="record_every must be at least 1"):
+        ttwr.simulate(s, record_every=0)
+    with pytest.raises(TypeError, match="record_every must be a whole number"):
+        ttwr.simulate(s, record_every=2.5)  # type: ignore[arg-type]
+
+
+def test_record_every_keeps_every_kth_sample_of_the_same_run() -> None:
+    s = ttwr.Scenario.builtin("paper-case1").replace(duration_s=1.0)
+    full = ttwr.simulate(s, controller="fldc")
+    thin = ttwr.simulate(s, controller="fldc", record_every=10)
+    assert len(full) == 1001 and len(thin) == 101
+    np.testing.assert_array_equal(thin.t, full.t[::10])
+    np.testing.assert_array_equal(thin.q, full.q[::10])
+    assert thin.metrics == full.metrics

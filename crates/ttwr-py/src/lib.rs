@@ -17,6 +17,7 @@ use ttwr_core::{Config, Velocity};
 use ttwr_sim::ControllerChoice;
 use ttwr_sim::builtins;
 use ttwr_sim::control_message::FIELDS;
+use ttwr_sim::limits::Limits;
 use ttwr_sim::recorder::Recorder;
 use ttwr_sim::runner::{Job, parallel_map, run_job_recorded};
 use ttwr_sim::scenario::{ControllerSpec, Scenario, TrajectorySpec};
@@ -106,20 +107,31 @@ fn scenario_to_toml(json: &str) -> PyResult<String> {
 }
 
 fn job(json: &str, controller: &str, mode: &str, mcap: Option<String>) -> PyResult<Job> {
-    Ok(Job {
-        scenario: parse_scenario(json)?,
-        controller: controller.parse().map_err(err)?,
-        mode: mode.parse().map_err(err)?,
-        mcap: mcap.map(Into::into),
-        compression: ttwr_sim::mcap_log::LogCompression::default(),
-    })
+    Ok(Job::new(
+        parse_scenario(json)?,
+        controller.parse().map_err(err)?,
+        mode.parse().map_err(err)?,
+        mcap.map(Into::into),
+    ))
+}
+
+/// Size limits from the keyword arguments (`None`: the default).
+fn limits(max_log_bytes: Option<u64>, max_memory_bytes: Option<u64>) -> Limits {
+    let d = Limits::default();
+    Limits {
+        max_log_bytes: max_log_bytes.unwrap_or(d.max_log_bytes),
+        max_memory_bytes: max_memory_bytes.unwrap_or(d.max_memory_bytes),
+    }
 }
 
 /// Runs one simulation with the GIL released; returns (summary JSON, columns). With `flat`, a
 /// Python callable `f(t) -> (x[5], y[5])`, the run tracks it instead of the scenario's
-/// trajectory (the GIL is taken back for each of its calls).
+/// trajectory (the GIL is taken back for each of its calls). Every `record_every`-th plant
+/// sample is kept; a run whose log or record would exceed `max_log_bytes` (default 2 GiB) or
+/// `max_memory_bytes` (default 1 GiB) is refused before it starts.
 #[pyfunction]
-#[pyo3(signature = (scenario_json, controller, mode, mcap=None, flat=None))]
+#[pyo3(signature = (scenario_json, controller, mode, mcap=None, flat=None, record_every=1, max_log_bytes=None, max_memory_bytes=None))]
+#[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
     scenario_json: &str,
@@ -127,15 +139,30 @@ fn simulate<'py>(
     mode: &str,
     mcap: Option<String>,
     flat: Option<Py<PyAny>>,
+    record_every: u64,
+    max_log_bytes: Option<u64>,
+    max_memory_bytes: Option<u64>,
 ) -> PyResult<(String, Bound<'py, PyDict>)> {
-    let job = job(scenario_json, controller, mode, mcap)?;
+    let job = Job {
+        record_every,
+        limits: limits(max_log_bytes, max_memory_bytes),
+        ..job(scenario_json, controller, mode, mcap)?
+    };
     let (summary, recorder) = match flat {
         None => py.detach(|| run_job_recorded(&job)).map_err(err)?,
         Some(f) => {
             let flat = PyFlat { f, error: Mutex::new(None) };
             let sim = ttwr_sim::Simulation::with_flat(&job.scenario, job.controller, job.mode, &flat)
                 .map_err(err)?;
-            let r = py.detach(|| ttwr_sim::runner::run_recorded(&sim, job.mcap.as_deref(), job.compression));
+            let r = py.detach(|| {
+                ttwr_sim::runner::run_recorded_with(
+                    &sim,
+                    job.mcap.as_deref(),
+                    job.compression,
+                    &job.limits,
+                    job.record_every,
+                )
+            });
             if let Some(e) = flat.take_error() {
                 return Err(e);
             }
@@ -147,17 +174,26 @@ fn simulate<'py>(
 
 /// Runs many simulations on `workers` threads with the GIL released, calling `progress()` (if
 /// given) after each. Returns, in input order, (summary JSON, columns) for each run that ran and
-/// the error message (a str) for each that could not.
+/// the error message (a str) for each that could not. `record_every` and the limits as for
+/// `simulate`, for every run.
 #[pyfunction]
-#[pyo3(signature = (runs, workers=None, progress=None))]
+#[pyo3(signature = (runs, workers=None, progress=None, record_every=1, max_log_bytes=None, max_memory_bytes=None))]
 fn simulate_many<'py>(
     py: Python<'py>,
     runs: Vec<(String, String, String, Option<String>)>,
     workers: Option<usize>,
     progress: Option<Py<PyAny>>,
+    record_every: u64,
+    max_log_bytes: Option<u64>,
+    max_memory_bytes: Option<u64>,
 ) -> PyResult<Bound<'py, PyList>> {
-    let jobs: Vec<Result<Job, String>> =
-        runs.into_iter().map(|(s, c, m, p)| job(&s, &c, &m, p).map_err(|e| message(py, &e))).collect();
+    let limits = limits(max_log_bytes, max_memory_bytes);
+    let jobs: Vec<Result<Job, String>> = runs
+        .into_iter()
+        .map(|(s, c, m, p)| {
+            job(&s, &c, &m, p).map(|j| Job { record_every, limits, ..j }).map_err(|e| message(py, &e))
+        })
+        .collect();
     let tick = || {
         if let Some(cb) = &progress {
             Python::attach(|py| {

@@ -46,6 +46,17 @@ pub enum SimError {
         /// When the run stopped, `None` if it never started.
         t_s: Option<f64>,
     },
+    /// The run's log or record would exceed a size limit (the message gives the estimate).
+    #[error("{0}")]
+    TooLarge(String),
+    /// A command-line option or argument is out of range.
+    #[error("invalid {option}: {reason}")]
+    InvalidArgument {
+        /// The option, e.g. `--compression`.
+        option: String,
+        /// Why.
+        reason: String,
+    },
     /// Another run holds the output folder's lock.
     #[error(
         "output folder {} is in use by another ttwr-sim run (its lock file .ttwr-sim.lock is held); wait for that run or choose another --out",

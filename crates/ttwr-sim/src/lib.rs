@@ -13,6 +13,7 @@ pub mod control_message;
 pub mod error;
 pub mod folder_lock;
 pub mod interrupt;
+pub mod limits;
 pub mod log_reader;
 pub mod mcap_log;
 pub mod mcap_read;

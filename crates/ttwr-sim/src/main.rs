@@ -10,6 +10,7 @@ use ttwr_sim::atomic;
 use ttwr_sim::builtins::{self, NAMES};
 use ttwr_sim::folder_lock::FolderLock;
 use ttwr_sim::interrupt;
+use ttwr_sim::limits::{self, Limits};
 use ttwr_sim::mcap_log::LogCompression;
 use ttwr_sim::runner::{Job, is_unfinished, mcap_path, run_jobs, table, unfinished_summary};
 use ttwr_sim::{ControllerChoice, Mode, SimError};
@@ -39,6 +40,9 @@ enum Command {
         /// MCAP chunk compression: lz4 or none.
         #[arg(long, default_value = "lz4")]
         compression: String,
+        /// Largest estimated log of a run, e.g. 2GiB, 500M (runs over it are refused).
+        #[arg(long, default_value = "2GiB")]
+        max_log_bytes: String,
     },
     /// Runs one scenario (a built-in name or a TOML file).
     Run {
@@ -56,6 +60,9 @@ enum Command {
         /// MCAP chunk compression: lz4 or none.
         #[arg(long, default_value = "lz4")]
         compression: String,
+        /// Largest estimated log, e.g. 2GiB, 500M (a run over it is refused before it starts).
+        #[arg(long, default_value = "2GiB")]
+        max_log_bytes: String,
     },
     /// Rewrites a log that a killed run left without footer (or with damaged chunks) as a
     /// valid one, keeping every complete chunk.
@@ -83,20 +90,30 @@ fn progress_bar(n: usize) -> ProgressBar {
     bar
 }
 
-fn paper(out: PathBuf, mode: &str, workers: Option<usize>, compression: &str) -> Result<ExitCode> {
+fn limits(max_log_bytes: &str) -> Result<Limits> {
+    let max_log_bytes = limits::parse_size(max_log_bytes, "--max-log-bytes")?;
+    Ok(Limits { max_log_bytes, ..Limits::default() })
+}
+
+fn paper(
+    out: PathBuf,
+    mode: &str,
+    workers: Option<usize>,
+    compression: &str,
+    max_log_bytes: &str,
+) -> Result<ExitCode> {
     let mode: Mode = mode.parse()?;
     let compression: LogCompression = compression.parse()?;
+    let limits = limits(max_log_bytes)?;
     let _lock = FolderLock::acquire(&out)?;
     let mut jobs = Vec::new();
     for name in NAMES {
         let scenario = builtins::builtin(name)?;
         for controller in ControllerChoice::ALL {
             jobs.push(Job {
-                mcap: Some(mcap_path(&out, name, controller, mode)),
-                scenario: scenario.clone(),
-                controller,
-                mode,
                 compression,
+                limits,
+                ..Job::new(scenario.clone(), controller, mode, Some(mcap_path(&out, name, controller, mode)))
             });
         }
     }
@@ -152,15 +169,18 @@ fn run(
     mode: &str,
     out: Option<PathBuf>,
     compression: &str,
+    max_log_bytes: &str,
 ) -> Result<ExitCode> {
     let s = builtins::resolve(scenario)?;
     let controller: ControllerChoice = controller.parse()?;
     let mode: Mode = mode.parse()?;
+    let compression: LogCompression = compression.parse()?;
+    let limits = limits(max_log_bytes)?;
+    limits::check_log(&s, mode, &limits, "--max-log-bytes")?;
     let path = out.unwrap_or_else(|| mcap_path(&PathBuf::from("out"), &s.name, controller, mode));
     let folder = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
     let _lock = FolderLock::acquire(folder)?;
-    let job =
-        Job { scenario: s, controller, mode, mcap: Some(path.clone()), compression: compression.parse()? };
+    let job = Job { compression, limits, ..Job::new(s, controller, mode, Some(path.clone())) };
     let bar = progress_bar(1);
     let results = run_jobs(std::slice::from_ref(&job), Some(1), &|| bar.inc(1));
     bar.finish_and_clear();
@@ -204,9 +224,11 @@ fn main() -> ExitCode {
     }
     let done = |r: Result<()>| r.map(|()| ExitCode::SUCCESS);
     let result = match cli.command {
-        Command::Paper { out, mode, workers, compression } => paper(out, &mode, workers, &compression),
-        Command::Run { scenario, controller, mode, out, compression } => {
-            run(&scenario, &controller, &mode, out, &compression)
+        Command::Paper { out, mode, workers, compression, max_log_bytes } => {
+            paper(out, &mode, workers, &compression, &max_log_bytes)
+        }
+        Command::Run { scenario, controller, mode, out, compression, max_log_bytes } => {
+            run(&scenario, &controller, &mode, out, &compression, &max_log_bytes)
         }
         Command::Recover { file, out } => done(recover(&file, out)),
         Command::Scenarios => {

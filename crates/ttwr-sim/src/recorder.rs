@@ -24,6 +24,8 @@ pub struct Recorder {
     pub gamma_hat: Vec<f64>,
     /// e, 4 per row.
     pub e: Vec<f64>,
+    /// Keep every `every`-th plant sample (0 or 1: all).
+    pub every: u64,
 }
 
 impl Recorder {
@@ -39,7 +41,14 @@ impl Recorder {
             tau: Vec::with_capacity(2 * rows),
             gamma_hat: Vec::with_capacity(4 * rows),
             e: Vec::with_capacity(4 * rows),
+            every: 1,
         }
+    }
+
+    /// A recorder keeping every `every`-th plant sample (steps 0, k, 2k, ...), with room for
+    /// `rows` of them.
+    pub fn with_stride(rows: usize, every: u64) -> Self {
+        Self { every, ..Self::with_capacity(rows) }
     }
 
     /// Number of rows.
@@ -55,6 +64,9 @@ impl Recorder {
 
 impl Sink for Recorder {
     fn on_sample(&mut self, r: &SampleRecord) -> Result<(), SimError> {
+        if self.every > 1 && !r.step.is_multiple_of(self.every) {
+            return Ok(());
+        }
         self.t.push(r.t_s);
         self.q.extend_from_slice(r.q.as_slice());
         self.q_ref.extend_from_slice(r.q_ref.as_slice());

@@ -9,6 +9,7 @@ use crate::choice::{ControllerChoice, Mode};
 use crate::error::SimError;
 use ttwr_core::flat::FlatOutput;
 
+use crate::limits::{self, Limits};
 use crate::mcap_log::{LogCompression, McapSink};
 use crate::recorder::Recorder;
 use crate::scenario::Scenario;
@@ -28,7 +29,31 @@ pub struct Job {
     pub mcap: Option<PathBuf>,
     /// Its chunk compression.
     pub compression: LogCompression,
+    /// Size limits checked before it starts.
+    pub limits: Limits,
+    /// Keep every `record_every`-th plant sample in memory ([`run_job_recorded`]; 1: all).
+    pub record_every: u64,
 }
+
+impl Job {
+    /// A job with the default limits, recording every sample.
+    pub fn new(scenario: Scenario, controller: ControllerChoice, mode: Mode, mcap: Option<PathBuf>) -> Self {
+        Self {
+            scenario,
+            controller,
+            mode,
+            mcap,
+            compression: LogCompression::default(),
+            limits: Limits::default(),
+            record_every: 1,
+        }
+    }
+}
+
+/// How a caller of the library raises the log limit (the CLI says its own option).
+pub const LOG_LIMIT_OPTION: &str = "the log limit (--max-log-bytes, max_log_bytes=)";
+/// How a caller raises the memory limit.
+pub const MEMORY_LIMIT_OPTION: &str = "max_memory_bytes=";
 
 /// Runs one job.
 ///
@@ -41,6 +66,7 @@ pub fn run_job(job: &Job) -> Result<Summary, SimError> {
     let sim = Simulation::new(&job.scenario, job.controller, job.mode)?;
     match &job.mcap {
         Some(path) => {
+            limits::check_log(&job.scenario, job.mode, &job.limits, LOG_LIMIT_OPTION)?;
             let mut sink = McapSink::create(path, &sim, job.compression)?;
             sim.run(&mut sink).map_err(|e| SimError::in_file(path, e))
         }
@@ -64,7 +90,7 @@ pub fn run_jobs(
 /// As [`run_job`].
 pub fn run_job_recorded(job: &Job) -> Result<(Summary, Recorder), SimError> {
     let sim = Simulation::new(&job.scenario, job.controller, job.mode)?;
-    run_recorded(&sim, job.mcap.as_deref(), job.compression)
+    run_recorded_with(&sim, job.mcap.as_deref(), job.compression, &job.limits, job.record_every)
 }
 
 /// Runs `sim` (with any flat output), recording every plant sample in memory and, if `mcap` is
@@ -77,10 +103,36 @@ pub fn run_recorded<F: FlatOutput<f64> + Clone>(
     mcap: Option<&Path>,
     compression: LogCompression,
 ) -> Result<(Summary, Recorder), SimError> {
+    run_recorded_with(sim, mcap, compression, &Limits::default(), 1)
+}
+
+/// As [`run_recorded`], keeping every `record_every`-th plant sample, after checking the log
+/// and the record against `limits`.
+///
+/// # Errors
+/// [`SimError::TooLarge`] before the run starts; I/O and MCAP errors.
+pub fn run_recorded_with<F: FlatOutput<f64> + Clone>(
+    sim: &Simulation<F>,
+    mcap: Option<&Path>,
+    compression: LogCompression,
+    limits: &Limits,
+    record_every: u64,
+) -> Result<(Summary, Recorder), SimError> {
+    let s = sim.scenario();
+    if record_every == 0 {
+        return Err(SimError::InvalidArgument {
+            option: "record_every".into(),
+            reason: "must be at least 1".into(),
+        });
+    }
+    limits::check_memory(s, record_every, limits, MEMORY_LIMIT_OPTION)?;
+    if mcap.is_some() {
+        limits::check_log(s, sim.mode(), limits, LOG_LIMIT_OPTION)?;
+    }
     // Room for the whole run up to ~17 min of 1 ms samples; longer runs grow the buffers (a
     // run that fails early must not have reserved gigabytes).
-    let rows = usize::try_from(sim.scenario().steps()).unwrap_or(0).saturating_add(1).min(1 << 20);
-    let mut recorder = Recorder::with_capacity(rows);
+    let rows = usize::try_from(s.steps() / record_every).unwrap_or(0).saturating_add(1).min(1 << 20);
+    let mut recorder = Recorder::with_stride(rows, record_every);
     let summary = match mcap {
         Some(path) => {
             let mut sink = (McapSink::create(path, sim, compression)?, &mut recorder);

@@ -261,3 +261,25 @@ fn paper_with_one_blocked_log_writes_every_summary_and_names_the_failed_run() {
         .count();
     assert_eq!(logs, 17);
 }
+
+#[test]
+fn runs_over_the_size_limit_are_refused_before_they_start() {
+    let dir = tempfile::tempdir().unwrap();
+    let huge = dir.path().join("huge.toml");
+    std::fs::write(&huge, "name = \"huge\"\nduration_s = 1e6\n").unwrap();
+    let log = dir.path().join("o").join("huge.mcap");
+    let (h, l) = (huge.to_str().unwrap(), log.to_str().unwrap());
+    let (ok, _, err) = ttwr_sim(&["run", h, "--out", l]);
+    assert!(!ok && err.contains("about 684.5 GiB") && err.contains("--max-log-bytes"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!dir.path().join("o").exists(), "nothing was created");
+    let ten = dir.path().join("ten.toml");
+    std::fs::write(&ten, "name = \"ten\"\nduration_s = 10.0\n").unwrap();
+    let t = ten.to_str().unwrap();
+    let (ok, _, err) = ttwr_sim(&["run", t, "--out", l, "--max-log-bytes", "1M"]);
+    assert!(!ok && err.contains("over the limit of 1.0 MiB"), "{err}");
+    let (ok, _, err) = ttwr_sim(&["run", t, "--out", l, "--max-log-bytes", "lots"]);
+    assert!(!ok && err.contains("invalid --max-log-bytes: `lots` is not a size"), "{err}");
+    let (ok, _, err) = ttwr_sim(&["run", t, "--out", l, "--max-log-bytes", "20MiB"]);
+    assert!(ok, "{err}");
+}
