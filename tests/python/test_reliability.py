@@ -3,6 +3,8 @@ limits; every failure is a TtwrError (a ValueError) with a message."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -29,7 +31,7 @@ def test_simulate_many_returns_a_result_per_run_and_keeps_the_good_ones(tmp_path
     s = ttwr.Scenario.builtin("paper-ideal").replace(duration_s=0.5)
     blocked = tmp_path / "blocked.mcap.incomplete"
     blocked.mkdir()
-    runs = [
+    runs: list[Any] = [
         (s, "fldc"),
         "no-such-scenario",
         (s, "pid"),
