@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 import os
 from typing import Any
 
@@ -19,6 +20,35 @@ from ttwr.trajectories import Trajectory
 def builtin_names() -> list[str]:
     """Names of the built-in scenarios (the paper's case studies)."""
     return list(_ttwr.builtin_names())
+
+
+def _nonfinite(value: Any, path: str) -> str | None:
+    """The dotted path of the first NaN or infinity in ``value``, if any."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return path
+    if isinstance(value, dict):
+        for k, v in value.items():
+            found = _nonfinite(v, f"{path}.{k}" if path else str(k))
+            if found is not None:
+                return found
+    if isinstance(value, (list, tuple)):
+        for i, v in enumerate(value):
+            found = _nonfinite(v, f"{path}[{i}]")
+            if found is not None:
+                return found
+    return None
+
+
+def _dumps(data: dict[str, Any]) -> str:
+    """The scenario as JSON for the core; a NaN or infinity (which JSON cannot hold) is an
+    error naming its field."""
+    bad = _nonfinite(data, "")
+    if bad is not None:
+        raise _ttwr.TtwrError(f"invalid scenario field `{bad}`: must be finite")
+    try:
+        return json.dumps(data, allow_nan=False)
+    except TypeError as e:
+        raise TypeError(f"a scenario field has a value JSON cannot hold: {e}") from e
 
 
 class Scenario:
@@ -51,7 +81,7 @@ class Scenario:
             data["plant"] = plant.to_dict()
         if gains is not None or controller_params is not None:
             data["controller"] = (gains or Gains()).controller_dict(controller_params)
-        self._data: dict[str, Any] = json.loads(_ttwr.normalize_scenario(json.dumps(data)))
+        self._data: dict[str, Any] = json.loads(_ttwr.normalize_scenario(_dumps(data)))
 
     @classmethod
     def _from_json(cls, text: str) -> Scenario:
@@ -81,6 +111,11 @@ class Scenario:
         """A built-in name, a TOML path or a Scenario, as a Scenario."""
         if isinstance(scenario, Scenario):
             return scenario
+        if not isinstance(scenario, (str, os.PathLike)):
+            raise TypeError(
+                "a scenario is a built-in name, a TOML path or a ttwr.Scenario, "
+                f"not {type(scenario).__name__}"
+            )
         if isinstance(scenario, str) and scenario in builtin_names():
             return cls.builtin(scenario)
         if isinstance(scenario, os.PathLike) or os.path.isfile(scenario):
@@ -96,7 +131,7 @@ class Scenario:
         """A copy with top-level fields replaced (nested tables are replaced whole)."""
         data = copy.deepcopy(self._data)
         data.update(changes)
-        return Scenario._from_json(json.dumps(data))
+        return Scenario._from_json(_dumps(data))
 
     def to_dict(self) -> dict[str, Any]:
         """A deep copy of the scenario as a nested dict."""

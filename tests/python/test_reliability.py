@@ -85,3 +85,21 @@ def test_record_every_keeps_every_kth_sample_of_the_same_run() -> None:
     np.testing.assert_array_equal(thin.t, full.t[::10])
     np.testing.assert_array_equal(thin.q, full.q[::10])
     assert thin.metrics == full.metrics
+
+
+def test_implausible_parameters_are_refused_unless_allowed() -> None:
+    with pytest.raises(ttwr.TtwrError, match=r"`plant\.d0_m`.*allow_implausible"):
+        ttwr.Scenario(plant=ttwr.VehicleParams(d0_m=1e6))
+    with pytest.raises(ttwr.TtwrError, match="`tau_max_nm`"):
+        ttwr.Scenario(tau_max_nm=1e-12)
+    s = ttwr.Scenario(name="odd", duration_s=0.1, tau_max_nm=1e-12, allow_implausible=True)
+    assert ttwr.simulate(s).metrics["scenario"] == "odd"
+
+
+def test_bad_values_from_python_name_the_field_or_type() -> None:
+    with pytest.raises(ttwr.TtwrError, match=r"`initial\.q\[2\]`: must be finite"):
+        ttwr.Scenario(initial={"q": [0.0, 0.0, float("nan"), 0.0]})
+    with pytest.raises(ttwr.TtwrError, match="`duration_s`: must be finite"):
+        ttwr.Scenario.builtin("paper-ideal").replace(duration_s=float("inf"))
+    with pytest.raises(TypeError, match="not int"):
+        ttwr.simulate(42)  # type: ignore[arg-type]

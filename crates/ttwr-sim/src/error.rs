@@ -90,6 +90,20 @@ fn interrupted_message(signal: i32, t_s: Option<f64>) -> String {
 }
 
 impl SimError {
+    /// A TOML error of `text` on one line: the message and where (line, column).
+    pub fn toml(text: &str, e: &toml::de::Error) -> Self {
+        let message = e.message().trim().replace('\n', " ");
+        match e.span() {
+            Some(span) => {
+                let before = &text[..span.start.min(text.len())];
+                let line = before.matches('\n').count() + 1;
+                let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+                SimError::Toml(format!("{message} (line {line}, column {column})"))
+            }
+            None => SimError::Toml(message),
+        }
+    }
+
     /// An I/O error on `path`.
     pub fn file(path: &Path, error: std::io::Error) -> Self {
         SimError::File { path: path.to_owned(), error }

@@ -19,6 +19,7 @@ pub mod mcap_log;
 pub mod mcap_read;
 pub mod name;
 pub mod plant;
+pub mod plausibility;
 pub mod record;
 pub mod recorder;
 pub mod recover;

@@ -44,7 +44,10 @@ impl std::str::FromStr for LogCompression {
         match s {
             "none" => Ok(LogCompression::None),
             "lz4" => Ok(LogCompression::Lz4),
-            _ => Err(SimError::invalid("compression", "expected none or lz4")),
+            _ => Err(SimError::InvalidArgument {
+                option: "--compression".to_owned(),
+                reason: format!("`{s}`: expected none or lz4"),
+            }),
         }
     }
 }

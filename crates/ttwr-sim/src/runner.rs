@@ -14,7 +14,7 @@ use crate::mcap_log::{LogCompression, McapSink};
 use crate::recorder::Recorder;
 use crate::scenario::Scenario;
 use crate::sim::Simulation;
-use crate::summary::Summary;
+use crate::summary::{Summary, WindowMetrics};
 
 /// One run to do: a scenario, a controller, a mode, and where its log goes (none: no log).
 #[derive(Debug, Clone)]
@@ -207,16 +207,33 @@ pub fn mcap_path(dir: &Path, scenario: &str, controller: ControllerChoice, mode:
     dir.join(format!("{scenario}__{}__{}.mcap", controller.name(), mode.name()))
 }
 
-fn fmt_opt(v: Option<f64>, scale: f64) -> String {
-    v.map_or_else(|| "-".into(), |x| format!("{:.3}", x * scale))
+/// A number with four significant digits (at most three decimals) for everyday magnitudes,
+/// with an exponent for huge or tiny ones (a diverged run's torque): never hundreds of digits.
+pub fn sig(x: f64) -> String {
+    let a = x.abs();
+    if !x.is_finite() {
+        format!("{x}")
+    } else if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{x:.2e}")
+    } else {
+        let decimals = if a == 0.0 { 3 } else { (3 - a.log10().floor() as i32).clamp(0, 3) as usize };
+        format!("{x:.decimals$}")
+    }
+}
+
+/// A window metric scaled, `-` if the window has none, `*` after it if the run ended before
+/// the window's end.
+fn cell(w: Option<&WindowMetrics>, v: impl Fn(&WindowMetrics) -> f64, scale: f64) -> String {
+    w.map_or_else(|| "-".into(), |w| format!("{}{}", sig(v(w) * scale), if w.complete { "" } else { "*" }))
 }
 
 /// A plain-text table of summaries: survival, RMS position error over the whole run and the last
-/// window, heading errors, torque use and failures.
+/// window, heading errors, torque use and failures. A value marked * covers only the part of
+/// its window before the run ended.
 pub fn table(summaries: &[Summary]) -> String {
     let mut out = String::new();
     out.push_str(&format!(
-        "{:<26} {:<11} {:<10} {:>5} {:>7} {:>9} {:>9} {:>9} {:>10} {:>9} {:>7}  {}\n",
+        "{:<26} {:<11} {:<10} {:>5} {:>7} {:>9} {:>9} {:>9} {:>10} {:>9} {:>9}  {}\n",
         "scenario",
         "controller",
         "mode",
@@ -231,28 +248,50 @@ pub fn table(summaries: &[Summary]) -> String {
         "failure"
     ));
     out.push_str(&format!(
-        "{:<26} {:<11} {:<10} {:>5} {:>7} {:>9} {:>9} {:>9} {:>10} {:>9} {:>7}\n",
+        "{:<26} {:<11} {:<10} {:>5} {:>7} {:>9} {:>9} {:>9} {:>10} {:>9} {:>9}\n",
         "", "", "", "", "[s]", "0-50 [mm]", "40-50[mm]", "40-50[°]", "[N·m]", "[%]", ""
     ));
+    let mut partial = false;
     for s in summaries {
         let all = s.windows.get("0-50").copied().flatten();
         let last = s.windows.get("40-50").copied().flatten();
+        partial |= [all, last].iter().flatten().any(|w| !w.complete);
         let fail = s.failure.as_deref().unwrap_or("");
         out.push_str(&format!(
-            "{:<26} {:<11} {:<10} {:>5} {:>7.2} {:>9} {:>9} {:>9} {:>10} {:>9} {:>7.3}  {}\n",
+            "{:<26} {:<11} {:<10} {:>5} {:>7.2} {:>9} {:>9} {:>9} {:>10} {:>9} {:>9}  {}\n",
             s.scenario,
             s.controller,
             s.mode,
             if s.survived { "yes" } else { "NO" },
             s.t_end,
-            fmt_opt(all.map(|w| w.rms_ey), 1e3),
-            fmt_opt(last.map(|w| w.rms_ey), 1e3),
-            fmt_opt(last.map(|w| w.rms_eth0), 180.0 / std::f64::consts::PI),
-            fmt_opt(all.map(|w| w.max_abs_tau_cmd[0].max(w.max_abs_tau_cmd[1])), 1.0),
-            fmt_opt(all.map(|w| w.frac_saturated), 100.0),
-            s.gamma_hat[0],
+            cell(all.as_ref(), |w| w.rms_ey, 1e3),
+            cell(last.as_ref(), |w| w.rms_ey, 1e3),
+            cell(last.as_ref(), |w| w.rms_eth0, 180.0 / std::f64::consts::PI),
+            cell(all.as_ref(), |w| w.max_abs_tau_cmd[0].max(w.max_abs_tau_cmd[1]), 1.0),
+            cell(all.as_ref(), |w| w.frac_saturated, 100.0),
+            sig(s.gamma_hat[0]),
             fail
         ));
     }
+    if partial {
+        out.push_str("* the run ended before the window's end: the value covers only its start\n");
+    }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_have_a_sensible_number_of_digits() {
+        assert_eq!(sig(3.0e300), "3.00e300");
+        assert_eq!(sig(-2.5e-7), "-2.50e-7");
+        assert_eq!(sig(0.0), "0.000");
+        assert_eq!(sig(53.4812), "53.48");
+        assert_eq!(sig(30427.783), "30428");
+        assert_eq!(sig(0.14), "0.140");
+        assert_eq!(sig(f64::NAN), "NaN");
+        assert!(sig(4.2e9).len() < 10);
+    }
 }

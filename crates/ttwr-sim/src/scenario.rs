@@ -41,6 +41,10 @@ pub struct Scenario {
     pub windows: Vec<[f64; 2]>,
     /// Period of the 3D-view messages (transforms and scene) in the MCAP log [s] (default 0.02).
     pub viz_period_s: f64,
+    /// Runs parameters far outside a tractor–trailer's envelope (see [`crate::plausibility`])
+    /// instead of refusing them (default false; written out only when true).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub allow_implausible: bool,
 }
 
 /// Initial plant state.
@@ -309,6 +313,7 @@ impl Default for Scenario {
             tau_max_nm: None,
             windows: vec![[0.0, 50.0], [25.0, 50.0], [40.0, 50.0]],
             viz_period_s: 0.02,
+            allow_implausible: false,
         }
     }
 }
@@ -332,7 +337,7 @@ impl Scenario {
     /// [`SimError::Toml`] for malformed TOML or unknown fields; [`SimError::InvalidScenario`] if
     /// it parses but [`Scenario::validate`] rejects it.
     pub fn from_toml(text: &str) -> Result<Self, SimError> {
-        let s: Scenario = toml::from_str(text).map_err(|e| SimError::Toml(e.to_string()))?;
+        let s: Scenario = toml::from_str(text).map_err(|e| SimError::toml(text, &e))?;
         s.validate()?;
         Ok(s)
     }
@@ -447,6 +452,9 @@ impl Scenario {
             }
         }
         positive("viz_period_s", self.viz_period_s)?;
+        if !self.allow_implausible {
+            crate::plausibility::check(self)?;
+        }
         Ok(())
     }
 }

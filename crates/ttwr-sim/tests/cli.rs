@@ -283,3 +283,46 @@ fn runs_over_the_size_limit_are_refused_before_they_start() {
     let (ok, _, err) = ttwr_sim(&["run", t, "--out", l, "--max-log-bytes", "20MiB"]);
     assert!(ok, "{err}");
 }
+
+#[test]
+fn implausible_parameters_and_bad_input_give_one_line_naming_the_file_or_field_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("odd.toml");
+    let t = toml.to_str().unwrap();
+    let log = dir.path().join("odd.mcap");
+    let l = log.to_str().unwrap();
+    for (body, field) in [
+        ("[plant]\nd0_m = 1e6\n", "plant.d0_m"),
+        ("[plant]\nm0_kg = 1e30\n", "plant.m0_kg"),
+        ("[plant]\nm0_kg = 1e-30\n", "plant.m0_kg"),
+        ("tau_max_nm = 1e-12\n", "tau_max_nm"),
+    ] {
+        std::fs::write(&toml, format!("name = \"odd\"\nduration_s = 0.2\n{body}")).unwrap();
+        let (ok, _, err) = ttwr_sim(&["run", t, "--out", l]);
+        assert!(!ok && err.contains(&format!("`{field}`")) && err.contains("allow_implausible"), "{err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert_eq!(err.matches("odd.toml").count(), 1, "{err}");
+        std::fs::write(&toml, format!("name = \"odd\"\nduration_s = 0.2\nallow_implausible = true\n{body}"))
+            .unwrap();
+        let (_, out, err) = ttwr_sim(&["run", t, "--out", l]);
+        assert!(out.contains("odd") && !err.contains("implausible"), "{field}: {err}");
+    }
+    let missing = dir.path().join("missing.toml");
+    let (ok, _, err) = ttwr_sim(&["run", missing.to_str().unwrap()]);
+    assert!(!ok && err.contains("missing.toml") && err.matches("No such file").count() == 1, "{err}");
+    let (ok, _, err) = ttwr_sim(&["run", "paper-ideal", "--out", l, "--compression", "zstd"]);
+    assert!(!ok && err.contains("invalid --compression: `zstd`: expected none or lz4"), "{err}");
+    std::fs::write(&toml, "name = \"odd\"\nduration_s = [1, 2]\n").unwrap();
+    let (ok, _, err) = ttwr_sim(&["run", t]);
+    assert!(
+        !ok && err.contains("odd.toml: malformed scenario TOML") && err.contains("(line 2, column 14)"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    // A short run's table marks the windows it did not complete.
+    std::fs::write(&toml, "name = \"odd\"\nduration_s = 5.0\n").unwrap();
+    let (ok, out, err) = ttwr_sim(&["run", t, "--out", l]);
+    assert!(ok, "{err}");
+    assert!(out.contains("* the run ended before the window's end"), "{out}");
+    assert!(out.lines().any(|line| line.starts_with("odd ") && line.contains('*')), "{out}");
+}
