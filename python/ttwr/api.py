@@ -113,6 +113,8 @@ def _count(v: Any, name: str) -> int:
         raise TypeError(f"{name} must be a whole number, not {type(v).__name__}")
     if v < 1:
         raise ValueError(f"{name} must be at least 1, not {v}")
+    if v >= 2**63:
+        raise ValueError(f"{name} must be below 2**63, not {v}")
     return int(v)
 
 

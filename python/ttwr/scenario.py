@@ -39,6 +39,13 @@ def _nonfinite(value: Any, path: str) -> str | None:
     return None
 
 
+def _typed(value: Any, kind: type, name: str) -> Any:
+    """``value`` if it is a ``kind``, else a TypeError naming the argument."""
+    if not isinstance(value, kind):
+        raise TypeError(f"{name} must be a ttwr.{kind.__name__}, not {type(value).__name__}")
+    return value
+
+
 def _dumps(data: dict[str, Any]) -> str:
     """The scenario as JSON for the core; a NaN or infinity (which JSON cannot hold) is an
     error naming its field."""
@@ -63,24 +70,34 @@ class Scenario:
     def __init__(
         self,
         *,
-        trajectory: Trajectory | None = None,
-        plant: VehicleParams | None = None,
+        trajectory: Trajectory | dict[str, Any] | None = None,
+        plant: VehicleParams | dict[str, Any] | None = None,
         gains: Gains | None = None,
         controller_params: VehicleParams | None = None,
         **fields: Any,
     ):
         data: dict[str, Any] = dict(fields)
-        if trajectory is not None:
+        if isinstance(trajectory, dict):
+            data["trajectory"] = trajectory
+        elif trajectory is not None:
             if not hasattr(trajectory, "spec"):
                 raise _ttwr.TtwrError(
                     "a scenario takes a built-in trajectory (PaperPath, Circle, Line, Lemniscate); "
                     "pass a FlatFunction to ttwr.simulate(..., trajectory=...) instead"
                 )
             data["trajectory"] = trajectory.spec()
-        if plant is not None:
-            data["plant"] = plant.to_dict()
+        if isinstance(plant, dict):
+            data["plant"] = plant
+        elif plant is not None:
+            data["plant"] = _typed(plant, VehicleParams, "plant").to_dict()
         if gains is not None or controller_params is not None:
-            data["controller"] = (gains or Gains()).controller_dict(controller_params)
+            g = _typed(gains or Gains(), Gains, "gains")
+            cp = (
+                None
+                if controller_params is None
+                else _typed(controller_params, VehicleParams, "controller_params")
+            )
+            data["controller"] = g.controller_dict(cp)
         self._data: dict[str, Any] = json.loads(_ttwr.normalize_scenario(_dumps(data)))
 
     @classmethod
