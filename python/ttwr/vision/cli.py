@@ -154,14 +154,24 @@ def _cmd_estimate(a: argparse.Namespace) -> int:
     finally:
         if logger is not None:
             logger.close()
+    unreadable = src.unreadable
     if a.npz:
         save_poses_npz(a.npz, rows)
+    for index, reason in unreadable:
+        print(
+            f"{'warning' if a.skip_unreadable else 'error'}: frame {index}: {reason}",
+            file=sys.stderr,
+        )
+    if not rows:
+        print(f"error: no readable frame in {a.video}", file=sys.stderr)
+        return 2
     print(
         f"{len(rows)} frames: "
         + ", ".join(f"{k}={v}" for k, v in sorted(counts.items()))
         + f" -> {a.out}"
+        + (f"; {len(unreadable)} unreadable frames skipped" if unreadable else "")
     )
-    return 0
+    return 1 if unreadable and not a.skip_unreadable else 0
 
 
 def _cmd_synth(a: argparse.Namespace) -> int:
@@ -256,6 +266,11 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--fps", type=float, default=30.0, help="frame rate if the source has none")
     e.add_argument("--max-frames", type=int)
     e.add_argument("--no-roi", action="store_true", help="search every frame in full")
+    e.add_argument(
+        "--skip-unreadable",
+        action="store_true",
+        help="exit 0 although some frames could not be read (they are still listed)",
+    )
     g = VehicleGeometry()
     e.add_argument("--d1", type=float, default=g.d1_m, help="P1 to hitch [m]")
     e.add_argument("--d0", type=float, default=g.d0_m, help="hitch to P0 [m]")

@@ -66,7 +66,8 @@ class VideoSource:
     ``source`` is a path, or an int / decimal string for a device index. Timestamps come from
     the container (``CAP_PROP_POS_MSEC``) when it provides increasing ones, else from the
     frame index and ``fps`` (a video file's own rate when known, else the argument); live
-    devices are stamped with the arrival time.
+    devices are stamped with the arrival time. Frames that cannot be read (a file of a sequence
+    that does not decode, a video with no frame) are skipped and listed in ``unreadable``.
     """
 
     def __init__(self, source: str | int | os.PathLike, fps: float = 30.0) -> None:
@@ -81,13 +82,22 @@ class VideoSource:
         # Image sequences report a made-up rate (25); only trust a video container's.
         trust = not self.device and "%" not in str(source)
         self._trust_container = trust
+        self._pattern = not self.device and "%" in str(source)
         self.fps = native if trust and 1.0 <= native <= 1000.0 else float(fps)
+        #: (frame index, reason) of every frame that could not be read, once iterated.
+        self.unreadable: list[tuple[int, str]] = []
 
     def __iter__(self) -> Iterator[Frame]:
+        self.unreadable = []
+        if self._pattern:
+            yield from self._iter_pattern()
+            return
         idx, last_t, t0 = 0, -math.inf, None
         while True:
             ok, img = self._cap.read()
             if not ok:
+                if idx == 0:
+                    self.unreadable.append((0, f"{self.source}: no readable frame"))
                 return
             if self.device:
                 # Live cameras: arrival time, which is what a controller would see.
@@ -102,6 +112,25 @@ class VideoSource:
                     t = last_t + 1.0 / self.fps
             last_t = t
             yield Frame(idx, t, img)
+            idx += 1
+
+    def _iter_pattern(self) -> Iterator[Frame]:
+        """An image sequence file by file: it ends at the first missing file; a file that
+        exists but does not decode (empty, truncated, not an image) is listed in
+        ``unreadable`` and skipped, and the sequence goes on."""
+        pattern = str(self.source)
+        start = next((i for i in range(5) if Path(pattern % i).exists()), None)
+        if start is None:
+            self.unreadable.append((0, f"{pattern}: no file of the sequence exists"))
+            return
+        idx = start
+        while Path(pattern % idx).exists():
+            path = pattern % idx
+            img = cv2.imread(path, cv2.IMREAD_COLOR)
+            if img is None or img.size == 0:
+                self.unreadable.append((idx - start, f"{path}: not a readable image"))
+            else:
+                yield Frame(idx - start, (idx - start) / self.fps, img)
             idx += 1
 
     def close(self) -> None:

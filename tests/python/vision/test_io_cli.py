@@ -158,3 +158,26 @@ def test_cli_calibrate_and_floor(tmp_path, cam_tilted, capsys):
     (tmp_path / "bad.json").write_text("{")
     assert main(["floor", "--calib", str(tmp_path / "bad.json"), "--points", str(pts)]) == 2
     assert "not valid JSON" in capsys.readouterr().err
+
+
+def test_cli_estimate_reports_unreadable_frames(tmp_path, capsys):
+    d = tmp_path / "synth"
+    assert main(["synth", str(d), "--frames", "6"]) == 0
+    (d / "frame_00002.png").write_bytes(b"")
+    png = (d / "frame_00004.png").read_bytes()
+    (d / "frame_00004.png").write_bytes(png[: len(png) // 3])
+    args = ["estimate", str(d / "frame_%05d.png"), "--calib", str(d / "calib.json")]
+    out = tmp_path / "poses.csv"
+    capsys.readouterr()
+    assert main([*args, "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "error: frame 2:" in err and "frame_00002.png: not a readable image" in err
+    assert "error: frame 4:" in err
+    assert len(read_poses_csv(out)["frame"]) == 4
+    assert main([*args, "--out", str(out), "--skip-unreadable"]) == 0
+    cap = capsys.readouterr()
+    assert "warning: frame 2:" in cap.err and "2 unreadable frames skipped" in cap.out
+    text = tmp_path / "notes.txt"
+    text.write_text("not a video\n" * 100)
+    assert main(["estimate", str(text), "--calib", str(d / "calib.json"), "--out", str(out)]) == 2
+    assert "error:" in capsys.readouterr().err
