@@ -75,24 +75,48 @@ def simulate(
     mode: str = "continuous",
     mcap: str | os.PathLike[str] | None = None,
     trajectory: Trajectory | FlatFunction | None = None,
+    record_every: int = 1,
+    max_log_bytes: int | None = None,
+    max_memory_bytes: int | None = None,
 ) -> SimResult:
     """Runs one simulation (GIL released) and returns its :class:`SimResult`.
 
     ``scenario``: a built-in name, a TOML path or a :class:`Scenario`; ``controller``: ``fldc``,
     ``rafldc`` (sgn, as printed), ``rafldc-sat`` (boundary layer) or ``robust`` (disturbance
     observer, yaw-priority allocation and recovery supervisor, docs/robust.md); ``mode``:
-    ``continuous`` or ``sampled``; ``mcap``: where to write the log, if anywhere; ``trajectory``:
-    a flat output to track instead of the scenario's — a built-in one or any :class:`FlatFunction` (Python is
-    then called for every reference evaluation, about 100,000 times per simulated 50 s, so
-    such runs are slower; an exception it raises is re-raised here).
+    ``continuous`` or ``sampled``; ``mcap``: where to write the log, if anywhere; ``trajectory``: a
+    flat output to track instead of the scenario's — a built-in one or any :class:`FlatFunction`
+    (Python is then called for every reference evaluation, about 100,000 times per simulated 50 s,
+    so such runs are slower; an exception it raises is re-raised here); ``record_every``: keep every
+    k-th plant sample in the result (the log, if any, has every loop). A run whose log or in-memory
+    result would exceed ``max_log_bytes`` (default 2 GiB) or ``max_memory_bytes`` (default 1 GiB) is
+    refused before it starts, with the estimate.
     """
     s = Scenario.resolve(scenario)
     path = None if mcap is None else os.fspath(mcap)
+    kw: dict[str, Any] = {
+        "record_every": _count(record_every, "record_every"),
+        "max_log_bytes": None if max_log_bytes is None else _count(max_log_bytes, "max_log_bytes"),
+        "max_memory_bytes": (
+            None if max_memory_bytes is None else _count(max_memory_bytes, "max_memory_bytes")
+        ),
+    }
     if isinstance(trajectory, FlatFunction):
-        return _result(*_ttwr.simulate(s.to_json(), controller, mode, path, flat=trajectory))
+        return _result(*_ttwr.simulate(s.to_json(), controller, mode, path, flat=trajectory, **kw))
     if trajectory is not None:
         s = s.replace(trajectory=trajectory.spec())
-    return _result(*_ttwr.simulate(s.to_json(), controller, mode, path))
+    return _result(*_ttwr.simulate(s.to_json(), controller, mode, path, **kw))
+
+
+def _count(v: Any, name: str) -> int:
+    """A positive whole number argument, or a clear error."""
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+        raise TypeError(f"{name} must be a whole number, not {type(v).__name__}")
+    if v < 1:
+        raise ValueError(f"{name} must be at least 1, not {v}")
+    if v >= 2**63:
+        raise ValueError(f"{name} must be below 2**63, not {v}")
+    return int(v)
 
 
 def simulate_many(
@@ -100,30 +124,36 @@ def simulate_many(
     *,
     workers: int | None = None,
     progress: bool | Callable[[], None] = False,
+    raise_on_error: bool = False,
+    record_every: int = 1,
+    max_log_bytes: int | None = None,
+    max_memory_bytes: int | None = None,
 ) -> list[SimResult]:
     """Runs many simulations in parallel on every core (or ``workers``), GIL released.
 
     Each run is a scenario, a tuple ``(scenario, controller[, mode[, mcap]])`` or a dict with
     the keywords of :func:`simulate`. ``progress=True`` prints a progress bar on stderr; a
-    callable is called after each run. Results come back in input order.
+    callable is called after each run. Results come back in input order, one per run: a run
+    that cannot run (a bad scenario, controller or log path) gives a result whose ``error``
+    says why, with empty arrays and ``survived`` False, and the others are not lost. With
+    ``raise_on_error=True`` the first such run raises :class:`TtwrError` instead.
+    ``record_every``, ``max_log_bytes``, ``max_memory_bytes``: as for :func:`simulate`, for
+    every run.
     """
+    if isinstance(runs, (str, bytes, os.PathLike, Scenario, dict)):
+        raise TypeError(
+            "simulate_many takes an iterable of runs (e.g. a list); for one run use simulate()"
+        )
     items: list[tuple[str, str, str, str | None]] = []
-    for run in runs:
-        if isinstance(run, dict):
-            kw = dict(run)
-            s = Scenario.resolve(kw.pop("scenario"))
-            c, m = kw.pop("controller", "rafldc-sat"), kw.pop("mode", "continuous")
-            p = kw.pop("mcap", None)
-            if kw:
-                raise _ttwr.TtwrError(f"simulate_many: unknown run keys {sorted(kw)}")
-        elif isinstance(run, tuple):
-            s = Scenario.resolve(run[0])
-            c = run[1] if len(run) > 1 else "rafldc-sat"
-            m = run[2] if len(run) > 2 else "continuous"
-            p = run[3] if len(run) > 3 else None
-        else:
-            s, c, m, p = Scenario.resolve(run), "rafldc-sat", "continuous", None
-        items.append((s.to_json(), c, m, None if p is None else os.fspath(p)))
+    slots: list[SimResult | int] = []
+    for i, run in enumerate(runs):
+        try:
+            items.append(_run_item(run))
+            slots.append(len(items) - 1)
+        except (_ttwr.TtwrError, TypeError, ValueError, OSError) as e:
+            if raise_on_error:
+                raise _ttwr.TtwrError(f"run {i}: {e}") from e
+            slots.append(_failed(run, str(e)))
     callback: Callable[[], None] | None
     if progress is True:
         callback = _ProgressBar(len(items))
@@ -131,10 +161,97 @@ def simulate_many(
         callback = progress
     else:
         callback = None
-    out = _ttwr.simulate_many(items, workers, callback)
+    out = _ttwr.simulate_many(
+        items,
+        workers,
+        callback,
+        record_every=_count(record_every, "record_every"),
+        max_log_bytes=None if max_log_bytes is None else _count(max_log_bytes, "max_log_bytes"),
+        max_memory_bytes=(
+            None if max_memory_bytes is None else _count(max_memory_bytes, "max_memory_bytes")
+        ),
+    )
     if isinstance(callback, _ProgressBar):
         callback.close()
-    return [_result(s, c) for s, c in out]
+    results: list[SimResult] = []
+    for i, slot in enumerate(slots):
+        if isinstance(slot, SimResult):
+            results.append(slot)
+            continue
+        r = out[slot]
+        if isinstance(r, str):
+            if raise_on_error:
+                raise _ttwr.TtwrError(f"run {i}: {r}")
+            s, c, m, _ = items[slot]
+            results.append(_failed_result(json.loads(s).get("name"), c, m, r))
+        else:
+            results.append(_result(*r))
+    return results
+
+
+def _run_item(run: Any) -> tuple[str, str, str, str | None]:
+    """One run of :func:`simulate_many` as the native module takes it."""
+    if isinstance(run, dict):
+        kw = dict(run)
+        s = Scenario.resolve(kw.pop("scenario"))
+        c, m = kw.pop("controller", "rafldc-sat"), kw.pop("mode", "continuous")
+        p = kw.pop("mcap", None)
+        if kw:
+            raise _ttwr.TtwrError(f"simulate_many: unknown run keys {sorted(kw)}")
+    elif isinstance(run, tuple):
+        s = Scenario.resolve(run[0])
+        c = run[1] if len(run) > 1 else "rafldc-sat"
+        m = run[2] if len(run) > 2 else "continuous"
+        p = run[3] if len(run) > 3 else None
+    else:
+        s, c, m, p = Scenario.resolve(run), "rafldc-sat", "continuous", None
+    return (s.to_json(), str(c), str(m), None if p is None else os.fspath(p))
+
+
+def _failed(run: Any, error: str) -> SimResult:
+    """The result of a run that could not be set up."""
+    if isinstance(run, dict):
+        name, c, m = run.get("scenario"), run.get("controller"), run.get("mode")
+    elif isinstance(run, tuple):
+        name = run[0] if run else None
+        c = run[1] if len(run) > 1 else None
+        m = run[2] if len(run) > 2 else None
+    else:
+        name, c, m = run, None, None
+    if isinstance(name, Scenario):
+        name = name.name
+    return _failed_result(
+        None if name is None else str(name), c or "rafldc-sat", m or "continuous", error
+    )
+
+
+def _failed_result(scenario: str | None, controller: str, mode: str, error: str) -> SimResult:
+    def empty(width: int) -> np.ndarray:
+        return np.zeros((0, width))
+
+    metrics: dict[str, Any] = {
+        "scenario": scenario,
+        "controller": controller,
+        "mode": mode,
+        "survived": False,
+        "t_end": 0.0,
+        "failure": f"error: {error}",
+        "error": error,
+        "gamma_hat": [0.0, 0.0, 0.0, 0.0],
+        "windows": {},
+    }
+    return SimResult(
+        t=np.zeros(0),
+        q=empty(4),
+        q_ref=empty(4),
+        u=empty(2),
+        u_c=empty(2),
+        tau_cmd=empty(2),
+        tau=empty(2),
+        gamma_hat=empty(4),
+        e=empty(4),
+        metrics=metrics,
+    )
 
 
 class _ProgressBar:
@@ -164,8 +281,13 @@ def read_mcap(path: str | os.PathLike[str]) -> SimResult:
     Rows are the logged control loops (every plant step in continuous mode, every sample in
     sampled mode). Every logged field is also in ``SimResult.extra`` by its name
     (``ttwr.FIELDS``); the MCAP metadata is in ``metrics["metadata"]``.
+
+    A log without footer (a killed run) is read chunk by chunk: every complete chunk comes
+    back, ``metrics["truncated"]`` is then True and ``metrics["read_status"]`` says what was
+    found (``complete``, ``problem``, ``rows``, ``messages``, ``chunks``, ``damaged_chunks``).
+    Any other unreadable file raises :class:`TtwrError`.
     """
-    md, cols = _ttwr.read_mcap(os.fspath(path))
+    md, cols, status = _ttwr.read_mcap(os.fspath(path))
 
     def stack(*names: str) -> np.ndarray:
         return np.stack([cols[n] for n in names], axis=1)
@@ -179,10 +301,16 @@ def read_mcap(path: str | os.PathLike[str]) -> SimResult:
             "controller": ttwr_md.get("controller"),
             "mode": ttwr_md.get("mode"),
             "survived": False,
-            "failure": "log has no result metadata",
+            "failure": (
+                f"log is truncated: {status['problem']}"
+                if status["truncated"]
+                else "log has no result metadata"
+            ),
             "windows": {},
         }
     metrics["metadata"] = md
+    metrics["truncated"] = bool(status["truncated"])
+    metrics["read_status"] = dict(status)
     return SimResult(
         t=cols["t"],
         q=stack("x", "y", "th1", "th0"),
@@ -196,6 +324,20 @@ def read_mcap(path: str | os.PathLike[str]) -> SimResult:
         metrics=metrics,
         extra=dict(cols),
     )
+
+
+def recover_mcap(path: str | os.PathLike[str], out: str | os.PathLike[str] | None = None) -> int:
+    """Rewrites a log that a killed run left without footer as a finished, valid MCAP file at
+    ``out`` (default: ``<name>.recovered.mcap`` beside it), keeping every complete chunk, and
+    returns the number of messages kept (as ``ttwr-sim recover``)."""
+    src = os.fspath(path)
+    dst = os.fspath(out) if out is not None else _recovered_name(src)
+    return int(_ttwr.recover_mcap(src, dst))
+
+
+def _recovered_name(src: str) -> str:
+    root, ext = os.path.splitext(src)
+    return f"{root}.recovered{ext or '.mcap'}"
 
 
 class Stepper:

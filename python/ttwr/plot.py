@@ -167,8 +167,15 @@ _PAPER_FIGURES = {
 }
 
 
-def load_runs(folder: str | os.PathLike[str]) -> dict[str, list[SimResult]]:
-    """Every ``SCENARIO__CONTROLLER__MODE.mcap`` in ``folder``, grouped by scenario and mode."""
+def load_runs(
+    folder: str | os.PathLike[str], unreadable: list[tuple[Path, str]] | None = None
+) -> dict[str, list[SimResult]]:
+    """Every ``SCENARIO__CONTROLLER__MODE.mcap`` in ``folder``, grouped by scenario and mode.
+
+    A log that cannot be read raises :class:`ttwr.TtwrError`, unless ``unreadable`` is a list:
+    then it is skipped and ``(path, reason)`` appended there. A truncated log (a killed run) is
+    read as far as it goes."""
+    from ttwr._ttwr import TtwrError
     from ttwr.api import read_mcap
 
     groups: dict[str, list[SimResult]] = {}
@@ -177,7 +184,14 @@ def load_runs(folder: str | os.PathLike[str]) -> dict[str, list[SimResult]]:
         if not m:
             continue
         key = m["scenario"] if m["mode"] == "continuous" else f"{m['scenario']}__{m['mode']}"
-        groups.setdefault(key, []).append(read_mcap(p))
+        try:
+            run = read_mcap(p)
+        except TtwrError as e:
+            if unreadable is None:
+                raise
+            unreadable.append((p, str(e)))
+            continue
+        groups.setdefault(key, []).append(run)
     order = {"fldc": 0, "rafldc": 1, "rafldc-sat": 2, "robust": 3}
     for runs in groups.values():
         runs.sort(key=lambda r: order.get(r.controller, 9))
@@ -188,11 +202,12 @@ def paper_figures(
     source: str | os.PathLike[str] | dict[str, list[SimResult]],
     out_dir: str | os.PathLike[str],
     dpi: int = 110,
+    unreadable: list[tuple[Path, str]] | None = None,
 ) -> list[Path]:
     """Renders every figure of every scenario (path, tracking, errors, torques, estimates) to PNG
     files in ``out_dir``; returns their paths. ``source`` is a ``ttwr-sim paper`` folder or the
-    dict of :func:`load_runs`."""
-    groups = load_runs(source) if not isinstance(source, dict) else source
+    dict of :func:`load_runs`; ``unreadable`` as for :func:`load_runs`."""
+    groups = load_runs(source, unreadable) if not isinstance(source, dict) else source
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
@@ -209,6 +224,20 @@ def paper_figures(
         }
         for kind, fig in figs.items():
             p = out / f"{scenario}__{kind}.png"
-            fig.savefig(p, dpi=dpi)
+            save(fig, p, dpi=dpi)
             written.append(p)
     return written
+
+
+def save(fig, path: str | os.PathLike[str], dpi: int = 110) -> Path:  # type: ignore[no-untyped-def]
+    """Writes ``fig`` to ``path`` through ``<path>.incomplete`` in the same folder, renamed into
+    place once complete: an interrupted run never leaves a partial figure in place of a whole
+    one. The format follows the extension (PNG when there is none)."""
+    p = Path(path)
+    tmp = p.with_name(p.name + ".incomplete")
+    try:
+        fig.savefig(tmp, dpi=dpi, format=p.suffix.lstrip(".") or "png")
+        os.replace(tmp, p)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return p

@@ -52,3 +52,45 @@ def test_python_m_ttwr_plot_renders_every_figure(paper_out: Path, tmp_path: Path
         text=True,
     )
     assert bad.returncode == 2 and "not a folder" in bad.stderr
+
+
+def test_a_figure_is_replaced_whole_or_not_at_all(tmp_path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure()
+    fig.add_subplot().plot([0, 1], [1, 0])
+    target = tmp_path / "f.png"
+    plot.save(fig, target, dpi=30)
+    before = target.read_bytes()
+
+    class Broken:
+        def savefig(self, fname: Path, **kw: object) -> None:
+            Path(fname).write_bytes(b"half a png")
+            raise KeyboardInterrupt
+
+    try:
+        plot.save(Broken(), target)
+    except KeyboardInterrupt:
+        pass
+    assert target.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.png"]
+
+
+def test_plot_renders_every_readable_log_and_lists_the_others(
+    paper_out: Path, tmp_path: Path
+) -> None:
+    import shutil
+
+    folder = tmp_path / "logs"
+    folder.mkdir()
+    for p in sorted(paper_out.glob("paper-case1__*.mcap")):
+        shutil.copy(p, folder / p.name)
+    (folder / "paper-case3__fldc__continuous.mcap").write_bytes(b"not a log at all")
+    args = [str(folder), "--out", str(tmp_path / "f"), "--dpi", "40"]
+    done = subprocess.run(
+        [sys.executable, "-m", "ttwr", "plot", *args], capture_output=True, text=True
+    )
+    assert done.returncode == 1, done.stderr
+    assert len(list((tmp_path / "f").glob("paper-case1__*.png"))) == 5
+    assert "skipped:" in done.stderr and "paper-case3__fldc__continuous.mcap" in done.stderr
+    assert "1 unreadable log(s) skipped, 5 figures written" in done.stderr

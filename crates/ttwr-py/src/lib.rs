@@ -16,7 +16,8 @@ use ttwr_core::flat::{FlatOutput, FlatSample};
 use ttwr_core::{Config, Velocity};
 use ttwr_sim::ControllerChoice;
 use ttwr_sim::builtins;
-use ttwr_sim::control_message::{self, FIELDS};
+use ttwr_sim::control_message::FIELDS;
+use ttwr_sim::limits::Limits;
 use ttwr_sim::recorder::Recorder;
 use ttwr_sim::runner::{Job, parallel_map, run_job_recorded};
 use ttwr_sim::scenario::{ControllerSpec, Scenario, TrajectorySpec};
@@ -106,20 +107,31 @@ fn scenario_to_toml(json: &str) -> PyResult<String> {
 }
 
 fn job(json: &str, controller: &str, mode: &str, mcap: Option<String>) -> PyResult<Job> {
-    Ok(Job {
-        scenario: parse_scenario(json)?,
-        controller: controller.parse().map_err(err)?,
-        mode: mode.parse().map_err(err)?,
-        mcap: mcap.map(Into::into),
-        compression: ttwr_sim::mcap_log::LogCompression::default(),
-    })
+    Ok(Job::new(
+        parse_scenario(json)?,
+        controller.parse().map_err(err)?,
+        mode.parse().map_err(err)?,
+        mcap.map(Into::into),
+    ))
+}
+
+/// Size limits from the keyword arguments (`None`: the default).
+fn limits(max_log_bytes: Option<u64>, max_memory_bytes: Option<u64>) -> Limits {
+    let d = Limits::default();
+    Limits {
+        max_log_bytes: max_log_bytes.unwrap_or(d.max_log_bytes),
+        max_memory_bytes: max_memory_bytes.unwrap_or(d.max_memory_bytes),
+    }
 }
 
 /// Runs one simulation with the GIL released; returns (summary JSON, columns). With `flat`, a
 /// Python callable `f(t) -> (x[5], y[5])`, the run tracks it instead of the scenario's
-/// trajectory (the GIL is taken back for each of its calls).
+/// trajectory (the GIL is taken back for each of its calls). Every `record_every`-th plant
+/// sample is kept; a run whose log or record would exceed `max_log_bytes` (default 2 GiB) or
+/// `max_memory_bytes` (default 1 GiB) is refused before it starts.
 #[pyfunction]
-#[pyo3(signature = (scenario_json, controller, mode, mcap=None, flat=None))]
+#[pyo3(signature = (scenario_json, controller, mode, mcap=None, flat=None, record_every=1, max_log_bytes=None, max_memory_bytes=None))]
+#[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
     scenario_json: &str,
@@ -127,15 +139,30 @@ fn simulate<'py>(
     mode: &str,
     mcap: Option<String>,
     flat: Option<Py<PyAny>>,
+    record_every: u64,
+    max_log_bytes: Option<u64>,
+    max_memory_bytes: Option<u64>,
 ) -> PyResult<(String, Bound<'py, PyDict>)> {
-    let job = job(scenario_json, controller, mode, mcap)?;
+    let job = Job {
+        record_every,
+        limits: limits(max_log_bytes, max_memory_bytes),
+        ..job(scenario_json, controller, mode, mcap)?
+    };
     let (summary, recorder) = match flat {
         None => py.detach(|| run_job_recorded(&job)).map_err(err)?,
         Some(f) => {
             let flat = PyFlat { f, error: Mutex::new(None) };
             let sim = ttwr_sim::Simulation::with_flat(&job.scenario, job.controller, job.mode, &flat)
                 .map_err(err)?;
-            let r = py.detach(|| ttwr_sim::runner::run_recorded(&sim, job.mcap.as_deref(), job.compression));
+            let r = py.detach(|| {
+                ttwr_sim::runner::run_recorded_with(
+                    &sim,
+                    job.mcap.as_deref(),
+                    job.compression,
+                    &job.limits,
+                    job.record_every,
+                )
+            });
             if let Some(e) = flat.take_error() {
                 return Err(e);
             }
@@ -146,16 +173,27 @@ fn simulate<'py>(
 }
 
 /// Runs many simulations on `workers` threads with the GIL released, calling `progress()` (if
-/// given) after each. Returns a list of (summary JSON, columns) in input order.
+/// given) after each. Returns, in input order, (summary JSON, columns) for each run that ran and
+/// the error message (a str) for each that could not. `record_every` and the limits as for
+/// `simulate`, for every run.
 #[pyfunction]
-#[pyo3(signature = (runs, workers=None, progress=None))]
+#[pyo3(signature = (runs, workers=None, progress=None, record_every=1, max_log_bytes=None, max_memory_bytes=None))]
 fn simulate_many<'py>(
     py: Python<'py>,
     runs: Vec<(String, String, String, Option<String>)>,
     workers: Option<usize>,
     progress: Option<Py<PyAny>>,
+    record_every: u64,
+    max_log_bytes: Option<u64>,
+    max_memory_bytes: Option<u64>,
 ) -> PyResult<Bound<'py, PyList>> {
-    let jobs: Vec<Job> = runs.into_iter().map(|(s, c, m, p)| job(&s, &c, &m, p)).collect::<PyResult<_>>()?;
+    let limits = limits(max_log_bytes, max_memory_bytes);
+    let jobs: Vec<Result<Job, String>> = runs
+        .into_iter()
+        .map(|(s, c, m, p)| {
+            job(&s, &c, &m, p).map(|j| Job { record_every, limits, ..j }).map_err(|e| message(py, &e))
+        })
+        .collect();
     let tick = || {
         if let Some(cb) = &progress {
             Python::attach(|py| {
@@ -165,13 +203,26 @@ fn simulate_many<'py>(
             });
         }
     };
-    let results = py.detach(|| parallel_map(&jobs, workers, run_job_recorded, &tick));
+    let one = |j: &Result<Job, String>| match j {
+        Ok(j) => run_job_recorded(j).map_err(|e| e.to_string()),
+        Err(e) => Err(e.clone()),
+    };
+    let results = py.detach(|| parallel_map(&jobs, workers, one, &tick));
     let out = PyList::empty(py);
-    for (i, r) in results.into_iter().enumerate() {
-        let (summary, recorder) = r.map_err(|e| err(format!("run {i}: {e}")))?;
-        out.append((serde_json::to_string(&summary).map_err(err)?, recorder_dict(py, recorder)?))?;
+    for r in results {
+        match r {
+            Ok((summary, recorder)) => {
+                out.append((serde_json::to_string(&summary).map_err(err)?, recorder_dict(py, recorder)?))?
+            }
+            Err(e) => out.append(e)?,
+        }
     }
     Ok(out)
+}
+
+/// The message of a Python exception, without its type.
+fn message(py: Python<'_>, e: &PyErr) -> String {
+    e.value(py).str().map_or_else(|_| e.to_string(), |s| s.to_string())
 }
 
 /// A flat output whose samples come from a Python callable `f(t) -> (x[5], y[5])`. A Python
@@ -356,14 +407,18 @@ fn any_flat(trajectory_json: Option<&str>, flat: Option<Py<PyAny>>) -> PyResult<
     })
 }
 
-/// Reads a `ttwr-sim` MCAP log: (metadata {name: {key: value}}, columns {field: array}) of the
-/// `/ttwr/control` channel, one row per logged control loop.
+/// Reads a `ttwr-sim` MCAP log: (metadata {name: {key: value}}, columns {field: array}, status)
+/// of the `/ttwr/control` channel, one row per logged control loop. A log without footer (a
+/// killed run) gives every complete chunk; `status` says so (`complete`, `truncated`,
+/// `problem`, `rows`, `messages`, `chunks`, `damaged_chunks`).
 #[pyfunction]
-fn read_mcap<'py>(py: Python<'py>, path: &str) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
-    let bytes = std::fs::read(path).map_err(|e| err(format!("{path}: {e}")))?;
-    let (metadata, cols) = py.detach(|| decode_log(&bytes)).map_err(|e| err(format!("{path}: {e}")))?;
+fn read_mcap<'py>(
+    py: Python<'py>,
+    path: &str,
+) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+    let log = py.detach(|| ttwr_sim::log_reader::read_log_file(std::path::Path::new(path))).map_err(err)?;
     let md = PyDict::new(py);
-    for (name, map) in metadata {
+    for (name, map) in log.metadata {
         let inner = PyDict::new(py);
         for (k, v) in map {
             inner.set_item(k, v)?;
@@ -371,47 +426,28 @@ fn read_mcap<'py>(py: Python<'py>, path: &str) -> PyResult<(Bound<'py, PyDict>, 
         md.set_item(name, inner)?;
     }
     let d = PyDict::new(py);
-    for (name, col) in FIELDS.iter().zip(cols) {
+    for (name, col) in FIELDS.iter().zip(log.columns) {
         d.set_item(*name, PyArray1::from_vec(py, col))?;
     }
-    Ok((md, d))
+    let st = &log.status;
+    let status = PyDict::new(py);
+    status.set_item("complete", st.complete)?;
+    status.set_item("truncated", st.truncated())?;
+    status.set_item("problem", st.problem.clone())?;
+    status.set_item("rows", st.rows)?;
+    status.set_item("messages", st.messages)?;
+    status.set_item("chunks", st.chunks)?;
+    status.set_item("damaged_chunks", st.damaged_chunks)?;
+    Ok((md, d, status))
 }
 
-type Metadata = Vec<(String, std::collections::BTreeMap<String, String>)>;
-
-fn decode_log(bytes: &[u8]) -> Result<(Metadata, Vec<Vec<f64>>), String> {
-    let summary = mcap::Summary::read(bytes)
-        .map_err(|e| format!("not a readable MCAP file ({e})"))?
-        .ok_or("MCAP file has no summary section (was the writer finished?)")?;
-    let mut metadata = Vec::new();
-    for idx in &summary.metadata_indexes {
-        let m = mcap::read::metadata(bytes, idx).map_err(|e| e.to_string())?;
-        metadata.push((m.name, m.metadata));
-    }
-    let has_control = summary.channels.values().any(|c| {
-        c.topic == ttwr_sim::mcap_log::CONTROL_TOPIC
-            && c.schema.as_ref().is_some_and(|s| s.name == control_message::SCHEMA_NAME)
-    });
-    if !has_control {
-        return Err(format!(
-            "no {} channel of schema {}: not a ttwr-sim log",
-            ttwr_sim::mcap_log::CONTROL_TOPIC,
-            control_message::SCHEMA_NAME
-        ));
-    }
-    // A run that failed at t = 0 has the channel but no message: zero rows, not an error.
-    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); FIELDS.len()];
-    for m in mcap::MessageStream::new(bytes).map_err(|e| e.to_string())? {
-        let m = m.map_err(|e| format!("corrupt MCAP file: {e}"))?;
-        if m.channel.topic != ttwr_sim::mcap_log::CONTROL_TOPIC {
-            continue;
-        }
-        let v = control_message::decode(&m.data)?;
-        for (c, x) in cols.iter_mut().zip(v) {
-            c.push(x);
-        }
-    }
-    Ok((metadata, cols))
+/// Rewrites the log at `source` as a finished, valid MCAP file at `out`; returns the number of
+/// messages kept.
+#[pyfunction]
+fn recover_mcap(py: Python<'_>, source: &str, out: &str) -> PyResult<u64> {
+    let r = py
+        .detach(|| ttwr_sim::recover::recover_file(std::path::Path::new(source), std::path::Path::new(out)));
+    Ok(r.map_err(err)?.messages)
 }
 
 /// A plant stepped by hand with a sampled controller fed by your own measurements.
@@ -513,6 +549,7 @@ fn _ttwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(read_mcap, m)?)?;
+    m.add_function(wrap_pyfunction!(recover_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(reference, m)?)?;
     m.add_class::<PyStepper>()?;
     Ok(())

@@ -1,5 +1,6 @@
 //! Errors of the simulator and its inputs.
 
+use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 /// Everything that can stop the simulator before or while it runs.
@@ -37,9 +38,89 @@ pub enum SimError {
     /// JSON encoding failed.
     #[error("json: {0}")]
     Json(#[from] serde_json::Error),
+    /// A signal asked the run to stop: at `t_s` [s] of simulated time, or before it started.
+    #[error("{}", interrupted_message(*signal, *t_s))]
+    Interrupted {
+        /// The signal's number.
+        signal: i32,
+        /// When the run stopped, `None` if it never started.
+        t_s: Option<f64>,
+    },
+    /// The run's log or record would exceed a size limit (the message gives the estimate).
+    #[error("{0}")]
+    TooLarge(String),
+    /// A command-line option or argument is out of range.
+    #[error("invalid {option}: {reason}")]
+    InvalidArgument {
+        /// The option, e.g. `--compression`.
+        option: String,
+        /// Why.
+        reason: String,
+    },
+    /// Another run holds the output folder's lock.
+    #[error(
+        "output folder {} is in use by another ttwr-sim run (its lock file .ttwr-sim.lock is held); wait for that run or choose another --out",
+        .0.display()
+    )]
+    FolderInUse(PathBuf),
+    /// An I/O error on a named file (the path is said once, the error once).
+    #[error("{}: {error}", path.display())]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        error: std::io::Error,
+    },
+    /// Any other error about a named file.
+    #[error("{}: {error}", path.display())]
+    InFile {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        error: Box<SimError>,
+    },
+}
+
+fn interrupted_message(signal: i32, t_s: Option<f64>) -> String {
+    let name = crate::interrupt::signal_name(signal);
+    match t_s {
+        Some(t) => format!("interrupted by {name} at t = {t:.3} s"),
+        None => format!("not run: interrupted by {name} before it started"),
+    }
 }
 
 impl SimError {
+    /// A TOML error of `text` on one line: the message and where (line, column).
+    pub fn toml(text: &str, e: &toml::de::Error) -> Self {
+        let message = e.message().trim().replace('\n', " ");
+        match e.span() {
+            Some(span) => {
+                let before = &text[..span.start.min(text.len())];
+                let line = before.matches('\n').count() + 1;
+                let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+                SimError::Toml(format!("{message} (line {line}, column {column})"))
+            }
+            None => SimError::Toml(message),
+        }
+    }
+
+    /// An I/O error on `path`.
+    pub fn file(path: &Path, error: std::io::Error) -> Self {
+        SimError::File { path: path.to_owned(), error }
+    }
+
+    /// `error` about `path` (an error that already names a file is kept as it is).
+    pub fn in_file(path: &Path, error: SimError) -> Self {
+        match error {
+            SimError::Io(e) => Self::file(path, e),
+            e @ (SimError::File { .. }
+            | SimError::InFile { .. }
+            | SimError::Interrupted { .. }
+            | SimError::FolderInUse(_)) => e,
+            e => SimError::InFile { path: path.to_owned(), error: Box::new(e) },
+        }
+    }
+
     pub(crate) fn invalid(field: &str, reason: &str) -> Self {
         SimError::InvalidScenario { field: field.to_owned(), reason: reason.to_owned() }
     }

@@ -6,14 +6,23 @@
 //! and an off-axle hitch; the paper's case studies as built-in [`scenario::Scenario`]s; and an
 //! MCAP log of every control loop.
 
+pub mod atomic;
 pub mod builtins;
 pub mod choice;
 pub mod control_message;
 pub mod error;
+pub mod folder_lock;
+pub mod interrupt;
+pub mod limits;
+pub mod log_reader;
 pub mod mcap_log;
+pub mod mcap_read;
+pub mod name;
 pub mod plant;
+pub mod plausibility;
 pub mod record;
 pub mod recorder;
+pub mod recover;
 pub mod runner;
 pub mod sampled_law;
 pub mod scenario;

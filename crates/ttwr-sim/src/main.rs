@@ -6,10 +6,14 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use ttwr_sim::atomic;
 use ttwr_sim::builtins::{self, NAMES};
+use ttwr_sim::folder_lock::FolderLock;
+use ttwr_sim::interrupt;
+use ttwr_sim::limits::{self, Limits};
 use ttwr_sim::mcap_log::LogCompression;
-use ttwr_sim::runner::{Job, mcap_path, run_jobs, table};
-use ttwr_sim::{ControllerChoice, Mode};
+use ttwr_sim::runner::{Job, is_unfinished, mcap_path, run_jobs, table, unfinished_summary};
+use ttwr_sim::{ControllerChoice, Mode, SimError};
 
 /// Tractor–trailer robot simulator: the paper's FLDC and RAFLDC on an RK4 plant.
 #[derive(Parser)]
@@ -36,6 +40,9 @@ enum Command {
         /// MCAP chunk compression: lz4 or none.
         #[arg(long, default_value = "lz4")]
         compression: String,
+        /// Largest estimated log of a run, e.g. 2GiB, 500M (runs over it are refused).
+        #[arg(long, default_value = "2GiB")]
+        max_log_bytes: String,
     },
     /// Runs one scenario (a built-in name or a TOML file).
     Run {
@@ -53,6 +60,18 @@ enum Command {
         /// MCAP chunk compression: lz4 or none.
         #[arg(long, default_value = "lz4")]
         compression: String,
+        /// Largest estimated log, e.g. 2GiB, 500M (a run over it is refused before it starts).
+        #[arg(long, default_value = "2GiB")]
+        max_log_bytes: String,
+    },
+    /// Rewrites a log that a killed run left without footer (or with damaged chunks) as a
+    /// valid one, keeping every complete chunk.
+    Recover {
+        /// The damaged log.
+        file: PathBuf,
+        /// Where the valid log goes (default <name>.recovered.mcap beside it).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Lists the built-in scenarios.
     Scenarios,
@@ -71,20 +90,30 @@ fn progress_bar(n: usize) -> ProgressBar {
     bar
 }
 
-fn paper(out: PathBuf, mode: &str, workers: Option<usize>, compression: &str) -> Result<()> {
+fn limits(max_log_bytes: &str) -> Result<Limits> {
+    let max_log_bytes = limits::parse_size(max_log_bytes, "--max-log-bytes")?;
+    Ok(Limits { max_log_bytes, ..Limits::default() })
+}
+
+fn paper(
+    out: PathBuf,
+    mode: &str,
+    workers: Option<usize>,
+    compression: &str,
+    max_log_bytes: &str,
+) -> Result<ExitCode> {
     let mode: Mode = mode.parse()?;
     let compression: LogCompression = compression.parse()?;
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let limits = limits(max_log_bytes)?;
+    let _lock = FolderLock::acquire(&out)?;
     let mut jobs = Vec::new();
     for name in NAMES {
         let scenario = builtins::builtin(name)?;
         for controller in ControllerChoice::ALL {
             jobs.push(Job {
-                mcap: Some(mcap_path(&out, name, controller, mode)),
-                scenario: scenario.clone(),
-                controller,
-                mode,
                 compression,
+                limits,
+                ..Job::new(scenario.clone(), controller, mode, Some(mcap_path(&out, name, controller, mode)))
             });
         }
     }
@@ -92,58 +121,147 @@ fn paper(out: PathBuf, mode: &str, workers: Option<usize>, compression: &str) ->
     let results = run_jobs(&jobs, workers, &|| bar.inc(1));
     bar.finish_and_clear();
     let mut summaries = Vec::new();
+    let mut stopped_by = None;
+    let mut failed = Vec::new();
     for (job, r) in jobs.iter().zip(results) {
-        summaries.push(r.with_context(|| format!("{} with {}", job.scenario.name, job.controller))?);
+        match r {
+            Ok(s) => summaries.push(s),
+            Err(e) => {
+                match e {
+                    SimError::Interrupted { signal, .. } => stopped_by = Some(signal),
+                    _ => failed.push(format!("{} with {} ({e})", job.scenario.name, job.controller)),
+                }
+                summaries.push(unfinished_summary(job, &e));
+            }
+        }
     }
     let path = out.join("summary.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&summaries)?)
-        .with_context(|| format!("writing {}", path.display()))?;
+    atomic::write(&path, serde_json::to_string_pretty(&summaries)?.as_bytes())?;
     print!("{}", table(&summaries));
+    if !failed.is_empty() {
+        eprintln!(
+            "error: {} of {} runs failed (summary.json has every run): {}",
+            failed.len(),
+            summaries.len(),
+            failed.join("; ")
+        );
+    }
+    if let Some(signal) = stopped_by {
+        let done = summaries.iter().filter(|s| !is_unfinished(s)).count();
+        eprintln!(
+            "error: interrupted by {}: {done} of {} runs complete; summary.json lists them and the unfinished ones; logs of the interrupted runs are <name>.interrupted.mcap in {}",
+            interrupt::signal_name(signal),
+            summaries.len(),
+            out.display()
+        );
+        return Ok(ExitCode::from(interrupt::exit_code(signal)));
+    }
+    if !failed.is_empty() {
+        return Ok(ExitCode::FAILURE);
+    }
     println!("\n{} runs; logs and summary.json in {}", summaries.len(), out.display());
-    Ok(())
+    Ok(ExitCode::SUCCESS)
 }
 
-fn run(scenario: &str, controller: &str, mode: &str, out: Option<PathBuf>, compression: &str) -> Result<()> {
+fn run(
+    scenario: &str,
+    controller: &str,
+    mode: &str,
+    out: Option<PathBuf>,
+    compression: &str,
+    max_log_bytes: &str,
+) -> Result<ExitCode> {
     let s = builtins::resolve(scenario)?;
     let controller: ControllerChoice = controller.parse()?;
     let mode: Mode = mode.parse()?;
+    let compression: LogCompression = compression.parse()?;
+    let limits = limits(max_log_bytes)?;
+    limits::check_log(&s, mode, &limits, "--max-log-bytes")?;
     let path = out.unwrap_or_else(|| mcap_path(&PathBuf::from("out"), &s.name, controller, mode));
-    let job =
-        Job { scenario: s, controller, mode, mcap: Some(path.clone()), compression: compression.parse()? };
+    let folder = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let _lock = FolderLock::acquire(folder)?;
+    let job = Job { compression, limits, ..Job::new(s, controller, mode, Some(path.clone())) };
     let bar = progress_bar(1);
     let results = run_jobs(std::slice::from_ref(&job), Some(1), &|| bar.inc(1));
     bar.finish_and_clear();
-    let summary = results.into_iter().next().context("no result")??;
+    let summary = match results.into_iter().next().context("no result")? {
+        Ok(s) => s,
+        Err(e @ SimError::Interrupted { signal, .. }) => {
+            eprintln!("error: {e}; log: {}", ttwr_sim::atomic::tagged_path(&path, "interrupted").display());
+            return Ok(ExitCode::from(interrupt::exit_code(signal)));
+        }
+        Err(e) => return Err(e.into()),
+    };
     print!("{}", table(std::slice::from_ref(&summary)));
     println!("log: {}", path.display());
     if !summary.survived {
         bail!("the run stopped early: {}", summary.failure.unwrap_or_default());
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn recover(file: &std::path::Path, out: Option<PathBuf>) -> Result<()> {
+    let out = out.unwrap_or_else(|| ttwr_sim::recover::default_output(file));
+    let r = ttwr_sim::recover::recover_file(file, &out)?;
+    let state = match &r.problem {
+        None => "the source was complete".to_owned(),
+        Some(p) => format!("the source was damaged: {p}"),
+    };
+    println!(
+        "{} messages from {} chunks ({} damaged chunks skipped) written to {}; {state}",
+        r.messages,
+        r.chunks,
+        r.damaged_chunks,
+        out.display()
+    );
     Ok(())
+}
+
+/// An error and its causes on one line, each said once.
+fn one_line(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string().split_whitespace().collect::<Vec<_>>().join(" ");
+        if text.is_empty() || out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Err(e) = interrupt::install() {
+        eprintln!("warning: SIGINT/SIGTERM will stop at once, logs unfinished: {e}");
+    }
+    let done = |r: Result<()>| r.map(|()| ExitCode::SUCCESS);
     let result = match cli.command {
-        Command::Paper { out, mode, workers, compression } => paper(out, &mode, workers, &compression),
-        Command::Run { scenario, controller, mode, out, compression } => {
-            run(&scenario, &controller, &mode, out, &compression)
+        Command::Paper { out, mode, workers, compression, max_log_bytes } => {
+            paper(out, &mode, workers, &compression, &max_log_bytes)
         }
+        Command::Run { scenario, controller, mode, out, compression, max_log_bytes } => {
+            run(&scenario, &controller, &mode, out, &compression, &max_log_bytes)
+        }
+        Command::Recover { file, out } => done(recover(&file, out)),
         Command::Scenarios => {
             for name in NAMES {
                 let d = builtins::builtin(name).map(|s| s.description).unwrap_or_default();
                 println!("{name:<26} {d}");
             }
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
-        Command::Show { name } => {
-            builtins::builtin(&name).and_then(|s| s.to_toml()).map(|t| print!("{t}")).map_err(Into::into)
-        }
+        Command::Show { name } => done(
+            builtins::builtin(&name).and_then(|s| s.to_toml()).map(|t| print!("{t}")).map_err(Into::into),
+        ),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", one_line(&e));
             ExitCode::FAILURE
         }
     }

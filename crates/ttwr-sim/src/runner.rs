@@ -9,11 +9,12 @@ use crate::choice::{ControllerChoice, Mode};
 use crate::error::SimError;
 use ttwr_core::flat::FlatOutput;
 
+use crate::limits::{self, Limits};
 use crate::mcap_log::{LogCompression, McapSink};
 use crate::recorder::Recorder;
 use crate::scenario::Scenario;
 use crate::sim::Simulation;
-use crate::summary::Summary;
+use crate::summary::{Summary, WindowMetrics};
 
 /// One run to do: a scenario, a controller, a mode, and where its log goes (none: no log).
 #[derive(Debug, Clone)]
@@ -28,18 +29,46 @@ pub struct Job {
     pub mcap: Option<PathBuf>,
     /// Its chunk compression.
     pub compression: LogCompression,
+    /// Size limits checked before it starts.
+    pub limits: Limits,
+    /// Keep every `record_every`-th plant sample in memory ([`run_job_recorded`]; 1: all).
+    pub record_every: u64,
 }
+
+impl Job {
+    /// A job with the default limits, recording every sample.
+    pub fn new(scenario: Scenario, controller: ControllerChoice, mode: Mode, mcap: Option<PathBuf>) -> Self {
+        Self {
+            scenario,
+            controller,
+            mode,
+            mcap,
+            compression: LogCompression::default(),
+            limits: Limits::default(),
+            record_every: 1,
+        }
+    }
+}
+
+/// How a caller of the library raises the log limit (the CLI says its own option).
+pub const LOG_LIMIT_OPTION: &str = "the log limit (--max-log-bytes, max_log_bytes=)";
+/// How a caller raises the memory limit.
+pub const MEMORY_LIMIT_OPTION: &str = "max_memory_bytes=";
 
 /// Runs one job.
 ///
 /// # Errors
 /// Invalid scenario, I/O and MCAP errors (a run's own failure is in the summary).
 pub fn run_job(job: &Job) -> Result<Summary, SimError> {
+    if let Some(signal) = crate::interrupt::requested() {
+        return Err(SimError::Interrupted { signal, t_s: None });
+    }
     let sim = Simulation::new(&job.scenario, job.controller, job.mode)?;
     match &job.mcap {
         Some(path) => {
+            limits::check_log(&job.scenario, job.mode, &job.limits, LOG_LIMIT_OPTION)?;
             let mut sink = McapSink::create(path, &sim, job.compression)?;
-            sim.run(&mut sink)
+            sim.run(&mut sink).map_err(|e| SimError::in_file(path, e))
         }
         None => sim.run(&mut crate::record::NullSink),
     }
@@ -61,7 +90,7 @@ pub fn run_jobs(
 /// As [`run_job`].
 pub fn run_job_recorded(job: &Job) -> Result<(Summary, Recorder), SimError> {
     let sim = Simulation::new(&job.scenario, job.controller, job.mode)?;
-    run_recorded(&sim, job.mcap.as_deref(), job.compression)
+    run_recorded_with(&sim, job.mcap.as_deref(), job.compression, &job.limits, job.record_every)
 }
 
 /// Runs `sim` (with any flat output), recording every plant sample in memory and, if `mcap` is
@@ -74,14 +103,40 @@ pub fn run_recorded<F: FlatOutput<f64> + Clone>(
     mcap: Option<&Path>,
     compression: LogCompression,
 ) -> Result<(Summary, Recorder), SimError> {
+    run_recorded_with(sim, mcap, compression, &Limits::default(), 1)
+}
+
+/// As [`run_recorded`], keeping every `record_every`-th plant sample, after checking the log
+/// and the record against `limits`.
+///
+/// # Errors
+/// [`SimError::TooLarge`] before the run starts; I/O and MCAP errors.
+pub fn run_recorded_with<F: FlatOutput<f64> + Clone>(
+    sim: &Simulation<F>,
+    mcap: Option<&Path>,
+    compression: LogCompression,
+    limits: &Limits,
+    record_every: u64,
+) -> Result<(Summary, Recorder), SimError> {
+    let s = sim.scenario();
+    if record_every == 0 {
+        return Err(SimError::InvalidArgument {
+            option: "record_every".into(),
+            reason: "must be at least 1".into(),
+        });
+    }
+    limits::check_memory(s, record_every, limits, MEMORY_LIMIT_OPTION)?;
+    if mcap.is_some() {
+        limits::check_log(s, sim.mode(), limits, LOG_LIMIT_OPTION)?;
+    }
     // Room for the whole run up to ~17 min of 1 ms samples; longer runs grow the buffers (a
     // run that fails early must not have reserved gigabytes).
-    let rows = usize::try_from(sim.scenario().steps()).unwrap_or(0).saturating_add(1).min(1 << 20);
-    let mut recorder = Recorder::with_capacity(rows);
+    let rows = usize::try_from(s.steps() / record_every).unwrap_or(0).saturating_add(1).min(1 << 20);
+    let mut recorder = Recorder::with_stride(rows, record_every);
     let summary = match mcap {
         Some(path) => {
             let mut sink = (McapSink::create(path, sim, compression)?, &mut recorder);
-            sim.run(&mut sink)?
+            sim.run(&mut sink).map_err(|e| SimError::in_file(path, e))?
         }
         None => sim.run(&mut recorder)?,
     };
@@ -120,21 +175,65 @@ pub fn parallel_map<T: Sync, R: Send>(
     slots.into_iter().filter_map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner())).collect()
 }
 
+/// The `summary.json` entry of a run that did not complete (`error`: why): not survived, its
+/// time if it started, the reason in `failure`, γ̂ zero and every window empty.
+pub fn unfinished_summary(job: &Job, error: &SimError) -> Summary {
+    let t_end = match error {
+        SimError::Interrupted { t_s, .. } => t_s.unwrap_or(0.0),
+        _ => 0.0,
+    };
+    Summary {
+        scenario: job.scenario.name.clone(),
+        controller: job.controller.name().to_owned(),
+        mode: job.mode.name().to_owned(),
+        survived: false,
+        t_end,
+        failure: Some(format!("{UNFINISHED}{error}")),
+        gamma_hat: [0.0; 4],
+        windows: job.scenario.windows.iter().map(|w| (format!("{}-{}", w[0], w[1]), None)).collect(),
+    }
+}
+
+/// How the `failure` of an [`unfinished_summary`] starts.
+pub const UNFINISHED: &str = "unfinished: ";
+
+/// Whether `s` is an [`unfinished_summary`].
+pub fn is_unfinished(s: &Summary) -> bool {
+    s.failure.as_deref().is_some_and(|f| f.starts_with(UNFINISHED))
+}
+
 /// The MCAP file name of a run inside an output folder.
 pub fn mcap_path(dir: &Path, scenario: &str, controller: ControllerChoice, mode: Mode) -> PathBuf {
     dir.join(format!("{scenario}__{}__{}.mcap", controller.name(), mode.name()))
 }
 
-fn fmt_opt(v: Option<f64>, scale: f64) -> String {
-    v.map_or_else(|| "-".into(), |x| format!("{:.3}", x * scale))
+/// A number with four significant digits (at most three decimals) for everyday magnitudes,
+/// with an exponent for huge or tiny ones (a diverged run's torque): never hundreds of digits.
+pub fn sig(x: f64) -> String {
+    let a = x.abs();
+    if !x.is_finite() {
+        format!("{x}")
+    } else if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{x:.2e}")
+    } else {
+        let decimals = if a == 0.0 { 3 } else { (3 - a.log10().floor() as i32).clamp(0, 3) as usize };
+        format!("{x:.decimals$}")
+    }
+}
+
+/// A window metric scaled, `-` if the window has none, `*` after it if the run ended before
+/// the window's end.
+fn cell(w: Option<&WindowMetrics>, v: impl Fn(&WindowMetrics) -> f64, scale: f64) -> String {
+    w.map_or_else(|| "-".into(), |w| format!("{}{}", sig(v(w) * scale), if w.complete { "" } else { "*" }))
 }
 
 /// A plain-text table of summaries: survival, RMS position error over the whole run and the last
-/// window, heading errors, torque use and failures.
+/// window, heading errors, torque use and failures. A value marked * covers only the part of
+/// its window before the run ended.
 pub fn table(summaries: &[Summary]) -> String {
     let mut out = String::new();
     out.push_str(&format!(
-        "{:<26} {:<11} {:<10} {:>5} {:>7} {:>9} {:>9} {:>9} {:>10} {:>9} {:>7}  {}\n",
+        "{:<26} {:<11} {:<10} {:>5} {:>7} {:>9} {:>9} {:>9} {:>10} {:>9} {:>9}  {}\n",
         "scenario",
         "controller",
         "mode",
@@ -149,28 +248,50 @@ pub fn table(summaries: &[Summary]) -> String {
         "failure"
     ));
     out.push_str(&format!(
-        "{:<26} {:<11} {:<10} {:>5} {:>7} {:>9} {:>9} {:>9} {:>10} {:>9} {:>7}\n",
+        "{:<26} {:<11} {:<10} {:>5} {:>7} {:>9} {:>9} {:>9} {:>10} {:>9} {:>9}\n",
         "", "", "", "", "[s]", "0-50 [mm]", "40-50[mm]", "40-50[°]", "[N·m]", "[%]", ""
     ));
+    let mut partial = false;
     for s in summaries {
         let all = s.windows.get("0-50").copied().flatten();
         let last = s.windows.get("40-50").copied().flatten();
+        partial |= [all, last].iter().flatten().any(|w| !w.complete);
         let fail = s.failure.as_deref().unwrap_or("");
         out.push_str(&format!(
-            "{:<26} {:<11} {:<10} {:>5} {:>7.2} {:>9} {:>9} {:>9} {:>10} {:>9} {:>7.3}  {}\n",
+            "{:<26} {:<11} {:<10} {:>5} {:>7.2} {:>9} {:>9} {:>9} {:>10} {:>9} {:>9}  {}\n",
             s.scenario,
             s.controller,
             s.mode,
             if s.survived { "yes" } else { "NO" },
             s.t_end,
-            fmt_opt(all.map(|w| w.rms_ey), 1e3),
-            fmt_opt(last.map(|w| w.rms_ey), 1e3),
-            fmt_opt(last.map(|w| w.rms_eth0), 180.0 / std::f64::consts::PI),
-            fmt_opt(all.map(|w| w.max_abs_tau_cmd[0].max(w.max_abs_tau_cmd[1])), 1.0),
-            fmt_opt(all.map(|w| w.frac_saturated), 100.0),
-            s.gamma_hat[0],
+            cell(all.as_ref(), |w| w.rms_ey, 1e3),
+            cell(last.as_ref(), |w| w.rms_ey, 1e3),
+            cell(last.as_ref(), |w| w.rms_eth0, 180.0 / std::f64::consts::PI),
+            cell(all.as_ref(), |w| w.max_abs_tau_cmd[0].max(w.max_abs_tau_cmd[1]), 1.0),
+            cell(all.as_ref(), |w| w.frac_saturated, 100.0),
+            sig(s.gamma_hat[0]),
             fail
         ));
     }
+    if partial {
+        out.push_str("* the run ended before the window's end: the value covers only its start\n");
+    }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_have_a_sensible_number_of_digits() {
+        assert_eq!(sig(3.0e300), "3.00e300");
+        assert_eq!(sig(-2.5e-7), "-2.50e-7");
+        assert_eq!(sig(0.0), "0.000");
+        assert_eq!(sig(53.4812), "53.48");
+        assert_eq!(sig(30427.783), "30428");
+        assert_eq!(sig(0.14), "0.140");
+        assert_eq!(sig(f64::NAN), "NaN");
+        assert!(sig(4.2e9).len() < 10);
+    }
 }

@@ -118,4 +118,211 @@ fn paper_writes_every_run_and_a_documented_summary() {
         runs.iter().find(|r| r["scenario"] == "paper-ideal" && r["controller"] == "fldc").unwrap();
     assert_eq!(ideal_fldc["survived"], true);
     assert!(ideal_fldc["failure"].is_null());
+    a_second_run_is_refused_and_a_killed_one_damages_nothing(dir.path());
+}
+
+/// Every file of `dir` but the lock and the `.incomplete` ones, with a CRC of its bytes.
+fn snapshot(dir: &std::path::Path) -> std::collections::BTreeMap<String, u32> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file())
+        .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), p))
+        .filter(|(n, _)| !n.ends_with(".incomplete") && n != ttwr_sim::folder_lock::LOCK_FILE)
+        .map(|(n, p)| (n, crc32fast::hash(&std::fs::read(p).unwrap())))
+        .collect()
+}
+
+/// On a folder holding a complete `paper` output: a re-run is started, a concurrent one is
+/// refused at once with one line, the re-run is killed (SIGKILL) while it writes, and every
+/// complete output of the first run is still there, byte for byte.
+fn a_second_run_is_refused_and_a_killed_one_damages_nothing(dir: &std::path::Path) {
+    let before = snapshot(dir);
+    assert_eq!(before.len(), 25, "{before:?}");
+    let mut rerun = Command::new(env!("CARGO_BIN_EXE_ttwr-sim"))
+        .args(["paper", "--out", dir.to_str().unwrap()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let incomplete = || {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .filter(|e| e.as_ref().unwrap().path().to_string_lossy().ends_with(".incomplete"))
+            .count()
+    };
+    let t0 = std::time::Instant::now();
+    while incomplete() == 0 {
+        assert!(t0.elapsed().as_secs() < 60, "the re-run never started writing");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let (ok, _, err) = ttwr_sim(&["paper", "--out", dir.to_str().unwrap()]);
+    assert!(!ok && err.contains("is in use by another ttwr-sim run"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    rerun.kill().unwrap();
+    rerun.wait().unwrap();
+    assert_eq!(snapshot(dir), before, "a killed re-run changed a complete output");
+    // What the killed run was writing is left as .incomplete files, read back as truncated.
+    let mut recovered = 0;
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if !p.to_string_lossy().ends_with(".incomplete") {
+            continue;
+        }
+        if let Ok(log) = ttwr_sim::log_reader::read_log_file(&p) {
+            assert!(log.status.truncated());
+            recovered += log.status.rows;
+        }
+    }
+    eprintln!("killed re-run: {} .incomplete logs, {recovered} rows recoverable", incomplete());
+    // Once the re-run is gone, the folder is free again.
+    drop(ttwr_sim::folder_lock::FolderLock::acquire(dir).unwrap());
+}
+
+#[test]
+fn recover_rewrites_a_log_cut_short_as_a_valid_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("ten.toml");
+    std::fs::write(&scenario, "name = \"ten\"\nduration_s = 10.0\n").unwrap();
+    let log = dir.path().join("ten.mcap");
+    let (ok, _, err) = ttwr_sim(&["run", scenario.to_str().unwrap(), "--out", log.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let bytes = std::fs::read(&log).unwrap();
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let part = ttwr_sim::log_reader::read_log_file(&cut).unwrap();
+    assert!(part.status.truncated() && part.status.rows > 0);
+    let (ok, out, err) = ttwr_sim(&["recover", cut.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(out.contains(&format!("{} messages", part.status.messages)), "{out}");
+    let fixed = ttwr_sim::log_reader::read_log_file(&dir.path().join("cut.recovered.mcap")).unwrap();
+    assert!(fixed.status.complete && fixed.status.rows == part.status.rows);
+    let (ok, _, err) = ttwr_sim(&["recover", scenario.to_str().unwrap()]);
+    assert!(!ok && err.contains("ten.toml") && err.contains("not an MCAP file"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}
+
+#[test]
+fn unsafe_scenario_names_are_refused_and_nothing_is_written_outside_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let inner = dir.path().join("a").join("b");
+    std::fs::create_dir_all(&inner).unwrap();
+    for (name, expected) in [
+        ("../../escaped/x", "character '/' at position 3"),
+        ("/tmp/ttwr-absolute", "character '/' at position 1"),
+        ("", "must not be empty"),
+        ("..", "contains `..`"),
+        ("a b", "character ' ' at position 2"),
+    ] {
+        let toml = inner.join("s.toml");
+        std::fs::write(&toml, format!("name = {name:?}\nduration_s = 0.1\n")).unwrap();
+        let (ok, _, err) = Command::new(env!("CARGO_BIN_EXE_ttwr-sim"))
+            .current_dir(&inner)
+            .args(["run", "s.toml"])
+            .output()
+            .map(|o| (o.status.success(), (), String::from_utf8_lossy(&o.stderr).into_owned()))
+            .unwrap();
+        assert!(!ok && err.contains(expected) && err.contains("s.toml"), "{name:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+    // Nothing at all was created: no escaped/, no out/, no log.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    assert_eq!(std::fs::read_dir(&inner).unwrap().count(), 1, "only s.toml");
+    assert!(!std::path::Path::new("/tmp/ttwr-absolute__rafldc-sat__continuous.mcap").exists());
+    // Every output path of a valid name stays inside the folder.
+    for name in ttwr_sim::builtins::NAMES.iter().copied().chain(["x", "a.b-c_d"]) {
+        for c in ttwr_sim::ControllerChoice::ALL {
+            let p = ttwr_sim::runner::mcap_path(dir.path(), name, c, ttwr_sim::Mode::Sampled);
+            assert_eq!(p.parent(), Some(dir.path()));
+        }
+    }
+}
+
+#[test]
+fn paper_with_one_blocked_log_writes_every_summary_and_names_the_failed_run() {
+    let dir = tempfile::tempdir().unwrap();
+    // A folder where one run's temporary log must go: that run cannot write its log.
+    std::fs::create_dir(dir.path().join("paper-ideal__fldc__continuous.mcap.incomplete")).unwrap();
+    let (ok, out, err) = ttwr_sim(&["paper", "--out", dir.path().to_str().unwrap()]);
+    assert!(!ok);
+    assert!(err.contains("1 of 24 runs failed") && err.contains("paper-ideal with fldc ("), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert_eq!(out.lines().filter(|l| l.starts_with("paper-")).count(), 24, "the table has every run");
+    let summary: Vec<ttwr_sim::Summary> =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary.len(), 24);
+    let unfinished: Vec<_> = summary.iter().filter(|s| ttwr_sim::runner::is_unfinished(s)).collect();
+    assert_eq!(unfinished.len(), 1);
+    assert_eq!((unfinished[0].scenario.as_str(), unfinished[0].controller.as_str()), ("paper-ideal", "fldc"));
+    let logs = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "mcap"))
+        .count();
+    assert_eq!(logs, 23);
+}
+
+#[test]
+fn runs_over_the_size_limit_are_refused_before_they_start() {
+    let dir = tempfile::tempdir().unwrap();
+    let huge = dir.path().join("huge.toml");
+    std::fs::write(&huge, "name = \"huge\"\nduration_s = 1e6\n").unwrap();
+    let log = dir.path().join("o").join("huge.mcap");
+    let (h, l) = (huge.to_str().unwrap(), log.to_str().unwrap());
+    let (ok, _, err) = ttwr_sim(&["run", h, "--out", l]);
+    assert!(!ok && err.contains("about 684.5 GiB") && err.contains("--max-log-bytes"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!dir.path().join("o").exists(), "nothing was created");
+    let ten = dir.path().join("ten.toml");
+    std::fs::write(&ten, "name = \"ten\"\nduration_s = 10.0\n").unwrap();
+    let t = ten.to_str().unwrap();
+    let (ok, _, err) = ttwr_sim(&["run", t, "--out", l, "--max-log-bytes", "1M"]);
+    assert!(!ok && err.contains("over the limit of 1.0 MiB"), "{err}");
+    let (ok, _, err) = ttwr_sim(&["run", t, "--out", l, "--max-log-bytes", "lots"]);
+    assert!(!ok && err.contains("invalid --max-log-bytes: `lots` is not a size"), "{err}");
+    let (ok, _, err) = ttwr_sim(&["run", t, "--out", l, "--max-log-bytes", "20MiB"]);
+    assert!(ok, "{err}");
+}
+
+#[test]
+fn implausible_parameters_and_bad_input_give_one_line_naming_the_file_or_field_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("odd.toml");
+    let t = toml.to_str().unwrap();
+    let log = dir.path().join("odd.mcap");
+    let l = log.to_str().unwrap();
+    for (body, field) in [
+        ("[plant]\nd0_m = 1e6\n", "plant.d0_m"),
+        ("[plant]\nm0_kg = 1e30\n", "plant.m0_kg"),
+        ("[plant]\nm0_kg = 1e-30\n", "plant.m0_kg"),
+        ("tau_max_nm = 1e-12\n", "tau_max_nm"),
+    ] {
+        std::fs::write(&toml, format!("name = \"odd\"\nduration_s = 0.2\n{body}")).unwrap();
+        let (ok, _, err) = ttwr_sim(&["run", t, "--out", l]);
+        assert!(!ok && err.contains(&format!("`{field}`")) && err.contains("allow_implausible"), "{err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert_eq!(err.matches("odd.toml").count(), 1, "{err}");
+        std::fs::write(&toml, format!("name = \"odd\"\nduration_s = 0.2\nallow_implausible = true\n{body}"))
+            .unwrap();
+        let (_, out, err) = ttwr_sim(&["run", t, "--out", l]);
+        assert!(out.contains("odd") && !err.contains("implausible"), "{field}: {err}");
+    }
+    let missing = dir.path().join("missing.toml");
+    let (ok, _, err) = ttwr_sim(&["run", missing.to_str().unwrap()]);
+    assert!(!ok && err.contains("missing.toml") && err.matches("No such file").count() == 1, "{err}");
+    let (ok, _, err) = ttwr_sim(&["run", "paper-ideal", "--out", l, "--compression", "zstd"]);
+    assert!(!ok && err.contains("invalid --compression: `zstd`: expected none or lz4"), "{err}");
+    std::fs::write(&toml, "name = \"odd\"\nduration_s = [1, 2]\n").unwrap();
+    let (ok, _, err) = ttwr_sim(&["run", t]);
+    assert!(
+        !ok && err.contains("odd.toml: malformed scenario TOML") && err.contains("(line 2, column 14)"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    // A short run's table marks the windows it did not complete.
+    std::fs::write(&toml, "name = \"odd\"\nduration_s = 5.0\n").unwrap();
+    let (ok, out, err) = ttwr_sim(&["run", t, "--out", l]);
+    assert!(ok, "{err}");
+    assert!(out.contains("* the run ended before the window's end"), "{out}");
+    assert!(out.lines().any(|line| line.starts_with("odd ") && line.contains('*')), "{out}");
 }
