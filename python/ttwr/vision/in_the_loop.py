@@ -47,6 +47,7 @@ __all__ = [
     "REFERENCE_KEYS",
     "LoopComparison",
     "LatencyPredictor",
+    "odometry_step",
     "LoopConfig",
     "LoopTrace",
     "StepperLike",
@@ -103,6 +104,11 @@ class LoopConfig:
     ``predict_latency`` (off by default) predicts each measurement forward by the latency
     (:class:`LatencyPredictor`, in the ``vision`` and ``delayed`` modes), with a torque-level
     disturbance estimate of gain ``predict_disturbance_gain`` per frame (0: none).
+    ``encoders`` (off by default) adds the robot's wheel encoders, as a real robot has them: the
+    velocity given to the controller is the one measured at the control instant, and the
+    camera's pose (``latency_s`` old) is carried forward to the control instant by odometry
+    (:func:`odometry_step`, dead reckoning from the encoder velocities at the plant rate) —
+    the camera corrects the absolute pose, the encoders bridge its latency.
     """
 
     frames: int = 150
@@ -121,6 +127,7 @@ class LoopConfig:
     velocity: VelocityFilterConfig = field(default_factory=VelocityFilterConfig)
     predict_latency: bool = False
     predict_disturbance_gain: float = 0.5
+    encoders: bool = False
 
     def __post_init__(self) -> None:
         if self.frames < 1:
@@ -335,12 +342,26 @@ def run_loop(
             u_meas = vel.u if vel.valid else np.zeros(2)
             trace.frame_q_est.append(q_meas)
             trace.frame_u_est.append(u_meas if q_meas is not None else None)
-        if predictor is not None and q_meas is not None and u_meas is not None:
-            q_meas, u_meas = predictor.predict(t_frame, q_meas, u_meas, latency)
-        if latency > 0:
-            st.advance(latency)
+        if cfg.encoders and mode != "perfect":
+            # Odometry from the encoders bridges the camera's latency, one plant step at a time.
+            for _ in range(int(round(latency / dt))):
+                u_before = np.array(st.u, dtype=np.float64)
+                st.advance(dt)
+                if st.failure:
+                    break
+                if q_meas is not None:
+                    u_after = np.array(st.u, dtype=np.float64)
+                    q_meas = odometry_step(q_meas, u_before, u_after, dt, geom.d1_m)
             if st.failure:
                 break
+            u_meas = np.array(st.u, dtype=np.float64) if q_meas is not None else None
+        else:
+            if predictor is not None and q_meas is not None and u_meas is not None:
+                q_meas, u_meas = predictor.predict(t_frame, q_meas, u_meas, latency)
+            if latency > 0:
+                st.advance(latency)
+                if st.failure:
+                    break
         t_c = float(st.t)
         out = None
         if mode == "perfect":
@@ -367,6 +388,29 @@ def run_loop(
             break
     trace.failure = trace.failure or (str(st.failure) if st.failure else None)
     return trace
+
+
+def odometry_step(
+    q: np.ndarray, u_start: np.ndarray, u_end: np.ndarray, dt_s: float, d1_m: float
+) -> np.ndarray:
+    """One step of dead reckoning: q̇ = S(q)·u of the on-axle model (ẋ = u1·cos θ1,
+    ẏ = u1·sin θ1, θ̇1 = u1·tan ψ/d1, θ̇0 = u2), by Heun's method with the encoder velocities
+    at the start and at the end of the step."""
+
+    def rate(q_: np.ndarray, u: np.ndarray) -> np.ndarray:
+        th1, th0 = float(q_[2]), float(q_[3])
+        return np.array(
+            [
+                u[0] * math.cos(th1),
+                u[0] * math.sin(th1),
+                u[0] * math.tan(th0 - th1) / d1_m,
+                u[1],
+            ]
+        )
+
+    k1 = rate(q, u_start)
+    k2 = rate(q + dt_s * k1, u_end)
+    return np.asarray(q + 0.5 * dt_s * (k1 + k2), dtype=np.float64)
 
 
 class LatencyPredictor:

@@ -84,3 +84,31 @@ def test_robust_through_the_camera_tracks_like_perfect_feedback():
     assert perfect["failure"] == "-" and vision["failure"] == "-"
     assert vision["dropped"] == 0
     assert vision["dev_pos_max_mm"] < 20.0
+
+
+def test_odometry_step_integrates_the_on_axle_kinematics():
+    from ttwr.vision.in_the_loop import odometry_step
+
+    st = ttwr.Stepper("paper-ideal", controller="robust")
+    for _ in range(40):  # into the motion
+        st.control(st.q, st.u)
+        st.advance(0.033)
+    q = st.q.copy()
+    for _ in range(33):
+        u0 = st.u.copy()
+        st.advance(0.001)
+        q = odometry_step(q, u0, st.u.copy(), 0.001, 0.17)
+    # Dead reckoning over one camera period on the exact velocities: micrometres.
+    np.testing.assert_allclose(q, st.q, atol=1e-6)
+
+
+@pytest.mark.parametrize("latency_s", [0.0, 0.033])
+def test_robust_through_the_camera_with_encoders_tracks_like_perfect_feedback(latency_s):
+    """With the wheel encoders (velocity at the control instant, odometry over the camera's
+    latency) robust through the rendered camera stays with perfect feedback."""
+    cfg = LoopConfig.for_duration(6.0, latency_s=latency_s, encoders=True)
+    cmp = compare_feedback(_robust(), cfg)
+    perfect, vision = cmp.rows
+    assert perfect["failure"] == "-" and vision["failure"] == "-", cmp.rows
+    assert vision["dropped"] <= 2, cmp.rows  # a frame without an OK pose holds the torque
+    assert vision["dev_pos_max_mm"] < 5.0, cmp.rows

@@ -1,20 +1,25 @@
 //! Online estimate of the hitch offset d0 (docs/robust.md, §6).
 //!
 //! The trailer's yaw rate with the hitch a distance d0 behind the tractor axle is
-//! d1·θ̇1 = v0·sin ψ − d0·ω0·cos ψ (`kinematics::angle_rates_nu`). Between two samples the change
-//! of the measured θ1 gives the mean θ̇1; with the trapezoidal means of v0·sin ψ and ω0·cos ψ over
-//! the same period this is one linear measurement of d0:
+//! d1·θ̇1 = v0·sin ψ − d0·ω0·cos ψ (`kinematics::angle_rates_nu`). Integrated over a window
+//! [t_a, t_b] of about one second this is one linear measurement of d0 that needs no derivative
+//! of the measured heading (differencing a camera's θ1 every 33 ms would amplify its noise
+//! thirtyfold):
 //!
-//!   y = ⟨v0·sin ψ⟩ − d1·Δθ1/h = d0·⟨ω0·cos ψ⟩ = d0·φ,
+//!   y = ∫ v0·sin ψ dt − d1·(θ1(t_b) − θ1(t_a)) = d0·∫ ω0·cos ψ dt = d0·φ
 //!
-//! and d̂0 is its least-squares solution with exponential forgetting (time constant T_f):
-//! P ← λP + φ², Q ← λQ + φy, d̂0 = Q/P, λ = e^(−h/T_f), once P has seen enough turning
-//! (P ≥ φ_min²·T_f/h, i.e. a yaw rate of φ_min held for about one time constant). It is projected
-//! onto |d̂0| ≤ d1/2. The estimate that the kinematic law uses is faded in between 2 and 4 mm
+//! (integrals by the trapezoidal rule over the samples). d̂0 is its least-squares solution with
+//! exponential forgetting (time constant T_f): P ← λP + φ², Q ← λQ + φy, d̂0 = Q/P,
+//! λ = e^(−W/T_f) per window of length W, once P has seen enough turning (P ≥ (φ_min·W)²·T_f/W,
+//! a yaw rate of φ_min = 0.05 rad/s held for about T_f), projected onto |d̂0| ≤ d1/2. The estimate
+//! that the kinematic law uses is faded in between 2 and 4 mm
 //! ([`HitchEstimator::offset_in_use_m`]): an on-axle robot keeps the paper's law exactly.
 
 use crate::math::{Real, lit, wrap_angle};
 use nalgebra::Vector2;
+
+/// The integration window W [s].
+pub const WINDOW_S: f64 = 1.0;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Last<T> {
@@ -26,6 +31,18 @@ struct Last<T> {
     regressor: T,
 }
 
+/// The running window: its start and the integrals so far.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Window<T> {
+    start_s: T,
+    /// ∫ v0·sin ψ dt.
+    drive_integral: T,
+    /// ∫ ω0·cos ψ dt.
+    regressor_integral: T,
+    /// θ1 unwrapped along the window (sum of wrapped sample-to-sample changes).
+    theta1_change_rad: T,
+}
+
 /// The estimator's state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HitchEstimator<T> {
@@ -35,6 +52,7 @@ pub struct HitchEstimator<T> {
     correlation: T,
     estimate_m: T,
     last: Option<Last<T>>,
+    window: Option<Window<T>>,
 }
 
 impl<T: Real> HitchEstimator<T> {
@@ -47,6 +65,7 @@ impl<T: Real> HitchEstimator<T> {
             correlation: T::zero(),
             estimate_m: prior_m,
             last: None,
+            window: None,
         }
     }
 
@@ -56,35 +75,61 @@ impl<T: Real> HitchEstimator<T> {
     }
 
     /// The offset the kinematic law uses: d̂0 faded in linearly between 2 mm and 4 mm, so that
-    /// round-off around an on-axle hitch leaves the law exactly the paper's.
+    /// noise around an on-axle hitch leaves the law exactly the paper's.
     pub fn offset_in_use_m(&self) -> T {
         let (lo, hi): (T, T) = (lit(0.002), lit(0.004));
         let weight = ((self.estimate_m.abs() - lo) / (hi - lo)).clamp(T::zero(), T::one());
         self.estimate_m * weight
     }
 
-    /// Processes the sample at `t_s` with the measured θ1, hitch angle terms sin ψ, cos ψ and ν.
+    /// Processes the sample at `t_s` with the measured θ1, sin ψ, cos ψ and ν.
     pub fn update(&mut self, t_s: T, theta1_rad: T, sin_psi: T, cos_psi: T, nu: &Vector2<T>) {
         let now = Last { t_s, theta1_rad, drive: nu[0] * sin_psi, regressor: nu[1] * cos_psi };
-        let Some(last) = self.last.replace(now) else { return };
+        if !(t_s.is_finite() && now.drive.is_finite() && now.regressor.is_finite() && theta1_rad.is_finite())
+        {
+            return;
+        }
+        let Some(last) = self.last.replace(now) else {
+            self.window = Some(Self::open(&now));
+            return;
+        };
         let h = t_s - last.t_s;
-        if !h.is_finite() || h <= T::zero() {
+        let Some(mut w) = self.window else {
+            self.window = Some(Self::open(&now));
+            return;
+        };
+        if h <= T::zero() {
             return;
         }
         let half: T = lit(0.5);
-        let phi = (last.regressor + now.regressor) * half;
-        let y = (last.drive + now.drive) * half - self.d1_m * wrap_angle(theta1_rad - last.theta1_rad) / h;
-        if !(phi.is_finite() && y.is_finite()) {
+        w.drive_integral += (last.drive + now.drive) * half * h;
+        w.regressor_integral += (last.regressor + now.regressor) * half * h;
+        w.theta1_change_rad += wrap_angle(theta1_rad - last.theta1_rad);
+        let length = t_s - w.start_s;
+        if length < lit(WINDOW_S) {
+            self.window = Some(w);
             return;
         }
-        let lambda = (-h / self.forgetting_s).exp();
+        let phi = w.regressor_integral;
+        let y = w.drive_integral - self.d1_m * w.theta1_change_rad;
+        let lambda = (-length / self.forgetting_s).exp();
         self.information = self.information * lambda + phi * phi;
         self.correlation = self.correlation * lambda + phi * y;
-        // Enough turning: a yaw rate of 0.05 rad/s held over about one forgetting time.
-        let phi_min: T = lit(0.05);
-        if self.information >= phi_min * phi_min * self.forgetting_s / h {
+        // Enough turning: a yaw rate of φ_min held over about one forgetting time.
+        let turning: T = lit::<T>(0.05) * length;
+        if self.information >= turning * turning * self.forgetting_s / length {
             let max = self.d1_m * half;
             self.estimate_m = (self.correlation / self.information).clamp(-max, max);
+        }
+        self.window = Some(Self::open(&now));
+    }
+
+    fn open(at: &Last<T>) -> Window<T> {
+        Window {
+            start_s: at.t_s,
+            drive_integral: T::zero(),
+            regressor_integral: T::zero(),
+            theta1_change_rad: T::zero(),
         }
     }
 }
@@ -123,6 +168,41 @@ mod tests {
                 assert!((est.offset_in_use_m() - d0).abs() < 2e-3);
             }
         }
+    }
+
+    /// The camera's heading noise (0.5 mrad on θ1) must not make an on-axle robot look
+    /// off-axle: the estimate stays below the 2 mm where the law starts using it.
+    #[test]
+    fn heading_noise_does_not_fake_an_offset() {
+        let d1 = 0.17;
+        let h = 0.033;
+        let mut est = HitchEstimator::new(0.0_f64, 5.0, d1);
+        let (mut th1, mut th0) = (0.3_f64, 0.5_f64);
+        let mut t = 0.0_f64;
+        // A deterministic pseudo-random sequence (no allocation, no dependency).
+        let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut noise = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0 * 0.87e-3 // uniform, σ = 0.5 mrad
+        };
+        let mut worst = 0.0_f64;
+        for _ in 0..((60.0 / h) as usize) {
+            let nu = Vector2::new(0.05, 0.4 * (0.7 * t).sin());
+            let psi = th0 - th1;
+            est.update(t, th1 + noise(), psi.sin(), psi.cos(), &nu);
+            worst = worst.max(est.estimate_m().abs());
+            for _ in 0..100 {
+                let psi = th0 - th1;
+                let dt = h / 100.0;
+                th1 += nu[0] * psi.sin() / d1 * dt;
+                th0 += nu[1] * dt;
+                t += dt;
+            }
+        }
+        assert!(worst < 2e-3, "worst estimate {worst} m");
+        assert_eq!(est.offset_in_use_m(), 0.0);
     }
 
     #[test]
