@@ -98,9 +98,10 @@ fn sigint_during_paper_writes_the_summary_of_the_runs_so_far() {
     assert!(err.contains("interrupted by SIGINT") && err.contains("runs complete"), "{err}");
     let summary: Vec<ttwr_sim::Summary> =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary.len(), 18);
+    let runs = ttwr_sim::builtins::NAMES.len() * ttwr_sim::ControllerChoice::ALL.len();
+    assert_eq!(summary.len(), runs);
     let done = summary.iter().filter(|s| !ttwr_sim::runner::is_unfinished(s)).count();
-    assert!((1..18).contains(&done), "{done}");
+    assert!((1..runs).contains(&done), "{done}");
     let interrupted: Vec<_> = summary
         .iter()
         .filter(|s| s.failure.as_deref().unwrap_or("").contains("interrupted by SIGINT at"))
@@ -127,7 +128,7 @@ fn sigint_during_paper_writes_the_summary_of_the_runs_so_far() {
     eprintln!(
         "paper + SIGINT: {done} runs complete, {} interrupted, {} not started",
         interrupted.len(),
-        18 - done - interrupted.len()
+        runs - done - interrupted.len()
     );
 }
 
