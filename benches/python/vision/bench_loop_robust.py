@@ -2,7 +2,12 @@
 
     python benches/python/vision/bench_loop_robust.py [--duration 50] \
         [--scenarios paper-ideal paper-case1] [--latencies-ms 0 10 33] [--predict] \
-        [--figure docs/figures/vision_loop_robust.png]
+        [--encoders] [--no-diagnosis] [--figure docs/figures/vision_loop_robust.png]
+
+``--encoders`` runs the camera loops with the robot's wheel encoders
+(``LoopConfig(encoders=True)``: the velocity of the control instant, the camera's pose carried
+over the latency by odometry); without it the camera loop differentiates the pose (the
+``VelocityFilter``), which ``robust`` does not tolerate (below).
 
 For every scenario and latency L: the perfect-state-feedback loop (``run_loop`` mode
 ``perfect``: the true state at the same control instants t_k + L, 33 ms sampling), the true
@@ -151,6 +156,12 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=50.0, help="simulated time [s]")
     ap.add_argument("--latencies-ms", type=int, nargs="+", default=[0, 10, 33])
     ap.add_argument("--predict", action="store_true", help="also with predict_latency=True")
+    ap.add_argument(
+        "--encoders",
+        action="store_true",
+        help="LoopConfig(encoders=True): encoder velocity at the control instant, odometry "
+        "over the latency",
+    )
     ap.add_argument("--no-diagnosis", action="store_true")
     ap.add_argument("--figure", help="PNG of lateral errors and paths")
     args = ap.parse_args()
@@ -164,7 +175,11 @@ def main() -> None:
         for lat in args.latencies_ms:
             for pred in (False, True) if args.predict else (False,):
                 cfg = LoopConfig.for_duration(
-                    args.duration, latency_s=lat / 1e3, settle_s=40.0, predict_latency=pred
+                    args.duration,
+                    latency_s=lat / 1e3,
+                    settle_s=40.0,
+                    predict_latency=pred,
+                    encoders=args.encoders,
                 )
                 t0 = time.perf_counter()
                 cmp = compare_feedback(make, cfg)
