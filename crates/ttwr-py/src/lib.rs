@@ -19,7 +19,7 @@ use ttwr_sim::builtins;
 use ttwr_sim::control_message::FIELDS;
 use ttwr_sim::limits::Limits;
 use ttwr_sim::recorder::Recorder;
-use ttwr_sim::runner::{Job, parallel_map, run_job_recorded};
+use ttwr_sim::runner::{Job, parallel_map_polled, run_job_recorded};
 use ttwr_sim::scenario::{ControllerSpec, Scenario, TrajectorySpec};
 
 create_exception!(_ttwr, TtwrError, PyValueError, "An error reported by the ttwr Rust core (a ValueError).");
@@ -149,7 +149,15 @@ fn simulate<'py>(
         ..job(scenario_json, controller, mode, mcap)?
     };
     let (summary, recorder) = match flat {
-        None => py.detach(|| run_job_recorded(&job)).map_err(err)?,
+        None => {
+            let (mut r, interrupted) = interruptible(py, |poll| {
+                parallel_map_polled(std::slice::from_ref(&job), Some(1), run_job_recorded, &|| {}, poll)
+            });
+            if let Some(e) = interrupted {
+                return Err(e);
+            }
+            r.pop().ok_or_else(|| err("no result"))?.map_err(err)?
+        }
         Some(f) => {
             let flat = PyFlat { f, error: Mutex::new(None) };
             let sim = ttwr_sim::Simulation::with_flat(&job.scenario, job.controller, job.mode, &flat)
@@ -207,7 +215,11 @@ fn simulate_many<'py>(
         Ok(j) => run_job_recorded(j).map_err(|e| e.to_string()),
         Err(e) => Err(e.clone()),
     };
-    let results = py.detach(|| parallel_map(&jobs, workers, one, &tick));
+    let (results, interrupted) =
+        interruptible(py, |poll| parallel_map_polled(&jobs, workers, one, &tick, poll));
+    if let Some(e) = interrupted {
+        return Err(e);
+    }
     let out = PyList::empty(py);
     for r in results {
         match r {
@@ -218,6 +230,29 @@ fn simulate_many<'py>(
         }
     }
     Ok(out)
+}
+
+/// Runs `work` with the GIL released, giving it a poll that checks Python's signals: a Ctrl-C
+/// (KeyboardInterrupt) stops the runs at their next control loop (their logs finished and
+/// marked interrupted, runs not started not run) and is returned to be raised.
+fn interruptible<R: Send>(py: Python<'_>, work: impl FnOnce(&dyn Fn()) -> R + Send) -> (R, Option<PyErr>) {
+    let pending: Mutex<Option<PyErr>> = Mutex::new(None);
+    let poll = || {
+        Python::attach(|py| {
+            if let Err(e) = py.check_signals() {
+                if let Ok(mut slot) = pending.lock() {
+                    slot.get_or_insert(e);
+                }
+                ttwr_sim::interrupt::request(ttwr_sim::interrupt::SIGINT);
+            }
+        });
+    };
+    let r = py.detach(|| work(&poll));
+    let e = pending.into_inner().unwrap_or_else(|e| e.into_inner());
+    if e.is_some() {
+        ttwr_sim::interrupt::clear();
+    }
+    (r, e)
 }
 
 /// The message of a Python exception, without its type.

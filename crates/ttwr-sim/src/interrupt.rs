@@ -31,6 +31,11 @@ pub fn request(signal: i32) {
     flag().store(usize::try_from(signal).unwrap_or(1), Ordering::Relaxed);
 }
 
+/// Forgets a request (an embedding program that goes on after handling it).
+pub fn clear() {
+    flag().store(0, Ordering::Relaxed);
+}
+
 /// The name of a signal number.
 pub fn signal_name(signal: i32) -> String {
     match signal {

@@ -433,6 +433,9 @@ impl<W: Write + Seek> Sink for McapSink<W> {
 
     // The 3D view follows the plant at its own rate, whatever the controller's.
     fn on_sample(&mut self, r: &SampleRecord) -> Result<(), SimError> {
+        if let Some(signal) = crate::interrupt::requested() {
+            return Err(self.mark_interrupted(signal, r.t_s));
+        }
         if r.step.is_multiple_of(self.viz_every) {
             self.write_transforms(r)?;
         }

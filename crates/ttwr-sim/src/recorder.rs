@@ -64,6 +64,9 @@ impl Recorder {
 
 impl Sink for Recorder {
     fn on_sample(&mut self, r: &SampleRecord) -> Result<(), SimError> {
+        if let Some(signal) = crate::interrupt::requested() {
+            return Err(SimError::Interrupted { signal, t_s: Some(r.t_s) });
+        }
         if self.every > 1 && !r.step.is_multiple_of(self.every) {
             return Ok(());
         }

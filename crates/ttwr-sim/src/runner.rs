@@ -118,6 +118,9 @@ pub fn run_recorded_with<F: FlatOutput<f64> + Clone>(
     limits: &Limits,
     record_every: u64,
 ) -> Result<(Summary, Recorder), SimError> {
+    if let Some(signal) = crate::interrupt::requested() {
+        return Err(SimError::Interrupted { signal, t_s: None });
+    }
     let s = sim.scenario();
     if record_every == 0 {
         return Err(SimError::InvalidArgument {
@@ -151,24 +154,47 @@ pub fn parallel_map<T: Sync, R: Send>(
     f: impl Fn(&T) -> R + Sync,
     progress: &(dyn Fn() + Sync),
 ) -> Vec<R> {
+    parallel_map_polled(items, workers, f, progress, &|| {})
+}
+
+/// As [`parallel_map`], the calling thread meanwhile calling `poll` every 20 ms (an embedding
+/// interpreter checks its signals there, and may [`crate::interrupt::request`] a stop).
+pub fn parallel_map_polled<T: Sync, R: Send>(
+    items: &[T],
+    workers: Option<usize>,
+    f: impl Fn(&T) -> R + Sync,
+    progress: &(dyn Fn() + Sync),
+    poll: &dyn Fn(),
+) -> Vec<R> {
     let workers = workers
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .clamp(1, items.len().max(1));
     let next = AtomicUsize::new(0);
     let slots: Vec<Mutex<Option<R>>> = (0..items.len()).map(|_| Mutex::new(None)).collect();
+    let (next, slots_ref, f) = (&next, &slots, &f);
+    // Each worker holds a sender: the channel disconnects when the last one is done.
+    let (tx, rx) = std::sync::mpsc::channel::<()>();
     std::thread::scope(|scope| {
         for _ in 0..workers {
-            scope.spawn(|| {
+            let tx = tx.clone();
+            scope.spawn(move || {
+                let _done = tx;
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(item) = items.get(i) else { break };
                     let r = f(item);
-                    if let Ok(mut slot) = slots[i].lock() {
+                    if let Ok(mut slot) = slots_ref[i].lock() {
                         *slot = Some(r);
                     }
                     progress();
                 }
             });
+        }
+        drop(tx);
+        while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
+            rx.recv_timeout(std::time::Duration::from_millis(20))
+        {
+            poll();
         }
     });
     // Every index below items.len() was taken by exactly one worker, which filled its slot.
