@@ -36,6 +36,8 @@ def _start(tmp_path: Path, kind: str) -> subprocess.Popen[str]:
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # A shell's background job starts with SIGINT ignored, which Python then keeps.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     assert p.stdout is not None and p.stdout.readline().strip() == "start"
     t0 = time.monotonic()
@@ -62,6 +64,7 @@ def test_ctrl_c_raises_keyboard_interrupt_and_finishes_the_logs(tmp_path: Path, 
         r = ttwr.read_mcap(q)
         assert r.metrics["truncated"] is False and r.metrics["interrupted"] is True
         assert 0 < r.metrics["t_end"] < 600 and len(r) > 0
+        assert r.window("0-600") is None and len(r.metrics["gamma_hat"]) == 4
 
 
 def test_sigkill_leaves_recoverable_logs(tmp_path: Path) -> None:

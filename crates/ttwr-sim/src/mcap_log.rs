@@ -71,6 +71,8 @@ pub struct McapSink<W: Write + Seek> {
     metadata: BTreeMap<String, BTreeMap<String, String>>,
     geometry: Geometry,
     placement: Option<Placement>,
+    /// Time and γ̂ of the last sample, for an interrupted run's `result`.
+    last: Option<(f64, nalgebra::Vector4<f64>)>,
 }
 
 /// Where a created file is written and where it goes once finished.
@@ -246,6 +248,7 @@ impl<W: Write + Seek> McapSink<W> {
             metadata,
             geometry,
             placement: None,
+            last: None,
         };
         sink.write_scene(sim)?;
         Ok(sink)
@@ -403,14 +406,16 @@ fn json_map(v: &serde_json::Value) -> BTreeMap<String, String> {
 
 impl<W: Write + Seek> McapSink<W> {
     /// Records in the `result` metadata that `signal` stopped the run at `t_s`, as a failed run
-    /// (`survived` false, `interrupted` true, the time in `t_end` and `failure`).
-    fn mark_interrupted(&mut self, signal: i32, t_s: f64) -> SimError {
+    /// (`survived` false, `interrupted` true, the time in `t_end` and `failure`, γ̂ then, and
+    /// no window metrics).
+    fn mark_interrupted(&mut self, signal: i32, t_s: f64, gamma_hat: &nalgebra::Vector4<f64>) -> SimError {
         let e = SimError::Interrupted { signal, t_s: Some(t_s) };
         let ttwr = self.metadata.get("ttwr").cloned().unwrap_or_default();
         let name = |k: &str| serde_json::Value::from(ttwr.get(k).cloned().unwrap_or_default());
         let result = json!({
             "scenario": name("scenario"), "controller": name("controller"), "mode": name("mode"),
             "survived": false, "interrupted": true, "t_end": t_s, "failure": e.to_string(),
+            "gamma_hat": gamma_hat.as_slice(), "windows": {},
         });
         self.metadata.insert("result".to_owned(), json_map(&result));
         e
@@ -420,7 +425,7 @@ impl<W: Write + Seek> McapSink<W> {
 impl<W: Write + Seek> Sink for McapSink<W> {
     fn on_loop(&mut self, r: &LoopRecord<'_>) -> Result<(), SimError> {
         if let Some(signal) = crate::interrupt::requested() {
-            return Err(self.mark_interrupted(signal, r.t_s));
+            return Err(self.mark_interrupted(signal, r.t_s, &r.gamma_hat));
         }
         let values = control_message::values(r);
         let mut buf = std::mem::take(&mut self.buf);
@@ -434,8 +439,9 @@ impl<W: Write + Seek> Sink for McapSink<W> {
     // The 3D view follows the plant at its own rate, whatever the controller's.
     fn on_sample(&mut self, r: &SampleRecord) -> Result<(), SimError> {
         if let Some(signal) = crate::interrupt::requested() {
-            return Err(self.mark_interrupted(signal, r.t_s));
+            return Err(self.mark_interrupted(signal, r.t_s, &r.gamma_hat));
         }
+        self.last = Some((r.t_s, r.gamma_hat));
         if r.step.is_multiple_of(self.viz_every) {
             self.write_transforms(r)?;
         }
@@ -450,7 +456,14 @@ impl<W: Write + Seek> Sink for McapSink<W> {
 
 impl<W: Write + Seek> Drop for McapSink<W> {
     fn drop(&mut self) {
-        // An early exit must still leave a readable file; errors here have nowhere to go.
+        // An early exit must still leave a readable file; errors here have nowhere to go. A run
+        // that another sink stopped on a signal is marked interrupted here.
+        if let (Some(signal), Some((t, g))) = (crate::interrupt::requested(), self.last)
+            && self.writer.is_some()
+            && !self.metadata.contains_key("result")
+        {
+            let _ = self.mark_interrupted(signal, t, &g);
+        }
         let _ = self.close(false);
     }
 }

@@ -163,7 +163,8 @@ fn a_second_run_is_refused_and_a_killed_one_damages_nothing(dir: &std::path::Pat
     rerun.kill().unwrap();
     rerun.wait().unwrap();
     assert_eq!(snapshot(dir), before, "a killed re-run changed a complete output");
-    // What the killed run was writing is left as .incomplete files, read back as truncated.
+    // What the killed run was writing is left as .incomplete files, read back as truncated (or
+    // complete, when the kill came between the footer and the rename).
     let mut recovered = 0;
     for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();
@@ -171,7 +172,7 @@ fn a_second_run_is_refused_and_a_killed_one_damages_nothing(dir: &std::path::Pat
             continue;
         }
         if let Ok(log) = ttwr_sim::log_reader::read_log_file(&p) {
-            assert!(log.status.truncated());
+            assert!(log.status.rows > 0 || log.status.truncated());
             recovered += log.status.rows;
         }
     }
