@@ -1,0 +1,52 @@
+//! One controller update (FLDC, RAFLDC, RAFLDC-sat) on arbitrary finite and non-finite time,
+//! state, velocities and estimates, with arbitrary nominal parameters: an error or an output,
+//! never a panic.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use nalgebra::Vector4;
+use ttwr_core::dynamic_control::Controller;
+use ttwr_core::{Config, Velocity};
+use ttwr_sim::ControllerChoice;
+use ttwr_sim::scenario::{ControllerSpec, TrajectorySpec};
+
+/// f64s from the input, 8 bytes each (raw bits: NaN, infinities and subnormals included).
+fn numbers(data: &[u8]) -> impl Iterator<Item = f64> + '_ {
+    data.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
+}
+
+fuzz_target!(|data: &[u8]| {
+    let Some((&choice, rest)) = data.split_first() else { return };
+    let choice = ControllerChoice::ALL[usize::from(choice) % ControllerChoice::ALL.len()];
+    let mut n = numbers(rest);
+    let mut next = || n.next().unwrap_or(0.0);
+    let (t, q, u, g) = (
+        next(),
+        Config::new(next(), next(), next(), next()),
+        Velocity::new(next(), next()),
+        Vector4::new(next(), next(), next(), next()),
+    );
+    let mut spec = ControllerSpec::default();
+    if choice != ControllerChoice::Fldc {
+        // Sometimes odd (but valid) nominal parameters and gains too.
+        let p = &mut spec.params;
+        for (field, v) in [&mut p.m0_kg, &mut p.m1_kg, &mut p.i0_kgm2, &mut p.d1_m].into_iter().zip([
+            next(),
+            next(),
+            next(),
+            next(),
+        ]) {
+            if v.is_finite() && v > 0.0 {
+                *field = v;
+            }
+        }
+        let phi = next();
+        if phi.is_finite() && phi > 0.0 {
+            spec.phi = phi;
+        }
+    }
+    let flat = TrajectorySpec::default().to_core();
+    if let Ok(c) = Controller::new(ttwr_sim::sim::controller_config(&spec, choice), &flat) {
+        let _ = c.update(t, &q, &u, &g);
+    }
+});

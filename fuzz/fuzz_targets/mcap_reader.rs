@@ -1,0 +1,29 @@
+//! The log reader and the recovery on arbitrary bytes: an error or a result, never a panic, an
+//! abort or an allocation beyond what the bytes allow; a recovered log reads back complete.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use ttwr_sim::log_reader::read_log;
+use ttwr_sim::mcap_read::MAGIC;
+
+fuzz_target!(|data: &[u8]| {
+    // Half the inputs get the magic, so that the walk goes past the first check.
+    let mut bytes = Vec::with_capacity(data.len() + 8);
+    if data.first().is_some_and(|b| b & 1 == 1) {
+        bytes.extend_from_slice(MAGIC);
+        bytes.extend_from_slice(&data[1..]);
+    } else {
+        bytes.extend_from_slice(data);
+    }
+    let read = read_log(&bytes);
+    let mut out = std::io::Cursor::new(Vec::new());
+    if let Ok(r) = ttwr_sim::recover::recover_into(&bytes, &mut out) {
+        let fixed = read_log(out.get_ref());
+        if let Ok(orig) = read {
+            let fixed = fixed.expect("a recovered ttwr log reads back");
+            assert!(fixed.status.complete);
+            assert_eq!(fixed.status.rows, orig.status.rows);
+        }
+        let _ = r;
+    }
+});
