@@ -23,6 +23,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from .._atomic import finish, incomplete_path
 from .camera import Camera, CameraExtrinsics, CameraIntrinsics
 from .errors import CalibrationError, CalibrationFileError, ImageFormatError
 
@@ -233,9 +234,9 @@ def save_calibration(path: str | os.PathLike, calib: Calibration) -> None:
             "rms_m": calib.floor_rms_m,
         }
     p = Path(path)
-    tmp = p.with_name(p.name + ".tmp")
+    tmp = incomplete_path(p)
     tmp.write_text(json.dumps(doc, indent=2) + "\n")
-    os.replace(tmp, p)
+    finish(tmp, p, ok=True)
 
 
 def _num_array(doc: dict, key: str, shape: tuple[int, ...], where: str) -> np.ndarray:

@@ -12,6 +12,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from .._atomic import finish, incomplete_path
 from .calibration import (
     Calibration,
     calibrate_floor,
@@ -192,14 +193,21 @@ def _cmd_synth(a: argparse.Namespace) -> int:
         ),
     )
     t, q, u = slalom_trajectory(a.frames, 1.0 / a.fps)
-    with open(outdir / "truth.csv", "w", newline="") as f:
+    truth = outdir / "truth.csv"
+    truth_tmp = incomplete_path(truth)
+    with open(truth_tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["frame", "t_s", "x_m", "y_m", "theta1_rad", "theta0_rad", "u1_mps", "u2_radps"])
         for k in range(a.frames):
-            cv2.imwrite(str(outdir / f"frame_{k:05d}.png"), r.render(q[k]))
+            frame = outdir / f"frame_{k:05d}.png"
+            frame_tmp = incomplete_path(frame)
+            if not cv2.imwrite(str(frame_tmp), r.render(q[k])):
+                raise VisionError(f"{frame}: could not write the frame")
+            finish(frame_tmp, frame, ok=True)
             w.writerow(
                 [k, repr(t[k]), *(repr(float(v)) for v in q[k]), *(repr(float(v)) for v in u[k])]
             )
+    finish(truth_tmp, truth, ok=True)
     print(f"{a.frames} frames -> {outdir}/frame_%05d.png, calib.json, truth.csv")
     return 0
 

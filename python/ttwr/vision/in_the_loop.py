@@ -690,7 +690,9 @@ def comparison_figure(
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    from ..plot import save  # through a temporary name, renamed into place
+
+    save(fig, path, dpi=110)
     plt.close(fig)
     return True
 

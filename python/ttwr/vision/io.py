@@ -18,6 +18,7 @@ from typing import Self
 import cv2
 import numpy as np
 
+from .._atomic import finish, incomplete_path
 from .errors import VideoSourceError, VisionError
 from .estimator import PoseResult
 from .geometry import LABELS
@@ -168,10 +169,16 @@ def pose_row(frame: int, result: PoseResult, vel: VelocityEstimate | None = None
 
 
 class PoseCsvWriter:
-    """Streams pose rows to a CSV file (header :data:`POSE_COLUMNS`); a context manager."""
+    """Streams pose rows to a CSV file (header :data:`POSE_COLUMNS`); a context manager.
+
+    The rows go to ``<stem>.incomplete.csv`` and the file is renamed to ``path`` when closed
+    normally; leaving the ``with`` block on an exception keeps it as ``<stem>.partial.csv``, so
+    an earlier complete file at ``path`` is never replaced by a partial one."""
 
     def __init__(self, path: str | os.PathLike) -> None:
-        self._f = open(path, "w", newline="")  # noqa: SIM115 - closed in close()
+        self._path = Path(path)
+        self._tmp = incomplete_path(self._path)
+        self._f = open(self._tmp, "w", newline="")  # noqa: SIM115 - closed in close()
         self._w = csv.DictWriter(self._f, fieldnames=POSE_COLUMNS)
         self._w.writeheader()
 
@@ -184,15 +191,17 @@ class PoseCsvWriter:
             }
         )
 
-    def close(self) -> None:
-        """Flush and close the file."""
-        self._f.close()
+    def close(self, ok: bool = True) -> None:
+        """Flush and close the file and move it into place (``ok``) or aside as partial."""
+        if not self._f.closed:
+            self._f.close()
+            finish(self._tmp, self._path, ok)
 
     def __enter__(self) -> Self:
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    def __exit__(self, exc_type: object, *exc: object) -> None:
+        self.close(ok=exc_type is None)
 
 
 def read_poses_csv(path: str | os.PathLike) -> dict[str, np.ndarray]:
@@ -220,4 +229,10 @@ def save_poses_npz(path: str | os.PathLike, rows: list[dict]) -> None:
     for col in POSE_COLUMNS:
         vals = [r[col] for r in rows]
         arrays[col] = np.array(vals, dtype=str if col in _TEXT else np.float64)
-    np.savez_compressed(path, **arrays)
+    tmp = incomplete_path(path)
+    try:
+        with open(tmp, "wb") as f:  # a file object: numpy adds no extension
+            np.savez_compressed(f, **arrays)
+        finish(tmp, path, ok=True)
+    finally:
+        tmp.unlink(missing_ok=True)

@@ -12,6 +12,7 @@ import base64
 import json
 import math
 import os
+from pathlib import Path
 from typing import Any, Self
 
 import cv2
@@ -19,6 +20,7 @@ import numpy as np
 from mcap.reader import make_reader
 from mcap.writer import Writer
 
+from .._atomic import finish, incomplete_path
 from .errors import VisionError
 
 __all__ = ["IMAGE_SCHEMA", "IMAGE_TOPIC", "POSE_SCHEMA", "POSE_TOPIC", "McapLogger", "read_mcap"]
@@ -85,7 +87,9 @@ class McapLogger:
         frame_id: str = "camera",
         jpeg_quality: int = 85,
     ) -> None:
-        self._f = open(path, "wb")  # noqa: SIM115 - closed in close()
+        self._path = Path(path)
+        self._tmp = incomplete_path(self._path)
+        self._f = open(self._tmp, "wb")  # noqa: SIM115 - closed in close()
         self._w = Writer(self._f)
         self._w.start(profile="", library="ttwr.vision")
         pose_schema = self._w.register_schema(
@@ -144,17 +148,20 @@ class McapLogger:
         self._seq += 1
         return ns
 
-    def close(self) -> None:
-        """Finish the MCAP (summary, footer) and close the file."""
+    def close(self, ok: bool = True) -> None:
+        """Finish the MCAP (summary, footer), close the file and move it from
+        ``<stem>.incomplete.mcap`` into place (``ok``), or aside as ``<stem>.partial.mcap`` when
+        the ``with`` block ends on an exception (a finished, readable log either way)."""
         if not self._f.closed:
             self._w.finish()
             self._f.close()
+            finish(self._tmp, self._path, ok)
 
     def __enter__(self) -> Self:
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    def __exit__(self, exc_type: object, *exc: object) -> None:
+        self.close(ok=exc_type is None)
 
 
 def read_mcap(path: str | os.PathLike) -> list[tuple[str, int, dict]]:

@@ -181,3 +181,32 @@ def test_cli_estimate_reports_unreadable_frames(tmp_path, capsys):
     text.write_text("not a video\n" * 100)
     assert main(["estimate", str(text), "--calib", str(d / "calib.json"), "--out", str(out)]) == 2
     assert "error:" in capsys.readouterr().err
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_an_interrupted_stream_never_replaces_a_complete_output(tmp_path, results):
+    """CSV and MCAP streams go through a temporary name: a complete earlier file survives a
+    run that fails half-way, which is kept beside it as ``.partial``; nothing is left behind
+    under the temporary name."""
+    rows = [pose_row(k, res, vel) for k, (_, res, vel) in enumerate(results)]
+    csv_path, mcap_path = tmp_path / "p.csv", tmp_path / "log.mcap"
+    with PoseCsvWriter(csv_path) as w, McapLogger(mcap_path) as log:
+        for k, row in enumerate(rows):
+            w.write(row)
+            log.log_pose(row)
+            log.log_image(row["t_s"], results[k][0])
+    before = (csv_path.read_bytes(), mcap_path.read_bytes())
+    with pytest.raises(_Stop):
+        with PoseCsvWriter(csv_path) as w, McapLogger(mcap_path) as log:
+            w.write(rows[0])
+            log.log_pose(rows[0])
+            raise _Stop
+    assert (csv_path.read_bytes(), mcap_path.read_bytes()) == before
+    assert len(read_poses_csv(tmp_path / "p.partial.csv")["frame"]) == 1
+    assert [m[0] for m in read_mcap(tmp_path / "log.partial.mcap")] == [POSE_TOPIC]
+    assert not list(tmp_path.glob("*.incomplete*"))
+    save_poses_npz(tmp_path / "p.npz", rows)
+    assert (tmp_path / "p.npz").exists() and not list(tmp_path.glob("*.incomplete*"))
