@@ -1,6 +1,7 @@
 //! One controller update (FLDC, RAFLDC, RAFLDC-sat) on arbitrary finite and non-finite time,
 //! state, velocities and estimates, with arbitrary nominal parameters: an error or an output,
-//! never a panic.
+//! never a panic. For `robust`, three consecutive samples (observer correction, d0 estimator,
+//! supervisor, off-axle stable inversion with an arbitrary prior d0) at an arbitrary period.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -46,6 +47,22 @@ fuzz_target!(|data: &[u8]| {
         }
     }
     let flat = TrajectorySpec::default().to_core();
+    if choice == ControllerChoice::Robust {
+        let period_s = next();
+        let d0 = next();
+        if d0.is_finite() {
+            spec.robust.hitch_offset_m = d0;
+        }
+        let config = ttwr_sim::sim::robust_config(&spec, period_s);
+        if let Ok(c) = ttwr_core::robust::RobustController::new(config, &flat) {
+            let mut state = c.initial_state();
+            let nu = u;
+            let _ = c.step(&mut state, t, &q, &nu);
+            let _ = c.step(&mut state, t + g[0], &(q + Config::new(g[1], g[2], g[3], next())), &(nu * next()));
+            let _ = c.step(&mut state, t + g[0] * 2.0, &q, &Velocity::new(next(), next()));
+        }
+        return;
+    }
     if let Ok(c) = Controller::new(ttwr_sim::sim::controller_config(&spec, choice), &flat) {
         let _ = c.update(t, &q, &u, &g);
     }
