@@ -40,6 +40,24 @@ impl ControllerChoice {
         }
     }
 
+    /// One line for `ttwr-sim controllers`: the equations it implements and what it assumes.
+    pub fn summary(&self) -> &'static str {
+        match self {
+            ControllerChoice::Fldc => {
+                "FLDC (52): computed torque on the nominal model; assumes the model is exact (no robust term)"
+            }
+            ControllerChoice::Rafldc => {
+                "RAFLDC (57)-(58) as printed: sgn(eps) robust term with adaptive bounds; chatters, diverges when sampled"
+            }
+            ControllerChoice::RafldcSat => {
+                "RAFLDC with the boundary layer sat(eps/phi), phi = 0.05 (deviation the paper mentions after (67))"
+            }
+            ControllerChoice::Robust => {
+                "ours (docs/robust.md): kinematic law (18) + discrete disturbance observer, yaw-priority allocation, recovery supervisor, online d0"
+            }
+        }
+    }
+
     /// The core controller kind with the scenario's β and φ. `robust` is not one of the paper's
     /// kinds: its paper-form counterpart is FLDC, whose reference and kinematic law it shares.
     pub fn kind(&self, spec: &ControllerSpec) -> ControllerKind<f64> {

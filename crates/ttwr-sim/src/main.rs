@@ -75,6 +75,8 @@ enum Command {
     },
     /// Lists the built-in scenarios.
     Scenarios,
+    /// Lists the controllers: name, equations, what each assumes.
+    Controllers,
     /// Prints a built-in scenario as TOML, every field written out, to edit and run.
     Show {
         /// Built-in name.
@@ -251,6 +253,12 @@ fn main() -> ExitCode {
             for name in NAMES {
                 let d = builtins::builtin(name).map(|s| s.description).unwrap_or_default();
                 println!("{name:<26} {d}");
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Controllers => {
+            for c in ControllerChoice::ALL {
+                println!("{:<11} {}", c.name(), c.summary());
             }
             Ok(ExitCode::SUCCESS)
         }

@@ -15,6 +15,16 @@ fn ttwr_sim(args: &[&str]) -> (bool, String, String) {
 }
 
 #[test]
+fn controllers_are_listed_with_their_equations() {
+    let (ok, out, _) = ttwr_sim(&["controllers"]);
+    assert!(ok);
+    for c in ttwr_sim::ControllerChoice::ALL {
+        let line = out.lines().find(|l| l.split_whitespace().next() == Some(c.name()));
+        assert!(line.is_some_and(|l| l.contains(c.summary())), "{} missing: {out}", c.name());
+    }
+}
+
+#[test]
 fn scenarios_and_show() {
     let (ok, out, _) = ttwr_sim(&["scenarios"]);
     assert!(ok);
