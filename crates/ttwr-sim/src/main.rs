@@ -63,6 +63,9 @@ enum Command {
         /// Largest estimated log, e.g. 2GiB, 500M (a run over it is refused before it starts).
         #[arg(long, default_value = "2GiB")]
         max_log_bytes: String,
+        /// Where the run's summary goes (default: next to the log, <log>.summary.json).
+        #[arg(long)]
+        summary: Option<PathBuf>,
     },
     /// Rewrites a log that a killed run left without footer (or with damaged chunks) as a
     /// valid one, keeping every complete chunk.
@@ -172,6 +175,7 @@ fn run(
     out: Option<PathBuf>,
     compression: &str,
     max_log_bytes: &str,
+    summary_path: Option<PathBuf>,
 ) -> Result<ExitCode> {
     let s = builtins::resolve(scenario)?;
     let controller: ControllerChoice = controller.parse()?;
@@ -195,7 +199,11 @@ fn run(
         Err(e) => return Err(e.into()),
     };
     print!("{}", table(std::slice::from_ref(&summary)));
-    println!("log: {}", path.display());
+    // The same object as each entry of `paper`'s summary.json, written atomically.
+    let summary_path = summary_path.unwrap_or_else(|| path.with_extension("summary.json"));
+    atomic::write(&summary_path, serde_json::to_string_pretty(&summary)?.as_bytes())
+        .with_context(|| format!("{}: cannot write the summary", summary_path.display()))?;
+    println!("log: {}\nsummary: {}", path.display(), summary_path.display());
     if !summary.survived {
         bail!("the run stopped early: {}", summary.failure.unwrap_or_default());
     }
@@ -245,8 +253,8 @@ fn main() -> ExitCode {
         Command::Paper { out, mode, workers, compression, max_log_bytes } => {
             paper(out, &mode, workers, &compression, &max_log_bytes)
         }
-        Command::Run { scenario, controller, mode, out, compression, max_log_bytes } => {
-            run(&scenario, &controller, &mode, out, &compression, &max_log_bytes)
+        Command::Run { scenario, controller, mode, out, compression, max_log_bytes, summary } => {
+            run(&scenario, &controller, &mode, out, &compression, &max_log_bytes, summary)
         }
         Command::Recover { file, out } => done(recover(&file, out)),
         Command::Scenarios => {

@@ -80,6 +80,27 @@ fn run_a_toml_file_and_reject_bad_input() {
     let (ok, _, err) = ttwr_sim(&["run", "paper-case2", "--out", failing.to_str().unwrap()]);
     assert!(!ok && err.contains("e_theta1"), "{err}");
     assert!(failing.exists());
+    // … and its summary next to it, the same object as an entry of `paper`'s summary.json.
+    let summary: ttwr_sim::Summary =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("case2.summary.json")).unwrap())
+            .unwrap();
+    assert!(!summary.survived && summary.scenario == "paper-case2");
+    let elsewhere = dir.path().join("s.json");
+    let (ok, out, err) = ttwr_sim(&[
+        "run",
+        "paper-case2",
+        "--controller",
+        "robust",
+        "--out",
+        failing.to_str().unwrap(),
+        "--summary",
+        elsewhere.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("summary: "), "{out}");
+    let summary: ttwr_sim::Summary =
+        serde_json::from_str(&std::fs::read_to_string(&elsewhere).unwrap()).unwrap();
+    assert!(summary.survived && summary.controller == "robust");
 }
 
 #[test]
