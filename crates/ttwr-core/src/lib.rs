@@ -2,7 +2,7 @@
 //!
 //! The model and controllers of a tractor–trailer wheeled robot (TTWR): a differential-drive
 //! tractor towing a passive trailer, after *Robust Adaptive Controller for a Tractor–Trailer
-//! Mobile Robot* (the paper in `shared/paper/`, with its ERRATA applied).
+//! Mobile Robot* (with the paper's known errata corrected; README, "Deviations").
 //!
 //! - [`params`]: vehicle parameters (Table I), validated once into a [`model::Model`].
 //! - [`kinematics`]: constraints A(q) (1), S(q) (4), Ṡ, wheel-rate maps (3), off-axle (71) and the
