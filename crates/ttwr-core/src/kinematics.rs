@@ -143,7 +143,13 @@ pub(crate) fn s_dot_trig<T: Real>(
 /// u = (u1, u2): u1 = v0·cos ψ + d0·ω0·sin ψ, u2 = ω0 (ERRATA, singularities). Regular everywhere.
 #[inline]
 pub fn u_from_nu_matrix<T: Real>(model: &Model<T>, t: &Trig<T>) -> Matrix2<T> {
-    Matrix2::new(t.cp, model.params().d0_m * t.sp, T::zero(), T::one())
+    u_from_nu_matrix_with_offset(t, model.params().d0_m)
+}
+
+/// J(ψ) of [`u_from_nu_matrix`] for a hitch offset `d0_m` other than the model's (an estimate).
+#[inline]
+pub fn u_from_nu_matrix_with_offset<T: Real>(t: &Trig<T>, d0_m: T) -> Matrix2<T> {
+    Matrix2::new(t.cp, d0_m * t.sp, T::zero(), T::one())
 }
 
 /// u = J(ψ)·ν for tractor velocities ν = (v0, ω0).
@@ -184,7 +190,13 @@ pub fn s_nu_matrix<T: Real>(model: &Model<T>, t: &Trig<T>) -> Matrix4x2<T> {
 #[inline]
 pub fn angle_rates_nu<T: Real>(model: &Model<T>, t: &Trig<T>, nu: &Vector2<T>) -> (T, T) {
     let p = model.params();
-    let th1_dot = (nu[0] * t.sp - p.d0_m * nu[1] * t.cp) / p.d1_m;
+    angle_rates_nu_with_offset(t, nu, p.d0_m, p.d1_m)
+}
+
+/// (θ̇1, ψ̇) of [`angle_rates_nu`] for a hitch offset `d0_m` other than the model's (an estimate).
+#[inline]
+pub fn angle_rates_nu_with_offset<T: Real>(t: &Trig<T>, nu: &Vector2<T>, d0_m: T, d1_m: T) -> (T, T) {
+    let th1_dot = (nu[0] * t.sp - d0_m * nu[1] * t.cp) / d1_m;
     (th1_dot, nu[1] - th1_dot)
 }
 

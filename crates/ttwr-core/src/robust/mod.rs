@@ -34,7 +34,7 @@ use crate::dynamics::{ReducedNu, inverse2};
 use crate::error::Error;
 use crate::flat::FlatOutput;
 use crate::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw, KinematicOutput, tracking_error};
-use crate::kinematics::Trig;
+use crate::kinematics::{Trig, angle_rates_nu_with_offset, u_from_nu_matrix_with_offset};
 use crate::math::{Real, all_finite, lit, wrap_angle};
 use crate::model::Model;
 use crate::params::VehicleParams;
@@ -211,11 +211,6 @@ pub struct RobustOutput<T> {
     pub disturbance_measured_nm: Option<Torque<T>>,
 }
 
-/// J(ψ) = [[cos ψ, d0·sin ψ], [0, 1]]: u = J·ν for a hitch offset d0.
-fn hitch_jacobian<T: Real>(trig: &Trig<T>, d0_m: T) -> Matrix2<T> {
-    Matrix2::new(trig.cp, d0_m * trig.sp, T::zero(), T::one())
-}
-
 /// The robust controller on a flat-output reference `F` (configuration only; the state is a
 /// [`RobustState`]).
 #[derive(Debug, Clone, Copy)]
@@ -305,7 +300,7 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         } else {
             self.config.hitch_offset_m
         };
-        let j = hitch_jacobian(&trig, d0);
+        let j = u_from_nu_matrix_with_offset(&trig, d0);
         let u = j * nu;
         let (skew, skew_rate) = if d0 == T::zero() {
             (T::zero(), T::zero())
@@ -389,10 +384,8 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         k: &KinematicOutput<T>,
         d0: T,
     ) -> Result<(Vector2<T>, Vector2<T>), Error> {
-        let d1 = self.config.params.d1_m;
-        // ψ̇ = ω0 − θ̇1 with θ̇1 = (v0·sin ψ − d0·ω0·cos ψ)/d1.
-        let psi_dot = nu[1] - (nu[0] * trig.sp - d0 * nu[1] * trig.cp) / d1;
-        let j = hitch_jacobian(trig, d0);
+        let (_, psi_dot) = angle_rates_nu_with_offset(trig, nu, d0, self.config.params.d1_m);
+        let j = u_from_nu_matrix_with_offset(trig, d0);
         let j_inv = inverse2(&j, "J(psi)")?;
         let nu_c = j_inv * k.u_c;
         let j_dot = Matrix2::new(-trig.sp * psi_dot, d0 * trig.cp * psi_dot, T::zero(), T::zero());
