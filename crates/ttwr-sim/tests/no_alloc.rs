@@ -68,6 +68,9 @@ fn the_step_loop_does_not_allocate() {
         ("paper-case1", ControllerChoice::RafldcSat, Mode::Continuous),
         ("paper-case1-accel", ControllerChoice::RafldcSat, Mode::Continuous),
         ("paper-ideal", ControllerChoice::Fldc, Mode::Sampled),
+        // robust with the off-axle correction (stable inversion) and the supervisor
+        ("paper-case3", ControllerChoice::Robust, Mode::Continuous),
+        ("paper-case2", ControllerChoice::Robust, Mode::Sampled),
     ] {
         let mut s = builtin(name).unwrap();
         s.duration_s = 30.0; // past the disturbance onset
