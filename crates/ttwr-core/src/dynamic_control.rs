@@ -281,6 +281,14 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
     }
 }
 
+/// The sampled adaptive law: one forward-Euler step of (58) over `dt_s`,
+/// γ̂ ← γ̂ + dt·dγ̂/dt (the one implementation of it: the sampled controller, the closed loops'
+/// sampled mode and the stepper of externally closed loops all call it).
+#[inline]
+pub fn euler_estimates<T: Real>(gamma_hat: &mut Vector4<T>, gamma_dot: &Vector4<T>, dt_s: T) {
+    *gamma_hat += gamma_dot * dt_s;
+}
+
 /// A controller sampled with period Ts for a real-time loop (Sec. VII.A: 33 ms): it owns γ̂ and
 /// advances it once per update by forward Euler, γ̂ ← γ̂ + Ts·dγ̂/dt. An update that fails leaves
 /// γ̂ untouched.
@@ -312,7 +320,7 @@ impl<T: Real, F: FlatOutput<T>> SampledController<T, F> {
     /// As [`Controller::update`].
     pub fn step(&mut self, t_s: T, q: &Config<T>, u: &Velocity<T>) -> Result<ControlOutput<T>, Error> {
         let out = self.controller.update(t_s, q, u, &self.gamma_hat)?;
-        self.gamma_hat += out.gamma_dot * self.period_s;
+        euler_estimates(&mut self.gamma_hat, &out.gamma_dot, self.period_s);
         Ok(out)
     }
 

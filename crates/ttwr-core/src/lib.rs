@@ -45,15 +45,18 @@
 #[cfg(not(any(feature = "std", feature = "libm")))]
 compile_error!("ttwr-core needs float maths: enable feature `std` (default) or `libm`");
 
+pub mod closed_loop;
 pub mod dynamic_control;
 pub mod dynamics;
 pub mod error;
 pub mod flat;
+pub mod integrate;
 pub mod kinematic_law;
 pub mod kinematics;
 pub mod math;
 pub mod model;
 pub mod params;
+pub mod plant;
 pub mod reference;
 pub mod robust;
 

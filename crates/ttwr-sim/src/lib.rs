@@ -24,7 +24,6 @@ pub mod record;
 pub mod recorder;
 pub mod recover;
 pub mod runner;
-pub mod sampled_law;
 pub mod scenario;
 pub mod sim;
 pub mod stepper;

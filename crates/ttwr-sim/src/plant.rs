@@ -2,23 +2,18 @@
 //! hitch angle (ERRATA), with its own parameters, parameter jumps, disturbance and saturation.
 
 use nalgebra::Vector2;
-use ttwr_core::dynamics::{ReducedNu, torque_equivalent_of_acceleration};
+use ttwr_core::dynamics::torque_equivalent_of_acceleration;
 use ttwr_core::kinematics::{Trig, nu_from_u, u_from_nu_matrix};
 use ttwr_core::model::Model;
 use ttwr_core::params::VehicleParams;
+use ttwr_core::plant::{Plant as CorePlant, rates_nu};
 use ttwr_core::{Config, Torque, Velocity};
 
 use crate::error::SimError;
 use crate::scenario::{DisturbanceLevel, DisturbanceSpec, Scenario};
 
-/// The plant's state: configuration q and tractor velocities ν = (v0, ω0).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlantState {
-    /// q = (x, y, θ1, θ0).
-    pub q: Config<f64>,
-    /// ν = (v0, ω0): speed of P0 along e(θ0) and tractor yaw rate.
-    pub nu: Vector2<f64>,
-}
+/// The plant's state (q, ν), in f64.
+pub type PlantState = ttwr_core::plant::PlantState<f64>;
 
 /// Which plant parameters and effects hold during one RK4 step. A switch (parameter jump,
 /// disturbance onset) takes effect from the first step that starts at or after its time, so the
@@ -31,16 +26,8 @@ pub struct StepContext<'a> {
     pub disturbance_on: bool,
 }
 
-/// The plant's rates and the disturbance actually felt.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlantRates {
-    /// q̇ = S_ν(q)·ν.
-    pub q_dot: Config<f64>,
-    /// ν̇.
-    pub nu_dot: Vector2<f64>,
-    /// The disturbance as a torque at the wheels [N·m] (zero when off).
-    pub disturbance_torque: Torque<f64>,
-}
+/// The plant's rates and the disturbance actually felt, in f64.
+pub type PlantRates = ttwr_core::plant::PlantRates<f64>;
 
 /// The true plant of a scenario.
 #[derive(Debug, Clone)]
@@ -103,14 +90,15 @@ impl Plant {
     /// What the controller measures as u: the physical speed of P1 and yaw rate of the tractor,
     /// u = J(ψ)·ν with the plant's true hitch offset.
     pub fn measured_u(&self, ctx: &StepContext<'_>, state: &PlantState) -> Velocity<f64> {
-        u_from_nu_matrix(ctx.model, &Trig::new(&state.q)) * state.nu
+        CorePlant::measured_u(self, ctx, state, &Trig::new(&state.q))
     }
 
     /// Converts an initial u(0) into ν(0).
     ///
     /// # Errors
-    /// [`SimError::Core`] at |ψ(0)| = π/2 with u(0) ≠ 0 (u does not determine ν there).
-    pub fn initial_state(&self, q: Config<f64>, u: Velocity<f64>) -> Result<PlantState, SimError> {
+    /// [`ttwr_core::Error::Singular`] at |ψ(0)| = π/2 with u(0) ≠ 0 (u does not determine ν
+    /// there).
+    pub fn initial_state(&self, q: Config<f64>, u: Velocity<f64>) -> Result<PlantState, ttwr_core::Error> {
         let model = &self.phases[0].1;
         let nu = if u == Velocity::zeros() { Vector2::zeros() } else { nu_from_u(model, &q, &u)? };
         Ok(PlantState { q, nu })
@@ -144,17 +132,42 @@ impl Plant {
         trig: &Trig<f64>,
         tau_applied: &Torque<f64>,
     ) -> Result<PlantRates, ttwr_core::Error> {
-        let trig = *trig;
-        let reduced = ReducedNu::from_trig(ctx.model, &trig, &state.nu);
         let d = self.disturbance(ctx, t_s);
         let disturbance_torque = match self.disturbance.map(|d| d.level) {
             Some(DisturbanceLevel::Acceleration) if ctx.disturbance_on => {
-                let u = u_from_nu_matrix(ctx.model, &trig) * state.nu;
-                torque_equivalent_of_acceleration(ctx.model, &trig, &u, &d)?
+                let u = u_from_nu_matrix(ctx.model, trig) * state.nu;
+                torque_equivalent_of_acceleration(ctx.model, trig, &u, &d)?
             }
             _ => d,
         };
-        let nu_dot = reduced.nu_dot_disturbed(&state.nu, tau_applied, &disturbance_torque)?;
-        Ok(PlantRates { q_dot: reduced.s_nu * state.nu, nu_dot, disturbance_torque })
+        rates_nu(ctx.model, trig, state, tau_applied, &disturbance_torque)
+    }
+}
+
+/// The scenario's plant as the core's closed loops see it.
+impl CorePlant<f64> for Plant {
+    type Context<'a> = StepContext<'a>;
+
+    fn context(&self, t_s: f64) -> StepContext<'_> {
+        Plant::context(self, t_s)
+    }
+
+    fn model<'c>(&self, ctx: &'c StepContext<'_>) -> &'c Model<f64> {
+        ctx.model
+    }
+
+    fn saturate(&self, tau_cmd: &Torque<f64>) -> (Torque<f64>, [bool; 2]) {
+        Plant::saturate(self, tau_cmd)
+    }
+
+    fn rates(
+        &self,
+        ctx: &StepContext<'_>,
+        t_s: f64,
+        state: &PlantState,
+        trig: &Trig<f64>,
+        tau_applied: &Torque<f64>,
+    ) -> Result<PlantRates, ttwr_core::Error> {
+        self.rates_trig(ctx, t_s, state, trig, tau_applied)
     }
 }

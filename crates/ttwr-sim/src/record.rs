@@ -1,67 +1,14 @@
 //! What a run reports while it runs: one record per control loop and one per plant sample,
 //! delivered to a [`Sink`] (an MCAP log, an in-memory recorder, or nothing).
 
-use nalgebra::{Vector2, Vector4};
-use ttwr_core::dynamic_control::ControlOutput;
-use ttwr_core::params::VehicleParams;
-use ttwr_core::{Config, Torque, Velocity};
-
 use crate::error::SimError;
 use crate::summary::Summary;
 
-/// One controller evaluation with the plant state it saw.
-#[derive(Debug, Clone, Copy)]
-pub struct LoopRecord<'a> {
-    /// Time [s].
-    pub t_s: f64,
-    /// Plant step index (t = step·dt).
-    pub step: u64,
-    /// True configuration.
-    pub q: Config<f64>,
-    /// Measured u.
-    pub u: Velocity<f64>,
-    /// Tractor velocities ν.
-    pub nu: Vector2<f64>,
-    /// Every term of the controller.
-    pub out: &'a ControlOutput<f64>,
-    /// γ̂ used by this evaluation.
-    pub gamma_hat: Vector4<f64>,
-    /// Torque applied after saturation [N·m].
-    pub tau_applied: Torque<f64>,
-    /// Which wheels saturated (right, left).
-    pub saturated: [bool; 2],
-    /// Disturbance felt, as a wheel torque [N·m].
-    pub disturbance_torque: Torque<f64>,
-    /// Plant parameters in force.
-    pub plant_params: &'a VehicleParams<f64>,
-}
+/// One controller evaluation with the plant state it saw (the core's record, in f64).
+pub type LoopRecord<'a> = ttwr_core::closed_loop::LoopRecord<'a, f64>;
 
-/// The plant at one sample instant t = step·dt, with the control in force.
-#[derive(Debug, Clone, Copy)]
-pub struct SampleRecord {
-    /// Time [s].
-    pub t_s: f64,
-    /// Step index.
-    pub step: u64,
-    /// True configuration.
-    pub q: Config<f64>,
-    /// Reference configuration.
-    pub q_ref: Config<f64>,
-    /// Measured u.
-    pub u: Velocity<f64>,
-    /// The command u_c in force.
-    pub u_c: Velocity<f64>,
-    /// The tracking error e (angles wrapped).
-    pub e: Vector4<f64>,
-    /// Commanded torque [N·m].
-    pub tau_cmd: Torque<f64>,
-    /// Applied torque [N·m].
-    pub tau_applied: Torque<f64>,
-    /// Saturated wheels.
-    pub saturated: [bool; 2],
-    /// γ̂.
-    pub gamma_hat: Vector4<f64>,
-}
+/// The plant at one sample instant t = step·dt, with the control in force (in f64).
+pub type SampleRecord = ttwr_core::closed_loop::SampleRecord<f64>;
 
 /// Receives what a run reports. Every method has a no-op default.
 pub trait Sink {

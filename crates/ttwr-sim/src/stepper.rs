@@ -2,22 +2,31 @@
 //! building block of loops closed through something else (a camera, a network, hardware).
 
 use nalgebra::Vector4;
-use ttwr_core::dynamic_control::{ControlOutput, Controller};
+use ttwr_core::closed_loop::{FailureCause, Measurement, RunFailure, SampledControl, hold_step};
+use ttwr_core::dynamic_control::{ControlOutput, Controller, euler_estimates};
 use ttwr_core::flat::Trajectory;
+use ttwr_core::integrate::StepTimes;
+use ttwr_core::plant::DivergenceLimits;
+use ttwr_core::robust::{RobustController, RobustState};
 use ttwr_core::{Config, Torque, Velocity};
 
 use crate::choice::{ControllerChoice, Mode};
 use crate::error::SimError;
 use crate::plant::PlantState;
-use crate::sampled_law::{RobustLaw, control_output};
 use crate::scenario::Scenario;
 use crate::sim::{Simulation, robust_config};
-use ttwr_core::kinematics::nu_from_u;
-use ttwr_core::robust::RobustController;
+
+/// The `robust` controller and its state.
+#[derive(Debug, Clone)]
+struct Robust {
+    controller: RobustController<f64, Trajectory<f64>>,
+    state: RobustState<f64>,
+}
 
 /// The scenario's plant and a sampled controller, advanced explicitly: [`Stepper::control`]
 /// evaluates the controller once on a measured state at the current time and latches the torque
-/// (zero-order hold); [`Stepper::advance`] integrates the plant with it.
+/// (zero-order hold); [`Stepper::advance`] integrates the plant with it, by the core's
+/// [`hold_step`] and within the simulator's [`DivergenceLimits`].
 ///
 /// The adaptive estimates are advanced by forward Euler over the time that actually passed: each
 /// `control` first adds (t − t_previous)·dγ̂/dt of the previous update, then evaluates. With
@@ -27,7 +36,7 @@ pub struct Stepper {
     sim: Simulation,
     controller: Controller<f64, Trajectory<f64>>,
     /// The `robust` controller and its state when it is the choice.
-    robust: Option<RobustLaw<Trajectory<f64>>>,
+    robust: Option<Robust>,
     gamma_hat: Vector4<f64>,
     /// Time and dγ̂/dt of the last successful update.
     last_update: Option<(f64, Vector4<f64>)>,
@@ -35,7 +44,7 @@ pub struct Stepper {
     step: u64,
     tau_cmd: Torque<f64>,
     tau_applied: Torque<f64>,
-    failure: Option<String>,
+    failure: Option<RunFailure<f64>>,
 }
 
 impl Stepper {
@@ -51,7 +60,7 @@ impl Stepper {
                 // Designed for the scenario's sample period, the period a camera loop runs at.
                 let config = robust_config(&scenario.controller, scenario.controller.sample_period_s);
                 let controller = RobustController::new(config, scenario.trajectory.to_core())?;
-                Some(RobustLaw { state: controller.initial_state(), controller })
+                Some(Robust { state: controller.initial_state(), controller })
             }
             _ => None,
         };
@@ -72,7 +81,7 @@ impl Stepper {
 
     /// Current plant time [s].
     pub fn t(&self) -> f64 {
-        self.step as f64 * self.sim.scenario().dt_s
+        self.sim.timing().time_s(self.step)
     }
 
     /// The true plant state.
@@ -102,80 +111,78 @@ impl Stepper {
     }
 
     /// Why the run stopped, if it did.
-    pub fn failure(&self) -> Option<&str> {
-        self.failure.as_deref()
+    pub fn failure(&self) -> Option<&RunFailure<f64>> {
+        self.failure.as_ref()
     }
 
     /// Evaluates the controller at the current time on a measured (q, u) and latches its
     /// torque. On a controller error the stepper records the failure and keeps the old torque.
     ///
     /// # Errors
-    /// The failure reason.
-    pub fn control(&mut self, q: &Config<f64>, u: &Velocity<f64>) -> Result<ControlOutput<f64>, String> {
-        if let Some(f) = &self.failure {
-            return Err(f.clone());
+    /// The run's failure (this one, or the earlier one that stopped it).
+    pub fn control(&mut self, q: &Config<f64>, u: &Velocity<f64>) -> Result<ControlOutput<f64>, RunFailure<f64>> {
+        if let Some(f) = self.failure {
+            return Err(f);
         }
         let t = self.t();
-        if let Some(law) = &mut self.robust {
+        let result = match &mut self.robust {
             // robust measures ν; from the measured u with the controller's (on-axle) model.
-            let result = nu_from_u(law.controller.model(), q, u)
-                .and_then(|nu| law.controller.step(&mut law.state, t, q, &nu));
-            return match result {
-                Ok(out) => {
-                    self.tau_cmd = out.tau;
-                    self.tau_applied = self.sim.plant().saturate(&out.tau).0;
-                    Ok(control_output(&out))
+            Some(r) => r.controller.update(t, &Measurement { q: *q, u: *u, nu: None }, &mut r.state),
+            None => {
+                let mut gamma = self.gamma_hat;
+                if let Some((t_prev, rate)) = self.last_update {
+                    euler_estimates(&mut gamma, &rate, t - t_prev);
                 }
-                Err(e) => {
-                    let reason = format!("t = {t:.3} s: controller: {e}");
-                    self.failure = Some(reason.clone());
-                    Err(reason)
-                }
-            };
-        }
-        let gamma = match self.last_update {
-            Some((t_prev, rate)) => self.gamma_hat + rate * (t - t_prev),
-            None => self.gamma_hat,
+                self.controller.update(t, q, u, &gamma).inspect(|out| {
+                    self.gamma_hat = gamma;
+                    self.last_update = Some((t, out.gamma_dot));
+                })
+            }
         };
-        match self.controller.update(t, q, u, &gamma) {
+        match result {
             Ok(out) => {
-                self.gamma_hat = gamma;
-                self.last_update = Some((t, out.gamma_dot));
                 self.tau_cmd = out.tau;
                 self.tau_applied = self.sim.plant().saturate(&out.tau).0;
                 Ok(out)
             }
-            Err(e) => {
-                let reason = format!("t = {t:.3} s: controller: {e}");
-                self.failure = Some(reason.clone());
-                Err(reason)
-            }
+            Err(e) => Err(*self.failure.insert(RunFailure::at(t, FailureCause::Controller(e)))),
         }
     }
 
     /// Integrates the plant for `duration_s` (rounded to whole steps) with the latched torque.
-    /// Does nothing once the run has failed.
-    pub fn advance(&mut self, duration_s: f64) {
+    /// Does nothing once the run has failed; a plant failure or divergence is recorded as the
+    /// run's failure ([`Stepper::failure`]).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidArgument`] for a negative or non-finite duration.
+    pub fn advance(&mut self, duration_s: f64) -> Result<(), SimError> {
         let dt = self.sim.scenario().dt_s;
         if !(duration_s.is_finite() && duration_s >= 0.0) {
-            self.failure.get_or_insert_with(|| format!("advance: invalid duration {duration_s}"));
-            return;
+            return Err(SimError::InvalidArgument {
+                option: "duration_s".into(),
+                reason: format!("must be finite and >= 0, got {duration_s}"),
+            });
         }
         let steps = (duration_s / dt).round() as u64;
+        let limits = DivergenceLimits::default();
         for _ in 0..steps {
             if self.failure.is_some() {
-                return;
+                break;
             }
             let t = self.t();
-            let ctx = self.sim.plant().context(t);
-            match self.sim.hold_step(&ctx, t, &self.state, &self.tau_applied) {
-                Ok(next) if next.q.iter().chain(next.nu.iter()).all(|v| v.is_finite()) => {
-                    self.state = next;
-                    self.step += 1;
-                }
-                Ok(_) => self.failure = Some(format!("t = {t:.3} s: diverged: plant state not finite")),
-                Err(e) => self.failure = Some(format!("t = {t:.3} s: plant: {e}")),
+            let plant = self.sim.plant();
+            let times = StepTimes::new(t, dt);
+            match hold_step(plant, &plant.context(t), &times, dt, &self.state, &self.tau_applied) {
+                Ok(next) => match limits.check(&next) {
+                    Some(d) => self.failure = Some(RunFailure::at(times.end_s, FailureCause::Diverged(d))),
+                    None => {
+                        self.state = next;
+                        self.step += 1;
+                    }
+                },
+                Err(e) => self.failure = Some(RunFailure::at(t, FailureCause::Plant(e))),
             }
         }
+        Ok(())
     }
 }

@@ -1,0 +1,156 @@
+//! The two interfaces a controller offers the closed loops: [`SampledControl`] (every
+//! controller: one update per sample, its own state advanced over the period) and
+//! [`ContinuousControl`] (a continuous-time law whose estimates γ̂ are integrated with the plant).
+
+use nalgebra::{Vector2, Vector4};
+
+use crate::dynamic_control::{ControlOutput, Controller, SampledController, euler_estimates};
+use crate::error::Error;
+use crate::flat::FlatOutput;
+use crate::kinematics::{Trig, nu_from_u};
+use crate::math::Real;
+use crate::reference::Reference;
+use crate::robust::{RobustController, RobustOutput, RobustState};
+use crate::{Config, Velocity};
+
+/// What a controller measures at a sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement<T> {
+    /// Configuration q = (x, y, θ1, θ0).
+    pub q: Config<T>,
+    /// u = (u1, u2): speed of the trailer axle midpoint P1 and tractor yaw rate (2).
+    pub u: Velocity<T>,
+    /// ν = (v0, ω0) where it is measured directly (wheel encoders); `None` where only u is
+    /// (a camera): a controller that needs ν then derives it from u with its own model.
+    pub nu: Option<Vector2<T>>,
+}
+
+/// A controller run once per sample on a measurement, with a state of its own that the update
+/// advances over one sample period (configuration in `&self`, state apart).
+pub trait SampledControl<T: Real> {
+    /// The controller's state: γ̂ for RAFLDC (58), the observer and supervisor for `robust`.
+    type State: Copy;
+
+    /// The reference at `t_s` (the same one the update tracks).
+    ///
+    /// # Errors
+    /// The reference's errors.
+    fn reference(&self, t_s: T) -> Result<Reference<T>, Error>;
+
+    /// One update at `t_s`: the output, and `state` advanced over one period. A failed update
+    /// leaves `state` as it was.
+    ///
+    /// # Errors
+    /// The controller's errors (domain, non-finite input).
+    fn update(
+        &self,
+        t_s: T,
+        measurement: &Measurement<T>,
+        state: &mut Self::State,
+    ) -> Result<ControlOutput<T>, Error>;
+
+    /// The adaptive estimates γ̂ of `state`, for the logs (zero for a controller without them).
+    fn estimates(state: &Self::State) -> Vector4<T>;
+}
+
+/// A continuous-time law: a pure evaluation on (reference, q, u, γ̂) whose dγ̂/dt
+/// ([`ControlOutput::gamma_dot`]) the loop integrates together with the plant.
+pub trait ContinuousControl<T: Real> {
+    /// The reference at `t_s`.
+    ///
+    /// # Errors
+    /// The reference's errors.
+    fn reference(&self, t_s: T) -> Result<Reference<T>, Error>;
+
+    /// The law at one RK4 stage (`trig` = `Trig::new(q)`, shared with the plant).
+    ///
+    /// # Errors
+    /// The controller's errors.
+    fn evaluate(
+        &self,
+        reference: &Reference<T>,
+        q: &Config<T>,
+        trig: &Trig<T>,
+        u: &Velocity<T>,
+        gamma_hat: &Vector4<T>,
+    ) -> Result<ControlOutput<T>, Error>;
+}
+
+impl<T: Real, F: FlatOutput<T>> ContinuousControl<T> for Controller<T, F> {
+    fn reference(&self, t_s: T) -> Result<Reference<T>, Error> {
+        Controller::reference(self, t_s)
+    }
+
+    fn evaluate(
+        &self,
+        reference: &Reference<T>,
+        q: &Config<T>,
+        trig: &Trig<T>,
+        u: &Velocity<T>,
+        gamma_hat: &Vector4<T>,
+    ) -> Result<ControlOutput<T>, Error> {
+        self.update_with(reference, q, trig, u, gamma_hat)
+    }
+}
+
+/// FLDC / RAFLDC sampled (Sec. VII.A): γ̂ advanced by forward Euler over the period,
+/// γ̂ ← γ̂ + Ts·dγ̂/dt.
+impl<T: Real, F: FlatOutput<T>> SampledControl<T> for SampledController<T, F> {
+    type State = Vector4<T>;
+
+    fn reference(&self, t_s: T) -> Result<Reference<T>, Error> {
+        self.controller().reference(t_s)
+    }
+
+    fn update(&self, t_s: T, m: &Measurement<T>, gamma_hat: &mut Vector4<T>) -> Result<ControlOutput<T>, Error> {
+        let out = self.controller().update(t_s, &m.q, &m.u, gamma_hat)?;
+        euler_estimates(gamma_hat, &out.gamma_dot, self.period_s());
+        Ok(out)
+    }
+
+    fn estimates(gamma_hat: &Vector4<T>) -> Vector4<T> {
+        *gamma_hat
+    }
+}
+
+/// The `robust` controller: it measures ν (from u with its nominal model when ν is not
+/// measured); its output in the log's vocabulary ([`RobustOutput::to_control_output`]).
+impl<T: Real, F: FlatOutput<T>> SampledControl<T> for RobustController<T, F> {
+    type State = RobustState<T>;
+
+    fn reference(&self, t_s: T) -> Result<Reference<T>, Error> {
+        RobustController::reference(self, t_s)
+    }
+
+    fn update(&self, t_s: T, m: &Measurement<T>, state: &mut RobustState<T>) -> Result<ControlOutput<T>, Error> {
+        let nu = match m.nu {
+            Some(nu) => nu,
+            None => nu_from_u(self.model(), &m.q, &m.u)?,
+        };
+        self.step(state, t_s, &m.q, &nu).map(|out| out.to_control_output())
+    }
+
+    fn estimates(_state: &RobustState<T>) -> Vector4<T> {
+        Vector4::zeros()
+    }
+}
+
+impl<T: Real> RobustOutput<T> {
+    /// The update in the log's vocabulary: ε = ν_c − ν, the compensation δ̂ in `tau_robust`, no
+    /// adaptive bound (ρ̂, regressor and dγ̂/dt zero).
+    pub fn to_control_output(&self) -> ControlOutput<T> {
+        ControlOutput {
+            reference: self.reference,
+            kinematic: self.kinematic,
+            eps: self.eps,
+            tau_feedforward: self.tau_feedforward,
+            tau_feedback: self.tau_feedback,
+            tau_robust: self.tau_compensation,
+            tau: self.tau,
+            rho: T::zero(),
+            regressor: Vector4::zeros(),
+            gamma_dot: Vector4::zeros(),
+            s_dot_norm: T::zero(),
+        }
+    }
+}

@@ -1,0 +1,150 @@
+//! The sampled loop: the controller evaluated once per sample period on the measured state, its
+//! torque held (zero-order hold) while the plant alone is integrated step by step.
+
+use core::num::NonZeroU64;
+
+use nalgebra::Vector4;
+
+use super::{FailureCause, LoopEnd, LoopObserver, LoopRecord, Measurement, RunFailure, SampleRecord, SampledControl, Timing};
+use crate::dynamic_control::ControlOutput;
+use crate::error::Error;
+use crate::integrate::{StepTimes, rk4_step};
+use crate::kinematic_law::tracking_error;
+use crate::kinematics::Trig;
+use crate::plant::{DivergenceLimits, Plant, PlantState};
+use crate::Torque;
+use crate::math::Real;
+
+/// One RK4 step of the plant alone over `times` (of length `h`) with a held, already
+/// saturated torque.
+///
+/// # Errors
+/// The plant's errors.
+pub fn hold_step<T: Real, P: Plant<T>>(
+    plant: &P,
+    ctx: &P::Context<'_>,
+    times: &StepTimes<T>,
+    h: T,
+    x: &PlantState<T>,
+    tau_applied: &Torque<T>,
+) -> Result<PlantState<T>, Error> {
+    let rate = |t: T, xs: &PlantState<T>| plant.rates(ctx, t, xs, &Trig::new(&xs.q), tau_applied).map(|r| r.as_state());
+    let k1 = rate(times.start_s, x)?;
+    rk4_step(x, &k1, h, times, rate)
+}
+
+/// The zero-order hold: the last controller output, the torque it applies, which wheels
+/// saturate, and the γ̂ that output was computed with.
+#[derive(Clone, Copy)]
+struct Held<T> {
+    out: ControlOutput<T>,
+    tau_applied: Torque<T>,
+    saturated: [bool; 2],
+    gamma_used: Vector4<T>,
+}
+
+/// A sample at step `k`: the update on the measurement, its torque through the actuator, and
+/// its loop record. A failure comes back with the γ̂ the update used.
+#[allow(clippy::too_many_arguments)]
+fn sample<T: Real, C: SampledControl<T>, P: Plant<T>, O: LoopObserver<T>>(
+    controller: &C,
+    state: &mut C::State,
+    plant: &P,
+    ctx: &P::Context<'_>,
+    (k, t): (u64, T),
+    x: &PlantState<T>,
+    trig: &Trig<T>,
+    observer: &mut O,
+) -> Result<Result<Held<T>, (RunFailure<T>, Vector4<T>)>, O::Error> {
+    let gamma_used = C::estimates(state);
+    let u = plant.measured_u(ctx, x, trig);
+    let measurement = Measurement { q: x.q, u, nu: Some(x.nu) };
+    let out = match controller.update(t, &measurement, state) {
+        Ok(out) => out,
+        Err(e) => return Ok(Err((RunFailure::at(t, FailureCause::Controller(e)), gamma_used))),
+    };
+    let (tau_applied, saturated) = plant.saturate(&out.tau);
+    let disturbance_torque = match plant.rates(ctx, t, x, trig, &tau_applied) {
+        Ok(r) => r.disturbance_torque,
+        Err(e) => return Ok(Err((RunFailure::at(t, FailureCause::Plant(e)), gamma_used))),
+    };
+    let plant_params = plant.model(ctx).params();
+    observer.on_loop(&LoopRecord { t_s: t, step: k, q: x.q, u, nu: x.nu, out: &out, gamma_hat: gamma_used, tau_applied, saturated, disturbance_torque, plant_params })?;
+    Ok(Ok(Held { out, tau_applied, saturated, gamma_used }))
+}
+
+/// The sample record of step `k` with the held control; a reference failure is the run's.
+fn sample_record<T: Real, C: SampledControl<T>, P: Plant<T>>(
+    controller: &C,
+    plant: &P,
+    ctx: &P::Context<'_>,
+    (k, t): (u64, T),
+    x: &PlantState<T>,
+    held: &Held<T>,
+) -> Result<SampleRecord<T>, RunFailure<T>> {
+    let r = controller.reference(t).map_err(|e| RunFailure::at(t, FailureCause::Reference(e)))?;
+    let u = plant.measured_u(ctx, x, &Trig::new(&x.q));
+    let (tau_cmd, u_c) = (held.out.tau, held.out.kinematic.u_c);
+    let (tau_applied, saturated, gamma_hat) = (held.tau_applied, held.saturated, held.gamma_used);
+    Ok(SampleRecord { t_s: t, step: k, q: x.q, q_ref: r.q(), u, u_c, e: tracking_error(&r, &x.q), tau_cmd, tau_applied, saturated, gamma_hat })
+}
+
+/// Runs `controller` (its state `state`, advanced in place) sampled every `per_sample` plant
+/// steps on `plant` from `x0` over `timing`, its torque held in between; reports every sample
+/// to `observer`. The run stops at the first failure or when the state leaves `limits`.
+///
+/// # Errors
+/// Only the observer's errors; the run's own failures are in [`LoopEnd::failure`].
+#[allow(clippy::too_many_arguments)]
+pub fn run_sampled<T, C, P, O>(
+    controller: &C,
+    state: &mut C::State,
+    per_sample: NonZeroU64,
+    plant: &P,
+    timing: &Timing<T>,
+    x0: PlantState<T>,
+    limits: &DivergenceLimits<T>,
+    observer: &mut O,
+) -> Result<LoopEnd<T>, O::Error>
+where
+    T: Real,
+    C: SampledControl<T>,
+    P: Plant<T>,
+    O: LoopObserver<T>,
+{
+    let mut x = x0;
+    let mut t_end_s = T::zero();
+    let end = |failure, t_end_s, gamma_hat| Ok(LoopEnd { failure: Some(failure), t_end_s, gamma_hat });
+    let ctx0 = plant.context(T::zero());
+    let mut held = match sample(controller, state, plant, &ctx0, (0, T::zero()), &x, &Trig::new(&x.q), observer)? {
+        Ok(h) => h,
+        Err((failure, gamma)) => return end(failure, t_end_s, gamma),
+    };
+    for k in 0..=timing.steps {
+        let t = timing.time_s(k);
+        let ctx = plant.context(t);
+        if k > 0 && k % per_sample == 0 {
+            held = match sample(controller, state, plant, &ctx, (k, t), &x, &Trig::new(&x.q), observer)? {
+                Ok(h) => h,
+                Err((failure, gamma)) => return end(failure, t_end_s, gamma),
+            };
+        }
+        match sample_record(controller, plant, &ctx, (k, t), &x, &held) {
+            Ok(record) => observer.on_sample(&record)?,
+            Err(failure) => return end(failure, t_end_s, C::estimates(state)),
+        }
+        t_end_s = t;
+        if k == timing.steps {
+            break;
+        }
+        let times = StepTimes::new(t, timing.dt_s);
+        x = match hold_step(plant, &ctx, &times, timing.dt_s, &x, &held.tau_applied) {
+            Ok(next) => next,
+            Err(e) => return end(RunFailure::at(t, FailureCause::Plant(e)), t_end_s, C::estimates(state)),
+        };
+        if let Some(d) = limits.check(&x) {
+            return end(RunFailure::at(times.end_s, FailureCause::Diverged(d)), t_end_s, C::estimates(state));
+        }
+    }
+    Ok(LoopEnd { failure: None, t_end_s, gamma_hat: C::estimates(state) })
+}

@@ -1,0 +1,49 @@
+//! The core controllers' configurations of a scenario's controller settings.
+
+use ttwr_core::dynamic_control::ControllerConfig;
+use ttwr_core::kinematic_law::{DomainLimits, KinematicGains};
+use ttwr_core::robust::RobustConfig;
+
+use crate::choice::ControllerChoice;
+use crate::scenario::ControllerSpec;
+
+/// The core controller configuration of a scenario's controller settings for a choice of law.
+pub fn controller_config(spec: &ControllerSpec, choice: ControllerChoice) -> ControllerConfig<f64> {
+    ControllerConfig {
+        params: spec.params,
+        kinematic_gains: KinematicGains {
+            k1: spec.k_kinematic[0],
+            k2: spec.k_kinematic[1],
+            k3: spec.k_kinematic[2],
+        },
+        limits: DomainLimits {
+            max_abs_e_theta1_rad: spec.max_abs_e_theta1_rad,
+            max_abs_psi_rad: spec.max_abs_psi_rad,
+        },
+        k_dynamic: spec.k_dynamic,
+        kind: choice.kind(spec),
+        min_ref_speed_mps: spec.min_ref_speed_mps,
+    }
+}
+
+/// The `robust` controller's configuration of a scenario's controller settings at sample
+/// period `period_s` (the plant step in continuous mode, the sample period in sampled mode).
+pub fn robust_config(spec: &ControllerSpec, period_s: f64) -> RobustConfig<f64> {
+    let c = controller_config(spec, ControllerChoice::Robust);
+    RobustConfig {
+        params: c.params,
+        kinematic_gains: c.kinematic_gains,
+        limits: c.limits,
+        min_ref_speed_mps: c.min_ref_speed_mps,
+        k_velocity_per_s: c.k_dynamic,
+        observer_bandwidth_radps: spec.robust.observer_bandwidth_radps,
+        disturbance_max_nm: spec.robust.disturbance_max_nm,
+        tau_max_nm: spec.robust.tau_max_nm,
+        period_s,
+        supervisor: spec.robust.supervisor,
+        hitch_offset_m: spec.robust.hitch_offset_m,
+        estimate_hitch_offset: spec.robust.estimate_hitch_offset,
+        hitch_forgetting_s: spec.robust.hitch_forgetting_s,
+    }
+}
+

@@ -1,0 +1,188 @@
+//! The closed-loop simulator: a scenario's plant (parameter phases, disturbance, saturation) and
+//! controller run by the core's closed-loop engine ([`ttwr_core::closed_loop`]), continuous (the
+//! controller at every RK4 stage) or sampled (held over a sample period), reported to a
+//! [`Sink`] and summarised.
+
+mod config;
+mod observer;
+
+pub use config::{controller_config, robust_config};
+
+use std::num::NonZeroU64;
+
+use nalgebra::Vector4;
+use ttwr_core::closed_loop::{FailureCause, FailureStage, LoopEnd, RunFailure, Timing, run_continuous, run_sampled};
+use ttwr_core::dynamic_control::{Controller, SampledController};
+use ttwr_core::flat::{FlatOutput, Trajectory};
+use ttwr_core::plant::DivergenceLimits;
+use ttwr_core::robust::RobustController;
+use ttwr_core::Config;
+
+use crate::choice::{ControllerChoice, Mode};
+use crate::error::SimError;
+use crate::plant::{Plant, PlantState};
+use crate::record::Sink;
+use crate::scenario::Scenario;
+use crate::summary::{MetricsAccumulator, Summary};
+use observer::RunObserver;
+
+/// A run: scenario, controller and mode, validated and ready. Running it does not change it,
+/// so the same simulation can be run many times (and gives the same bits each time).
+///
+/// `F` is the flat output tracked: the scenario's built-in trajectory by default, or any
+/// [`FlatOutput`] given to [`Simulation::with_flat`] (a closure, a Python function, a spline).
+#[derive(Clone)]
+pub struct Simulation<F = Trajectory<f64>> {
+    scenario: Scenario,
+    choice: ControllerChoice,
+    mode: Mode,
+    plant: Plant,
+    controller: Controller<f64, F>,
+    /// The `robust` controller when it is the choice (`controller` then only gives references).
+    robust: Option<RobustController<f64, F>>,
+    /// Plant steps per controller sample (1 for `robust` in continuous mode).
+    per_sample: NonZeroU64,
+}
+
+impl<F> std::fmt::Debug for Simulation<F> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulation")
+            .field("scenario", &self.scenario.name)
+            .field("controller", &self.choice)
+            .field("mode", &self.mode)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Simulation {
+    /// Validates `scenario` and builds the plant and the controller tracking the scenario's
+    /// trajectory.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidScenario`] or [`SimError::Core`] naming what is wrong.
+    pub fn new(scenario: &Scenario, choice: ControllerChoice, mode: Mode) -> Result<Self, SimError> {
+        Simulation::with_flat(scenario, choice, mode, scenario.trajectory.to_core())
+    }
+}
+
+impl<F: FlatOutput<f64> + Clone> Simulation<F> {
+    /// As [`Simulation::new`], tracking `flat` instead of the scenario's trajectory (which is
+    /// then ignored).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidScenario`] or [`SimError::Core`] naming what is wrong.
+    pub fn with_flat(
+        scenario: &Scenario,
+        choice: ControllerChoice,
+        mode: Mode,
+        flat: F,
+    ) -> Result<Self, SimError> {
+        scenario.validate()?;
+        let plant = Plant::new(scenario)?;
+        // A sampled-data controller by construction, `robust` samples at every plant step in
+        // continuous mode.
+        let (period_s, steps) = match (choice, mode) {
+            (ControllerChoice::Robust, Mode::Continuous) => (scenario.dt_s, 1),
+            _ => (scenario.controller.sample_period_s, scenario.steps_per_sample()),
+        };
+        let per_sample = NonZeroU64::new(steps).ok_or_else(|| {
+            SimError::invalid("controller.sample_period_s", "must be at least one plant step dt_s")
+        })?;
+        let robust = match choice {
+            ControllerChoice::Robust => {
+                Some(RobustController::new(robust_config(&scenario.controller, period_s), flat.clone())?)
+            }
+            _ => None,
+        };
+        let controller = Controller::new(controller_config(&scenario.controller, choice), flat)?;
+        Ok(Self { scenario: scenario.clone(), choice, mode, plant, controller, robust, per_sample })
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The controller choice.
+    pub fn choice(&self) -> ControllerChoice {
+        self.choice
+    }
+
+    /// The mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &Controller<f64, F> {
+        &self.controller
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// The run's time grid.
+    pub fn timing(&self) -> Timing<f64> {
+        Timing { dt_s: self.scenario.dt_s, steps: self.scenario.steps() }
+    }
+
+    /// Runs the simulation, reporting to `sink`. A run that leaves the controller's domain or
+    /// diverges stops with its reason in [`Summary::failure`]; the sink has seen every sample up
+    /// to then and its `end` is always called.
+    ///
+    /// # Errors
+    /// Only the sink's own errors (e.g. I/O); the run's failures are part of the summary.
+    pub fn run<S: Sink>(&self, sink: &mut S) -> Result<Summary, SimError> {
+        sink.begin()?;
+        let mut metrics = MetricsAccumulator::new(&self.scenario.windows, self.scenario.dt_s);
+        let gamma_hat0 = Vector4::from(self.scenario.controller.gamma_hat0);
+        let q0 = Config::from(self.scenario.initial.q);
+        let end = match self.plant.initial_state(q0, self.scenario.initial.u.into()) {
+            Ok(x0) => self.run_from(x0, gamma_hat0, &mut RunObserver { sink, metrics: &mut metrics })?,
+            Err(e) => {
+                let failure =
+                    RunFailure { t_s: 0.0, stage: FailureStage::Initial, cause: FailureCause::InitialState(e) };
+                LoopEnd { failure: Some(failure), t_end_s: 0.0, gamma_hat: gamma_hat0 }
+            }
+        };
+        let summary = Summary {
+            scenario: self.scenario.name.clone(),
+            controller: self.choice.name().into(),
+            mode: self.mode.name().into(),
+            survived: end.failure.is_none(),
+            t_end: end.t_end_s,
+            failure: end.failure.map(|f| f.to_string()),
+            gamma_hat: end.gamma_hat.into(),
+            windows: metrics.finish(),
+        };
+        sink.end(&summary)?;
+        Ok(summary)
+    }
+
+    /// The core loop of the mode and controller, from the plant state `x0`.
+    fn run_from<S: Sink>(
+        &self,
+        x0: PlantState,
+        gamma_hat0: Vector4<f64>,
+        observer: &mut RunObserver<'_, S>,
+    ) -> Result<LoopEnd<f64>, SimError> {
+        let (plant, timing, limits) = (&self.plant, self.timing(), DivergenceLimits::default());
+        match (&self.robust, self.mode) {
+            (Some(robust), _) => {
+                let mut state = robust.initial_state();
+                run_sampled(robust, &mut state, self.per_sample, plant, &timing, x0, &limits, observer)
+            }
+            (None, Mode::Continuous) => {
+                run_continuous(&self.controller, plant, &timing, x0, gamma_hat0, &limits, observer)
+            }
+            (None, Mode::Sampled) => {
+                let period_s = self.scenario.controller.sample_period_s;
+                let law = SampledController::new(self.controller.clone(), period_s, gamma_hat0)?;
+                let mut gamma_hat = gamma_hat0;
+                run_sampled(&law, &mut gamma_hat, self.per_sample, plant, &timing, x0, &limits, observer)
+            }
+        }
+    }
+}

@@ -1,0 +1,27 @@
+//! The simulator's observer of a core closed loop: every record goes to the run's [`Sink`], and
+//! every sample also into the run's window metrics.
+
+use ttwr_core::closed_loop::LoopObserver;
+
+use crate::error::SimError;
+use crate::record::{LoopRecord, SampleRecord, Sink};
+use crate::summary::MetricsAccumulator;
+
+/// A sink and the metrics of one run, as a [`LoopObserver`].
+pub(crate) struct RunObserver<'a, S> {
+    pub(crate) sink: &'a mut S,
+    pub(crate) metrics: &'a mut MetricsAccumulator,
+}
+
+impl<S: Sink> LoopObserver<f64> for RunObserver<'_, S> {
+    type Error = SimError;
+
+    fn on_loop(&mut self, record: &LoopRecord<'_>) -> Result<(), SimError> {
+        self.sink.on_loop(record)
+    }
+
+    fn on_sample(&mut self, record: &SampleRecord) -> Result<(), SimError> {
+        self.metrics.add(record);
+        self.sink.on_sample(record)
+    }
+}
