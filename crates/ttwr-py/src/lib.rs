@@ -534,7 +534,7 @@ impl PyStepper {
     /// The failure reason, or None.
     #[getter]
     fn failure(&self) -> Option<String> {
-        self.inner.failure().map(str::to_owned)
+        self.inner.failure().map(ToString::to_string)
     }
 
     /// Evaluates the controller on a measured state and latches its torque.
@@ -556,16 +556,16 @@ impl PyStepper {
             Err(reason) => {
                 let (_, applied) = self.inner.torques();
                 d.set_item("tau", vec2(py, &applied))?;
-                d.set_item("failure", reason)?;
+                d.set_item("failure", reason.to_string())?;
             }
         }
         Ok(d)
     }
 
     /// Integrates the plant with the latched torque for `duration_s`.
-    fn advance(&mut self, py: Python<'_>, duration_s: f64) {
+    fn advance(&mut self, py: Python<'_>, duration_s: f64) -> PyResult<()> {
         let inner = &mut self.inner;
-        py.detach(|| inner.advance(duration_s));
+        py.detach(|| inner.advance(duration_s)).map_err(err)
     }
 }
 

@@ -2,10 +2,9 @@
 //! building block of loops closed through something else (a camera, a network, hardware).
 
 use nalgebra::Vector4;
-use ttwr_core::closed_loop::{FailureCause, Measurement, RunFailure, SampledControl, hold_step};
+use ttwr_core::closed_loop::{FailureCause, Measurement, RunFailure, SampledControl};
 use ttwr_core::dynamic_control::{ControlOutput, Controller, euler_estimates};
 use ttwr_core::flat::Trajectory;
-use ttwr_core::integrate::StepTimes;
 use ttwr_core::plant::DivergenceLimits;
 use ttwr_core::robust::{RobustController, RobustState};
 use ttwr_core::{Config, Torque, Velocity};
@@ -26,7 +25,7 @@ struct Robust {
 /// The scenario's plant and a sampled controller, advanced explicitly: [`Stepper::control`]
 /// evaluates the controller once on a measured state at the current time and latches the torque
 /// (zero-order hold); [`Stepper::advance`] integrates the plant with it, by the core's
-/// [`hold_step`] and within the simulator's [`DivergenceLimits`].
+/// [`ttwr_core::closed_loop::hold_step`] and within the simulator's [`DivergenceLimits`].
 ///
 /// The adaptive estimates are advanced by forward Euler over the time that actually passed: each
 /// `control` first adds (t − t_previous)·dγ̂/dt of the previous update, then evaluates. With
@@ -170,11 +169,10 @@ impl Stepper {
                 break;
             }
             let t = self.t();
-            let plant = self.sim.plant();
-            let times = StepTimes::new(t, dt);
-            match hold_step(plant, &plant.context(t), &times, dt, &self.state, &self.tau_applied) {
+            let ctx = self.sim.plant().context(t);
+            match self.sim.hold_step(&ctx, t, &self.state, &self.tau_applied) {
                 Ok(next) => match limits.check(&next) {
-                    Some(d) => self.failure = Some(RunFailure::at(times.end_s, FailureCause::Diverged(d))),
+                    Some(d) => self.failure = Some(RunFailure::at(t + dt, FailureCause::Diverged(d))),
                     None => {
                         self.state = next;
                         self.step += 1;

@@ -320,7 +320,7 @@ fn the_stepper_matches_the_sampled_mode_and_adapts_over_the_elapsed_time() {
     for _ in 0..30 {
         let (q, u) = (st.state().q, st.u());
         st.control(&q, &u).unwrap();
-        st.advance(0.033);
+        st.advance(0.033).unwrap();
     }
     let last = rec.len() - 1;
     assert!((st.state().q - Config::from_column_slice(&rec.q[4 * last..])).abs().max() < 1e-12);

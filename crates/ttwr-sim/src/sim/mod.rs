@@ -11,16 +11,19 @@ pub use config::{controller_config, robust_config};
 use std::num::NonZeroU64;
 
 use nalgebra::Vector4;
-use ttwr_core::closed_loop::{FailureCause, FailureStage, LoopEnd, RunFailure, Timing, run_continuous, run_sampled};
+use ttwr_core::closed_loop::{
+    FailureCause, FailureStage, LoopEnd, RunFailure, Timing, hold_step, run_continuous, run_sampled,
+};
+use ttwr_core::integrate::StepTimes;
 use ttwr_core::dynamic_control::{Controller, SampledController};
 use ttwr_core::flat::{FlatOutput, Trajectory};
 use ttwr_core::plant::DivergenceLimits;
 use ttwr_core::robust::RobustController;
-use ttwr_core::Config;
+use ttwr_core::{Config, Torque};
 
 use crate::choice::{ControllerChoice, Mode};
 use crate::error::SimError;
-use crate::plant::{Plant, PlantState};
+use crate::plant::{Plant, PlantState, StepContext};
 use crate::record::Sink;
 use crate::scenario::Scenario;
 use crate::summary::{MetricsAccumulator, Summary};
@@ -126,6 +129,22 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
     /// The run's time grid.
     pub fn timing(&self) -> Timing<f64> {
         Timing { dt_s: self.scenario.dt_s, steps: self.scenario.steps() }
+    }
+
+    /// One RK4 step of the plant alone from `t` with a held (already saturated) torque: the
+    /// core's [`hold_step`] over [t, t + dt].
+    ///
+    /// # Errors
+    /// The plant's errors (non-finite state, singular acceleration-level disturbance).
+    pub fn hold_step(
+        &self,
+        ctx: &StepContext<'_>,
+        t: f64,
+        state: &PlantState,
+        tau_applied: &Torque<f64>,
+    ) -> Result<PlantState, ttwr_core::Error> {
+        let dt = self.scenario.dt_s;
+        hold_step(&self.plant, ctx, &StepTimes::new(t, dt), dt, state, tau_applied)
     }
 
     /// Runs the simulation, reporting to `sink`. A run that leaves the controller's domain or
