@@ -45,6 +45,7 @@
 #[cfg(not(any(feature = "std", feature = "libm")))]
 compile_error!("ttwr-core needs float maths: enable feature `std` (default) or `libm`");
 
+pub mod case_studies;
 pub mod closed_loop;
 pub mod dynamic_control;
 pub mod dynamics;

@@ -1,6 +1,6 @@
 //! The built-in scenarios: the paper's case studies (Sec. VII.B) as printed, and named variants.
 
-use std::f64::consts::PI;
+use ttwr_core::case_studies::initial_configuration_70;
 
 use crate::error::SimError;
 use crate::scenario::{DisturbanceLevel, DisturbanceSpec, Initial, ParameterJump, Scenario};
@@ -50,7 +50,7 @@ pub fn builtin(name: &str) -> Result<Scenario, SimError> {
                 "Sec. VII.B.2 as printed: initial condition (70) (theta1 = -pi, theta0 = 0.4 pi) with the \
                           case-1 effects. (70) lies on the kinematic law's singularity (ERRATA)."
                     .into(),
-            initial: Initial { q: [0.35, -0.58, -PI, 0.4 * PI], u: [0.0, 0.0] },
+            initial: Initial { q: initial_configuration_70().into(), u: [0.0, 0.0] },
             ..base
         }),
         "paper-case3" => {

@@ -61,7 +61,7 @@ pub struct Initial {
 
 impl Default for Initial {
     fn default() -> Self {
-        Self { q: [0.35, -0.58, 0.4 * PI, 0.4 * PI], u: [0.0, 0.0] }
+        Self { q: ttwr_core::case_studies::initial_configuration_69().into(), u: [0.0, 0.0] }
     }
 }
 

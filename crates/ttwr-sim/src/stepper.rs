@@ -119,7 +119,11 @@ impl Stepper {
     ///
     /// # Errors
     /// The run's failure (this one, or the earlier one that stopped it).
-    pub fn control(&mut self, q: &Config<f64>, u: &Velocity<f64>) -> Result<ControlOutput<f64>, RunFailure<f64>> {
+    pub fn control(
+        &mut self,
+        q: &Config<f64>,
+        u: &Velocity<f64>,
+    ) -> Result<ControlOutput<f64>, RunFailure<f64>> {
         if let Some(f) = self.failure {
             return Err(f);
         }

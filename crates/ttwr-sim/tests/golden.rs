@@ -4,6 +4,8 @@
 //! moves any digit of any metric of any run fails here; regenerate the copies only for a change
 //! that is meant to change the printed results, and say so in the commit.
 
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 use ttwr_sim::builtins::{self, NAMES};
 use ttwr_sim::runner::{Job, run_jobs};
 use ttwr_sim::{ControllerChoice, Mode};

@@ -5,7 +5,9 @@ use core::ops::{Add, Mul};
 
 use nalgebra::Vector4;
 
-use super::{ContinuousControl, FailureCause, LoopEnd, LoopObserver, LoopRecord, RunFailure, SampleRecord, Timing};
+use super::{
+    ContinuousControl, FailureCause, LoopEnd, LoopObserver, LoopRecord, RunFailure, SampleRecord, Timing,
+};
 use crate::dynamic_control::ControlOutput;
 use crate::integrate::{StepTimes, rk4_step};
 use crate::kinematics::Trig;
@@ -65,7 +67,9 @@ fn stage<T: Real, C: ContinuousControl<T>, P: Plant<T>>(
     // and the plant.
     let trig = Trig::new(&x.plant.q);
     let u = plant.measured_u(ctx, &x.plant, &trig);
-    let out = controller.evaluate(reference, &x.plant.q, &trig, &u, &x.gamma_hat).map_err(FailureCause::Controller)?;
+    let out = controller
+        .evaluate(reference, &x.plant.q, &trig, &u, &x.gamma_hat)
+        .map_err(FailureCause::Controller)?;
     let (tau_applied, saturated) = plant.saturate(&out.tau);
     let rates = plant.rates(ctx, t, &x.plant, &trig, &tau_applied).map_err(FailureCause::Plant)?;
     Ok(Stage { out, u, rates, tau_applied, saturated })
@@ -119,8 +123,21 @@ fn report<T: Real, P: Plant<T>, O: LoopObserver<T>>(
         disturbance_torque,
         plant_params,
     })?;
-    let (q_ref, u_c, e, tau_cmd) = (s1.out.reference.q(), s1.out.kinematic.u_c, s1.out.kinematic.e, s1.out.tau);
-    observer.on_sample(&SampleRecord { t_s: t, step: k, q, q_ref, u: s1.u, u_c, e, tau_cmd, tau_applied, saturated, gamma_hat })
+    let (q_ref, u_c, e, tau_cmd) =
+        (s1.out.reference.q(), s1.out.kinematic.u_c, s1.out.kinematic.e, s1.out.tau);
+    observer.on_sample(&SampleRecord {
+        t_s: t,
+        step: k,
+        q,
+        q_ref,
+        u: s1.u,
+        u_c,
+        e,
+        tau_cmd,
+        tau_applied,
+        saturated,
+        gamma_hat,
+    })
 }
 
 /// Runs `controller` on `plant` from `x0` and γ̂(0) = `gamma_hat0` over `timing`, the
@@ -164,7 +181,8 @@ where
         if k == timing.steps {
             break;
         }
-        let times = StepTimes { start_s: t, mid_s: t + lit::<T>(0.5) * timing.dt_s, end_s: timing.time_s(k + 1) };
+        let times =
+            StepTimes { start_s: t, mid_s: t + lit::<T>(0.5) * timing.dt_s, end_s: timing.time_s(k + 1) };
         let (next, r_end) = match step(controller, plant, &ctx, &times, timing.dt_s, &x, &s1) {
             Ok(v) => v,
             Err(cause) => return end(Some(RunFailure::inside_step(t, cause)), t_end_s, &x),

@@ -102,7 +102,12 @@ impl<T: Real, F: FlatOutput<T>> SampledControl<T> for SampledController<T, F> {
         self.controller().reference(t_s)
     }
 
-    fn update(&self, t_s: T, m: &Measurement<T>, gamma_hat: &mut Vector4<T>) -> Result<ControlOutput<T>, Error> {
+    fn update(
+        &self,
+        t_s: T,
+        m: &Measurement<T>,
+        gamma_hat: &mut Vector4<T>,
+    ) -> Result<ControlOutput<T>, Error> {
         let out = self.controller().update(t_s, &m.q, &m.u, gamma_hat)?;
         euler_estimates(gamma_hat, &out.gamma_dot, self.period_s());
         Ok(out)
@@ -122,7 +127,12 @@ impl<T: Real, F: FlatOutput<T>> SampledControl<T> for RobustController<T, F> {
         RobustController::reference(self, t_s)
     }
 
-    fn update(&self, t_s: T, m: &Measurement<T>, state: &mut RobustState<T>) -> Result<ControlOutput<T>, Error> {
+    fn update(
+        &self,
+        t_s: T,
+        m: &Measurement<T>,
+        state: &mut RobustState<T>,
+    ) -> Result<ControlOutput<T>, Error> {
         let nu = match m.nu {
             Some(nu) => nu,
             None => nu_from_u(self.model(), &m.q, &m.u)?,

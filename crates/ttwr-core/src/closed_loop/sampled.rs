@@ -5,15 +5,18 @@ use core::num::NonZeroU64;
 
 use nalgebra::Vector4;
 
-use super::{FailureCause, LoopEnd, LoopObserver, LoopRecord, Measurement, RunFailure, SampleRecord, SampledControl, Timing};
+use super::{
+    FailureCause, LoopEnd, LoopObserver, LoopRecord, Measurement, RunFailure, SampleRecord, SampledControl,
+    Timing,
+};
+use crate::Torque;
 use crate::dynamic_control::ControlOutput;
 use crate::error::Error;
 use crate::integrate::{StepTimes, rk4_step};
 use crate::kinematic_law::tracking_error;
 use crate::kinematics::Trig;
-use crate::plant::{DivergenceLimits, Plant, PlantState};
-use crate::Torque;
 use crate::math::Real;
+use crate::plant::{DivergenceLimits, Plant, PlantState};
 
 /// One RK4 step of the plant alone over `times` (of length `h`) with a held, already
 /// saturated torque.
@@ -28,7 +31,9 @@ pub fn hold_step<T: Real, P: Plant<T>>(
     x: &PlantState<T>,
     tau_applied: &Torque<T>,
 ) -> Result<PlantState<T>, Error> {
-    let rate = |t: T, xs: &PlantState<T>| plant.rates(ctx, t, xs, &Trig::new(&xs.q), tau_applied).map(|r| r.as_state());
+    let rate = |t: T, xs: &PlantState<T>| {
+        plant.rates(ctx, t, xs, &Trig::new(&xs.q), tau_applied).map(|r| r.as_state())
+    };
     let k1 = rate(times.start_s, x)?;
     rk4_step(x, &k1, h, times, rate)
 }
@@ -43,6 +48,9 @@ struct Held<T> {
     gamma_used: Vector4<T>,
 }
 
+/// A sample's outcome: the new hold, or the run's failure with the γ̂ the update used.
+type SampleOutcome<T> = Result<Held<T>, (RunFailure<T>, Vector4<T>)>;
+
 /// A sample at step `k`: the update on the measurement, its torque through the actuator, and
 /// its loop record. A failure comes back with the γ̂ the update used.
 #[allow(clippy::too_many_arguments)]
@@ -55,7 +63,7 @@ fn sample<T: Real, C: SampledControl<T>, P: Plant<T>, O: LoopObserver<T>>(
     x: &PlantState<T>,
     trig: &Trig<T>,
     observer: &mut O,
-) -> Result<Result<Held<T>, (RunFailure<T>, Vector4<T>)>, O::Error> {
+) -> Result<SampleOutcome<T>, O::Error> {
     let gamma_used = C::estimates(state);
     let u = plant.measured_u(ctx, x, trig);
     let measurement = Measurement { q: x.q, u, nu: Some(x.nu) };
@@ -69,7 +77,19 @@ fn sample<T: Real, C: SampledControl<T>, P: Plant<T>, O: LoopObserver<T>>(
         Err(e) => return Ok(Err((RunFailure::at(t, FailureCause::Plant(e)), gamma_used))),
     };
     let plant_params = plant.model(ctx).params();
-    observer.on_loop(&LoopRecord { t_s: t, step: k, q: x.q, u, nu: x.nu, out: &out, gamma_hat: gamma_used, tau_applied, saturated, disturbance_torque, plant_params })?;
+    observer.on_loop(&LoopRecord {
+        t_s: t,
+        step: k,
+        q: x.q,
+        u,
+        nu: x.nu,
+        out: &out,
+        gamma_hat: gamma_used,
+        tau_applied,
+        saturated,
+        disturbance_torque,
+        plant_params,
+    })?;
     Ok(Ok(Held { out, tau_applied, saturated, gamma_used }))
 }
 
@@ -86,7 +106,19 @@ fn sample_record<T: Real, C: SampledControl<T>, P: Plant<T>>(
     let u = plant.measured_u(ctx, x, &Trig::new(&x.q));
     let (tau_cmd, u_c) = (held.out.tau, held.out.kinematic.u_c);
     let (tau_applied, saturated, gamma_hat) = (held.tau_applied, held.saturated, held.gamma_used);
-    Ok(SampleRecord { t_s: t, step: k, q: x.q, q_ref: r.q(), u, u_c, e: tracking_error(&r, &x.q), tau_cmd, tau_applied, saturated, gamma_hat })
+    Ok(SampleRecord {
+        t_s: t,
+        step: k,
+        q: x.q,
+        q_ref: r.q(),
+        u,
+        u_c,
+        e: tracking_error(&r, &x.q),
+        tau_cmd,
+        tau_applied,
+        saturated,
+        gamma_hat,
+    })
 }
 
 /// Runs `controller` (its state `state`, advanced in place) sampled every `per_sample` plant
@@ -116,10 +148,11 @@ where
     let mut t_end_s = T::zero();
     let end = |failure, t_end_s, gamma_hat| Ok(LoopEnd { failure: Some(failure), t_end_s, gamma_hat });
     let ctx0 = plant.context(T::zero());
-    let mut held = match sample(controller, state, plant, &ctx0, (0, T::zero()), &x, &Trig::new(&x.q), observer)? {
-        Ok(h) => h,
-        Err((failure, gamma)) => return end(failure, t_end_s, gamma),
-    };
+    let mut held =
+        match sample(controller, state, plant, &ctx0, (0, T::zero()), &x, &Trig::new(&x.q), observer)? {
+            Ok(h) => h,
+            Err((failure, gamma)) => return end(failure, t_end_s, gamma),
+        };
     for k in 0..=timing.steps {
         let t = timing.time_s(k);
         let ctx = plant.context(t);

@@ -46,4 +46,3 @@ pub fn robust_config(spec: &ControllerSpec, period_s: f64) -> RobustConfig<f64> 
         hitch_forgetting_s: spec.robust.hitch_forgetting_s,
     }
 }
-

@@ -14,9 +14,9 @@ use nalgebra::Vector4;
 use ttwr_core::closed_loop::{
     FailureCause, FailureStage, LoopEnd, RunFailure, Timing, hold_step, run_continuous, run_sampled,
 };
-use ttwr_core::integrate::StepTimes;
 use ttwr_core::dynamic_control::{Controller, SampledController};
 use ttwr_core::flat::{FlatOutput, Trajectory};
+use ttwr_core::integrate::StepTimes;
 use ttwr_core::plant::DivergenceLimits;
 use ttwr_core::robust::RobustController;
 use ttwr_core::{Config, Torque};
@@ -161,8 +161,11 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
         let end = match self.plant.initial_state(q0, self.scenario.initial.u.into()) {
             Ok(x0) => self.run_from(x0, gamma_hat0, &mut RunObserver { sink, metrics: &mut metrics })?,
             Err(e) => {
-                let failure =
-                    RunFailure { t_s: 0.0, stage: FailureStage::Initial, cause: FailureCause::InitialState(e) };
+                let failure = RunFailure {
+                    t_s: 0.0,
+                    stage: FailureStage::Initial,
+                    cause: FailureCause::InitialState(e),
+                };
                 LoopEnd { failure: Some(failure), t_end_s: 0.0, gamma_hat: gamma_hat0 }
             }
         };

@@ -8,8 +8,9 @@
 //! - The controller is [`ttwr_core::dynamic_control::SampledController`]: it samples (t, q, u)
 //!   every Ts and its torque is held (zero-order hold) for one period, while γ̂ advances by one
 //!   Euler step per period.
-//! - The plant is the regular ν-form of the reduced dynamics
-//!   ([`ttwr_core::dynamics::ReducedNu`]) integrated by classical RK4 with the held torque.
+//! - The plant is the regular ν-form of the reduced dynamics ([`ttwr_core::plant`]) integrated
+//!   with the held torque by the core's one RK4 step ([`ttwr_core::closed_loop::hold_step`]),
+//!   the same code the simulator runs.
 //!
 //! Ts is 1 ms, not the camera's 33 ms: sampled at 33 ms, RAFLDC with the paper's β diverges
 //! within 0.1 s (γ̂ jumps by Ts·β·‖q‖·‖ε‖ ≈ 70 in the first period, and the robust term's
@@ -40,9 +41,12 @@ use nalgebra::{Vector2, Vector4};
 use ttwr_core::dynamic_control::{
     ControlOutput, Controller, ControllerConfig, ControllerKind, SampledController,
 };
-use ttwr_core::dynamics::ReducedNu;
+use ttwr_core::case_studies::initial_configuration_69;
+use ttwr_core::closed_loop::hold_step;
 use ttwr_core::flat::{PaperPath, Trajectory};
-use ttwr_core::kinematics::{Trig, u_from_nu};
+use ttwr_core::integrate::StepTimes;
+use ttwr_core::kinematics::u_from_nu;
+use ttwr_core::plant::{NominalPlant, Plant, PlantState};
 use ttwr_core::math::lit;
 use ttwr_core::model::Model;
 use ttwr_core::{Config, Error, Torque, Velocity};
@@ -113,12 +117,7 @@ impl<T: Real> Scenario<T> {
     /// plant RK4 step of 1 ms per period, 3000 periods (3 s).
     pub fn paper_ideal() -> Self {
         Self {
-            q0: Config::new(
-                lit(0.35),
-                lit(-0.58),
-                lit(0.4 * core::f64::consts::PI),
-                lit(0.4 * core::f64::consts::PI),
-            ),
+            q0: initial_configuration_69(),
             nu0: Vector2::zeros(),
             gamma_hat0: Vector4::zeros(),
             kind: ControllerKind::rafldc_sat(),
@@ -249,17 +248,6 @@ pub struct ClosedLoop<T: Real> {
     h_s: T,
 }
 
-/// (q̇, ν̇) of the plant with the held torque.
-fn derivative<T: Real>(
-    model: &Model<T>,
-    q: &Config<T>,
-    nu: &Vector2<T>,
-    tau: &Torque<T>,
-) -> Result<(Config<T>, Vector2<T>), Error> {
-    let reduced = ReducedNu::from_trig(model, &Trig::new(q), nu);
-    Ok((reduced.s_nu * nu, reduced.nu_dot(nu, tau)?))
-}
-
 impl<T: Real> ClosedLoop<T> {
     /// Builds the loop for `scenario`.
     ///
@@ -325,19 +313,14 @@ impl<T: Real> ClosedLoop<T> {
     /// [`Error::Singular`] if the plant's mass matrix is singular (only on non-finite state).
     pub fn advance(&mut self) -> Result<(), Error> {
         let h = self.h_s;
-        let half: T = lit(0.5);
-        let sixth: T = lit(1.0 / 6.0);
-        let two: T = lit(2.0);
-        let (m, tau) = (&self.plant, &self.tau);
-        for _ in 0..self.substeps {
-            let (q, nu) = (self.q, self.nu);
-            let (k1q, k1v) = derivative(m, &q, &nu, tau)?;
-            let (k2q, k2v) = derivative(m, &(q + k1q * (h * half)), &(nu + k1v * (h * half)), tau)?;
-            let (k3q, k3v) = derivative(m, &(q + k2q * (h * half)), &(nu + k2v * (h * half)), tau)?;
-            let (k4q, k4v) = derivative(m, &(q + k3q * h), &(nu + k3v * h), tau)?;
-            self.q = q + (k1q + (k2q + k3q) * two + k4q) * (h * sixth);
-            self.nu = nu + (k1v + (k2v + k3v) * two + k4v) * (h * sixth);
+        let plant = NominalPlant { model: self.plant };
+        let mut x = PlantState { q: self.q, nu: self.nu };
+        let t0 = self.time_s();
+        for i in 0..self.substeps {
+            let t = t0 + h * nalgebra::convert::<f64, T>(f64::from(i));
+            x = hold_step(&plant, &plant.context(t), &StepTimes::new(t, h), h, &x, &self.tau)?;
         }
+        (self.q, self.nu) = (x.q, x.nu);
         self.steps += 1;
         Ok(())
     }

@@ -27,13 +27,16 @@
 
 use core::fmt;
 use nalgebra::Vector2;
-use ttwr_core::dynamics::ReducedNu;
+use ttwr_core::case_studies::initial_configuration_69;
+use ttwr_core::closed_loop::hold_step;
 use ttwr_core::flat::{PaperPath, Trajectory};
 use ttwr_core::kinematic_law::tracking_error;
+use ttwr_core::integrate::StepTimes;
 use ttwr_core::kinematics::Trig;
 use ttwr_core::math::lit;
 use ttwr_core::model::Model;
 use ttwr_core::params::VehicleParams;
+use ttwr_core::plant::{Plant, PlantRates, PlantState, rates_nu};
 use ttwr_core::robust::{RobustConfig, RobustController, RobustOutput, RobustState};
 use ttwr_core::{Config, Error, Torque};
 
@@ -107,12 +110,7 @@ impl<T: Real> RobustScenario<T> {
     pub fn paper_case1() -> Self {
         let dt = 0.001;
         Self {
-            q0: Config::new(
-                lit(0.35),
-                lit(-0.58),
-                lit(0.4 * core::f64::consts::PI),
-                lit(0.4 * core::f64::consts::PI),
-            ),
+            q0: initial_configuration_69(),
             nu0: Vector2::zeros(),
             plant_step_s: lit(dt),
             substeps: 33,
@@ -164,16 +162,51 @@ pub struct RobustLoop<T: Real> {
     recovering: u32,
 }
 
-/// (q̇, ν̇) of the plant with the applied torque `tau` and the disturbance `d`.
-fn derivative<T: Real>(
-    model: &Model<T>,
-    q: &Config<T>,
-    nu: &Vector2<T>,
-    tau: &Torque<T>,
-    d: &Torque<T>,
-) -> Result<(Config<T>, Vector2<T>), Error> {
-    let reduced = ReducedNu::from_trig(model, &Trig::new(q), nu);
-    Ok((reduced.s_nu * nu, reduced.nu_dot_disturbed(nu, tau, d)?))
+/// The plant of paper-case1 during one plant step: the model in force at that step (the
+/// masses jump at a step index, so that f32 and f64 switch at the same step) and the
+/// disturbance from its onset step.
+struct CaseOneStep<'a, T> {
+    model: &'a Model<T>,
+    step: u32,
+    disturbance: Option<Disturbance<T>>,
+}
+
+impl<T: Real> Plant<T> for CaseOneStep<'_, T> {
+    type Context<'b>
+        = &'b Model<T>
+    where
+        Self: 'b;
+
+    fn context(&self, _t_s: T) -> &Model<T> {
+        self.model
+    }
+
+    fn model<'c>(&self, ctx: &'c &Model<T>) -> &'c Model<T> {
+        ctx
+    }
+
+    fn saturate(&self, tau_cmd: &Torque<T>) -> (Torque<T>, [bool; 2]) {
+        (*tau_cmd, [false, false])
+    }
+
+    fn rates(
+        &self,
+        ctx: &&Model<T>,
+        t_s: T,
+        state: &PlantState<T>,
+        trig: &Trig<T>,
+        tau_applied: &Torque<T>,
+    ) -> Result<PlantRates<T>, Error> {
+        let d = match self.disturbance {
+            Some(d) if self.step >= d.onset_step => {
+                let a = (d.rates_radps[0] * t_s).sin_cos_fast().0;
+                let b = (d.rates_radps[1] * t_s).sin_cos_fast().0;
+                Torque::new(a, b) * d.amplitude_nm
+            }
+            _ => Torque::zeros(),
+        };
+        rates_nu(ctx, trig, state, tau_applied, &d)
+    }
 }
 
 impl<T: Real> RobustLoop<T> {
@@ -262,18 +295,6 @@ impl<T: Real> RobustLoop<T> {
         Ok(out)
     }
 
-    /// The disturbance at time `t` in plant step `j` (zero before its onset).
-    fn disturbance(&self, j: u32, t: T) -> Torque<T> {
-        match self.scenario.disturbance {
-            Some(d) if j >= d.onset_step => {
-                let a = (d.rates_radps[0] * t).sin_cos_fast().0;
-                let b = (d.rates_radps[1] * t).sin_cos_fast().0;
-                Torque::new(a, b) * d.amplitude_nm
-            }
-            _ => Torque::zeros(),
-        }
-    }
-
     /// Integrates the plant over one period (the scenario's RK4 steps) with the held torque and
     /// counts the period.
     ///
@@ -281,28 +302,19 @@ impl<T: Real> RobustLoop<T> {
     /// [`Error::Singular`] if the plant's mass matrix is singular (only on non-finite state).
     pub fn advance(&mut self) -> Result<(), Error> {
         let dt = self.scenario.plant_step_s;
-        let half = lit::<T>(0.5) * dt;
-        let sixth = dt / lit(6.0);
-        let two: T = lit(2.0);
-        let tau = self.tau;
+        let mut x = PlantState { q: self.q, nu: self.nu };
         for _ in 0..self.scenario.substeps {
             let j = self.plant_step;
             let model = match self.scenario.mass_jump {
                 Some(jump) if j >= jump.step => &self.jumped,
                 _ => &self.nominal,
             };
+            let plant = CaseOneStep { model, step: j, disturbance: self.scenario.disturbance };
             let t = self.plant_time(j);
-            let (d_start, d_mid, d_end) =
-                (self.disturbance(j, t), self.disturbance(j, t + half), self.disturbance(j, t + dt));
-            let (q, nu) = (self.q, self.nu);
-            let (k1q, k1v) = derivative(model, &q, &nu, &tau, &d_start)?;
-            let (k2q, k2v) = derivative(model, &(q + k1q * half), &(nu + k1v * half), &tau, &d_mid)?;
-            let (k3q, k3v) = derivative(model, &(q + k2q * half), &(nu + k2v * half), &tau, &d_mid)?;
-            let (k4q, k4v) = derivative(model, &(q + k3q * dt), &(nu + k3v * dt), &tau, &d_end)?;
-            self.q = q + (k1q + (k2q + k3q) * two + k4q) * sixth;
-            self.nu = nu + (k1v + (k2v + k3v) * two + k4v) * sixth;
+            x = hold_step(&plant, &model, &StepTimes::new(t, dt), dt, &x, &self.tau)?;
             self.plant_step += 1;
         }
+        (self.q, self.nu) = (x.q, x.nu);
         self.steps += 1;
         Ok(())
     }
