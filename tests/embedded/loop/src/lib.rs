@@ -38,17 +38,17 @@ pub mod robust;
 
 use core::fmt;
 use nalgebra::{Vector2, Vector4};
+use ttwr_core::case_studies::initial_configuration_69;
+use ttwr_core::closed_loop::hold_step;
 use ttwr_core::dynamic_control::{
     ControlOutput, Controller, ControllerConfig, ControllerKind, SampledController,
 };
-use ttwr_core::case_studies::initial_configuration_69;
-use ttwr_core::closed_loop::hold_step;
 use ttwr_core::flat::{PaperPath, Trajectory};
 use ttwr_core::integrate::StepTimes;
 use ttwr_core::kinematics::u_from_nu;
-use ttwr_core::plant::{NominalPlant, Plant, PlantState};
 use ttwr_core::math::lit;
 use ttwr_core::model::Model;
+use ttwr_core::plant::{NominalPlant, Plant, PlantState};
 use ttwr_core::{Config, Error, Torque, Velocity};
 
 /// A float type the loop runs in, with the exact bit access the report needs.
