@@ -3,7 +3,7 @@
 Conventions: the world (floor) frame has X, Y on the floor and Z up, in metres. The camera frame
 is OpenCV's (x right, y down, z along the optical axis). Extrinsics map world to camera:
 ``p_cam = R @ p_world + t``. Distortion follows OpenCV's five-coefficient model
-``(k1, k2, p1, p2, k3)``.
+``(k1, k2, p1, p2, k3)`` or its rational model ``(k1, k2, p1, p2, k3, k4, k5, k6)``.
 """
 
 from __future__ import annotations
@@ -18,12 +18,18 @@ import numpy as np
 from .errors import ConfigError
 
 __all__ = [
+    "DIST_COEFF_COUNTS",
     "Camera",
     "CameraExtrinsics",
     "CameraIntrinsics",
     "PlaneMap",
     "look_at",
 ]
+
+
+#: Distortion vector lengths accepted: OpenCV's default model and its rational model
+#: (``cv2.CALIB_RATIONAL_MODEL``), the two that :mod:`.calibration` produces.
+DIST_COEFF_COUNTS = (5, 8)
 
 
 def _finite(name: str, *values: float) -> None:
@@ -37,8 +43,9 @@ class CameraIntrinsics:
     """Intrinsic parameters of a pinhole camera with OpenCV radial/tangential distortion.
 
     ``fx_px``/``fy_px`` are focal lengths and ``cx_px``/``cy_px`` the principal point, in pixels;
-    ``dist`` is ``(k1, k2, p1, p2, k3)``. The defaults match the paper's camera (Sec. VII.A:
-    640×480) with a 60° horizontal field of view.
+    ``dist`` is ``(k1, k2, p1, p2, k3)`` or, for the rational model,
+    ``(k1, k2, p1, p2, k3, k4, k5, k6)``; every OpenCV call takes the vector as it is. The
+    defaults match the paper's camera (Sec. VII.A: 640×480) with a 60° horizontal field of view.
     """
 
     width_px: int = 640
@@ -47,7 +54,7 @@ class CameraIntrinsics:
     fy_px: float = 554.3
     cx_px: float = 319.5
     cy_px: float = 239.5
-    dist: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
+    dist: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         if int(self.width_px) <= 0 or int(self.height_px) <= 0:
@@ -55,8 +62,11 @@ class CameraIntrinsics:
         _finite("intrinsics", self.fx_px, self.fy_px, self.cx_px, self.cy_px, *self.dist)
         if self.fx_px <= 0 or self.fy_px <= 0:
             raise ConfigError("focal lengths must be positive")
-        if len(self.dist) != 5:
-            raise ConfigError("dist must have 5 coefficients (k1, k2, p1, p2, k3)")
+        if len(self.dist) not in DIST_COEFF_COUNTS:
+            raise ConfigError(
+                f"dist has {len(self.dist)} coefficients; expected 5 (k1, k2, p1, p2, k3) "
+                "or 8 (k1, k2, p1, p2, k3, k4, k5, k6)"
+            )
         object.__setattr__(self, "dist", tuple(float(v) for v in self.dist))
 
     @property
@@ -68,7 +78,7 @@ class CameraIntrinsics:
 
     @property
     def dist_array(self) -> np.ndarray:
-        """Distortion coefficients as a float64 array of shape (5,)."""
+        """Distortion coefficients as a float64 array of shape (5,) or (8,)."""
         return np.asarray(self.dist, dtype=np.float64)
 
     @property
@@ -82,7 +92,7 @@ class CameraIntrinsics:
         hfov_deg: float = 60.0,
         width_px: int = 640,
         height_px: int = 480,
-        dist: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0),
+        dist: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0),
     ) -> CameraIntrinsics:
         """Square-pixel intrinsics with the given horizontal field of view, centred."""
         f = 0.5 * width_px / math.tan(math.radians(hfov_deg) / 2.0)
@@ -106,18 +116,29 @@ class CameraExtrinsics:
     @property
     def rotation(self) -> np.ndarray:
         """Rotation matrix R (world→camera)."""
-        return cv2.Rodrigues(np.asarray(self.rvec, dtype=np.float64))[0]
+        rot: np.ndarray = cv2.Rodrigues(np.asarray(self.rvec, dtype=np.float64))[0]
+        return rot
 
     @property
     def centre_m(self) -> np.ndarray:
         """Camera centre in world coordinates, ``-Rᵀ t``."""
-        return -self.rotation.T @ np.asarray(self.tvec_m)
+        centre: np.ndarray = -self.rotation.T @ np.asarray(self.tvec_m)
+        return centre
 
     @classmethod
     def from_rt(cls, rotation: np.ndarray, tvec_m: np.ndarray) -> CameraExtrinsics:
         """Build from a rotation matrix and a translation vector."""
-        rvec = cv2.Rodrigues(np.asarray(rotation, dtype=np.float64))[0].ravel()
-        return cls(tuple(rvec), tuple(np.asarray(tvec_m, dtype=np.float64).ravel()))
+        rvec = cv2.Rodrigues(np.asarray(rotation, dtype=np.float64))[0]
+        return cls.from_vectors(rvec, tvec_m)
+
+    @classmethod
+    def from_vectors(cls, rvec: np.ndarray, tvec_m: np.ndarray) -> CameraExtrinsics:
+        """Build from array-likes of 3 numbers each (e.g. :func:`cv2.solvePnP`'s (3, 1) output)."""
+        r = np.asarray(rvec, dtype=np.float64).ravel()
+        t = np.asarray(tvec_m, dtype=np.float64).ravel()
+        if r.size != 3 or t.size != 3:
+            raise ConfigError("rvec and tvec_m must have 3 components each")
+        return cls((float(r[0]), float(r[1]), float(r[2])), (float(t[0]), float(t[1]), float(t[2])))
 
 
 def look_at(
@@ -172,7 +193,9 @@ class Camera:
 
     intrinsics: CameraIntrinsics
     extrinsics: CameraExtrinsics
-    _cache: dict = field(default_factory=dict, repr=False, compare=False, hash=False)
+    _cache: dict[float, PlaneMap] = field(
+        default_factory=dict, repr=False, compare=False, hash=False
+    )
 
     @cached_property
     def _rt(self) -> tuple[np.ndarray, np.ndarray]:
@@ -224,7 +247,7 @@ class Camera:
         centre = self.extrinsics.centre_m
         with np.errstate(divide="ignore", invalid="ignore"):
             s = (height_m - centre[2]) / rays[:, 2]
-        out = centre[:2] + s[:, None] * rays[:, :2]
+        out: np.ndarray = centre[:2] + s[:, None] * rays[:, :2]
         out[~(s > 0)] = np.nan
         return out
 
