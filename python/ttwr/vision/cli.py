@@ -7,6 +7,7 @@ import csv
 import math
 import sys
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -15,10 +16,13 @@ import numpy as np
 from .._atomic import finish, incomplete_path
 from .calibration import (
     Calibration,
+    CalibrationFlags,
     calibrate_floor,
     calibrate_intrinsics,
     floor_points_from_chessboard,
     load_calibration,
+    parse_square_size_m,
+    read_grey_image,
     save_calibration,
 )
 from .camera import Camera, CameraIntrinsics, look_at
@@ -50,23 +54,49 @@ def _pair(s: str) -> tuple[float, float]:
     return a, b
 
 
-def _read_image(path: str) -> np.ndarray:
-    img = cv2.imread(path, cv2.IMREAD_COLOR)
-    if img is None:
-        raise VisionError(f"{path}: cannot read image")
-    return img
+def _square(s: str) -> float:
+    try:
+        return parse_square_size_m(s)
+    except VisionError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def _aspect_ratio(s: str) -> float:
+    try:
+        r = float(s)
+    except ValueError:
+        r = math.nan
+    if not (math.isfinite(r) and r > 0):
+        raise argparse.ArgumentTypeError(f"aspect ratio fx/fy must be a positive number, got {s!r}")
+    return r
+
+
+def _print_views(calib: Calibration) -> None:
+    n_in = len(calib.used_views) + len(calib.skipped_views)
+    print(f"used {len(calib.used_views)} of {n_in} views (reprojection RMS per view):")
+    for v in calib.used_views:
+        print(f"  {v.name}: {v.reprojection_rms_px:.3f} px")
+    for s in calib.skipped_views:
+        print(f"warning: skipped {s.name}: {s.reason}", file=sys.stderr)
+    if calib.skipped_views:
+        print(
+            f"skipped {len(calib.skipped_views)} views: "
+            + ", ".join(s.name for s in calib.skipped_views)
+        )
 
 
 def _cmd_calibrate(a: argparse.Namespace) -> int:
+    flags = CalibrationFlags(a.fix_aspect_ratio, a.zero_tangent_dist, a.fix_k3, a.rational_model)
     calib = calibrate_intrinsics(
-        (_read_image(p) for p in a.images), a.pattern, a.square, a.min_views
+        a.images, a.pattern, a.square, a.min_views, strict=a.strict, flags=flags
     )
     save_calibration(a.out, calib)
+    _print_views(calib)
     i = calib.intrinsics
     print(
-        f"fx={i.fx_px:.2f} fy={i.fy_px:.2f} cx={i.cx_px:.2f} cy={i.cy_px:.2f} "
-        f"dist={[round(v, 5) for v in i.dist]} rms={calib.reprojection_rms_px:.3f}px "
-        f"-> {a.out}"
+        f"{i.width_px}x{i.height_px} px: fx={i.fx_px:.2f} fy={i.fy_px:.2f} cx={i.cx_px:.2f} "
+        f"cy={i.cy_px:.2f} dist={[round(v, 5) for v in i.dist]} "
+        f"rms={calib.reprojection_rms_px:.3f}px flags: {flags.describe()} -> {a.out}"
     )
     return 0
 
@@ -79,13 +109,13 @@ def _cmd_floor(a: argparse.Namespace) -> int:
         if a.pattern is None or a.square is None:
             raise VisionError("--image needs --pattern and --square")
         px, world = floor_points_from_chessboard(
-            _read_image(a.image), a.pattern, a.square, a.origin, math.radians(a.yaw_deg)
+            read_grey_image(a.image), a.pattern, a.square, a.origin, math.radians(a.yaw_deg)
         )
         print(
             f"first corner (at origin {a.origin}) found at pixel ({px[0, 0]:.1f}, {px[0, 1]:.1f})"
         )
     ext, rms = calibrate_floor(base.intrinsics, px, world)
-    calib = Calibration(base.intrinsics, ext, base.reprojection_rms_px, rms)
+    calib = replace(base, extrinsics=ext, floor_rms_m=rms)
     out = a.out or a.calib
     save_calibration(out, calib)
     c = calib.camera().extrinsics.centre_m
@@ -236,6 +266,9 @@ def _cmd_loop(a: argparse.Namespace) -> int:
     return 0
 
 
+_SQUARE_HELP = "square size with a unit: 25mm, 2.5cm, 0.025m (a bare number is metres, < 1)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of ``python -m ttwr.vision``."""
     p = argparse.ArgumentParser(
@@ -243,12 +276,34 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = p.add_subparsers(dest="cmd", required=True)
 
-    c = sub.add_parser("calibrate", help="intrinsics from chessboard images")
-    c.add_argument("images", nargs="+")
+    c = sub.add_parser("calibrate", help="intrinsics from chessboard photos")
+    c.add_argument(
+        "images", nargs="+", help="image files or quoted globs ('photos/*.jpg', '**' recurses)"
+    )
     c.add_argument("--pattern", type=_pattern, required=True, help="inner corners, e.g. 9x6")
-    c.add_argument("--square", type=float, required=True, help="square size [m]")
+    c.add_argument("--square", type=_square, required=True, help=_SQUARE_HELP)
     c.add_argument("--out", required=True, help="calibration file (JSON) to write")
     c.add_argument("--min-views", type=int, default=5)
+    c.add_argument(
+        "--strict",
+        action="store_true",
+        help="fail on the first unreadable, wrong-size or board-less image instead of skipping it",
+    )
+    c.add_argument(
+        "--fix-aspect-ratio",
+        type=_aspect_ratio,
+        nargs="?",
+        const=1.0,
+        metavar="FX/FY",
+        help="hold fx/fy at this ratio (default 1: square pixels)",
+    )
+    c.add_argument("--zero-tangent-dist", action="store_true", help="p1 = p2 = 0")
+    c.add_argument("--fix-k3", action="store_true", help="k3 = 0 (narrow lens or few views)")
+    c.add_argument(
+        "--rational-model",
+        action="store_true",
+        help="8 distortion coefficients k1 k2 p1 p2 k3 k4 k5 k6 (wide-angle lenses)",
+    )
     c.set_defaults(func=_cmd_calibrate)
 
     f = sub.add_parser("floor", help="camera pose over the floor from known floor points")
@@ -257,7 +312,7 @@ def build_parser() -> argparse.ArgumentParser:
     src.add_argument("--image", help="image of a chessboard lying on the floor")
     src.add_argument("--points", help="CSV with columns u,v,X,Y[,Z]")
     f.add_argument("--pattern", type=_pattern)
-    f.add_argument("--square", type=float, help="square size [m]")
+    f.add_argument("--square", type=_square, help=_SQUARE_HELP)
     f.add_argument(
         "--origin", type=_pair, default=(0.0, 0.0), help="floor X,Y [m] of the first corner"
     )

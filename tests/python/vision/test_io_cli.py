@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 import csv
+import json
 import math
 
 import cv2
@@ -19,6 +20,7 @@ from ttwr.vision import (
     random_board_poses,
     render_chessboard,
 )
+from ttwr.vision.calibration import CalibrationFlags, load_calibration
 from ttwr.vision.cli import main
 from ttwr.vision.io import (
     POSE_COLUMNS,
@@ -158,6 +160,70 @@ def test_cli_calibrate_and_floor(tmp_path, cam_tilted, capsys):
     (tmp_path / "bad.json").write_text("{")
     assert main(["floor", "--calib", str(tmp_path / "bad.json"), "--points", str(pts)]) == 2
     assert "not valid JSON" in capsys.readouterr().err
+
+
+def _board_photos(tmp_path, intr, n, seed=2):
+    paths = []
+    for i, p in enumerate(random_board_poses(intr, n, rng=np.random.default_rng(seed))):
+        paths.append(tmp_path / f"board{i:02d}.png")
+        cv2.imwrite(str(paths[-1]), render_chessboard(intr, p, noise_std_dn=2.0))
+    return paths
+
+
+def test_cli_calibrate_reports_used_and_skipped_views_by_name(tmp_path, cam_tilted, capsys):
+    photos = _board_photos(tmp_path, cam_tilted.intrinsics, 6)
+    (tmp_path / "board99.png").write_bytes(b"\x89PNG truncated")
+    blank = tmp_path / "wall.png"
+    cv2.imwrite(str(blank), np.full((480, 640, 3), 200, np.uint8))
+    calib = tmp_path / "c.json"
+    args = [str(tmp_path / "board*.png"), str(blank), "--pattern", "9x6", "--square", "30mm"]
+    assert main(["calibrate", *args, "--out", str(calib)]) == 0
+    cap = capsys.readouterr()
+    assert "used 6 of 8 views" in cap.out
+    for p in photos:
+        assert f"  {p}: " in cap.out
+    assert f"skipped 2 views: {tmp_path / 'board99.png'}, {blank}" in cap.out
+    assert f"warning: skipped {tmp_path / 'board99.png'}: not a readable image" in cap.err
+    assert f"warning: skipped {blank}: no 9x6 chessboard found" in cap.err
+    doc = json.loads(calib.read_text())
+    assert [v["name"] for v in doc["views"]["used"]] == [str(p) for p in photos]
+    assert len(doc["views"]["skipped"]) == 2
+    assert main(["calibrate", *args, "--out", str(calib), "--strict"]) == 2
+    err = capsys.readouterr().err
+    assert f"error: {tmp_path / 'board99.png'}: not a readable image" in err
+
+
+def test_cli_calibrate_flags(tmp_path, cam_tilted, capsys):
+    _board_photos(tmp_path, cam_tilted.intrinsics, 6)
+    calib = tmp_path / "c.json"
+    base = ["calibrate", str(tmp_path / "board*.png"), "--pattern", "9x6", "--out", str(calib)]
+    flags = ["--fix-aspect-ratio", "--zero-tangent-dist", "--fix-k3", "--square", "0.03m"]
+    assert main([*base, *flags]) == 0
+    assert "flags: fix_aspect_ratio=1, zero_tangent_dist, fix_k3" in capsys.readouterr().out
+    c = load_calibration(calib)
+    assert c.intrinsics.fx_px == pytest.approx(c.intrinsics.fy_px, rel=1e-12)
+    assert c.intrinsics.dist[2:] == (0.0, 0.0, 0.0)
+    assert main([*base, "--rational-model", "--fix-aspect-ratio", "1.01", "--square", "3cm"]) == 0
+    c = load_calibration(calib)
+    assert len(c.intrinsics.dist) == 8 and c.flags == CalibrationFlags(1.01, rational_model=True)
+    assert c.intrinsics.fx_px / c.intrinsics.fy_px == pytest.approx(1.01, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("square", "message"),
+    [
+        ("30", "square size 30 is metres, and no chessboard square is 1 m or more: write 30mm"),
+        ("30in", "expected a length with a unit"),
+    ],
+)
+def test_cli_square_without_a_plausible_unit_is_refused(tmp_path, capsys, square, message):
+    out = tmp_path / "c.json"
+    args = ["calibrate", "x.png", "--pattern", "9x6", "--square", square, "--out", str(out)]
+    with pytest.raises(SystemExit) as e:
+        main(args)
+    assert e.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
 
 
 def test_cli_estimate_reports_unreadable_frames(tmp_path, capsys):
