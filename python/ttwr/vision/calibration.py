@@ -338,6 +338,8 @@ def _expand_inputs(images: ImageInput | Iterable[ImageInput]) -> list[tuple[str,
                 f"images[{k}]: expected a path, a glob or a numpy array, got {type(item).__name__}"
             )
         text = os.fspath(item)
+        if not isinstance(text, str):
+            raise CalibrationError(f"images[{k}]: a bytes path; pass it as str or pathlib.Path")
         # A glob character in the name of a file that exists is taken literally.
         if isinstance(item, str) and _GLOB_CHARS.search(text) and not Path(text).exists():
             matches = sorted(glob.glob(text, recursive=True))
@@ -366,6 +368,38 @@ def _corners_or_raise(
     if corners is None:
         raise _Unusable(f"no {pattern[0]}x{pattern[1]} chessboard found")
     return (grey.shape[1], grey.shape[0]), corners
+
+
+def _collect_views(
+    images: ImageInput | Iterable[ImageInput], pattern: tuple[int, int], strict: bool
+) -> tuple[list[tuple[str, np.ndarray]], tuple[int, int], list[SkippedView]]:
+    """Corners of the usable views, their common image size, and the skipped views in input
+    order (see :func:`calibrate_intrinsics` for the rules)."""
+    found: list[tuple[int, str, tuple[int, int], np.ndarray]] = []
+    skipped: list[tuple[int, SkippedView]] = []
+    seen: dict[Path, str] = {}
+    for k, (name, source) in enumerate(_expand_inputs(images)):
+        try:
+            size, corners = _corners_or_raise(source, pattern, seen)
+            if strict and found and size != found[0][2]:
+                w, h = found[0][2]
+                raise _Unusable(f"size {size[0]}x{size[1]} differs from {w}x{h} of {found[0][1]}")
+        except _Unusable as e:
+            if strict:
+                raise CalibrationError(f"{name}: {e}") from None
+            skipped.append((k, SkippedView(name, str(e))))
+            continue
+        found.append((k, name, size, corners))
+    # The size most views share is the camera's (a stray photo from another camera must not
+    # decide it by coming first); ties go to the earliest view.
+    counts = Counter(size for _, _, size, _ in found)
+    size = max(counts, key=lambda s: counts[s]) if counts else (0, 0)
+    for k, name, s, _ in found:
+        if s != size:
+            reason = f"size {s[0]}x{s[1]} differs from the {size[0]}x{size[1]} of the other views"
+            skipped.append((k, SkippedView(name, reason)))
+    used = [(name, corners) for _, name, s, corners in found if s == size]
+    return used, size, [v for _, v in sorted(skipped, key=lambda kv: kv[0])]
 
 
 def _too_few_views(
@@ -412,36 +446,10 @@ def calibrate_intrinsics(
     flags = CalibrationFlags() if flags is None else flags
     if isinstance(min_views, bool) or not isinstance(min_views, int) or min_views < 1:
         raise CalibrationError(f"min_views must be an integer >= 1, got {min_views!r}")
-    found: list[tuple[str, tuple[int, int], np.ndarray]] = []
-    skipped: list[SkippedView] = []
-    seen: dict[Path, str] = {}
-    inputs = _expand_inputs(images)
-    for name, source in inputs:
-        try:
-            size, corners = _corners_or_raise(source, pattern, seen)
-            if strict and found and size != found[0][1]:
-                raise _Unusable(
-                    f"size {size[0]}x{size[1]} differs from {found[0][1][0]}x{found[0][1][1]} "
-                    f"of {found[0][0]}"
-                )
-        except _Unusable as e:
-            if strict:
-                raise CalibrationError(f"{name}: {e}") from None
-            skipped.append(SkippedView(name, str(e)))
-            continue
-        found.append((name, size, corners))
-    # The size most views share is the camera's; ties go to the earliest view.
-    counts = Counter(size for _, size, _ in found)
-    size = max(counts, key=lambda s: counts[s]) if counts else (0, 0)
-    used = [(n, c) for n, s, c in found if s == size]
-    for n, s, _ in found:
-        if s != size:
-            reason = f"size {s[0]}x{s[1]} differs from the {size[0]}x{size[1]} of the other views"
-            skipped.append(SkippedView(n, reason))
-    order = {name: k for k, (name, _) in enumerate(inputs)}
-    skipped.sort(key=lambda v: order.get(v.name, len(order)))
+    used, size, skipped = _collect_views(images, pattern, strict)
     if len(used) < min_views:
-        raise _too_few_views(pattern, len(used), len(inputs), min_views, skipped)
+        n_in = len(used) + len(skipped)
+        raise _too_few_views(pattern, len(used), n_in, min_views, skipped)
     obj = _object_points(pattern, square).astype(np.float32)
     img_pts = [c.astype(np.float32).reshape(-1, 1, 2) for _, c in used]
     # Initial guesses: without CALIB_USE_INTRINSIC_GUESS OpenCV computes its own K and starts
