@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from ttwr.vision import (
+    CameraExtrinsics,
     PoseEstimator,
     RenderConfig,
     SceneRenderer,
@@ -20,7 +21,12 @@ from ttwr.vision import (
     random_board_poses,
     render_chessboard,
 )
-from ttwr.vision.calibration import CalibrationFlags, load_calibration
+from ttwr.vision.calibration import (
+    Calibration,
+    CalibrationFlags,
+    load_calibration,
+    save_calibration,
+)
 from ttwr.vision.cli import main
 from ttwr.vision.io import (
     POSE_COLUMNS,
@@ -207,6 +213,23 @@ def test_cli_calibrate_flags(tmp_path, cam_tilted, capsys):
     c = load_calibration(calib)
     assert len(c.intrinsics.dist) == 8 and c.flags == CalibrationFlags(1.01, rational_model=True)
     assert c.intrinsics.fx_px / c.intrinsics.fy_px == pytest.approx(1.01, rel=1e-12)
+
+
+def test_cli_floor_from_a_16_bit_photo_with_square_in_mm(tmp_path, cam_tilted, capsys):
+    intr, ext = cam_tilted.intrinsics, cam_tilted.extrinsics
+    board = CameraExtrinsics.from_rt(ext.rotation, ext.rotation @ [-0.1, -0.1, 0.0] + ext.tvec_m)
+    photo = tmp_path / "floor.png"
+    cv2.imwrite(str(photo), render_chessboard(intr, board, (9, 6), 0.04).astype(np.uint16) * 64)
+    save_calibration(tmp_path / "c.json", Calibration(intr))
+    args = ["floor", "--calib", str(tmp_path / "c.json"), "--image", str(photo)]
+    assert main([*args, "--pattern", "9x6", "--square", "40mm", "--origin=-0.1,-0.1"]) == 0
+    assert "floor residual" in capsys.readouterr().out
+    c = load_calibration(tmp_path / "c.json")
+    assert np.linalg.norm(c.camera().extrinsics.centre_m - ext.centre_m) < 2e-3
+    (tmp_path / "broken.png").write_bytes(b"\x89PNG")
+    args[-1] = str(tmp_path / "broken.png")
+    assert main([*args, "--pattern", "9x6", "--square", "40mm"]) == 2
+    assert f"error: {tmp_path / 'broken.png'}: not a readable image" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(
