@@ -289,12 +289,17 @@ def read_grey_image(path: str | os.PathLike[str]) -> np.ndarray:
         raise ImageFormatError(f"{os.fspath(path)}: {e}") from None
 
 
-def detect_chessboard(image: np.ndarray, pattern: tuple[int, int]) -> np.ndarray | None:
+def detect_chessboard(
+    image: np.ndarray | str | os.PathLike[str], pattern: tuple[int, int]
+) -> np.ndarray | None:
     """Sub-pixel inner corners (N, 2) of a ``pattern = (cols, rows)`` chessboard, or None.
 
-    ``image`` is converted as :func:`to_grey_u8` describes.
+    ``image`` is an array or an image file, converted as :func:`to_grey_u8` describes.
     """
-    gray = to_grey_u8(image, "chessboard image")
+    if isinstance(image, str | os.PathLike):
+        gray = read_grey_image(image)
+    else:
+        gray = to_grey_u8(image, "chessboard image")
     flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
     found, corners = cv2.findChessboardCorners(gray, tuple(pattern), flags=flags)
     if not found:
@@ -485,7 +490,7 @@ def calibrate_intrinsics(
 
 # -- floor calibration ----------------------------------------------------------------------------
 def floor_points_from_chessboard(
-    image: np.ndarray,
+    image: np.ndarray | str | os.PathLike[str],
     pattern: tuple[int, int],
     square_size_m: float,
     origin_m: tuple[float, float] = (0.0, 0.0),
@@ -498,7 +503,8 @@ def floor_points_from_chessboard(
     needed so that the board frame is right-handed with Z up; the first corner is put at
     ``origin_m`` and the board's first axis along ``yaw_rad``. OpenCV may start from either
     end of the board, so check the first corner (the CLI prints its pixel position) or use
-    explicit point lists when the origin matters. ``square_size_m`` is metres, below 1.
+    explicit point lists when the origin matters. ``image`` is an array or an image file (see
+    :func:`to_grey_u8`); ``square_size_m`` is metres, below 1.
     """
     pattern = _checked_pattern(pattern)
     square = _checked_square_size_m(square_size_m, "square_size_m")

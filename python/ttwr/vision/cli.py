@@ -22,7 +22,6 @@ from .calibration import (
     floor_points_from_chessboard,
     load_calibration,
     parse_square_size_m,
-    read_grey_image,
     save_calibration,
 )
 from .camera import Camera, CameraIntrinsics, look_at
@@ -59,16 +58,6 @@ def _square(s: str) -> float:
         return parse_square_size_m(s)
     except VisionError as e:
         raise argparse.ArgumentTypeError(str(e)) from None
-
-
-def _aspect_ratio(s: str) -> float:
-    try:
-        r = float(s)
-    except ValueError:
-        r = math.nan
-    if not (math.isfinite(r) and r > 0):
-        raise argparse.ArgumentTypeError(f"aspect ratio fx/fy must be a positive number, got {s!r}")
-    return r
 
 
 def _print_views(calib: Calibration) -> None:
@@ -109,7 +98,7 @@ def _cmd_floor(a: argparse.Namespace) -> int:
         if a.pattern is None or a.square is None:
             raise VisionError("--image needs --pattern and --square")
         px, world = floor_points_from_chessboard(
-            read_grey_image(a.image), a.pattern, a.square, a.origin, math.radians(a.yaw_deg)
+            a.image, a.pattern, a.square, a.origin, math.radians(a.yaw_deg)
         )
         print(
             f"first corner (at origin {a.origin}) found at pixel ({px[0, 0]:.1f}, {px[0, 1]:.1f})"
@@ -291,7 +280,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     c.add_argument(
         "--fix-aspect-ratio",
-        type=_aspect_ratio,
+        type=float,  # CalibrationFlags checks that it is a positive ratio
         nargs="?",
         const=1.0,
         metavar="FX/FY",

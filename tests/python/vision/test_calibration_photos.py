@@ -214,6 +214,9 @@ def test_rgba_and_16_bit_files_load_as_the_grey_image(tmp_path, grey_view):
     assert cv2.imread(str(tmp_path / "deep.png"), cv2.IMREAD_UNCHANGED).dtype == np.uint16
     for name in ("rgba.png", "deep.png", "grey.png"):
         assert np.array_equal(read_grey_image(tmp_path / name), grey_view), name
+    ref = detect_chessboard(grey_view, PATTERN)
+    assert np.array_equal(detect_chessboard(str(tmp_path / "deep.png"), PATTERN), ref)
+    assert np.array_equal(detect_chessboard(tmp_path / "rgba.png", PATTERN), ref)
 
 
 @pytest.mark.parametrize(

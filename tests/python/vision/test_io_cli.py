@@ -213,6 +213,10 @@ def test_cli_calibrate_flags(tmp_path, cam_tilted, capsys):
     c = load_calibration(calib)
     assert len(c.intrinsics.dist) == 8 and c.flags == CalibrationFlags(1.01, rational_model=True)
     assert c.intrinsics.fx_px / c.intrinsics.fy_px == pytest.approx(1.01, rel=1e-12)
+    assert main([*base, "--fix-aspect-ratio", "-1", "--square", "3cm"]) == 2
+    assert "error: fix_aspect_ratio must be a positive ratio fx/fy, got -1.0" in (
+        capsys.readouterr().err
+    )
 
 
 def test_cli_floor_from_a_16_bit_photo_with_square_in_mm(tmp_path, cam_tilted, capsys):
