@@ -1,13 +1,26 @@
 """``python -m ttwr plot DIR``: renders every figure of a ``ttwr-sim paper`` run to PNG files.
 
-Every readable log is rendered; the unreadable ones are listed on stderr and make the exit
-code 1 (2 when nothing could be rendered)."""
+Per scenario: a one-page overview and the path, tracking, errors, torques and estimates figures.
+Progress goes to stderr (a bar on a terminal, one line per file read or written elsewhere); the
+written files are listed on stdout. Every readable log is rendered; the unreadable ones are
+listed on stderr and make the exit code 1 (2 when nothing could be rendered)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 from pathlib import Path
+
+
+def _dpi(text: str) -> int:
+    """A ``--dpi`` value: a whole number of at least 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected at least 1, not {value}")
+    return value
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -17,7 +30,8 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("plot", help="render the figures of a ttwr-sim paper output folder")
     p.add_argument("folder", type=Path, help="folder with the *.mcap logs (e.g. out/paper)")
     p.add_argument("--out", type=Path, default=None, help="where the PNGs go (FOLDER/figures)")
-    p.add_argument("--dpi", type=int, default=110)
+    p.add_argument("--dpi", type=_dpi, default=110, help="resolution of the PNGs (110)")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     args = parser.parse_args(argv)
     from ttwr import TtwrError
     from ttwr.plot import paper_figures
@@ -28,7 +42,11 @@ def main(argv: list[str] | None = None) -> int:
     unreadable: list[tuple[Path, str]] = []
     try:
         written = paper_figures(
-            args.folder, args.out or args.folder / "figures", dpi=args.dpi, unreadable=unreadable
+            args.folder,
+            args.out or args.folder / "figures",
+            dpi=args.dpi,
+            unreadable=unreadable,
+            progress=not args.quiet,
         )
     except TtwrError as e:
         print(f"error: {e}", file=sys.stderr)
