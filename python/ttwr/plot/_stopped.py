@@ -104,16 +104,12 @@ def mark_last_pose(ax: Axes, runs: Sequence[Run]) -> None:
 EMPTY_GID = "ttwr-no-samples"
 
 
-def note_if_empty(ax: Axes, runs: Sequence[Run]) -> None:
-    """Says inside ``ax`` that there is nothing to draw when no run has a sample, so that
-    empty axes never look like a broken plot."""
+def note_if_empty(ax: Axes, runs: Sequence[Run], no_runs: str = "no runs to draw") -> None:
+    """Says inside ``ax`` that there is nothing to draw when no run has a sample (``no_runs``
+    when there is no run at all), so that empty axes never look like a broken plot."""
     if any(r.samples for r in runs):
         return
-    text = (
-        "no samples: every run stopped before its first sample (see below)"
-        if runs
-        else "no runs to draw"
-    )
+    text = "no samples: every run stopped before its first sample (see below)" if runs else no_runs
     ax.text(
         0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=9,
         color="darkred", wrap=True, gid=EMPTY_GID,

@@ -55,10 +55,12 @@ def _longest(runs: Sequence[Run]) -> Run | None:
     return best if best is not None and best.samples else None
 
 
-def _time_axes(ax: Axes, runs: Sequence[Run], ylabel: str, title: str) -> None:
+def _time_axes(
+    ax: Axes, runs: Sequence[Run], ylabel: str, title: str, no_runs: str = "no runs to draw"
+) -> None:
     """Labels a time axes and marks where stopped runs stopped."""
     mark_t_end(ax, runs)
-    note_if_empty(ax, runs)
+    note_if_empty(ax, runs, no_runs)
     ax.set_xlabel("t [s]")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
@@ -117,7 +119,8 @@ def draw_estimate(ax: Axes, runs: Sequence[Run], series: Sequence[np.ndarray], n
     for r, values in zip(runs, series, strict=True):
         _series(ax, r, r.t_s, values)
     scale = fit_y_scale(ax, series)
-    _time_axes(ax, runs, f"{name} [-]", f"{name} ({scale} axis)")
+    no_runs = "no adaptive run to draw (FLDC adapts nothing)"
+    _time_axes(ax, runs, f"{name} [-]", f"{name} ({scale} axis)", no_runs)
     return scale
 
 

@@ -1,0 +1,50 @@
+"""``plot`` reports each file: a tqdm bar on a terminal, one plain line per file elsewhere."""
+
+from __future__ import annotations
+
+import importlib
+import io
+import sys
+
+import pytest
+
+from ttwr.plot._progress import Progress
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_not_a_terminal_gets_one_plain_line_per_file() -> None:
+    out = io.StringIO()
+    with Progress(3, "drawing", stream=out) as p:
+        for name in ("a.png", "b.png", "c.png"):
+            p.step(name)
+        assert not p.is_bar
+    assert out.getvalue().splitlines() == [
+        "drawing 1/3 a.png",
+        "drawing 2/3 b.png",
+        "drawing 3/3 c.png",
+    ]
+    assert "\r" not in out.getvalue()
+
+
+def test_a_terminal_gets_a_tqdm_bar() -> None:
+    importlib.import_module("tqdm")  # a dependency of ttwr: missing, this test fails
+    out = _Terminal()
+    with Progress(2, "reading", stream=out) as p:
+        assert p.is_bar
+        p.step("one.mcap")
+        p.step("two.mcap")
+    text = out.getvalue()
+    assert "reading" in text and "2/2" in text and "two.mcap" in text and "\r" in text
+
+
+def test_a_terminal_without_tqdm_still_gets_plain_lines(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "tqdm", None)  # makes `import tqdm` fail
+    out = _Terminal()
+    with Progress(1, "reading", stream=out) as p:
+        assert not p.is_bar
+        p.step("x.mcap")
+    assert out.getvalue() == "reading 1/1 x.mcap\n"
