@@ -52,3 +52,15 @@ def test_rho_hat_from_a_log_is_drawn_and_scaled(tmp_path: Path) -> None:
     (line,) = [ln for ln in rho_ax.get_lines() if ln.get_gid() is None]
     assert np.array_equal(line.get_ydata(), run.extra["rho"])
     assert rho_ax.get_yscale() == "symlog", "ρ̂ goes from about 10^2 to 10^12"
+
+
+def test_estimates_leave_out_the_controllers_that_adapt_no_bound() -> None:
+    s = ttwr.Scenario.builtin("paper-case1").replace(duration_s=1.0)
+    runs = ttwr.simulate_many([(s, c) for c in ("fldc", "robust", "rafldc-sat")])
+    assert not runs[1].gamma_hat.any(), "robust keeps γ̂ at zero"
+    fig = plot.estimates(runs)
+    for ax in fig.axes:
+        if ax.get_ylabel():
+            assert [str(ln.get_label()) for ln in ax.get_lines()] == ["rafldc-sat"]
+    nothing = plot.estimates(runs[:2])
+    assert "no adaptive run to draw" in nothing.axes[0].texts[0].get_text()

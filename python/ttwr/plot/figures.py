@@ -28,6 +28,8 @@ _COORDS = (
 )
 _ERRORS = ("e_x [m]", "e_y [m]", "e_θ1 [rad]", "e_θ0 [rad]")
 _WHEELS = ("right", "left")
+#: Controllers whose γ̂ and ρ̂ stay zero: the estimates figure leaves them out.
+_NOT_ADAPTIVE = frozenset({"fldc", "robust"})
 
 
 def _figure(nrows: int, ncols: int, size: tuple[float, float]) -> tuple[Figure, np.ndarray]:
@@ -119,7 +121,7 @@ def draw_estimate(ax: Axes, runs: Sequence[Run], series: Sequence[np.ndarray], n
     for r, values in zip(runs, series, strict=True):
         _series(ax, r, r.t_s, values)
     scale = fit_y_scale(ax, series)
-    no_runs = "no adaptive run to draw (FLDC adapts nothing)"
+    no_runs = "no adaptive run to draw (FLDC and robust adapt no bound)"
     _time_axes(ax, runs, f"{name} [-]", f"{name} ({scale} axis)", no_runs)
     return scale
 
@@ -182,9 +184,9 @@ def estimates(
     runs: Sequence[SimResult], title: str = "Fig. 5: estimated upper-bound parameters"
 ) -> Figure:
     """Fig. 5: the adaptive estimates γ̂0..γ̂3 of each adaptive run, and ρ̂ where the runs logged
-    it (MCAP logs); each axis is symlog where its data span decades. FLDC, which adapts
-    nothing, is left out."""
-    rs = [r for r in views(runs) if r.controller != "fldc"]
+    it (MCAP logs); each axis is symlog where its data span decades. FLDC and robust, whose
+    γ̂ and ρ̂ are zero throughout (they adapt no bound), are left out."""
+    rs = [r for r in views(runs) if r.controller not in _NOT_ADAPTIVE]
     with_rho = [r for r in rs if r.rho is not None]
     fig, ax = _figure(3 if with_rho else 2, 2, (11.0, 10.0 if with_rho else 7.0))
     for i in range(4):
