@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import importlib
 import io
+import os
+import pty
+import subprocess
 import sys
 
 import pytest
@@ -39,6 +42,35 @@ def test_a_terminal_gets_a_tqdm_bar() -> None:
         p.step("two.mcap")
     text = out.getvalue()
     assert "reading" in text and "2/2" in text and "two.mcap" in text and "\r" in text
+
+
+def test_a_pseudo_terminal_that_reports_no_size_still_shows_the_bar() -> None:
+    # a fresh pseudo-terminal reports 0 × 0, as `script` and some CI runners give; tqdm alone
+    # would then hide its bar as if it were off-screen
+    master, slave = pty.openpty()
+    code = (
+        "from ttwr.plot._progress import Progress\n"
+        "with Progress(2, 'drawing') as p:\n"
+        "    p.step('/some/folder/one.png')\n"
+        "    p.step('/some/folder/two.png')\n"
+    )
+    try:
+        subprocess.run([sys.executable, "-c", code], stderr=slave, check=True, timeout=60)
+    finally:
+        os.close(slave)
+    chunks = []
+    while True:
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:  # EIO: the other side is closed and everything was read
+            break
+        if not chunk:
+            break
+        chunks.append(chunk)
+    os.close(master)
+    text = b"".join(chunks).decode("utf-8", "replace")
+    assert "drawing: 100%" in text and "2/2" in text and "two.png" in text
+    assert "/some/folder" not in text, "the bar names the file, not its whole path"
 
 
 def test_a_terminal_without_tqdm_still_gets_plain_lines(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -8,6 +8,7 @@ and a redirected stderr never fills with carriage returns.
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 from typing import Any, TextIO
 
@@ -31,7 +32,8 @@ class Progress:
         """One more file done: ``item`` names it."""
         self.done += 1
         if self._bar is not None:
-            self._bar.set_postfix_str(item, refresh=False)
+            # the bar has one line: the file's name, not its whole path
+            self._bar.set_postfix_str(os.path.basename(item), refresh=False)
             self._bar.update(1)
             return
         width = len(str(self.total))
@@ -60,4 +62,15 @@ def _tqdm_bar(total: int, what: str, stream: TextIO) -> Any:
         tqdm = importlib.import_module("tqdm")
     except ImportError:
         return None
-    return tqdm.tqdm(total=total, desc=what, unit="file", file=stream, dynamic_ncols=True)
+    columns, lines = _terminal_size(stream)
+    return tqdm.tqdm(total=total, desc=what, unit="file", file=stream, ncols=columns, nrows=lines)
+
+
+def _terminal_size(stream: TextIO) -> tuple[int, int]:
+    """The terminal's (columns, lines), 80 × 24 where it reports none: a pseudo-terminal may
+    say 0 × 0, and tqdm then hides its bar as if it were outside the screen."""
+    try:
+        size = os.get_terminal_size(stream.fileno())
+    except (AttributeError, OSError, ValueError):
+        return 80, 24
+    return size.columns or 80, size.lines or 24
