@@ -15,7 +15,8 @@ Each regenerated block sits in the README between ``<!-- readme_numbers: NAME --
 - ``robust-40-50``: `robust`'s RMS e_x / e_y over 40–50 s in both modes, from the same runs;
 - ``lz4-size``: the size of the paper-ideal FLDC continuous log with LZ4 and without.
 
-The binary is ``--sim`` or ``target/release/ttwr-sim`` (``cargo build --release -p ttwr-sim``).
+The binary is ``--sim``, else ``target/release/ttwr-sim`` (``cargo build --release -p
+ttwr-sim``) if it exists, else ``ttwr-sim`` on PATH (``cargo install --path crates/ttwr-sim``).
 Numbers that take minutes (benchmarks, the margin sweep, the camera) are not here: the README
 names the command that regenerates each.
 """
@@ -26,6 +27,7 @@ import argparse
 import difflib
 import json
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -35,7 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from summary_table import Run, fmt, markdown_table  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
-DEFAULT_SIM = REPO / "target" / "release" / "ttwr-sim"
+BUILT_SIM = REPO / "target" / "release" / "ttwr-sim"
 BLOCK = re.compile(r"<!-- readme_numbers: ([\w-]+) -->\n?(.*?)\n?<!-- /readme_numbers -->", re.S)
 
 #: The rows of the `robust` table: scenario, its label, the goal (continuous / sampled) [mm].
@@ -47,6 +49,14 @@ ROBUST_ROWS = (
     ("paper-case3-offaxle-only", "paper-case3-offaxle-only", "≤ 10 / ≤ 20"),
     ("paper-case1-accel", "paper-case1-accel", "≤ 2 / ≤ 5"),
 )
+
+
+def default_sim() -> Path:
+    """The freshly built binary of this checkout, else the installed one (the README's)."""
+    if BUILT_SIM.is_file():
+        return BUILT_SIM
+    installed = shutil.which("ttwr-sim")
+    return Path(installed) if installed else BUILT_SIM
 
 
 def run_sim(sim: Path, args: list[str], cwd: Path) -> None:
@@ -106,7 +116,9 @@ def lz4_size(sim: Path, scratch: Path) -> str:
 def regenerate(sim: Path) -> dict[str, str]:
     """Every README block, by name, from fresh runs of `sim` in a scratch folder."""
     if not sim.is_file():
-        raise FileNotFoundError(f"{sim}: no ttwr-sim binary (cargo build --release -p ttwr-sim)")
+        raise FileNotFoundError(
+            f"{sim}: no ttwr-sim binary (cargo install --path crates/ttwr-sim, or --sim PATH)"
+        )
     with tempfile.TemporaryDirectory(prefix="readme-numbers-") as tmp:
         scratch = Path(tmp)
         continuous = paper_runs(sim, scratch, "continuous")
@@ -157,13 +169,13 @@ def rewrite(text: str, fresh: dict[str, str]) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Command line: print, check or rewrite the README's blocks."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sim", type=Path, default=DEFAULT_SIM, help="the ttwr-sim binary")
+    parser.add_argument("--sim", type=Path, default=None, help="the ttwr-sim binary")
     action = parser.add_mutually_exclusive_group()
     action.add_argument("--check", type=Path, metavar="README", help="exit 1 if a block differs")
     action.add_argument("--write", type=Path, metavar="README", help="rewrite the blocks")
     args = parser.parse_args(argv)
     try:
-        fresh = regenerate(args.sim)
+        fresh = regenerate(args.sim or default_sim())
     except (OSError, RuntimeError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -84,31 +84,36 @@ def test_tested_readme_commands_run(tmp_path: Path) -> None:
         (bin_dir / name).symlink_to(sys.executable)
     env["PATH"] = f"{bin_dir}{os.pathsep}{env.get('PATH', '')}"
     env["PYTHONPATH"] = str(REPO / "python")
-    ran = 0
-    for marker, body in sh_blocks(README.read_text(encoding="utf-8")):
-        if marker != "tested":
-            continue
-        for line in commands(body):
-            bash = shutil.which("bash") or "/bin/sh"
-            done = subprocess.run(
-                [bash, "-c", f"set -o pipefail; {line}"],
-                cwd=tmp_path,
-                env=env,
-                capture_output=True,
-                text=True,
-                timeout=300,
-                check=False,
-            )
-            assert done.returncode == 0, f"README command `{line}` failed: {done.stderr[-2000:]}"
-            ran += 1
-    assert ran >= 5
-    # What the README says these commands leave behind.
+    bash = shutil.which("bash") or "/bin/sh"
     out = tmp_path / "out"
-    assert (out / "paper" / "summary.json").is_file()
-    assert (out / "paper-sampled" / "summary.json").is_file()
-    assert (out / "paper-case1__robust__sampled.mcap").is_file()
-    assert (out / "paper-case1__robust__sampled.summary.json").is_file()
-    assert (out / "recovered.mcap").is_file()
+    ran = 0
+    try:
+        # Blocks run in README order in one folder: a later block may use an earlier one's output.
+        for marker, body in sh_blocks(README.read_text(encoding="utf-8")):
+            if marker != "tested":
+                continue
+            for line in commands(body):
+                done = subprocess.run(
+                    [bash, "-c", f"set -o pipefail; {line}"],
+                    cwd=tmp_path,
+                    env=env,
+                    capture_output=True,
+                    text=True,
+                    timeout=300,
+                    check=False,
+                )
+                assert done.returncode == 0, f"README `{line}` failed: {done.stderr[-2000:]}"
+                ran += 1
+        assert ran >= 5
+        # What the README says these commands leave behind.
+        assert (out / "paper" / "summary.json").is_file()
+        assert (out / "paper-sampled" / "summary.json").is_file()
+        assert (out / "paper-case1__robust__sampled.mcap").is_file()
+        assert (out / "paper-case1__robust__sampled.summary.json").is_file()
+        assert (out / "recovered.mcap").is_file()
+    finally:
+        # The logs are about 1 GB; pytest keeps its last temporary folders.
+        shutil.rmtree(out, ignore_errors=True)
 
 
 @needs_sim
