@@ -358,3 +358,22 @@ fn implausible_parameters_and_bad_input_give_one_line_naming_the_file_or_field_o
     assert!(out.contains("* the run ended before the window's end"), "{out}");
     assert!(out.lines().any(|line| line.starts_with("odd ") && line.contains('*')), "{out}");
 }
+
+#[test]
+fn the_table_labels_its_columns_by_the_scenario_windows() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("short.toml");
+    std::fs::write(&toml, "name = \"short\"\nduration_s = 2.0\nwindows = [[0.0, 2.0], [1.5, 2.0]]\n")
+        .unwrap();
+    let log = dir.path().join("short.mcap");
+    let (ok, out, err) =
+        ttwr_sim(&["run", toml.to_str().unwrap(), "--controller", "fldc", "--out", log.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let windows_line = out.lines().nth(1).unwrap();
+    assert!(windows_line.contains("0-2 s") && windows_line.contains("1.5-2 s"), "{out}");
+    assert!(!out.contains("0-50") && !out.contains("40-50"), "{out}");
+    // Both windows are complete, so the row has numbers, not dashes or stars.
+    let row = out.lines().find(|l| l.starts_with("short ")).unwrap();
+    assert!(!row.contains(" - ") && !row.contains('*'), "{row}");
+    assert!(out.contains("gamma0: the adaptive bound"), "{out}");
+}
