@@ -329,7 +329,7 @@ impl<T: Real, F: FlatOutput<T>> SampledController<T, F> {
         &self.gamma_hat
     }
 
-    /// The sampling period [s].
+    /// The sampling period \[s\].
     pub fn period_s(&self) -> T {
         self.period_s
     }

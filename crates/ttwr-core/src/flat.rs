@@ -56,9 +56,9 @@ fn product<T: Real>(f: &[T; 5], g: &[T; 5]) -> [T; 5] {
 pub struct PaperPath<T> {
     /// R (dimensionless), Table II: 20.
     pub r: T,
-    /// T [s], Table II: 50.
+    /// T \[s\], Table II: 50.
     pub period_s: T,
-    /// The length scale s [m], 0.02 in the paper.
+    /// The length scale s \[m\], 0.02 in the paper.
     pub scale_m: T,
 }
 
@@ -89,15 +89,15 @@ impl<T: Real> FlatOutput<T> for PaperPath<T> {
 /// (counter-clockwise when positive) from phase `phase_rad`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Circle<T> {
-    /// Centre x [m].
+    /// Centre x \[m\].
     pub cx_m: T,
-    /// Centre y [m].
+    /// Centre y \[m\].
     pub cy_m: T,
-    /// Radius [m].
+    /// Radius \[m\].
     pub radius_m: T,
     /// Angular rate [rad/s].
     pub rate_radps: T,
-    /// Phase at t = 0 [rad].
+    /// Phase at t = 0 \[rad\].
     pub phase_rad: T,
 }
 
@@ -115,9 +115,9 @@ impl<T: Real> FlatOutput<T> for Circle<T> {
 /// A straight line at constant velocity: P1(t) = (x0, y0) + t·(vx, vy).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Line<T> {
-    /// Start x [m].
+    /// Start x \[m\].
     pub x0_m: T,
-    /// Start y [m].
+    /// Start y \[m\].
     pub y0_m: T,
     /// Velocity x [m/s].
     pub vx_mps: T,
@@ -139,11 +139,11 @@ impl<T: Real> FlatOutput<T> for Line<T> {
 /// Its speed never vanishes (cos ωt and cos 2ωt are never zero together).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lemniscate<T> {
-    /// Centre x [m].
+    /// Centre x \[m\].
     pub cx_m: T,
-    /// Centre y [m].
+    /// Centre y \[m\].
     pub cy_m: T,
-    /// Half-width a [m].
+    /// Half-width a \[m\].
     pub half_width_m: T,
     /// ω [rad/s]: one figure-eight takes 2π/ω.
     pub rate_radps: T,

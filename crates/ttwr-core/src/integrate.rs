@@ -10,11 +10,11 @@ use crate::math::{Real, lit};
 /// loop can use t_end = (k + 1)·h, a product that accumulates no rounding, instead of t + h).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepTimes<T> {
-    /// Start of the step [s].
+    /// Start of the step \[s\].
     pub start_s: T,
-    /// Midpoint t + h/2 [s] (stages 2 and 3).
+    /// Midpoint t + h/2 \[s\] (stages 2 and 3).
     pub mid_s: T,
-    /// End [s] (stage 4).
+    /// End \[s\] (stage 4).
     pub end_s: T,
 }
 

@@ -30,9 +30,9 @@ impl<T: Real> Default for KinematicGains<T> {
 /// Where the law gives up: near |e_θ1| = π/2 and |ψ| = π/2 it is singular.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DomainLimits<T> {
-    /// Largest admissible |e_θ1| [rad] (default 1.5, about 86°).
+    /// Largest admissible |e_θ1| \[rad\] (default 1.5, about 86°).
     pub max_abs_e_theta1_rad: T,
-    /// Largest admissible |ψ| = |θ0 − θ1| wrapped [rad] (default 1.5).
+    /// Largest admissible |ψ| = |θ0 − θ1| wrapped \[rad\] (default 1.5).
     pub max_abs_psi_rad: T,
 }
 

@@ -8,7 +8,7 @@
 //! - [`kinematics`]: constraints A(q) (1), S(q) (4), Ṡ, wheel-rate maps (3), off-axle (71) and the
 //!   regular tractor-velocity form ν = (v0, ω0).
 //! - [`dynamics`]: M, C, B (26), the reduced model (27)–(31), forward and inverse dynamics.
-//! - [`flat`] and [`reference`]: flat outputs and the flatness map (7)–(10).
+//! - [`flat`] and [`reference`](mod@reference): flat outputs and the flatness map (7)–(10).
 //! - [`kinematic_law`]: the Lyapunov tracking law (12)–(20) and the exact ů_c.
 //! - [`dynamic_control`]: FLDC (52) and RAFLDC (57)–(58).
 //!

@@ -16,25 +16,25 @@ use crate::math::lit;
     serde(default, deny_unknown_fields, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
 )]
 pub struct VehicleParams<T> {
-    /// Tractor mass m0 [kg].
+    /// Tractor mass m0 \[kg\].
     pub m0_kg: T,
-    /// Trailer mass m1 [kg].
+    /// Trailer mass m1 \[kg\].
     pub m1_kg: T,
     /// Tractor yaw inertia about its centroid I0 [kg·m²].
     pub i0_kgm2: T,
     /// Trailer yaw inertia about its centroid I1 [kg·m²].
     pub i1_kgm2: T,
-    /// Trailer length d1 = |P1 H| [m] (the paper's d when d0 = 0).
+    /// Trailer length d1 = |P1 H| \[m\] (the paper's d when d0 = 0).
     pub d1_m: T,
-    /// Off-axle hitch offset d0 = |H P0| [m]; 0 for the paper's on-axle model (Sec. VII.B.3).
+    /// Off-axle hitch offset d0 = |H P0| \[m\]; 0 for the paper's on-axle model (Sec. VII.B.3).
     pub d0_m: T,
-    /// Tractor wheel radius r [m].
+    /// Tractor wheel radius r \[m\].
     pub r_m: T,
-    /// Half the distance between the tractor's driving wheels, b [m] (Table I gives 2b).
+    /// Half the distance between the tractor's driving wheels, b \[m\] (Table I gives 2b).
     pub b_m: T,
-    /// Distance P0 → C0 along the tractor axis, a0 [m].
+    /// Distance P0 → C0 along the tractor axis, a0 \[m\].
     pub a0_m: T,
-    /// Distance P1 → C1 along the trailer axis, a1 [m].
+    /// Distance P1 → C1 along the trailer axis, a1 \[m\].
     pub a1_m: T,
 }
 

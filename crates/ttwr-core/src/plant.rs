@@ -164,7 +164,7 @@ pub struct DivergenceLimits<T> {
     pub max_abs_v0_mps: T,
     /// Limit on |ω0| [rad/s] (default 500).
     pub max_abs_omega0_radps: T,
-    /// Half-width of the box |x|, |y| the robot must stay in [m] (default 100).
+    /// Half-width of the box |x|, |y| the robot must stay in \[m\] (default 100).
     pub max_abs_position_m: T,
 }
 
@@ -183,7 +183,7 @@ pub enum Divergence<T> {
     Speed(T, T),
     /// |ω0| exceeded its limit: (|ω0|, limit) [rad/s].
     YawRate(T, T),
-    /// |x| or |y| exceeded the box's half-width [m].
+    /// |x| or |y| exceeded the box's half-width \[m\].
     Position(T),
 }
 

@@ -21,7 +21,7 @@ pub enum Direction {
 /// admissible speed and the direction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReferenceConfig<T> {
-    /// d [m], the (on-axle) trailer length the reference is feasible for.
+    /// d \[m\], the (on-axle) trailer length the reference is feasible for.
     pub d_m: T,
     /// Below this |u1r| [m/s] the reference is rejected with [`Error::ReferenceSpeedTooLow`].
     pub min_speed_mps: T,
@@ -53,19 +53,19 @@ impl<T: Real> ReferenceConfig<T> {
 /// The reference at one instant: configuration, inputs and their time derivatives.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reference<T> {
-    /// Time [s].
+    /// Time \[s\].
     pub t_s: T,
-    /// x_r [m].
+    /// x_r \[m\].
     pub xr: T,
-    /// y_r [m].
+    /// y_r \[m\].
     pub yr: T,
-    /// θ1r = atan2(ẏ, ẋ) (7) [rad], in (−π, π].
+    /// θ1r = atan2(ẏ, ẋ) (7) \[rad\], in (−π, π].
     pub th1r: T,
     /// sin θ1r = ±ẏ/|Ṗ1| (no trigonometry needed).
     pub sin_th1r: T,
     /// cos θ1r = ±ẋ/|Ṗ1|.
     pub cos_th1r: T,
-    /// θ0r = θ1r + atan(d·ω1r/u1r) (8) [rad], in (−π, π].
+    /// θ0r = θ1r + atan(d·ω1r/u1r) (8) \[rad\], in (−π, π].
     pub th0r: T,
     /// u1r = ±√(ẋ² + ẏ²) (9) [m/s].
     pub u1r: T,

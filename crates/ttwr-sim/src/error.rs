@@ -38,7 +38,7 @@ pub enum SimError {
     /// JSON encoding failed.
     #[error("json: {0}")]
     Json(#[from] serde_json::Error),
-    /// A signal asked the run to stop: at `t_s` [s] of simulated time, or before it started.
+    /// A signal asked the run to stop: at `t_s` \[s\] of simulated time, or before it started.
     #[error("{}", interrupted_message(*signal, *t_s))]
     Interrupted {
         /// The signal's number.

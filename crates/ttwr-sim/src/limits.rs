@@ -22,9 +22,9 @@ pub const RECORD_ROW_BYTES: u64 = 25 * 8;
 /// The limits of one run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Limits {
-    /// Largest estimated MCAP log [bytes] (default 2 GiB).
+    /// Largest estimated MCAP log \[bytes\] (default 2 GiB).
     pub max_log_bytes: u64,
-    /// Largest estimated in-memory record [bytes] (default 1 GiB).
+    /// Largest estimated in-memory record \[bytes\] (default 1 GiB).
     pub max_memory_bytes: u64,
 }
 
@@ -42,7 +42,7 @@ pub fn logged_loops(s: &Scenario, mode: Mode) -> u64 {
     }
 }
 
-/// An upper estimate of the uncompressed MCAP log of `s` in `mode` [bytes] (LZ4 makes it
+/// An upper estimate of the uncompressed MCAP log of `s` in `mode` \[bytes\] (LZ4 makes it
 /// ~25 % smaller).
 pub fn log_bytes(s: &Scenario, mode: Mode) -> u64 {
     let view_every = (s.viz_period_s / s.dt_s).round().max(1.0) as u64;
@@ -53,7 +53,7 @@ pub fn log_bytes(s: &Scenario, mode: Mode) -> u64 {
         .saturating_add(LOG_BASE_BYTES)
 }
 
-/// The in-memory record of `s` keeping every `record_every`-th plant sample [bytes].
+/// The in-memory record of `s` keeping every `record_every`-th plant sample \[bytes\].
 pub fn memory_bytes(s: &Scenario, record_every: u64) -> u64 {
     (s.steps() / record_every.max(1) + 1).saturating_mul(RECORD_ROW_BYTES)
 }

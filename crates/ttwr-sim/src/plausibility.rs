@@ -10,7 +10,7 @@ use crate::scenario::{ParamsSpec, Scenario};
 /// Longest and shortest lengths relative to the trailer length d1: |d0|, |a0|, |a1|, r, b
 /// must be at most this many d1, and r, b at least d1 divided by it.
 pub const MAX_LENGTH_RATIO: f64 = 10.0;
-/// The trailer length d1 [m] must lie in this range.
+/// The trailer length d1 \[m\] must lie in this range.
 pub const D1_RANGE_M: [f64; 2] = [1e-3, 100.0];
 /// Mass over d1³ [kg/m³] (paper: 183; a car trailer ~50) must lie in this range.
 pub const DENSITY_RANGE: [f64; 2] = [0.1, 1e5];

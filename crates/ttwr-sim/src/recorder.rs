@@ -6,7 +6,7 @@ use crate::record::{SampleRecord, Sink};
 /// Columns of a run, one row per plant sample (row-major, fixed widths).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Recorder {
-    /// Time [s].
+    /// Time \[s\].
     pub t: Vec<f64>,
     /// q, 4 per row.
     pub q: Vec<f64>,

@@ -21,9 +21,9 @@ pub struct Scenario {
     pub name: String,
     /// One sentence on what the scenario shows.
     pub description: String,
-    /// Simulated time [s] (default 50).
+    /// Simulated time \[s\] (default 50).
     pub duration_s: f64,
-    /// Fixed RK4 step of the plant [s] (default 0.001).
+    /// Fixed RK4 step of the plant \[s\] (default 0.001).
     pub dt_s: f64,
     /// Initial state of the plant.
     pub initial: Initial,
@@ -39,9 +39,9 @@ pub struct Scenario {
     pub parameter_jumps: Vec<ParameterJump>,
     /// Per-wheel torque saturation |τ| ≤ `tau_max_nm` [N·m]; none if absent.
     pub tau_max_nm: Option<f64>,
-    /// Metric windows [start, end] [s] of `summary.json` (default 0–50, 25–50, 40–50).
+    /// Metric windows [start, end] \[s\] of `summary.json` (default 0–50, 25–50, 40–50).
     pub windows: Vec<[f64; 2]>,
-    /// Period of the 3D-view messages (transforms and scene) in the MCAP log [s] (default 0.02).
+    /// Period of the 3D-view messages (transforms and scene) in the MCAP log \[s\] (default 0.02).
     pub viz_period_s: f64,
     /// Runs parameters far outside a tractor–trailer's envelope (see [`crate::plausibility`])
     /// instead of refusing them (default false; written out only when true).
@@ -74,32 +74,32 @@ pub enum TrajectorySpec {
         /// R, dimensionless (Table II: 20).
         #[serde(default = "default_r")]
         r: f64,
-        /// T [s] (Table II: 50).
+        /// T \[s\] (Table II: 50).
         #[serde(default = "default_period")]
         period_s: f64,
-        /// s [m] (0.02).
+        /// s \[m\] (0.02).
         #[serde(default = "default_scale")]
         scale_m: f64,
     },
     /// A circle.
     Circle {
-        /// Centre x [m].
+        /// Centre x \[m\].
         cx_m: f64,
-        /// Centre y [m].
+        /// Centre y \[m\].
         cy_m: f64,
-        /// Radius [m].
+        /// Radius \[m\].
         radius_m: f64,
         /// Angular rate [rad/s].
         rate_radps: f64,
-        /// Phase at t = 0 [rad].
+        /// Phase at t = 0 \[rad\].
         #[serde(default)]
         phase_rad: f64,
     },
     /// A straight line at constant velocity.
     Line {
-        /// Start x [m].
+        /// Start x \[m\].
         x0_m: f64,
-        /// Start y [m].
+        /// Start y \[m\].
         y0_m: f64,
         /// Velocity x [m/s].
         vx_mps: f64,
@@ -108,11 +108,11 @@ pub enum TrajectorySpec {
     },
     /// A figure-eight.
     Lemniscate {
-        /// Centre x [m].
+        /// Centre x \[m\].
         cx_m: f64,
-        /// Centre y [m].
+        /// Centre y \[m\].
         cy_m: f64,
-        /// Half-width [m].
+        /// Half-width \[m\].
         half_width_m: f64,
         /// Rate [rad/s].
         rate_radps: f64,
@@ -202,11 +202,11 @@ pub struct ControllerSpec {
     pub phi: f64,
     /// Initial estimates γ̂(0) (0).
     pub gamma_hat0: [f64; 4],
-    /// Sampling period of the `sampled` mode [s] (0.033, the camera's frame period).
+    /// Sampling period of the `sampled` mode \[s\] (0.033, the camera's frame period).
     pub sample_period_s: f64,
-    /// Largest |e_θ1| the kinematic law accepts [rad] (1.5).
+    /// Largest |e_θ1| the kinematic law accepts \[rad\] (1.5).
     pub max_abs_e_theta1_rad: f64,
-    /// Largest |ψ| the kinematic law accepts [rad] (1.5).
+    /// Largest |ψ| the kinematic law accepts \[rad\] (1.5).
     pub max_abs_psi_rad: f64,
     /// Smallest reference speed [m/s] (0.001).
     pub min_ref_speed_mps: f64,
@@ -247,11 +247,11 @@ pub struct RobustSpec {
     /// The recovery supervisor.
     pub supervisor: SupervisorConfig<f64>,
     /// The hitch offset d0 the kinematic law corrects for, or the estimator's starting value
-    /// [m] (default 0).
+    /// \[m\] (default 0).
     pub hitch_offset_m: f64,
     /// Whether d0 is estimated online (default true).
     pub estimate_hitch_offset: bool,
-    /// Forgetting time constant of the d0 estimator [s] (default 5).
+    /// Forgetting time constant of the d0 estimator \[s\] (default 5).
     pub hitch_forgetting_s: f64,
 }
 
@@ -288,7 +288,7 @@ pub struct DisturbanceSpec {
     pub amplitude: f64,
     /// Angular rates (ω_a, ω_b) [rad/s] (1/5, 1/15).
     pub rates_radps: [f64; 2],
-    /// Onset time [s] (25).
+    /// Onset time \[s\] (25).
     pub onset_s: f64,
     /// Torque or acceleration level.
     pub level: DisturbanceLevel,
@@ -309,7 +309,7 @@ impl Default for DisturbanceSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ParameterJump {
-    /// Time of the jump [s].
+    /// Time of the jump \[s\].
     pub t_s: f64,
     /// Factor on m0.
     pub m0_factor: f64,

@@ -78,7 +78,7 @@ impl Stepper {
         })
     }
 
-    /// Current plant time [s].
+    /// Current plant time \[s\].
     pub fn t(&self) -> f64 {
         self.sim.timing().time_s(self.step)
     }

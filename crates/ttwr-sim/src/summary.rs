@@ -8,21 +8,21 @@ use crate::record::SampleRecord;
 /// Tracking and effort statistics over one time window (1 ms samples, both ends included).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WindowMetrics {
-    /// RMS of e_x [m].
+    /// RMS of e_x \[m\].
     pub rms_ex: f64,
-    /// max |e_x| [m].
+    /// max |e_x| \[m\].
     pub max_ex: f64,
-    /// RMS of e_y [m].
+    /// RMS of e_y \[m\].
     pub rms_ey: f64,
-    /// max |e_y| [m].
+    /// max |e_y| \[m\].
     pub max_ey: f64,
-    /// RMS of e_θ1 (wrapped) [rad].
+    /// RMS of e_θ1 (wrapped) \[rad\].
     pub rms_eth1: f64,
-    /// max |e_θ1| [rad].
+    /// max |e_θ1| \[rad\].
     pub max_eth1: f64,
-    /// RMS of e_θ0 (wrapped) [rad].
+    /// RMS of e_θ0 (wrapped) \[rad\].
     pub rms_eth0: f64,
-    /// max |e_θ0| [rad].
+    /// max |e_θ0| \[rad\].
     pub max_eth0: f64,
     /// max |τ_cmd| per wheel [right, left] [N·m].
     pub max_abs_tau_cmd: [f64; 2],
@@ -45,7 +45,7 @@ pub struct Summary {
     pub mode: String,
     /// Whether the run reached its end.
     pub survived: bool,
-    /// Time of the last sample [s].
+    /// Time of the last sample \[s\].
     pub t_end: f64,
     /// Why the run stopped early, or `null`.
     pub failure: Option<String>,

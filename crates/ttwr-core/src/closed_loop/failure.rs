@@ -35,7 +35,7 @@ pub enum FailureCause<T> {
 /// Why and when a run stopped.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunFailure<T> {
-    /// Time [s]: the sample instant, or the start of the step that failed inside, or the end of
+    /// Time \[s\]: the sample instant, or the start of the step that failed inside, or the end of
     /// a step whose result diverged.
     pub t_s: T,
     /// Where.

@@ -29,14 +29,14 @@ use crate::math::{Real, lit};
 /// accumulates), k = 0..=steps.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Timing<T> {
-    /// The plant's RK4 step [s].
+    /// The plant's RK4 step \[s\].
     pub dt_s: T,
     /// The number of steps: the run covers [0, steps·dt].
     pub steps: u64,
 }
 
 impl<T: Real> Timing<T> {
-    /// t_k = k·dt [s].
+    /// t_k = k·dt \[s\].
     pub fn time_s(&self, k: u64) -> T {
         // Exact for k < 2⁵³: the conversion of k is exact, and the one product rounds once.
         lit::<T>(k as f64) * self.dt_s
@@ -48,7 +48,7 @@ impl<T: Real> Timing<T> {
 pub struct LoopEnd<T> {
     /// Why it stopped early, `None` if it ran to the end.
     pub failure: Option<RunFailure<T>>,
-    /// The time of the last sample [s].
+    /// The time of the last sample \[s\].
     pub t_end_s: T,
     /// The adaptive estimates γ̂ at the end.
     pub gamma_hat: Vector4<T>,

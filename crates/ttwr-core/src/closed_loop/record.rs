@@ -10,7 +10,7 @@ use crate::{Config, Torque, Velocity};
 /// One controller evaluation with the plant state it saw.
 #[derive(Debug, Clone, Copy)]
 pub struct LoopRecord<'a, T> {
-    /// Time [s].
+    /// Time \[s\].
     pub t_s: T,
     /// Plant step index (t = step·dt).
     pub step: u64,
@@ -37,7 +37,7 @@ pub struct LoopRecord<'a, T> {
 /// The plant at one sample instant t = step·dt, with the control in force.
 #[derive(Debug, Clone, Copy)]
 pub struct SampleRecord<T> {
-    /// Time [s].
+    /// Time \[s\].
     pub t_s: T,
     /// Step index.
     pub step: u64,

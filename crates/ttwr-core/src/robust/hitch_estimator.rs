@@ -18,7 +18,7 @@
 use crate::math::{Real, lit, wrap_angle};
 use nalgebra::Vector2;
 
-/// The integration window W [s].
+/// The integration window W \[s\].
 pub const WINDOW_S: f64 = 1.0;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -69,7 +69,7 @@ impl<T: Real> HitchEstimator<T> {
         }
     }
 
-    /// The current estimate d̂0 [m].
+    /// The current estimate d̂0 \[m\].
     pub fn estimate_m(&self) -> T {
         self.estimate_m
     }

@@ -66,17 +66,17 @@ pub struct RobustConfig<T> {
     pub disturbance_max_nm: T,
     /// The actuator limit |τ_r|, |τ_l| ≤ τ_max the allocation respects [N·m] (default 1).
     pub tau_max_nm: T,
-    /// The sample period h the controller is run at [s].
+    /// The sample period h the controller is run at \[s\].
     pub period_s: T,
     /// The recovery supervisor.
     pub supervisor: SupervisorConfig<T>,
-    /// The hitch offset d0 the kinematic law corrects for [m], or the estimator's starting
+    /// The hitch offset d0 the kinematic law corrects for \[m\], or the estimator's starting
     /// value when `estimate_hitch_offset` (0: the paper's on-axle law; the dynamic model stays
     /// on-axle either way, the observer absorbs the rest).
     pub hitch_offset_m: T,
     /// Whether d0 is estimated online ([`hitch_estimator`]; default true).
     pub estimate_hitch_offset: bool,
-    /// Forgetting time constant T_f of the d0 estimator [s] (default 5).
+    /// Forgetting time constant T_f of the d0 estimator \[s\] (default 5).
     pub hitch_forgetting_s: T,
 }
 

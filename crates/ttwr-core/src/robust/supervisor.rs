@@ -26,19 +26,19 @@ use nalgebra::Vector2;
     serde(default, deny_unknown_fields, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
 )]
 pub struct SupervisorConfig<T> {
-    /// Recovery starts when |e_θ1| exceeds this [rad] (default 1.2 ≈ 69°).
+    /// Recovery starts when |e_θ1| exceeds this \[rad\] (default 1.2 ≈ 69°).
     pub enter_abs_e_theta1_rad: T,
-    /// Recovery starts when |ψ| exceeds this [rad] (default 1.2).
+    /// Recovery starts when |ψ| exceeds this \[rad\] (default 1.2).
     pub enter_abs_psi_rad: T,
-    /// Tracking resumes when |e_θ1| is below this [rad] (default 0.35 ≈ 20°) …
+    /// Tracking resumes when |e_θ1| is below this \[rad\] (default 0.35 ≈ 20°) …
     pub exit_abs_e_theta1_rad: T,
-    /// … and |ψ| is below this [rad] (default 0.5 ≈ 29°).
+    /// … and |ψ| is below this \[rad\] (default 0.5 ≈ 29°).
     pub exit_abs_psi_rad: T,
     /// Forward speed of the manoeuvre v_rec [m/s] (default 0.05, the paper path's speed).
     pub speed_mps: T,
     /// Heading gain k_θ: ψ* per radian of e_θ1 (default 1).
     pub k_heading: T,
-    /// Largest hitch angle the manoeuvre asks for ψ_max [rad] (default 0.8 ≈ 46°).
+    /// Largest hitch angle the manoeuvre asks for ψ_max \[rad\] (default 0.8 ≈ 46°).
     pub max_psi_rad: T,
     /// Hitch-angle gain k_ψ [1/s] (default 2).
     pub k_psi_per_s: T,
