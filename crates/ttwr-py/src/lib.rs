@@ -14,13 +14,13 @@ use ttwr_core::dynamic_control::{ControlOutput, Controller};
 use ttwr_core::dynamics::Reduced;
 use ttwr_core::flat::{FlatOutput, FlatSample};
 use ttwr_core::{Config, Velocity};
-use ttwr_sim::ControllerChoice;
 use ttwr_sim::builtins;
 use ttwr_sim::control_message::FIELDS;
 use ttwr_sim::limits::Limits;
 use ttwr_sim::recorder::Recorder;
 use ttwr_sim::runner::{Job, parallel_map_polled, run_job_recorded};
 use ttwr_sim::scenario::{ControllerSpec, Scenario, TrajectorySpec};
+use ttwr_sim::{ControllerChoice, Mode};
 
 create_exception!(_ttwr, TtwrError, PyValueError, "An error reported by the ttwr Rust core (a ValueError).");
 
@@ -442,29 +442,30 @@ fn any_flat(trajectory_json: Option<&str>, flat: Option<Py<PyAny>>) -> PyResult<
     })
 }
 
-/// Reads a `ttwr-sim` MCAP log: (metadata {name: {key: value}}, columns {field: array}, status)
-/// of the `/ttwr/control` channel, one row per logged control loop. A log without footer (a
-/// killed run) gives every complete chunk; `status` says so (`complete`, `truncated`,
-/// `problem`, `rows`, `messages`, `chunks`, `damaged_chunks`).
+/// Reads a ttwr control log (`ttwr_sim::control_log`): (metadata {name: {key: value}},
+/// columns {field: array}, status) of the `/ttwr/control` channel, one row per logged control
+/// loop. A log without footer (a killed run) gives every complete chunk; `status` says so
+/// (`complete`, `truncated`, `problem`, `rows`, `messages`, `chunks`, `damaged_chunks`).
 #[pyfunction]
-fn read_mcap<'py>(
+fn read_control_log<'py>(
     py: Python<'py>,
     path: &str,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Bound<'py, PyDict>)> {
-    let log = py.detach(|| ttwr_sim::log_reader::read_log_file(std::path::Path::new(path))).map_err(err)?;
+    let log =
+        py.detach(|| ttwr_sim::control_log::read_control_log(std::path::Path::new(path))).map_err(err)?;
     let md = PyDict::new(py);
-    for (name, map) in log.metadata {
+    for (name, map) in &log.metadata {
         let inner = PyDict::new(py);
         for (k, v) in map {
             inner.set_item(k, v)?;
         }
         md.set_item(name, inner)?;
     }
+    let st = log.status.clone();
     let d = PyDict::new(py);
-    for (name, col) in FIELDS.iter().zip(log.columns) {
-        d.set_item(*name, PyArray1::from_vec(py, col))?;
+    for (name, col) in log.into_columns() {
+        d.set_item(name, PyArray1::from_vec(py, col))?;
     }
-    let st = &log.status;
     let status = PyDict::new(py);
     status.set_item("complete", st.complete)?;
     status.set_item("truncated", st.truncated())?;
@@ -474,6 +475,23 @@ fn read_mcap<'py>(
     status.set_item("chunks", st.chunks)?;
     status.set_item("damaged_chunks", st.damaged_chunks)?;
     Ok((md, d, status))
+}
+
+/// The built-in values of the Rust side as JSON: `vehicle_params` (`VehicleParams::paper()`,
+/// Table I), `scenario` (the `paper-ideal` scenario with every field: q(0) of (69), the
+/// paper's path, Table II gains and limits), `controllers` and `modes` (the accepted names).
+#[pyfunction]
+fn defaults() -> PyResult<String> {
+    let scenario = builtins::builtin("paper-ideal").map_err(err)?;
+    let controllers: Vec<&str> = ControllerChoice::ALL.iter().map(ControllerChoice::name).collect();
+    let modes: Vec<&str> = [Mode::Continuous, Mode::Sampled].iter().map(Mode::name).collect();
+    let doc = serde_json::json!({
+        "vehicle_params": ttwr_core::params::VehicleParams::<f64>::paper(),
+        "scenario": scenario,
+        "controllers": controllers,
+        "modes": modes,
+    });
+    serde_json::to_string(&doc).map_err(err)
 }
 
 /// Rewrites the log at `source` as a finished, valid MCAP file at `out`; returns the number of
@@ -537,13 +555,15 @@ impl PyStepper {
         self.inner.failure().map(str::to_owned)
     }
 
-    /// Evaluates the controller on a measured state and latches its torque.
+    /// Evaluates the controller on a measured state and latches its torque. Every key is always
+    /// there: on a refusal, `failure` is the reason and the controller's outputs are None.
     fn control<'py>(&mut self, py: Python<'py>, q: [f64; 4], u: [f64; 2]) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        match self.inner.control(&Config::from(q), &Velocity::from(u)) {
+        let result = self.inner.control(&Config::from(q), &Velocity::from(u));
+        let (_, applied) = self.inner.torques();
+        d.set_item("tau", vec2(py, &applied))?;
+        match result {
             Ok(out) => {
-                let (_, applied) = self.inner.torques();
-                d.set_item("tau", vec2(py, &applied))?;
                 d.set_item("tau_cmd", vec2(py, &out.tau))?;
                 d.set_item("u_c", vec2(py, &out.kinematic.u_c))?;
                 d.set_item("eps", vec2(py, &out.eps))?;
@@ -554,8 +574,9 @@ impl PyStepper {
                 d.set_item("failure", py.None())?;
             }
             Err(reason) => {
-                let (_, applied) = self.inner.torques();
-                d.set_item("tau", vec2(py, &applied))?;
+                for k in ["tau_cmd", "u_c", "eps", "e", "q_ref", "rho", "gamma_hat"] {
+                    d.set_item(k, py.None())?;
+                }
                 d.set_item("failure", reason)?;
             }
         }
@@ -583,7 +604,8 @@ fn _ttwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
-    m.add_function(wrap_pyfunction!(read_mcap, m)?)?;
+    m.add_function(wrap_pyfunction!(read_control_log, m)?)?;
+    m.add_function(wrap_pyfunction!(defaults, m)?)?;
     m.add_function(wrap_pyfunction!(recover_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(reference, m)?)?;
     m.add_class::<PyStepper>()?;

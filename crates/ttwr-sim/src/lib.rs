@@ -9,6 +9,7 @@
 pub mod atomic;
 pub mod builtins;
 pub mod choice;
+pub mod control_log;
 pub mod control_message;
 pub mod error;
 pub mod folder_lock;

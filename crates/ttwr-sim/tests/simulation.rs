@@ -9,8 +9,10 @@ use ttwr_core::dynamics::Reduced;
 use ttwr_core::kinematics::{Trig, u_from_nu_matrix};
 use ttwr_core::model::Model;
 use ttwr_sim::builtins::{NAMES, builtin, resolve};
-use ttwr_sim::control_message::{self, FIELDS};
+use ttwr_sim::control_log::control_log_from_bytes;
+use ttwr_sim::control_message;
 use ttwr_sim::mcap_log::{CONTROL_TOPIC, McapSink, SCENE_TOPIC, TF_TOPIC};
+use ttwr_sim::mcap_read::{self, Event};
 use ttwr_sim::plant::{Plant, PlantState};
 use ttwr_sim::record::NullSink;
 use ttwr_sim::recorder::Recorder;
@@ -186,24 +188,25 @@ fn sampled_mode_holds_the_torque_and_advances_gamma_once_per_period() {
     assert!(!printed.run(&mut NullSink).unwrap().survived, "ERRATA: the printed RAFLDC fails when sampled");
 }
 
-/// (topic, log time, payload) of every message, and the `result` metadata.
-type Log = (Vec<(String, u64, Vec<u8>)>, std::collections::BTreeMap<String, String>);
+/// (topic, log time, payload) of every message, as the crate's MCAP reader walks them: the
+/// 3D-view topics, which the control log does not hold.
+type Messages = Vec<(String, u64, Vec<u8>)>;
 
-fn read_log(bytes: &[u8]) -> Log {
+fn messages(bytes: &[u8]) -> Messages {
+    let mut topics = std::collections::BTreeMap::new();
     let mut msgs = Vec::new();
-    for m in mcap::MessageStream::new(bytes).unwrap() {
-        let m = m.unwrap();
-        msgs.push((m.channel.topic.clone(), m.log_time, m.data.into_owned()));
-    }
-    let summary = mcap::Summary::read(bytes).unwrap().unwrap();
-    let mut result = std::collections::BTreeMap::new();
-    for idx in &summary.metadata_indexes {
-        let md = mcap::read::metadata(bytes, idx).unwrap();
-        if md.name == "result" {
-            result = md.metadata;
+    let end = mcap_read::scan(bytes, &mut |e| match e {
+        Event::Channel(c) => {
+            topics.insert(c.id, c.topic);
         }
-    }
-    (msgs, result)
+        Event::Message(m) => {
+            msgs.push((topics.get(&m.channel_id).cloned().unwrap_or_default(), m.log_time, m.data.to_vec()));
+        }
+        _ => {}
+    })
+    .unwrap();
+    assert!(end.complete, "{:?}", end.problem);
+    msgs
 }
 
 #[test]
@@ -215,7 +218,10 @@ fn mcap_logs_every_loop_and_is_complete_after_a_failure() {
         let mut sink = McapSink::new(&mut buf, &sim).unwrap();
         sim.run(&mut sink).unwrap()
     };
-    let (msgs, result) = read_log(buf.get_ref());
+    let log = control_log_from_bytes(buf.get_ref()).unwrap();
+    assert!(log.status.complete && !log.status.truncated(), "{:?}", log.status);
+    assert_eq!(log.rows(), 1001);
+    let msgs = messages(buf.get_ref());
     let control: Vec<_> = msgs.iter().filter(|m| m.0 == CONTROL_TOPIC).collect();
     assert_eq!(control.len(), 1001);
     let tf: Vec<_> = msgs.iter().filter(|m| m.0 == TF_TOPIC).collect();
@@ -240,9 +246,9 @@ fn mcap_logs_every_loop_and_is_complete_after_a_failure() {
     }
     let last = control_message::decode(&control.last().unwrap().2).unwrap();
     assert_eq!(last[0], 1.0);
-    let t_idx = FIELDS.iter().position(|f| *f == "tau_cmd_r").unwrap();
-    assert!(last[t_idx].is_finite());
-    assert_eq!(result["survived"], "true");
+    assert_eq!(log.column("t").unwrap().last(), Some(&1.0));
+    assert!(log.column("tau_cmd_r").unwrap().last().unwrap().is_finite());
+    assert_eq!(log.result().unwrap()["survived"], "true");
     assert!(s.survived);
     // A failing run still leaves a finished, readable file with its reason.
     let sim = Simulation::new(&builtin("paper-ideal").unwrap(), ControllerChoice::Rafldc, Mode::Continuous)
@@ -252,9 +258,10 @@ fn mcap_logs_every_loop_and_is_complete_after_a_failure() {
         let mut sink = McapSink::new(&mut buf, &sim).unwrap();
         sim.run(&mut sink).unwrap()
     };
-    let (msgs, result) = read_log(buf.get_ref());
-    let n = msgs.iter().filter(|m| m.0 == CONTROL_TOPIC).count();
-    assert_eq!(n as f64, (s.t_end / 1e-3).round() + 1.0);
+    let log = control_log_from_bytes(buf.get_ref()).unwrap();
+    assert!(log.status.complete, "{:?}", log.status);
+    let result = log.result().unwrap();
+    assert_eq!(log.rows() as f64, (s.t_end / 1e-3).round() + 1.0);
     assert_eq!(result["survived"], "false");
     assert!(result["failure"].contains("diverged") || result["failure"].contains("limit"));
 }
@@ -300,13 +307,10 @@ fn sampled_logs_keep_the_3d_view_at_its_own_rate() {
         let mut sink = McapSink::new(&mut buf, &sim).unwrap();
         sim.run(&mut sink).unwrap();
     }
-    let (msgs, _) = read_log(buf.get_ref());
+    let msgs = messages(buf.get_ref());
     assert_eq!(msgs.iter().filter(|m| m.0 == TF_TOPIC).count(), 251, "every 20 ms over 5 s");
-    assert_eq!(
-        msgs.iter().filter(|m| m.0 == CONTROL_TOPIC).count(),
-        5000 / 33 + 1,
-        "every controller sample"
-    );
+    let log = control_log_from_bytes(buf.get_ref()).unwrap();
+    assert_eq!(log.rows(), 5000 / 33 + 1, "every controller sample");
 }
 
 #[test]

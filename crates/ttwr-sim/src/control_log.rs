@@ -1,0 +1,108 @@
+//! The typed view of a ttwr control log: the `/ttwr/control` columns by field name, the
+//! metadata records by name and how complete the file was. The bytes are read by
+//! [`crate::log_reader`] (itself on [`crate::mcap_read`]); this module only gives the result
+//! names, so that the bindings and the tests do not each restate them.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use crate::control_message::FIELDS;
+use crate::log_reader::{self, LogData, Metadata, ReadStatus};
+
+/// Name of the metadata record that holds the run's summary (one JSON value per field).
+pub const RESULT_METADATA: &str = "result";
+
+/// Name of the metadata record that says which run wrote the log (scenario, controller, mode).
+pub const RUN_METADATA: &str = "ttwr";
+
+/// A ttwr control log read back: one row per logged control loop.
+#[derive(Debug, Clone)]
+pub struct ControlLog {
+    /// Metadata records in file order (none in a truncated log: they are written last).
+    pub metadata: Metadata,
+    /// How complete the file was.
+    pub status: ReadStatus,
+    /// One column per name of [`FIELDS`], in that order, each with one value per row.
+    columns: Vec<Vec<f64>>,
+}
+
+impl ControlLog {
+    fn from_data(data: LogData) -> Self {
+        Self { metadata: data.metadata, status: data.status, columns: data.columns }
+    }
+
+    /// The column of the field `name` (one of [`FIELDS`]), or `None` for another name.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        let i = FIELDS.iter().position(|f| *f == name)?;
+        self.columns.get(i).map(Vec::as_slice)
+    }
+
+    /// Every column with its field name, in [`FIELDS`] order.
+    pub fn columns(&self) -> impl Iterator<Item = (&'static str, &[f64])> {
+        FIELDS.iter().copied().zip(self.columns.iter().map(Vec::as_slice))
+    }
+
+    /// Moves the columns out, with their field names, in [`FIELDS`] order.
+    pub fn into_columns(self) -> impl Iterator<Item = (&'static str, Vec<f64>)> {
+        FIELDS.iter().copied().zip(self.columns)
+    }
+
+    /// Number of control loops read.
+    pub fn rows(&self) -> usize {
+        self.columns.first().map_or(0, Vec::len)
+    }
+
+    /// The first metadata record called `name`.
+    pub fn metadata_record(&self, name: &str) -> Option<&BTreeMap<String, String>> {
+        self.metadata.iter().find(|(n, _)| n == name).map(|(_, m)| m)
+    }
+
+    /// The run's summary record ([`RESULT_METADATA`]): absent from a truncated log.
+    pub fn result(&self) -> Option<&BTreeMap<String, String>> {
+        self.metadata_record(RESULT_METADATA)
+    }
+}
+
+/// Reads a control log from its bytes; never panics, whatever the bytes.
+///
+/// # Errors
+/// As [`log_reader::read_log`]: not an MCAP file, or no `/ttwr/control` channel recovered.
+pub fn control_log_from_bytes(bytes: &[u8]) -> Result<ControlLog, String> {
+    log_reader::read_log(bytes).map(ControlLog::from_data)
+}
+
+/// Reads the control log at `path`; errors name the file.
+///
+/// # Errors
+/// As [`control_log_from_bytes`], and I/O errors.
+pub fn read_control_log(path: &Path) -> Result<ControlLog, String> {
+    log_reader::read_log_file(path).map(ControlLog::from_data)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn garbage_is_an_error_not_a_panic() {
+        assert!(control_log_from_bytes(b"").is_err());
+        assert!(control_log_from_bytes(b"not an mcap file at all").is_err());
+        assert!(read_control_log(Path::new("/nonexistent/ttwr.mcap")).unwrap_err().contains("ttwr.mcap"));
+    }
+
+    #[test]
+    fn columns_are_found_by_field_name() {
+        let mut data = LogData { columns: vec![Vec::new(); FIELDS.len()], ..LogData::default() };
+        for (i, c) in data.columns.iter_mut().enumerate() {
+            c.push(i as f64);
+        }
+        data.metadata
+            .push((RESULT_METADATA.to_owned(), BTreeMap::from([("survived".into(), "true".into())])));
+        let log = ControlLog::from_data(data);
+        assert_eq!(log.rows(), 1);
+        assert_eq!(log.column(FIELDS[3]), Some(&[3.0][..]));
+        assert_eq!(log.column("no such field"), None);
+        assert_eq!(log.result().map(|r| r["survived"].as_str()), Some("true"));
+        assert_eq!(log.columns().count(), FIELDS.len());
+    }
+}
