@@ -14,13 +14,16 @@ from ttwr._ttwr import FIELDS, TtwrError, __version__
 from ttwr.api import (
     Stepper,
     evaluate,
+    read_control_log,
     read_mcap,
     recover_mcap,
     reference,
     simulate,
     simulate_many,
 )
-from ttwr.params import Gains, VehicleParams
+from ttwr.control_step import ControlEvaluation, ReferenceState, StepperControl
+from ttwr.names import Controller, ControllerName, Mode, ModeName
+from ttwr.params import ControllerSettings, Gains, VehicleParams
 from ttwr.result import SimResult
 from ttwr.scenario import Scenario, builtin_names
 from ttwr.trajectories import Circle, FlatFunction, Lemniscate, Line, PaperPath
@@ -28,20 +31,29 @@ from ttwr.trajectories import Circle, FlatFunction, Lemniscate, Line, PaperPath
 __all__ = [
     "FIELDS",
     "Circle",
+    "ControlEvaluation",
+    "Controller",
+    "ControllerName",
+    "ControllerSettings",
     "FlatFunction",
     "Gains",
     "Lemniscate",
     "Line",
+    "Mode",
+    "ModeName",
     "PaperPath",
+    "ReferenceState",
     "Scenario",
     "SimResult",
     "Stepper",
+    "StepperControl",
     "TtwrError",
     "VehicleParams",
     "__version__",
     "builtin_names",
     "evaluate",
     "plot",
+    "read_control_log",
     "read_mcap",
     "recover_mcap",
     "reference",

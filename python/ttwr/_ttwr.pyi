@@ -5,9 +5,77 @@ lists and numpy arrays.
 """
 
 from collections.abc import Callable, Sequence
-from typing import Any, final
+from typing import Any, TypedDict, final
 
 import numpy as np
+from numpy.typing import NDArray
+
+_Array = NDArray[np.float64]
+
+class _ReferenceDict(TypedDict):
+    """The reference of the flatness map at one instant (``ttwr.ReferenceState``)."""
+
+    xr: float
+    yr: float
+    th1r: float
+    th0r: float
+    u1r: float
+    w1r: float
+    u2r: float
+    du1r: float
+    dw1r: float
+    du2r: float
+
+class _EvaluateDict(TypedDict):
+    """Every intermediate quantity of one control step (``ttwr.ControlEvaluation``)."""
+
+    ref: _ReferenceDict
+    S: _Array
+    Sdot: _Array
+    Sdot_norm: float
+    M1bar: _Array
+    M2bar: _Array
+    Cbar: _Array
+    Bbar: _Array
+    M1dag: _Array
+    M2dag: _Array
+    Cdag: _Array
+    e: _Array
+    z: _Array
+    w: _Array
+    u_c: _Array
+    du_c: _Array
+    eps: _Array
+    tau_fldc: _Array
+    tau_rafldc: _Array
+    tau_rafldc_sat: _Array
+    gamma_dot: _Array
+    rho: float
+    V1: float
+
+class _StepperControlDict(TypedDict):
+    """One control step of a Stepper (``ttwr.StepperControl``): every key always there."""
+
+    tau: _Array
+    tau_cmd: _Array | None
+    u_c: _Array | None
+    eps: _Array | None
+    e: _Array | None
+    q_ref: _Array | None
+    rho: float | None
+    gamma_hat: _Array | None
+    failure: str | None
+
+class _ReadStatusDict(TypedDict):
+    """How complete a control log read back was."""
+
+    complete: bool
+    truncated: bool
+    problem: str | None
+    rows: int
+    messages: int
+    chunks: int
+    damaged_chunks: int
 
 __all__ = [
     "FIELDS",
@@ -16,9 +84,10 @@ __all__ = [
     "TtwrError",
     "builtin_names",
     "builtin_scenario",
+    "defaults",
     "evaluate",
     "normalize_scenario",
-    "read_mcap",
+    "read_control_log",
     "recover_mcap",
     "reference",
     "scenario_from_toml",
@@ -50,6 +119,11 @@ def normalize_scenario(json: str) -> str:
 def scenario_to_toml(json: str) -> str:
     """A JSON scenario as TOML."""
 
+def defaults() -> str:
+    """The built-in values of the Rust side as JSON: `vehicle_params` (`VehicleParams::paper()`,
+    Table I), `scenario` (the `paper-ideal` scenario with every field: q(0) of (69), the
+    paper's path, Table II gains and limits), `controllers` and `modes` (the accepted names)."""
+
 def simulate(
     scenario_json: str,
     controller: str,
@@ -59,7 +133,7 @@ def simulate(
     record_every: int = 1,
     max_log_bytes: int | None = None,
     max_memory_bytes: int | None = None,
-) -> tuple[str, dict[str, np.ndarray]]:
+) -> tuple[str, dict[str, _Array]]:
     """Runs one simulation with the GIL released; returns (summary JSON, columns). With `flat`, a
     Python callable `f(t) -> (x[5], y[5])`, the run tracks it instead of the scenario's
     trajectory (the GIL is taken back for each of its calls). Every `record_every`-th plant
@@ -73,7 +147,7 @@ def simulate_many(
     record_every: int = 1,
     max_log_bytes: int | None = None,
     max_memory_bytes: int | None = None,
-) -> list[tuple[str, dict[str, np.ndarray]] | str]:
+) -> list[tuple[str, dict[str, _Array]] | str]:
     """Runs many simulations on `workers` threads with the GIL released, calling `progress()` (if
     given) after each. Returns, in input order, (summary JSON, columns) for each run that ran and
     the error message (a str) for each that could not. `record_every` and the limits as for
@@ -87,16 +161,16 @@ def evaluate(
     controller_json: str,
     trajectory_json: str | None = None,
     flat: Callable[[float], Any] | None = None,
-) -> dict[str, Any]:
+) -> _EvaluateDict:
     """Every intermediate quantity of one control step (see the Python `ttwr.evaluate`)."""
 
-def read_mcap(
+def read_control_log(
     path: str,
-) -> tuple[dict[str, dict[str, str]], dict[str, np.ndarray], dict[str, Any]]:
-    """Reads a `ttwr-sim` MCAP log: (metadata {name: {key: value}}, columns {field: array}, status)
-    of the `/ttwr/control` channel, one row per logged control loop. A log without footer (a
-    killed run) gives every complete chunk; `status` says so (`complete`, `truncated`,
-    `problem`, `rows`, `messages`, `chunks`, `damaged_chunks`)."""
+) -> tuple[dict[str, dict[str, str]], dict[str, _Array], _ReadStatusDict]:
+    """Reads a ttwr control log (`ttwr_sim::control_log`): (metadata {name: {key: value}},
+    columns {field: array}, status) of the `/ttwr/control` channel, one row per logged control
+    loop. A log without footer (a killed run) gives every complete chunk; `status` says so
+    (`complete`, `truncated`, `problem`, `rows`, `messages`, `chunks`, `damaged_chunks`)."""
 
 def recover_mcap(source: str, out: str) -> int:
     """Rewrites the log at `source` as a finished, valid MCAP file at `out`; returns the number of
@@ -108,7 +182,7 @@ def reference(
     trajectory_json: str | None = None,
     flat: Callable[[float], Any] | None = None,
     min_speed_mps: float = 1e-3,
-) -> dict[str, float]:
+) -> _ReferenceDict:
     """The flatness map (7)–(10) at `t` for a trailer length `d_m`: the reference dict of
     `evaluate`."""
 
@@ -121,13 +195,13 @@ class Stepper:
     def t(self) -> float:
         """Plant time [s]."""
     @property
-    def q(self) -> np.ndarray:
+    def q(self) -> _Array:
         """True configuration q."""
     @property
-    def u(self) -> np.ndarray:
+    def u(self) -> _Array:
         """True velocities u."""
     @property
-    def gamma_hat(self) -> np.ndarray:
+    def gamma_hat(self) -> _Array:
         """Current γ̂."""
     @property
     def params_json(self) -> str:
@@ -135,7 +209,8 @@ class Stepper:
     @property
     def failure(self) -> str | None:
         """The failure reason, or None."""
-    def control(self, q: Sequence[float], u: Sequence[float]) -> dict[str, Any]:
-        """Evaluates the controller on a measured state and latches its torque."""
+    def control(self, q: Sequence[float], u: Sequence[float]) -> _StepperControlDict:
+        """Evaluates the controller on a measured state and latches its torque. Every key is always
+        there: on a refusal, `failure` is the reason and the controller's outputs are None."""
     def advance(self, duration_s: float) -> None:
         """Integrates the plant with the latched torque for `duration_s`."""

@@ -2,20 +2,37 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ttwr import _ttwr
-from ttwr.params import Gains, VehicleParams
+from ttwr.control_step import ControlEvaluation, ReferenceState, StepperControl
+from ttwr.names import Controller, ControllerName, Mode, ModeName, controller_name, mode_name
+from ttwr.params import ControllerSettings, VehicleParams
 from ttwr.result import SimResult
 from ttwr.scenario import Scenario
-from ttwr.trajectories import FlatFunction, PaperPath, Trajectory
+from ttwr.trajectories import FlatFunction, PaperPath, Trajectory, trajectory_from_spec
 
 ScenarioLike = str | os.PathLike[str] | Scenario
+"""A built-in scenario's name, a TOML path or a :class:`Scenario`."""
+
+ControllerLike = Controller | ControllerName
+"""A controller: a :class:`Controller` or its name."""
+
+ModeLike = Mode | ModeName
+"""A control mode: a :class:`Mode` or its name."""
+
+DEFAULT_CONTROLLER = Controller.RAFLDC_SAT
+"""The controller of a run that names none."""
+
+DEFAULT_MODE = Mode.CONTINUOUS
+"""The mode of a run that names none."""
 
 
 def evaluate(
@@ -25,27 +42,29 @@ def evaluate(
     gamma_hat: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
     *,
     params: VehicleParams | None = None,
-    gains: Gains | None = None,
+    gains: ControllerSettings | None = None,
     trajectory: Trajectory | FlatFunction | None = None,
     phi: float | None = None,
-) -> dict[str, Any]:
-    """Every intermediate quantity of one control step at time ``t`` for state ``q``, ``u``.
-
-    Keys: ``ref`` (dict ``xr, yr, th1r, th0r, u1r, w1r, u2r, du1r, dw1r, du2r``), ``S``,
-    ``Sdot``, ``Sdot_norm``, ``M1bar``, ``M2bar``, ``Cbar``, ``Bbar``, ``M1dag``, ``M2dag``,
-    ``Cdag``, ``e``, ``z``, ``w``, ``u_c``, ``du_c`` (along q̇ = S(q)·u), ``eps``, ``tau_fldc``,
+) -> ControlEvaluation:
+    """Every intermediate quantity of one control step at time ``t`` for state ``q``, ``u``, as
+    a frozen :class:`ControlEvaluation`: ``ref`` (a :class:`ReferenceState`), ``S``, ``Sdot``,
+    ``Sdot_norm``, ``M1bar``, ``M2bar``, ``Cbar``, ``Bbar``, ``M1dag``, ``M2dag``, ``Cdag``,
+    ``e``, ``z``, ``w``, ``u_c``, ``du_c`` (along q̇ = S(q)·u), ``eps``, ``tau_fldc``,
     ``tau_rafldc`` (sgn), ``tau_rafldc_sat``, ``gamma_dot``, ``rho``, ``V1``. Defaults: nominal
-    parameters (d0 = 0), the paper's path, Table II gains.
+    parameters (d0 = 0), the paper's path, the Rust core's controller settings (Table II);
+    ``phi`` overrides ``gains.phi``. A state the controller refuses raises :class:`TtwrError`.
     """
-    g = gains or Gains()
+    g = gains or ControllerSettings()
     if phi is not None:
-        g = Gains(**{**{k: getattr(g, k) for k in g.__dataclass_fields__}, "phi": phi})
+        g = dataclasses.replace(g, phi=phi)
     controller = json.dumps(g.controller_dict(params))
     traj = PaperPath() if trajectory is None else trajectory
-    vecs = [np.asarray(v, dtype=float).tolist() for v in (q, u, gamma_hat)]
+    qv, uv, gv = (np.asarray(v, dtype=float).tolist() for v in (q, u, gamma_hat))
     if isinstance(traj, FlatFunction):
-        return dict(_ttwr.evaluate(t, *vecs, controller, flat=traj))
-    return dict(_ttwr.evaluate(t, *vecs, controller, trajectory_json=json.dumps(traj.spec())))
+        out = _ttwr.evaluate(t, qv, uv, gv, controller, flat=traj)
+    else:
+        out = _ttwr.evaluate(t, qv, uv, gv, controller, trajectory_json=json.dumps(traj.spec()))
+    return ControlEvaluation.from_native(out)
 
 
 def reference(
@@ -53,26 +72,29 @@ def reference(
     *,
     trajectory: Trajectory | FlatFunction | None = None,
     params: VehicleParams | None = None,
-) -> dict[str, float]:
-    """The reference of the flatness map (7)–(10) at time ``t``: ``xr, yr, th1r, th0r, u1r, w1r,
-    u2r, du1r, dw1r, du2r`` (ERRATA 2, 3). ``params.d1_m`` is the trailer length it is feasible for.
+) -> ReferenceState:
+    """The reference of the flatness map (7)–(10) at time ``t``, a frozen
+    :class:`ReferenceState`: ``xr, yr, th1r, th0r, u1r, w1r, u2r, du1r, dw1r, du2r`` (ERRATA 2,
+    3). ``params.d1_m`` is the trailer length it is feasible for.
     """
     d = (params or VehicleParams()).d1_m
     traj = PaperPath() if trajectory is None else trajectory
     if isinstance(traj, FlatFunction):
-        return dict(_ttwr.reference(t, d, flat=traj))
-    return dict(_ttwr.reference(t, d, trajectory_json=json.dumps(traj.spec())))
+        return ReferenceState.from_native(_ttwr.reference(t, d, flat=traj))
+    return ReferenceState.from_native(
+        _ttwr.reference(t, d, trajectory_json=json.dumps(traj.spec()))
+    )
 
 
-def _result(summary_json: str, cols: dict[str, np.ndarray]) -> SimResult:
+def _result(summary_json: str, cols: dict[str, NDArray[np.float64]]) -> SimResult:
     return SimResult(metrics=json.loads(summary_json), **cols)
 
 
 def simulate(
     scenario: ScenarioLike,
     *,
-    controller: str = "rafldc-sat",
-    mode: str = "continuous",
+    controller: ControllerLike = DEFAULT_CONTROLLER,
+    mode: ModeLike = DEFAULT_MODE,
     mcap: str | os.PathLike[str] | None = None,
     trajectory: Trajectory | FlatFunction | None = None,
     record_every: int = 1,
@@ -81,17 +103,20 @@ def simulate(
 ) -> SimResult:
     """Runs one simulation (GIL released) and returns its :class:`SimResult`.
 
-    ``scenario``: a built-in name, a TOML path or a :class:`Scenario`; ``controller``: ``fldc``,
-    ``rafldc`` (sgn, as printed), ``rafldc-sat`` (boundary layer) or ``robust`` (disturbance
-    observer, yaw-priority allocation and recovery supervisor, docs/robust.md); ``mode``:
-    ``continuous`` or ``sampled``; ``mcap``: where to write the log, if anywhere; ``trajectory``: a
-    flat output to track instead of the scenario's — a built-in one or any :class:`FlatFunction`
-    (Python is then called for every reference evaluation, about 100,000 times per simulated 50 s,
-    so such runs are slower; an exception it raises is re-raised here); ``record_every``: keep every
-    k-th plant sample in the result (the log, if any, has every loop). A run whose log or in-memory
-    result would exceed ``max_log_bytes`` (default 2 GiB) or ``max_memory_bytes`` (default 1 GiB) is
-    refused before it starts, with the estimate.
+    ``scenario``: a built-in name, a TOML path or a :class:`Scenario`; ``controller``: a
+    :class:`Controller` or its name, ``fldc``, ``rafldc`` (sgn, as printed), ``rafldc-sat``
+    (boundary layer) or ``robust`` (disturbance observer, yaw-priority allocation and recovery
+    supervisor, docs/robust.md); ``mode``: a :class:`Mode`, ``continuous`` or ``sampled`` (an
+    unknown name is a :class:`TtwrError` listing the accepted ones); ``mcap``: where to write the
+    log, if anywhere; ``trajectory``: a flat output to track instead of the scenario's — a
+    built-in one or any :class:`FlatFunction` (Python is then called for every reference
+    evaluation, about 100,000 times per simulated 50 s, so such runs are slower; an exception it
+    raises is re-raised here); ``record_every``: keep every k-th plant sample in the result (the
+    log, if any, has every loop). A run whose log or in-memory result would exceed
+    ``max_log_bytes`` (default 2 GiB) or ``max_memory_bytes`` (default 1 GiB) is refused before it
+    starts, with the estimate.
     """
+    c, m = controller_name(controller).value, mode_name(mode).value
     s = Scenario.resolve(scenario)
     path = None if mcap is None else os.fspath(mcap)
     kw: dict[str, Any] = {
@@ -102,10 +127,10 @@ def simulate(
         ),
     }
     if isinstance(trajectory, FlatFunction):
-        return _result(*_ttwr.simulate(s.to_json(), controller, mode, path, flat=trajectory, **kw))
+        return _result(*_ttwr.simulate(s.to_json(), c, m, path, flat=trajectory, **kw))
     if trajectory is not None:
         s = s.replace(trajectory=trajectory.spec())
-    return _result(*_ttwr.simulate(s.to_json(), controller, mode, path, **kw))
+    return _result(*_ttwr.simulate(s.to_json(), c, m, path, **kw))
 
 
 def _count(v: Any, name: str) -> int:
@@ -194,18 +219,19 @@ def _run_item(run: Any) -> tuple[str, str, str, str | None]:
     if isinstance(run, dict):
         kw = dict(run)
         s = Scenario.resolve(kw.pop("scenario"))
-        c, m = kw.pop("controller", "rafldc-sat"), kw.pop("mode", "continuous")
+        c, m = kw.pop("controller", DEFAULT_CONTROLLER), kw.pop("mode", DEFAULT_MODE)
         p = kw.pop("mcap", None)
         if kw:
             raise _ttwr.TtwrError(f"simulate_many: unknown run keys {sorted(kw)}")
     elif isinstance(run, tuple):
         s = Scenario.resolve(run[0])
-        c = run[1] if len(run) > 1 else "rafldc-sat"
-        m = run[2] if len(run) > 2 else "continuous"
+        c = run[1] if len(run) > 1 else DEFAULT_CONTROLLER
+        m = run[2] if len(run) > 2 else DEFAULT_MODE
         p = run[3] if len(run) > 3 else None
     else:
-        s, c, m, p = Scenario.resolve(run), "rafldc-sat", "continuous", None
-    return (s.to_json(), str(c), str(m), None if p is None else os.fspath(p))
+        s, c, m, p = Scenario.resolve(run), DEFAULT_CONTROLLER, DEFAULT_MODE, None
+    c_name, m_name = controller_name(c).value, mode_name(m).value
+    return (s.to_json(), c_name, m_name, None if p is None else os.fspath(p))
 
 
 def _failed(run: Any, error: str) -> SimResult:
@@ -221,12 +247,15 @@ def _failed(run: Any, error: str) -> SimResult:
     if isinstance(name, Scenario):
         name = name.name
     return _failed_result(
-        None if name is None else str(name), c or "rafldc-sat", m or "continuous", error
+        None if name is None else str(name),
+        str(c or DEFAULT_CONTROLLER.value),
+        str(m or DEFAULT_MODE.value),
+        error,
     )
 
 
 def _failed_result(scenario: str | None, controller: str, mode: str, error: str) -> SimResult:
-    def empty(width: int) -> np.ndarray:
+    def empty(width: int) -> NDArray[np.float64]:
         return np.zeros((0, width))
 
     metrics: dict[str, Any] = {
@@ -275,8 +304,9 @@ class _ProgressBar:
         sys.stderr.write("\n")
 
 
-def read_mcap(path: str | os.PathLike[str]) -> SimResult:
-    """Reads a log written by ``ttwr-sim`` or :func:`simulate` back into a :class:`SimResult`.
+def read_control_log(path: str | os.PathLike[str]) -> SimResult:
+    """Reads a control log written by ``ttwr-sim`` or :func:`simulate` back into a
+    :class:`SimResult` (the reader is the Rust ``ttwr_sim::control_log``).
 
     Rows are the logged control loops (every plant step in continuous mode, every sample in
     sampled mode). Every logged field is also in ``SimResult.extra`` by its name
@@ -287,9 +317,9 @@ def read_mcap(path: str | os.PathLike[str]) -> SimResult:
     found (``complete``, ``problem``, ``rows``, ``messages``, ``chunks``, ``damaged_chunks``).
     Any other unreadable file raises :class:`TtwrError`.
     """
-    md, cols, status = _ttwr.read_mcap(os.fspath(path))
+    md, cols, status = _ttwr.read_control_log(os.fspath(path))
 
-    def stack(*names: str) -> np.ndarray:
+    def stack(*names: str) -> NDArray[np.float64]:
         return np.stack([cols[n] for n in names], axis=1)
 
     result = md.get("result", {})
@@ -326,6 +356,11 @@ def read_mcap(path: str | os.PathLike[str]) -> SimResult:
     )
 
 
+read_mcap = read_control_log
+"""Deprecated alias of :func:`read_control_log` (``ttwr.vision`` reads its own logs with
+``read_vision_log``)."""
+
+
 def recover_mcap(path: str | os.PathLike[str], out: str | os.PathLike[str] | None = None) -> int:
     """Rewrites a log that a killed run left without footer as a finished, valid MCAP file at
     ``out`` (default: ``<name>.recovered.mcap`` beside it), keeping every complete chunk, and
@@ -348,9 +383,15 @@ class Stepper:
     the loop through something else, e.g. :mod:`ttwr.vision`'s synthetic camera.
     """
 
-    def __init__(self, scenario: ScenarioLike = "paper-ideal", *, controller: str = "rafldc-sat"):
+    def __init__(
+        self,
+        scenario: ScenarioLike = "paper-ideal",
+        *,
+        controller: ControllerLike = DEFAULT_CONTROLLER,
+    ):
+        c = controller_name(controller).value
         self._scenario = Scenario.resolve(scenario)
-        self._inner = _ttwr.Stepper(self._scenario.to_json(), controller)
+        self._inner = _ttwr.Stepper(self._scenario.to_json(), c)
 
     @property
     def t(self) -> float:
@@ -358,28 +399,36 @@ class Stepper:
         return float(self._inner.t)
 
     @property
-    def q(self) -> np.ndarray:
+    def dt_s(self) -> float:
+        """The plant's integration step [s] (the scenario's ``dt_s``)."""
+        return float(self._scenario["dt_s"])
+
+    def reference(self, t_s: float) -> NDArray[np.float64]:
+        """The reference configuration (xr, yr, θ1r, θ0r) of the scenario's trajectory at
+        ``t_s``, for the controller's nominal trailer length."""
+        params = VehicleParams.from_dict(self._scenario["controller"]["params"])
+        traj = trajectory_from_spec(self._scenario["trajectory"])
+        return reference(float(t_s), trajectory=traj, params=params).q
+
+    @property
+    def q(self) -> NDArray[np.float64]:
         """True configuration (x, y, θ1, θ0)."""
         return np.asarray(self._inner.q)
 
     @property
-    def u(self) -> np.ndarray:
+    def u(self) -> NDArray[np.float64]:
         """True velocities (u1, u2)."""
         return np.asarray(self._inner.u)
 
     @property
-    def gamma_hat(self) -> np.ndarray:
+    def gamma_hat(self) -> NDArray[np.float64]:
         """Current adaptive estimates."""
         return np.asarray(self._inner.gamma_hat)
 
     @property
-    def params(self) -> dict[str, float]:
-        """The plant's true parameters at t = 0 (before any parameter jump of the scenario),
-        keyed without units (``m0``, ``i0``, ``d1``, ...), with ``d`` (= d1) added."""
-        p: dict[str, float] = json.loads(self._inner.params_json)
-        out = {k.rsplit("_", 1)[0]: v for k, v in p.items()}
-        out["d"] = out["d1"]
-        return out
+    def params(self) -> VehicleParams:
+        """The plant's true parameters at t = 0 (before any parameter jump of the scenario)."""
+        return VehicleParams.from_dict(json.loads(self._inner.params_json))
 
     @property
     def scenario(self) -> Scenario:
@@ -392,16 +441,21 @@ class Stepper:
         f = self._inner.failure
         return None if f is None else str(f)
 
-    def control(self, q_meas: Sequence[float], u_meas: Sequence[float]) -> dict[str, Any]:
+    def control(
+        self,
+        q_meas: Sequence[float] | NDArray[np.float64],
+        u_meas: Sequence[float] | NDArray[np.float64],
+    ) -> StepperControl:
         """Evaluates the controller on a measured state at the current time and latches its
-        torque. Returns ``tau`` (applied, after saturation), ``tau_cmd``, ``u_c``, ``eps``, ``e``,
-        ``q_ref``, ``rho``, ``gamma_hat`` (the estimates this update used) and ``failure`` (None).
-        When the controller refuses the state, only ``tau`` (the torque still latched) and
-        ``failure`` (the reason) are returned, and the stepper stops. The adaptive estimates
-        advance by the time elapsed since the previous call (forward Euler)."""
+        torque. Returns a frozen :class:`StepperControl`: ``tau`` (applied, after saturation),
+        ``tau_cmd``, ``u_c``, ``eps``, ``e``, ``q_ref``, ``rho``, ``gamma_hat`` (the estimates
+        this update used) and ``failure`` (None). When the controller refuses the state,
+        ``failure`` is the reason, ``tau`` the torque still latched, every other field None, and
+        the stepper stops. The adaptive estimates advance by the time elapsed since the previous
+        call (forward Euler)."""
         q = [float(v) for v in q_meas]
         u = [float(v) for v in u_meas]
-        return dict(self._inner.control(q, u))
+        return StepperControl.from_native(self._inner.control(q, u))
 
     def advance(self, duration_s: float) -> None:
         """Integrates the plant for ``duration_s`` (whole plant steps) with the latched torque."""

@@ -1,56 +1,106 @@
-"""Vehicle parameters (Table I) and controller gains (Table II), as plain dataclasses.
+"""Vehicle parameters (Table I) and controller settings (Table II and the rest), as plain
+frozen dataclasses whose defaults come from the Rust core (``_ttwr.defaults()``).
 
 Configuration only: they carry no state. Validation happens once, in Rust, when they are used;
-an invalid value raises :class:`ttwr.TtwrError` naming the field.
+an invalid value raises :class:`ttwr.TtwrError` naming the field. The field names are the
+Rust core's (``VehicleParams``, ``ControllerSpec``) everywhere in ttwr.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
+
+from ttwr import _defaults
+
+_PARAMS = _defaults.vehicle_params()
+_CONTROLLER = _defaults.controller_settings()
+
+
+def _pair(name: str) -> tuple[float, float]:
+    a, b = (float(v) for v in _CONTROLLER[name])
+    return (a, b)
+
+
+def _triple(name: str) -> tuple[float, float, float]:
+    a, b, c = (float(v) for v in _CONTROLLER[name])
+    return (a, b, c)
+
+
+def _quad(name: str) -> tuple[float, float, float, float]:
+    a, b, c, d = (float(v) for v in _CONTROLLER[name])
+    return (a, b, c, d)
 
 
 @dataclass(frozen=True, kw_only=True)
 class VehicleParams:
     """Physical parameters of a TTWR, SI units (Table I defaults; ``d0_m``: off-axle hitch)."""
 
-    m0_kg: float = 0.9
-    m1_kg: float = 0.33
-    i0_kgm2: float = 0.0035
-    i1_kgm2: float = 0.00078
-    d1_m: float = 0.17
-    d0_m: float = 0.0
-    r_m: float = 0.026
-    b_m: float = 0.119 / 2.0
-    a0_m: float = 0.029
-    a1_m: float = 0.0
+    m0_kg: float = _PARAMS["m0_kg"]
+    """Tractor mass [kg]."""
+    m1_kg: float = _PARAMS["m1_kg"]
+    """Trailer mass [kg]."""
+    i0_kgm2: float = _PARAMS["i0_kgm2"]
+    """Tractor yaw inertia [kg·m²]."""
+    i1_kgm2: float = _PARAMS["i1_kgm2"]
+    """Trailer yaw inertia [kg·m²]."""
+    d1_m: float = _PARAMS["d1_m"]
+    """Trailer length, hitch to trailer axle [m]."""
+    d0_m: float = _PARAMS["d0_m"]
+    """Off-axle hitch offset behind the tractor axle [m] (0: on-axle)."""
+    r_m: float = _PARAMS["r_m"]
+    """Wheel radius [m]."""
+    b_m: float = _PARAMS["b_m"]
+    """Half track width [m]."""
+    a0_m: float = _PARAMS["a0_m"]
+    """Tractor centre of mass ahead of its axle [m]."""
+    a1_m: float = _PARAMS["a1_m"]
+    """Trailer centre of mass ahead of its axle [m]."""
 
     def to_dict(self) -> dict[str, float]:
         """The fields as a dict (the scenario format's ``[plant]`` table)."""
         return {k: float(v) for k, v in asdict(self).items()}
 
+    @classmethod
+    def from_dict(cls, table: Mapping[str, Any]) -> VehicleParams:
+        """From a ``[plant]`` table; an unknown key is a ``TtwrError`` naming it."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(table) - known)
+        if unknown:
+            from ttwr._ttwr import TtwrError
+
+            raise TtwrError(f"unknown vehicle parameter(s) {unknown}: expected {sorted(known)}")
+        return cls(**{k: float(v) for k, v in table.items()})
+
 
 @dataclass(frozen=True, kw_only=True)
-class Gains:
-    """Controller gains and settings (Table II defaults).
+class ControllerSettings:
+    """Everything the scenario format's ``[controller]`` table holds besides the nominal model:
+    the gains of Table II, the initial estimates, the sample period and the kinematic law's
+    domain limits (defaults from the Rust core).
 
     ``k_kinematic`` = (k1, k2, k3) of (18); ``k_dynamic`` the diagonal of K in (52); ``beta`` the
-    adaptation gains of (58); ``phi`` the boundary-layer width of ``rafldc-sat``.
+    adaptation gains of (58); ``phi`` the boundary-layer width of ``rafldc-sat``; ``gamma_hat0``
+    γ̂(0); ``sample_period_s`` the period of the ``sampled`` mode; ``max_abs_e_theta1_rad``,
+    ``max_abs_psi_rad``, ``min_ref_speed_mps`` where the kinematic law refuses the state.
+    ``extra`` holds further ``[controller]`` keys verbatim (e.g. ``robust``).
     """
 
-    k_kinematic: tuple[float, float, float] = (10.0, 35.0, 15.0)
-    k_dynamic: tuple[float, float] = (20.0, 20.0)
-    beta: tuple[float, float, float, float] = (100.0, 1000.0, 1000.0, 90.0)
-    phi: float = 0.05
-    gamma_hat0: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
-    sample_period_s: float = 0.033
-    max_abs_e_theta1_rad: float = 1.5
-    max_abs_psi_rad: float = 1.5
-    min_ref_speed_mps: float = 1e-3
+    k_kinematic: tuple[float, float, float] = _triple("k_kinematic")
+    k_dynamic: tuple[float, float] = _pair("k_dynamic")
+    beta: tuple[float, float, float, float] = _quad("beta")
+    phi: float = float(_CONTROLLER["phi"])
+    gamma_hat0: tuple[float, float, float, float] = _quad("gamma_hat0")
+    sample_period_s: float = float(_CONTROLLER["sample_period_s"])
+    max_abs_e_theta1_rad: float = float(_CONTROLLER["max_abs_e_theta1_rad"])
+    max_abs_psi_rad: float = float(_CONTROLLER["max_abs_psi_rad"])
+    min_ref_speed_mps: float = float(_CONTROLLER["min_ref_speed_mps"])
     extra: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def controller_dict(self, params: VehicleParams | None = None) -> dict[str, Any]:
-        """The scenario format's ``[controller]`` table for these gains and nominal ``params``."""
+        """The scenario format's ``[controller]`` table for these settings and nominal
+        ``params``."""
         d: dict[str, Any] = {k: v for k, v in asdict(self).items() if k != "extra"}
         for k, v in d.items():
             if isinstance(v, tuple):
@@ -58,3 +108,7 @@ class Gains:
         d["params"] = (params or VehicleParams()).to_dict()
         d.update(self.extra)
         return d
+
+
+Gains = ControllerSettings
+"""Deprecated alias of :class:`ControllerSettings` (it never held only gains)."""

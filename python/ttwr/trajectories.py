@@ -6,17 +6,22 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from ttwr import _defaults
+
+_PAPER = _defaults.paper_trajectory()
+
 
 @dataclass(frozen=True)
 class PaperPath:
     """The paper's reference (Sec. VII.B): x = s(R + cos(36t/T))cos(6t/T), y likewise with sin.
 
-    ``R`` is dimensionless (ERRATA 5); the path radius is ``scale_m * (R ± 1)``.
+    ``R`` is dimensionless (ERRATA 5); the path radius is ``scale_m * (R ± 1)``. Defaults: the
+    Rust core's (``r``, ``period_s``, ``scale_m`` of the scenario format).
     """
 
-    R: float = 20.0
-    T: float = 50.0
-    scale_m: float = 0.02
+    R: float = float(_PAPER["r"])
+    T: float = float(_PAPER["period_s"])
+    scale_m: float = float(_PAPER["scale_m"])
 
     def spec(self) -> dict[str, Any]:
         """The scenario format's ``[trajectory]`` table."""
@@ -112,3 +117,26 @@ class FlatFunction:
 
 
 Trajectory = PaperPath | Circle | Line | Lemniscate
+
+
+def trajectory_from_spec(table: dict[str, Any]) -> Trajectory:
+    """The built-in trajectory of a scenario's ``[trajectory]`` table (the inverse of
+    ``spec()``); an unknown ``kind`` or key is a ``TtwrError`` naming it."""
+    from ttwr._ttwr import TtwrError
+
+    fields = dict(table)
+    kind = fields.pop("kind", None)
+    try:
+        if kind == "paper":
+            return PaperPath(R=fields.pop("r"), T=fields.pop("period_s"), **fields)
+        if kind == "circle":
+            return Circle(**fields)
+        if kind == "line":
+            return Line(**fields)
+        if kind == "lemniscate":
+            return Lemniscate(**fields)
+    except (KeyError, TypeError) as e:
+        raise TtwrError(f"trajectory table of kind {kind!r}: {e}") from e
+    raise TtwrError(
+        f"unknown trajectory kind {kind!r}: expected one of paper, circle, line, lemniscate"
+    )

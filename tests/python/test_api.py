@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -17,8 +18,8 @@ def test_evaluate_returns_every_documented_key() -> None:
         "Cdag", "e", "z", "w", "u_c", "du_c", "eps", "tau_fldc", "tau_rafldc", "tau_rafldc_sat",
         "gamma_dot", "rho", "V1",
     }  # fmt: skip
-    assert set(d) == expected
-    assert set(d["ref"]) == {
+    assert {f.name for f in dataclasses.fields(d)} == expected
+    assert {f.name for f in dataclasses.fields(d.ref)} == {
         "xr",
         "yr",
         "th1r",
@@ -30,27 +31,25 @@ def test_evaluate_returns_every_documented_key() -> None:
         "dw1r",
         "du2r",
     }
-    assert d["S"].shape == (4, 2) and d["M1bar"].shape == (2, 2) and d["e"].shape == (4,)
-    assert isinstance(d["rho"], float) and isinstance(d["V1"], float)
+    assert d.S.shape == (4, 2) and d.M1bar.shape == (2, 2) and d.e.shape == (4,)
+    assert isinstance(d.rho, float) and isinstance(d.V1, float)
 
 
 def test_evaluate_terms_are_consistent() -> None:
     q, u, g = np.array([0.38, 0.2, 2.0, 2.1]), np.array([0.05, 0.2]), np.array([0.1, 0.2, 0.3, 0.4])
     d = ttwr.evaluate(3.0, q, u, g)
     k = np.array([20.0, 20.0])
-    fldc = d["M1dag"] @ (d["du_c"] + k * d["eps"]) + d["M2dag"] @ u + d["Cdag"]
-    np.testing.assert_allclose(d["tau_fldc"], fldc, rtol=1e-12, atol=1e-15)
-    sat = np.clip(d["eps"] / 0.05, -1, 1)
+    fldc = d.M1dag @ (d.du_c + k * d.eps) + d.M2dag @ u + d.Cdag
+    np.testing.assert_allclose(d.tau_fldc, fldc, rtol=1e-12, atol=1e-15)
+    sat = np.clip(d.eps / 0.05, -1, 1)
+    np.testing.assert_allclose(d.tau_rafldc_sat - d.tau_fldc, d.M1dag @ sat * d.rho, atol=1e-12)
     np.testing.assert_allclose(
-        d["tau_rafldc_sat"] - d["tau_fldc"], d["M1dag"] @ sat * d["rho"], atol=1e-12
+        d.tau_rafldc - d.tau_fldc, d.M1dag @ np.sign(d.eps) * d.rho, atol=1e-12
     )
-    np.testing.assert_allclose(
-        d["tau_rafldc"] - d["tau_fldc"], d["M1dag"] @ np.sign(d["eps"]) * d["rho"], atol=1e-12
-    )
-    np.testing.assert_allclose(d["M1dag"], np.linalg.solve(d["Bbar"], d["M1bar"]), rtol=1e-12)
-    z = d["z"]
-    assert d["V1"] == pytest.approx(0.5 * (z[0] ** 2 + z[1] ** 2 + z[2] ** 2 + z[3] ** 2 / 35.0))
-    assert d["Sdot_norm"] == pytest.approx(np.linalg.norm(d["Sdot"], 2))
+    np.testing.assert_allclose(d.M1dag, np.linalg.solve(d.Bbar, d.M1bar), rtol=1e-12)
+    z = d.z
+    assert d.V1 == pytest.approx(0.5 * (z[0] ** 2 + z[1] ** 2 + z[2] ** 2 + z[3] ** 2 / 35.0))
+    assert d.Sdot_norm == pytest.approx(np.linalg.norm(d.Sdot, 2))
 
 
 def test_evaluate_with_a_python_flat_output_matches_the_builtin() -> None:
@@ -70,7 +69,7 @@ def test_evaluate_with_a_python_flat_output_matches_the_builtin() -> None:
     a = ttwr.evaluate(*args, trajectory=c)
     b = ttwr.evaluate(*args, trajectory=ttwr.FlatFunction(xs, ys))
     for key in ("u_c", "du_c", "tau_fldc", "e"):
-        np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(getattr(a, key), getattr(b, key), rtol=1e-12, atol=1e-14)
 
 
 def test_simulate_tracks_a_python_flat_output() -> None:
@@ -198,10 +197,10 @@ def test_scenarios_round_trip(tmp_path) -> None:  # type: ignore[no-untyped-def]
 
 def test_stepper_closes_a_loop_by_hand() -> None:
     st = ttwr.Stepper("paper-ideal", controller="fldc")
-    assert st.t == 0.0 and st.params["d"] == 0.17
+    assert st.t == 0.0 and st.params.d1_m == 0.17
     for _ in range(30):
         out = st.control(st.q, st.u)
-        assert out["failure"] is None and set(out) >= {"tau", "q_ref", "e", "u_c"}
+        assert out.failure is None and out.q_ref is not None and out.e is not None
         st.advance(0.033)
     assert st.t == pytest.approx(0.99)
     # the same loop in the simulator's sampled mode gives the same state (same code path)
@@ -209,7 +208,7 @@ def test_stepper_closes_a_loop_by_hand() -> None:
     r = ttwr.simulate(s, controller="fldc", mode="sampled")
     np.testing.assert_allclose(r.q[-1], st.q, rtol=0, atol=1e-12)
     bad = st.control([float("nan"), 0, 0, 0], [0, 0])
-    assert bad["failure"] is not None and st.failure is not None
+    assert bad.failure is not None and st.failure is not None
 
 
 def test_read_mcap_round_trips_a_simulation(tmp_path) -> None:  # type: ignore[no-untyped-def]

@@ -25,9 +25,10 @@ def test_stepper_runs_robust_through_case_2() -> None:
     st = ttwr.Stepper("paper-case2", controller="robust")
     for _ in range(int(10.0 / 0.033)):
         out = st.control(st.q, st.u)
-        assert out.get("failure") is None, out
+        assert out.failure is None, out
         st.advance(0.033)
     assert st.failure is None
     # After the supervisor's manoeuvre the trailer heads along the reference.
-    e = out["e"]
+    e = out.e
+    assert e is not None
     assert abs(e[2]) < 0.35, e

@@ -121,8 +121,8 @@ def diagnose(scenario: str, latency_ms: int, velocity: str, duration_s: float) -
         elif velocity == "filter":
             u = v.u if v.valid else np.zeros(2)
         out = st.control(q.tolist(), u.tolist())
-        if out.get("failure") or st.failure:
-            failure = out.get("failure") or st.failure
+        if out.failure or st.failure:
+            failure = out.failure or st.failure
             break
         if period - lat > 1e-9:
             st.advance(period - lat)

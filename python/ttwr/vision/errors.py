@@ -1,10 +1,13 @@
 """Exceptions raised at the boundary of :mod:`ttwr.vision`.
 
-All of them subclass :class:`ValueError` so callers that only care about "bad input" can catch
-one type, while tools can still tell a corrupt calibration file from a malformed image.
+All of them subclass :class:`ttwr.TtwrError` (itself a :class:`ValueError`) so callers that
+only care about "bad input" to ttwr can catch one type, while tools can still tell a corrupt
+calibration file from a malformed image.
 """
 
 from __future__ import annotations
+
+from ttwr._ttwr import TtwrError
 
 __all__ = [
     "CalibrationError",
@@ -16,7 +19,7 @@ __all__ = [
 ]
 
 
-class VisionError(ValueError):
+class VisionError(TtwrError):
     """Base class of every error raised by :mod:`ttwr.vision` on invalid input."""
 
 

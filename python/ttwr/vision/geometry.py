@@ -9,11 +9,22 @@ tractor at ``P0 ± ℓ·(sin θ0, −cos θ0)`` (white on the right, blue on the
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, overload
 
 import numpy as np
+from numpy.typing import NDArray
+
+from ttwr._defaults import vehicle_params
 
 from .errors import ConfigError
+
+if TYPE_CHECKING:
+    from ttwr.params import VehicleParams
+
+#: Table I as the Rust core has it (``VehicleParams::paper()``).
+_TABLE_I = vehicle_params()
 
 __all__ = ["LABELS", "VehicleGeometry", "label_positions", "pose_from_labels", "wrap_angle"]
 
@@ -21,14 +32,30 @@ __all__ = ["LABELS", "VehicleGeometry", "label_positions", "pose_from_labels", "
 LABELS: tuple[str, str, str] = ("red", "white", "blue")
 
 
-def wrap_angle(a: float | np.ndarray) -> float | np.ndarray:
-    """Wrap an angle (or array of angles) to ``[-π, π)``."""
-    return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
+@overload
+def wrap_angle(a: float) -> float: ...
+
+
+@overload
+def wrap_angle(a: NDArray[np.float64]) -> NDArray[np.float64]: ...
+
+
+def wrap_angle(a: float | NDArray[np.float64]) -> float | NDArray[np.float64]:
+    """Wrap an angle (or array of angles) to ``(-π, π]``, the range of the Rust core's
+    ``math::wrap_angle`` (so ±π and 3π all give π)."""
+    w = (np.asarray(a, dtype=np.float64) + math.pi) % (2.0 * math.pi) - math.pi
+    # The modulo gives [-π, π); only its lower end moves, so every other value is unchanged.
+    w = np.where(w <= -math.pi, w + 2.0 * math.pi, w)
+    return float(w) if w.ndim == 0 else w
 
 
 @dataclass(frozen=True)
 class VehicleGeometry:
-    """Geometry of the tractor–trailer and its labels (defaults: paper Table I, d = 0.17 m).
+    """Geometry of the tractor–trailer and its labels (defaults: paper Table I, d1 = 0.17 m).
+
+    The vehicle's own dimensions carry the field names of ``ttwr.VehicleParams`` (``d1_m``,
+    ``d0_m``, ``a0_m``, ``a1_m``, ``r_m`` the wheel radius, ``b_m`` the half track); the rest
+    describe the labels and the bodies.
 
     Label heights are the heights of the body tops the discs are stuck on: labels are not on the
     floor, so the estimator intersects their rays with ``Z = height`` planes rather than the floor
@@ -36,12 +63,12 @@ class VehicleGeometry:
     Body sizes only matter for rendering.
     """
 
-    d1_m: float = 0.17
-    d0_m: float = 0.0
-    a0_m: float = 0.029
-    a1_m: float = 0.0
-    wheel_radius_m: float = 0.026
-    half_track_m: float = 0.0595
+    d1_m: float = _TABLE_I["d1_m"]
+    d0_m: float = _TABLE_I["d0_m"]
+    a0_m: float = _TABLE_I["a0_m"]
+    a1_m: float = _TABLE_I["a1_m"]
+    r_m: float = _TABLE_I["r_m"]
+    b_m: float = _TABLE_I["b_m"]
     label_offset_m: float = 0.035
     label_radius_m: float = 0.015
     trailer_label_height_m: float = 0.05
@@ -56,7 +83,7 @@ class VehicleGeometry:
         for name, v in self.__dict__.items():
             if not math.isfinite(float(v)):
                 raise ConfigError(f"VehicleGeometry.{name} must be finite, got {v!r}")
-        for name in ("d1_m", "label_offset_m", "label_radius_m", "wheel_radius_m"):
+        for name in ("d1_m", "label_offset_m", "label_radius_m", "r_m"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"VehicleGeometry.{name} must be positive")
         if self.label_radius_m >= self.label_offset_m:
@@ -67,24 +94,20 @@ class VehicleGeometry:
         return self.trailer_label_height_m if label == "red" else self.tractor_label_height_m
 
     @classmethod
-    def from_params(cls, params: dict, **overrides: float) -> VehicleGeometry:
-        """Geometry from a ``ttwr`` parameter dict (keys ``d``/``d1``, ``d0``, ``r``, ``b`` …)."""
-        kw: dict[str, float] = {}
-        mapping = {
-            "d1": "d1_m",
-            "d0": "d0_m",
-            "a0": "a0_m",
-            "a1": "a1_m",
-            "r": "wheel_radius_m",
-            "b": "half_track_m",
-        }
-        if "d" in params and "d1" not in params:
-            kw["d1_m"] = float(params["d"])
-        for key, name in mapping.items():
-            if key in params and params[key] is not None:
-                kw[name] = float(params[key])
+    def from_params(
+        cls, params: VehicleParams | Mapping[str, float], **overrides: float
+    ) -> VehicleGeometry:
+        """Geometry of a vehicle: its ``ttwr.VehicleParams`` (or a mapping with those field
+        names, e.g. a scenario's ``[plant]`` table; masses and inertias are ignored), with
+        ``overrides`` by field name."""
+        table = params if isinstance(params, Mapping) else params.to_dict()
+        kw = {k: float(table[k]) for k in _VEHICLE_FIELDS if table.get(k) is not None}
         kw.update(overrides)
         return cls(**kw)
+
+
+#: The fields shared with ``ttwr.VehicleParams``.
+_VEHICLE_FIELDS = ("d1_m", "d0_m", "a0_m", "a1_m", "r_m", "b_m")
 
 
 def label_positions(q: np.ndarray, geom: VehicleGeometry) -> dict[str, np.ndarray]:

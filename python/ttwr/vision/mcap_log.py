@@ -13,7 +13,7 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import Any, Self
+from typing import Any
 
 import cv2
 import numpy as np
@@ -23,7 +23,15 @@ from mcap.writer import Writer
 from .._atomic import finish, incomplete_path
 from .errors import VisionError
 
-__all__ = ["IMAGE_SCHEMA", "IMAGE_TOPIC", "POSE_SCHEMA", "POSE_TOPIC", "McapLogger", "read_mcap"]
+__all__ = [
+    "IMAGE_SCHEMA",
+    "IMAGE_TOPIC",
+    "POSE_SCHEMA",
+    "POSE_TOPIC",
+    "McapLogger",
+    "read_mcap",
+    "read_vision_log",
+]
 
 POSE_TOPIC = "/ttwr/vision/pose"
 IMAGE_TOPIC = "/ttwr/vision/image"
@@ -157,19 +165,25 @@ class McapLogger:
             self._f.close()
             finish(self._tmp, self._path, ok)
 
-    def __enter__(self) -> Self:
+    def __enter__(self) -> McapLogger:
         return self
 
     def __exit__(self, exc_type: object, *exc: object) -> None:
         self.close(ok=exc_type is None)
 
 
-def read_mcap(path: str | os.PathLike) -> list[tuple[str, int, dict]]:
-    """All messages of a JSON-encoded MCAP as ``(topic, log_time_ns, decoded_json)``."""
-    out = []
+def read_vision_log(path: str | os.PathLike[str]) -> list[tuple[str, int, dict[str, Any]]]:
+    """All messages of a JSON-encoded vision MCAP log (what :class:`McapLogger` writes) as
+    ``(topic, log_time_ns, decoded_json)``. A ttwr control log is read by
+    ``ttwr.read_control_log`` instead."""
+    out: list[tuple[str, int, dict[str, Any]]] = []
     with open(path, "rb") as f:
         for _schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
             if channel.message_encoding != "json":
                 raise VisionError(f"{path}: channel {channel.topic} is not JSON-encoded")
             out.append((channel.topic, int(message.log_time), json.loads(message.data)))
     return out
+
+
+read_mcap = read_vision_log
+"""Former name of :func:`read_vision_log`."""

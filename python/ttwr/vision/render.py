@@ -178,12 +178,12 @@ class SceneRenderer:
         g = self.geometry
         n = np.array([-math.sin(heading), math.cos(heading)])
         for side in (1.0, -1.0):
-            c = axle_mid + side * g.half_track_m * n
+            c = axle_mid + side * g.b_m * n
             self._box(
                 img,
-                _rect(c, heading, 2 * g.wheel_radius_m, g.wheel_width_m),
+                _rect(c, heading, 2 * g.r_m, g.wheel_width_m),
                 0.0,
-                2 * g.wheel_radius_m * 0.9,
+                2 * g.r_m * 0.9,
                 _WHEEL,
             )
 

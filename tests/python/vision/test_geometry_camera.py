@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import ttwr
 from ttwr.vision import (
     Camera,
     CameraIntrinsics,
@@ -58,9 +59,12 @@ def test_geometry_validation():
         VehicleGeometry(d1_m=float("nan"))
 
 
-def test_from_params_maps_d_to_d1():
-    g = VehicleGeometry.from_params({"d": 0.2, "d0": 0.01, "r": 0.03, "b": 0.06, "m0": 1.0})
-    assert (g.d1_m, g.d0_m, g.wheel_radius_m, g.half_track_m) == (0.2, 0.01, 0.03, 0.06)
+def test_from_params_takes_the_vehicle_params_field_names():
+    p = ttwr.VehicleParams(d1_m=0.2, d0_m=0.01, r_m=0.03, b_m=0.06, m0_kg=1.0)
+    g = VehicleGeometry.from_params(p)
+    assert (g.d1_m, g.d0_m, g.r_m, g.b_m) == (0.2, 0.01, 0.03, 0.06)
+    assert VehicleGeometry.from_params(p.to_dict()) == g
+    assert VehicleGeometry() == VehicleGeometry.from_params(ttwr.VehicleParams())
 
 
 def test_look_at_down_is_map_view():

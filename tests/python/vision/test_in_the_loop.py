@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -11,10 +12,11 @@ import ttwr
 from ttwr.vision import ConfigError, RenderConfig, VehicleGeometry, label_positions
 from ttwr.vision.in_the_loop import (
     LoopConfig,
-    _frame_camera,
+    LoopMetrics,
     auto_camera,
     compare_feedback,
     default_stepper_factory,
+    frame_camera,
     run_loop,
     scenario_reference_fn,
 )
@@ -26,54 +28,44 @@ def _wrap(a):
 
 class FakeStepper:
     """Kinematic tractor–trailer (d0 = 0) whose 'torque' is a velocity command, tracking a
-    straight reference at 0.1 m/s with a simple steering law; records every control call."""
+    straight reference at 0.1 m/s with a simple steering law; records every control call.
+    A :class:`VisionPlant` without being a ``ttwr.Stepper``."""
 
-    dt = 0.001
+    dt_s = 0.001
 
     def __init__(self) -> None:
         self.t = 0.0
         self.q = np.array([-0.3, -0.04, 0.0, 0.1])
         self.u = np.zeros(2)
-        self.params = {
-            "d": 0.17,
-            "d0": 0.0,
-            "d1": 0.17,
-            "r": 0.026,
-            "b": 0.0595,
-            "a0": 0.029,
-            "a1": 0.0,
-            "m0": 1.0,
-            "m1": 0.5,
-            "I0": 0.01,
-            "I1": 0.005,
-        }
+        self.params = ttwr.VehicleParams(m0_kg=1.0, m1_kg=0.5, i0_kgm2=0.01, i1_kgm2=0.005)
         self.failure: str | None = None
         self._cmd = np.zeros(2)
         self.calls: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
 
-    def ref(self, t: float) -> np.ndarray:
-        return np.array([-0.3 + 0.1 * t, 0.0, 0.0, 0.0])
+    def reference(self, t_s: float) -> np.ndarray:
+        return np.array([-0.3 + 0.1 * t_s, 0.0, 0.0, 0.0])
 
-    def control(self, q_meas, u_meas) -> dict:
+    def control(self, q_meas, u_meas) -> ttwr.StepperControl:
         q_meas, u_meas = np.asarray(q_meas, float), np.asarray(u_meas, float)
         self.calls.append((self.t, q_meas.copy(), u_meas.copy(), self.q.copy()))
-        r = self.ref(self.t)
+        r = self.reference(self.t)
         u1 = 0.1 + 1.0 * (r[0] - q_meas[0])
         th0_des = -math.atan(4.0 * (q_meas[1] - r[1])) - 0.5 * q_meas[2]
         self._cmd = np.array([u1, 4.0 * _wrap(th0_des - q_meas[3])])
-        return {"tau": self._cmd.copy(), "failure": None, "q_ref": r}
+        none = dict.fromkeys(("tau_cmd", "u_c", "eps", "e", "rho", "gamma_hat"))
+        return ttwr.StepperControl(tau=self._cmd.copy(), q_ref=r, failure=None, **none)
 
     def advance(self, duration_s: float) -> None:
-        n = round(duration_s / self.dt)
-        assert abs(n * self.dt - duration_s) < 1e-9, "duration not a multiple of dt"
+        n = round(duration_s / self.dt_s)
+        assert abs(n * self.dt_s - duration_s) < 1e-9, "duration not a multiple of dt"
         for _ in range(n):
             u1, u2 = self._cmd
             th1, th0 = self.q[2:]
-            self.q = self.q + self.dt * np.array(
+            self.q = self.q + self.dt_s * np.array(
                 [u1 * math.cos(th1), u1 * math.sin(th1), u1 * math.tan(th0 - th1) / 0.17, u2]
             )
             self.u = self._cmd.copy()
-            self.t += self.dt
+            self.t += self.dt_s
 
 
 CAM = auto_camera(np.array([[-0.5, -0.25], [0.2, 0.25]]))
@@ -147,7 +139,11 @@ def test_compare_feedback_table_and_figure(tmp_path):
     cmp = compare_feedback(FakeStepper, LoopConfig(frames=30))
     assert [r["frames"] for r in cmp.rows] == [30, 30]
     perfect, vision = cmp.rows
-    assert cmp.reference == "the controller's reference"
+    assert cmp.reference == "the plant's reference"
+    # The metrics are frozen dataclasses with the columns of the table.
+    assert isinstance(cmp.metrics[1], LoopMetrics) and cmp.rows[1]["frames"] == 30
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cmp.metrics[1].frames = 0  # type: ignore[misc]
     for k in ("pos_rms_mm", "pos_max_mm", "th1_rms_deg", "th0_max_deg"):
         assert math.isfinite(perfect[k]) and math.isfinite(vision[k])
     assert vision["est_pos_rms_mm"] < 1.0 and vision["dropped"] == 0
@@ -176,10 +172,11 @@ def test_scenario_reference_matches_controller():
     assert ref is not None
     for _ in range(60):
         out = st.control(st.q, st.u)
-        assert out["failure"] is None
-        assert np.abs(out["q_ref"] - ref(st.t)).max() < 1e-12
+        assert out.failure is None and out.q_ref is not None
+        assert np.abs(out.q_ref - ref(st.t)).max() < 1e-12
         st.advance(0.033)
-    assert scenario_reference_fn(FakeStepper()) is None
+    fake = FakeStepper()
+    assert scenario_reference_fn(fake)(2.0) == pytest.approx(fake.reference(2.0))
 
 
 def test_camera_sees_start_and_whole_reference():
@@ -189,7 +186,7 @@ def test_camera_sees_start_and_whole_reference():
     st0 = make()
     ref = scenario_reference_fn(st0)
     perfect = run_loop(make, LoopConfig(frames=3), "perfect", reference_fn=ref)
-    cam = _frame_camera(cfg, st0, perfect, ref)
+    cam = frame_camera(cfg, st0, perfect, ref)
     geom = VehicleGeometry.from_params(st0.params)
     qs = [np.asarray(st0.q)] + [ref(t) for t in np.arange(0.0, 50.0, 0.25)]
     for q in qs:
@@ -202,7 +199,7 @@ def test_real_stepper_fldc_short_run():
     """FLDC sampled at 33 ms with the camera in the loop stays close to perfect feedback."""
     cmp = compare_feedback(_paper("fldc"), LoopConfig(frames=60, latency_s=0.010))
     perfect, vision = cmp.rows
-    assert cmp.reference == "the scenario's reference"
+    assert cmp.reference == "the plant's reference"
     assert perfect["frames"] == vision["frames"] == 60, cmp.markdown()
     assert perfect["failure"] == "-" and vision["failure"] == "-", cmp.markdown()
     assert vision["dropped"] == 0, cmp.markdown()

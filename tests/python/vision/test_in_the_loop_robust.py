@@ -42,7 +42,7 @@ def test_predictor_is_exact_on_the_nominal_plant():
     for _ in range(30):  # into the motion, with torques that change every frame
         t0, q0, u0 = st.t, st.q.copy(), st.u.copy()
         out = st.control(q0, u0)
-        pred.applied(t0, out["tau"])
+        pred.applied(t0, out.tau)
         st.advance(0.033)
     qp, up = pred.predict(t0, q0, u0, 0.033)
     np.testing.assert_allclose(qp, st.q, atol=1e-6)

@@ -1,0 +1,53 @@
+"""Vision in the loop: the controller acts on camera estimates instead of the true state.
+
+The loop (:mod:`.loop`), its plant protocol (:mod:`.plant`), settings (:mod:`.config`),
+latency compensation (:mod:`.predictor`), camera placement (:mod:`.camera_placement`), metrics
+(:mod:`.loop_metrics`), the comparison with perfect feedback (:mod:`.compare`) and its figure
+(:mod:`.loop_figures`). Every public name is importable from here.
+
+The default controller is ``fldc``: with the paper's gains, ``rafldc``/``rafldc-sat`` *sampled*
+at 33 ms diverge within ~0.1 s even with perfect state feedback (ERRATA), while FLDC sampled at
+33 ms tracks the paper's path (docs/vision.md).
+"""
+
+from __future__ import annotations
+
+from .camera_placement import auto_camera, frame_camera
+from .compare import LoopComparison, compare_feedback
+from .config import LoopConfig
+from .loop import LoopTrace, odometry_step, run_loop
+from .loop_figures import comparison_figure
+from .loop_metrics import ErrorStats, LoopMetrics, error_stats
+from .plant import (
+    DEFAULT_CONTROLLER,
+    ControlOutputLike,
+    ReferenceFn,
+    StepperLike,
+    VisionPlant,
+    default_stepper_factory,
+    scenario_reference_fn,
+)
+from .predictor import LatencyPredictor
+
+__all__ = [
+    "DEFAULT_CONTROLLER",
+    "ControlOutputLike",
+    "ErrorStats",
+    "LatencyPredictor",
+    "LoopComparison",
+    "LoopConfig",
+    "LoopMetrics",
+    "LoopTrace",
+    "ReferenceFn",
+    "StepperLike",
+    "VisionPlant",
+    "auto_camera",
+    "compare_feedback",
+    "comparison_figure",
+    "default_stepper_factory",
+    "error_stats",
+    "frame_camera",
+    "odometry_step",
+    "run_loop",
+    "scenario_reference_fn",
+]

@@ -1,0 +1,201 @@
+"""Vision in the loop: the controller acts on camera estimates instead of the true state.
+
+Per camera period ``T`` (default 33 ms) with latency ``L``:
+
+1. render a frame from the plant's true state at time ``t_k``, estimate pose and velocity;
+2. ``advance(L)`` with the previously latched torque (the image is being processed);
+3. ``control(q̂(t_k), û(t_k))`` — the controller sees a state that is ``L`` old;
+4. ``advance(T − L)``.
+
+The same loop with ``control(st.q, st.u)`` at step 3 is the perfect-state-feedback baseline.
+``L`` may be a whole period (``L = T``: the measurement of frame ``k`` is used at frame
+``k + 1``). With ``LoopConfig(predict_latency=True)`` (off by default) the measurement is
+predicted forward by ``L`` before step 3, Smith-predictor style (:class:`LatencyPredictor`).
+A frame without an OK pose does not update the torque (zero-order hold continues), which is
+what a real system without a measurement would do. Tracking errors use the *true* state.
+
+The plant is a :class:`~.plant.VisionPlant` (``ttwr.Stepper`` is one). The reference of the
+metrics is a ``reference_fn(t) -> q_ref`` if given, else the plant's ``reference(t)``.
+
+The default controller is ``fldc``: with the paper's gains, ``rafldc``/``rafldc-sat`` *sampled*
+at 33 ms diverge within ~0.1 s even with perfect state feedback (ERRATA), while FLDC sampled at
+33 ms tracks the paper's path (docs/vision.md).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..camera import Camera
+from ..errors import ConfigError
+from ..estimator import EstimatorConfig, PoseEstimator
+from ..geometry import VehicleGeometry
+from ..render import SceneRenderer
+from ..velocity import VelocityFilter
+from .config import LoopConfig
+from .plant import ControlOutputLike, FloatArray, ReferenceFn, VisionPlant
+from .predictor import LatencyPredictor
+
+__all__ = ["LoopTrace", "odometry_step", "run_loop"]
+
+
+@dataclass
+class LoopTrace:
+    """Samples of one run at the control instants (and the frame instants for estimates)."""
+
+    mode: str
+    t_s: list[float] = field(default_factory=list)
+    q_true: list[FloatArray] = field(default_factory=list)
+    q_ref: list[FloatArray | None] = field(default_factory=list)
+    frame_t_s: list[float] = field(default_factory=list)
+    frame_q_true: list[FloatArray] = field(default_factory=list)
+    frame_u_true: list[FloatArray] = field(default_factory=list)
+    frame_q_est: list[FloatArray | None] = field(default_factory=list)
+    frame_u_est: list[FloatArray | None] = field(default_factory=list)
+    dropped_frames: int = 0
+    failure: str | None = None
+
+    def arrays(self) -> dict[str, FloatArray]:
+        """The samples as arrays (missing estimates/references as NaN rows)."""
+
+        def stack(xs: Sequence[FloatArray | None], n: int) -> FloatArray:
+            return np.array([x if x is not None else np.full(n, np.nan) for x in xs]).reshape(-1, n)
+
+        return {
+            "t_s": np.asarray(self.t_s),
+            "q_true": stack(self.q_true, 4),
+            "q_ref": stack(self.q_ref, 4),
+            "frame_t_s": np.asarray(self.frame_t_s),
+            "frame_q_true": stack(self.frame_q_true, 4),
+            "frame_u_true": stack(self.frame_u_true, 2),
+            "frame_q_est": stack(self.frame_q_est, 4),
+            "frame_u_est": stack(self.frame_u_est, 2),
+        }
+
+
+def _steps(duration_s: float, dt_s: float, what: str) -> float:
+    n = duration_s / dt_s
+    if abs(n - round(n)) > 1e-6:
+        raise ConfigError(f"{what} = {duration_s} s is not a multiple of the plant step {dt_s} s")
+    return round(n) * dt_s
+
+
+def run_loop(
+    make_stepper: Callable[[], VisionPlant],
+    cfg: LoopConfig,
+    mode: str = "vision",
+    camera: Camera | None = None,
+    reference_fn: ReferenceFn | None = None,
+) -> LoopTrace:
+    """Run one closed loop; ``mode`` is ``"vision"``, ``"perfect"`` (state feedback at the
+    control instant) or ``"delayed"`` (the true state of the frame instant, i.e. perfect
+    measurements with the vision run's latency: separates the latency from the camera).
+
+    ``LoopTrace.q_ref`` is ``reference_fn`` (default: the plant's ``reference``) at each control
+    instant. Stops early on a controller failure (``failure`` of the ``control()`` output) or a
+    plant failure (``plant.failure``); ``LoopTrace.failure`` says which.
+    """
+    if mode not in ("vision", "perfect", "delayed"):
+        raise ConfigError(f"mode must be 'vision', 'perfect' or 'delayed', got {mode!r}")
+    st = make_stepper()
+    dt = float(st.dt_s)
+    ref_fn = st.reference if reference_fn is None else reference_fn
+    period = _steps(cfg.period_s, dt, "period_s")
+    latency = _steps(cfg.latency_s, dt, "latency_s")
+    geom = VehicleGeometry.from_params(st.params)
+    trace = LoopTrace(mode)
+    if mode == "vision":
+        cam = camera or cfg.camera
+        if cam is None:
+            raise ConfigError("vision mode needs a camera")
+        est_cfg = cfg.estimator or EstimatorConfig(geometry=geom)
+        renderer = SceneRenderer(cam, est_cfg.geometry, cfg.render)
+        estimator = PoseEstimator(cam, est_cfg)
+        vfilter = VelocityFilter(cfg.velocity)
+    predictor = LatencyPredictor(st, cfg) if cfg.predict_latency and mode != "perfect" else None
+    for _ in range(cfg.frames):
+        t_frame = float(st.t)
+        q_true = np.array(st.q, dtype=np.float64)
+        trace.frame_t_s.append(t_frame)
+        trace.frame_q_true.append(q_true)
+        trace.frame_u_true.append(np.array(st.u, dtype=np.float64))
+        q_meas: FloatArray | None = None
+        u_meas: FloatArray | None = None
+        if mode == "delayed":
+            q_meas, u_meas = q_true.copy(), trace.frame_u_true[-1].copy()
+        elif mode == "vision":
+            res = estimator.estimate(renderer.render(q_true), t_frame)
+            q_meas = res.pose.as_array() if res.ok and res.pose is not None else None
+            vel = vfilter.update(t_frame, q_meas)
+            u_meas = vel.u if vel.valid else np.zeros(2)
+            trace.frame_q_est.append(q_meas)
+            trace.frame_u_est.append(u_meas if q_meas is not None else None)
+        if cfg.encoders and mode != "perfect":
+            # Odometry from the encoders bridges the camera's latency, one plant step at a time.
+            for _ in range(int(round(latency / dt))):
+                u_before = np.array(st.u, dtype=np.float64)
+                st.advance(dt)
+                if st.failure:
+                    break
+                if q_meas is not None:
+                    u_after = np.array(st.u, dtype=np.float64)
+                    q_meas = odometry_step(q_meas, u_before, u_after, dt, geom.d1_m)
+            if st.failure:
+                break
+            u_meas = np.array(st.u, dtype=np.float64) if q_meas is not None else None
+        else:
+            if predictor is not None and q_meas is not None and u_meas is not None:
+                q_meas, u_meas = predictor.predict(t_frame, q_meas, u_meas, latency)
+            if latency > 0:
+                st.advance(latency)
+                if st.failure:
+                    break
+        t_c = float(st.t)
+        out: ControlOutputLike | None = None
+        if mode == "perfect":
+            out = st.control(np.array(st.q, dtype=np.float64), np.array(st.u, dtype=np.float64))
+        elif q_meas is not None and u_meas is not None:  # vision or delayed
+            out = st.control(q_meas, u_meas)
+        else:
+            trace.dropped_frames += 1
+        trace.t_s.append(t_c)
+        trace.q_true.append(np.array(st.q, dtype=np.float64))
+        trace.q_ref.append(np.asarray(ref_fn(t_c), dtype=np.float64).ravel()[:4])
+        if out is not None and out.failure:
+            trace.failure = str(out.failure)
+            break
+        if predictor is not None and out is not None:
+            predictor.applied(t_c, out.tau)
+        if period - latency > 0:
+            st.advance(period - latency)
+        if st.failure:
+            break
+    trace.failure = trace.failure or (str(st.failure) if st.failure else None)
+    return trace
+
+
+def odometry_step(
+    q: FloatArray, u_start: FloatArray, u_end: FloatArray, dt_s: float, d1_m: float
+) -> FloatArray:
+    """One step of dead reckoning: q̇ = S(q)·u of the on-axle model (ẋ = u1·cos θ1,
+    ẏ = u1·sin θ1, θ̇1 = u1·tan ψ/d1, θ̇0 = u2), by Heun's method with the encoder velocities
+    at the start and at the end of the step."""
+
+    def rate(q_: FloatArray, u: FloatArray) -> FloatArray:
+        th1, th0 = float(q_[2]), float(q_[3])
+        return np.array(
+            [
+                u[0] * math.cos(th1),
+                u[0] * math.sin(th1),
+                u[0] * math.tan(th0 - th1) / d1_m,
+                u[1],
+            ]
+        )
+
+    k1 = rate(q, u_start)
+    k2 = rate(q + dt_s * k1, u_end)
+    return np.asarray(q + 0.5 * dt_s * (k1 + k2), dtype=np.float64)
