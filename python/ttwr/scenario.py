@@ -13,7 +13,7 @@ import os
 from typing import Any
 
 from ttwr import _ttwr
-from ttwr.params import Gains, VehicleParams
+from ttwr.params import ControllerSettings, VehicleParams
 from ttwr.trajectories import Trajectory
 
 
@@ -63,8 +63,8 @@ class Scenario:
 
     Build one from a built-in (:meth:`builtin`), a TOML file or text (:meth:`from_toml`), or
     keywords: ``Scenario(name="mine", duration_s=20, trajectory=ttwr.Circle(), plant=
-    ttwr.VehicleParams(d0_m=0.04), gains=ttwr.Gains(phi=0.1), tau_max_nm=1.0)``. Any other
-    field of the scenario format may be given as a keyword with its TOML value.
+    ttwr.VehicleParams(d0_m=0.04), gains=ttwr.ControllerSettings(phi=0.1), tau_max_nm=1.0)``.
+    Any other field of the scenario format may be given as a keyword with its TOML value.
     """
 
     def __init__(
@@ -72,7 +72,7 @@ class Scenario:
         *,
         trajectory: Trajectory | dict[str, Any] | None = None,
         plant: VehicleParams | dict[str, Any] | None = None,
-        gains: Gains | None = None,
+        gains: ControllerSettings | None = None,
         controller_params: VehicleParams | None = None,
         **fields: Any,
     ):
@@ -91,7 +91,7 @@ class Scenario:
         elif plant is not None:
             data["plant"] = _typed(plant, VehicleParams, "plant").to_dict()
         if gains is not None or controller_params is not None:
-            g = _typed(gains or Gains(), Gains, "gains")
+            g = _typed(gains or ControllerSettings(), ControllerSettings, "gains")
             cp = (
                 None
                 if controller_params is None

@@ -18,6 +18,7 @@ from ttwr.vision import (
     label_positions,
     look_at,
     pose_from_labels,
+    wrap_angle,
 )
 
 angles = st.floats(-math.pi, math.pi - 1e-9)
@@ -100,3 +101,28 @@ def test_intrinsics_validation():
         CameraIntrinsics(dist=(0.0, 0.0, 0.0))
     with pytest.raises(ConfigError):
         look_at((0, 0, 1), (0, 0, 1))
+
+
+@pytest.mark.parametrize(
+    ("angle", "wrapped"),
+    [(math.pi, math.pi), (-math.pi, math.pi), (3 * math.pi, math.pi), (-3 * math.pi, math.pi)]
+    + [(2 * math.pi, 0.0), (0.5, 0.5), (-0.5, -0.5), (1.5 * math.pi, -0.5 * math.pi)],
+)
+def test_wrap_angle_is_minus_pi_exclusive_plus_pi_inclusive_like_rust(
+    angle: float, wrapped: float
+) -> None:
+    w = wrap_angle(angle)
+    assert isinstance(w, float) and w == pytest.approx(wrapped, abs=1e-12)
+    arr = wrap_angle(np.array([angle, angle]))
+    assert arr.shape == (2,) and np.all(arr == w)
+    assert -math.pi < w <= math.pi
+
+
+def test_vision_errors_are_ttwr_errors() -> None:
+    from ttwr.vision import errors
+
+    for name in errors.__all__:
+        cls = getattr(errors, name)
+        assert issubclass(cls, ttwr.TtwrError) and issubclass(cls, ValueError), name
+    with pytest.raises(ttwr.TtwrError, match="d1_m must be positive"):
+        VehicleGeometry(d1_m=0.0)

@@ -230,3 +230,29 @@ def test_loop_cli(tmp_path):
     text = md.read_text()
     assert rc == 0 and "perfect state" in text and "controller fldc" in text
     assert "| 6 | 0 | - |" in text and fig.stat().st_size > 1000
+
+
+class OffsetReferencePlant(FakeStepper):
+    """The fake plant with its reference 2 cm to the left of the line its controller tracks."""
+
+    def reference(self, t_s: float) -> np.ndarray:
+        return super().reference(t_s) + np.array([0.0, 0.02, 0.0, 0.0])
+
+    def control(self, q_meas, u_meas) -> ttwr.StepperControl:
+        out = super().control(q_meas, u_meas)
+        return dataclasses.replace(out, q_ref=super().reference(self.t))
+
+
+def test_the_loop_measures_against_the_plants_reference_not_the_controller_output():
+    plants: list[OffsetReferencePlant] = []
+
+    def make() -> OffsetReferencePlant:
+        plants.append(OffsetReferencePlant())
+        return plants[-1]
+
+    tr = run_loop(make, LoopConfig(frames=10), "perfect")
+    expected = [plants[0].reference(t) for t in tr.t_s]
+    np.testing.assert_allclose(np.array(tr.q_ref), np.array(expected), rtol=0, atol=0)
+    cmp = compare_feedback(make, LoopConfig(frames=30))
+    # the controller holds y near 0, the plant's reference is at 2 cm: the error says so
+    assert cmp.metrics[0].ss_pos_rms_mm > 10.0
