@@ -40,5 +40,8 @@ step "ruff (lint and format)"
 ruff check python tests/python benches/python
 ruff format --check python tests/python benches/python
 
+step "mypy --strict (the Python package)"
+python -m mypy --strict python/ttwr
+
 step "pytest (API, parity with the binary, MCAP read back, figures, stub, README, vision)"
 python -m pytest tests/python

@@ -87,7 +87,19 @@ def reference(
 
 
 def _result(summary_json: str, cols: dict[str, NDArray[np.float64]]) -> SimResult:
-    return SimResult(metrics=json.loads(summary_json), **cols)
+    c = cols
+    return SimResult(
+        t=c["t"],
+        q=c["q"],
+        q_ref=c["q_ref"],
+        u=c["u"],
+        u_c=c["u_c"],
+        tau_cmd=c["tau_cmd"],
+        tau=c["tau"],
+        gamma_hat=c["gamma_hat"],
+        e=c["e"],
+        metrics=json.loads(summary_json),
+    )
 
 
 def simulate(

@@ -58,7 +58,9 @@ _E = TypeVar("_E", Controller, Mode)
 
 
 def _accepted(kind: type[Enum]) -> str:
-    return ", ".join(str(m.value) for m in kind)
+    """``a, b or c``: the wording of the Rust side's errors (``ttwr_sim::SimError``)."""
+    names = [str(m.value) for m in kind]
+    return f"{', '.join(names[:-1])} or {names[-1]}" if len(names) > 1 else names[0]
 
 
 def controller_name(value: Controller | str, field: str = "controller") -> Controller:
@@ -82,4 +84,5 @@ def _member(kind: type[_E], value: object, field: str) -> _E:
         for m in kind:
             if m.value == value:
                 return m
-    raise TtwrError(f"unknown {field} {value!r}: expected one of {_accepted(kind)}")
+    shown = value if isinstance(value, str) else repr(value)
+    raise TtwrError(f"unknown {field} `{shown}`: expected {_accepted(kind)}")

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 
 @dataclass
@@ -20,17 +21,17 @@ class SimResult:
     ``failure``, ``gamma_hat``, ``windows``).
     """
 
-    t: np.ndarray
-    q: np.ndarray
-    q_ref: np.ndarray
-    u: np.ndarray
-    u_c: np.ndarray
-    tau_cmd: np.ndarray
-    tau: np.ndarray
-    gamma_hat: np.ndarray
-    e: np.ndarray
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    q_ref: NDArray[np.float64]
+    u: NDArray[np.float64]
+    u_c: NDArray[np.float64]
+    tau_cmd: NDArray[np.float64]
+    tau: NDArray[np.float64]
+    gamma_hat: NDArray[np.float64]
+    e: NDArray[np.float64]
     metrics: dict[str, Any]
-    extra: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    extra: dict[str, NDArray[np.float64]] = field(default_factory=dict, repr=False)
 
     @property
     def survived(self) -> bool:
@@ -67,9 +68,11 @@ class SimResult:
 
     def to_pandas(self) -> Any:
         """A pandas DataFrame indexed by time, one column per scalar signal."""
-        import pandas as pd
+        import importlib
 
-        cols: dict[str, np.ndarray] = {}
+        pd: Any = importlib.import_module("pandas")  # optional: the ``test`` extra has it
+
+        cols: dict[str, NDArray[np.float64]] = {}
         names = {
             "q": ("x", "y", "th1", "th0"),
             "q_ref": ("xr", "yr", "th1r", "th0r"),

@@ -34,22 +34,30 @@ def test_an_unknown_controller_names_the_value_and_the_accepted_ones(call: objec
     with pytest.raises(ttwr.TtwrError) as e:
         call()  # type: ignore[operator]
     msg = str(e.value)
-    assert "unknown controller" in msg and "fldc, rafldc, rafldc-sat, robust" in msg
-    assert re.search(r"'(rafldc_sat|RAFLDC|pid)'", msg), msg
+    assert "expected fldc, rafldc, rafldc-sat or robust" in msg
+    assert re.search(r"unknown controller `(rafldc_sat|RAFLDC|pid)`", msg), msg
     assert "\n" not in msg
 
 
 def test_an_unknown_mode_names_the_value_and_the_accepted_ones() -> None:
-    with pytest.raises(ttwr.TtwrError, match=r"unknown mode 'discrete': .*continuous, sampled"):
+    with pytest.raises(
+        ttwr.TtwrError, match="unknown mode `discrete`: expected continuous or sampled"
+    ):
         ttwr.simulate("paper-ideal", mode="discrete")  # type: ignore[arg-type]
     # simulate_many keeps the other runs and says why the bad one could not run
     results = ttwr.simulate_many([("paper-ideal", "fldc", "discrete")])
-    assert results[0].error is not None and "continuous, sampled" in results[0].error
+    assert results[0].error is not None and "continuous or sampled" in results[0].error
 
 
-def test_the_bindings_refuse_a_bad_name_too() -> None:
-    with pytest.raises(ttwr.TtwrError, match="unknown controller `pid`: expected fldc"):
+def test_the_bindings_refuse_a_bad_name_too_with_the_same_words() -> None:
+    with pytest.raises(ttwr.TtwrError) as native:
         _ttwr.Stepper(ttwr.Scenario.builtin("paper-ideal").to_json(), "pid")
+    with pytest.raises(ttwr.TtwrError) as typed:
+        ttwr.Stepper("paper-ideal", controller="pid")  # type: ignore[arg-type]
+    assert str(native.value) == str(typed.value)
+    assert (
+        str(typed.value) == "unknown controller `pid`: expected fldc, rafldc, rafldc-sat or robust"
+    )
 
 
 def test_enum_members_and_names_run_the_same() -> None:

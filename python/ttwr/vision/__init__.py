@@ -4,9 +4,9 @@ Synthetic camera and renderer (:mod:`.camera`, :mod:`.render`), calibration (:mo
 label segmentation and pose estimation (:mod:`.segmentation`, :mod:`.estimator`), velocity
 filtering (:mod:`.velocity`), logs (:mod:`.io`, :mod:`.mcap_log`) and vision-in-the-loop
 simulation (:mod:`.in_the_loop`). Depends only on numpy and OpenCV (``mcap`` for MCAP logs,
-matplotlib optionally for figures); nothing else from ``ttwr`` is imported, except
-``ttwr.Stepper``, ``ttwr.reference`` and ``ttwr.VehicleParams`` by the vision-in-the-loop
-runner when it is asked for the real plant.
+matplotlib optionally for figures); from the rest of ``ttwr`` it takes ``ttwr.TtwrError`` (the
+base of its errors) and Table I (the defaults of :class:`VehicleGeometry`), and the
+vision-in-the-loop runner ``ttwr.Stepper`` when it is asked for the real plant.
 
 Names are imported lazily (PEP 562): ``import ttwr.vision`` loads neither OpenCV nor the
 submodules until a name is used, so ``ttwr`` users who never touch the camera pay nothing.

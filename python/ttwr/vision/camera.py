@@ -106,18 +106,21 @@ class CameraExtrinsics:
     @property
     def rotation(self) -> np.ndarray:
         """Rotation matrix R (world→camera)."""
-        return cv2.Rodrigues(np.asarray(self.rvec, dtype=np.float64))[0]
+        return np.asarray(cv2.Rodrigues(np.asarray(self.rvec, dtype=np.float64))[0])
 
     @property
     def centre_m(self) -> np.ndarray:
         """Camera centre in world coordinates, ``-Rᵀ t``."""
-        return -self.rotation.T @ np.asarray(self.tvec_m)
+        return np.asarray(-self.rotation.T @ np.asarray(self.tvec_m), dtype=np.float64)
 
     @classmethod
     def from_rt(cls, rotation: np.ndarray, tvec_m: np.ndarray) -> CameraExtrinsics:
         """Build from a rotation matrix and a translation vector."""
-        rvec = cv2.Rodrigues(np.asarray(rotation, dtype=np.float64))[0].ravel()
-        return cls(tuple(rvec), tuple(np.asarray(tvec_m, dtype=np.float64).ravel()))
+        r0, r1, r2 = (
+            float(v) for v in cv2.Rodrigues(np.asarray(rotation, dtype=np.float64))[0].ravel()
+        )
+        t0, t1, t2 = (float(v) for v in np.asarray(tvec_m, dtype=np.float64).ravel())
+        return cls((r0, r1, r2), (t0, t1, t2))
 
 
 def look_at(
@@ -172,7 +175,9 @@ class Camera:
 
     intrinsics: CameraIntrinsics
     extrinsics: CameraExtrinsics
-    _cache: dict = field(default_factory=dict, repr=False, compare=False, hash=False)
+    _cache: dict[float, PlaneMap] = field(
+        default_factory=dict, repr=False, compare=False, hash=False
+    )
 
     @cached_property
     def _rt(self) -> tuple[np.ndarray, np.ndarray]:
@@ -226,7 +231,7 @@ class Camera:
             s = (height_m - centre[2]) / rays[:, 2]
         out = centre[:2] + s[:, None] * rays[:, :2]
         out[~(s > 0)] = np.nan
-        return out
+        return np.asarray(out, dtype=np.float64)
 
     def plane_map(self, height_m: float = 0.0) -> PlaneMap:
         """Per-pixel plane coordinates and pixel footprint for ``Z = height_m`` (cached)."""

@@ -11,6 +11,7 @@ import enum
 import itertools
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -165,13 +166,17 @@ class PoseEstimator:
         return res
 
     def _roi(self, w: int, h: int) -> tuple[int, int, int, int]:
+        if self._prev is None:
+            raise ConfigError("no previous frame to track from")
         uv = np.array(list(self._prev.values()))
         m = self.config.roi_margin_px
         x0, y0 = np.floor(uv.min(axis=0)).astype(int) - m
         x1, y1 = np.ceil(uv.max(axis=0)).astype(int) + m
         return (max(x0, 0), max(y0, 0), min(x1, w), min(y1, h))
 
-    def _estimate(self, image, t_s, roi) -> PoseResult:
+    def _estimate(
+        self, image: np.ndarray, t_s: float | None, roi: tuple[int, int, int, int] | None
+    ) -> PoseResult:
         seg = self.config.segmentation
         cands: dict[str, tuple[Blob, ...]] = {}
         all_boxes = find_candidates(image, seg, self._area, roi)
@@ -204,9 +209,11 @@ class PoseEstimator:
         c = self.config
         return wb <= c.wb_tol_m and hitch <= c.hitch_tol_m and psi <= c.max_hitch_angle_rad
 
-    def _decide(self, cands, t_s, tracked) -> PoseResult:
+    def _decide(
+        self, cands: dict[str, tuple[Blob, ...]], t_s: float | None, tracked: bool
+    ) -> PoseResult:
         unique = {k: v[0] for k, v in cands.items() if len(v) == 1}
-        common = {"candidates": cands, "t_s": t_s, "tracked": tracked}
+        common: dict[str, Any] = {"candidates": cands, "t_s": t_s, "tracked": tracked}
         missing = tuple(k for k in LABELS if not cands[k])
         if missing:
             return PoseResult(
@@ -228,9 +235,10 @@ class PoseEstimator:
                 **common,
             )
         good = []
-        best = None
+        best: tuple[float, float, float, float] | None = None
         for combo in itertools.product(*(cands[k] for k in LABELS)):
-            wb, hitch, psi, pose = self._residuals(combo)
+            red, white, blue = combo  # one blob per label, in LABELS order
+            wb, hitch, psi, pose = self._residuals((red, white, blue))
             score = wb / self.config.wb_tol_m + hitch / self.config.hitch_tol_m
             if best is None or score < best[0]:
                 best = (score, wb, hitch, psi)
@@ -254,6 +262,8 @@ class PoseEstimator:
                 duplicates=dup,
                 **common,
             )
+        if best is None:  # a label without candidates returned above
+            raise ConfigError("no blob triple to assess")
         _, wb, hitch, psi = best
         g = self.config.geometry
         return PoseResult(

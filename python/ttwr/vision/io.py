@@ -13,7 +13,7 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Self
+from typing import Any
 
 import cv2
 import numpy as np
@@ -71,11 +71,11 @@ class VideoSource:
     that does not decode, a video with no frame) are skipped and listed in ``unreadable``.
     """
 
-    def __init__(self, source: str | int | os.PathLike, fps: float = 30.0) -> None:
+    def __init__(self, source: str | int | os.PathLike[str], fps: float = 30.0) -> None:
         self.device = isinstance(source, int) or (isinstance(source, str) and source.isdigit())
-        if not self.device and "%" not in str(source) and not Path(source).exists():
+        if not self.device and "%" not in str(source) and not Path(str(source)).exists():
             raise VideoSourceError(f"{source}: video file not found")
-        self.source = int(source) if self.device else str(source)
+        self.source: int | str = int(str(source)) if self.device else str(source)
         self._cap = cv2.VideoCapture(self.source)
         if not self._cap.isOpened():
             raise VideoSourceError(f"{source}: cannot open video source")
@@ -138,14 +138,14 @@ class VideoSource:
         """Release the capture."""
         self._cap.release()
 
-    def __enter__(self) -> Self:
+    def __enter__(self) -> VideoSource:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
 
 
-def pose_row(frame: int, result: PoseResult, vel: VelocityEstimate | None = None) -> dict:
+def pose_row(frame: int, result: PoseResult, vel: VelocityEstimate | None = None) -> dict[str, Any]:
     """The log row (dict keyed by :data:`POSE_COLUMNS`) of one estimated frame."""
     q = result.pose.as_array() if result.pose is not None else np.full(4, np.nan)
     row = {
@@ -175,14 +175,14 @@ class PoseCsvWriter:
     normally; leaving the ``with`` block on an exception keeps it as ``<stem>.partial.csv``, so
     an earlier complete file at ``path`` is never replaced by a partial one."""
 
-    def __init__(self, path: str | os.PathLike) -> None:
+    def __init__(self, path: str | os.PathLike[str]) -> None:
         self._path = Path(path)
         self._tmp = incomplete_path(self._path)
         self._f = open(self._tmp, "w", newline="")  # noqa: SIM115 - closed in close()
         self._w = csv.DictWriter(self._f, fieldnames=POSE_COLUMNS)
         self._w.writeheader()
 
-    def write(self, row: dict) -> None:
+    def write(self, row: dict[str, Any]) -> None:
         """Append one row (from :func:`pose_row`)."""
         self._w.writerow(
             {
@@ -197,14 +197,14 @@ class PoseCsvWriter:
             self._f.close()
             finish(self._tmp, self._path, ok)
 
-    def __enter__(self) -> Self:
+    def __enter__(self) -> PoseCsvWriter:
         return self
 
     def __exit__(self, exc_type: object, *exc: object) -> None:
         self.close(ok=exc_type is None)
 
 
-def read_poses_csv(path: str | os.PathLike) -> dict[str, np.ndarray]:
+def read_poses_csv(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     """Read a pose CSV back into column arrays (numeric columns as float64/int64)."""
     with open(path, newline="") as f:
         reader = csv.DictReader(f)
@@ -223,9 +223,9 @@ def read_poses_csv(path: str | os.PathLike) -> dict[str, np.ndarray]:
     return out
 
 
-def save_poses_npz(path: str | os.PathLike, rows: list[dict]) -> None:
+def save_poses_npz(path: str | os.PathLike[str], rows: list[dict[str, Any]]) -> None:
     """Save rows as a compressed ``.npz`` with one array per column."""
-    arrays = {}
+    arrays: dict[str, Any] = {}
     for col in POSE_COLUMNS:
         vals = [r[col] for r in rows]
         arrays[col] = np.array(vals, dtype=str if col in _TEXT else np.float64)

@@ -90,7 +90,7 @@ class McapLogger:
 
     def __init__(
         self,
-        path: str | os.PathLike,
+        path: str | os.PathLike[str],
         start_ns: int = 0,
         frame_id: str = "camera",
         jpeg_quality: int = 85,
@@ -98,7 +98,7 @@ class McapLogger:
         self._path = Path(path)
         self._tmp = incomplete_path(self._path)
         self._f = open(self._tmp, "wb")  # noqa: SIM115 - closed in close()
-        self._w = Writer(self._f)
+        self._w: Any = Writer(self._f)  # the mcap package has no type hints
         self._w.start(profile="", library="ttwr.vision")
         pose_schema = self._w.register_schema(
             "ttwr.vision.Pose", "jsonschema", json.dumps(POSE_SCHEMA).encode()
@@ -122,7 +122,7 @@ class McapLogger:
             raise VisionError(f"log time before 1970: t_s={t_s}, start_ns={self.start_ns}")
         return ns
 
-    def log_pose(self, row: dict) -> int:
+    def log_pose(self, row: dict[str, Any]) -> int:
         """Log a row from :func:`ttwr.vision.io.pose_row`; returns its log time (ns)."""
         ns = self._time_ns(row["t_s"])
         msg = {

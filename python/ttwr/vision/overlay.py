@@ -32,13 +32,13 @@ def draw_detections(image: np.ndarray, result: PoseResult) -> np.ndarray:
         u, v = (round(c) for c in b.pixel_uv)
         cv2.drawMarker(out, (u, v), _COL[lab], cv2.MARKER_CROSS, 10, 1)
     if result.ok and {"white", "blue", "red"} <= result.labels.keys():
-        w = np.array(result.labels["white"].pixel_uv)
-        b = np.array(result.labels["blue"].pixel_uv)
-        r = np.array(result.labels["red"].pixel_uv)
-        p0 = 0.5 * (w + b)
+        white_uv = np.array(result.labels["white"].pixel_uv)
+        blue_uv = np.array(result.labels["blue"].pixel_uv)
+        red_uv = np.array(result.labels["red"].pixel_uv)
+        p0 = 0.5 * (white_uv + blue_uv)
         cv2.line(
             out,
-            tuple(np.round(r).astype(int)),
+            tuple(np.round(red_uv).astype(int)),
             tuple(np.round(p0).astype(int)),
             (0, 255, 255),
             1,

@@ -9,6 +9,7 @@ back, which gives coverage accurate to ``1/ss²`` per pixel.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import cv2
 import numpy as np
@@ -30,7 +31,10 @@ def densify_polygon(vertices: np.ndarray, points_per_edge: int) -> np.ndarray:
 
 
 def fill_polygons(
-    image: np.ndarray, polygons: list[np.ndarray], color: np.ndarray, ss: int = 8
+    image: np.ndarray,
+    polygons: list[np.ndarray],
+    color: np.ndarray | np.floating[Any],
+    ss: int = 8,
 ) -> None:
     """Alpha-blend ``color`` into float ``image`` (H, W, C) over the union of ``polygons``.
 

@@ -9,6 +9,7 @@ optional and driven by a seeded :class:`numpy.random.Generator`, so frames are r
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import cv2
@@ -160,12 +161,16 @@ class SceneRenderer:
         return img
 
     # -- drawing helpers ----------------------------------------------------------------------
-    def _fill_world(self, img: np.ndarray, polys_world: list[np.ndarray], color) -> None:
+    def _fill_world(
+        self, img: np.ndarray, polys_world: list[np.ndarray], color: Sequence[float]
+    ) -> None:
         ss = self.config.supersample
         px = [self.camera.project(densify_polygon(p, 6)) for p in polys_world]
         fill_polygons(img, px, np.asarray(color, dtype=np.float32), ss)
 
-    def _box(self, img: np.ndarray, corners_xy: np.ndarray, z0: float, z1: float, top) -> None:
+    def _box(
+        self, img: np.ndarray, corners_xy: np.ndarray, z0: float, z1: float, top: Sequence[float]
+    ) -> None:
         bottom = np.column_stack([corners_xy, np.full(4, z0)])
         topc = np.column_stack([corners_xy, np.full(4, z1)])
         sides = [
@@ -256,7 +261,7 @@ class SceneRenderer:
             self._fill_world(img, [blob], _OCCLUDER)
         return self._sensor(img, rng)
 
-    def _distractor(self, img: np.ndarray, avoid_xy: np.ndarray, rng: np.random.Generator):
+    def _distractor(self, img: np.ndarray, avoid_xy: np.ndarray, rng: np.random.Generator) -> None:
         w, h = self.camera.intrinsics.size
         for _ in range(20):
             uv = rng.uniform([0, 0], [w - 1, h - 1])
@@ -272,7 +277,7 @@ class SceneRenderer:
     def _sensor(self, img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         cfg = self.config
         if cfg.blur_sigma_px > 0:
-            img = cv2.GaussianBlur(img, (0, 0), cfg.blur_sigma_px)
+            img = np.asarray(cv2.GaussianBlur(img, (0, 0), cfg.blur_sigma_px))
         gain = cfg.gain
         if cfg.gain_jitter > 0:
             gain *= float(rng.uniform(1.0 - cfg.gain_jitter, 1.0 + cfg.gain_jitter))
@@ -280,7 +285,7 @@ class SceneRenderer:
             img = img * np.float32(gain) + np.float32(cfg.offset_dn)
         if cfg.noise_std_dn > 0:
             img = img + rng.normal(0.0, cfg.noise_std_dn, img.shape).astype(np.float32)
-        return np.clip(np.rint(img), 0, 255).astype(np.uint8)
+        return np.asarray(np.clip(np.rint(img), 0, 255), dtype=np.uint8)
 
 
 # -- chessboards ----------------------------------------------------------------------------------

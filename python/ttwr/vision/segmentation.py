@@ -91,9 +91,9 @@ class Blob:
 
 
 def _mask(hsv: np.ndarray, ranges: tuple[HsvRange, ...]) -> np.ndarray:
-    m = cv2.inRange(hsv, ranges[0].lower, ranges[0].upper)
+    m = np.asarray(cv2.inRange(hsv, ranges[0].lower, ranges[0].upper), dtype=np.uint8)
     for r in ranges[1:]:
-        m |= cv2.inRange(hsv, r.lower, r.upper)
+        m |= np.asarray(cv2.inRange(hsv, r.lower, r.upper), dtype=np.uint8)
     return m
 
 
@@ -126,7 +126,9 @@ def find_candidates(
     out: dict[str, list[tuple[int, int, int, int]]] = {}
     for lab, (lo, hi) in area_px.items():
         target = math.sqrt(lo * hi)
-        n, _, stats, _ = cv2.connectedComponentsWithStats(_mask(hsv, cfg.ranges[lab]), None, 8)
+        n, _, stats, _ = cv2.connectedComponentsWithStats(
+            _mask(hsv, cfg.ranges[lab]), connectivity=8
+        )
         boxes = []
         for i in range(1, n):
             bx, by, bw, bh, area = (int(v) for v in stats[i])
@@ -164,7 +166,7 @@ def refine_blob(
         return None
     patch = image[y0:y1, x0:x1]
     m = _mask(cv2.cvtColor(patch, cv2.COLOR_BGR2HSV), cfg.ranges[label])
-    n, cc, stats, _ = cv2.connectedComponentsWithStats(m, None, 8)
+    n, cc, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
     if n < 2:
         return None
     # The component this box was made for is the largest inside the padded box.
@@ -172,8 +174,8 @@ def refine_blob(
     core = cv2.erode(comp, _K3)
     if not core.any():
         core = comp
-    support = cv2.dilate(comp, _K3, iterations=2)
-    ring = cv2.dilate(support, _K3, iterations=2) & (1 - support)
+    support = np.asarray(cv2.dilate(comp, _K3, iterations=2), dtype=np.uint8)
+    ring = np.asarray(cv2.dilate(support, _K3, iterations=2), dtype=np.uint8) & (1 - support)
     pf = patch.astype(np.float32)
     if ring.sum() < 4:
         return None

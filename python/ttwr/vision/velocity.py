@@ -129,4 +129,5 @@ class VelocityFilter:
         pos, vel = self._x[:, 0].copy(), self._x[:, 1].copy()
         th1 = pos[2]
         u1 = float(vel[0] * math.cos(th1) + vel[1] * math.sin(th1))
-        return VelocityEstimate(float(self._t), pos, vel, u1, float(vel[3]), valid)
+        t = math.nan if self._t is None else float(self._t)
+        return VelocityEstimate(t, pos, vel, u1, float(vel[3]), valid)

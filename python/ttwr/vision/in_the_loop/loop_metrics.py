@@ -9,6 +9,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..geometry import wrap_angle
 from .loop import LoopTrace
@@ -32,7 +33,9 @@ class ErrorStats:
     th0_max_deg: float = _NAN
 
 
-def error_stats(q: FloatArray, q_ref: FloatArray, mask: FloatArray | None = None) -> ErrorStats:
+def error_stats(
+    q: FloatArray, q_ref: FloatArray, mask: NDArray[np.bool_] | None = None
+) -> ErrorStats:
     """:class:`ErrorStats` of ``q`` (n, 4) against ``q_ref`` (n, 4) over the rows where both are
     finite (and ``mask`` holds)."""
     ok = np.isfinite(q_ref).all(axis=1) & np.isfinite(q).all(axis=1)

@@ -76,7 +76,8 @@ class LatencyPredictor:
         self, t: float, q: FloatArray, u: FloatArray, tau: FloatArray
     ) -> tuple[FloatArray, FloatArray]:
         s, m1, m2, c, b = self._model(t, q, u)
-        return s @ u, np.linalg.solve(m1, b @ (tau - self.d_hat) - m2 @ u - c)
+        u_dot = np.linalg.solve(m1, b @ (tau - self.d_hat) - m2 @ u - c)
+        return s @ u, np.asarray(u_dot, dtype=np.float64)
 
     def _propagate(
         self, t0: float, t1: float, q: FloatArray, u: FloatArray
