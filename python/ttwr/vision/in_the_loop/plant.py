@@ -9,6 +9,8 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from ttwr.names import Controller, controller_name
+
 from ..errors import ConfigError
 
 if TYPE_CHECKING:
@@ -25,7 +27,7 @@ __all__ = [
 ]
 
 #: Controller of :func:`default_stepper_factory` and ``python -m ttwr.vision loop``.
-DEFAULT_CONTROLLER = "fldc"
+DEFAULT_CONTROLLER = Controller.FLDC
 
 FloatArray = NDArray[np.float64]
 
@@ -90,7 +92,7 @@ def scenario_reference_fn(stepper: VisionPlant) -> ReferenceFn:
 
 
 def default_stepper_factory(
-    scenario: Any = "paper-ideal", controller: str = DEFAULT_CONTROLLER
+    scenario: Any = "paper-ideal", controller: Controller | str = DEFAULT_CONTROLLER
 ) -> Callable[[], VisionPlant]:
     """Factory of ``ttwr.Stepper(scenario, controller=controller)`` (needs the bindings).
 
@@ -99,7 +101,6 @@ def default_stepper_factory(
 
     def make() -> VisionPlant:
         import ttwr
-        from ttwr.names import controller_name
 
         if not hasattr(ttwr, "Stepper"):
             raise ConfigError("ttwr.Stepper is not available (compiled bindings not built)")
