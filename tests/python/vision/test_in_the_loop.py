@@ -217,8 +217,10 @@ def test_real_stepper_rafldc_sat_diverges_when_sampled():
     cmp = compare_feedback(_paper("rafldc-sat"), LoopConfig(frames=30))
     perfect, vision = cmp.rows
     assert perfect["frames"] < 10 and vision["frames"] < 10
-    assert perfect["failure"] != "-" and vision["failure"] != "-"
-    assert perfect["pos_max_mm"] > 600.0
+    assert "diverged" in perfect["failure"] and "diverged" in vision["failure"]
+    # Since the Stepper stops at the core's divergence limits (|v0| > 20 m/s, t ≈ 0.11 s) the
+    # error it reaches is 585 mm (it ran on past 600 mm before).
+    assert perfect["pos_max_mm"] > 500.0
 
 
 def test_loop_cli(tmp_path):
