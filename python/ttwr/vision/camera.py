@@ -249,7 +249,7 @@ class Camera:
             s = (height_m - centre[2]) / rays[:, 2]
         out: np.ndarray = centre[:2] + s[:, None] * rays[:, :2]
         out[~(s > 0)] = np.nan
-        return out
+        return np.asarray(out, dtype=np.float64)
 
     def plane_map(self, height_m: float = 0.0) -> PlaneMap:
         """Per-pixel plane coordinates and pixel footprint for ``Z = height_m`` (cached)."""

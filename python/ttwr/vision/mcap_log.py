@@ -13,7 +13,7 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import Any, Self
+from typing import Any
 
 import cv2
 import numpy as np
@@ -23,7 +23,15 @@ from mcap.writer import Writer
 from .._atomic import finish, incomplete_path
 from .errors import VisionError
 
-__all__ = ["IMAGE_SCHEMA", "IMAGE_TOPIC", "POSE_SCHEMA", "POSE_TOPIC", "McapLogger", "read_mcap"]
+__all__ = [
+    "IMAGE_SCHEMA",
+    "IMAGE_TOPIC",
+    "POSE_SCHEMA",
+    "POSE_TOPIC",
+    "McapLogger",
+    "read_mcap",
+    "read_vision_log",
+]
 
 POSE_TOPIC = "/ttwr/vision/pose"
 IMAGE_TOPIC = "/ttwr/vision/image"
@@ -82,7 +90,7 @@ class McapLogger:
 
     def __init__(
         self,
-        path: str | os.PathLike,
+        path: str | os.PathLike[str],
         start_ns: int = 0,
         frame_id: str = "camera",
         jpeg_quality: int = 85,
@@ -90,7 +98,7 @@ class McapLogger:
         self._path = Path(path)
         self._tmp = incomplete_path(self._path)
         self._f = open(self._tmp, "wb")  # noqa: SIM115 - closed in close()
-        self._w = Writer(self._f)
+        self._w: Any = Writer(self._f)  # the mcap package has no type hints
         self._w.start(profile="", library="ttwr.vision")
         pose_schema = self._w.register_schema(
             "ttwr.vision.Pose", "jsonschema", json.dumps(POSE_SCHEMA).encode()
@@ -114,7 +122,7 @@ class McapLogger:
             raise VisionError(f"log time before 1970: t_s={t_s}, start_ns={self.start_ns}")
         return ns
 
-    def log_pose(self, row: dict) -> int:
+    def log_pose(self, row: dict[str, Any]) -> int:
         """Log a row from :func:`ttwr.vision.io.pose_row`; returns its log time (ns)."""
         ns = self._time_ns(row["t_s"])
         msg = {
@@ -157,19 +165,25 @@ class McapLogger:
             self._f.close()
             finish(self._tmp, self._path, ok)
 
-    def __enter__(self) -> Self:
+    def __enter__(self) -> McapLogger:
         return self
 
     def __exit__(self, exc_type: object, *exc: object) -> None:
         self.close(ok=exc_type is None)
 
 
-def read_mcap(path: str | os.PathLike) -> list[tuple[str, int, dict]]:
-    """All messages of a JSON-encoded MCAP as ``(topic, log_time_ns, decoded_json)``."""
-    out = []
+def read_vision_log(path: str | os.PathLike[str]) -> list[tuple[str, int, dict[str, Any]]]:
+    """All messages of a JSON-encoded vision MCAP log (what :class:`McapLogger` writes) as
+    ``(topic, log_time_ns, decoded_json)``. A ttwr control log is read by
+    ``ttwr.read_control_log`` instead."""
+    out: list[tuple[str, int, dict[str, Any]]] = []
     with open(path, "rb") as f:
         for _schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
             if channel.message_encoding != "json":
                 raise VisionError(f"{path}: channel {channel.topic} is not JSON-encoded")
             out.append((channel.topic, int(message.log_time), json.loads(message.data)))
     return out
+
+
+read_mcap = read_vision_log
+"""Former name of :func:`read_vision_log`."""

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import ttwr
 from ttwr.vision import (
     Camera,
     CameraIntrinsics,
@@ -17,6 +18,7 @@ from ttwr.vision import (
     label_positions,
     look_at,
     pose_from_labels,
+    wrap_angle,
 )
 
 angles = st.floats(-math.pi, math.pi - 1e-9)
@@ -58,9 +60,12 @@ def test_geometry_validation():
         VehicleGeometry(d1_m=float("nan"))
 
 
-def test_from_params_maps_d_to_d1():
-    g = VehicleGeometry.from_params({"d": 0.2, "d0": 0.01, "r": 0.03, "b": 0.06, "m0": 1.0})
-    assert (g.d1_m, g.d0_m, g.wheel_radius_m, g.half_track_m) == (0.2, 0.01, 0.03, 0.06)
+def test_from_params_takes_the_vehicle_params_field_names():
+    p = ttwr.VehicleParams(d1_m=0.2, d0_m=0.01, r_m=0.03, b_m=0.06, m0_kg=1.0)
+    g = VehicleGeometry.from_params(p)
+    assert (g.d1_m, g.d0_m, g.r_m, g.b_m) == (0.2, 0.01, 0.03, 0.06)
+    assert VehicleGeometry.from_params(p.to_dict()) == g
+    assert VehicleGeometry() == VehicleGeometry.from_params(ttwr.VehicleParams())
 
 
 def test_look_at_down_is_map_view():
@@ -96,3 +101,28 @@ def test_intrinsics_validation():
         CameraIntrinsics(dist=(0.0, 0.0, 0.0))
     with pytest.raises(ConfigError):
         look_at((0, 0, 1), (0, 0, 1))
+
+
+@pytest.mark.parametrize(
+    ("angle", "wrapped"),
+    [(math.pi, math.pi), (-math.pi, math.pi), (3 * math.pi, math.pi), (-3 * math.pi, math.pi)]
+    + [(2 * math.pi, 0.0), (0.5, 0.5), (-0.5, -0.5), (1.5 * math.pi, -0.5 * math.pi)],
+)
+def test_wrap_angle_is_minus_pi_exclusive_plus_pi_inclusive_like_rust(
+    angle: float, wrapped: float
+) -> None:
+    w = wrap_angle(angle)
+    assert isinstance(w, float) and w == pytest.approx(wrapped, abs=1e-12)
+    arr = wrap_angle(np.array([angle, angle]))
+    assert arr.shape == (2,) and np.all(arr == w)
+    assert -math.pi < w <= math.pi
+
+
+def test_vision_errors_are_ttwr_errors() -> None:
+    from ttwr.vision import errors
+
+    for name in errors.__all__:
+        cls = getattr(errors, name)
+        assert issubclass(cls, ttwr.TtwrError) and issubclass(cls, ValueError), name
+    with pytest.raises(ttwr.TtwrError, match="d1_m must be positive"):
+        VehicleGeometry(d1_m=0.0)
