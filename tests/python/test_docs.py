@@ -138,22 +138,22 @@ def test_the_conventions_the_docs_state_hold_in_the_code() -> None:
     # frame, angles wrapped; (15) z3 = tan e_θ1; (19) V1 with k2 = 35; E10: ‖q‖ of (58) with
     # wrapped angles, β1 = 1000.
     t = 7.0
-    ref = ttwr.evaluate(t, [0.4, 0.0, 1.6, 1.6], [0.0, 0.0])["ref"]
+    ref = ttwr.evaluate(t, [0.4, 0.0, 1.6, 1.6], [0.0, 0.0]).ref
     de_x, de_y, de1, de0 = 0.01, -0.02, 0.3, -0.2
-    c, s = math.cos(ref["th1r"]), math.sin(ref["th1r"])
+    c, s = math.cos(ref.th1r), math.sin(ref.th1r)
     q = [
-        ref["xr"] + c * de_x - s * de_y,
-        ref["yr"] + s * de_x + c * de_y,
-        ref["th1r"] + de1 + 2 * math.pi,  # a full turn more: the error must not see it
-        ref["th0r"] + de0,
+        ref.xr + c * de_x - s * de_y,
+        ref.yr + s * de_x + c * de_y,
+        ref.th1r + de1 + 2 * math.pi,  # a full turn more: the error must not see it
+        ref.th0r + de0,
     ]
     step = ttwr.evaluate(t, q, [0.05, 0.1])
-    np.testing.assert_allclose(step["e"], [de_x, de_y, de1, de0], atol=1e-12)
-    z = np.asarray(step["z"])
+    np.testing.assert_allclose(step.e, [de_x, de_y, de1, de0], atol=1e-12)
+    z = np.asarray(step.z)
     assert z[2] == pytest.approx(math.tan(de1), abs=1e-12)
     v1 = 0.5 * (z[0] ** 2 + z[1] ** 2 + z[2] ** 2 + z[3] ** 2 / 35.0)
-    assert step["V1"] == pytest.approx(v1, rel=1e-12)
+    assert step.V1 == pytest.approx(v1, rel=1e-12)
     q_wrapped = np.array([q[0], q[1], wrap(q[2]), wrap(q[3])])
-    eps_norm = float(np.linalg.norm(step["eps"]))
-    gamma1_dot = step["gamma_dot"][1]
+    eps_norm = float(np.linalg.norm(step.eps))
+    gamma1_dot = step.gamma_dot[1]
     assert gamma1_dot == pytest.approx(1000.0 * float(np.linalg.norm(q_wrapped)) * eps_norm)

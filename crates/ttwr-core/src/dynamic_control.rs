@@ -28,6 +28,10 @@ pub enum RobustTerm<T> {
     },
 }
 
+/// The boundary-layer width φ of `rafldc-sat`, 0.05 (the paper names a boundary layer after
+/// (67) but gives no value).
+pub const BOUNDARY_LAYER_PHI: f64 = 0.05;
+
 /// Which dynamic controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ControllerKind<T> {
@@ -57,7 +61,7 @@ impl<T: Real> ControllerKind<T> {
     pub fn rafldc_sat() -> Self {
         ControllerKind::Rafldc {
             beta: Self::paper_beta(),
-            robust: RobustTerm::BoundaryLayer { phi: lit(0.05) },
+            robust: RobustTerm::BoundaryLayer { phi: lit(BOUNDARY_LAYER_PHI) },
         }
     }
 }
@@ -81,6 +85,46 @@ pub struct ControllerConfig<T> {
 }
 
 impl<T: Real> ControllerConfig<T> {
+    /// Checks every field: the parameters, an on-axle model, the kinematic law's gains and
+    /// limits, the reference's minimum speed, positive K, non-negative β and a positive φ. The one
+    /// implementation of these rules: [`Controller::new`] and every configuration file's
+    /// validation call it.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the field; [`Error::OffAxleModel`] if d0 ≠ 0.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.params.validate()?;
+        if self.params.d0_m != T::zero() {
+            return Err(Error::OffAxleModel);
+        }
+        let d = self.params.d1_m;
+        KinematicLaw::new(self.kinematic_gains, self.limits, d)?;
+        let mut reference = ReferenceConfig::new(d);
+        reference.min_speed_mps = self.min_ref_speed_mps;
+        reference.validate()?;
+        let positive = |v: T| v.is_finite() && v > T::zero();
+        if !positive(self.k_dynamic[0]) {
+            return Err(Error::InvalidParameter { name: "k_dynamic[0]" });
+        }
+        if !positive(self.k_dynamic[1]) {
+            return Err(Error::InvalidParameter { name: "k_dynamic[1]" });
+        }
+        if let ControllerKind::Rafldc { beta, robust } = self.kind {
+            const NAMES: [&str; 4] = ["beta[0]", "beta[1]", "beta[2]", "beta[3]"];
+            for (b, name) in beta.iter().zip(NAMES) {
+                if !(b.is_finite() && *b >= T::zero()) {
+                    return Err(Error::InvalidParameter { name });
+                }
+            }
+            if let RobustTerm::BoundaryLayer { phi } = robust {
+                if !positive(phi) {
+                    return Err(Error::InvalidParameter { name: "phi" });
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The paper's configuration (Tables I and II) for the given kind.
     pub fn paper(kind: ControllerKind<T>) -> Self {
         Self {
@@ -138,35 +182,11 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
     /// # Errors
     /// [`Error::InvalidParameter`] naming the field; [`Error::OffAxleModel`] if d0 ≠ 0.
     pub fn new(config: ControllerConfig<T>, flat: F) -> Result<Self, Error> {
+        config.validate()?;
         let model = Model::new(config.params)?;
-        if config.params.d0_m != T::zero() {
-            return Err(Error::OffAxleModel);
-        }
-        let d = config.params.d1_m;
-        let law = KinematicLaw::new(config.kinematic_gains, config.limits, d)?;
-        let mut reference = ReferenceConfig::new(d);
+        let law = KinematicLaw::new(config.kinematic_gains, config.limits, config.params.d1_m)?;
+        let mut reference = ReferenceConfig::new(config.params.d1_m);
         reference.min_speed_mps = config.min_ref_speed_mps;
-        reference.validate()?;
-        let positive = |v: T| v.is_finite() && v > T::zero();
-        if !positive(config.k_dynamic[0]) {
-            return Err(Error::InvalidParameter { name: "k_dynamic[0]" });
-        }
-        if !positive(config.k_dynamic[1]) {
-            return Err(Error::InvalidParameter { name: "k_dynamic[1]" });
-        }
-        if let ControllerKind::Rafldc { beta, robust } = config.kind {
-            const NAMES: [&str; 4] = ["beta[0]", "beta[1]", "beta[2]", "beta[3]"];
-            for (b, name) in beta.iter().zip(NAMES) {
-                if !(b.is_finite() && *b >= T::zero()) {
-                    return Err(Error::InvalidParameter { name });
-                }
-            }
-            if let RobustTerm::BoundaryLayer { phi } = robust {
-                if !positive(phi) {
-                    return Err(Error::InvalidParameter { name: "phi" });
-                }
-            }
-        }
         Ok(Self {
             model,
             law,

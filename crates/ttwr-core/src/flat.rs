@@ -1,6 +1,7 @@
 //! Flat outputs (6), (11): the trailer point P1 = (x_r(t), y_r(t)) and its time derivatives up to
 //! the fourth, which the flatness map and ů_c need (ERRATA 2).
 
+use crate::error::Error;
 use crate::math::Real;
 use crate::math::lit;
 
@@ -53,6 +54,11 @@ fn product<T: Real>(f: &[T; 5], g: &[T; 5]) -> [T; 5] {
 /// x_r = s·(R + cos(36t/T))·cos(6t/T), y_r = s·(R + cos(36t/T))·sin(6t/T), s = 0.02 m.
 /// R is dimensionless (ERRATA 5): the path radius is s·(R ± 1) ≈ 0.40 ± 0.02 m.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub struct PaperPath<T> {
     /// R (dimensionless), Table II: 20.
     pub r: T,
@@ -88,6 +94,11 @@ impl<T: Real> FlatOutput<T> for PaperPath<T> {
 /// A circle of radius `radius_m` about (`cx_m`, `cy_m`) traversed at angular rate `rate_radps`
 /// (counter-clockwise when positive) from phase `phase_rad`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub struct Circle<T> {
     /// Centre x \[m\].
     pub cx_m: T,
@@ -98,6 +109,7 @@ pub struct Circle<T> {
     /// Angular rate [rad/s].
     pub rate_radps: T,
     /// Phase at t = 0 \[rad\].
+    #[cfg_attr(feature = "serde", serde(default = "T::zero"))]
     pub phase_rad: T,
 }
 
@@ -114,6 +126,11 @@ impl<T: Real> FlatOutput<T> for Circle<T> {
 
 /// A straight line at constant velocity: P1(t) = (x0, y0) + t·(vx, vy).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub struct Line<T> {
     /// Start x \[m\].
     pub x0_m: T,
@@ -138,6 +155,11 @@ impl<T: Real> FlatOutput<T> for Line<T> {
 /// A figure-eight (lemniscate of Gerono): x = cx + a·sin(ωt), y = cy + (a/2)·sin(2ωt).
 /// Its speed never vanishes (cos ωt and cos 2ωt are never zero together).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub struct Lemniscate<T> {
     /// Centre x \[m\].
     pub cx_m: T,
@@ -173,8 +195,14 @@ impl<T, F: Fn(T) -> FlatSample<T>> FlatOutput<T> for FnFlat<F> {
     }
 }
 
-/// The built-in flat outputs as one value type, convenient for configuration files and bindings.
+/// The built-in flat outputs as one value type, convenient for configuration files and bindings
+/// (with the `serde` feature: a table tagged by `kind` = `paper`, `circle`, `line`, `lemniscate`).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(tag = "kind", rename_all = "kebab-case", bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub enum Trajectory<T> {
     /// [`PaperPath`].
     Paper(PaperPath<T>),
@@ -189,6 +217,38 @@ pub enum Trajectory<T> {
 impl<T: Real> Default for Trajectory<T> {
     fn default() -> Self {
         Trajectory::Paper(PaperPath::default())
+    }
+}
+
+impl<T: Real> Trajectory<T> {
+    /// Checks that every number of the trajectory is finite.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the field.
+    pub fn validate(&self) -> Result<(), Error> {
+        let fields: &[(&'static str, T)] = match self {
+            Trajectory::Paper(p) => &[("r", p.r), ("period_s", p.period_s), ("scale_m", p.scale_m)],
+            Trajectory::Circle(c) => &[
+                ("cx_m", c.cx_m),
+                ("cy_m", c.cy_m),
+                ("radius_m", c.radius_m),
+                ("rate_radps", c.rate_radps),
+                ("phase_rad", c.phase_rad),
+            ],
+            Trajectory::Line(l) => {
+                &[("x0_m", l.x0_m), ("y0_m", l.y0_m), ("vx_mps", l.vx_mps), ("vy_mps", l.vy_mps)]
+            }
+            Trajectory::Lemniscate(l) => &[
+                ("cx_m", l.cx_m),
+                ("cy_m", l.cy_m),
+                ("half_width_m", l.half_width_m),
+                ("rate_radps", l.rate_radps),
+            ],
+        };
+        match fields.iter().find(|(_, v)| !v.is_finite()) {
+            Some((name, _)) => Err(Error::InvalidParameter { name }),
+            None => Ok(()),
+        }
     }
 }
 

@@ -10,8 +10,18 @@ use crate::reference::Reference;
 use crate::{Config, Velocity};
 use nalgebra::{Vector2, Vector4};
 
-/// Gains of (18), Table II: k1 = 10, k2 = 35, k3 = 15.
+/// Gains of (18), Table II: k1 = 10, k2 = 35, k3 = 15 (with the `serde` feature: the array
+/// `[k1, k2, k3]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(
+        from = "[T; 3]",
+        into = "[T; 3]",
+        bound(deserialize = "T: Copy + serde::Deserialize<'de>", serialize = "T: Copy + serde::Serialize")
+    )
+)]
 pub struct KinematicGains<T> {
     /// k1, the gain on w1.
     pub k1: T,
@@ -19,6 +29,18 @@ pub struct KinematicGains<T> {
     pub k2: T,
     /// k3, the z4 gain of w2.
     pub k3: T,
+}
+
+impl<T> From<[T; 3]> for KinematicGains<T> {
+    fn from([k1, k2, k3]: [T; 3]) -> Self {
+        Self { k1, k2, k3 }
+    }
+}
+
+impl<T> From<KinematicGains<T>> for [T; 3] {
+    fn from(g: KinematicGains<T>) -> Self {
+        [g.k1, g.k2, g.k3]
+    }
 }
 
 impl<T: Real> Default for KinematicGains<T> {
@@ -29,6 +51,11 @@ impl<T: Real> Default for KinematicGains<T> {
 
 /// Where the law gives up: near |e_θ1| = π/2 and |ψ| = π/2 it is singular.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub struct DomainLimits<T> {
     /// Largest admissible |e_θ1| \[rad\] (default 1.5, about 86°).
     pub max_abs_e_theta1_rad: T,

@@ -436,9 +436,9 @@ fn any_flat(trajectory_json: Option<&str>, flat: Option<Py<PyAny>>) -> PyResult<
         (Some(j), None) => {
             let t: TrajectorySpec =
                 serde_json::from_str(j).map_err(|e| err(format!("malformed trajectory: {e}")))?;
-            AnyFlat::Builtin(t.to_core())
+            AnyFlat::Builtin(t)
         }
-        (None, None) => AnyFlat::Builtin(TrajectorySpec::default().to_core()),
+        (None, None) => AnyFlat::Builtin(TrajectorySpec::default()),
     })
 }
 

@@ -4,13 +4,16 @@
 //! simulator then trusts it.
 
 use serde::{Deserialize, Serialize};
-use std::f64::consts::PI;
-use ttwr_core::flat::{Circle, Lemniscate, Line, PaperPath, Trajectory};
+use ttwr_core::dynamic_control::{BOUNDARY_LAYER_PHI, ControllerConfig, ControllerKind};
+use ttwr_core::flat::Trajectory;
+use ttwr_core::kinematic_law::KinematicGains;
 use ttwr_core::params::VehicleParams;
 use ttwr_core::robust::RobustConfig;
 use ttwr_core::robust::supervisor::SupervisorConfig;
 
+use crate::choice::ControllerChoice;
 use crate::error::SimError;
+use crate::sim::{controller_config, robust_config};
 
 /// A complete simulation scenario. Every field has a default (the paper's nominal case without
 /// uncertainty), so a TOML file only names what it changes.
@@ -65,122 +68,10 @@ impl Default for Initial {
     }
 }
 
-/// A built-in flat output, tagged by `kind`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum TrajectorySpec {
-    /// The paper's path (Sec. VII.B): x = s(R + cos(36t/T))cos(6t/T), y = s(R + cos(36t/T))sin(6t/T).
-    Paper {
-        /// R, dimensionless (Table II: 20).
-        #[serde(default = "default_r")]
-        r: f64,
-        /// T \[s\] (Table II: 50).
-        #[serde(default = "default_period")]
-        period_s: f64,
-        /// s \[m\] (0.02).
-        #[serde(default = "default_scale")]
-        scale_m: f64,
-    },
-    /// A circle.
-    Circle {
-        /// Centre x \[m\].
-        cx_m: f64,
-        /// Centre y \[m\].
-        cy_m: f64,
-        /// Radius \[m\].
-        radius_m: f64,
-        /// Angular rate [rad/s].
-        rate_radps: f64,
-        /// Phase at t = 0 \[rad\].
-        #[serde(default)]
-        phase_rad: f64,
-    },
-    /// A straight line at constant velocity.
-    Line {
-        /// Start x \[m\].
-        x0_m: f64,
-        /// Start y \[m\].
-        y0_m: f64,
-        /// Velocity x [m/s].
-        vx_mps: f64,
-        /// Velocity y [m/s].
-        vy_mps: f64,
-    },
-    /// A figure-eight.
-    Lemniscate {
-        /// Centre x \[m\].
-        cx_m: f64,
-        /// Centre y \[m\].
-        cy_m: f64,
-        /// Half-width \[m\].
-        half_width_m: f64,
-        /// Rate [rad/s].
-        rate_radps: f64,
-    },
-}
-
-fn default_r() -> f64 {
-    20.0
-}
-fn default_period() -> f64 {
-    50.0
-}
-fn default_scale() -> f64 {
-    0.02
-}
-
-impl Default for TrajectorySpec {
-    fn default() -> Self {
-        TrajectorySpec::Paper { r: default_r(), period_s: default_period(), scale_m: default_scale() }
-    }
-}
-
-impl TrajectorySpec {
-    /// The core flat output.
-    pub fn to_core(&self) -> Trajectory<f64> {
-        match *self {
-            TrajectorySpec::Paper { r, period_s, scale_m } => {
-                Trajectory::Paper(PaperPath { r, period_s, scale_m })
-            }
-            TrajectorySpec::Circle { cx_m, cy_m, radius_m, rate_radps, phase_rad } => {
-                Trajectory::Circle(Circle { cx_m, cy_m, radius_m, rate_radps, phase_rad })
-            }
-            TrajectorySpec::Line { x0_m, y0_m, vx_mps, vy_mps } => {
-                Trajectory::Line(Line { x0_m, y0_m, vx_mps, vy_mps })
-            }
-            TrajectorySpec::Lemniscate { cx_m, cy_m, half_width_m, rate_radps } => {
-                Trajectory::Lemniscate(Lemniscate { cx_m, cy_m, half_width_m, rate_radps })
-            }
-        }
-    }
-
-    fn numbers(&self) -> Vec<(&'static str, f64)> {
-        match *self {
-            TrajectorySpec::Paper { r, period_s, scale_m } => {
-                vec![("trajectory.r", r), ("trajectory.period_s", period_s), ("trajectory.scale_m", scale_m)]
-            }
-            TrajectorySpec::Circle { cx_m, cy_m, radius_m, rate_radps, phase_rad } => vec![
-                ("trajectory.cx_m", cx_m),
-                ("trajectory.cy_m", cy_m),
-                ("trajectory.radius_m", radius_m),
-                ("trajectory.rate_radps", rate_radps),
-                ("trajectory.phase_rad", phase_rad),
-            ],
-            TrajectorySpec::Line { x0_m, y0_m, vx_mps, vy_mps } => vec![
-                ("trajectory.x0_m", x0_m),
-                ("trajectory.y0_m", y0_m),
-                ("trajectory.vx_mps", vx_mps),
-                ("trajectory.vy_mps", vy_mps),
-            ],
-            TrajectorySpec::Lemniscate { cx_m, cy_m, half_width_m, rate_radps } => vec![
-                ("trajectory.cx_m", cx_m),
-                ("trajectory.cy_m", cy_m),
-                ("trajectory.half_width_m", half_width_m),
-                ("trajectory.rate_radps", rate_radps),
-            ],
-        }
-    }
-}
+/// The flat output to track, as written in a scenario: the core's [`Trajectory`], a table
+/// tagged by `kind` (`paper` with `r`, `period_s`, `scale_m`, each defaulting to Sec. VII.B;
+/// `circle`, `line`, `lemniscate` with their fields).
+pub type TrajectorySpec = Trajectory<f64>;
 
 /// Vehicle parameters as written in a scenario: the fields of [`VehicleParams`] (SI units,
 /// Table I defaults, e.g. `m0_kg = 0.9`, `d0_m = 0.04` for the off-axle hitch).
@@ -192,8 +83,8 @@ pub type ParamsSpec = VehicleParams<f64>;
 pub struct ControllerSpec {
     /// The controller's nominal parameters (Table I; must be on-axle, d0 = 0).
     pub params: ParamsSpec,
-    /// Kinematic gains (k1, k2, k3) of (18) (10, 35, 15).
-    pub k_kinematic: [f64; 3],
+    /// Kinematic gains (k1, k2, k3) of (18) (10, 35, 15), written as an array.
+    pub k_kinematic: KinematicGains<f64>,
     /// Diagonal of K in (52) (20, 20).
     pub k_dynamic: [f64; 2],
     /// Adaptation gains β0..β3 of (58) (100, 1000, 1000, 90).
@@ -216,19 +107,110 @@ pub struct ControllerSpec {
 
 impl Default for ControllerSpec {
     fn default() -> Self {
+        let paper = ControllerConfig::<f64>::paper(ControllerKind::Fldc);
         Self {
             params: ParamsSpec::default(),
-            k_kinematic: [10.0, 35.0, 15.0],
-            k_dynamic: [20.0, 20.0],
-            beta: [100.0, 1000.0, 1000.0, 90.0],
-            phi: 0.05,
+            k_kinematic: paper.kinematic_gains,
+            k_dynamic: paper.k_dynamic,
+            beta: ControllerKind::paper_beta(),
+            phi: BOUNDARY_LAYER_PHI,
             gamma_hat0: [0.0; 4],
             sample_period_s: 0.033,
-            max_abs_e_theta1_rad: 1.5,
-            max_abs_psi_rad: 1.5,
-            min_ref_speed_mps: 1e-3,
+            max_abs_e_theta1_rad: paper.limits.max_abs_e_theta1_rad,
+            max_abs_psi_rad: paper.limits.max_abs_psi_rad,
+            min_ref_speed_mps: paper.min_ref_speed_mps,
             robust: RobustSpec::default(),
         }
+    }
+}
+
+impl ControllerSpec {
+    /// Checks every field: the laws' rules through the core's own validation
+    /// ([`ControllerConfig::validate`], [`RobustConfig::validate`]; one implementation of each
+    /// rule), then what only a scenario has (γ̂(0), the sample period as a multiple of `dt_s`).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidScenario`] naming the field as written in the scenario.
+    pub fn validate(&self, dt_s: f64) -> Result<(), SimError> {
+        // rafldc-sat's configuration holds every setting of the paper's laws (β and φ too).
+        controller_config(self, ControllerChoice::RafldcSat)
+            .validate()
+            .map_err(|e| core_field("controller", &e))?;
+        robust_config(self, dt_s).validate().map_err(|e| core_field("controller", &e))?;
+        for g in self.gamma_hat0 {
+            finite("controller.gamma_hat0", g)?;
+        }
+        positive("controller.sample_period_s", self.sample_period_s)?;
+        let ratio = self.sample_period_s / dt_s;
+        if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
+            return Err(SimError::invalid("controller.sample_period_s", "must be a whole multiple of dt_s"));
+        }
+        Ok(())
+    }
+}
+
+/// Where a setting the core names lives in a scenario, below its section.
+fn scenario_path(core_name: &str) -> String {
+    let path = match core_name {
+        "k1" => "k_kinematic[0]",
+        "k2" => "k_kinematic[1]",
+        "k3" => "k_kinematic[2]",
+        "d_m" => "params.d1_m",
+        "min_speed_mps" => "min_ref_speed_mps",
+        "period_s" => "sample_period_s",
+        "m0_kg" | "m1_kg" | "i0_kgm2" | "i1_kgm2" | "d1_m" | "d0_m" | "r_m" | "b_m" | "a0_m" | "a1_m" => {
+            return format!("params.{core_name}");
+        }
+        "observer_bandwidth_radps"
+        | "disturbance_max_nm"
+        | "tau_max_nm"
+        | "hitch_offset_m"
+        | "hitch_forgetting_s" => {
+            return format!("robust.{core_name}");
+        }
+        name if name.starts_with("supervisor.") => return format!("robust.{name}"),
+        name => name,
+    };
+    path.to_owned()
+}
+
+/// A core validation error as a scenario error on the field under `section`.
+fn core_field(section: &str, e: &ttwr_core::Error) -> SimError {
+    match e {
+        ttwr_core::Error::InvalidParameter { name } => {
+            let reason = if name.contains("max_abs_")
+                || name.contains("enter_abs_")
+                || name == &"supervisor.max_psi_rad"
+            {
+                "must lie in (0, pi/2)"
+            } else if name.starts_with("beta") {
+                "must be finite and non-negative"
+            } else if name.starts_with("supervisor.exit_") {
+                "must be positive and below the matching enter threshold"
+            } else if [
+                "phase_rad",
+                "cx_m",
+                "cy_m",
+                "x0_m",
+                "y0_m",
+                "vx_mps",
+                "vy_mps",
+                "rate_radps",
+                "hitch_offset_m",
+            ]
+            .contains(name)
+            {
+                "must be finite"
+            } else {
+                "must be finite and positive"
+            };
+            SimError::invalid(&format!("{section}.{}", scenario_path(name)), reason)
+        }
+        ttwr_core::Error::OffAxleModel => SimError::invalid(
+            &format!("{section}.params.d0_m"),
+            "the kinematic law needs an on-axle model (0)",
+        ),
+        other => SimError::invalid(section, &other.to_string()),
     }
 }
 
@@ -390,7 +372,7 @@ impl Scenario {
     /// # Errors
     /// Only if serialization fails (it does not for a valid scenario).
     pub fn to_toml(&self) -> Result<String, SimError> {
-        toml::to_string_pretty(self).map_err(|e| SimError::Toml(e.to_string()))
+        toml::to_string(self).map_err(|e| SimError::Toml(e.to_string()))
     }
 
     /// Number of plant steps of the run.
@@ -421,55 +403,10 @@ impl Scenario {
         for (i, v) in self.initial.q.iter().chain(self.initial.u.iter()).enumerate() {
             finite(if i < 4 { "initial.q" } else { "initial.u" }, *v)?;
         }
-        for (name, v) in self.trajectory.numbers() {
-            finite(name, v)?;
-        }
+        self.trajectory.validate().map_err(|e| core_field("trajectory", &e))?;
         let plant: VehicleParams<f64> = self.plant;
         plant.validate().map_err(|e| SimError::invalid("plant", &e.to_string()))?;
-        let c = &self.controller;
-        let nominal: VehicleParams<f64> = c.params;
-        nominal.validate().map_err(|e| SimError::invalid("controller.params", &e.to_string()))?;
-        if nominal.d0_m != 0.0 {
-            return Err(SimError::invalid(
-                "controller.params.d0_m",
-                "the kinematic law needs an on-axle model (0)",
-            ));
-        }
-        for k in c.k_kinematic {
-            positive("controller.k_kinematic", k)?;
-        }
-        for k in c.k_dynamic {
-            positive("controller.k_dynamic", k)?;
-        }
-        for b in c.beta {
-            if !(b.is_finite() && b >= 0.0) {
-                return Err(SimError::invalid("controller.beta", "must be finite and non-negative"));
-            }
-        }
-        positive("controller.phi", c.phi)?;
-        for g in c.gamma_hat0 {
-            finite("controller.gamma_hat0", g)?;
-        }
-        positive("controller.sample_period_s", c.sample_period_s)?;
-        let ratio = c.sample_period_s / self.dt_s;
-        if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
-            return Err(SimError::invalid("controller.sample_period_s", "must be a whole multiple of dt_s"));
-        }
-        for (name, v) in [
-            ("controller.max_abs_e_theta1_rad", c.max_abs_e_theta1_rad),
-            ("controller.max_abs_psi_rad", c.max_abs_psi_rad),
-        ] {
-            if !(v.is_finite() && v > 0.0 && v < PI / 2.0) {
-                return Err(SimError::invalid(name, "must lie in (0, pi/2)"));
-            }
-        }
-        positive("controller.min_ref_speed_mps", c.min_ref_speed_mps)?;
-        positive("controller.robust.observer_bandwidth_radps", c.robust.observer_bandwidth_radps)?;
-        positive("controller.robust.disturbance_max_nm", c.robust.disturbance_max_nm)?;
-        positive("controller.robust.tau_max_nm", c.robust.tau_max_nm)?;
-        finite("controller.robust.hitch_offset_m", c.robust.hitch_offset_m)?;
-        positive("controller.robust.hitch_forgetting_s", c.robust.hitch_forgetting_s)?;
-        c.robust.supervisor.validate().map_err(|e| SimError::invalid("controller.robust", &e.to_string()))?;
+        self.controller.validate(self.dt_s)?;
         if let Some(d) = &self.disturbance {
             finite("disturbance.amplitude", d.amplitude)?;
             finite("disturbance.onset_s", d.onset_s)?;

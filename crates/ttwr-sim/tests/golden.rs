@@ -43,3 +43,20 @@ fn paper_continuous_summaries_are_byte_identical_to_the_stored_copy() {
 fn paper_sampled_summaries_are_byte_identical_to_the_stored_copy() {
     check(Mode::Sampled, include_str!("golden/paper-sampled.summary.json"));
 }
+
+#[test]
+fn scenario_files_written_before_the_refactor_still_load_as_the_same_scenarios() {
+    // `ttwr-sim show NAME` of every built-in scenario as written at commit 846bd27, before the
+    // scenario embedded the core's configuration types (pretty-printed nested arrays and all).
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/show");
+    let mut loaded = 0;
+    for name in NAMES {
+        let text = std::fs::read_to_string(dir.join(format!("{name}.toml"))).unwrap();
+        let scenario = ttwr_sim::Scenario::from_toml(&text).unwrap();
+        assert_eq!(scenario, builtins::builtin(name).unwrap(), "{name}");
+        // and today's `show` reads back to the same scenario
+        assert_eq!(ttwr_sim::Scenario::from_toml(&scenario.to_toml().unwrap()).unwrap(), scenario);
+        loaded += 1;
+    }
+    assert_eq!(loaded, NAMES.len());
+}

@@ -54,8 +54,7 @@ fn closed_loop(
 ) -> PlantState {
     let sim = Simulation::new(scenario, ControllerChoice::Fldc, Mode::Sampled).unwrap();
     let controller =
-        RobustController::new(robust_config(&scenario.controller, period_s), scenario.trajectory.to_core())
-            .unwrap();
+        RobustController::new(robust_config(&scenario.controller, period_s), scenario.trajectory).unwrap();
     let mut state = controller.initial_state();
     let mut plant =
         sim.plant().initial_state(Config::from(scenario.initial.q), scenario.initial.u.into()).unwrap();

@@ -1,7 +1,7 @@
 //! The core controllers' configurations of a scenario's controller settings.
 
 use ttwr_core::dynamic_control::ControllerConfig;
-use ttwr_core::kinematic_law::{DomainLimits, KinematicGains};
+use ttwr_core::kinematic_law::DomainLimits;
 use ttwr_core::robust::RobustConfig;
 
 use crate::choice::ControllerChoice;
@@ -11,11 +11,7 @@ use crate::scenario::ControllerSpec;
 pub fn controller_config(spec: &ControllerSpec, choice: ControllerChoice) -> ControllerConfig<f64> {
     ControllerConfig {
         params: spec.params,
-        kinematic_gains: KinematicGains {
-            k1: spec.k_kinematic[0],
-            k2: spec.k_kinematic[1],
-            k3: spec.k_kinematic[2],
-        },
+        kinematic_gains: spec.k_kinematic,
         limits: DomainLimits {
             max_abs_e_theta1_rad: spec.max_abs_e_theta1_rad,
             max_abs_psi_rad: spec.max_abs_psi_rad,

@@ -64,7 +64,7 @@ impl Simulation {
     /// # Errors
     /// [`SimError::InvalidScenario`] or [`SimError::Core`] naming what is wrong.
     pub fn new(scenario: &Scenario, choice: ControllerChoice, mode: Mode) -> Result<Self, SimError> {
-        Simulation::with_flat(scenario, choice, mode, scenario.trajectory.to_core())
+        Simulation::with_flat(scenario, choice, mode, scenario.trajectory)
     }
 }
 
