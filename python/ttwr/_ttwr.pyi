@@ -20,10 +20,10 @@ class _ReferenceDict(TypedDict):
     th1r: float
     th0r: float
     u1r: float
-    w1r: float
+    omega1r: float
     u2r: float
     du1r: float
-    dw1r: float
+    domega1r: float
     du2r: float
 
 class _EvaluateDict(TypedDict):

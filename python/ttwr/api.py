@@ -74,8 +74,8 @@ def reference(
     params: VehicleParams | None = None,
 ) -> ReferenceState:
     """The reference of the flatness map (7)–(10) at time ``t``, a frozen
-    :class:`ReferenceState`: ``xr, yr, th1r, th0r, u1r, w1r, u2r, du1r, dw1r, du2r`` (ERRATA 2,
-    3). ``params.d1_m`` is the trailer length it is feasible for.
+    :class:`ReferenceState`: ``xr, yr, th1r, th0r, u1r, omega1r, u2r, du1r, domega1r, du2r``
+    (ERRATA 2, 3). ``params.d1_m`` is the trailer length it is feasible for.
     """
     d = (params or VehicleParams()).d1_m
     traj = PaperPath() if trajectory is None else trajectory

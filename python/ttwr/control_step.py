@@ -32,18 +32,18 @@ def _build(cls: type[_T], values: Mapping[str, Any]) -> _T:
 @dataclass(frozen=True)
 class ReferenceState:
     """The reference of the flatness map (7)–(10) at one instant (ERRATA 2, 3): pose
-    ``xr, yr`` [m], ``th1r, th0r`` [rad], velocities ``u1r`` [m/s], ``w1r``, ``u2r`` [rad/s]
-    and their time derivatives ``du1r``, ``dw1r``, ``du2r``."""
+    ``xr, yr`` [m], ``th1r, th0r`` [rad], velocities ``u1r`` [m/s], ``omega1r``, ``u2r`` [rad/s]
+    and their time derivatives ``du1r``, ``domega1r``, ``du2r``."""
 
     xr: float
     yr: float
     th1r: float
     th0r: float
     u1r: float
-    w1r: float
+    omega1r: float
     u2r: float
     du1r: float
-    dw1r: float
+    domega1r: float
     du2r: float
 
     @classmethod

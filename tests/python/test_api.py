@@ -25,10 +25,10 @@ def test_evaluate_returns_every_documented_key() -> None:
         "th1r",
         "th0r",
         "u1r",
-        "w1r",
+        "omega1r",
         "u2r",
         "du1r",
-        "dw1r",
+        "domega1r",
         "du2r",
     }
     assert d.S.shape == (4, 2) and d.M1bar.shape == (2, 2) and d.e.shape == (4,)

@@ -64,5 +64,5 @@ def test_reference_rates_match_finite_differences(t: float) -> None:
     r, rp, rm = ttwr.reference(t), ttwr.reference(t + h), ttwr.reference(t - h)
     wrap = lambda a: (a + np.pi) % (2 * np.pi) - np.pi  # noqa: E731
     assert abs(wrap(rp.th0r - rm.th0r) / (2 * h) - r.u2r) < 1e-6
-    assert abs(wrap(rp.th1r - rm.th1r) / (2 * h) - r.w1r) < 1e-6
+    assert abs(wrap(rp.th1r - rm.th1r) / (2 * h) - r.omega1r) < 1e-6
     assert abs((rp.u2r - rm.u2r) / (2 * h) - r.du2r) < 1e-5

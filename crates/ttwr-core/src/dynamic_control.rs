@@ -12,7 +12,7 @@ use crate::math::{lit, sat_unit, signum0, spectral_norm_4x2, wrap_angle};
 use crate::model::Model;
 use crate::params::VehicleParams;
 use crate::reference::{Reference, ReferenceConfig};
-use crate::{Config, Torque, Velocity};
+use crate::{Configuration, Torque, Velocity};
 use nalgebra::{Vector2, Vector4};
 
 /// The robust term's switching function in (57).
@@ -229,7 +229,7 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
     pub fn update(
         &self,
         t_s: T,
-        q: &Config<T>,
+        q: &Configuration<T>,
         u: &Velocity<T>,
         gamma_hat: &Vector4<T>,
     ) -> Result<ControlOutput<T>, Error> {
@@ -247,7 +247,7 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
     pub fn update_with(
         &self,
         reference: &Reference<T>,
-        q: &Config<T>,
+        q: &Configuration<T>,
         trig: &Trig<T>,
         u: &Velocity<T>,
         gamma_hat: &Vector4<T>,
@@ -264,7 +264,7 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
         let tau_feedforward = dagger.m2dag * u + dagger.m1dag * kinematic.du_c + dagger.cdag;
         let tau_feedback = dagger.m1dag * self.k.component_mul(&eps);
         let s_dot_norm = spectral_norm_4x2(&reduced.s_dot);
-        let q_wrapped = Config::new(q[0], q[1], wrap_angle(q[2]), wrap_angle(q[3]));
+        let q_wrapped = Configuration::new(q[0], q[1], wrap_angle(q[2]), wrap_angle(q[3]));
         let q_norm = q_wrapped.norm();
         let u_norm = u.norm();
         let regressor = Vector4::new(T::one(), q_norm, u_norm * u_norm, s_dot_norm * u_norm);
@@ -338,7 +338,7 @@ impl<T: Real, F: FlatOutput<T>> SampledController<T, F> {
     ///
     /// # Errors
     /// As [`Controller::update`].
-    pub fn step(&mut self, t_s: T, q: &Config<T>, u: &Velocity<T>) -> Result<ControlOutput<T>, Error> {
+    pub fn step(&mut self, t_s: T, q: &Configuration<T>, u: &Velocity<T>) -> Result<ControlOutput<T>, Error> {
         let out = self.controller.update(t_s, q, u, &self.gamma_hat)?;
         euler_estimates(&mut self.gamma_hat, &out.gamma_dot, self.period_s);
         Ok(out)

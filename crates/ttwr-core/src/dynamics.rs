@@ -5,11 +5,11 @@ use crate::error::Error;
 use crate::kinematics::{Trig, s_dot_trig, s_matrix_trig, s_nu_dot, s_nu_matrix, u_from_nu_matrix};
 use crate::math::Real;
 use crate::model::Model;
-use crate::{Config, Torque, Velocity};
+use crate::{Configuration, Torque, Velocity};
 use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2, Vector4};
 
 /// Inertia matrix M(q) of (26), for a general hitch (a0 → a0 + d0, d → d1; ERRATA).
-pub fn mass_matrix<T: Real>(model: &Model<T>, q: &Config<T>) -> Matrix4<T> {
+pub fn mass_matrix<T: Real>(model: &Model<T>, q: &Configuration<T>) -> Matrix4<T> {
     mass_matrix_trig(model, &Trig::new(q))
 }
 
@@ -42,11 +42,11 @@ pub(crate) fn mass_matrix_trig<T: Real>(model: &Model<T>, t: &Trig<T>) -> Matrix
 }
 
 /// Centripetal and Coriolis vector C(q, q̇) of (26), general hitch.
-pub fn coriolis<T: Real>(model: &Model<T>, q: &Config<T>, q_dot: &Config<T>) -> Vector4<T> {
+pub fn coriolis<T: Real>(model: &Model<T>, q: &Configuration<T>, q_dot: &Configuration<T>) -> Vector4<T> {
     coriolis_trig(model, &Trig::new(q), q_dot)
 }
 
-pub(crate) fn coriolis_trig<T: Real>(model: &Model<T>, t: &Trig<T>, q_dot: &Config<T>) -> Vector4<T> {
+pub(crate) fn coriolis_trig<T: Real>(model: &Model<T>, t: &Trig<T>, q_dot: &Configuration<T>) -> Vector4<T> {
     let p = model.params();
     let a = model.mass_moment_trailer;
     let m0l0 = model.m0_l0;
@@ -58,7 +58,7 @@ pub(crate) fn coriolis_trig<T: Real>(model: &Model<T>, t: &Trig<T>, q_dot: &Conf
 
 /// Input matrix B(q) of (26): traction τ/r at each wheel along e(θ0), yaw moment ±b·τ/r.
 /// It does not change with d0 (ERRATA).
-pub fn input_matrix<T: Real>(model: &Model<T>, q: &Config<T>) -> Matrix4x2<T> {
+pub fn input_matrix<T: Real>(model: &Model<T>, q: &Configuration<T>) -> Matrix4x2<T> {
     input_matrix_trig(model, &Trig::new(q))
 }
 
@@ -115,7 +115,7 @@ impl<T: Real> Reduced<T> {
     ///
     /// # Errors
     /// [`Error::HitchAngleLimit`] where cos ψ = 0 (u-coordinates singular).
-    pub fn new(model: &Model<T>, q: &Config<T>, u: &Velocity<T>) -> Result<Self, Error> {
+    pub fn new(model: &Model<T>, q: &Configuration<T>, u: &Velocity<T>) -> Result<Self, Error> {
         Self::from_trig(model, &Trig::new(q), u)
     }
 
@@ -190,20 +190,20 @@ impl<T: Real> Reduced<T> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReducedNu<T> {
     /// S_νᵀ M S_ν.
-    pub m1: Matrix2<T>,
+    pub m1bar: Matrix2<T>,
     /// S_νᵀ M Ṡ_ν.
-    pub m2: Matrix2<T>,
+    pub m2bar: Matrix2<T>,
     /// S_νᵀ C(q, S_ν ν).
-    pub c: Vector2<T>,
+    pub cbar: Vector2<T>,
     /// S_νᵀ B.
-    pub b: Matrix2<T>,
+    pub bbar: Matrix2<T>,
     /// S_ν(q).
     pub s_nu: Matrix4x2<T>,
 }
 
 impl<T: Real> ReducedNu<T> {
     /// Evaluates the ν-form at (q, ν).
-    pub fn new(model: &Model<T>, q: &Config<T>, nu: &Vector2<T>) -> Self {
+    pub fn new(model: &Model<T>, q: &Configuration<T>, nu: &Vector2<T>) -> Self {
         Self::from_trig(model, &Trig::new(q), nu)
     }
 
@@ -215,10 +215,10 @@ impl<T: Real> ReducedNu<T> {
         let st = s_nu.transpose();
         let st_m = st * m;
         Self {
-            m1: st_m * s_nu,
-            m2: st_m * s_nu_dot,
-            c: st * coriolis_trig(model, t, &(s_nu * nu)),
-            b: st * input_matrix_trig(model, t),
+            m1bar: st_m * s_nu,
+            m2bar: st_m * s_nu_dot,
+            cbar: st * coriolis_trig(model, t, &(s_nu * nu)),
+            bbar: st * input_matrix_trig(model, t),
             s_nu,
         }
     }
@@ -241,8 +241,8 @@ impl<T: Real> ReducedNu<T> {
     /// # Errors
     /// [`Error::Singular`] only on non-finite input (M̄1ν is positive definite).
     pub fn nu_dot(&self, nu: &Vector2<T>, tau: &Torque<T>) -> Result<Vector2<T>, Error> {
-        let m1_inv = inverse2(&self.m1, "M1nu")?;
-        Ok(m1_inv * (self.b * tau - self.m2 * nu - self.c))
+        let m1_inv = inverse2(&self.m1bar, "M1nu")?;
+        Ok(m1_inv * (self.bbar * tau - self.m2bar * nu - self.cbar))
     }
 }
 

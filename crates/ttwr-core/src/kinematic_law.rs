@@ -7,7 +7,7 @@ use crate::kinematics::Trig;
 use crate::math::Real;
 use crate::math::{lit, wrap_angle};
 use crate::reference::Reference;
-use crate::{Config, Velocity};
+use crate::{Configuration, Velocity};
 use nalgebra::{Vector2, Vector4};
 
 /// Gains of (18), Table II: k1 = 10, k2 = 35, k3 = 15 (with the `serde` feature: the array
@@ -95,7 +95,7 @@ pub struct KinematicOutput<T> {
 }
 
 /// The error (12)–(13) with the angle errors wrapped to (−π, π] (ERRATA: order e_θ1, e_θ0).
-pub fn tracking_error<T: Real>(r: &Reference<T>, q: &Config<T>) -> Vector4<T> {
+pub fn tracking_error<T: Real>(r: &Reference<T>, q: &Configuration<T>) -> Vector4<T> {
     let (s, c) = (r.sin_th1r, r.cos_th1r);
     let dx = q[0] - r.xr;
     let dy = q[1] - r.yr;
@@ -140,7 +140,7 @@ impl<T: Real> KinematicLaw<T> {
     pub fn evaluate(
         &self,
         r: &Reference<T>,
-        q: &Config<T>,
+        q: &Configuration<T>,
         u: &Velocity<T>,
     ) -> Result<KinematicOutput<T>, Error> {
         self.evaluate_trig(r, q, &Trig::new(q), u)
@@ -154,7 +154,7 @@ impl<T: Real> KinematicLaw<T> {
     pub fn evaluate_trig(
         &self,
         r: &Reference<T>,
-        q: &Config<T>,
+        q: &Configuration<T>,
         trig: &Trig<T>,
         u: &Velocity<T>,
     ) -> Result<KinematicOutput<T>, Error> {
@@ -184,7 +184,7 @@ impl<T: Real> KinematicLaw<T> {
         let c = trig.c1 * r.cos_th1r + trig.s1 * r.sin_th1r;
         let tp = trig.sp / trig.cp;
         let (tr, tr_dot, tr_ddot) = (r.tan_psi_r, r.dtan_psi_r, r.ddtan_psi_r);
-        let (u1r, w1r) = (r.u1r, r.w1r);
+        let (u1r, omega1r) = (r.u1r, r.omega1r);
         let inv_c = one / c;
         let inv_c2 = inv_c * inv_c;
         let inv_c3 = inv_c2 * inv_c;
@@ -200,9 +200,9 @@ impl<T: Real> KinematicLaw<T> {
         let (u1, u2) = (u[0], u[1]);
         let th1_dot = u1 * tp * inv_d;
         let psi_dot = u2 - th1_dot;
-        let ex_dot = w1r * ey + u1 * c - u1r;
-        let ey_dot = -w1r * ex + u1 * s;
-        let e_dot = th1_dot - w1r;
+        let ex_dot = omega1r * ey + u1 * c - u1r;
+        let ey_dot = -omega1r * ex + u1 * s;
+        let e_dot = th1_dot - omega1r;
         let c_dot = -s * e_dot;
         let s_dot = c * e_dot;
         let tp_dot = (one + tp * tp) * psi_dot;
@@ -227,8 +227,8 @@ impl<T: Real> KinematicLaw<T> {
         let u1c = (w1 + u1r) * inv_c;
         let u1c_dot = (w1_dot + r.du1r) * inv_c - (w1 + u1r) * c_dot * inv_c2;
         let th1_dot_c = u1c * tp * inv_d;
-        let e_dot_c = th1_dot_c - w1r;
-        let ey_dot_c = -w1r * ex + u1c * s;
+        let e_dot_c = th1_dot_c - omega1r;
+        let ey_dot_c = -omega1r * ex + u1c * s;
         let g_e = (three * tp * s * inv_c4 - two * tr * s * inv_c3) * inv_d;
         let g_t = -inv_c2 * inv_d;
         let coef = (one + tp * tp) * inv_c3 * inv_d;
@@ -236,8 +236,8 @@ impl<T: Real> KinematicLaw<T> {
         let u2c = th1_dot_c + (w2 - rest) / coef;
 
         let th1_dot_c_dot = (u1c_dot * tp + u1c * tp_dot) * inv_d;
-        let e_dot_c_dot = th1_dot_c_dot - r.dw1r;
-        let ey_dot_c_dot = -r.dw1r * ex - w1r * ex_dot + u1c_dot * s + u1c * s_dot;
+        let e_dot_c_dot = th1_dot_c_dot - r.domega1r;
+        let ey_dot_c_dot = -r.domega1r * ex - omega1r * ex_dot + u1c_dot * s + u1c * s_dot;
         let inv_c5 = inv_c4 * inv_c;
         let g_e_dot = (three * (tp_dot * s + tp * s_dot) * inv_c4
             - lit::<T>(12.0) * tp * s * c_dot * inv_c5

@@ -6,7 +6,7 @@ use crate::error::Error;
 use crate::math::Real;
 use crate::math::lit;
 use crate::model::Model;
-use crate::{Config, Velocity};
+use crate::{Configuration, Velocity};
 use nalgebra::{Matrix2, Matrix2x4, Matrix4x2, Vector2};
 
 /// Below this |cos ψ| the u-coordinates are treated as singular (ψ = ±π/2 exactly, to round-off).
@@ -34,7 +34,7 @@ pub struct Trig<T> {
 impl<T: Real> Trig<T> {
     /// Evaluates the trigonometry of q = (x, y, θ1, θ0).
     #[inline]
-    pub fn new(q: &Config<T>) -> Self {
+    pub fn new(q: &Configuration<T>) -> Self {
         let (s1, c1) = q[2].sin_cos_fast();
         let (s0, c0) = q[3].sin_cos_fast();
         Self { s1, c1, s0, c0, sp: s0 * c1 - c0 * s1, cp: c0 * c1 + s0 * s1 }
@@ -53,7 +53,7 @@ impl<T: Real> Trig<T> {
 
 /// Constraint matrix A(q) of (1), general hitch: rows are the no-side-slip conditions of the
 /// tractor axle (P0) and of the trailer axle (P1); A(q)·q̇ = 0. With d0 = 0 this is the paper's (1).
-pub fn constraint_matrix<T: Real>(model: &Model<T>, q: &Config<T>) -> Matrix2x4<T> {
+pub fn constraint_matrix<T: Real>(model: &Model<T>, q: &Configuration<T>) -> Matrix2x4<T> {
     let p = model.params();
     let t = Trig::new(q);
     Matrix2x4::new(
@@ -73,7 +73,7 @@ pub fn constraint_matrix<T: Real>(model: &Model<T>, q: &Config<T>) -> Matrix2x4<
 ///
 /// # Errors
 /// [`Error::HitchAngleLimit`] where cos ψ = 0 (the u-coordinates are singular there).
-pub fn s_matrix<T: Real>(model: &Model<T>, q: &Config<T>) -> Result<Matrix4x2<T>, Error> {
+pub fn s_matrix<T: Real>(model: &Model<T>, q: &Configuration<T>) -> Result<Matrix4x2<T>, Error> {
     s_matrix_trig(model, &Trig::new(q))
 }
 
@@ -105,7 +105,11 @@ pub(crate) fn angle_rates<T: Real>(model: &Model<T>, tp: T, sec: T, u: &Velocity
 ///
 /// # Errors
 /// [`Error::HitchAngleLimit`] where cos ψ = 0.
-pub fn q_dot<T: Real>(model: &Model<T>, q: &Config<T>, u: &Velocity<T>) -> Result<Config<T>, Error> {
+pub fn q_dot<T: Real>(
+    model: &Model<T>,
+    q: &Configuration<T>,
+    u: &Velocity<T>,
+) -> Result<Configuration<T>, Error> {
     Ok(s_matrix(model, q)? * u)
 }
 
@@ -113,7 +117,11 @@ pub fn q_dot<T: Real>(model: &Model<T>, q: &Config<T>, u: &Velocity<T>) -> Resul
 ///
 /// # Errors
 /// [`Error::HitchAngleLimit`] where cos ψ = 0.
-pub fn s_dot<T: Real>(model: &Model<T>, q: &Config<T>, u: &Velocity<T>) -> Result<Matrix4x2<T>, Error> {
+pub fn s_dot<T: Real>(
+    model: &Model<T>,
+    q: &Configuration<T>,
+    u: &Velocity<T>,
+) -> Result<Matrix4x2<T>, Error> {
     s_dot_trig(model, &Trig::new(q), u)
 }
 
@@ -154,7 +162,7 @@ pub fn u_from_nu_matrix_with_offset<T: Real>(t: &Trig<T>, d0_m: T) -> Matrix2<T>
 
 /// u = J(ψ)·ν for tractor velocities ν = (v0, ω0).
 #[inline]
-pub fn u_from_nu<T: Real>(model: &Model<T>, q: &Config<T>, nu: &Vector2<T>) -> Velocity<T> {
+pub fn u_from_nu<T: Real>(model: &Model<T>, q: &Configuration<T>, nu: &Vector2<T>) -> Velocity<T> {
     u_from_nu_matrix(model, &Trig::new(q)) * nu
 }
 
@@ -162,7 +170,11 @@ pub fn u_from_nu<T: Real>(model: &Model<T>, q: &Config<T>, nu: &Vector2<T>) -> V
 ///
 /// # Errors
 /// [`Error::HitchAngleLimit`] where cos ψ = 0: there u1 no longer determines v0.
-pub fn nu_from_u<T: Real>(model: &Model<T>, q: &Config<T>, u: &Velocity<T>) -> Result<Vector2<T>, Error> {
+pub fn nu_from_u<T: Real>(
+    model: &Model<T>,
+    q: &Configuration<T>,
+    u: &Velocity<T>,
+) -> Result<Vector2<T>, Error> {
     let t = Trig::new(q);
     let (_, sec) = t.tan_sec_psi()?;
     let omega0 = u[1];
@@ -241,7 +253,7 @@ pub fn wheel_rates_from_nu<T: Real>(model: &Model<T>, nu: &Vector2<T>) -> Vector
 /// u1 = (r/2)(φ̇_r + φ̇_l)·cos ψ (+ d0·ω0·sin ψ off-axle), u2 = (r/2b)(φ̇_r − φ̇_l).
 pub fn u_from_wheel_rates<T: Real>(
     model: &Model<T>,
-    q: &Config<T>,
+    q: &Configuration<T>,
     wheel_rates_radps: &Vector2<T>,
 ) -> Velocity<T> {
     u_from_nu(model, q, &nu_from_wheel_rates(model, wheel_rates_radps))
@@ -253,7 +265,7 @@ pub fn u_from_wheel_rates<T: Real>(
 /// [`Error::HitchAngleLimit`] where cos ψ = 0.
 pub fn wheel_rates_from_u<T: Real>(
     model: &Model<T>,
-    q: &Config<T>,
+    q: &Configuration<T>,
     u: &Velocity<T>,
 ) -> Result<Vector2<T>, Error> {
     Ok(wheel_rates_from_nu(model, &nu_from_u(model, q, u)?))

@@ -21,7 +21,7 @@
 //! use ttwr_core::dynamic_control::{Controller, ControllerConfig, ControllerKind};
 //! use ttwr_core::flat::{PaperPath, Trajectory};
 //! use ttwr_core::nalgebra::Vector4;
-//! use ttwr_core::{Config, Velocity};
+//! use ttwr_core::{Configuration, Velocity};
 //!
 //! let controller: Controller<f64, _> = Controller::new(
 //!     ControllerConfig::paper(ControllerKind::Fldc),
@@ -31,11 +31,11 @@
 //! let r = controller.reference(0.0)?;
 //! assert!((r.xr - 0.42).abs() < 1e-12 && (r.u1r - 0.0504).abs() < 1e-12);
 //! // One update from the initial condition (69), at rest.
-//! let q0 = Config::new(0.35, -0.58, 0.4 * core::f64::consts::PI, 0.4 * core::f64::consts::PI);
+//! let q0 = Configuration::new(0.35, -0.58, 0.4 * core::f64::consts::PI, 0.4 * core::f64::consts::PI);
 //! let out = controller.update(0.0, &q0, &Velocity::zeros(), &Vector4::zeros())?;
 //! assert!(out.tau.iter().all(|t| t.is_finite()) && out.kinematic.v1 > 0.9);
 //! // (70) is on the law's singularity and says so.
-//! let q70 = Config::new(0.35, -0.58, -core::f64::consts::PI, 0.4 * core::f64::consts::PI);
+//! let q70 = Configuration::new(0.35, -0.58, -core::f64::consts::PI, 0.4 * core::f64::consts::PI);
 //! let err = controller.update(0.0, &q70, &Velocity::zeros(), &Vector4::zeros()).unwrap_err();
 //! assert_eq!(err, ttwr_core::Error::TrailerHeadingErrorLimit);
 //! # Ok::<(), ttwr_core::Error>(())
@@ -65,7 +65,7 @@ pub use error::Error;
 pub use nalgebra;
 
 /// Configuration vector q = (x, y, θ1, θ0) [m, m, rad, rad].
-pub type Config<T> = nalgebra::Vector4<T>;
+pub type Configuration<T> = nalgebra::Vector4<T>;
 /// Velocity vector u = (u1, u2) = (speed of P1 [m/s], tractor yaw rate θ̇0 [rad/s]), eq. (2).
 pub type Velocity<T> = nalgebra::Vector2<T>;
 /// Wheel torques τ = (τ_right, τ_left) [N·m].

@@ -13,7 +13,7 @@ use crate::error::Error;
 use crate::kinematics::{Trig, u_from_nu_matrix};
 use crate::math::{Real, lit};
 use crate::model::Model;
-use crate::{Config, Torque, Velocity};
+use crate::{Configuration, Torque, Velocity};
 
 /// The plant's state: configuration q = (x, y, θ1, θ0) and tractor velocities ν = (v0, ω0).
 ///
@@ -22,7 +22,7 @@ use crate::{Config, Torque, Velocity};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlantState<T> {
     /// q = (x, y, θ1, θ0) [m, m, rad, rad].
-    pub q: Config<T>,
+    pub q: Configuration<T>,
     /// ν = (v0, ω0): speed of the tractor axle midpoint P0 along e(θ0) [m/s] and yaw rate [rad/s].
     pub nu: Vector2<T>,
 }
@@ -45,7 +45,7 @@ impl<T: Real> Mul<T> for PlantState<T> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlantRates<T> {
     /// q̇ = S_ν(q)·ν (the ν-form of (4)).
-    pub q_dot: Config<T>,
+    pub q_dot: Configuration<T>,
     /// ν̇ = M̄1ν⁻¹·(B̄ν·(τ − d) − M̄2ν·ν − C̄ν) (the ν-form of (31)).
     pub nu_dot: Vector2<T>,
     /// The disturbance d as a torque at the wheels [N·m] (zero when none acts).

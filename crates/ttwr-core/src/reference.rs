@@ -5,7 +5,7 @@ use crate::error::Error;
 use crate::flat::FlatOutput;
 use crate::math::Real;
 use crate::math::{lit, wrap_angle};
-use crate::{Config, Velocity};
+use crate::{Configuration, Velocity};
 
 /// Which way the trailer moves along the flat output: u1 = ±√(ẋ² + ẏ²) in (9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -70,13 +70,13 @@ pub struct Reference<T> {
     /// u1r = ±√(ẋ² + ẏ²) (9) [m/s].
     pub u1r: T,
     /// ω1r = θ̇1r = (ẋÿ − ẏẍ)/u1r² [rad/s]: the rotation rate of the error frame (ERRATA 3).
-    pub w1r: T,
+    pub omega1r: T,
     /// u2r = θ̇0r (10), corrected (ERRATA 2) [rad/s].
     pub u2r: T,
     /// u̇1r [m/s²].
     pub du1r: T,
     /// ω̇1r [rad/s²].
-    pub dw1r: T,
+    pub domega1r: T,
     /// u̇2r [rad/s²] (needs the fourth derivative of the flat output).
     pub du2r: T,
     /// tan ψr = tan(θ0r − θ1r) = d·ω1r/u1r.
@@ -148,10 +148,10 @@ impl<T: Real> Reference<T> {
             cos_th1r: sign * x1 / v,
             th0r: wrap_angle(th1r + tan_psi_r.atan()),
             u1r: u1,
-            w1r: w,
+            omega1r: w,
             u2r: w + psi_r_dot,
             du1r: u1_dot,
-            dw1r: w_dot,
+            domega1r: w_dot,
             du2r: w_dot + psi_r_ddot,
             tan_psi_r,
             dtan_psi_r: d * n / u1_sq,
@@ -161,8 +161,8 @@ impl<T: Real> Reference<T> {
 
     /// The reference configuration q_r = (x_r, y_r, θ1r, θ0r).
     #[inline]
-    pub fn q(&self) -> Config<T> {
-        Config::new(self.xr, self.yr, self.th1r, self.th0r)
+    pub fn q(&self) -> Configuration<T> {
+        Configuration::new(self.xr, self.yr, self.th1r, self.th0r)
     }
 
     /// The reference inputs u_r = (u1r, u2r).

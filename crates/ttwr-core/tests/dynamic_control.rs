@@ -9,17 +9,24 @@ use ttwr_core::dynamic_control::{
 };
 use ttwr_core::dynamics::Reduced;
 use ttwr_core::flat::{PaperPath, Trajectory};
-use ttwr_core::{Config, Error, Velocity};
+use ttwr_core::{Configuration, Error, Velocity};
 
 fn controller(kind: ControllerKind<f64>) -> Controller<f64, Trajectory<f64>> {
     Controller::new(ControllerConfig::paper(kind), Trajectory::Paper(PaperPath::default())).unwrap()
 }
 
 /// A state near the reference at t.
-fn state(c: &Controller<f64, Trajectory<f64>>, t: f64, dx: f64, dy: f64, de1: f64, dpsi: f64) -> Config<f64> {
+fn state(
+    c: &Controller<f64, Trajectory<f64>>,
+    t: f64,
+    dx: f64,
+    dy: f64,
+    de1: f64,
+    dpsi: f64,
+) -> Configuration<f64> {
     let r = c.reference(t).unwrap();
     let th1 = r.th1r + de1;
-    Config::new(r.xr + dx, r.yr + dy, th1, th1 + (r.th0r - r.th1r + dpsi).clamp(-1.2, 1.2))
+    Configuration::new(r.xr + dx, r.yr + dy, th1, th1 + (r.th0r - r.th1r + dpsi).clamp(-1.2, 1.2))
 }
 
 proptest! {
@@ -79,7 +86,7 @@ proptest! {
         prop_assert!((o_ra.gamma_dot - expected).abs().max() < 1e-12 * (1.0 + expected.abs().max()));
         prop_assert!(o_ra.gamma_dot.iter().all(|g| *g >= 0.0));
         // ‖q‖ uses wrapped angles
-        let qw = Config::new(q[0], q[1], ttwr_core::math::wrap_angle(q[2]), ttwr_core::math::wrap_angle(q[3]));
+        let qw = Configuration::new(q[0], q[1], ttwr_core::math::wrap_angle(q[2]), ttwr_core::math::wrap_angle(q[3]));
         prop_assert!((o_ra.regressor[1] - qw.norm()).abs() < 1e-12);
     }
 }
@@ -93,12 +100,12 @@ fn lyapunov_v2_decreases_under_fldc_on_the_nominal_plant() {
     let mut u = Velocity::new(0.0, 0.0);
     let mut t = 3.0;
     let dt = 1e-3;
-    let f = |t: f64, q: &Config<f64>, u: &Velocity<f64>| {
+    let f = |t: f64, q: &Configuration<f64>, u: &Velocity<f64>| {
         let out = c.update(t, q, u, &Vector4::zeros()).unwrap();
         let plant = Reduced::new(&m, q, u).unwrap();
         (plant.s * u, plant.u_dot(u, &out.tau).unwrap())
     };
-    let v2 = |t: f64, q: &Config<f64>, u: &Velocity<f64>| {
+    let v2 = |t: f64, q: &Configuration<f64>, u: &Velocity<f64>| {
         0.5 * c.update(t, q, u, &Vector4::zeros()).unwrap().eps.norm_squared()
     };
     let v2_0 = v2(t, &q, &u);
@@ -127,7 +134,7 @@ fn sampled_controller_advances_gamma_by_euler() {
     assert!(out.gamma_dot.iter().all(|g| *g > 0.0));
     // a failing update leaves γ̂ alone
     let before = *s.gamma_hat();
-    assert!(s.step(1.0, &Config::new(f64::NAN, 0.0, 0.0, 0.0), &u).is_err());
+    assert!(s.step(1.0, &Configuration::new(f64::NAN, 0.0, 0.0, 0.0), &u).is_err());
     assert_eq!(*s.gamma_hat(), before);
     assert_eq!(
         SampledController::new(c, 0.0, Vector4::zeros()).unwrap_err(),

@@ -9,7 +9,7 @@ use ttwr_core::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw};
 use ttwr_core::kinematics::q_dot;
 use ttwr_core::model::Model;
 use ttwr_core::reference::{Reference, ReferenceConfig};
-use ttwr_core::{Config, Error, Velocity};
+use ttwr_core::{Configuration, Error, Velocity};
 
 const D: f64 = 0.17;
 
@@ -22,17 +22,24 @@ fn reference(flat: &Trajectory<f64>, t: f64) -> Reference<f64> {
 }
 
 /// u_c as a function of (t, q) alone.
-fn u_c(flat: &Trajectory<f64>, t: f64, q: &Config<f64>) -> Velocity<f64> {
+fn u_c(flat: &Trajectory<f64>, t: f64, q: &Configuration<f64>) -> Velocity<f64> {
     law().evaluate(&reference(flat, t), q, &Velocity::zeros()).unwrap().u_c
 }
 
 /// A state near the reference at t: offsets of position, trailer heading and hitch angle, with
 /// |ψ| kept within 1.2 rad (the paper's path itself reaches ψr ≈ 0.83 rad at its wobbles).
-fn near_reference(flat: &Trajectory<f64>, t: f64, dx: f64, dy: f64, de1: f64, dpsi: f64) -> Config<f64> {
+fn near_reference(
+    flat: &Trajectory<f64>,
+    t: f64,
+    dx: f64,
+    dy: f64,
+    de1: f64,
+    dpsi: f64,
+) -> Configuration<f64> {
     let r = reference(flat, t);
     let th1 = r.th1r + de1;
     let psi = (r.th0r - r.th1r + dpsi).clamp(-1.2, 1.2);
-    Config::new(r.xr + dx, r.yr + dy, th1, th1 + psi)
+    Configuration::new(r.xr + dx, r.yr + dy, th1, th1 + psi)
 }
 
 /// Central difference refined by one Richardson step: error O(h⁴).
@@ -86,16 +93,24 @@ proptest! {
         let z = |s: f64| law().evaluate(&reference(&flat, t + s), &(q + qd * s), &Velocity::zeros()).unwrap().z;
         let zd = richardson(z, 1e-4 / (1.0 + qd.abs().max()));
         prop_assert!((zd[3] - out.w[1]).abs() < 1e-5 * (1.0 + out.w[1].abs()), "z4' {} vs w2 {}", zd[3], out.w[1]);
-        let w1r = reference(&flat, t).w1r;
-        prop_assert!((zd[0] - w1r * out.z[1] - out.w[0]).abs() < 1e-6);
+        let omega1r = reference(&flat, t).omega1r;
+        prop_assert!((zd[0] - omega1r * out.z[1] - out.w[0]).abs() < 1e-6);
     }
 }
 
 /// Integrates the kinematic closed loop q̇ = S(q)·u_c(t, q) with RK4 and returns the V1 history.
-fn closed_loop_v1(flat: &Trajectory<f64>, q0: Config<f64>, t0: f64, duration_s: f64, dt: f64) -> Vec<f64> {
+fn closed_loop_v1(
+    flat: &Trajectory<f64>,
+    q0: Configuration<f64>,
+    t0: f64,
+    duration_s: f64,
+    dt: f64,
+) -> Vec<f64> {
     let m = Model::paper();
-    let f = |t: f64, q: &Config<f64>| q_dot(&m, q, &u_c(flat, t, q)).unwrap();
-    let v1 = |t: f64, q: &Config<f64>| law().evaluate(&reference(flat, t), q, &Velocity::zeros()).unwrap().v1;
+    let f = |t: f64, q: &Configuration<f64>| q_dot(&m, q, &u_c(flat, t, q)).unwrap();
+    let v1 = |t: f64, q: &Configuration<f64>| {
+        law().evaluate(&reference(flat, t), q, &Velocity::zeros()).unwrap().v1
+    };
     let mut q = q0;
     let mut t = t0;
     let steps = (duration_s / dt).round() as usize;
@@ -126,7 +141,7 @@ fn assert_non_increasing(history: &[f64], what: &str) {
 #[test]
 fn v1_never_increases_from_the_paper_initial_condition() {
     // (69): x = 0.35, y = −0.58, θ1 = θ0 = 0.4π.
-    let q0 = Config::new(0.35, -0.58, 0.4 * std::f64::consts::PI, 0.4 * std::f64::consts::PI);
+    let q0 = Configuration::new(0.35, -0.58, 0.4 * std::f64::consts::PI, 0.4 * std::f64::consts::PI);
     let flat = Trajectory::Paper(PaperPath::default());
     let history = closed_loop_v1(&flat, q0, 0.0, 50.0, 0.01);
     assert_non_increasing(&history, "IC (69)");
@@ -224,7 +239,7 @@ fn out_of_domain_states_return_the_documented_errors() {
 fn the_printed_case_2_initial_condition_is_outside_the_domain() {
     // (70): θ1(0) = −π while θ1r(0) = π/2, so e_θ1(0) ≡ π/2 (ERRATA, singularities).
     let flat = flats()[0];
-    let q0 = Config::new(0.35, -0.58, -std::f64::consts::PI, 0.4 * std::f64::consts::PI);
+    let q0 = Configuration::new(0.35, -0.58, -std::f64::consts::PI, 0.4 * std::f64::consts::PI);
     let err = law().evaluate(&reference(&flat, 0.0), &q0, &Velocity::zeros()).unwrap_err();
     assert_eq!(err, Error::TrailerHeadingErrorLimit);
 }

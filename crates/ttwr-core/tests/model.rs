@@ -12,7 +12,7 @@ use ttwr_core::kinematics::{
 };
 use ttwr_core::model::Model;
 use ttwr_core::params::VehicleParams;
-use ttwr_core::{Config, Velocity};
+use ttwr_core::{Configuration, Velocity};
 
 fn model_with_d0(d0: f64) -> Model<f64> {
     let mut p = VehicleParams::paper();
@@ -26,7 +26,7 @@ fn e(th: f64) -> Vector2<f64> {
 }
 
 /// Centroids C0, C1 and axle midpoints P0, P1 from the geometry of ERRATA.
-fn points(m: &Model<f64>, q: &Config<f64>) -> [Vector2<f64>; 4] {
+fn points(m: &Model<f64>, q: &Configuration<f64>) -> [Vector2<f64>; 4] {
     let p = m.params();
     let p1 = Vector2::new(q[0], q[1]);
     let h = p1 + e(q[2]) * p.d1_m;
@@ -36,7 +36,7 @@ fn points(m: &Model<f64>, q: &Config<f64>) -> [Vector2<f64>; 4] {
     [c0, c1, p0, p1]
 }
 
-fn kinetic_energy(m: &Model<f64>, q: &Config<f64>, qd: &Config<f64>) -> f64 {
+fn kinetic_energy(m: &Model<f64>, q: &Configuration<f64>, qd: &Configuration<f64>) -> f64 {
     let h = 1e-6;
     let [c0p, c1p, ..] = points(m, &(q + qd * h));
     let [c0m, c1m, ..] = points(m, &(q - qd * h));
@@ -49,7 +49,7 @@ fn kinetic_energy(m: &Model<f64>, q: &Config<f64>, qd: &Config<f64>) -> f64 {
         + 0.5 * p.i1_kgm2 * qd[2] * qd[2]
 }
 
-fn state() -> impl Strategy<Value = (Config<f64>, Velocity<f64>, f64)> {
+fn state() -> impl Strategy<Value = (Configuration<f64>, Velocity<f64>, f64)> {
     (
         -2.0..2.0f64,
         -2.0..2.0f64,
@@ -60,7 +60,7 @@ fn state() -> impl Strategy<Value = (Config<f64>, Velocity<f64>, f64)> {
         prop_oneof![Just(0.0), 0.0..0.06f64],
     )
         .prop_map(|(x, y, th1, psi, u1, u2, d0)| {
-            (Config::new(x, y, th1, th1 + psi), Velocity::new(u1, u2), d0)
+            (Configuration::new(x, y, th1, th1 + psi), Velocity::new(u1, u2), d0)
         })
 }
 
@@ -94,7 +94,7 @@ proptest! {
     #[test]
     fn mass_matrix_is_the_kinetic_energy((q, u, d0) in state(), w in -2.0..2.0f64) {
         let m = model_with_d0(d0);
-        let qd = Config::new(u[0], -u[1], w, u[1]); // any q̇, constrained or not
+        let qd = Configuration::new(u[0], -u[1], w, u[1]); // any q̇, constrained or not
         let mm = mass_matrix(&m, &q);
         let t_matrix = 0.5 * (qd.transpose() * mm * qd)[(0, 0)];
         prop_assert!((t_matrix - kinetic_energy(&m, &q, &qd)).abs() < 1e-8);
@@ -106,12 +106,12 @@ proptest! {
     fn coriolis_follows_from_lagrange((q, u, d0) in state(), w in -2.0..2.0f64) {
         // C = Ṁ q̇ − ½ ∂(q̇ᵀ M q̇)/∂q, with both derivatives by central differences.
         let m = model_with_d0(d0);
-        let qd = Config::new(u[0], -u[1], w, u[1]);
+        let qd = Configuration::new(u[0], -u[1], w, u[1]);
         let h = 1e-6;
         let m_dot = (mass_matrix(&m, &(q + qd * h)) - mass_matrix(&m, &(q - qd * h))) / (2.0 * h);
         let mut grad = Vector4::zeros();
         for k in 0..4 {
-            let mut dq = Config::zeros();
+            let mut dq = Configuration::zeros();
             dq[k] = h;
             let tp = (qd.transpose() * mass_matrix(&m, &(q + dq)) * qd)[(0, 0)];
             let tm = (qd.transpose() * mass_matrix(&m, &(q - dq)) * qd)[(0, 0)];
@@ -127,7 +127,7 @@ proptest! {
         // Traction τ/r along e(θ0) at the contacts P0 ± b·n(θ0) (right wheel at −b·n).
         let m = model_with_d0(d0);
         let p = *m.params();
-        let contacts = |q: &Config<f64>| {
+        let contacts = |q: &Configuration<f64>| {
             let [_, _, p0, _] = points(&m, q);
             let n = Vector2::new(-q[3].sin(), q[3].cos());
             [p0 - n * p.b_m, p0 + n * p.b_m]
@@ -135,7 +135,7 @@ proptest! {
         let b = input_matrix(&m, &q);
         let h = 1e-6;
         for k in 0..4 {
-            let mut dq = Config::zeros();
+            let mut dq = Configuration::zeros();
             dq[k] = h;
             let (cp, cm) = (contacts(&(q + dq)), contacts(&(q - dq)));
             for wheel in 0..2 {
@@ -161,7 +161,7 @@ proptest! {
         // d/dt(½ uᵀ M̄1 u) = uᵀ B̄ τ: checks M̄2 and C̄ against M̄1 (ERRATA facts).
         let m = model_with_d0(d0);
         let tau = Vector2::new(tr, tl);
-        let energy = |q: &Config<f64>, u: &Velocity<f64>| {
+        let energy = |q: &Configuration<f64>, u: &Velocity<f64>| {
             let r = Reduced::new(&m, q, u).unwrap();
             0.5 * (u.transpose() * r.m1bar * u)[(0, 0)]
         };
@@ -218,7 +218,7 @@ fn reduced_model_has_the_errata_closed_form_on_axle() {
     let m = Model::<f64>::paper();
     let p = *m.params();
     for &(th1, psi) in &[(0.3, 0.0), (-2.0, 0.7), (1.1, -1.2), (3.0, 0.25)] {
-        let q = Config::new(0.1, -0.2, th1, th1 + psi);
+        let q = Configuration::new(0.1, -0.2, th1, th1 + psi);
         let r = Reduced::new(&m, &q, &Velocity::new(0.05, 0.3)).unwrap();
         let tp = f64::tan(psi);
         let expected_m1 = nalgebra::Matrix2::new(
@@ -235,14 +235,14 @@ fn reduced_model_has_the_errata_closed_form_on_axle() {
     // And the paper's printed inertia constants of (26).
     assert!((m.inertia_theta1() - (0.9 * 0.17 * 0.17 + 0.00078)).abs() < 1e-15);
     assert!((m.inertia_theta0() - (0.9 * 0.029 * 0.029 + 0.0035)).abs() < 1e-15);
-    let mm: Matrix4<f64> = mass_matrix(&m, &Config::new(0.0, 0.0, 0.0, 0.0));
+    let mm: Matrix4<f64> = mass_matrix(&m, &Configuration::new(0.0, 0.0, 0.0, 0.0));
     assert!((mm[(0, 2)]).abs() < 1e-15 && (mm[(1, 2)] - 0.9 * 0.17).abs() < 1e-15);
 }
 
 #[test]
 fn u_coordinates_report_the_jackknife_singularity() {
     let m = Model::<f64>::paper();
-    let q = Config::new(0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_2);
+    let q = Configuration::new(0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_2);
     assert_eq!(s_matrix(&m, &q).unwrap_err(), ttwr_core::Error::HitchAngleLimit);
     assert!(Reduced::new(&m, &q, &Velocity::new(0.1, 0.0)).is_err());
     // while the ν-form stays regular there

@@ -68,10 +68,10 @@ fn reference_derivatives_match_finite_differences() {
                 let t = 0.2 + k as f64 * 0.83;
                 let now = r(t);
                 let checks = [
-                    ("th1r'", central_angle(|t| r(t).th1r, t), now.w1r),
+                    ("th1r'", central_angle(|t| r(t).th1r, t), now.omega1r),
                     ("th0r'", central_angle(|t| r(t).th0r, t), now.u2r),
                     ("u1r'", central(|t| r(t).u1r, t), now.du1r),
-                    ("w1r'", central(|t| r(t).w1r, t), now.dw1r),
+                    ("omega1r'", central(|t| r(t).omega1r, t), now.domega1r),
                     ("u2r'", central(|t| r(t).u2r, t), now.du2r),
                     ("tanpsi'", central(|t| r(t).tan_psi_r, t), now.dtan_psi_r),
                     ("tanpsi''", central(|t| r(t).dtan_psi_r, t), now.ddtan_psi_r),

@@ -13,7 +13,7 @@ use pyo3::types::{PyDict, PyList};
 use ttwr_core::dynamic_control::{ControlOutput, Controller};
 use ttwr_core::dynamics::Reduced;
 use ttwr_core::flat::{FlatOutput, FlatSample};
-use ttwr_core::{Config, Velocity};
+use ttwr_core::{Configuration, Velocity};
 use ttwr_sim::builtins;
 use ttwr_sim::control_message::FIELDS;
 use ttwr_sim::limits::Limits;
@@ -317,7 +317,7 @@ fn update(
     choice: ControllerChoice,
     flat: &AnyFlat,
     t: f64,
-    q: &Config<f64>,
+    q: &Configuration<f64>,
     u: &Velocity<f64>,
     g: &Vector4<f64>,
 ) -> PyResult<ControlOutput<f64>> {
@@ -340,10 +340,10 @@ fn reference_dict<'py>(
         ("th1r", r.th1r),
         ("th0r", r.th0r),
         ("u1r", r.u1r),
-        ("w1r", r.w1r),
+        ("omega1r", r.omega1r),
         ("u2r", r.u2r),
         ("du1r", r.du1r),
-        ("dw1r", r.dw1r),
+        ("domega1r", r.domega1r),
         ("du2r", r.du2r),
     ] {
         d.set_item(k, v)?;
@@ -368,7 +368,7 @@ fn evaluate<'py>(
     let spec: ControllerSpec = serde_json::from_str(controller_json)
         .map_err(|e| err(format!("malformed controller settings: {e}")))?;
     let flat = any_flat(trajectory_json, flat)?;
-    let (q, u, g) = (Config::from(q), Velocity::from(u), Vector4::from(gamma_hat));
+    let (q, u, g) = (Configuration::from(q), Velocity::from(u), Vector4::from(gamma_hat));
     let fl = update(&spec, ControllerChoice::Fldc, &flat, t, &q, &u, &g)?;
     let ra = update(&spec, ControllerChoice::Rafldc, &flat, t, &q, &u, &g)?;
     let rs = update(&spec, ControllerChoice::RafldcSat, &flat, t, &q, &u, &g)?;
@@ -559,7 +559,7 @@ impl PyStepper {
     /// there: on a refusal, `failure` is the reason and the controller's outputs are None.
     fn control<'py>(&mut self, py: Python<'py>, q: [f64; 4], u: [f64; 2]) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        let result = self.inner.control(&Config::from(q), &Velocity::from(u));
+        let result = self.inner.control(&Configuration::from(q), &Velocity::from(u));
         let (_, applied) = self.inner.torques();
         d.set_item("tau", vec2(py, &applied))?;
         match result {

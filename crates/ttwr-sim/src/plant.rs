@@ -7,7 +7,7 @@ use ttwr_core::kinematics::{Trig, nu_from_u, u_from_nu_matrix};
 use ttwr_core::model::Model;
 use ttwr_core::params::VehicleParams;
 use ttwr_core::plant::{Plant as CorePlant, rates_nu};
-use ttwr_core::{Config, Torque, Velocity};
+use ttwr_core::{Configuration, Torque, Velocity};
 
 use crate::error::SimError;
 use crate::scenario::{DisturbanceLevel, DisturbanceSpec, Scenario};
@@ -98,7 +98,11 @@ impl Plant {
     /// # Errors
     /// [`ttwr_core::Error::Singular`] at |ψ(0)| = π/2 with u(0) ≠ 0 (u does not determine ν
     /// there).
-    pub fn initial_state(&self, q: Config<f64>, u: Velocity<f64>) -> Result<PlantState, ttwr_core::Error> {
+    pub fn initial_state(
+        &self,
+        q: Configuration<f64>,
+        u: Velocity<f64>,
+    ) -> Result<PlantState, ttwr_core::Error> {
         let model = &self.phases[0].1;
         let nu = if u == Velocity::zeros() { Vector2::zeros() } else { nu_from_u(model, &q, &u)? };
         Ok(PlantState { q, nu })

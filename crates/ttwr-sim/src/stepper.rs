@@ -7,7 +7,7 @@ use ttwr_core::dynamic_control::{ControlOutput, Controller, euler_estimates};
 use ttwr_core::flat::Trajectory;
 use ttwr_core::plant::DivergenceLimits;
 use ttwr_core::robust::{RobustController, RobustState};
-use ttwr_core::{Config, Torque, Velocity};
+use ttwr_core::{Configuration, Torque, Velocity};
 
 use crate::choice::{ControllerChoice, Mode};
 use crate::error::SimError;
@@ -63,7 +63,8 @@ impl Stepper {
             }
             _ => None,
         };
-        let state = sim.plant().initial_state(Config::from(scenario.initial.q), scenario.initial.u.into())?;
+        let state =
+            sim.plant().initial_state(Configuration::from(scenario.initial.q), scenario.initial.u.into())?;
         Ok(Self {
             sim,
             controller,
@@ -121,7 +122,7 @@ impl Stepper {
     /// The run's failure (this one, or the earlier one that stopped it).
     pub fn control(
         &mut self,
-        q: &Config<f64>,
+        q: &Configuration<f64>,
         u: &Velocity<f64>,
     ) -> Result<ControlOutput<f64>, RunFailure<f64>> {
         if let Some(f) = self.failure {

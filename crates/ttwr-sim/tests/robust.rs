@@ -9,7 +9,7 @@ use nalgebra::{Matrix4, Vector2};
 use ttwr_core::flat::Trajectory;
 use ttwr_core::robust::supervisor::SupervisorMode;
 use ttwr_core::robust::{RobustConfig, RobustController};
-use ttwr_core::{Config, Torque};
+use ttwr_core::{Configuration, Torque};
 use ttwr_sim::builtins::{NAMES, builtin};
 use ttwr_sim::plant::PlantState;
 use ttwr_sim::record::NullSink;
@@ -56,8 +56,10 @@ fn closed_loop(
     let controller =
         RobustController::new(robust_config(&scenario.controller, period_s), scenario.trajectory).unwrap();
     let mut state = controller.initial_state();
-    let mut plant =
-        sim.plant().initial_state(Config::from(scenario.initial.q), scenario.initial.u.into()).unwrap();
+    let mut plant = sim
+        .plant()
+        .initial_state(Configuration::from(scenario.initial.q), scenario.initial.u.into())
+        .unwrap();
     let dt = scenario.dt_s;
     let per_sample = (period_s / dt).round() as u64;
     let mut held = Torque::zeros();
@@ -196,8 +198,10 @@ fn f32_and_f64_controllers_close_the_same_loop() {
     closed_loop(&scenario, 0.033, |_, plant, _, _| path64.push(plant.q));
     let sim = Simulation::new(&scenario, ControllerChoice::Fldc, Mode::Sampled).unwrap();
     let mut s32 = c32.initial_state();
-    let mut plant =
-        sim.plant().initial_state(Config::from(scenario.initial.q), scenario.initial.u.into()).unwrap();
+    let mut plant = sim
+        .plant()
+        .initial_state(Configuration::from(scenario.initial.q), scenario.initial.u.into())
+        .unwrap();
     let mut held = Torque::zeros();
     let mut worst = 0.0_f64;
     let mut sample = 0;

@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use nalgebra::{Vector2, Vector4};
-use ttwr_core::Config;
+use ttwr_core::Configuration;
 use ttwr_core::dynamics::Reduced;
 use ttwr_core::kinematics::{Trig, u_from_nu_matrix};
 use ttwr_core::model::Model;
@@ -36,10 +36,10 @@ fn plant_agrees_with_the_u_coordinate_dynamics_to_round_off() {
         let ctx = plant.context(0.0);
         let model = Model::new(s.plant).unwrap();
         let tau = |t: f64| Vector2::new(0.02 * (1.3 * t).sin(), 0.015 * (0.7 * t).cos());
-        let mut state = PlantState { q: Config::new(0.1, 0.2, 0.3, 0.5), nu: Vector2::new(0.05, 0.1) };
+        let mut state = PlantState { q: Configuration::new(0.1, 0.2, 0.3, 0.5), nu: Vector2::new(0.05, 0.1) };
         let mut q = state.q;
         let mut u = u_from_nu_matrix(&model, &Trig::new(&q)) * state.nu;
-        let f = |t: f64, q: &Config<f64>, u: &Vector2<f64>| {
+        let f = |t: f64, q: &Configuration<f64>, u: &Vector2<f64>| {
             let r = Reduced::new(&model, q, u).unwrap();
             (r.s * u, r.u_dot(u, &tau(t)).unwrap())
         };
@@ -278,7 +278,7 @@ fn disturbances_reach_the_plant_at_their_level() {
         quiet.disturbance = None;
         let calm = Plant::new(&quiet).unwrap();
         let off = calm.context(30.0);
-        let state = PlantState { q: Config::new(0.1, 0.3, 1.0, 1.4), nu: Vector2::new(0.06, 0.3) };
+        let state = PlantState { q: Configuration::new(0.1, 0.3, 1.0, 1.4), nu: Vector2::new(0.06, 0.3) };
         let tau = Vector2::new(0.2, -0.1);
         let t = 30.0;
         let with = plant.rates(&on, t, &state, &tau).unwrap();
@@ -327,7 +327,7 @@ fn the_stepper_matches_the_sampled_mode_and_adapts_over_the_elapsed_time() {
         st.advance(0.033).unwrap();
     }
     let last = rec.len() - 1;
-    assert!((st.state().q - Config::from_column_slice(&rec.q[4 * last..])).abs().max() < 1e-12);
+    assert!((st.state().q - Configuration::from_column_slice(&rec.q[4 * last..])).abs().max() < 1e-12);
     // calling control twice at the same instant does not adapt twice
     let (q, u) = (st.state().q, st.u());
     st.control(&q, &u).unwrap();

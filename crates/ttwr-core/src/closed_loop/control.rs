@@ -11,13 +11,13 @@ use crate::kinematics::{Trig, nu_from_u};
 use crate::math::Real;
 use crate::reference::Reference;
 use crate::robust::{RobustController, RobustOutput, RobustState};
-use crate::{Config, Velocity};
+use crate::{Configuration, Velocity};
 
 /// What a controller measures at a sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Measurement<T> {
     /// Configuration q = (x, y, θ1, θ0).
-    pub q: Config<T>,
+    pub q: Configuration<T>,
     /// u = (u1, u2): speed of the trailer axle midpoint P1 and tractor yaw rate (2).
     pub u: Velocity<T>,
     /// ν = (v0, ω0) where it is measured directly (wheel encoders); `None` where only u is
@@ -69,7 +69,7 @@ pub trait ContinuousControl<T: Real> {
     fn evaluate(
         &self,
         reference: &Reference<T>,
-        q: &Config<T>,
+        q: &Configuration<T>,
         trig: &Trig<T>,
         u: &Velocity<T>,
         gamma_hat: &Vector4<T>,
@@ -84,7 +84,7 @@ impl<T: Real, F: FlatOutput<T>> ContinuousControl<T> for Controller<T, F> {
     fn evaluate(
         &self,
         reference: &Reference<T>,
-        q: &Config<T>,
+        q: &Configuration<T>,
         trig: &Trig<T>,
         u: &Velocity<T>,
         gamma_hat: &Vector4<T>,

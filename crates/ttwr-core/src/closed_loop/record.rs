@@ -5,7 +5,7 @@ use nalgebra::{Vector2, Vector4};
 
 use crate::dynamic_control::ControlOutput;
 use crate::params::VehicleParams;
-use crate::{Config, Torque, Velocity};
+use crate::{Configuration, Torque, Velocity};
 
 /// One controller evaluation with the plant state it saw.
 #[derive(Debug, Clone, Copy)]
@@ -15,7 +15,7 @@ pub struct LoopRecord<'a, T> {
     /// Plant step index (t = step·dt).
     pub step: u64,
     /// True configuration q.
-    pub q: Config<T>,
+    pub q: Configuration<T>,
     /// Measured u = (u1, u2).
     pub u: Velocity<T>,
     /// Tractor velocities ν = (v0, ω0).
@@ -42,9 +42,9 @@ pub struct SampleRecord<T> {
     /// Step index.
     pub step: u64,
     /// True configuration q.
-    pub q: Config<T>,
+    pub q: Configuration<T>,
     /// Reference configuration q_r.
-    pub q_ref: Config<T>,
+    pub q_ref: Configuration<T>,
     /// Measured u.
     pub u: Velocity<T>,
     /// The command u_c in force (18).

@@ -39,7 +39,7 @@ use crate::math::{Real, all_finite, lit, wrap_angle};
 use crate::model::Model;
 use crate::params::VehicleParams;
 use crate::reference::{Reference, ReferenceConfig};
-use crate::{Config, Torque};
+use crate::{Configuration, Torque};
 
 use allocation::allocate_yaw_priority;
 use hitch_estimator::HitchEstimator;
@@ -278,7 +278,7 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         &self,
         state: &mut RobustState<T>,
         t_s: T,
-        q: &Config<T>,
+        q: &Configuration<T>,
         nu: &Vector2<T>,
     ) -> Result<RobustOutput<T>, Error> {
         if !all_finite(q.iter().copied()) {
@@ -313,7 +313,7 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
             }
             SupervisorMode::Tracking => {
                 // The law sees the hitch angle of the towing point's velocity (offaxle.rs).
-                let q_law = Config::new(q[0], q[1], q[2], q[3] - skew);
+                let q_law = Configuration::new(q[0], q[1], q[2], q[3] - skew);
                 let u_law = Vector2::new(u[0], u[1] - skew_rate);
                 self.law.evaluate(&reference, &q_law, &u_law).ok().map(|mut k| {
                     k.u_c[1] += skew_rate;
@@ -343,9 +343,9 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
             }
         };
         let reduced = ReducedNu::from_trig(&self.model, &trig, nu);
-        let b_inv = inverse2(&reduced.b, "Bnu")?;
-        let gain = b_inv * reduced.m1;
-        let bias = b_inv * (reduced.m2 * nu + reduced.c);
+        let b_inv = inverse2(&reduced.bbar, "Bnu")?;
+        let gain = b_inv * reduced.m1bar;
+        let bias = b_inv * (reduced.m2bar * nu + reduced.cbar);
         let eps = nu_c - nu;
         let tau_feedforward = gain * nu_c_dot + bias;
         let tau_feedback = gain * self.k_discrete.component_mul(&eps);

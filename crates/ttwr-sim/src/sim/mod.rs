@@ -19,7 +19,7 @@ use ttwr_core::flat::{FlatOutput, Trajectory};
 use ttwr_core::integrate::StepTimes;
 use ttwr_core::plant::DivergenceLimits;
 use ttwr_core::robust::RobustController;
-use ttwr_core::{Config, Torque};
+use ttwr_core::{Configuration, Torque};
 
 use crate::choice::{ControllerChoice, Mode};
 use crate::error::SimError;
@@ -157,7 +157,7 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
         sink.begin()?;
         let mut metrics = MetricsAccumulator::new(&self.scenario.windows, self.scenario.dt_s);
         let gamma_hat0 = Vector4::from(self.scenario.controller.gamma_hat0);
-        let q0 = Config::from(self.scenario.initial.q);
+        let q0 = Configuration::from(self.scenario.initial.q);
         let end = match self.plant.initial_state(q0, self.scenario.initial.u.into()) {
             Ok(x0) => self.run_from(x0, gamma_hat0, &mut RunObserver { sink, metrics: &mut metrics })?,
             Err(e) => {

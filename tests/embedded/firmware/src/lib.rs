@@ -20,7 +20,7 @@ use cortex_m_rt::{ExceptionFrame, exception};
 use cortex_m_semihosting::{debug, hprintln};
 use ttwr_loop::report::{ErrorLine, Readable, RobustLine, STATUS_OK, StateLine};
 use ttwr_loop::robust::RobustFinal;
-use ttwr_loop::{FinalState, LoopError, Real};
+use ttwr_loop::{FinalState, LoopError, ReportReal};
 
 /// Ends the program through semihosting: QEMU exits with status 0 if `success`, else 1.
 pub fn exit(success: bool) -> ! {
@@ -50,7 +50,7 @@ pub fn check_fpu() -> bool {
 }
 
 /// Prints a run's result as report lines ([`ttwr_loop::report`]); true on success.
-pub fn report<T: Real>(result: &Result<FinalState<T>, LoopError>) -> bool {
+pub fn report<T: ReportReal>(result: &Result<FinalState<T>, LoopError>) -> bool {
     match result {
         Ok(state) => {
             hprintln!("{}", Readable(state));
@@ -65,7 +65,7 @@ pub fn report<T: Real>(result: &Result<FinalState<T>, LoopError>) -> bool {
 }
 
 /// Prints a robust run's result as report lines ([`ttwr_loop::report`]); true on success.
-pub fn report_robust<T: Real>(result: &Result<RobustFinal<T>, LoopError>) -> bool {
+pub fn report_robust<T: ReportReal>(result: &Result<RobustFinal<T>, LoopError>) -> bool {
     match result {
         Ok(state) => {
             hprintln!("{}", state);
@@ -110,24 +110,24 @@ pub mod footprint {
     use ttwr_core::flat::{PaperPath, Trajectory};
     use ttwr_core::math::lit;
     use ttwr_core::robust::{RobustConfig, RobustController};
-    use ttwr_core::{Config, Velocity};
-    use ttwr_loop::{Real, Scenario};
+    use ttwr_core::{Configuration, Velocity};
+    use ttwr_loop::{IdealLoopScenario, ReportReal};
 
     /// A sample (t, q, u) hidden from the optimiser, so that nothing is evaluated at compile time.
-    pub fn inputs<T: Real>() -> (T, Config<T>, Velocity<T>) {
-        let q0 = Scenario::<T>::paper_ideal().q0;
+    pub fn inputs<T: ReportReal>() -> (T, Configuration<T>, Velocity<T>) {
+        let q0 = IdealLoopScenario::<T>::paper_ideal().q0;
         black_box((lit(0.5), q0, Velocity::new(lit(0.02), lit(0.3))))
     }
 
     /// Folds bit patterns into one word, so that the values must be computed and cannot be
     /// discarded.
-    pub fn digest<T: Real>(values: impl IntoIterator<Item = T>) -> u64 {
+    pub fn digest<T: ReportReal>(values: impl IntoIterator<Item = T>) -> u64 {
         values.into_iter().fold(0, |acc, v| acc.rotate_left(7) ^ v.to_bits_u64())
     }
 
     /// One sampled RAFLDC update (Ts = 1 ms as in paper-ideal, γ̂ = 0) on [`inputs`], digested;
     /// `None` on error.
-    pub fn controller_digest<T: Real>() -> Option<u64> {
+    pub fn controller_digest<T: ReportReal>() -> Option<u64> {
         let (t, q, u) = inputs::<T>();
         let config = ControllerConfig::<T>::paper(ControllerKind::rafldc_sat());
         let controller = Controller::new(config, Trajectory::Paper(PaperPath::default())).ok()?;
@@ -139,7 +139,7 @@ pub mod footprint {
     /// Two robust updates (Ts = 33 ms as in paper-case1) on [`inputs`] (u read as ν) and on a
     /// second sample one period later, digested; `None` on error. Two, so that the observer's
     /// correction, which needs a previous sample, is part of the code.
-    pub fn robust_digest<T: Real>() -> Option<u64> {
+    pub fn robust_digest<T: ReportReal>() -> Option<u64> {
         let (t, q, nu) = inputs::<T>();
         let period: T = lit(0.033);
         let controller =

@@ -1,12 +1,12 @@
 //! Judging two final states: exact agreement of the same computation on two machines, and the
 //! agreement of the f32 computation with the f64 one.
 
-use crate::{FIELD_COUNT, FIELD_NAMES, FinalState, Real};
+use crate::{FIELD_COUNT, FIELD_NAMES, FinalState, ReportReal};
 
 /// Distance in units in the last place between two values of the same type: the number of
 /// representable values between them (0 iff the bit patterns are equal, or for +0 and −0).
 /// Any NaN is `u64::MAX` away from everything but its own bit pattern.
-pub fn ulp_distance<T: Real>(a: T, b: T) -> u64 {
+pub fn ulp_distance<T: ReportReal>(a: T, b: T) -> u64 {
     let (ba, bb) = (a.to_bits_u64(), b.to_bits_u64());
     if ba == bb {
         return 0;
@@ -39,7 +39,7 @@ pub struct Mismatch<T> {
 
 /// The fields whose bit patterns differ between `left` and `right`, in [`FIELD_NAMES`] order.
 /// The step counts are compared separately, with `==`.
-pub fn mismatches<T: Real>(
+pub fn mismatches<T: ReportReal>(
     left: &FinalState<T>,
     right: &FinalState<T>,
 ) -> impl Iterator<Item = Mismatch<T>> + use<T> {
@@ -48,7 +48,7 @@ pub fn mismatches<T: Real>(
 
 /// The fields whose bit patterns differ between two value lists of the same loop (`names` in
 /// their order): [`mismatches`] for any loop.
-pub fn mismatches_of<T: Real, const N: usize>(
+pub fn mismatches_of<T: ReportReal, const N: usize>(
     names: [&'static str; N],
     left: [T; N],
     right: [T; N],
@@ -186,7 +186,7 @@ pub fn f32_vs_f64_of<const N: usize>(
 mod tests {
     use super::*;
     use crate::report::{StateLine, parse_state};
-    use crate::{Scenario, run};
+    use crate::{IdealLoopScenario, run};
     use std::string::ToString;
     use std::vec::Vec;
 
@@ -202,7 +202,7 @@ mod tests {
 
     #[test]
     fn a_one_ulp_perturbation_is_caught_in_every_field() {
-        let state = run(&Scenario::<f32>::paper_ideal()).unwrap();
+        let state = run(&IdealLoopScenario::<f32>::paper_ideal()).unwrap();
         for i in 0..FIELD_COUNT {
             let mut values = state.values();
             values[i] = f32::from_bits(values[i].to_bits() ^ 1);
@@ -217,8 +217,8 @@ mod tests {
 
     #[test]
     fn f32_agrees_with_f64_within_the_bounds() {
-        let single = run(&Scenario::<f32>::paper_ideal()).unwrap();
-        let double = run(&Scenario::<f64>::paper_ideal()).unwrap();
+        let single = run(&IdealLoopScenario::<f32>::paper_ideal()).unwrap();
+        let double = run(&IdealLoopScenario::<f64>::paper_ideal()).unwrap();
         let dev = f32_vs_f64(&single, &double, &F32_VS_F64);
         for d in &dev {
             assert!(d.ok(), "{d:?}");
@@ -231,10 +231,10 @@ mod tests {
     fn a_wrong_computation_fails_the_f32_vs_f64_bounds() {
         // One period fewer is the kind of slip (an off-by-one in the loop) the bounds must see:
         // it moves t, q, ν and u (γ̂ and τ change by less than f32's own rounding).
-        let mut scenario = Scenario::<f32>::paper_ideal();
+        let mut scenario = IdealLoopScenario::<f32>::paper_ideal();
         scenario.control_steps -= 1;
         let short = run(&scenario).unwrap();
-        let double = run(&Scenario::<f64>::paper_ideal()).unwrap();
+        let double = run(&IdealLoopScenario::<f64>::paper_ideal()).unwrap();
         let failing = f32_vs_f64(&short, &double, &F32_VS_F64).iter().filter(|d| !d.ok()).count();
         assert!(failing >= 9, "{failing}");
     }

@@ -22,7 +22,7 @@
 //! scenario paper-case1 (disturbance from 25 s, masses × 1.5 from 40 s, |τ| ≤ 1 N·m) sampled at
 //! the camera's 33 ms, for the whole 50 s.
 //!
-//! Everything is generic over [`Real`] (`f32`, `f64`), `no_std`, allocation-free and
+//! Everything is generic over [`ReportReal`] (`f32`, `f64`), `no_std`, allocation-free and
 //! panic-free, so the same code is compiled for the firmware and for the host; [`report`]
 //! prints a final state so that it can be read back bit for bit, and [`compare`] judges two
 //! of them.
@@ -49,10 +49,10 @@ use ttwr_core::kinematics::u_from_nu;
 use ttwr_core::math::lit;
 use ttwr_core::model::Model;
 use ttwr_core::plant::{NominalPlant, Plant, PlantState};
-use ttwr_core::{Config, Error, Torque, Velocity};
+use ttwr_core::{Configuration, Error, Torque, Velocity};
 
 /// A float type the loop runs in, with the exact bit access the report needs.
-pub trait Real: ttwr_core::math::Real {
+pub trait ReportReal: ttwr_core::math::Real {
     /// `"f32"` or `"f64"`: the tag of this type's lines in a report.
     const NAME: &'static str;
     /// Width of the bit pattern: 32 or 64.
@@ -65,7 +65,7 @@ pub trait Real: ttwr_core::math::Real {
     fn to_f64(self) -> f64;
 }
 
-impl Real for f32 {
+impl ReportReal for f32 {
     const NAME: &'static str = "f32";
     const BITS: u32 = 32;
     fn to_bits_u64(self) -> u64 {
@@ -79,7 +79,7 @@ impl Real for f32 {
     }
 }
 
-impl Real for f64 {
+impl ReportReal for f64 {
     const NAME: &'static str = "f64";
     const BITS: u32 = 64;
     fn to_bits_u64(self) -> u64 {
@@ -95,9 +95,9 @@ impl Real for f64 {
 
 /// The closed-loop scenario: initial state, controller and timing.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Scenario<T> {
+pub struct IdealLoopScenario<T> {
     /// q(0) = (x, y, θ1, θ0) [m, m, rad, rad].
-    pub q0: Config<T>,
+    pub q0: Configuration<T>,
     /// ν(0) = (v0, ω0) [m/s, rad/s].
     pub nu0: Vector2<T>,
     /// γ̂(0), the adaptive estimates of (58).
@@ -112,7 +112,7 @@ pub struct Scenario<T> {
     pub control_steps: u32,
 }
 
-impl<T: Real> Scenario<T> {
+impl<T: ReportReal> IdealLoopScenario<T> {
     /// "paper-ideal" sampled at Ts = 1 ms (see the crate documentation for why not 33 ms), one
     /// plant RK4 step of 1 ms per period, 3000 periods (3 s).
     pub fn paper_ideal() -> Self {
@@ -166,7 +166,7 @@ pub struct FinalState<T> {
     /// Final time [s].
     pub t_s: T,
     /// Final configuration q.
-    pub q: Config<T>,
+    pub q: Configuration<T>,
     /// Final tractor velocities ν = (v0, ω0).
     pub nu: Vector2<T>,
     /// Final u = J(ψ)·ν, what the controller would measure next.
@@ -188,7 +188,7 @@ pub const FIELD_NAMES: [&str; FIELD_COUNT] = [
     "tau_r", "tau_l", "e_pos",
 ];
 
-impl<T: Real> FinalState<T> {
+impl<T: ReportReal> FinalState<T> {
     /// The reported values in the order of [`FIELD_NAMES`].
     pub fn values(&self) -> [T; FIELD_COUNT] {
         let (q, g) = (&self.q, &self.gamma_hat);
@@ -217,7 +217,7 @@ impl<T: Real> FinalState<T> {
         Self {
             steps,
             t_s: v[0],
-            q: Config::new(v[1], v[2], v[3], v[4]),
+            q: Configuration::new(v[1], v[2], v[3], v[4]),
             nu: Vector2::new(v[5], v[6]),
             u: Velocity::new(v[7], v[8]),
             gamma_hat: Vector4::new(v[9], v[10], v[11], v[12]),
@@ -236,10 +236,10 @@ pub type LoopController<T> = SampledController<T, Trajectory<T>>;
 /// [`ClosedLoop::controller_mut`], [`ClosedLoop::hold`], [`ClosedLoop::advance`]) are public so
 /// that the benchmark can time the controller update alone.
 #[derive(Debug, Clone, Copy)]
-pub struct ClosedLoop<T: Real> {
+pub struct ClosedLoop<T: ReportReal> {
     plant: Model<T>,
     controller: LoopController<T>,
-    q: Config<T>,
+    q: Configuration<T>,
     nu: Vector2<T>,
     tau: Torque<T>,
     steps: u32,
@@ -248,13 +248,13 @@ pub struct ClosedLoop<T: Real> {
     h_s: T,
 }
 
-impl<T: Real> ClosedLoop<T> {
+impl<T: ReportReal> ClosedLoop<T> {
     /// Builds the loop for `scenario`.
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] for a bad controller configuration, period or γ̂(0), or for
     /// zero substeps.
-    pub fn new(scenario: &Scenario<T>) -> Result<Self, Error> {
+    pub fn new(scenario: &IdealLoopScenario<T>) -> Result<Self, Error> {
         let config = ControllerConfig::<T>::paper(scenario.kind);
         let controller = Controller::new(config, Trajectory::Paper(PaperPath::default()))?;
         let controller = SampledController::new(controller, scenario.period_s, scenario.gamma_hat0)?;
@@ -282,7 +282,7 @@ impl<T: Real> ClosedLoop<T> {
     }
 
     /// What the controller samples now: (t, q, u) with u = J(ψ)·ν.
-    pub fn measurement(&self) -> (T, Config<T>, Velocity<T>) {
+    pub fn measurement(&self) -> (T, Configuration<T>, Velocity<T>) {
         (self.time_s(), self.q, u_from_nu(&self.plant, &self.q, &self.nu))
     }
 
@@ -369,7 +369,7 @@ impl<T: Real> ClosedLoop<T> {
 ///
 /// # Errors
 /// The first [`LoopError`].
-pub fn run<T: Real>(scenario: &Scenario<T>) -> Result<FinalState<T>, LoopError> {
+pub fn run<T: ReportReal>(scenario: &IdealLoopScenario<T>) -> Result<FinalState<T>, LoopError> {
     let mut closed =
         ClosedLoop::new(scenario).map_err(|error| LoopError { step: 0, stage: Stage::Setup, error })?;
     for _ in 0..scenario.control_steps {
@@ -384,7 +384,7 @@ mod tests {
 
     #[test]
     fn paper_ideal_tracks_the_reference() {
-        let scenario = Scenario::<f64>::paper_ideal();
+        let scenario = IdealLoopScenario::<f64>::paper_ideal();
         let start = ClosedLoop::new(&scenario).unwrap().state().unwrap();
         let end = run(&scenario).unwrap();
         assert_eq!(end.steps, 3000);
@@ -401,7 +401,7 @@ mod tests {
         // Why paper_ideal samples at 1 ms: at the camera's 33 ms the same loop blows up in
         // its first periods (as ttwr-sim's sampled mode does). If this starts to pass, the
         // scenario can go back to 33 ms.
-        let mut scenario = Scenario::<f64>::paper_ideal();
+        let mut scenario = IdealLoopScenario::<f64>::paper_ideal();
         scenario.period_s = 0.033;
         scenario.substeps = 33;
         scenario.control_steps = 91;
@@ -411,19 +411,19 @@ mod tests {
 
     #[test]
     fn runs_are_deterministic() {
-        let scenario = Scenario::<f32>::paper_ideal();
+        let scenario = IdealLoopScenario::<f32>::paper_ideal();
         let (a, b) = (run(&scenario).unwrap(), run(&scenario).unwrap());
         assert_eq!(a.values().map(f32::to_bits), b.values().map(f32::to_bits));
     }
 
     #[test]
     fn setup_errors_are_reported_as_such() {
-        let mut scenario = Scenario::<f32>::paper_ideal();
+        let mut scenario = IdealLoopScenario::<f32>::paper_ideal();
         scenario.period_s = 0.0;
         let err = run(&scenario).unwrap_err();
         assert_eq!(err.stage, Stage::Setup);
         assert_eq!(err.error, Error::InvalidParameter { name: "period_s" });
-        scenario = Scenario::paper_ideal();
+        scenario = IdealLoopScenario::paper_ideal();
         scenario.substeps = 0;
         assert_eq!(run(&scenario).unwrap_err().error, Error::InvalidParameter { name: "substeps" });
     }
@@ -431,7 +431,7 @@ mod tests {
     #[test]
     fn a_domain_error_names_its_period() {
         // A trailer heading 0.55π off the reference is outside the kinematic law's domain.
-        let mut scenario = Scenario::<f64>::paper_ideal();
+        let mut scenario = IdealLoopScenario::<f64>::paper_ideal();
         scenario.q0[2] = -0.05 * core::f64::consts::PI;
         scenario.q0[3] = scenario.q0[2];
         let err = run(&scenario).unwrap_err();
@@ -441,7 +441,7 @@ mod tests {
 
     #[test]
     fn values_round_trip() {
-        let s = run(&Scenario::<f64>::paper_ideal()).unwrap();
+        let s = run(&IdealLoopScenario::<f64>::paper_ideal()).unwrap();
         assert_eq!(FinalState::from_values(s.steps, &s.values()), s);
     }
 }

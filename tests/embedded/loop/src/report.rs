@@ -21,7 +21,7 @@
 //! ```
 
 use crate::robust::{ROBUST_FIELD_COUNT, RobustFinal};
-use crate::{FIELD_COUNT, FIELD_NAMES, FinalState, LoopError, Real};
+use crate::{FIELD_COUNT, FIELD_NAMES, FinalState, LoopError, ReportReal};
 use core::fmt;
 
 /// The keyword of the paper-ideal loop's exact line.
@@ -36,7 +36,7 @@ pub const STATUS_OK: &str = "status ok";
 /// The readable line of a final state.
 pub struct Readable<'a, T>(pub &'a FinalState<T>);
 
-impl<T: Real> fmt::Display for Readable<'_, T> {
+impl<T: ReportReal> fmt::Display for Readable<'_, T> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{} steps={}", T::NAME, self.0.steps)?;
         for (name, value) in FIELD_NAMES.iter().zip(self.0.values()) {
@@ -49,7 +49,7 @@ impl<T: Real> fmt::Display for Readable<'_, T> {
 /// The exact, machine-readable line of a final state (see the module documentation).
 pub struct StateLine<'a, T>(pub &'a FinalState<T>);
 
-impl<T: Real> fmt::Display for StateLine<'_, T> {
+impl<T: ReportReal> fmt::Display for StateLine<'_, T> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         BitsLine { keyword: STATE, steps: self.0.steps, values: &self.0.values() }.fmt(f)
     }
@@ -58,7 +58,7 @@ impl<T: Real> fmt::Display for StateLine<'_, T> {
 /// The exact line of a robust loop's final state (keyword [`STATE_ROBUST`]).
 pub struct RobustLine<'a, T>(pub &'a RobustFinal<T>);
 
-impl<T: Real> fmt::Display for RobustLine<'_, T> {
+impl<T: ReportReal> fmt::Display for RobustLine<'_, T> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         BitsLine { keyword: STATE_ROBUST, steps: self.0.steps, values: &self.0.values() }.fmt(f)
     }
@@ -75,7 +75,7 @@ pub struct BitsLine<'a, T> {
     pub values: &'a [T],
 }
 
-impl<T: Real> fmt::Display for BitsLine<'_, T> {
+impl<T: ReportReal> fmt::Display for BitsLine<'_, T> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let width = (T::BITS / 4) as usize;
         write!(f, "{} {} steps={} bits=", self.keyword, T::NAME, self.steps)?;
@@ -141,7 +141,7 @@ impl fmt::Display for ParseError {
 ///
 /// # Errors
 /// [`ParseError`] if the `state` line of `T` is missing, repeated or malformed.
-pub fn parse_state<T: Real>(text: &str) -> Result<FinalState<T>, ParseError> {
+pub fn parse_state<T: ReportReal>(text: &str) -> Result<FinalState<T>, ParseError> {
     let (steps, values) = parse_bits::<T, FIELD_COUNT>(text, STATE)?;
     Ok(FinalState::from_values(steps, &values))
 }
@@ -150,7 +150,7 @@ pub fn parse_state<T: Real>(text: &str) -> Result<FinalState<T>, ParseError> {
 ///
 /// # Errors
 /// [`ParseError`] if the line is missing, repeated or malformed.
-pub fn parse_robust<T: Real>(text: &str) -> Result<RobustFinal<T>, ParseError> {
+pub fn parse_robust<T: ReportReal>(text: &str) -> Result<RobustFinal<T>, ParseError> {
     let (steps, values) = parse_bits::<T, ROBUST_FIELD_COUNT>(text, STATE_ROBUST)?;
     Ok(RobustFinal::from_values(steps, &values))
 }
@@ -160,7 +160,7 @@ pub fn parse_robust<T: Real>(text: &str) -> Result<RobustFinal<T>, ParseError> {
 /// # Errors
 /// [`ParseError`] if the line is missing, repeated or malformed (a value count other than `N`
 /// included).
-pub fn parse_bits<T: Real, const N: usize>(
+pub fn parse_bits<T: ReportReal, const N: usize>(
     text: &str,
     keyword: &'static str,
 ) -> Result<(u32, [T; N]), ParseError> {
@@ -213,13 +213,13 @@ pub fn status_ok(text: &str) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Scenario, run};
+    use crate::{IdealLoopScenario, run};
     use std::format;
     use std::string::{String, ToString};
 
     fn report() -> (FinalState<f32>, FinalState<f64>, String) {
-        let a = run(&Scenario::<f32>::paper_ideal()).unwrap();
-        let b = run(&Scenario::<f64>::paper_ideal()).unwrap();
+        let a = run(&IdealLoopScenario::<f32>::paper_ideal()).unwrap();
+        let b = run(&IdealLoopScenario::<f64>::paper_ideal()).unwrap();
         let text = format!(
             "banner\n{}\n{}\n{}\n{}\n{STATUS_OK}\n",
             Readable(&a),

@@ -38,9 +38,9 @@ use ttwr_core::model::Model;
 use ttwr_core::params::VehicleParams;
 use ttwr_core::plant::{Plant, PlantRates, PlantState, rates_nu};
 use ttwr_core::robust::{RobustConfig, RobustController, RobustOutput, RobustState};
-use ttwr_core::{Config, Error, Torque};
+use ttwr_core::{Configuration, Error, Torque};
 
-use crate::{LoopError, Real, Stage};
+use crate::{LoopError, ReportReal, Stage};
 
 /// The torque-level disturbance D(t) = amplitude·[sin(ω_a·t), sin(ω_b·t)] [N·m per wheel],
 /// on from the plant step `onset_step`.
@@ -69,7 +69,7 @@ pub struct MassJump<T> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RobustScenario<T> {
     /// q(0) = (x, y, θ1, θ0) [m, m, rad, rad].
-    pub q0: Config<T>,
+    pub q0: Configuration<T>,
     /// ν(0) = (v0, ω0) [m/s, rad/s].
     pub nu0: Vector2<T>,
     /// The plant's RK4 step dt [s] (1 ms).
@@ -104,7 +104,7 @@ pub fn first_step_at_or_after(t_s: f64, dt_s: f64) -> u32 {
     j
 }
 
-impl<T: Real> RobustScenario<T> {
+impl<T: ReportReal> RobustScenario<T> {
     /// paper-case1 (Sec. VII.B.1 as ttwr-sim builds it) sampled at Ts = 33 ms for 1,515
     /// samples (49.995 s).
     pub fn paper_case1() -> Self {
@@ -145,13 +145,13 @@ pub type RobustLoopController<T> = RobustController<T, Trajectory<T>>;
 /// [`RobustLoop::controller`], [`RobustLoop::hold`], [`RobustLoop::advance`]) are public so that
 /// the benchmark can time the controller update alone.
 #[derive(Debug, Clone, Copy)]
-pub struct RobustLoop<T: Real> {
+pub struct RobustLoop<T: ReportReal> {
     controller: RobustLoopController<T>,
     state: RobustState<T>,
     nominal: Model<T>,
     jumped: Model<T>,
     scenario: RobustScenario<T>,
-    q: Config<T>,
+    q: Configuration<T>,
     nu: Vector2<T>,
     /// The applied (saturated) held torque.
     tau: Torque<T>,
@@ -171,7 +171,7 @@ struct CaseOneStep<'a, T> {
     disturbance: Option<Disturbance<T>>,
 }
 
-impl<T: Real> Plant<T> for CaseOneStep<'_, T> {
+impl<T: ReportReal> Plant<T> for CaseOneStep<'_, T> {
     type Context<'b>
         = &'b Model<T>
     where
@@ -209,7 +209,7 @@ impl<T: Real> Plant<T> for CaseOneStep<'_, T> {
     }
 }
 
-impl<T: Real> RobustLoop<T> {
+impl<T: ReportReal> RobustLoop<T> {
     /// Builds the loop for `scenario`.
     ///
     /// # Errors
@@ -264,7 +264,7 @@ impl<T: Real> RobustLoop<T> {
     }
 
     /// What the controller samples now: (t, q, ν).
-    pub fn measurement(&self) -> (T, Config<T>, Vector2<T>) {
+    pub fn measurement(&self) -> (T, Configuration<T>, Vector2<T>) {
         (self.time_s(), self.q, self.nu)
     }
 
@@ -374,7 +374,7 @@ pub struct RobustFinal<T> {
     /// Final time [s].
     pub t_s: T,
     /// Final configuration q.
-    pub q: Config<T>,
+    pub q: Configuration<T>,
     /// Final tractor velocities ν = (v0, ω0).
     pub nu: Vector2<T>,
     /// The observer's disturbance estimate δ̂ after the last update [N·m, (right, left)].
@@ -420,7 +420,7 @@ pub const ROBUST_FIELD_NAMES: [&str; ROBUST_FIELD_COUNT] = [
     "recovering",
 ];
 
-impl<T: Real> RobustFinal<T> {
+impl<T: ReportReal> RobustFinal<T> {
     /// The reported values in the order of [`ROBUST_FIELD_NAMES`].
     pub fn values(&self) -> [T; ROBUST_FIELD_COUNT] {
         let q = &self.q;
@@ -451,7 +451,7 @@ impl<T: Real> RobustFinal<T> {
         Self {
             steps,
             t_s: v[0],
-            q: Config::new(v[1], v[2], v[3], v[4]),
+            q: Configuration::new(v[1], v[2], v[3], v[4]),
             nu: Vector2::new(v[5], v[6]),
             disturbance_nm: Torque::new(v[7], v[8]),
             disturbance_rate_nmps: Torque::new(v[9], v[10]),
@@ -465,7 +465,7 @@ impl<T: Real> RobustFinal<T> {
     }
 }
 
-impl<T: Real> fmt::Display for RobustFinal<T> {
+impl<T: ReportReal> fmt::Display for RobustFinal<T> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "robust {} steps={}", T::NAME, self.steps)?;
         for (name, value) in ROBUST_FIELD_NAMES.iter().zip(self.values()) {
@@ -479,7 +479,7 @@ impl<T: Real> fmt::Display for RobustFinal<T> {
 ///
 /// # Errors
 /// The first [`LoopError`].
-pub fn run_robust<T: Real>(scenario: &RobustScenario<T>) -> Result<RobustFinal<T>, LoopError> {
+pub fn run_robust<T: ReportReal>(scenario: &RobustScenario<T>) -> Result<RobustFinal<T>, LoopError> {
     let mut closed =
         RobustLoop::new(scenario).map_err(|error| LoopError { step: 0, stage: Stage::Setup, error })?;
     for _ in 0..scenario.control_steps {
@@ -613,7 +613,7 @@ mod tests {
     fn the_two_loops_lines_do_not_mix() {
         // One report with both loops' lines (and the readable ones): each parser finds its own.
         let robust = run_robust(&RobustScenario::<f32>::paper_case1()).unwrap();
-        let ideal = crate::run(&crate::Scenario::<f32>::paper_ideal()).unwrap();
+        let ideal = crate::run(&crate::IdealLoopScenario::<f32>::paper_ideal()).unwrap();
         let text = format!(
             "{}\n{}\n{}\n{}\n",
             crate::report::Readable(&ideal),

@@ -14,18 +14,20 @@ use ttwr_core::dynamic_control::ControlOutput;
 use ttwr_core::dynamics::Reduced;
 use ttwr_core::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw};
 use ttwr_core::math::lit;
-use ttwr_core::{Config, Error, Velocity};
+use ttwr_core::{Configuration, Error, Velocity};
 use ttwr_firmware::measure::{Calibration, Clock, StackProbe, Stats};
 use ttwr_firmware::{check_fpu, finish, report};
-use ttwr_loop::{ClosedLoop, FinalState, LoopController, LoopError, Real, Scenario, Stage, run};
+use ttwr_loop::{
+    ClosedLoop, FinalState, IdealLoopScenario, LoopController, LoopError, ReportReal, Stage, run,
+};
 
 /// One controller update (reference, kinematic law, RAFLDC, γ̂ Euler step), as a control task
 /// would call it; not inlined, so that it has a frame of its own for the stack probe.
 #[inline(never)]
-fn controller_step<T: Real>(
+fn controller_step<T: ReportReal>(
     controller: &mut LoopController<T>,
     t: T,
-    q: &Config<T>,
+    q: &Configuration<T>,
     u: &Velocity<T>,
 ) -> Result<ControlOutput<T>, Error> {
     controller.step(t, q, u)
@@ -33,14 +35,14 @@ fn controller_step<T: Real>(
 
 /// The plant over one period (the scenario's RK4 steps).
 #[inline(never)]
-fn plant_period<T: Real>(closed: &mut ClosedLoop<T>) -> Result<(), Error> {
+fn plant_period<T: ReportReal>(closed: &mut ClosedLoop<T>) -> Result<(), Error> {
     closed.advance()
 }
 
 /// A whole paper-ideal run.
 #[inline(never)]
-fn whole_run<T: Real>() -> Result<FinalState<T>, LoopError> {
-    run(&Scenario::paper_ideal())
+fn whole_run<T: ReportReal>() -> Result<FinalState<T>, LoopError> {
+    run(&IdealLoopScenario::paper_ideal())
 }
 
 /// Where a controller update's instructions go: its three big stages, timed separately on the
@@ -53,7 +55,7 @@ struct Breakdown {
 }
 
 impl Breakdown {
-    fn add<T: Real>(&mut self, closed: &mut ClosedLoop<T>, clock: &Clock, cal: &Calibration) {
+    fn add<T: ReportReal>(&mut self, closed: &mut ClosedLoop<T>, clock: &Clock, cal: &Calibration) {
         let (t, q, u) = closed.measurement();
         let controller = closed.controller_mut().controller();
         let (reference, ticks) = clock.time(t, |t| controller.reference(t));
@@ -86,7 +88,7 @@ impl Breakdown {
 /// Mean instructions of the float functions the controller calls, through the same
 /// nalgebra/libm paths, over 256 arguments spread like the loop's (angles up to ±4, lengths
 /// around 1).
-fn float_function_costs<T: Real>(clock: &Clock, cal: &Calibration) {
+fn float_function_costs<T: ReportReal>(clock: &Clock, cal: &Calibration) {
     let mut stats = [Stats::default(); 5];
     for i in 0..256_u32 {
         let x: T = lit::<T>(f64::from(i) / 32.0 - 4.0) + lit(0.01);
@@ -114,8 +116,8 @@ fn float_function_costs<T: Real>(clock: &Clock, cal: &Calibration) {
 }
 
 /// The paper-ideal loop with the controller update and the plant period timed separately.
-fn timed_run<T: Real>(clock: &Clock, cal: &Calibration) -> bool {
-    let scenario = Scenario::<T>::paper_ideal();
+fn timed_run<T: ReportReal>(clock: &Clock, cal: &Calibration) -> bool {
+    let scenario = IdealLoopScenario::<T>::paper_ideal();
     let fail = |step, stage, error| report::<T>(&Err(LoopError { step, stage, error }));
     let mut closed = match ClosedLoop::new(&scenario) {
         Ok(closed) => closed,
@@ -161,8 +163,8 @@ fn timed_run<T: Real>(clock: &Clock, cal: &Calibration) -> bool {
 }
 
 /// Stack bytes used below the caller by a controller update and by a whole run.
-fn stack_use<T: Real>() -> bool {
-    let Ok(mut closed) = ClosedLoop::<T>::new(&Scenario::paper_ideal()) else {
+fn stack_use<T: ReportReal>() -> bool {
+    let Ok(mut closed) = ClosedLoop::<T>::new(&IdealLoopScenario::paper_ideal()) else {
         return false;
     };
     let (t, q, u) = closed.measurement();

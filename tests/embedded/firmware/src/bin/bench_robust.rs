@@ -18,21 +18,21 @@ use ttwr_core::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw};
 use ttwr_core::kinematics::{Trig, u_from_nu_matrix};
 use ttwr_core::math::lit;
 use ttwr_core::robust::{RobustOutput, RobustState};
-use ttwr_core::{Config, Error};
+use ttwr_core::{Configuration, Error};
 use ttwr_firmware::measure::{Calibration, Clock, StackProbe, Stats};
 use ttwr_firmware::{check_fpu, finish, report_robust};
 use ttwr_loop::robust::{RobustFinal, RobustLoop, RobustLoopController, RobustScenario, run_robust};
-use ttwr_loop::{LoopError, Real, Stage};
+use ttwr_loop::{LoopError, ReportReal, Stage};
 
 /// One robust controller update (reference, observer correction, supervisor, kinematic law,
 /// ν-model, computed torque, allocation), as a control task would call it; not inlined, so that
 /// it has a frame of its own for the stack probe.
 #[inline(never)]
-fn controller_step<T: Real>(
+fn controller_step<T: ReportReal>(
     controller: &RobustLoopController<T>,
     state: &mut RobustState<T>,
     t: T,
-    q: &Config<T>,
+    q: &Configuration<T>,
     nu: &Vector2<T>,
 ) -> Result<RobustOutput<T>, Error> {
     controller.step(state, t, q, nu)
@@ -40,13 +40,13 @@ fn controller_step<T: Real>(
 
 /// The plant over one period (33 RK4 steps of 1 ms).
 #[inline(never)]
-fn plant_period<T: Real>(closed: &mut RobustLoop<T>) -> Result<(), Error> {
+fn plant_period<T: ReportReal>(closed: &mut RobustLoop<T>) -> Result<(), Error> {
     closed.advance()
 }
 
 /// A whole robust paper-case1 run.
 #[inline(never)]
-fn whole_run<T: Real>() -> Result<RobustFinal<T>, LoopError> {
+fn whole_run<T: ReportReal>() -> Result<RobustFinal<T>, LoopError> {
     run_robust(&RobustScenario::paper_case1())
 }
 
@@ -62,7 +62,7 @@ struct Breakdown {
 }
 
 impl Breakdown {
-    fn add<T: Real>(&mut self, closed: &mut RobustLoop<T>, clock: &Clock, cal: &Calibration) {
+    fn add<T: ReportReal>(&mut self, closed: &mut RobustLoop<T>, clock: &Clock, cal: &Calibration) {
         let (t, q, nu) = closed.measurement();
         let (controller, _) = closed.controller();
         let (reference, ticks) = clock.time(t, |t| controller.reference(t));
@@ -108,7 +108,7 @@ impl Breakdown {
 
 /// The robust loop with the controller update and the plant period timed separately (and the
 /// update's stages, [`Breakdown`]).
-fn timed_run<T: Real>(clock: &Clock, cal: &Calibration) -> bool {
+fn timed_run<T: ReportReal>(clock: &Clock, cal: &Calibration) -> bool {
     let scenario = RobustScenario::<T>::paper_case1();
     let fail = |step, stage, error| report_robust::<T>(&Err(LoopError { step, stage, error }));
     let mut closed = match RobustLoop::new(&scenario) {
@@ -156,7 +156,7 @@ fn timed_run<T: Real>(clock: &Clock, cal: &Calibration) -> bool {
 
 /// Stack bytes used below the caller by a robust update (the second one, which also runs the
 /// observer's correction) and by a whole run.
-fn stack_use<T: Real>() -> bool {
+fn stack_use<T: ReportReal>() -> bool {
     let Ok(mut closed) = RobustLoop::<T>::new(&RobustScenario::paper_case1()) else {
         return false;
     };

@@ -6,12 +6,12 @@
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
 use ttwr_firmware::{finish, report};
-use ttwr_loop::{Scenario, run};
+use ttwr_loop::{IdealLoopScenario, run};
 
 #[entry]
 fn main() -> ! {
     hprintln!("ttwr firmware: fault-error (trailer heading 0.55 pi off the reference)");
-    let mut scenario = Scenario::<f32>::paper_ideal();
+    let mut scenario = IdealLoopScenario::<f32>::paper_ideal();
     scenario.q0[2] = -0.05 * core::f32::consts::PI;
     scenario.q0[3] = scenario.q0[2];
     finish(report(&run(&scenario)))

@@ -6,11 +6,11 @@
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
 use ttwr_firmware::{check_fpu, finish, report};
-use ttwr_loop::{Scenario, run};
+use ttwr_loop::{IdealLoopScenario, run};
 
 #[entry]
 fn main() -> ! {
-    let scenario = Scenario::<f64>::paper_ideal();
+    let scenario = IdealLoopScenario::<f64>::paper_ideal();
     hprintln!(
         "ttwr firmware: paper-ideal closed loop, RAFLDC with boundary layer, Ts = {} s, {} RK4 step(s) per period, {} periods",
         scenario.period_s,
@@ -18,7 +18,7 @@ fn main() -> ! {
         scenario.control_steps
     );
     let fpu = check_fpu();
-    let single = report(&run::<f32>(&Scenario::paper_ideal()));
-    let double = report(&run::<f64>(&Scenario::paper_ideal()));
+    let single = report(&run::<f32>(&IdealLoopScenario::paper_ideal()));
+    let double = report(&run::<f64>(&IdealLoopScenario::paper_ideal()));
     finish(fpu && single && double)
 }

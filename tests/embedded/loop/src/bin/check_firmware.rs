@@ -17,16 +17,16 @@ use ttwr_loop::compare::{
 };
 use ttwr_loop::report::{Readable, parse_robust, parse_state, status_ok};
 use ttwr_loop::robust::{ROBUST_FIELD_NAMES, RobustScenario, run_robust};
-use ttwr_loop::{FIELD_NAMES, FinalState, Real, Scenario, run};
+use ttwr_loop::{FIELD_NAMES, FinalState, IdealLoopScenario, ReportReal, run};
 
-fn exact<T: Real>(firmware_text: &str) -> Result<String, String> {
+fn exact<T: ReportReal>(firmware_text: &str) -> Result<String, String> {
     let firmware = parse_state::<T>(firmware_text).map_err(|e| format!("firmware output: {e}"))?;
-    let host = run(&Scenario::<T>::paper_ideal()).map_err(|e| format!("host run: {e}"))?;
+    let host = run(&IdealLoopScenario::<T>::paper_ideal()).map_err(|e| format!("host run: {e}"))?;
     let values = (firmware.values(), host.values());
     judge_exact::<T, _>(FIELD_NAMES, (firmware.steps, values.0), (host.steps, values.1), Readable(&host))
 }
 
-fn robust_exact<T: Real>(firmware_text: &str) -> Result<String, String> {
+fn robust_exact<T: ReportReal>(firmware_text: &str) -> Result<String, String> {
     let firmware = parse_robust::<T>(firmware_text).map_err(|e| format!("firmware output: {e}"))?;
     let host = run_robust(&RobustScenario::<T>::paper_case1()).map_err(|e| format!("host run: {e}"))?;
     let values = (firmware.values(), host.values());
@@ -34,7 +34,7 @@ fn robust_exact<T: Real>(firmware_text: &str) -> Result<String, String> {
 }
 
 /// Every bit pattern and the step count of the firmware's values against the host's.
-fn judge_exact<T: Real, const N: usize>(
+fn judge_exact<T: ReportReal, const N: usize>(
     names: [&'static str; N],
     (firmware_steps, firmware): (u32, [T; N]),
     (host_steps, host): (u32, [T; N]),
