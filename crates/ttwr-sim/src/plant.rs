@@ -120,31 +120,7 @@ impl Plant {
         state: &PlantState,
         tau_applied: &Torque<f64>,
     ) -> Result<PlantRates, ttwr_core::Error> {
-        self.rates_trig(ctx, t_s, state, &Trig::new(&state.q), tau_applied)
-    }
-
-    /// As [`Plant::rates`] with the trigonometry of the state shared with the caller (`trig`
-    /// must be `Trig::new(&state.q)`).
-    ///
-    /// # Errors
-    /// As [`Plant::rates`].
-    pub fn rates_trig(
-        &self,
-        ctx: &StepContext<'_>,
-        t_s: f64,
-        state: &PlantState,
-        trig: &Trig<f64>,
-        tau_applied: &Torque<f64>,
-    ) -> Result<PlantRates, ttwr_core::Error> {
-        let d = self.disturbance(ctx, t_s);
-        let disturbance_torque = match self.disturbance.map(|d| d.level) {
-            Some(DisturbanceLevel::Acceleration) if ctx.disturbance_on => {
-                let u = u_from_nu_matrix(ctx.model, trig) * state.nu;
-                torque_equivalent_of_acceleration(ctx.model, trig, &u, &d)?
-            }
-            _ => d,
-        };
-        rates_nu(ctx.model, trig, state, tau_applied, &disturbance_torque)
+        CorePlant::rates(self, ctx, t_s, state, &Trig::new(&state.q), tau_applied)
     }
 }
 
@@ -164,6 +140,8 @@ impl CorePlant<f64> for Plant {
         Plant::saturate(self, tau_cmd)
     }
 
+    /// The rates with the scenario's disturbance: D(t) at torque level as it is, or at
+    /// acceleration level as its torque equivalent.
     fn rates(
         &self,
         ctx: &StepContext<'_>,
@@ -172,6 +150,14 @@ impl CorePlant<f64> for Plant {
         trig: &Trig<f64>,
         tau_applied: &Torque<f64>,
     ) -> Result<PlantRates, ttwr_core::Error> {
-        self.rates_trig(ctx, t_s, state, trig, tau_applied)
+        let d = self.disturbance(ctx, t_s);
+        let disturbance_torque = match self.disturbance.map(|d| d.level) {
+            Some(DisturbanceLevel::Acceleration) if ctx.disturbance_on => {
+                let u = u_from_nu_matrix(ctx.model, trig) * state.nu;
+                torque_equivalent_of_acceleration(ctx.model, trig, &u, &d)?
+            }
+            _ => d,
+        };
+        rates_nu(ctx.model, trig, state, tau_applied, &disturbance_torque)
     }
 }

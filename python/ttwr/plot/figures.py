@@ -8,7 +8,7 @@ early says where and why (:mod:`ttwr.plot._stopped`).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -144,28 +144,28 @@ def path(
     return fig
 
 
-def tracking(runs: Sequence[SimResult], title: str = "Tracking of x, y, θ1, θ0") -> Figure:
-    """Figs. 6 and 8: the four coordinates of each run against the reference."""
+def _four_panels(
+    runs: Sequence[SimResult], title: str, draw: Callable[[Axes, Sequence[Run], int], None]
+) -> Figure:
+    """A 2×2 figure of the four coordinates (x, y, θ1, θ0 or their errors), one ``draw`` each."""
     rs = views(runs)
     fig, ax = _figure(2, 2, (11.0, 7.0))
     for i in range(4):
-        draw_coordinate(ax[i // 2, i % 2], rs, i)
+        draw(ax[i // 2, i % 2], rs, i)
     _legend(ax[0, 0])
     fig.suptitle(title)
     annotate_figure(fig, rs)
     return fig
+
+
+def tracking(runs: Sequence[SimResult], title: str = "Tracking of x, y, θ1, θ0") -> Figure:
+    """Figs. 6 and 8: the four coordinates of each run against the reference."""
+    return _four_panels(runs, title, draw_coordinate)
 
 
 def errors(runs: Sequence[SimResult], title: str = "Fig. 9: tracking errors") -> Figure:
     """Fig. 9: the tracking errors e_x, e_y, e_θ1, e_θ0 (frame of (13), angles wrapped)."""
-    rs = views(runs)
-    fig, ax = _figure(2, 2, (11.0, 7.0))
-    for i in range(4):
-        draw_error(ax[i // 2, i % 2], rs, i)
-    _legend(ax[0, 0])
-    fig.suptitle(title)
-    annotate_figure(fig, rs)
-    return fig
+    return _four_panels(runs, title, draw_error)
 
 
 def torques(runs: Sequence[SimResult], title: str = "Fig. 7: wheel torques") -> Figure:
