@@ -142,7 +142,7 @@ fn paper(
     }
     let path = out.join("summary.json");
     atomic::write(&path, serde_json::to_string_pretty(&summaries)?.as_bytes())?;
-    print!("{}", table(&summaries));
+    say(&table(&summaries))?;
     if !failed.is_empty() {
         eprintln!(
             "error: {} of {} runs failed (summary.json has every run): {}",
@@ -164,7 +164,7 @@ fn paper(
     if !failed.is_empty() {
         return Ok(ExitCode::FAILURE);
     }
-    println!("\n{} runs; logs and summary.json in {}", summaries.len(), out.display());
+    say(&format!("\n{} runs; logs and summary.json in {}\n", summaries.len(), out.display()))?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -198,12 +198,12 @@ fn run(
         }
         Err(e) => return Err(e.into()),
     };
-    print!("{}", table(std::slice::from_ref(&summary)));
+    say(&table(std::slice::from_ref(&summary)))?;
     // The same object as each entry of `paper`'s summary.json, written atomically.
     let summary_path = summary_path.unwrap_or_else(|| path.with_extension("summary.json"));
     atomic::write(&summary_path, serde_json::to_string_pretty(&summary)?.as_bytes())
         .with_context(|| format!("{}: cannot write the summary", summary_path.display()))?;
-    println!("log: {}\nsummary: {}", path.display(), summary_path.display());
+    say(&format!("log: {}\nsummary: {}\n", path.display(), summary_path.display()))?;
     if !summary.survived {
         bail!("the run stopped early: {}", summary.failure.unwrap_or_default());
     }
@@ -217,14 +217,30 @@ fn recover(file: &std::path::Path, out: Option<PathBuf>) -> Result<()> {
         None => "the source was complete".to_owned(),
         Some(p) => format!("the source was damaged: {p}"),
     };
-    println!(
-        "{} messages from {} chunks ({} damaged chunks skipped) written to {}; {state}",
+    say(&format!(
+        "{} messages from {} chunks ({} damaged chunks skipped) written to {}; {state}\n",
         r.messages,
         r.chunks,
         r.damaged_chunks,
         out.display()
-    );
+    ))
+}
+
+/// Writes `text` to standard output. A reader that closed the pipe (`ttwr-sim ... | head`) is
+/// not an error of ours: [`main`] ends quietly on it instead of the panic of `print!`.
+fn say(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())?;
+    out.flush()?;
     Ok(())
+}
+
+/// Whether `e` is standard output's reader having gone away.
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }
 
 /// An error and its causes on one line, each said once.
@@ -257,25 +273,22 @@ fn main() -> ExitCode {
             run(&scenario, &controller, &mode, out, &compression, &max_log_bytes, summary)
         }
         Command::Recover { file, out } => done(recover(&file, out)),
-        Command::Scenarios => {
-            for name in NAMES {
-                let d = builtins::builtin(name).map(|s| s.description).unwrap_or_default();
-                println!("{name:<26} {d}");
-            }
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Controllers => {
-            for c in ControllerChoice::ALL {
-                println!("{:<11} {}", c.name(), c.summary());
-            }
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Show { name } => done(
-            builtins::builtin(&name).and_then(|s| s.to_toml()).map(|t| print!("{t}")).map_err(Into::into),
+        Command::Scenarios => done(NAMES.iter().try_for_each(|name| {
+            let d = builtins::builtin(name).map(|s| s.description).unwrap_or_default();
+            say(&format!("{name:<26} {d}\n"))
+        })),
+        Command::Controllers => done(
+            ControllerChoice::ALL
+                .iter()
+                .try_for_each(|c| say(&format!("{:<11} {}\n", c.name(), c.summary()))),
         ),
+        Command::Show { name } => {
+            done(builtins::builtin(&name).and_then(|s| s.to_toml()).map_err(Into::into).and_then(|t| say(&t)))
+        }
     };
     match result {
         Ok(code) => code,
+        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {}", one_line(&e));
             ExitCode::FAILURE

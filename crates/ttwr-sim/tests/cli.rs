@@ -377,3 +377,22 @@ fn the_table_labels_its_columns_by_the_scenario_windows() {
     assert!(!row.contains(" - ") && !row.contains('*'), "{row}");
     assert!(out.contains("gamma0: the adaptive bound"), "{out}");
 }
+
+#[test]
+fn a_reader_that_closed_the_pipe_ends_the_output_quietly() {
+    // `ttwr-sim show NAME | head -1`: the reader goes away; print! would panic ("failed printing
+    // to stdout"), ttwr-sim stops writing and exits 0 with nothing on stderr.
+    for args in [&["show", "paper-case1"][..], &["scenarios"], &["controllers"]] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_ttwr-sim"))
+            .args(args)
+            .stdout(writer)
+            .stderr(std::process::Stdio::piped())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{args:?}: {:?} {stderr}", out.status);
+        assert!(stderr.is_empty(), "{args:?}: {stderr}");
+    }
+}
