@@ -26,6 +26,9 @@ step "no_std core for Cortex-M4F and Cortex-M0"
 cargo build -p ttwr-core --no-default-features --features libm --target thumbv7em-none-eabihf --release
 cargo build -p ttwr-core --no-default-features --features libm --target thumbv6m-none-eabi --release
 
+step "fuzz targets still compile against the API (cargo check; fuzzing itself needs nightly: scripts/fuzz.sh)"
+cargo check --manifest-path fuzz/Cargo.toml --bins
+
 step "embedded: Cortex-M4F firmware under QEMU against the host, core for Cortex-M0"
 scripts/embedded.sh
 

@@ -7,7 +7,7 @@
 use libfuzzer_sys::fuzz_target;
 use nalgebra::Vector4;
 use ttwr_core::dynamic_control::Controller;
-use ttwr_core::{Config, Velocity};
+use ttwr_core::{Configuration, Velocity};
 use ttwr_sim::ControllerChoice;
 use ttwr_sim::scenario::{ControllerSpec, TrajectorySpec};
 
@@ -23,7 +23,7 @@ fuzz_target!(|data: &[u8]| {
     let mut next = || n.next().unwrap_or(0.0);
     let (t, q, u, g) = (
         next(),
-        Config::new(next(), next(), next(), next()),
+        Configuration::new(next(), next(), next(), next()),
         Velocity::new(next(), next()),
         Vector4::new(next(), next(), next(), next()),
     );
@@ -46,7 +46,7 @@ fuzz_target!(|data: &[u8]| {
             spec.phi = phi;
         }
     }
-    let flat = TrajectorySpec::default().to_core();
+    let flat = TrajectorySpec::default();
     if choice == ControllerChoice::Robust {
         let period_s = next();
         let d0 = next();
@@ -58,7 +58,12 @@ fuzz_target!(|data: &[u8]| {
             let mut state = c.initial_state();
             let nu = u;
             let _ = c.step(&mut state, t, &q, &nu);
-            let _ = c.step(&mut state, t + g[0], &(q + Config::new(g[1], g[2], g[3], next())), &(nu * next()));
+            let _ = c.step(
+                &mut state,
+                t + g[0],
+                &(q + Configuration::new(g[1], g[2], g[3], next())),
+                &(nu * next()),
+            );
             let _ = c.step(&mut state, t + g[0] * 2.0, &q, &Velocity::new(next(), next()));
         }
         return;

@@ -4,7 +4,7 @@
 
 use libfuzzer_sys::fuzz_target;
 use nalgebra::Vector2;
-use ttwr_core::Config;
+use ttwr_core::Configuration;
 use ttwr_sim::builtins::{NAMES, builtin};
 use ttwr_sim::plant::PlantState;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
@@ -20,8 +20,10 @@ fuzz_target!(|data: &[u8]| {
     let mut n = numbers(rest);
     let mut next = || n.next().unwrap_or(0.0);
     let t = next();
-    let state =
-        PlantState { q: Config::new(next(), next(), next(), next()), nu: Vector2::new(next(), next()) };
+    let state = PlantState {
+        q: Configuration::new(next(), next(), next(), next()),
+        nu: Vector2::new(next(), next()),
+    };
     let (tau, _) = sim.plant().saturate(&Vector2::new(next(), next()));
     let ctx = sim.plant().context(t);
     let _ = sim.plant().measured_u(&ctx, &state);
