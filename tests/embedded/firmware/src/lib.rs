@@ -50,7 +50,7 @@ pub fn check_fpu() -> bool {
 }
 
 /// Prints a run's result as report lines ([`ttwr_loop::report`]); true on success.
-pub fn report<T: ReportReal>(result: &Result<FinalState<T>, LoopError>) -> bool {
+pub fn report<T: ReportReal>(result: &Result<FinalState<T>, LoopError<T>>) -> bool {
     match result {
         Ok(state) => {
             hprintln!("{}", Readable(state));
@@ -65,7 +65,7 @@ pub fn report<T: ReportReal>(result: &Result<FinalState<T>, LoopError>) -> bool 
 }
 
 /// Prints a robust run's result as report lines ([`ttwr_loop::report`]); true on success.
-pub fn report_robust<T: ReportReal>(result: &Result<RobustFinal<T>, LoopError>) -> bool {
+pub fn report_robust<T: ReportReal>(result: &Result<RobustFinal<T>, LoopError<T>>) -> bool {
     match result {
         Ok(state) => {
             hprintln!("{}", state);

@@ -39,7 +39,7 @@ pub mod robust;
 use core::fmt;
 use nalgebra::{Vector2, Vector4};
 use ttwr_core::case_studies::initial_configuration_69;
-use ttwr_core::closed_loop::hold_step;
+use ttwr_core::closed_loop::{FailureCause, RunFailure, hold_step};
 use ttwr_core::dynamic_control::{
     ControlOutput, Controller, ControllerConfig, ControllerKind, SampledController,
 };
@@ -52,7 +52,7 @@ use ttwr_core::plant::{NominalPlant, Plant, PlantState};
 use ttwr_core::{Configuration, Error, Torque, Velocity};
 
 /// A float type the loop runs in, with the exact bit access the report needs.
-pub trait ReportReal: ttwr_core::math::Real {
+pub trait ReportReal: ttwr_core::math::Real + fmt::Display + fmt::LowerExp {
     /// `"f32"` or `"f64"`: the tag of this type's lines in a report.
     const NAME: &'static str;
     /// Width of the bit pattern: 32 or 64.
@@ -128,33 +128,45 @@ impl<T: ReportReal> IdealLoopScenario<T> {
     }
 }
 
-/// Where in the loop an error arose.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Stage {
-    /// Building the controller or the loop.
-    Setup,
-    /// A controller update.
-    Control,
-    /// The plant integration over a period.
-    Plant,
-    /// Evaluating the final tracking error.
-    Final,
+/// An error of a firmware loop: building it failed, or the run stopped with the core's
+/// [`RunFailure`] (the simulator's and the stepper's failure type) in a sampling period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LoopError<T> {
+    /// Building the controller or the loop refused its configuration.
+    Setup(Error),
+    /// The run stopped.
+    Run {
+        /// The sampling period (0-based) in which it happened.
+        period: u32,
+        /// Why and when.
+        failure: RunFailure<T>,
+    },
 }
 
-/// An error of the closed loop: the core's error, with the period and stage it came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct LoopError {
-    /// The sampling period (0-based) in which it happened.
-    pub step: u32,
-    /// The stage that failed.
-    pub stage: Stage,
-    /// The core's error.
-    pub error: Error,
+impl<T> LoopError<T> {
+    /// The core error behind it (`None` only for a divergence).
+    pub fn error(&self) -> Option<Error> {
+        match self {
+            LoopError::Setup(e) => Some(*e),
+            LoopError::Run { failure, .. } => failure.error(),
+        }
+    }
+
+    /// The sampling period it happened in (0 for a setup error).
+    pub fn period(&self) -> u32 {
+        match self {
+            LoopError::Setup(_) => 0,
+            LoopError::Run { period, .. } => *period,
+        }
+    }
 }
 
-impl fmt::Display for LoopError {
+impl<T: fmt::Display + fmt::LowerExp> fmt::Display for LoopError<T> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{:?} failed at period {}: {}", self.stage, self.step, self.error)
+        match self {
+            LoopError::Setup(e) => write!(f, "setup failed: {e}"),
+            LoopError::Run { period, failure } => write!(f, "period {period}: {failure}"),
+        }
     }
 }
 
@@ -329,10 +341,11 @@ impl<T: ReportReal> ClosedLoop<T> {
     ///
     /// # Errors
     /// The failing stage's error, tagged with the period.
-    pub fn step(&mut self) -> Result<(), LoopError> {
-        let tag = |stage, step| move |error| LoopError { step, stage, error };
-        self.control().map_err(tag(Stage::Control, self.steps))?;
-        self.advance().map_err(tag(Stage::Plant, self.steps))
+    pub fn step(&mut self) -> Result<(), LoopError<T>> {
+        let (t, period) = (self.time_s(), self.steps);
+        let stop = |cause| LoopError::Run { period, failure: RunFailure::at(t, cause) };
+        self.control().map_err(|e| stop(FailureCause::Controller(e)))?;
+        self.advance().map_err(|e| stop(FailureCause::Plant(e)))
     }
 
     /// Periods completed so far.
@@ -343,13 +356,13 @@ impl<T: ReportReal> ClosedLoop<T> {
     /// The state now.
     ///
     /// # Errors
-    /// [`Stage::Final`]: the reference at the current time could not be evaluated.
-    pub fn state(&self) -> Result<FinalState<T>, LoopError> {
+    /// [`LoopError::Run`] with [`FailureCause::Reference`]: the reference at the current time
+    /// could not be evaluated.
+    pub fn state(&self) -> Result<FinalState<T>, LoopError<T>> {
         let (t_s, q, u) = self.measurement();
-        let reference = self.controller.controller().reference(t_s).map_err(|error| LoopError {
-            step: self.steps,
-            stage: Stage::Final,
-            error,
+        let reference = self.controller.controller().reference(t_s).map_err(|e| LoopError::Run {
+            period: self.steps,
+            failure: RunFailure::at(t_s, FailureCause::Reference(e)),
         })?;
         let (dx, dy) = (q[0] - reference.xr, q[1] - reference.yr);
         Ok(FinalState {
@@ -369,9 +382,8 @@ impl<T: ReportReal> ClosedLoop<T> {
 ///
 /// # Errors
 /// The first [`LoopError`].
-pub fn run<T: ReportReal>(scenario: &IdealLoopScenario<T>) -> Result<FinalState<T>, LoopError> {
-    let mut closed =
-        ClosedLoop::new(scenario).map_err(|error| LoopError { step: 0, stage: Stage::Setup, error })?;
+pub fn run<T: ReportReal>(scenario: &IdealLoopScenario<T>) -> Result<FinalState<T>, LoopError<T>> {
+    let mut closed = ClosedLoop::new(scenario).map_err(LoopError::Setup)?;
     for _ in 0..scenario.control_steps {
         closed.step()?;
     }
@@ -406,7 +418,7 @@ mod tests {
         scenario.substeps = 33;
         scenario.control_steps = 91;
         let err = run(&scenario).unwrap_err();
-        assert!(err.step < 5, "{err}");
+        assert!(err.period() < 5, "{err}");
     }
 
     #[test]
@@ -421,11 +433,13 @@ mod tests {
         let mut scenario = IdealLoopScenario::<f32>::paper_ideal();
         scenario.period_s = 0.0;
         let err = run(&scenario).unwrap_err();
-        assert_eq!(err.stage, Stage::Setup);
-        assert_eq!(err.error, Error::InvalidParameter { name: "period_s" });
+        assert_eq!(err, LoopError::Setup(Error::InvalidParameter { name: "period_s" }));
         scenario = IdealLoopScenario::paper_ideal();
         scenario.substeps = 0;
-        assert_eq!(run(&scenario).unwrap_err().error, Error::InvalidParameter { name: "substeps" });
+        assert_eq!(
+            run(&scenario).unwrap_err(),
+            LoopError::Setup(Error::InvalidParameter { name: "substeps" })
+        );
     }
 
     #[test]
@@ -435,8 +449,8 @@ mod tests {
         scenario.q0[2] = -0.05 * core::f64::consts::PI;
         scenario.q0[3] = scenario.q0[2];
         let err = run(&scenario).unwrap_err();
-        assert_eq!((err.step, err.stage), (0, Stage::Control));
-        assert_eq!(err.error, Error::TrailerHeadingErrorLimit);
+        let LoopError::Run { period: 0, failure } = err else { panic!("{err}") };
+        assert_eq!(failure.cause, FailureCause::Controller(Error::TrailerHeadingErrorLimit));
     }
 
     #[test]

@@ -88,9 +88,9 @@ impl<T: ReportReal> fmt::Display for BitsLine<'_, T> {
 }
 
 /// The line a firmware prints when a run failed.
-pub struct ErrorLine<'a>(pub &'static str, pub &'a LoopError);
+pub struct ErrorLine<'a, T>(pub &'static str, pub &'a LoopError<T>);
 
-impl fmt::Display for ErrorLine<'_> {
+impl<T: fmt::Display + fmt::LowerExp> fmt::Display for ErrorLine<'_, T> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "status error ({}): {}", self.0, self.1)
     }

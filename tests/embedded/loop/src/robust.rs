@@ -28,7 +28,7 @@
 use core::fmt;
 use nalgebra::Vector2;
 use ttwr_core::case_studies::initial_configuration_69;
-use ttwr_core::closed_loop::hold_step;
+use ttwr_core::closed_loop::{FailureCause, RunFailure, hold_step};
 use ttwr_core::flat::{PaperPath, Trajectory};
 use ttwr_core::integrate::StepTimes;
 use ttwr_core::kinematic_law::tracking_error;
@@ -40,7 +40,7 @@ use ttwr_core::plant::{Plant, PlantRates, PlantState, rates_nu};
 use ttwr_core::robust::{RobustConfig, RobustController, RobustOutput, RobustState};
 use ttwr_core::{Configuration, Error, Torque};
 
-use crate::{LoopError, ReportReal, Stage};
+use crate::{LoopError, ReportReal};
 
 /// The torque-level disturbance D(t) = amplitude·[sin(ω_a·t), sin(ω_b·t)] [N·m per wheel],
 /// on from the plant step `onset_step`.
@@ -323,10 +323,11 @@ impl<T: ReportReal> RobustLoop<T> {
     ///
     /// # Errors
     /// The failing stage's error, tagged with the sample.
-    pub fn step(&mut self) -> Result<(), LoopError> {
-        let tag = |stage, step| move |error| LoopError { step, stage, error };
-        self.control().map_err(tag(Stage::Control, self.steps))?;
-        self.advance().map_err(tag(Stage::Plant, self.steps))
+    pub fn step(&mut self) -> Result<(), LoopError<T>> {
+        let (t, period) = (self.time_s(), self.steps);
+        let stop = |cause| LoopError::Run { period, failure: RunFailure::at(t, cause) };
+        self.control().map_err(|e| stop(FailureCause::Controller(e)))?;
+        self.advance().map_err(|e| stop(FailureCause::Plant(e)))
     }
 
     /// Samples completed so far.
@@ -337,13 +338,13 @@ impl<T: ReportReal> RobustLoop<T> {
     /// The state now.
     ///
     /// # Errors
-    /// [`Stage::Final`]: the reference at the current time could not be evaluated.
-    pub fn state(&self) -> Result<RobustFinal<T>, LoopError> {
+    /// [`LoopError::Run`] with [`FailureCause::Reference`]: the reference at the current time
+    /// could not be evaluated.
+    pub fn state(&self) -> Result<RobustFinal<T>, LoopError<T>> {
         let (t_s, q, nu) = self.measurement();
-        let reference = self.controller.reference(t_s).map_err(|error| LoopError {
-            step: self.steps,
-            stage: Stage::Final,
-            error,
+        let reference = self.controller.reference(t_s).map_err(|e| LoopError::Run {
+            period: self.steps,
+            failure: RunFailure::at(t_s, FailureCause::Reference(e)),
         })?;
         let e = tracking_error(&reference, &q);
         let (dx, dy) = (q[0] - reference.xr, q[1] - reference.yr);
@@ -479,9 +480,8 @@ impl<T: ReportReal> fmt::Display for RobustFinal<T> {
 ///
 /// # Errors
 /// The first [`LoopError`].
-pub fn run_robust<T: ReportReal>(scenario: &RobustScenario<T>) -> Result<RobustFinal<T>, LoopError> {
-    let mut closed =
-        RobustLoop::new(scenario).map_err(|error| LoopError { step: 0, stage: Stage::Setup, error })?;
+pub fn run_robust<T: ReportReal>(scenario: &RobustScenario<T>) -> Result<RobustFinal<T>, LoopError<T>> {
+    let mut closed = RobustLoop::new(scenario).map_err(LoopError::Setup)?;
     for _ in 0..scenario.control_steps {
         closed.step()?;
     }
@@ -631,12 +631,12 @@ mod tests {
         let mut scenario = RobustScenario::<f32>::paper_case1();
         scenario.substeps = 0;
         let err = run_robust(&scenario).unwrap_err();
-        assert_eq!((err.stage, err.error), (Stage::Setup, Error::InvalidParameter { name: "substeps" }));
+        assert_eq!(err, LoopError::Setup(Error::InvalidParameter { name: "substeps" }));
         scenario = RobustScenario::paper_case1();
         scenario.plant_step_s = 0.0;
         assert_eq!(
-            run_robust(&scenario).unwrap_err().error,
-            Error::InvalidParameter { name: "plant_step_s" }
+            run_robust(&scenario).unwrap_err(),
+            LoopError::Setup(Error::InvalidParameter { name: "plant_step_s" })
         );
     }
 }

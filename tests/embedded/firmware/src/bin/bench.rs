@@ -10,6 +10,7 @@
 use core::hint::black_box;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
+use ttwr_core::closed_loop::{FailureCause, RunFailure};
 use ttwr_core::dynamic_control::ControlOutput;
 use ttwr_core::dynamics::Reduced;
 use ttwr_core::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw};
@@ -17,9 +18,7 @@ use ttwr_core::math::lit;
 use ttwr_core::{Configuration, Error, Velocity};
 use ttwr_firmware::measure::{Calibration, Clock, StackProbe, Stats};
 use ttwr_firmware::{check_fpu, finish, report};
-use ttwr_loop::{
-    ClosedLoop, FinalState, IdealLoopScenario, LoopController, LoopError, ReportReal, Stage, run,
-};
+use ttwr_loop::{ClosedLoop, FinalState, IdealLoopScenario, LoopController, LoopError, ReportReal, run};
 
 /// One controller update (reference, kinematic law, RAFLDC, γ̂ Euler step), as a control task
 /// would call it; not inlined, so that it has a frame of its own for the stack probe.
@@ -41,7 +40,7 @@ fn plant_period<T: ReportReal>(closed: &mut ClosedLoop<T>) -> Result<(), Error> 
 
 /// A whole paper-ideal run.
 #[inline(never)]
-fn whole_run<T: ReportReal>() -> Result<FinalState<T>, LoopError> {
+fn whole_run<T: ReportReal>() -> Result<FinalState<T>, LoopError<T>> {
     run(&IdealLoopScenario::paper_ideal())
 }
 
@@ -118,10 +117,12 @@ fn float_function_costs<T: ReportReal>(clock: &Clock, cal: &Calibration) {
 /// The paper-ideal loop with the controller update and the plant period timed separately.
 fn timed_run<T: ReportReal>(clock: &Clock, cal: &Calibration) -> bool {
     let scenario = IdealLoopScenario::<T>::paper_ideal();
-    let fail = |step, stage, error| report::<T>(&Err(LoopError { step, stage, error }));
+    let setup = |error| report::<T>(&Err(LoopError::Setup(error)));
+    let stop =
+        |period, t, cause| report::<T>(&Err(LoopError::Run { period, failure: RunFailure::at(t, cause) }));
     let mut closed = match ClosedLoop::new(&scenario) {
         Ok(closed) => closed,
-        Err(error) => return fail(0, Stage::Setup, error),
+        Err(error) => return setup(error),
     };
     let (mut control, mut plant, mut breakdown) = (Stats::default(), Stats::default(), Breakdown::default());
     for step in 0..scenario.control_steps {
@@ -132,12 +133,12 @@ fn timed_run<T: ReportReal>(clock: &Clock, cal: &Calibration) -> bool {
         control.add(cal.instructions(ticks) as u32);
         match out {
             Ok(out) => closed.hold(out.tau),
-            Err(error) => return fail(step, Stage::Control, error),
+            Err(error) => return stop(step, t, FailureCause::Controller(error)),
         }
         let (done, ticks) = clock.time(&mut closed, plant_period);
         plant.add(cal.instructions(ticks) as u32);
         if let Err(error) = done {
-            return fail(step, Stage::Plant, error);
+            return stop(step, t, FailureCause::Plant(error));
         }
     }
     let name = T::NAME;

@@ -13,6 +13,7 @@ use core::hint::black_box;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
 use nalgebra::Vector2;
+use ttwr_core::closed_loop::{FailureCause, RunFailure};
 use ttwr_core::dynamics::ReducedNu;
 use ttwr_core::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw};
 use ttwr_core::kinematics::{Trig, u_from_nu_matrix};
@@ -22,7 +23,7 @@ use ttwr_core::{Configuration, Error};
 use ttwr_firmware::measure::{Calibration, Clock, StackProbe, Stats};
 use ttwr_firmware::{check_fpu, finish, report_robust};
 use ttwr_loop::robust::{RobustFinal, RobustLoop, RobustLoopController, RobustScenario, run_robust};
-use ttwr_loop::{LoopError, ReportReal, Stage};
+use ttwr_loop::{LoopError, ReportReal};
 
 /// One robust controller update (reference, observer correction, supervisor, kinematic law,
 /// ν-model, computed torque, allocation), as a control task would call it; not inlined, so that
@@ -46,7 +47,7 @@ fn plant_period<T: ReportReal>(closed: &mut RobustLoop<T>) -> Result<(), Error> 
 
 /// A whole robust paper-case1 run.
 #[inline(never)]
-fn whole_run<T: ReportReal>() -> Result<RobustFinal<T>, LoopError> {
+fn whole_run<T: ReportReal>() -> Result<RobustFinal<T>, LoopError<T>> {
     run_robust(&RobustScenario::paper_case1())
 }
 
@@ -110,10 +111,13 @@ impl Breakdown {
 /// update's stages, [`Breakdown`]).
 fn timed_run<T: ReportReal>(clock: &Clock, cal: &Calibration) -> bool {
     let scenario = RobustScenario::<T>::paper_case1();
-    let fail = |step, stage, error| report_robust::<T>(&Err(LoopError { step, stage, error }));
+    let setup = |error| report_robust::<T>(&Err(LoopError::Setup(error)));
+    let stop = |period, t, cause| {
+        report_robust::<T>(&Err(LoopError::Run { period, failure: RunFailure::at(t, cause) }))
+    };
     let mut closed = match RobustLoop::new(&scenario) {
         Ok(closed) => closed,
-        Err(error) => return fail(0, Stage::Setup, error),
+        Err(error) => return setup(error),
     };
     let (mut control, mut plant, mut breakdown) = (Stats::default(), Stats::default(), Breakdown::default());
     for step in 0..scenario.control_steps {
@@ -125,12 +129,12 @@ fn timed_run<T: ReportReal>(clock: &Clock, cal: &Calibration) -> bool {
         control.add(cal.instructions(ticks) as u32);
         match out {
             Ok(out) => closed.hold(&out),
-            Err(error) => return fail(step, Stage::Control, error),
+            Err(error) => return stop(step, t, FailureCause::Controller(error)),
         }
         let (done, ticks) = clock.time(&mut closed, plant_period);
         plant.add(cal.instructions(ticks) as u32);
         if let Err(error) = done {
-            return fail(step, Stage::Plant, error);
+            return stop(step, t, FailureCause::Plant(error));
         }
     }
     let name = T::NAME;
