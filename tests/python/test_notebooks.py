@@ -42,14 +42,16 @@ ANSI_ESCAPE = re.compile(r"\x1b\[[0-9;]*m")
 CELL_TIMEOUT_S = 300
 
 
-def _kernel_manager(kernels_dir: Path) -> KernelManager:
-    """A kernel manager whose only kernel runs ``sys.executable -m ipykernel_launcher``."""
+def _kernel_manager(kernels_dir: Path, ipython_dir: Path) -> KernelManager:
+    """A kernel manager whose only kernel runs ``sys.executable -m ipykernel_launcher`` with an
+    empty IPython profile in ``ipython_dir`` (a user's startup scripts must not run)."""
     spec_dir = kernels_dir / KERNEL_NAME
     spec_dir.mkdir(parents=True)
     spec = {
         "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
         "display_name": "ttwr test kernel",
         "language": "python",
+        "env": {"IPYTHONDIR": str(ipython_dir)},
     }
     (spec_dir / "kernel.json").write_text(json.dumps(spec), encoding="utf-8")
     specs = KernelSpecManager(kernel_dirs=[str(kernels_dir)], ensure_native_kernel=False)
@@ -68,7 +70,7 @@ def test_every_expected_notebook_is_there() -> None:
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
 def test_notebook_executes(path: Path, tmp_path: Path) -> None:
     nb = _read(path)
-    km = _kernel_manager(tmp_path / "kernels")
+    km = _kernel_manager(tmp_path / "kernels", tmp_path / "ipython")
     workdir = tmp_path / "work"
     workdir.mkdir()
     client = nbclient.NotebookClient(
