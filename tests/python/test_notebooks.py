@@ -64,11 +64,14 @@ def _read(path: Path) -> Any:
 
 
 def test_every_expected_notebook_is_there() -> None:
+    """The three first-hour notebooks exist (the parametrized tests below see only what is)."""
     assert EXPECTED <= {p.name for p in NOTEBOOKS}, f"notebooks in {EXAMPLES}: {NOTEBOOKS}"
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
 def test_notebook_executes(path: Path, tmp_path: Path) -> None:
+    """Every cell runs without raising (else the cell and its traceback are the failure), and
+    the notebook's figures come out as images."""
     nb = _read(path)
     km = _kernel_manager(tmp_path / "kernels", tmp_path / "ipython")
     workdir = tmp_path / "work"
@@ -96,6 +99,7 @@ def test_notebook_executes(path: Path, tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
 def test_notebook_is_committed_without_outputs(path: Path) -> None:
+    """The committed notebook is valid and has no outputs or execution counts in any cell."""
     nb = _read(path)
     nbformat.validate(nb)
     dirty = [
