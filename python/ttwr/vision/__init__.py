@@ -20,13 +20,19 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from .calibration import (
         Calibration,
+        CalibrationFlags,
+        SkippedView,
+        UsedView,
         calibrate_floor,
         calibrate_intrinsics,
         detect_chessboard,
         floor_homography,
         floor_points_from_chessboard,
         load_calibration,
+        parse_square_size_m,
+        read_grey_image,
         save_calibration,
+        to_grey_u8,
     )
     from .camera import Camera, CameraExtrinsics, CameraIntrinsics, PlaneMap, look_at
     from .errors import (
@@ -39,6 +45,8 @@ if TYPE_CHECKING:
     )
     from .estimator import EstimatorConfig, FrameStatus, Pose, PoseEstimator, PoseResult
     from .geometry import LABELS, VehicleGeometry, label_positions, pose_from_labels, wrap_angle
+    from .in_the_loop import auto_camera
+    from .overlay import draw_detections
     from .render import (
         ExtraDisc,
         RenderConfig,
@@ -52,6 +60,14 @@ if TYPE_CHECKING:
     from .velocity import VelocityEstimate, VelocityFilter, VelocityFilterConfig
 
 __all__ = [
+    "CalibrationFlags",
+    "UsedView",
+    "SkippedView",
+    "parse_square_size_m",
+    "read_grey_image",
+    "to_grey_u8",
+    "draw_detections",
+    "auto_camera",
     "LABELS",
     "Blob",
     "Calibration",
@@ -98,6 +114,14 @@ __all__ = [
 
 #: Where each public name lives.
 _LAZY: dict[str, str] = {
+    "CalibrationFlags": "calibration",
+    "UsedView": "calibration",
+    "SkippedView": "calibration",
+    "parse_square_size_m": "calibration",
+    "read_grey_image": "calibration",
+    "to_grey_u8": "calibration",
+    "draw_detections": "overlay",
+    "auto_camera": "in_the_loop",
     "Blob": "segmentation",
     "Calibration": "calibration",
     "CalibrationError": "errors",
