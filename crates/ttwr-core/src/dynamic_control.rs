@@ -17,6 +17,11 @@ use nalgebra::{Vector2, Vector4};
 
 /// The robust term's switching function in (57).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(tag = "term", rename_all = "kebab-case", bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub enum RobustTerm<T> {
     /// sgn(ε) componentwise, sgn(0) = 0: the printed law. It chatters in any sampled or
     /// fixed-step implementation and the adaptive laws integrate the chatter (ERRATA).
@@ -34,6 +39,11 @@ pub const BOUNDARY_LAYER_PHI: f64 = 0.05;
 
 /// Which dynamic controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(tag = "kind", rename_all = "kebab-case", bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub enum ControllerKind<T> {
     /// FLDC (52): computed torque on the nominal model, no robust term.
     Fldc,
