@@ -9,7 +9,6 @@ use super::{
     FailureCause, LoopEnd, LoopObserver, LoopRecord, Measurement, RunFailure, SampleRecord, SampledControl,
     Timing,
 };
-use crate::Torque;
 use crate::dynamic_control::ControlOutput;
 use crate::error::Error;
 use crate::integrate::{StepTimes, rk4_step};
@@ -17,6 +16,7 @@ use crate::kinematic_law::tracking_error;
 use crate::kinematics::Trig;
 use crate::math::Real;
 use crate::plant::{DivergenceLimits, Plant, PlantState};
+use crate::{Torque, Velocity};
 
 /// One RK4 step of the plant alone over `times` (of length `h`) with a held, already
 /// saturated torque.
@@ -61,11 +61,10 @@ fn sample<T: Real, C: SampledControl<T>, P: Plant<T>, O: LoopObserver<T>>(
     ctx: &P::Context<'_>,
     (k, t): (u64, T),
     x: &PlantState<T>,
-    trig: &Trig<T>,
+    (trig, u): (&Trig<T>, Velocity<T>),
     observer: &mut O,
 ) -> Result<SampleOutcome<T>, O::Error> {
     let gamma_used = C::estimates(state);
-    let u = plant.measured_u(ctx, x, trig);
     let measurement = Measurement { q: x.q, u, nu: Some(x.nu) };
     let out = match controller.update(t, &measurement, state) {
         Ok(out) => out,
@@ -94,16 +93,14 @@ fn sample<T: Real, C: SampledControl<T>, P: Plant<T>, O: LoopObserver<T>>(
 }
 
 /// The sample record of step `k` with the held control; a reference failure is the run's.
-fn sample_record<T: Real, C: SampledControl<T>, P: Plant<T>>(
+fn sample_record<T: Real, C: SampledControl<T>>(
     controller: &C,
-    plant: &P,
-    ctx: &P::Context<'_>,
     (k, t): (u64, T),
     x: &PlantState<T>,
+    u: Velocity<T>,
     held: &Held<T>,
 ) -> Result<SampleRecord<T>, RunFailure<T>> {
     let r = controller.reference(t).map_err(|e| RunFailure::at(t, FailureCause::Reference(e)))?;
-    let u = plant.measured_u(ctx, x, &Trig::new(&x.q));
     let (tau_cmd, u_c) = (held.out.tau, held.out.kinematic.u_c);
     let (tau_applied, saturated, gamma_hat) = (held.tau_applied, held.saturated, held.gamma_used);
     Ok(SampleRecord {
@@ -147,22 +144,22 @@ where
     let mut x = x0;
     let mut t_end_s = T::zero();
     let end = |failure, t_end_s, gamma_hat| Ok(LoopEnd { failure: Some(failure), t_end_s, gamma_hat });
-    let ctx0 = plant.context(T::zero());
-    let mut held =
-        match sample(controller, state, plant, &ctx0, (0, T::zero()), &x, &Trig::new(&x.q), observer)? {
-            Ok(h) => h,
-            Err((failure, gamma)) => return end(failure, t_end_s, gamma),
-        };
+    let mut held: Option<Held<T>> = None;
     for k in 0..=timing.steps {
         let t = timing.time_s(k);
         let ctx = plant.context(t);
-        if k > 0 && k % per_sample == 0 {
-            held = match sample(controller, state, plant, &ctx, (k, t), &x, &Trig::new(&x.q), observer)? {
+        let trig = Trig::new(&x.q);
+        let u = plant.measured_u(&ctx, &x, &trig);
+        // A sample is due every `per_sample` steps; k = 0 is one, so something is always held.
+        let hold = match held {
+            Some(h) if k % per_sample != 0 => h,
+            _ => match sample(controller, state, plant, &ctx, (k, t), &x, (&trig, u), observer)? {
                 Ok(h) => h,
                 Err((failure, gamma)) => return end(failure, t_end_s, gamma),
-            };
-        }
-        match sample_record(controller, plant, &ctx, (k, t), &x, &held) {
+            },
+        };
+        held = Some(hold);
+        match sample_record(controller, (k, t), &x, u, &hold) {
             Ok(record) => observer.on_sample(&record)?,
             Err(failure) => return end(failure, t_end_s, C::estimates(state)),
         }
@@ -171,7 +168,7 @@ where
             break;
         }
         let times = StepTimes::new(t, timing.dt_s);
-        x = match hold_step(plant, &ctx, &times, timing.dt_s, &x, &held.tau_applied) {
+        x = match hold_step(plant, &ctx, &times, timing.dt_s, &x, &hold.tau_applied) {
             Ok(next) => next,
             Err(e) => return end(RunFailure::at(t, FailureCause::Plant(e)), t_end_s, C::estimates(state)),
         };
