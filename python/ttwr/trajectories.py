@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import asdict, dataclass
+from typing import Any, ClassVar
 
 from ttwr import _defaults
 
@@ -28,9 +28,21 @@ class PaperPath:
         return {"kind": "paper", "r": self.R, "period_s": self.T, "scale_m": self.scale_m}
 
 
+class _TableSpec:
+    """A built-in flat output whose fields are those of its scenario ``[trajectory]`` table."""
+
+    KIND: ClassVar[str]
+
+    def spec(self) -> dict[str, Any]:
+        """The scenario format's ``[trajectory]`` table: ``kind`` and every field."""
+        return {"kind": self.KIND, **asdict(self)}  # type: ignore[call-overload]
+
+
 @dataclass(frozen=True)
-class Circle:
+class Circle(_TableSpec):
     """A circle of ``radius_m`` about (``cx_m``, ``cy_m``) at ``rate_radps`` from ``phase_rad``."""
+
+    KIND: ClassVar[str] = "circle"
 
     radius_m: float = 0.5
     rate_radps: float = 0.2
@@ -38,56 +50,29 @@ class Circle:
     cy_m: float = 0.0
     phase_rad: float = 0.0
 
-    def spec(self) -> dict[str, Any]:
-        """The scenario format's ``[trajectory]`` table."""
-        return {
-            "kind": "circle",
-            "cx_m": self.cx_m,
-            "cy_m": self.cy_m,
-            "radius_m": self.radius_m,
-            "rate_radps": self.rate_radps,
-            "phase_rad": self.phase_rad,
-        }
-
 
 @dataclass(frozen=True)
-class Line:
+class Line(_TableSpec):
     """A straight line at constant velocity from (``x0_m``, ``y0_m``)."""
+
+    KIND: ClassVar[str] = "line"
 
     vx_mps: float = 0.05
     vy_mps: float = 0.0
     x0_m: float = 0.0
     y0_m: float = 0.0
 
-    def spec(self) -> dict[str, Any]:
-        """The scenario format's ``[trajectory]`` table."""
-        return {
-            "kind": "line",
-            "x0_m": self.x0_m,
-            "y0_m": self.y0_m,
-            "vx_mps": self.vx_mps,
-            "vy_mps": self.vy_mps,
-        }
-
 
 @dataclass(frozen=True)
-class Lemniscate:
+class Lemniscate(_TableSpec):
     """A figure-eight: x = cx + a sin(ωt), y = cy + (a/2) sin(2ωt); its speed never vanishes."""
+
+    KIND: ClassVar[str] = "lemniscate"
 
     half_width_m: float = 0.6
     rate_radps: float = 0.15
     cx_m: float = 0.0
     cy_m: float = 0.0
-
-    def spec(self) -> dict[str, Any]:
-        """The scenario format's ``[trajectory]`` table."""
-        return {
-            "kind": "lemniscate",
-            "cx_m": self.cx_m,
-            "cy_m": self.cy_m,
-            "half_width_m": self.half_width_m,
-            "rate_radps": self.rate_radps,
-        }
 
 
 Derivatives = Sequence[float]
