@@ -27,6 +27,14 @@ cargo build -p ttwr-core --no-default-features --features libm --target thumbv7e
 cargo build -p ttwr-core --no-default-features --features libm --target thumbv6m-none-eabi --release
 
 step "fuzz targets still compile against the API (cargo check; fuzzing itself needs nightly: scripts/fuzz.sh)"
+# libfuzzer-sys's build script compiles libFuzzer (C++) even for a check.
+if ! command -v c++ >/dev/null; then
+  sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo=sudo
+  echo "c++ not found: installing g++ with apt-get (libfuzzer-sys builds libFuzzer)"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends g++ >/dev/null
+fi
 cargo check --manifest-path fuzz/Cargo.toml --bins
 
 step "embedded: Cortex-M4F firmware under QEMU against the host, core for Cortex-M0"
