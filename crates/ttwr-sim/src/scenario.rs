@@ -8,8 +8,7 @@ use ttwr_core::dynamic_control::{BOUNDARY_LAYER_PHI, ControllerConfig, Controlle
 use ttwr_core::flat::Trajectory;
 use ttwr_core::kinematic_law::KinematicGains;
 use ttwr_core::params::VehicleParams;
-use ttwr_core::robust::RobustConfig;
-use ttwr_core::robust::supervisor::SupervisorConfig;
+use ttwr_core::robust::RobustSettings;
 
 use crate::choice::ControllerChoice;
 use crate::error::SimError;
@@ -174,36 +173,31 @@ fn scenario_path(core_name: &str) -> String {
     path.to_owned()
 }
 
+/// What the core's rule for the setting `core_name` requires, in the scenario's words.
+fn requirement(core_name: &str) -> &'static str {
+    match core_name {
+        "max_abs_e_theta1_rad"
+        | "max_abs_psi_rad"
+        | "supervisor.enter_abs_e_theta1_rad"
+        | "supervisor.enter_abs_psi_rad"
+        | "supervisor.max_psi_rad" => "must lie in (0, pi/2)",
+        name if name.starts_with("beta") => "must be finite and non-negative",
+        name if name.starts_with("supervisor.exit_") => {
+            "must be positive and below the matching enter threshold"
+        }
+        "hitch_offset_m" => "must be finite, at most half the trailer length d1_m in size",
+        "phase_rad" | "cx_m" | "cy_m" | "x0_m" | "y0_m" | "vx_mps" | "vy_mps" | "rate_radps" => {
+            "must be finite"
+        }
+        _ => "must be finite and positive",
+    }
+}
+
 /// A core validation error as a scenario error on the field under `section`.
 fn core_field(section: &str, e: &ttwr_core::Error) -> SimError {
     match e {
         ttwr_core::Error::InvalidParameter { name } => {
-            let reason = if name.contains("max_abs_")
-                || name.contains("enter_abs_")
-                || name == &"supervisor.max_psi_rad"
-            {
-                "must lie in (0, pi/2)"
-            } else if name.starts_with("beta") {
-                "must be finite and non-negative"
-            } else if name.starts_with("supervisor.exit_") {
-                "must be positive and below the matching enter threshold"
-            } else if [
-                "phase_rad",
-                "cx_m",
-                "cy_m",
-                "x0_m",
-                "y0_m",
-                "vx_mps",
-                "vy_mps",
-                "rate_radps",
-                "hitch_offset_m",
-            ]
-            .contains(name)
-            {
-                "must be finite"
-            } else {
-                "must be finite and positive"
-            };
+            let reason = requirement(name);
             SimError::invalid(&format!("{section}.{}", scenario_path(name)), reason)
         }
         ttwr_core::Error::OffAxleModel => SimError::invalid(
@@ -214,43 +208,12 @@ fn core_field(section: &str, e: &ttwr_core::Error) -> SimError {
     }
 }
 
-/// The `robust` controller's own settings (its kinematic law, Table I model and velocity gain
-/// K = `k_dynamic` are shared with the paper's controllers). Defaults: docs/robust.md, §6.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RobustSpec {
-    /// Bandwidth ω_o of the disturbance observer [rad/s] (default 50).
-    pub observer_bandwidth_radps: f64,
-    /// Bound of each component of the disturbance estimate [N·m] (default 1).
-    pub disturbance_max_nm: f64,
-    /// The actuator limit the controller allocates within [N·m] (default 1, the robot's rating;
-    /// independent of the scenario's `tau_max_nm`, which is the plant's).
-    pub tau_max_nm: f64,
-    /// The recovery supervisor.
-    pub supervisor: SupervisorConfig<f64>,
-    /// The hitch offset d0 the kinematic law corrects for, or the estimator's starting value
-    /// \[m\] (default 0).
-    pub hitch_offset_m: f64,
-    /// Whether d0 is estimated online (default true).
-    pub estimate_hitch_offset: bool,
-    /// Forgetting time constant of the d0 estimator \[s\] (default 5).
-    pub hitch_forgetting_s: f64,
-}
-
-impl Default for RobustSpec {
-    fn default() -> Self {
-        let c = RobustConfig::<f64>::paper(0.001);
-        Self {
-            observer_bandwidth_radps: c.observer_bandwidth_radps,
-            disturbance_max_nm: c.disturbance_max_nm,
-            tau_max_nm: c.tau_max_nm,
-            supervisor: c.supervisor,
-            hitch_offset_m: c.hitch_offset_m,
-            estimate_hitch_offset: c.estimate_hitch_offset,
-            hitch_forgetting_s: c.hitch_forgetting_s,
-        }
-    }
-}
+/// The `robust` controller's own settings, the `[controller.robust]` table: the core's
+/// [`RobustSettings`] (its kinematic law, Table I model and velocity gain K = `k_dynamic` are
+/// shared with the paper's controllers). Defaults: docs/robust.md, §6. Its `tau_max_nm` is the
+/// actuator rating the controller allocates within, independent of the scenario's
+/// `tau_max_nm`, which is the plant's.
+pub type RobustSpec = RobustSettings<f64>;
 
 /// Where the disturbance enters the plant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -97,6 +97,11 @@ fn the_core_validation_names_the_field_as_the_file_writes_it() {
             "controller.robust.supervisor.exit_abs_psi_rad",
             "below",
         ),
+        (
+            "[controller.robust]\nhitch_offset_m = 0.5\n",
+            "controller.robust.hitch_offset_m",
+            "half the trailer",
+        ),
         ("[controller]\nsample_period_s = 0.0335\n", "controller.sample_period_s", "multiple"),
         (
             "[trajectory]\nkind = \"line\"\nx0_m = nan\ny0_m = 0.0\nvx_mps = 0.1\nvy_mps = 0.0\n",

@@ -132,7 +132,7 @@ fn inner_loop_error_dynamics_are_stable_at_33_ms() {
         let kd = config.velocity_gain()[1];
         let p_k = 1.0 - kd * h;
         let obs = ttwr_core::robust::observer::DisturbanceObserver::<f64>::new(
-            config.observer_bandwidth_radps,
+            config.settings.observer_bandwidth_radps,
             1.0,
         );
         let (alpha, beta) = obs.gains_for_period(h);
@@ -155,7 +155,7 @@ fn inner_loop_error_dynamics_are_stable_at_33_ms() {
             0.0,
         );
         let radius = a.complex_eigenvalues().iter().map(|e| e.norm()).fold(0.0, f64::max);
-        let expected = (-20.0 * h).exp().max((-config.observer_bandwidth_radps * h).exp());
+        let expected = (-20.0 * h).exp().max((-config.settings.observer_bandwidth_radps * h).exp());
         assert!((radius - expected).abs() < 1e-6 && radius < 1.0, "h = {h}: {radius} vs {expected}");
     }
     // And on the real plant: a 0.5 N·m differential torque step at 33 ms is rejected: the yaw-rate

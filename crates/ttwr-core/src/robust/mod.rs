@@ -46,6 +46,49 @@ use hitch_estimator::HitchEstimator;
 use observer::DisturbanceObserver;
 use supervisor::{SupervisorConfig, SupervisorMode};
 
+/// The robust controller's own settings, those the paper has no value for (docs/robust.md, §6):
+/// the scenario format's `[controller.robust]` table, field for field.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
+pub struct RobustSettings<T> {
+    /// Bandwidth ω_o of the disturbance observer [rad/s] (default 50).
+    pub observer_bandwidth_radps: T,
+    /// Bound δ_max of each component of the disturbance estimate [N·m] (default 1).
+    pub disturbance_max_nm: T,
+    /// The actuator limit |τ_r|, |τ_l| ≤ τ_max the allocation respects [N·m] (default 1).
+    pub tau_max_nm: T,
+    /// The recovery supervisor.
+    pub supervisor: SupervisorConfig<T>,
+    /// The hitch offset d0 the kinematic law corrects for \[m\], or the estimator's starting
+    /// value when `estimate_hitch_offset` (0: the paper's on-axle law; the dynamic model stays
+    /// on-axle either way, the observer absorbs the rest).
+    pub hitch_offset_m: T,
+    /// Whether d0 is estimated online ([`hitch_estimator`]; default true).
+    pub estimate_hitch_offset: bool,
+    /// Forgetting time constant T_f of the d0 estimator \[s\] (default 5).
+    pub hitch_forgetting_s: T,
+}
+
+impl<T: Real> Default for RobustSettings<T> {
+    /// ω_o = 50 rad/s, δ_max = τ_max = 1 N·m, the default supervisor, d0 estimated from 0 with
+    /// T_f = 5 s.
+    fn default() -> Self {
+        Self {
+            observer_bandwidth_radps: lit(50.0),
+            disturbance_max_nm: lit(1.0),
+            tau_max_nm: lit(1.0),
+            supervisor: SupervisorConfig::default(),
+            hitch_offset_m: T::zero(),
+            estimate_hitch_offset: true,
+            hitch_forgetting_s: lit(5.0),
+        }
+    }
+}
+
 /// Every setting of the robust controller. The defaults ([`RobustConfig::paper`]) follow one
 /// rule (docs/robust.md, §6) and are the same in every scenario and mode.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,24 +103,10 @@ pub struct RobustConfig<T> {
     pub min_ref_speed_mps: T,
     /// Continuous-time velocity-loop gains K = diag(k_v0, k_ω0) [1/s] (Table II's 20, 20).
     pub k_velocity_per_s: [T; 2],
-    /// Bandwidth ω_o of the disturbance observer [rad/s] (default 50).
-    pub observer_bandwidth_radps: T,
-    /// Bound δ_max of each component of the disturbance estimate [N·m] (default 1).
-    pub disturbance_max_nm: T,
-    /// The actuator limit |τ_r|, |τ_l| ≤ τ_max the allocation respects [N·m] (default 1).
-    pub tau_max_nm: T,
     /// The sample period h the controller is run at \[s\].
     pub period_s: T,
-    /// The recovery supervisor.
-    pub supervisor: SupervisorConfig<T>,
-    /// The hitch offset d0 the kinematic law corrects for \[m\], or the estimator's starting
-    /// value when `estimate_hitch_offset` (0: the paper's on-axle law; the dynamic model stays
-    /// on-axle either way, the observer absorbs the rest).
-    pub hitch_offset_m: T,
-    /// Whether d0 is estimated online ([`hitch_estimator`]; default true).
-    pub estimate_hitch_offset: bool,
-    /// Forgetting time constant T_f of the d0 estimator \[s\] (default 5).
-    pub hitch_forgetting_s: T,
+    /// Its own settings (observer, allocation limit, supervisor, hitch offset).
+    pub settings: RobustSettings<T>,
 }
 
 impl<T: Real> RobustConfig<T> {
@@ -90,14 +119,8 @@ impl<T: Real> RobustConfig<T> {
             limits: DomainLimits::default(),
             min_ref_speed_mps: lit(1e-3),
             k_velocity_per_s: [lit(20.0), lit(20.0)],
-            observer_bandwidth_radps: lit(50.0),
-            disturbance_max_nm: lit(1.0),
-            tau_max_nm: lit(1.0),
             period_s,
-            supervisor: SupervisorConfig::default(),
-            hitch_offset_m: T::zero(),
-            estimate_hitch_offset: true,
-            hitch_forgetting_s: lit(5.0),
+            settings: RobustSettings::default(),
         }
     }
 
@@ -119,23 +142,24 @@ impl<T: Real> RobustConfig<T> {
             return Err(Error::OffAxleModel);
         }
         let positive = |v: T| v.is_finite() && v > T::zero();
+        let o = &self.settings;
         let checks = [
             ("k_velocity_per_s[0]", self.k_velocity_per_s[0]),
             ("k_velocity_per_s[1]", self.k_velocity_per_s[1]),
-            ("observer_bandwidth_radps", self.observer_bandwidth_radps),
-            ("disturbance_max_nm", self.disturbance_max_nm),
-            ("tau_max_nm", self.tau_max_nm),
+            ("observer_bandwidth_radps", o.observer_bandwidth_radps),
+            ("disturbance_max_nm", o.disturbance_max_nm),
+            ("tau_max_nm", o.tau_max_nm),
             ("period_s", self.period_s),
-            ("hitch_forgetting_s", self.hitch_forgetting_s),
+            ("hitch_forgetting_s", o.hitch_forgetting_s),
         ];
         if let Some((name, _)) = checks.iter().find(|(_, v)| !positive(*v)) {
             return Err(Error::InvalidParameter { name });
         }
         let half_d1 = self.params.d1_m * lit(0.5);
-        if !(self.hitch_offset_m.is_finite() && self.hitch_offset_m.abs() <= half_d1) {
+        if !(o.hitch_offset_m.is_finite() && o.hitch_offset_m.abs() <= half_d1) {
             return Err(Error::InvalidParameter { name: "hitch_offset_m" });
         }
-        self.supervisor.validate()
+        o.supervisor.validate()
     }
 }
 
@@ -152,8 +176,15 @@ impl<T: Real> RobustState<T> {
     /// The state before the first sample: δ̂ = 0, tracking.
     pub fn new(config: &RobustConfig<T>) -> Self {
         Self {
-            observer: DisturbanceObserver::new(config.observer_bandwidth_radps, config.disturbance_max_nm),
-            hitch: HitchEstimator::new(config.hitch_offset_m, config.hitch_forgetting_s, config.params.d1_m),
+            observer: DisturbanceObserver::new(
+                config.settings.observer_bandwidth_radps,
+                config.settings.disturbance_max_nm,
+            ),
+            hitch: HitchEstimator::new(
+                config.settings.hitch_offset_m,
+                config.settings.hitch_forgetting_s,
+                config.params.d1_m,
+            ),
             mode: SupervisorMode::Tracking,
         }
     }
@@ -293,12 +324,12 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         let trig = Trig::new(q);
         let e = tracking_error(&reference, q);
         let psi = wrap_angle(q[3] - q[2]);
-        let mut mode = self.config.supervisor.next_mode(state.mode, e[2], psi);
-        let d0 = if self.config.estimate_hitch_offset {
+        let mut mode = self.config.settings.supervisor.next_mode(state.mode, e[2], psi);
+        let d0 = if self.config.settings.estimate_hitch_offset {
             next.hitch.update(t_s, q[2], trig.sp, trig.cp, nu);
             next.hitch.offset_in_use_m()
         } else {
-            self.config.hitch_offset_m
+            self.config.settings.hitch_offset_m
         };
         let j = u_from_nu_matrix_with_offset(&trig, d0);
         let u = j * nu;
@@ -329,8 +360,12 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
             }
             None => {
                 mode = SupervisorMode::Recovering;
-                let nu_c =
-                    self.config.supervisor.recovery_command(e[2], psi, trig.sp, self.config.params.d1_m);
+                let nu_c = self.config.settings.supervisor.recovery_command(
+                    e[2],
+                    psi,
+                    trig.sp,
+                    self.config.params.d1_m,
+                );
                 let kinematic = KinematicOutput {
                     e,
                     z: nalgebra::Vector4::zeros(),
@@ -354,7 +389,7 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         if !all_finite(tau_unallocated.iter().copied()) {
             return Err(Error::NonFinite { what: "torque command" });
         }
-        let allocation = allocate_yaw_priority(&tau_unallocated, self.config.tau_max_nm);
+        let allocation = allocate_yaw_priority(&tau_unallocated, self.config.settings.tau_max_nm);
         next.observer.record(t_s, nu, &allocation.tau, &gain, &bias);
         next.mode = mode;
         *state = next;

@@ -32,13 +32,7 @@ pub fn robust_config(spec: &ControllerSpec, period_s: f64) -> RobustConfig<f64> 
         limits: c.limits,
         min_ref_speed_mps: c.min_ref_speed_mps,
         k_velocity_per_s: c.k_dynamic,
-        observer_bandwidth_radps: spec.robust.observer_bandwidth_radps,
-        disturbance_max_nm: spec.robust.disturbance_max_nm,
-        tau_max_nm: spec.robust.tau_max_nm,
         period_s,
-        supervisor: spec.robust.supervisor,
-        hitch_offset_m: spec.robust.hitch_offset_m,
-        estimate_hitch_offset: spec.robust.estimate_hitch_offset,
-        hitch_forgetting_s: spec.robust.hitch_forgetting_s,
+        settings: spec.robust,
     }
 }
