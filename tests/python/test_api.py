@@ -211,6 +211,23 @@ def test_stepper_closes_a_loop_by_hand() -> None:
     assert bad.failure is not None and st.failure is not None
 
 
+def test_stepper_refuses_a_bad_duration_and_stops_at_the_divergence_limits() -> None:
+    st = ttwr.Stepper("paper-ideal", controller="fldc")
+    for bad in (-0.1, float("nan"), float("inf")):
+        with pytest.raises(ttwr.TtwrError, match="duration_s"):
+            st.advance(bad)
+    assert st.failure is None and st.t == 0.0
+    # RAFLDC-sat sampled at 33 ms blows up within a few periods: the stepper stops at the
+    # simulator's divergence limits (|v0| <= 20 m/s, ...), not only at a non-finite state
+    st = ttwr.Stepper("paper-ideal", controller="rafldc-sat")
+    for _ in range(30):
+        if st.control(st.q, st.u).failure is not None:
+            break
+        st.advance(0.033)
+    assert st.failure is not None and "diverged: |v0|" in st.failure, st.failure
+    assert st.t < 0.5
+
+
 def test_read_mcap_round_trips_a_simulation(tmp_path) -> None:  # type: ignore[no-untyped-def]
     s = ttwr.Scenario.builtin("paper-case1").replace(duration_s=2.0)
     path = tmp_path / "run.mcap"
