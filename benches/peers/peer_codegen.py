@@ -72,6 +72,13 @@ def _field(obj: dict[str, Any], key: str, where: str) -> Any:
     return obj[key]
 
 
+def _floats(obj: dict[str, Any], key: str, where: str, n: int) -> list[float]:
+    values = _field(obj, key, where)
+    if not (isinstance(values, list) and len(values) == n):
+        raise PeerError(f"scenario: {where}.{key}: expected {n} numbers, got {values!r}")
+    return [float(v) for v in values]
+
+
 def _params(obj: dict[str, Any], where: str) -> tuple[float, ...]:
     return tuple(float(_field(obj, f, where)) for f in PARAM_FIELDS)
 
@@ -85,7 +92,7 @@ def workload_from_scenario(scenario: dict[str, Any], controller_name: str) -> Wo
             f"scenario {name}: trajectory.kind: expected 'paper', got {trajectory.get('kind')!r}"
         )
     initial = _field(scenario, "initial", name)
-    if any(float(v) != 0.0 for v in _field(initial, "u", "initial")):
+    if any(v != 0.0 for v in _floats(initial, "u", "initial", 2)):
         raise PeerError(f"scenario {name}: initial.u: expected [0, 0] (nu(0) = 0)")
     ctrl = _field(scenario, "controller", name)
     ctrl_params = _params(_field(ctrl, "params", "controller"), "controller.params")
@@ -95,17 +102,19 @@ def workload_from_scenario(scenario: dict[str, Any], controller_name: str) -> Wo
         )
     if controller_name not in ("fldc", "rafldc-sat"):
         raise PeerError(f"controller: expected 'fldc' or 'rafldc-sat', got {controller_name!r}")
-    beta = tuple(float(b) for b in _field(ctrl, "beta", "controller"))
+    b = _floats(ctrl, "beta", "controller", 4)
+    k = _floats(ctrl, "k_kinematic", "controller", 3)
+    kd = _floats(ctrl, "k_dynamic", "controller", 2)
     spec = ControllerSpec(
         model=Model.new(Params.from_values(ctrl_params)),
-        kinematic_gains=tuple(float(k) for k in _field(ctrl, "k_kinematic", "controller")),  # type: ignore[arg-type]
-        k_dynamic=tuple(float(k) for k in _field(ctrl, "k_dynamic", "controller")),  # type: ignore[arg-type]
+        kinematic_gains=(k[0], k[1], k[2]),
+        k_dynamic=(kd[0], kd[1]),
         path=PaperPath(
             r=float(_field(trajectory, "r", "trajectory")),
             period_s=float(_field(trajectory, "period_s", "trajectory")),
             scale_m=float(_field(trajectory, "scale_m", "trajectory")),
         ),
-        beta=beta if controller_name == "rafldc-sat" else None,  # type: ignore[arg-type]
+        beta=(b[0], b[1], b[2], b[3]) if controller_name == "rafldc-sat" else None,
         phi=float(_field(ctrl, "phi", "controller")),
     )
     plant = _params(_field(scenario, "plant", name), "plant")
@@ -131,21 +140,21 @@ def workload_from_scenario(scenario: dict[str, Any], controller_name: str) -> Wo
                 f"scenario {name}: disturbance.level: expected torque or acceleration, "
                 f"got {level!r}"
             )
-        rates = _field(dist, "rates_radps", "disturbance")
+        rates = _floats(dist, "rates_radps", "disturbance", 2)
         disturbance = Disturbance(
             amplitude=float(_field(dist, "amplitude", "disturbance")),
-            rates_radps=(float(rates[0]), float(rates[1])),
+            rates_radps=(rates[0], rates[1]),
             onset_s=float(_field(dist, "onset_s", "disturbance")),
             acceleration_level=level == "acceleration",
         )
     dt_s = float(_field(scenario, "dt_s", name))
     tau_max = scenario.get("tau_max_nm")
-    gamma0 = [float(g) for g in _field(ctrl, "gamma_hat0", "controller")]
+    gamma0 = _floats(ctrl, "gamma_hat0", "controller", 4)
     return Workload(
         name=f"{name}-{controller_name}",
         dt_s=dt_s,
         steps=round(float(_field(scenario, "duration_s", name)) / dt_s),
-        x0=tuple([float(v) for v in _field(initial, "q", "initial")] + [0.0, 0.0] + gamma0),
+        x0=tuple(_floats(initial, "q", "initial", 4) + [0.0, 0.0] + gamma0),
         controller=spec,
         phases=tuple(phases),
         tau_max_nm=None if tau_max is None else float(tau_max),
