@@ -72,7 +72,7 @@ class Reference:
     ddtan_psi_r: Expr
 
 
-def reference_at(path: PaperPath, d_m: float, t: Expr) -> Reference:
+def reference_at(path: PaperPath, d_m: Expr, t: Expr) -> Reference:
     """`Reference::at` (forward direction): the flatness map with closed-form derivatives."""
     (x0, x1, x2, x3, x4), (y0, y1, y2, y3, y4) = paper_path_sample(path, t)
     v = ca.sqrt(x1 * x1 + y1 * y1)
@@ -120,7 +120,7 @@ class KinematicCommand:
 
 
 def kinematic_law(
-    gains: Sequence[float], d_m: float, r: Reference, q: Expr, t: Trig, u: Expr
+    gains: Sequence[float], d_m: Expr, r: Reference, q: Expr, t: Trig, u: Expr
 ) -> KinematicCommand:
     """`KinematicLaw::evaluate_trig` (its domain checks aside: the benchmark's runs stay inside)."""
     k1, k2, k3 = gains

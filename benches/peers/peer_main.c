@@ -26,7 +26,7 @@ static int phase_at(double t0_s) {
 
 static void run(double x[PEER_STATE_SIZE]) {
     double x_next[PEER_STATE_SIZE];
-    const casadi_real *arg[PEER_SZ_ARG > 4 ? PEER_SZ_ARG : 4];
+    const casadi_real *arg[PEER_SZ_ARG > 5 ? PEER_SZ_ARG : 5];
     casadi_real *res[PEER_SZ_RES > 1 ? PEER_SZ_RES : 1];
     memcpy(x, PEER_X0, sizeof PEER_X0);
     for (long k = 0; k < PEER_STEPS; ++k) {
@@ -36,7 +36,8 @@ static void run(double x[PEER_STATE_SIZE]) {
         arg[0] = x;
         arg[1] = &t0;
         arg[2] = &t1;
-        arg[3] = PEER_PHASE_PARAMS[PEER_HAS_PHASES ? phase_at(t0) : 0];
+        arg[3] = PEER_PHASE_PARAMS[phase_at(t0)]; /* unused where the plant is constant */
+        arg[4] = PEER_CONTROLLER_PARAMS;           /* unused unless PEER_CONTROLLER_PARAMS_INPUT */
         res[0] = x_next;
 #if PEER_HAS_DISTURBANCE
         if (PEER_DISTURBANCE_ONSET_S <= t0 + PEER_SWITCH_TOLERANCE_S) {

@@ -107,7 +107,9 @@ def prepare(
     """Generates and compiles the peer of one workload and checks it against ttwr."""
     spec = _run_json([str(ttwr), "scenario", scenario])
     workload = workload_from_scenario(spec, controller)
-    peer = build_peer(workload, args.build_dir, args.cc, tuple(args.cflags.split()))
+    peer = build_peer(
+        workload, args.build_dir, args.cc, tuple(args.cflags.split()), args.params_as_inputs
+    )
     expected = ttwr_final(ttwr, scenario, controller)
     got = [float(v) for v in _run_json([str(peer), "0"])["final"]]
     bad = disagreement(expected, got, args.rtol)
@@ -181,6 +183,12 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
         "--cflags",
         default=" ".join(DEFAULT_CFLAGS),
         help=f"C flags (default {' '.join(DEFAULT_CFLAGS)!r}: strict IEEE, no contraction)",
+    )
+    p.add_argument(
+        "--params-as-inputs",
+        action="store_true",
+        help="the peer takes the plant's and the controller's parameters as inputs "
+        "(default: constants folded into the generated code)",
     )
     p.add_argument(
         "--build-dir", type=Path, default=HERE / "build", help="where the peers are generated"
