@@ -89,8 +89,10 @@ fn dispatch(args: &[String]) -> Result<String, String> {
         [cmd, name] if cmd == "scenario" => scenario_json(name),
         [cmd, name, controller] if cmd == "final" => final_state(name, controller),
         [cmd, name, controller, runs] if cmd == "time" => time_runs(name, controller, runs),
-        _ => Err("usage: ttwr-peer-bench scenario NAME | final NAME CONTROLLER | time NAME CONTROLLER RUNS"
-            .into()),
+        _ => {
+            Err("usage: ttwr-peer-bench scenario NAME | final NAME CONTROLLER | time NAME CONTROLLER RUNS"
+                .into())
+        }
     }
 }
 
