@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -126,35 +127,54 @@ def prepare(
     return Pair(label, scenario, controller, peer, got)
 
 
-def time_pair(ttwr: Path, pair: Pair, rounds: int, runs: int) -> tuple[list[float], list[float]]:
+@dataclass
+class Timings:
+    """One side's wall times of single runs, and its CPU time per run (the child processes'
+    user + system time over all their runs, warm-up included: robust to a loaded machine)."""
+
+    wall_s: list[float]
+    cpu_per_run_s: list[float]
+
+
+def _timed_json(cmd: Sequence[str], runs: int, into: Timings) -> Any:
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    out = _run_json(cmd)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu_s = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    into.wall_s += [float(t) for t in out["times_s"]]
+    into.cpu_per_run_s.append(cpu_s / (runs + 1))  # each program runs once untimed first
+    return out
+
+
+def time_pair(ttwr: Path, pair: Pair, rounds: int, runs: int) -> tuple[Timings, Timings]:
     """`rounds` interleaved rounds of `runs` timed runs each, the side going first alternating."""
-    ttwr_s: list[float] = []
-    peer_s: list[float] = []
+    ttwr_t, peer_t = Timings([], []), Timings([], [])
     for r in range(rounds):
-        sides = [("ttwr", ttwr_s), ("peer", peer_s)]
-        for side, times in sides if r % 2 == 0 else sides[::-1]:
+        for side in ("ttwr", "peer") if r % 2 == 0 else ("peer", "ttwr"):
             if side == "ttwr":
-                times += _run_json([str(ttwr), "time", pair.scenario, pair.controller, str(runs)])[
-                    "times_s"
-                ]
-            else:
-                out = _run_json([str(pair.peer), str(runs)])
-                if out["final"] != pair.final:
-                    raise PeerError(f"{pair.label}: the peer's final state changed between runs")
-                times += out["times_s"]
-    return ttwr_s, peer_s
+                _timed_json(
+                    [str(ttwr), "time", pair.scenario, pair.controller, str(runs)], runs, ttwr_t
+                )
+            elif _timed_json([str(pair.peer), str(runs)], runs, peer_t)["final"] != pair.final:
+                raise PeerError(f"{pair.label}: the peer's final state changed between runs")
+    return ttwr_t, peer_t
 
 
-def report(label: str, pair: Pair, ttwr_s: list[float], peer_s: list[float]) -> str:
-    """One line: each side's median and min [ms] and the ratios ttwr/peer."""
-    tm, pm = statistics.median(ttwr_s), statistics.median(peer_s)
-    tn, pn = min(ttwr_s), min(peer_s)
-    return (
-        f"{label} {pair.scenario} {pair.controller}: "
-        f"ttwr median {tm * 1e3:.1f} ms min {tn * 1e3:.1f} ms | "
-        f"peer median {pm * 1e3:.1f} ms min {pn * 1e3:.1f} ms | ttwr/peer median {tm / pm:.2f}x "
-        f"min {tn / pn:.2f}x ({len(ttwr_s)} runs each)"
-    )
+def report(pair: Pair, ttwr: Timings, peer: Timings) -> str:
+    """Each side's median and min wall time [ms] and the ratios ttwr/peer, then the same of
+    the CPU time per run."""
+    lines = [f"{pair.label} {pair.scenario} {pair.controller} ({len(ttwr.wall_s)} runs each):"]
+    for what, a, b in (
+        ("wall", ttwr.wall_s, peer.wall_s),
+        ("cpu", ttwr.cpu_per_run_s, peer.cpu_per_run_s),
+    ):
+        am, bm, an, bn = statistics.median(a), statistics.median(b), min(a), min(b)
+        lines.append(
+            f"  {what}: ttwr median {am * 1e3:.1f} ms min {an * 1e3:.1f} ms | "
+            f"peer median {bm * 1e3:.1f} ms min {bn * 1e3:.1f} ms | "
+            f"ttwr/peer median {am / bm:.2f}x min {an / bn:.2f}x"
+        )
+    return "\n".join(lines)
 
 
 def parse_args(argv: Sequence[str]) -> argparse.Namespace:
@@ -215,8 +235,7 @@ def main(argv: Sequence[str]) -> int:
         if args.check_only:
             return 0
         for pair in pairs:
-            ttwr_s, peer_s = time_pair(ttwr, pair, args.rounds, args.runs)
-            print(report(pair.label, pair, ttwr_s, peer_s))
+            print(report(pair, *time_pair(ttwr, pair, args.rounds, args.runs)))
     except (PeerError, OSError) as e:
         print(f"run.py: {e}", file=sys.stderr)
         return 1
