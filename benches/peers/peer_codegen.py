@@ -28,6 +28,7 @@ from casadi_model import (
     clamp,
     plant_rates_nu,
     reduced_dagger,
+    wrap_angle,
 )
 
 HERE = Path(__file__).resolve().parent
@@ -35,6 +36,8 @@ STATE_SIZE = 10  # q (4), nu (2), gamma_hat (4)
 # ttwr's plant context compares switch times with this tolerance (crates/ttwr-sim/src/plant.rs).
 SWITCH_TOLERANCE_S = 1e-9
 DEFAULT_CFLAGS = ("-O3", "-march=native", "-ffp-contract=off")
+# ttwr's `DivergenceLimits::default()` (crates/ttwr-core/src/plant.rs): |v0|, |omega0|, |x|, |y|.
+DIVERGENCE_LIMITS = (20.0, 500.0, 100.0)
 
 
 class PeerError(Exception):
@@ -64,6 +67,8 @@ class Workload:
     phases: tuple[tuple[float, tuple[float, ...]], ...]
     tau_max_nm: float | None
     disturbance: Disturbance | None
+    # The kinematic law's domain (max |e_theta1|, max |psi|) [rad].
+    domain_limits: tuple[float, float]
 
 
 def _field(obj: dict[str, Any], key: str, where: str) -> Any:
@@ -159,13 +164,18 @@ def workload_from_scenario(scenario: dict[str, Any], controller_name: str) -> Wo
         phases=tuple(phases),
         tau_max_nm=None if tau_max is None else float(tau_max),
         disturbance=disturbance,
+        domain_limits=(
+            float(_field(ctrl, "max_abs_e_theta1_rad", "controller")),
+            float(_field(ctrl, "max_abs_psi_rad", "controller")),
+        ),
     )
 
 
 def _stage_rate(
     w: Workload, spec: ControllerSpec, plant: Model, disturbance_on: bool, t: Expr, x: Expr
-) -> Expr:
-    """The continuous loop's stage (closed_loop/continuous.rs `stage`): d(q, nu, gamma_hat)/dt."""
+) -> tuple[Expr, Expr]:
+    """The continuous loop's stage (closed_loop/continuous.rs `stage`): d(q, nu, gamma_hat)/dt,
+    and how far the stage lies outside the kinematic law's domain (positive: outside)."""
     q, nu, gamma_hat = x[0:4], x[4:6], x[6:10]
     trig = Trig.new(q)
     # u = J(psi) nu with the plant's own hitch offset (the measurement).
@@ -182,7 +192,11 @@ def _stage_rate(
         )
         tau = tau - torque
     nu_dot, q_dot = plant_rates_nu(plant, trig, nu, tau)
-    return ca.vertcat(q_dot, nu_dot, gamma_dot)
+    max_e, max_psi = w.domain_limits
+    outside = ca.fmax(
+        ca.fabs(wrap_angle(q[2] - r.th1r)) - max_e, ca.fabs(wrap_angle(q[3] - q[2])) - max_psi
+    )
+    return ca.vertcat(q_dot, nu_dot, gamma_dot), outside
 
 
 def _symbolic_model(name: str) -> tuple[Expr, Model]:
@@ -195,11 +209,14 @@ def plant_params_input(w: Workload, params_as_inputs: bool) -> bool:
     return params_as_inputs or len(w.phases) > 1
 
 
-def step_function(w: Workload, disturbance_on: bool, params_as_inputs: bool) -> Any:
+def step_function(
+    w: Workload, disturbance_on: bool, params_as_inputs: bool, domain_checks: bool
+) -> Any:
     """`peer_step_on`/`_off`: (x, t0, t1[, plant params[, controller params]]) -> x after one
-    RK4 step (integrate.rs). By default every parameter the run never changes is a constant
-    that CasADi folds; `params_as_inputs` makes both models inputs, as generated code reused
-    across vehicles would have them."""
+    RK4 step (integrate.rs)[, and the step's largest excursion outside the kinematic law's
+    domain or the divergence limits: positive where ttwr would stop]. By default every
+    parameter the run never changes is a constant that CasADi folds; `params_as_inputs` makes
+    both models inputs, as generated code reused across vehicles would have them."""
     x = ca.SX.sym("x", STATE_SIZE)
     t0 = ca.SX.sym("t0")
     t1 = ca.SX.sym("t1")
@@ -218,8 +235,12 @@ def step_function(w: Workload, disturbance_on: bool, params_as_inputs: bool) -> 
     mid = t0 + 0.5 * h
     half = 0.5 * h
 
+    outside: list[Expr] = []
+
     def f(t: Expr, xs: Expr) -> Expr:
-        return _stage_rate(w, spec, plant, disturbance_on, t, xs)
+        rate, out = _stage_rate(w, spec, plant, disturbance_on, t, xs)
+        outside.append(out)
+        return rate
 
     k1 = f(t0, x)
     k2 = f(mid, x + k1 * half)
@@ -227,14 +248,26 @@ def step_function(w: Workload, disturbance_on: bool, params_as_inputs: bool) -> 
     k4 = f(t1, x + k3 * h)
     x_next = x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
     name = "peer_step_on" if disturbance_on else "peer_step_off"
-    return ca.Function(name, inputs, [x_next])
+    if not domain_checks:
+        return ca.Function(name, inputs, [x_next])
+    max_v0, max_omega0, max_pos = DIVERGENCE_LIMITS
+    diverged = ca.fmax(
+        ca.fmax(ca.fabs(x_next[4]) - max_v0, ca.fabs(x_next[5]) - max_omega0),
+        ca.fmax(ca.fabs(x_next[0]), ca.fabs(x_next[1])) - max_pos,
+    )
+    worst = ca.fmax(
+        ca.fmax(ca.fmax(outside[0], outside[1]), ca.fmax(outside[2], outside[3])), diverged
+    )
+    return ca.Function(name, inputs, [x_next, worst])
 
 
 def _c_array(values: list[float] | tuple[float, ...]) -> str:
     return "{" + ", ".join("-HUGE_VAL" if v == -math.inf else repr(float(v)) for v in values) + "}"
 
 
-def config_header(w: Workload, functions: list[Any], params_as_inputs: bool) -> str:
+def config_header(
+    w: Workload, functions: list[Any], params_as_inputs: bool, domain_checks: bool
+) -> str:
     """peer_config.h: the run's grid, initial state, phases, onset and work-array sizes."""
     sz = {k: max(getattr(f, k)() for f in functions) for k in ("sz_arg", "sz_res", "sz_iw", "sz_w")}
     d = w.disturbance
@@ -249,6 +282,7 @@ def config_header(w: Workload, functions: list[Any], params_as_inputs: bool) -> 
 #define PEER_STATE_SIZE {STATE_SIZE}
 #define PEER_SWITCH_TOLERANCE_S {SWITCH_TOLERANCE_S!r}
 #define PEER_CONTROLLER_PARAMS_INPUT {1 if params_as_inputs else 0}
+#define PEER_DOMAIN_CHECKS {1 if domain_checks else 0}
 #define PEER_N_PHASES {len(w.phases)}
 #define PEER_HAS_DISTURBANCE {0 if d is None else 1}
 #define PEER_DISTURBANCE_ONSET_S {0.0 if d is None else d.onset_s!r}
@@ -265,19 +299,27 @@ static const double PEER_CONTROLLER_PARAMS[{len(PARAM_FIELDS)}] = {_c_array(cont
 
 
 def build_peer(
-    w: Workload, build_dir: Path, cc: str, cflags: tuple[str, ...], params_as_inputs: bool = False
+    w: Workload,
+    build_dir: Path,
+    cc: str,
+    cflags: tuple[str, ...],
+    params_as_inputs: bool = False,
+    domain_checks: bool = False,
 ) -> Path:
     """Generates and compiles the peer of `w` under `build_dir`; returns the executable."""
-    out = build_dir / (w.name + ("-params-as-inputs" if params_as_inputs else ""))
+    suffix = ("-params-as-inputs" if params_as_inputs else "") + (
+        "-domain-checks" if domain_checks else ""
+    )
+    out = build_dir / (w.name + suffix)
     out.mkdir(parents=True, exist_ok=True)
-    functions = [step_function(w, False, params_as_inputs)]
+    functions = [step_function(w, False, params_as_inputs, domain_checks)]
     if w.disturbance is not None:
-        functions.append(step_function(w, True, params_as_inputs))
+        functions.append(step_function(w, True, params_as_inputs, domain_checks))
     cg = ca.CodeGenerator("peer_step.c", {"with_header": True})
     for f in functions:
         cg.add(f)
     cg.generate(str(out) + "/")
-    (out / "peer_config.h").write_text(config_header(w, functions, params_as_inputs))
+    (out / "peer_config.h").write_text(config_header(w, functions, params_as_inputs, domain_checks))
     exe = out / "peer"
     cmd = [
         cc,

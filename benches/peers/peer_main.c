@@ -24,10 +24,25 @@ static int phase_at(double t0_s) {
     return phase;
 }
 
+#if PEER_DOMAIN_CHECKS
+/* Where ttwr's run would have stopped: a stage outside the kinematic law's domain, or a state
+ * beyond the divergence limits or not finite (fmax ignores NaN, hence the explicit test). */
+static void check_step(long k, double worst, const double x_next[PEER_STATE_SIZE]) {
+    int finite = 1;
+    for (int i = 0; i < PEER_STATE_SIZE; ++i) finite &= isfinite(x_next[i]) != 0;
+    if (!(worst <= 0.0) || !finite) {
+        fprintf(stderr, "peer (%s): step %ld leaves the domain or diverges (excess %g)\n", PEER_NAME,
+                k, worst);
+        exit(1);
+    }
+}
+#endif
+
 static void run(double x[PEER_STATE_SIZE]) {
     double x_next[PEER_STATE_SIZE];
+    double worst = 0.0;
     const casadi_real *arg[PEER_SZ_ARG > 5 ? PEER_SZ_ARG : 5];
-    casadi_real *res[PEER_SZ_RES > 1 ? PEER_SZ_RES : 1];
+    casadi_real *res[PEER_SZ_RES > 2 ? PEER_SZ_RES : 2];
     memcpy(x, PEER_X0, sizeof PEER_X0);
     for (long k = 0; k < PEER_STEPS; ++k) {
         /* t_k = k*dt, a product as in ttwr (no accumulated rounding). */
@@ -39,6 +54,7 @@ static void run(double x[PEER_STATE_SIZE]) {
         arg[3] = PEER_PHASE_PARAMS[phase_at(t0)]; /* unused where the plant is constant */
         arg[4] = PEER_CONTROLLER_PARAMS;           /* unused unless PEER_CONTROLLER_PARAMS_INPUT */
         res[0] = x_next;
+        res[1] = &worst; /* written only with PEER_DOMAIN_CHECKS */
 #if PEER_HAS_DISTURBANCE
         if (PEER_DISTURBANCE_ONSET_S <= t0 + PEER_SWITCH_TOLERANCE_S) {
             peer_step_on(arg, res, iw, w, 0);
@@ -47,6 +63,9 @@ static void run(double x[PEER_STATE_SIZE]) {
         }
 #else
         peer_step_off(arg, res, iw, w, 0);
+#endif
+#if PEER_DOMAIN_CHECKS
+        check_step(k, worst, x_next);
 #endif
         memcpy(x, x_next, sizeof x_next);
     }

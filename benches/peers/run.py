@@ -109,7 +109,12 @@ def prepare(
     spec = _run_json([str(ttwr), "scenario", scenario])
     workload = workload_from_scenario(spec, controller)
     peer = build_peer(
-        workload, args.build_dir, args.cc, tuple(args.cflags.split()), args.params_as_inputs
+        workload,
+        args.build_dir,
+        args.cc,
+        tuple(args.cflags.split()),
+        args.params_as_inputs,
+        args.domain_checks,
     )
     expected = ttwr_final(ttwr, scenario, controller)
     got = [float(v) for v in _run_json([str(peer), "0"])["final"]]
@@ -203,6 +208,12 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
         "--cflags",
         default=" ".join(DEFAULT_CFLAGS),
         help=f"C flags (default {' '.join(DEFAULT_CFLAGS)!r}: strict IEEE, no contraction)",
+    )
+    p.add_argument(
+        "--domain-checks",
+        action="store_true",
+        help="the peer checks what ttwr checks every step (the kinematic law's domain, the "
+        "divergence limits, a finite state) and stops where ttwr would",
     )
     p.add_argument(
         "--params-as-inputs",
