@@ -51,8 +51,8 @@ python -m pip install -q "maturin>=1.16,<2"
 maturin develop --release -E test
 
 step "ruff (lint and format)"
-ruff check python tests/python benches/python examples
-ruff format --check python tests/python benches/python examples
+ruff check python tests/python benches/python benches/peers examples
+ruff format --check python tests/python benches/python benches/peers examples
 
 step "mypy --strict (the Python package)"
 python -m mypy --strict python/ttwr
