@@ -75,3 +75,19 @@ def test_control_messages_decode_with_google_protobuf(
     back = ttwr.read_mcap(out)
     assert back.q[-1, 0] == last.x and back.tau_cmd[-1, 1] == last.tau_cmd_l
     assert metadata["ttwr"]["controller"] == "fldc"
+
+
+def test_zstd_logs_read_back_with_both_readers(tmp_path: Path, ttwr_sim_binary: Path) -> None:
+    out = tmp_path / "ideal-zstd.mcap"
+    command = [str(ttwr_sim_binary), "run", "paper-ideal", "--controller", "fldc", "--out"]
+    subprocess.run([*command, str(out), "--compression", "zstd"], check=True, capture_output=True)
+    with open(out, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        assert summary is not None
+        assert {c.compression for c in summary.chunk_indexes} == {"zstd"}
+        decoded = reader.iter_decoded_messages(topics=["/ttwr/control"])
+        first = next(iter(decoded))[3]
+    back = ttwr.read_control_log(out)
+    assert back.q.shape[0] == 50_001
+    assert back.q[0, 0] == first.x and back.tau_cmd[0, 1] == first.tau_cmd_l

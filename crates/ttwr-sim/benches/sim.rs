@@ -1,5 +1,7 @@
 //! Criterion benchmarks: one controller update, one plant RK4 step, and a whole 50 s
-//! `paper-ideal` FLDC continuous run with and without MCAP logging.
+//! `paper-ideal` FLDC continuous run without and with MCAP logging (into memory), on the
+//! simulation's thread (`mcap_in_memory*`) and on a writer thread (`threaded_*`), for each
+//! chunk compression. The log sizes are printed once before the timings.
 
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
@@ -9,7 +11,7 @@ use std::hint::black_box;
 use std::io::Cursor;
 use ttwr_core::Velocity;
 use ttwr_sim::builtins::builtin;
-use ttwr_sim::mcap_log::{LogCompression, McapSink};
+use ttwr_sim::mcap_log::{LogCompression, McapSink, ThreadedMcapSink};
 use ttwr_sim::plant::PlantState;
 use ttwr_sim::record::NullSink;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
@@ -46,6 +48,25 @@ fn benches(c: &mut Criterion) {
             sim.run(&mut sink).unwrap()
         })
     });
+    group.bench_function("mcap_in_memory_zstd", |b| {
+        b.iter(|| {
+            let buf = Cursor::new(Vec::with_capacity(40 << 20));
+            let mut sink = McapSink::with_compression(buf, &sim, LogCompression::Zstd).unwrap();
+            sim.run(&mut sink).unwrap()
+        })
+    });
+    for compression in [LogCompression::None, LogCompression::Lz4, LogCompression::Zstd] {
+        let mut log = Cursor::new(Vec::new());
+        sim.run(&mut McapSink::with_compression(&mut log, &sim, compression).unwrap()).unwrap();
+        eprintln!("log size, {}: {} bytes", compression.name(), log.get_ref().len());
+        group.bench_function(format!("threaded_{}", compression.name()), |b| {
+            b.iter(|| {
+                let buf = Cursor::new(Vec::with_capacity(40 << 20));
+                let sink = McapSink::with_compression(buf, &sim, compression).unwrap();
+                sim.run(&mut ThreadedMcapSink::spawn(sink).unwrap()).unwrap()
+            })
+        });
+    }
     group.finish();
 }
 

@@ -37,7 +37,7 @@ enum Command {
         /// Worker threads (default: every core).
         #[arg(long)]
         workers: Option<usize>,
-        /// MCAP chunk compression: lz4 or none.
+        /// MCAP chunk compression: none, lz4 or zstd.
         #[arg(long, default_value = "lz4")]
         compression: String,
         /// Largest estimated log of a run, e.g. 2GiB, 500M (runs over it are refused).
@@ -57,7 +57,7 @@ enum Command {
         /// Where the MCAP log goes (default out/<scenario>__<controller>__<mode>.mcap).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// MCAP chunk compression: lz4 or none.
+        /// MCAP chunk compression: none, lz4 or zstd.
         #[arg(long, default_value = "lz4")]
         compression: String,
         /// Largest estimated log, e.g. 2GiB, 500M (a run over it is refused before it starts).

@@ -10,6 +10,13 @@ use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 use ttwr_core::flat::FlatOutput;
 
+mod compression;
+mod record_queue;
+mod threaded;
+
+pub use compression::LogCompression;
+pub use threaded::ThreadedMcapSink;
+
 use crate::atomic;
 use crate::control_message::{self, FIELDS};
 use crate::error::SimError;
@@ -26,31 +33,6 @@ pub const SCENE_TOPIC: &str = "/scene";
 
 const FRAME_TRANSFORMS_SCHEMA: &str = r#"{"title":"foxglove.FrameTransforms","type":"object","properties":{"transforms":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}},"parent_frame_id":{"type":"string"},"child_frame_id":{"type":"string"},"translation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},"rotation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}}}}"#;
 const SCENE_UPDATE_SCHEMA: &str = r#"{"title":"foxglove.SceneUpdate","type":"object","properties":{"deletions":{"type":"array"},"entities":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object"},"frame_id":{"type":"string"},"id":{"type":"string"},"lifetime":{"type":"object"},"frame_locked":{"type":"boolean"},"metadata":{"type":"array"},"arrows":{"type":"array"},"cubes":{"type":"array"},"spheres":{"type":"array"},"cylinders":{"type":"array"},"lines":{"type":"array"},"triangles":{"type":"array"},"texts":{"type":"array"},"models":{"type":"array"}}}}}}"#;
-
-/// Chunk compression of a log: LZ4 (default) makes files ~2× smaller and costs about as much
-/// time as the simulation itself; none is the fastest.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum LogCompression {
-    /// Uncompressed chunks.
-    None,
-    /// LZ4-compressed chunks.
-    #[default]
-    Lz4,
-}
-
-impl std::str::FromStr for LogCompression {
-    type Err = SimError;
-    fn from_str(s: &str) -> Result<Self, SimError> {
-        match s {
-            "none" => Ok(LogCompression::None),
-            "lz4" => Ok(LogCompression::Lz4),
-            _ => Err(SimError::InvalidArgument {
-                option: "--compression".to_owned(),
-                reason: format!("`{s}`: expected none or lz4"),
-            }),
-        }
-    }
-}
 
 /// Writes one run to an MCAP file. The writer is finished in [`Sink::end`], and also when the
 /// sink is dropped early, so that a file is always finished and readable. A file made by
@@ -191,15 +173,8 @@ impl<W: Write + Seek> McapSink<W> {
         sim: &Simulation<F>,
         compression: LogCompression,
     ) -> Result<Self, SimError> {
-        let compression = match compression {
-            LogCompression::None => None,
-            LogCompression::Lz4 => Some(mcap::Compression::Lz4),
-        };
-        let mut writer = mcap::WriteOptions::new()
-            .compression(compression)
-            .profile("")
-            .chunk_size(Some(4 << 20))
-            .create(w)?;
+        let mut writer =
+            compression.apply(mcap::WriteOptions::new()).profile("").chunk_size(Some(4 << 20)).create(w)?;
         let control_schema = writer.add_schema(
             control_message::SCHEMA_NAME,
             "protobuf",
@@ -405,6 +380,27 @@ fn json_map(v: &serde_json::Value) -> BTreeMap<String, String> {
 }
 
 impl<W: Write + Seek> McapSink<W> {
+    /// Writes the control message of the loop at `step` with these field values: the part of
+    /// [`Sink::on_loop`] after the signal check, shared by the writer thread.
+    fn write_loop(&mut self, step: u64, values: &[f64; FIELDS.len()]) -> Result<(), SimError> {
+        let mut buf = std::mem::take(&mut self.buf);
+        control_message::encode(values, &mut buf);
+        let ch = self.control;
+        let res = self.write(ch, ns(step, self.dt_ns), &buf);
+        self.buf = buf;
+        res
+    }
+
+    /// Notes the sample and writes its transforms when the 3D view is due: the part of
+    /// [`Sink::on_sample`] after the signal check, shared by the writer thread.
+    fn write_sample(&mut self, r: &SampleRecord) -> Result<(), SimError> {
+        self.last = Some((r.t_s, r.gamma_hat));
+        if r.step.is_multiple_of(self.viz_every) {
+            self.write_transforms(r)?;
+        }
+        Ok(())
+    }
+
     /// Records in the `result` metadata that `signal` stopped the run at `t_s`, as a failed run
     /// (`survived` false, `interrupted` true, the time in `t_end` and `failure`, γ̂ then, and
     /// no window metrics).
@@ -427,13 +423,7 @@ impl<W: Write + Seek> Sink for McapSink<W> {
         if let Some(signal) = crate::interrupt::requested() {
             return Err(self.mark_interrupted(signal, r.t_s, &r.gamma_hat));
         }
-        let values = control_message::values(r);
-        let mut buf = std::mem::take(&mut self.buf);
-        control_message::encode(&values, &mut buf);
-        let ch = self.control;
-        let res = self.write(ch, ns(r.step, self.dt_ns), &buf);
-        self.buf = buf;
-        res
+        self.write_loop(r.step, &control_message::values(r))
     }
 
     // The 3D view follows the plant at its own rate, whatever the controller's.
@@ -441,11 +431,7 @@ impl<W: Write + Seek> Sink for McapSink<W> {
         if let Some(signal) = crate::interrupt::requested() {
             return Err(self.mark_interrupted(signal, r.t_s, &r.gamma_hat));
         }
-        self.last = Some((r.t_s, r.gamma_hat));
-        if r.step.is_multiple_of(self.viz_every) {
-            self.write_transforms(r)?;
-        }
-        Ok(())
+        self.write_sample(r)
     }
 
     fn end(&mut self, summary: &Summary) -> Result<(), SimError> {

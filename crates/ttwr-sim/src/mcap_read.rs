@@ -230,7 +230,7 @@ fn parse_record(op: u8, body: &[u8]) -> Result<Record<'_>, Bad> {
 }
 
 /// The decompressed records of a chunk, never larger than its declared size, itself bounded by
-/// [`MAX_CHUNK_BYTES`] and by what LZ4 can expand the compressed bytes to.
+/// [`MAX_CHUNK_BYTES`] and, for LZ4, by what it can expand the compressed bytes to.
 fn decompress(compression: &str, data: &[u8], size: u64, crc: u32) -> Result<Vec<u8>, Bad> {
     let out = match compression {
         "" => {
@@ -241,27 +241,45 @@ fn decompress(compression: &str, data: &[u8], size: u64, crc: u32) -> Result<Vec
         }
         "lz4" => {
             // LZ4 expands at most ~255×; a larger declared size is a lie.
-            let bound = (data.len() as u64).saturating_mul(256).saturating_add(1024);
-            if size > bound.min(MAX_CHUNK_BYTES) {
-                return Err(format!(
-                    "chunk declares {size} bytes from {} compressed (at most {} accepted)",
-                    data.len(),
-                    bound.min(MAX_CHUNK_BYTES)
-                ));
-            }
-            let capacity = usize::try_from(size).map_err(|_| "chunk size overflows".to_owned())?;
+            let capacity = declared_capacity(data, size, 256)?;
             let decoder = lz4::Decoder::new(data).map_err(|e| format!("lz4: {e}"))?;
-            let mut out = Vec::with_capacity(capacity);
-            decoder.take(size.saturating_add(1)).read_to_end(&mut out).map_err(|e| format!("lz4: {e}"))?;
-            if out.len() as u64 != size {
-                return Err(format!("chunk decompresses to {} bytes, declares {size}", out.len()));
-            }
-            out
+            read_declared(decoder, "lz4", capacity, size)?
+        }
+        "zstd" => {
+            // A zstd block of 128 KiB can come from a 3-byte RLE block and a frame may repeat
+            // them, so the ratio bounds little: the declared size is held to MAX_CHUNK_BYTES.
+            let capacity = declared_capacity(data, size, u64::MAX)?;
+            let decoder = zstd::stream::read::Decoder::with_buffer(data).map_err(|e| format!("zstd: {e}"))?;
+            read_declared(decoder, "zstd", capacity, size)?
         }
         other => return Err(format!("unsupported chunk compression `{other}`")),
     };
     if crc != 0 && crc32fast::hash(&out) != crc {
         return Err("chunk CRC mismatch".to_owned());
+    }
+    Ok(out)
+}
+
+/// The capacity to reserve for a chunk declaring `size` bytes from `data`, refused above
+/// `max_ratio` times the compressed size or [`MAX_CHUNK_BYTES`].
+fn declared_capacity(data: &[u8], size: u64, max_ratio: u64) -> Result<usize, Bad> {
+    let bound = (data.len() as u64).saturating_mul(max_ratio).saturating_add(1024).min(MAX_CHUNK_BYTES);
+    if size > bound {
+        return Err(format!(
+            "chunk declares {size} bytes from {} compressed (at most {bound} accepted)",
+            data.len()
+        ));
+    }
+    usize::try_from(size).map_err(|_| "chunk size overflows".to_owned())
+}
+
+/// Reads `decoder` (of the `codec`) to its end but never past one byte more than the declared
+/// `size`, and checks that it gave exactly `size` bytes.
+fn read_declared(decoder: impl Read, codec: &str, capacity: usize, size: u64) -> Result<Vec<u8>, Bad> {
+    let mut out = Vec::with_capacity(capacity);
+    decoder.take(size.saturating_add(1)).read_to_end(&mut out).map_err(|e| format!("{codec}: {e}"))?;
+    if out.len() as u64 != size {
+        return Err(format!("chunk decompresses to {} bytes, declares {size}", out.len()));
     }
     Ok(out)
 }

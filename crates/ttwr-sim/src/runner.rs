@@ -10,7 +10,7 @@ use crate::error::SimError;
 use ttwr_core::flat::FlatOutput;
 
 use crate::limits::{self, Limits};
-use crate::mcap_log::{LogCompression, McapSink};
+use crate::mcap_log::{LogCompression, ThreadedMcapSink};
 use crate::recorder::Recorder;
 use crate::scenario::Scenario;
 use crate::sim::Simulation;
@@ -67,7 +67,7 @@ pub fn run_job(job: &Job) -> Result<Summary, SimError> {
     match &job.mcap {
         Some(path) => {
             limits::check_log(&job.scenario, job.mode, &job.limits, LOG_LIMIT_OPTION)?;
-            let mut sink = McapSink::create(path, &sim, job.compression)?;
+            let mut sink = ThreadedMcapSink::create(path, &sim, job.compression)?;
             sim.run(&mut sink).map_err(|e| SimError::in_file(path, e))
         }
         None => sim.run(&mut crate::record::NullSink),
@@ -138,7 +138,7 @@ pub fn run_recorded_with<F: FlatOutput<f64> + Clone>(
     let mut recorder = Recorder::with_stride(rows, record_every);
     let summary = match mcap {
         Some(path) => {
-            let mut sink = (McapSink::create(path, sim, compression)?, &mut recorder);
+            let mut sink = (ThreadedMcapSink::create(path, sim, compression)?, &mut recorder);
             sim.run(&mut sink).map_err(|e| SimError::in_file(path, e))?
         }
         None => sim.run(&mut recorder)?,

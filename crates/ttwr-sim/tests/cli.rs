@@ -342,8 +342,8 @@ fn implausible_parameters_and_bad_input_give_one_line_naming_the_file_or_field_o
     let missing = dir.path().join("missing.toml");
     let (ok, _, err) = ttwr_sim(&["run", missing.to_str().unwrap()]);
     assert!(!ok && err.contains("missing.toml") && err.matches("No such file").count() == 1, "{err}");
-    let (ok, _, err) = ttwr_sim(&["run", "paper-ideal", "--out", l, "--compression", "zstd"]);
-    assert!(!ok && err.contains("invalid --compression: `zstd`: expected none or lz4"), "{err}");
+    let (ok, _, err) = ttwr_sim(&["run", "paper-ideal", "--out", l, "--compression", "brotli"]);
+    assert!(!ok && err.contains("invalid --compression: `brotli`: expected none, lz4 or zstd"), "{err}");
     std::fs::write(&toml, "name = \"odd\"\nduration_s = [1, 2]\n").unwrap();
     let (ok, _, err) = ttwr_sim(&["run", t]);
     assert!(

@@ -49,7 +49,7 @@ fn assert_prefix(part: &LogData, full: &LogData) {
 
 #[test]
 fn a_log_cut_anywhere_reads_back_its_complete_chunks_marked_truncated() {
-    for compression in [LogCompression::Lz4, LogCompression::None] {
+    for compression in [LogCompression::Lz4, LogCompression::None, LogCompression::Zstd] {
         let bytes = real_log(12.0, compression);
         let full = read_log(&bytes).unwrap();
         assert!(full.status.complete && !full.status.truncated(), "{:?}", full.status);

@@ -1,0 +1,193 @@
+//! The MCAP log written off the simulation's thread: the simulation copies each loop's field
+//! values and each plant sample into a fixed-size record and hands it to a writer thread through
+//! a bounded queue; the writer thread runs the same [`McapSink`] code (protobuf and JSON
+//! encoding, chunk compression, file I/O), so the file is byte for byte the one the
+//! single-threaded sink writes with the same settings.
+
+use std::fs::File;
+use std::io::{BufWriter, Seek, Write};
+use std::path::Path;
+use std::thread::JoinHandle;
+
+use nalgebra::Vector4;
+use ttwr_core::flat::FlatOutput;
+
+use super::record_queue::{self, Consumer, Producer};
+use super::{LogCompression, McapSink};
+use crate::control_message::{self, FIELDS};
+use crate::error::SimError;
+use crate::record::{LoopRecord, SampleRecord, Sink};
+use crate::sim::Simulation;
+use crate::summary::Summary;
+
+/// Records per batch: one hand-over per ~256 records keeps the channel's cost per record small.
+const BATCH_LEN: usize = 256;
+/// Batches that may wait for the writer before the simulation blocks: with [`BATCH_LEN`] and
+/// ~600-byte records, at most ~1 MiB of queued records ((`QUEUE_SLOTS` + 2) batches) per run.
+const QUEUE_SLOTS: usize = 4;
+
+/// What the simulation thread hands to the writer: fixed-size records, no borrows.
+enum Message {
+    /// A control loop: its step and its message's field values.
+    Loop { step: u64, values: [f64; FIELDS.len()] },
+    /// A plant sample.
+    Sample(SampleRecord),
+    /// A signal stopped the run at `t_s` with this γ̂ (the result metadata says so).
+    Interrupted { signal: i32, t_s: f64, gamma_hat: Vector4<f64> },
+    /// The run ended with this summary: finish the file as complete.
+    End(Box<Summary>),
+}
+
+/// An MCAP log whose encoding, compression and I/O run on a writer thread (see the module
+/// documentation). It behaves as [`McapSink`] does: the same file, the same placement of a
+/// created file (complete, partial or interrupted), and a writer's failure (I/O error, disk
+/// full, even a panic) comes back as the run's error from the next call after it, never lost
+/// and never a hang.
+pub struct ThreadedMcapSink {
+    queue: Option<Producer<Message>>,
+    writer: Option<JoinHandle<Result<(), SimError>>>,
+}
+
+impl ThreadedMcapSink {
+    /// Creates the file at `path` for `sim` (as [`McapSink::create`]) and starts its writer.
+    ///
+    /// # Errors
+    /// I/O and MCAP errors, naming the file.
+    pub fn create<F: FlatOutput<f64> + Clone>(
+        path: &Path,
+        sim: &Simulation<F>,
+        compression: LogCompression,
+    ) -> Result<Self, SimError> {
+        let sink: McapSink<BufWriter<File>> = McapSink::create(path, sim, compression)?;
+        Self::spawn(sink).map_err(|e| SimError::in_file(path, e))
+    }
+
+    /// Moves `sink` (just created, nothing logged yet) onto a new writer thread.
+    ///
+    /// # Errors
+    /// The thread could not be started (the sink is then dropped, which finishes its file as
+    /// partial).
+    pub fn spawn<W: Write + Seek + Send + 'static>(sink: McapSink<W>) -> Result<Self, SimError> {
+        let (producer, consumer) = record_queue::bounded(QUEUE_SLOTS, BATCH_LEN);
+        let writer = std::thread::Builder::new()
+            .name("ttwr-mcap-writer".to_owned())
+            .spawn(move || serve(sink, &consumer))?;
+        Ok(Self { queue: Some(producer), writer: Some(writer) })
+    }
+
+    /// Queues `message`; if the writer is gone, its error.
+    fn send(&mut self, message: Message) -> Result<(), SimError> {
+        let Some(queue) = self.queue.as_mut() else { return Err(stopped()) };
+        match queue.push(message) {
+            Ok(()) => Ok(()),
+            Err(record_queue::Disconnected) => self.join().and(Err(stopped())),
+        }
+    }
+
+    /// Hands over the records gathered so far; if the writer is gone, its error.
+    fn hand_over(&mut self) -> Result<(), SimError> {
+        let Some(queue) = self.queue.as_mut() else { return Err(stopped()) };
+        match queue.flush() {
+            Ok(()) => Ok(()),
+            Err(record_queue::Disconnected) => self.join().and(Err(stopped())),
+        }
+    }
+
+    /// Hands over what is queued, closes the queue and waits for the writer: its result, a
+    /// panic as an error.
+    fn join(&mut self) -> Result<(), SimError> {
+        let flushed = match self.queue.take() {
+            Some(mut queue) => {
+                let flushed = queue.flush();
+                // Closing the queue is what lets a writer still waiting for records return.
+                drop(queue);
+                flushed
+            }
+            None => Ok(()),
+        };
+        let Some(writer) = self.writer.take() else { return Ok(()) };
+        let result = match writer.join() {
+            Ok(result) => result,
+            Err(payload) => Err(SimError::Io(std::io::Error::other(format!(
+                "the log writer thread panicked: {}",
+                panic_message(payload.as_ref())
+            )))),
+        };
+        // A writer that ended without an error before taking everything is a bug, not a success.
+        result.and(flushed.map_err(|_| stopped()))
+    }
+
+    /// Tells the writer that `signal` stopped the run at `t_s`; the run's error (the writer's
+    /// own, if it failed first: that is what stopped the log).
+    fn interrupt(&mut self, signal: i32, t_s: f64, gamma_hat: Vector4<f64>) -> SimError {
+        let sent = self.send(Message::Interrupted { signal, t_s, gamma_hat }).and_then(|()| self.hand_over());
+        match sent {
+            Ok(()) => SimError::Interrupted { signal, t_s: Some(t_s) },
+            Err(e) => e,
+        }
+    }
+}
+
+/// The writer ended before the run did, without an error of its own.
+fn stopped() -> SimError {
+    SimError::Io(std::io::Error::other("the log writer thread stopped before the run ended"))
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_owned()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "(no message)".to_owned()
+    }
+}
+
+/// The writer thread: applies the messages in order until the run ends. A failure returns at
+/// once; dropping `sink` then finishes its file as partial (or interrupted), as on one thread.
+fn serve<W: Write + Seek>(mut sink: McapSink<W>, queue: &Consumer<Message>) -> Result<(), SimError> {
+    while let Some(mut batch) = queue.recv() {
+        for message in batch.drain(..) {
+            match message {
+                Message::Loop { step, values } => sink.write_loop(step, &values)?,
+                Message::Sample(r) => sink.write_sample(&r)?,
+                Message::Interrupted { signal, t_s, gamma_hat } => {
+                    let _ = sink.mark_interrupted(signal, t_s, &gamma_hat);
+                }
+                Message::End(summary) => return sink.end(&summary),
+            }
+        }
+        queue.recycle(batch);
+    }
+    // The run stopped early (an error or a signal) and dropped its end of the queue.
+    Ok(())
+}
+
+impl Sink for ThreadedMcapSink {
+    fn on_loop(&mut self, r: &LoopRecord<'_>) -> Result<(), SimError> {
+        if let Some(signal) = crate::interrupt::requested() {
+            return Err(self.interrupt(signal, r.t_s, r.gamma_hat));
+        }
+        self.send(Message::Loop { step: r.step, values: control_message::values(r) })
+    }
+
+    fn on_sample(&mut self, r: &SampleRecord) -> Result<(), SimError> {
+        if let Some(signal) = crate::interrupt::requested() {
+            return Err(self.interrupt(signal, r.t_s, r.gamma_hat));
+        }
+        self.send(Message::Sample(*r))
+    }
+
+    fn end(&mut self, summary: &Summary) -> Result<(), SimError> {
+        self.send(Message::End(Box::new(summary.clone())))?;
+        self.join()
+    }
+}
+
+impl Drop for ThreadedMcapSink {
+    fn drop(&mut self) {
+        // An early exit (an error elsewhere, a signal) still waits for the writer, which
+        // finishes the file as partial or interrupted; errors here have nowhere to go.
+        let _ = self.join();
+    }
+}
