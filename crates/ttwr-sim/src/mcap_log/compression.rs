@@ -3,9 +3,10 @@
 
 use crate::error::SimError;
 
-/// Chunk compression of a log. LZ4 is the default: on the paper's 50 s run it makes the file
-/// about 2× smaller than none and, on the writer thread, costs the simulation little; zstd at
-/// [`LogCompression::ZSTD_LEVEL`] is smaller still and slower to write.
+/// Chunk compression of a log. LZ4 is the default. On the 50 s paper-ideal FLDC log (30.2 MB
+/// uncompressed) LZ4 gives 22.4 MB and zstd at [`LogCompression::ZSTD_LEVEL`] 20.1 MB, at about
+/// the same writing time as LZ4 (the `sim` benchmark's `threaded_*` cases): zstd saves 10 % of
+/// the size, LZ4 keeps the format every earlier log and tool has.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LogCompression {
     /// Uncompressed chunks.

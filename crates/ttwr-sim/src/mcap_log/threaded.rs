@@ -27,6 +27,9 @@ const BATCH_LEN: usize = 256;
 const QUEUE_SLOTS: usize = 4;
 
 /// What the simulation thread hands to the writer: fixed-size records, no borrows.
+// Every record is as large as a loop's: boxing the large variant would allocate per loop, and
+// the queue's batches are reused, so the size costs memory once, not time.
+#[allow(clippy::large_enum_variant)]
 enum Message {
     /// A control loop: its step and its message's field values.
     Loop { step: u64, values: [f64; FIELDS.len()] },
