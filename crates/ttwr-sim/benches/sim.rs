@@ -1,7 +1,7 @@
 //! Criterion benchmarks: one controller update, one plant RK4 step, and a whole 50 s
 //! `paper-ideal` FLDC continuous run without and with MCAP logging (into memory), on the
 //! simulation's thread (`mcap_in_memory*`) and on a writer thread (`threaded_*`), for each
-//! chunk compression. The log sizes are printed once before the timings.
+//! chunk compression. Each `threaded_*` case first prints its log's size.
 
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
@@ -56,10 +56,14 @@ fn benches(c: &mut Criterion) {
         })
     });
     for compression in [LogCompression::None, LogCompression::Lz4, LogCompression::Zstd] {
-        let mut log = Cursor::new(Vec::new());
-        sim.run(&mut McapSink::with_compression(&mut log, &sim, compression).unwrap()).unwrap();
-        eprintln!("log size, {}: {} bytes", compression.name(), log.get_ref().len());
+        // Once, and only when the case is selected: a profile of the case then holds its runs.
+        let size = std::cell::OnceCell::new();
         group.bench_function(format!("threaded_{}", compression.name()), |b| {
+            size.get_or_init(|| {
+                let mut log = Cursor::new(Vec::new());
+                sim.run(&mut McapSink::with_compression(&mut log, &sim, compression).unwrap()).unwrap();
+                eprintln!("log size, {}: {} bytes", compression.name(), log.get_ref().len());
+            });
             b.iter(|| {
                 let buf = Cursor::new(Vec::with_capacity(40 << 20));
                 let sink = McapSink::with_compression(buf, &sim, compression).unwrap();

@@ -145,3 +145,31 @@ fn the_cli_writes_zstd_logs_that_read_back() {
     assert!(back.status.complete && back.status.rows == 50_001, "{:?}", back.status);
     assert!(!dir.path().join("ideal.mcap.incomplete").exists());
 }
+
+/// Stops the run with an error at a sample the 3D view does not draw.
+struct StopAt(u64);
+
+impl ttwr_sim::record::Sink for StopAt {
+    fn on_sample(&mut self, r: &ttwr_sim::record::SampleRecord) -> Result<(), SimError> {
+        if r.step == self.0 { Err(SimError::TooLarge("stopped by the test".into())) } else { Ok(()) }
+    }
+}
+
+#[test]
+fn a_run_stopped_by_another_sink_leaves_the_same_partial_log() {
+    let sim = sim(3.0);
+    let dir = tempfile::tempdir().unwrap();
+    let (single, threaded) = (dir.path().join("single.mcap"), dir.path().join("threaded.mcap"));
+    let mut pair = (McapSink::create(&single, &sim, LogCompression::Lz4).unwrap(), StopAt(2_345));
+    assert!(sim.run(&mut pair).is_err());
+    drop(pair);
+    let mut pair = (ThreadedMcapSink::create(&threaded, &sim, LogCompression::Lz4).unwrap(), StopAt(2_345));
+    assert!(sim.run(&mut pair).is_err());
+    drop(pair);
+    let single = std::fs::read(dir.path().join("single.partial.mcap")).unwrap();
+    let threaded_bytes = std::fs::read(dir.path().join("threaded.partial.mcap")).unwrap();
+    assert!(single == threaded_bytes, "{} and {} bytes differ", single.len(), threaded_bytes.len());
+    assert!(!threaded.exists(), "a partial log never takes the complete one's name");
+    let back = read_log_file(&dir.path().join("threaded.partial.mcap")).unwrap();
+    assert_eq!(back.status.rows, 2_346, "the loops of steps 0 to 2345: {:?}", back.status);
+}

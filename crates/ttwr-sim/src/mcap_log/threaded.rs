@@ -49,6 +49,10 @@ enum Message {
 pub struct ThreadedMcapSink {
     queue: Option<Producer<Message>>,
     writer: Option<JoinHandle<Result<(), SimError>>>,
+    /// The sink's 3D-view stride: only the samples it draws cross the queue.
+    viz_every: u64,
+    /// The latest sample not sent (not drawn): the sink's last state if the run stops early.
+    unsent: Option<SampleRecord>,
 }
 
 impl ThreadedMcapSink {
@@ -71,11 +75,12 @@ impl ThreadedMcapSink {
     /// The thread could not be started (the sink is then dropped, which finishes its file as
     /// partial).
     pub fn spawn<W: Write + Seek + Send + 'static>(sink: McapSink<W>) -> Result<Self, SimError> {
+        let viz_every = sink.viz_every;
         let (producer, consumer) = record_queue::bounded(QUEUE_SLOTS, BATCH_LEN);
         let writer = std::thread::Builder::new()
             .name("ttwr-mcap-writer".to_owned())
             .spawn(move || serve(sink, &consumer))?;
-        Ok(Self { queue: Some(producer), writer: Some(writer) })
+        Ok(Self { queue: Some(producer), writer: Some(writer), viz_every, unsent: None })
     }
 
     /// Queues `message`; if the writer is gone, its error.
@@ -178,7 +183,15 @@ impl Sink for ThreadedMcapSink {
         if let Some(signal) = crate::interrupt::requested() {
             return Err(self.interrupt(signal, r.t_s, r.gamma_hat));
         }
-        self.send(Message::Sample(*r))
+        // A sample the sink does not draw only updates its last state: hold it here (half the
+        // records cross the queue), and send it if the run stops before a later one is sent.
+        if r.step.is_multiple_of(self.viz_every) {
+            self.unsent = None;
+            self.send(Message::Sample(*r))
+        } else {
+            self.unsent = Some(*r);
+            Ok(())
+        }
     }
 
     fn end(&mut self, summary: &Summary) -> Result<(), SimError> {
@@ -190,7 +203,13 @@ impl Sink for ThreadedMcapSink {
 impl Drop for ThreadedMcapSink {
     fn drop(&mut self) {
         // An early exit (an error elsewhere, a signal) still waits for the writer, which
-        // finishes the file as partial or interrupted; errors here have nowhere to go.
+        // finishes the file as partial or interrupted, from the last sample (as one thread
+        // would); errors here have nowhere to go.
+        if let Some(r) = self.unsent.take()
+            && self.writer.is_some()
+        {
+            let _ = self.send(Message::Sample(r));
+        }
         let _ = self.join();
     }
 }
