@@ -11,6 +11,7 @@
 //! firmware that hangs instead is caught by the caller's timeout.
 #![no_std]
 
+pub mod bench;
 pub mod measure;
 
 use core::panic::PanicInfo;
@@ -18,9 +19,8 @@ use cortex_m::peripheral::SCB;
 use cortex_m::peripheral::scb::FpuAccessMode;
 use cortex_m_rt::{ExceptionFrame, exception};
 use cortex_m_semihosting::{debug, hprintln};
-use ttwr_loop::report::{ErrorLine, Readable, RobustLine, STATUS_OK, StateLine};
-use ttwr_loop::robust::RobustFinal;
-use ttwr_loop::{FinalState, LoopError, ReportReal};
+use ttwr_loop::report::{ErrorLine, ReportLines, STATUS_OK};
+use ttwr_loop::{LoopError, LoopScenario, ReportReal, SampledLoop, run};
 
 /// Ends the program through semihosting: QEMU exits with status 0 if `success`, else 1.
 pub fn exit(success: bool) -> ! {
@@ -50,11 +50,11 @@ pub fn check_fpu() -> bool {
 }
 
 /// Prints a run's result as report lines ([`ttwr_loop::report`]); true on success.
-pub fn report<T: ReportReal>(result: &Result<FinalState<T>, LoopError<T>>) -> bool {
+pub fn report<F: ReportLines, T: ReportReal>(result: &Result<F, LoopError<T>>) -> bool {
     match result {
         Ok(state) => {
-            hprintln!("{}", Readable(state));
-            hprintln!("{}", StateLine(state));
+            hprintln!("{}", state.readable());
+            hprintln!("{}", state.exact());
             true
         }
         Err(error) => {
@@ -64,19 +64,17 @@ pub fn report<T: ReportReal>(result: &Result<FinalState<T>, LoopError<T>>) -> bo
     }
 }
 
-/// Prints a robust run's result as report lines ([`ttwr_loop::report`]); true on success.
-pub fn report_robust<T: ReportReal>(result: &Result<RobustFinal<T>, LoopError<T>>) -> bool {
-    match result {
-        Ok(state) => {
-            hprintln!("{}", state);
-            hprintln!("{}", RobustLine(state));
-            true
-        }
-        Err(error) => {
-            hprintln!("{}", ErrorLine(T::NAME, error));
-            false
-        }
-    }
+/// Checks the FPU, runs `single` (the f32 scenario) and `double` (the f64 one), reports both
+/// and exits: status 0 only if everything succeeded.
+pub fn run_and_report<A, B>(single: &A, double: &B) -> !
+where
+    A: LoopScenario<Loop: SampledLoop<Final: ReportLines>>,
+    B: LoopScenario<Loop: SampledLoop<Final: ReportLines>>,
+{
+    let fpu = check_fpu();
+    let single = report(&run(single));
+    let double = report(&run(double));
+    finish(fpu && single && double)
 }
 
 #[panic_handler]
@@ -105,7 +103,9 @@ unsafe fn DefaultHandler(irqn: i16) {
 /// The pieces of the footprint binaries: the same inputs and output digest with and without the
 /// controller, so that the difference of their section sizes is the controller's footprint.
 pub mod footprint {
+    use super::finish;
     use core::hint::black_box;
+    use cortex_m_semihosting::hprintln;
     use ttwr_core::dynamic_control::{Controller, ControllerConfig, ControllerKind, SampledController};
     use ttwr_core::flat::{PaperPath, Trajectory};
     use ttwr_core::math::lit;
@@ -123,6 +123,25 @@ pub mod footprint {
     /// discarded.
     pub fn digest<T: ReportReal>(values: impl IntoIterator<Item = T>) -> u64 {
         values.into_iter().fold(0, |acc, v| acc.rotate_left(7) ^ v.to_bits_u64())
+    }
+
+    /// [`inputs`] of type `T`, digested: footprint-none prints this for both types, a controller
+    /// binary for the type its controller does not run, so that only the controller differs
+    /// between footprint-none and the others.
+    pub fn inputs_digest<T: ReportReal>() -> u64 {
+        let (t, q, u) = inputs::<T>();
+        digest(core::iter::once(t).chain(q.iter().copied()).chain(u.iter().copied()))
+    }
+
+    /// The end of every footprint binary: prints `{name}: {first:016x} {second:016x}` and exits
+    /// with success, or `{name}: controller error` and failure if `first` is `None`.
+    pub fn print_and_finish(name: &str, first: Option<u64>, second: u64) -> ! {
+        let Some(first) = first else {
+            hprintln!("{}: controller error", name);
+            finish(false)
+        };
+        hprintln!("{}: {:016x} {:016x}", name, first, second);
+        finish(true)
     }
 
     /// One sampled RAFLDC update (Ts = 1 ms as in paper-ideal, γ̂ = 0) on [`inputs`], digested;

@@ -202,3 +202,32 @@ impl StackProbe {
         self.lowest_touched().map(|low| sp.saturating_sub(low))
     }
 }
+
+/// A [`Clock`] with its [`Calibration`]: times code in instructions.
+pub struct Timer {
+    clock: Clock,
+    calibration: Calibration,
+}
+
+impl Timer {
+    /// Takes SysTick, starts it and calibrates it.
+    pub fn start(syst: SYST) -> Self {
+        let clock = Clock::start(syst);
+        let calibration = Calibration::measure(&clock);
+        Self { clock, calibration }
+    }
+
+    /// The calibration it converts with.
+    pub fn calibration(&self) -> &Calibration {
+        &self.calibration
+    }
+
+    /// Runs `f` on `input` as [`Clock::time`] and returns its result with the instructions it
+    /// took ([`Calibration::instructions`]).
+    #[inline(always)]
+    pub fn count<A, R>(&self, input: A, f: impl FnOnce(A) -> R) -> (R, u32) {
+        let (out, ticks) = self.clock.time(input, f);
+        // At most 2²⁴ ticks of about 40 instructions: far below u32::MAX.
+        (out, self.calibration.instructions(ticks) as u32)
+    }
+}

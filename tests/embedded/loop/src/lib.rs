@@ -35,11 +35,14 @@ extern crate std;
 pub mod compare;
 pub mod report;
 pub mod robust;
+pub mod sampled;
+
+pub use sampled::{LoopScenario, Measurement, SampledLoop, run};
 
 use core::fmt;
 use nalgebra::{Vector2, Vector4};
 use ttwr_core::case_studies::initial_configuration_69;
-use ttwr_core::closed_loop::{FailureCause, RunFailure, hold_step};
+use ttwr_core::closed_loop::{RunFailure, hold_step};
 use ttwr_core::dynamic_control::{
     ControlOutput, Controller, ControllerConfig, ControllerKind, SampledController,
 };
@@ -49,6 +52,7 @@ use ttwr_core::kinematics::u_from_nu;
 use ttwr_core::math::lit;
 use ttwr_core::model::Model;
 use ttwr_core::plant::{NominalPlant, Plant, PlantState};
+use ttwr_core::reference::Reference;
 use ttwr_core::{Configuration, Error, Torque, Velocity};
 
 /// A float type the loop runs in, with the exact bit access the report needs.
@@ -244,9 +248,8 @@ pub type LoopController<T> = SampledController<T, Trajectory<T>>;
 
 /// The closed loop: a sampled controller, a zero-order hold and the RK4 plant.
 ///
-/// [`ClosedLoop::step`] is one sampling period; the pieces ([`ClosedLoop::measurement`],
-/// [`ClosedLoop::controller_mut`], [`ClosedLoop::hold`], [`ClosedLoop::advance`]) are public so
-/// that the benchmark can time the controller update alone.
+/// It is a [`SampledLoop`]: [`SampledLoop::step`] is one sampling period, and the pieces are
+/// public so that the benchmark can time the controller update alone.
 #[derive(Debug, Clone, Copy)]
 pub struct ClosedLoop<T: ReportReal> {
     plant: Model<T>,
@@ -287,43 +290,42 @@ impl<T: ReportReal> ClosedLoop<T> {
         })
     }
 
+    /// The sampled controller (it owns γ̂), for the benchmark's breakdown of an update.
+    pub fn controller(&self) -> &LoopController<T> {
+        &self.controller
+    }
+}
+
+impl<T: ReportReal> SampledLoop for ClosedLoop<T> {
+    type Real = T;
+    type Output = ControlOutput<T>;
+    type Final = FinalState<T>;
+
     /// The time of the current sampling instant, k·Ts (a product, so that no rounding
     /// accumulates over the periods).
-    pub fn time_s(&self) -> T {
+    fn time_s(&self) -> T {
         self.period_s * nalgebra::convert(f64::from(self.steps))
     }
 
-    /// What the controller samples now: (t, q, u) with u = J(ψ)·ν.
-    pub fn measurement(&self) -> (T, Configuration<T>, Velocity<T>) {
+    fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    /// (t, q, u) with u = J(ψ)·ν.
+    fn measurement(&self) -> Measurement<T> {
         (self.time_s(), self.q, u_from_nu(&self.plant, &self.q, &self.nu))
     }
 
-    /// The sampled controller (it owns γ̂).
-    pub fn controller_mut(&mut self) -> &mut LoopController<T> {
-        &mut self.controller
-    }
-
-    /// Sets the torque that the zero-order hold applies over the next period.
-    pub fn hold(&mut self, tau: Torque<T>) {
-        self.tau = tau;
-    }
-
-    /// One controller update on the current measurement; its torque is held.
-    ///
-    /// # Errors
     /// As [`SampledController::step`].
-    pub fn control(&mut self) -> Result<ControlOutput<T>, Error> {
-        let (t, q, u) = self.measurement();
-        let out = self.controller.step(t, &q, &u)?;
-        self.hold(out.tau);
-        Ok(out)
+    fn update(&mut self, t_s: T, q: &Configuration<T>, u: &Velocity<T>) -> Result<ControlOutput<T>, Error> {
+        self.controller.step(t_s, q, u)
     }
 
-    /// Integrates the plant over one period with the held torque and counts the period.
-    ///
-    /// # Errors
-    /// [`Error::Singular`] if the plant's mass matrix is singular (only on non-finite state).
-    pub fn advance(&mut self) -> Result<(), Error> {
+    fn hold(&mut self, out: &ControlOutput<T>) {
+        self.tau = out.tau;
+    }
+
+    fn advance(&mut self) -> Result<(), Error> {
         let h = self.h_s;
         let plant = NominalPlant { model: self.plant };
         let mut x = PlantState { q: self.q, nu: self.nu };
@@ -337,35 +339,13 @@ impl<T: ReportReal> ClosedLoop<T> {
         Ok(())
     }
 
-    /// One sampling period: controller update, then the plant over Ts.
-    ///
-    /// # Errors
-    /// The failing stage's error, tagged with the period.
-    pub fn step(&mut self) -> Result<(), LoopError<T>> {
-        let (t, period) = (self.time_s(), self.steps);
-        let stop = |cause| LoopError::Run { period, failure: RunFailure::at(t, cause) };
-        self.control().map_err(|e| stop(FailureCause::Controller(e)))?;
-        self.advance().map_err(|e| stop(FailureCause::Plant(e)))
+    fn reference(&self, t_s: T) -> Result<Reference<T>, Error> {
+        self.controller.controller().reference(t_s)
     }
 
-    /// Periods completed so far.
-    pub fn steps(&self) -> u32 {
-        self.steps
-    }
-
-    /// The state now.
-    ///
-    /// # Errors
-    /// [`LoopError::Run`] with [`FailureCause::Reference`]: the reference at the current time
-    /// could not be evaluated.
-    pub fn state(&self) -> Result<FinalState<T>, LoopError<T>> {
+    fn final_state(&self, reference: &Reference<T>) -> FinalState<T> {
         let (t_s, q, u) = self.measurement();
-        let reference = self.controller.controller().reference(t_s).map_err(|e| LoopError::Run {
-            period: self.steps,
-            failure: RunFailure::at(t_s, FailureCause::Reference(e)),
-        })?;
-        let (dx, dy) = (q[0] - reference.xr, q[1] - reference.yr);
-        Ok(FinalState {
+        FinalState {
             steps: self.steps,
             t_s,
             q,
@@ -373,26 +353,27 @@ impl<T: ReportReal> ClosedLoop<T> {
             u,
             gamma_hat: *self.controller.gamma_hat(),
             tau: self.tau,
-            position_error_m: (dx * dx + dy * dy).sqrt(),
-        })
+            position_error_m: sampled::position_error_m(reference, &q),
+        }
     }
 }
 
-/// Runs `scenario` to the end and returns the final state.
-///
-/// # Errors
-/// The first [`LoopError`].
-pub fn run<T: ReportReal>(scenario: &IdealLoopScenario<T>) -> Result<FinalState<T>, LoopError<T>> {
-    let mut closed = ClosedLoop::new(scenario).map_err(LoopError::Setup)?;
-    for _ in 0..scenario.control_steps {
-        closed.step()?;
+impl<T: ReportReal> LoopScenario for IdealLoopScenario<T> {
+    type Loop = ClosedLoop<T>;
+
+    fn build(&self) -> Result<ClosedLoop<T>, Error> {
+        ClosedLoop::new(self)
     }
-    closed.state()
+
+    fn control_steps(&self) -> u32 {
+        self.control_steps
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ttwr_core::closed_loop::FailureCause;
 
     #[test]
     fn paper_ideal_tracks_the_reference() {

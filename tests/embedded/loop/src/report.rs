@@ -64,6 +64,32 @@ impl<T: ReportReal> fmt::Display for RobustLine<'_, T> {
     }
 }
 
+/// A final state as a firmware prints it: its readable line, then its exact line.
+pub trait ReportLines {
+    /// The readable line (never parsed).
+    fn readable(&self) -> impl fmt::Display + '_;
+    /// The exact line the host reads back.
+    fn exact(&self) -> impl fmt::Display + '_;
+}
+
+impl<T: ReportReal> ReportLines for FinalState<T> {
+    fn readable(&self) -> impl fmt::Display + '_ {
+        Readable(self)
+    }
+    fn exact(&self) -> impl fmt::Display + '_ {
+        StateLine(self)
+    }
+}
+
+impl<T: ReportReal> ReportLines for RobustFinal<T> {
+    fn readable(&self) -> impl fmt::Display + '_ {
+        self
+    }
+    fn exact(&self) -> impl fmt::Display + '_ {
+        RobustLine(self)
+    }
+}
+
 /// An exact line: `{keyword} {type} steps={steps} bits={hex},{hex},...`, every value as its
 /// full-width IEEE-754 bit pattern.
 pub struct BitsLine<'a, T> {

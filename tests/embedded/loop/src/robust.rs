@@ -28,7 +28,7 @@
 use core::fmt;
 use nalgebra::Vector2;
 use ttwr_core::case_studies::initial_configuration_69;
-use ttwr_core::closed_loop::{FailureCause, RunFailure, hold_step};
+use ttwr_core::closed_loop::hold_step;
 use ttwr_core::flat::{PaperPath, Trajectory};
 use ttwr_core::integrate::StepTimes;
 use ttwr_core::kinematic_law::tracking_error;
@@ -37,10 +37,12 @@ use ttwr_core::math::lit;
 use ttwr_core::model::Model;
 use ttwr_core::params::VehicleParams;
 use ttwr_core::plant::{Plant, PlantRates, PlantState, rates_nu};
+use ttwr_core::reference::Reference;
 use ttwr_core::robust::{RobustConfig, RobustController, RobustOutput, RobustState};
 use ttwr_core::{Configuration, Error, Torque};
 
-use crate::{LoopError, ReportReal};
+use crate::ReportReal;
+use crate::sampled::{LoopScenario, Measurement, SampledLoop, position_error_m};
 
 /// The torque-level disturbance D(t) = amplitude·[sin(ω_a·t), sin(ω_b·t)] [N·m per wheel],
 /// on from the plant step `onset_step`.
@@ -141,9 +143,8 @@ pub type RobustLoopController<T> = RobustController<T, Trajectory<T>>;
 /// The closed loop: the robust controller, a zero-order hold with saturation and the RK4 plant
 /// with its disturbance and mass jump.
 ///
-/// [`RobustLoop::step`] is one sample; the pieces ([`RobustLoop::measurement`],
-/// [`RobustLoop::controller`], [`RobustLoop::hold`], [`RobustLoop::advance`]) are public so that
-/// the benchmark can time the controller update alone.
+/// It is a [`SampledLoop`]: [`SampledLoop::step`] is one sample, and the pieces are public so
+/// that the benchmark can time the controller update alone.
 #[derive(Debug, Clone, Copy)]
 pub struct RobustLoop<T: ReportReal> {
     controller: RobustLoopController<T>,
@@ -258,49 +259,47 @@ impl<T: ReportReal> RobustLoop<T> {
         self.scenario.plant_step_s * nalgebra::convert::<f64, T>(f64::from(j))
     }
 
-    /// The time now: the start of the next plant step.
-    pub fn time_s(&self) -> T {
+    /// The controller and its state, for the benchmark's breakdown of an update.
+    pub fn controller(&self) -> (&RobustLoopController<T>, &RobustState<T>) {
+        (&self.controller, &self.state)
+    }
+}
+
+impl<T: ReportReal> SampledLoop for RobustLoop<T> {
+    type Real = T;
+    type Output = RobustOutput<T>;
+    type Final = RobustFinal<T>;
+
+    /// The start of the next plant step.
+    fn time_s(&self) -> T {
         self.plant_time(self.plant_step)
     }
 
-    /// What the controller samples now: (t, q, ν).
-    pub fn measurement(&self) -> (T, Configuration<T>, Vector2<T>) {
+    fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    /// (t, q, ν).
+    fn measurement(&self) -> Measurement<T> {
         (self.time_s(), self.q, self.nu)
     }
 
-    /// The controller and its state, for a caller that runs the update itself (the benchmark);
-    /// it must then [`RobustLoop::hold`] the torque.
-    pub fn controller(&mut self) -> (&RobustLoopController<T>, &mut RobustState<T>) {
-        (&self.controller, &mut self.state)
+    /// As [`RobustController::step`]; it advances the controller's state.
+    fn update(&mut self, t_s: T, q: &Configuration<T>, nu: &Vector2<T>) -> Result<RobustOutput<T>, Error> {
+        self.controller.step(&mut self.state, t_s, q, nu)
     }
 
-    /// Sets the torque that the zero-order hold applies over the next period, clamped per wheel
-    /// to the plant's |τ| ≤ τ_max (the robust controller's torque already fits), and counts the
-    /// update's allocation and mode.
-    pub fn hold(&mut self, out: &RobustOutput<T>) {
+    /// Clamps the torque per wheel to the plant's |τ| ≤ τ_max (the robust controller's torque
+    /// already fits) and counts the update's allocation and mode.
+    fn hold(&mut self, out: &RobustOutput<T>) {
         let max = self.scenario.tau_max_nm;
         self.tau = out.tau.map(|v| v.clamp(-max, max));
         self.limited += u32::from(out.limited);
         self.recovering += u32::from(out.mode.code() != 0);
     }
 
-    /// One controller update on the current measurement; its torque is held.
-    ///
-    /// # Errors
-    /// As [`RobustController::step`].
-    pub fn control(&mut self) -> Result<RobustOutput<T>, Error> {
-        let (t, q, nu) = self.measurement();
-        let out = self.controller.step(&mut self.state, t, &q, &nu)?;
-        self.hold(&out);
-        Ok(out)
-    }
-
-    /// Integrates the plant over one period (the scenario's RK4 steps) with the held torque and
-    /// counts the period.
-    ///
-    /// # Errors
-    /// [`Error::Singular`] if the plant's mass matrix is singular (only on non-finite state).
-    pub fn advance(&mut self) -> Result<(), Error> {
+    /// The scenario's RK4 steps, each with the model and disturbance in force at its step.
+    fn advance(&mut self) -> Result<(), Error> {
         let dt = self.scenario.plant_step_s;
         let mut x = PlantState { q: self.q, nu: self.nu };
         for _ in 0..self.scenario.substeps {
@@ -319,38 +318,16 @@ impl<T: ReportReal> RobustLoop<T> {
         Ok(())
     }
 
-    /// One sample: controller update, then the plant over Ts.
-    ///
-    /// # Errors
-    /// The failing stage's error, tagged with the sample.
-    pub fn step(&mut self) -> Result<(), LoopError<T>> {
-        let (t, period) = (self.time_s(), self.steps);
-        let stop = |cause| LoopError::Run { period, failure: RunFailure::at(t, cause) };
-        self.control().map_err(|e| stop(FailureCause::Controller(e)))?;
-        self.advance().map_err(|e| stop(FailureCause::Plant(e)))
+    fn reference(&self, t_s: T) -> Result<Reference<T>, Error> {
+        self.controller.reference(t_s)
     }
 
-    /// Samples completed so far.
-    pub fn steps(&self) -> u32 {
-        self.steps
-    }
-
-    /// The state now.
-    ///
-    /// # Errors
-    /// [`LoopError::Run`] with [`FailureCause::Reference`]: the reference at the current time
-    /// could not be evaluated.
-    pub fn state(&self) -> Result<RobustFinal<T>, LoopError<T>> {
+    fn final_state(&self, reference: &Reference<T>) -> RobustFinal<T> {
         let (t_s, q, nu) = self.measurement();
-        let reference = self.controller.reference(t_s).map_err(|e| LoopError::Run {
-            period: self.steps,
-            failure: RunFailure::at(t_s, FailureCause::Reference(e)),
-        })?;
-        let e = tracking_error(&reference, &q);
-        let (dx, dy) = (q[0] - reference.xr, q[1] - reference.yr);
+        let e = tracking_error(reference, &q);
         let observer = self.state.observer();
         let count = |n: u32| nalgebra::convert::<f64, T>(f64::from(n));
-        Ok(RobustFinal {
+        RobustFinal {
             steps: self.steps,
             t_s,
             q,
@@ -358,12 +335,24 @@ impl<T: ReportReal> RobustLoop<T> {
             disturbance_nm: *observer.estimate_nm(),
             disturbance_rate_nmps: *observer.rate_nmps(),
             tau: self.tau,
-            position_error_m: (dx * dx + dy * dy).sqrt(),
+            position_error_m: position_error_m(reference, &q),
             heading_error_rad: e[2],
             mode: count(u32::from(self.state.mode().code())),
             limited_samples: count(self.limited),
             recovering_samples: count(self.recovering),
-        })
+        }
+    }
+}
+
+impl<T: ReportReal> LoopScenario for RobustScenario<T> {
+    type Loop = RobustLoop<T>;
+
+    fn build(&self) -> Result<RobustLoop<T>, Error> {
+        RobustLoop::new(self)
+    }
+
+    fn control_steps(&self) -> u32 {
+        self.control_steps
     }
 }
 
@@ -476,23 +465,13 @@ impl<T: ReportReal> fmt::Display for RobustFinal<T> {
     }
 }
 
-/// Runs `scenario` to the end and returns the final state.
-///
-/// # Errors
-/// The first [`LoopError`].
-pub fn run_robust<T: ReportReal>(scenario: &RobustScenario<T>) -> Result<RobustFinal<T>, LoopError<T>> {
-    let mut closed = RobustLoop::new(scenario).map_err(LoopError::Setup)?;
-    for _ in 0..scenario.control_steps {
-        closed.step()?;
-    }
-    closed.state()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::compare::{ROBUST_F32_VS_F64, f32_vs_f64_of, mismatches_of};
     use crate::report::{RobustLine, StateLine, parse_robust, parse_state};
+    use crate::run;
+    use crate::{IdealLoopScenario, LoopError};
     use std::string::ToString;
     use std::vec::Vec;
     use std::{format, println};
@@ -538,14 +517,14 @@ mod tests {
         // At 49.995 s, D = 0.65·(sin 9.999, sin 3.333) = (−0.354, −0.124) N·m; δ̂ lumps D with
         // the mass error, so it is close to D (within 0.02 N·m). Without the disturbance and the
         // mass jump, δ̂ is near zero: the effects are wired into the plant.
-        let end = run_robust(&RobustScenario::<f64>::paper_case1()).unwrap();
+        let end = run(&RobustScenario::<f64>::paper_case1()).unwrap();
         let t = end.t_s;
         let d = Torque::new((0.2 * t).sin(), (t / 15.0).sin()) * 0.65;
         assert!((end.disturbance_nm - d).amax() < 0.02, "{:?} vs {d:?}", end.disturbance_nm);
         let mut nominal = RobustScenario::<f64>::paper_case1();
         nominal.disturbance = None;
         nominal.mass_jump = None;
-        let quiet = run_robust(&nominal).unwrap();
+        let quiet = run(&nominal).unwrap();
         assert!(quiet.disturbance_nm.amax() < 0.01, "{:?}", quiet.disturbance_nm);
         assert!(quiet.position_error_m < 0.02, "{}", quiet.position_error_m);
     }
@@ -565,8 +544,8 @@ mod tests {
 
     #[test]
     fn f32_agrees_with_f64_within_the_robust_bounds() {
-        let single = run_robust(&RobustScenario::<f32>::paper_case1()).unwrap();
-        let double = run_robust(&RobustScenario::<f64>::paper_case1()).unwrap();
+        let single = run(&RobustScenario::<f32>::paper_case1()).unwrap();
+        let double = run(&RobustScenario::<f64>::paper_case1()).unwrap();
         let dev = f32_vs_f64_of(&ROBUST_FIELD_NAMES, &single.values(), &double.values(), &ROBUST_F32_VS_F64);
         for d in &dev {
             assert!(d.ok(), "{d:?}");
@@ -579,8 +558,8 @@ mod tests {
     fn a_wrong_computation_fails_the_robust_bounds() {
         let mut scenario = RobustScenario::<f32>::paper_case1();
         scenario.control_steps -= 1;
-        let short = run_robust(&scenario).unwrap();
-        let double = run_robust(&RobustScenario::<f64>::paper_case1()).unwrap();
+        let short = run(&scenario).unwrap();
+        let double = run(&RobustScenario::<f64>::paper_case1()).unwrap();
         let dev = f32_vs_f64_of(&ROBUST_FIELD_NAMES, &short.values(), &double.values(), &ROBUST_F32_VS_F64);
         let failing: Vec<_> = dev.iter().filter(|d| !d.ok()).map(|d| d.field).collect();
         println!("one sample short, over the bounds: {failing:?}");
@@ -590,14 +569,14 @@ mod tests {
     #[test]
     fn robust_runs_are_deterministic_and_round_trip() {
         let scenario = RobustScenario::<f32>::paper_case1();
-        let (a, b) = (run_robust(&scenario).unwrap(), run_robust(&scenario).unwrap());
+        let (a, b) = (run(&scenario).unwrap(), run(&scenario).unwrap());
         assert_eq!(a.values().map(f32::to_bits), b.values().map(f32::to_bits));
         assert_eq!(RobustFinal::from_values(a.steps, &a.values()), a);
     }
 
     #[test]
     fn a_one_ulp_perturbation_is_caught_in_every_robust_field() {
-        let state = run_robust(&RobustScenario::<f32>::paper_case1()).unwrap();
+        let state = run(&RobustScenario::<f32>::paper_case1()).unwrap();
         for i in 0..ROBUST_FIELD_COUNT {
             let mut values = state.values();
             values[i] = f32::from_bits(values[i].to_bits() ^ 1);
@@ -612,8 +591,8 @@ mod tests {
     #[test]
     fn the_two_loops_lines_do_not_mix() {
         // One report with both loops' lines (and the readable ones): each parser finds its own.
-        let robust = run_robust(&RobustScenario::<f32>::paper_case1()).unwrap();
-        let ideal = crate::run(&crate::IdealLoopScenario::<f32>::paper_ideal()).unwrap();
+        let robust = run(&RobustScenario::<f32>::paper_case1()).unwrap();
+        let ideal = run(&IdealLoopScenario::<f32>::paper_ideal()).unwrap();
         let text = format!(
             "{}\n{}\n{}\n{}\n",
             crate::report::Readable(&ideal),
@@ -630,12 +609,12 @@ mod tests {
     fn setup_errors_are_reported_as_such() {
         let mut scenario = RobustScenario::<f32>::paper_case1();
         scenario.substeps = 0;
-        let err = run_robust(&scenario).unwrap_err();
+        let err = run(&scenario).unwrap_err();
         assert_eq!(err, LoopError::Setup(Error::InvalidParameter { name: "substeps" }));
         scenario = RobustScenario::paper_case1();
         scenario.plant_step_s = 0.0;
         assert_eq!(
-            run_robust(&scenario).unwrap_err(),
+            run(&scenario).unwrap_err(),
             LoopError::Setup(Error::InvalidParameter { name: "plant_step_s" })
         );
     }

@@ -4,20 +4,10 @@
 #![no_main]
 
 use cortex_m_rt::entry;
-use cortex_m_semihosting::hprintln;
-use ttwr_firmware::finish;
-use ttwr_firmware::footprint::{controller_digest, digest, inputs};
+use ttwr_firmware::footprint::{controller_digest, inputs_digest, print_and_finish};
 
 #[entry]
 fn main() -> ! {
-    // The other type's inputs are digested as in footprint-none, so that only the controller
-    // differs between the two binaries.
-    let (t, q, u) = inputs::<f64>();
-    let other = digest(core::iter::once(t).chain(q.iter().copied()).chain(u.iter().copied()));
-    let Some(controller) = controller_digest::<f32>() else {
-        hprintln!("footprint-f32: controller error");
-        finish(false)
-    };
-    hprintln!("footprint-f32: {:016x} {:016x}", controller, other);
-    finish(true)
+    // The other type's inputs are digested as in footprint-none.
+    print_and_finish("footprint-f32", controller_digest::<f32>(), inputs_digest::<f64>())
 }

@@ -4,16 +4,9 @@
 #![no_main]
 
 use cortex_m_rt::entry;
-use cortex_m_semihosting::hprintln;
-use ttwr_firmware::finish;
-use ttwr_firmware::footprint::{digest, inputs};
+use ttwr_firmware::footprint::{inputs_digest, print_and_finish};
 
 #[entry]
 fn main() -> ! {
-    let (t, q, u) = inputs::<f32>();
-    let (t64, q64, u64) = inputs::<f64>();
-    let a = digest(core::iter::once(t).chain(q.iter().copied()).chain(u.iter().copied()));
-    let b = digest(core::iter::once(t64).chain(q64.iter().copied()).chain(u64.iter().copied()));
-    hprintln!("footprint-none: {:016x} {:016x}", a, b);
-    finish(true)
+    print_and_finish("footprint-none", Some(inputs_digest::<f32>()), inputs_digest::<f64>())
 }

@@ -5,8 +5,8 @@
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
-use ttwr_firmware::{check_fpu, finish, report_robust};
-use ttwr_loop::robust::{RobustScenario, run_robust};
+use ttwr_firmware::run_and_report;
+use ttwr_loop::robust::RobustScenario;
 
 #[entry]
 fn main() -> ! {
@@ -18,8 +18,5 @@ fn main() -> ! {
         scenario.plant_step_s,
         scenario.control_steps
     );
-    let fpu = check_fpu();
-    let single = report_robust(&run_robust::<f32>(&RobustScenario::paper_case1()));
-    let double = report_robust(&run_robust::<f64>(&RobustScenario::paper_case1()));
-    finish(fpu && single && double)
+    run_and_report(&RobustScenario::<f32>::paper_case1(), &scenario)
 }

@@ -5,8 +5,8 @@
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
-use ttwr_firmware::{check_fpu, finish, report};
-use ttwr_loop::{IdealLoopScenario, run};
+use ttwr_firmware::run_and_report;
+use ttwr_loop::IdealLoopScenario;
 
 #[entry]
 fn main() -> ! {
@@ -17,8 +17,5 @@ fn main() -> ! {
         scenario.substeps,
         scenario.control_steps
     );
-    let fpu = check_fpu();
-    let single = report(&run::<f32>(&IdealLoopScenario::paper_ideal()));
-    let double = report(&run::<f64>(&IdealLoopScenario::paper_ideal()));
-    finish(fpu && single && double)
+    run_and_report(&IdealLoopScenario::<f32>::paper_ideal(), &scenario)
 }

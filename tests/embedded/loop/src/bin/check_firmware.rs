@@ -16,7 +16,7 @@ use ttwr_loop::compare::{
     Deviation, F32_VS_F64, ROBUST_F32_VS_F64, f32_vs_f64, f32_vs_f64_of, mismatches_of,
 };
 use ttwr_loop::report::{Readable, parse_robust, parse_state, status_ok};
-use ttwr_loop::robust::{ROBUST_FIELD_NAMES, RobustScenario, run_robust};
+use ttwr_loop::robust::{ROBUST_FIELD_NAMES, RobustScenario};
 use ttwr_loop::{FIELD_NAMES, FinalState, IdealLoopScenario, ReportReal, run};
 
 fn exact<T: ReportReal>(firmware_text: &str) -> Result<String, String> {
@@ -28,7 +28,7 @@ fn exact<T: ReportReal>(firmware_text: &str) -> Result<String, String> {
 
 fn robust_exact<T: ReportReal>(firmware_text: &str) -> Result<String, String> {
     let firmware = parse_robust::<T>(firmware_text).map_err(|e| format!("firmware output: {e}"))?;
-    let host = run_robust(&RobustScenario::<T>::paper_case1()).map_err(|e| format!("host run: {e}"))?;
+    let host = run(&RobustScenario::<T>::paper_case1()).map_err(|e| format!("host run: {e}"))?;
     let values = (firmware.values(), host.values());
     judge_exact::<T, _>(ROBUST_FIELD_NAMES, (firmware.steps, values.0), (host.steps, values.1), host)
 }
