@@ -41,6 +41,20 @@ pub trait BenchLoop: SampledLoop<Final: ReportLines> {
     /// steady-state update).
     const WARM_UP_PERIODS: u32;
 
+    /// The update of [`SampledLoop::update`], called on the controller itself: so that the
+    /// controller's step is compiled on its own, as a control task would call it, and not
+    /// inlined into the loop's update (where the register allocation came out 7 instructions
+    /// dearer in f32). The final-state check shows that it is the tested computation.
+    ///
+    /// # Errors
+    /// The controller's error.
+    fn timed_update(
+        &mut self,
+        t: Self::Real,
+        q: &Configuration<Self::Real>,
+        velocity: &nalgebra::Vector2<Self::Real>,
+    ) -> Result<Self::Output, Error>;
+
     /// The benchmarked scenario.
     type Scenario: LoopScenario<Loop = Self>;
 
@@ -87,13 +101,13 @@ pub fn main<Single: BenchLoop<Real = f32>, Double: BenchLoop<Real = f64>>(name: 
 /// One controller update, as a control task would call it; not inlined, so that it has a frame
 /// of its own for the stack probe.
 #[inline(never)]
-fn controller_step<L: SampledLoop>(
+fn controller_step<L: BenchLoop>(
     closed: &mut L,
     t: L::Real,
     q: &Configuration<L::Real>,
     velocity: &nalgebra::Vector2<L::Real>,
 ) -> Result<L::Output, Error> {
-    closed.update(t, q, velocity)
+    closed.timed_update(t, q, velocity)
 }
 
 /// The plant over one period.
@@ -140,7 +154,7 @@ fn timed_run<L: BenchLoop>(timer: &Timer) -> bool {
             return report::<L::Final, L::Real>(&Err(LoopError::at(step, t, FailureCause::Plant(error))));
         }
     }
-    let name = Name::<L>::new();
+    let name = Name::of::<L>();
     hprintln!(
         "bench {} controller-update instructions: mean {} min {} max {} (n = {})",
         name,
@@ -185,7 +199,7 @@ fn stack_use<L: BenchLoop>() -> bool {
     let state = black_box(whole_run::<L>());
     let whole = probe.depth_below(sp);
 
-    let name = Name::<L>::new();
+    let name = Name::of::<L>();
     match (update, whole) {
         (Some(update), Some(whole)) => {
             hprintln!(
@@ -219,26 +233,23 @@ fn time_reference<T: ReportReal>(
     reference.ok().zip(law.ok())
 }
 
-/// A loop's name in its lines: its tag and float type (`f32`, `robust f64`).
-struct Name<L>(core::marker::PhantomData<L>);
+/// A loop's name in its lines: its tag and float type (`f32`, `robust f64`). Not generic, so
+/// that its formatting is in the flash once.
+#[derive(Clone, Copy)]
+struct Name {
+    tag: &'static str,
+    real: &'static str,
+}
 
-impl<L> Name<L> {
-    fn new() -> Self {
-        Self(core::marker::PhantomData)
+impl Name {
+    fn of<L: BenchLoop>() -> Self {
+        Self { tag: L::TAG, real: <L::Real as ReportReal>::NAME }
     }
 }
 
-impl<L> Clone for Name<L> {
-    fn clone(&self) -> Self {
-        *self
-    }
-}
-
-impl<L> Copy for Name<L> {}
-
-impl<L: BenchLoop> fmt::Display for Name<L> {
+impl fmt::Display for Name {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}{}", L::TAG, <L::Real as ReportReal>::NAME)
+        write!(f, "{}{}", self.tag, self.real)
     }
 }
 
@@ -258,14 +269,14 @@ impl<L: BenchLoop> fmt::Display for Sizes<L> {
 }
 
 /// The breakdown line: each stage's mean and the rest of the update's mean.
-struct Breakdown<'a, L> {
-    name: Name<L>,
+struct Breakdown<'a> {
+    name: Name,
     names: &'a [&'a str],
     stages: &'a [Stats],
     total: &'a Stats,
 }
 
-impl<L: BenchLoop> fmt::Display for Breakdown<'_, L> {
+impl fmt::Display for Breakdown<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "bench {} controller-update breakdown (mean):", self.name)?;
         let mut parts = 0;

@@ -127,14 +127,18 @@ pub mod footprint {
 
     /// [`inputs`] of type `T`, digested: footprint-none prints this for both types, a controller
     /// binary for the type its controller does not run, so that only the controller differs
-    /// between footprint-none and the others.
+    /// between footprint-none and the others. Always inlined, like the code it stands for in the
+    /// controller binaries, so that the frame is the same in all of them.
+    #[inline(always)]
     pub fn inputs_digest<T: ReportReal>() -> u64 {
         let (t, q, u) = inputs::<T>();
         digest(core::iter::once(t).chain(q.iter().copied()).chain(u.iter().copied()))
     }
 
     /// The end of every footprint binary: prints `{name}: {first:016x} {second:016x}` and exits
-    /// with success, or `{name}: controller error` and failure if `first` is `None`.
+    /// with success, or `{name}: controller error` and failure if `first` is `None`. Always
+    /// inlined, so that each binary's frame is its own `main`, as without the shared code.
+    #[inline(always)]
     pub fn print_and_finish(name: &str, first: Option<u64>, second: u64) -> ! {
         let Some(first) = first else {
             hprintln!("{}: controller error", name);

@@ -227,7 +227,9 @@ impl Timer {
     #[inline(always)]
     pub fn count<A, R>(&self, input: A, f: impl FnOnce(A) -> R) -> (R, u32) {
         let (out, ticks) = self.clock.time(input, f);
-        // At most 2²⁴ ticks of about 40 instructions: far below u32::MAX.
-        (out, self.calibration.instructions(ticks) as u32)
+        // At most 2²⁴ ticks of about 40 instructions: far below u32::MAX. The black box makes
+        // the conversion (a u64 division) happen here: pure arithmetic may otherwise be sunk
+        // past the next timing's first counter read and be counted there.
+        (out, black_box(self.calibration.instructions(ticks) as u32))
     }
 }

@@ -294,6 +294,12 @@ impl<T: ReportReal> ClosedLoop<T> {
     pub fn controller(&self) -> &LoopController<T> {
         &self.controller
     }
+
+    /// The sampled controller, for a caller that runs the update itself (the benchmark); it
+    /// must then [`SampledLoop::hold`] the torque.
+    pub fn controller_mut(&mut self) -> &mut LoopController<T> {
+        &mut self.controller
+    }
 }
 
 impl<T: ReportReal> SampledLoop for ClosedLoop<T> {
@@ -373,6 +379,7 @@ impl<T: ReportReal> LoopScenario for IdealLoopScenario<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sampled::testing::assert_refused;
     use ttwr_core::closed_loop::FailureCause;
 
     #[test]
@@ -413,14 +420,10 @@ mod tests {
     fn setup_errors_are_reported_as_such() {
         let mut scenario = IdealLoopScenario::<f32>::paper_ideal();
         scenario.period_s = 0.0;
-        let err = run(&scenario).unwrap_err();
-        assert_eq!(err, LoopError::Setup(Error::InvalidParameter { name: "period_s" }));
+        assert_refused(&scenario, "period_s");
         scenario = IdealLoopScenario::paper_ideal();
         scenario.substeps = 0;
-        assert_eq!(
-            run(&scenario).unwrap_err(),
-            LoopError::Setup(Error::InvalidParameter { name: "substeps" })
-        );
+        assert_refused(&scenario, "substeps");
     }
 
     #[test]

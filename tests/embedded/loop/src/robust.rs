@@ -263,6 +263,12 @@ impl<T: ReportReal> RobustLoop<T> {
     pub fn controller(&self) -> (&RobustLoopController<T>, &RobustState<T>) {
         (&self.controller, &self.state)
     }
+
+    /// The controller and its state, for a caller that runs the update itself (the benchmark);
+    /// it must then [`SampledLoop::hold`] the torque.
+    pub fn controller_mut(&mut self) -> (&RobustLoopController<T>, &mut RobustState<T>) {
+        (&self.controller, &mut self.state)
+    }
 }
 
 impl<T: ReportReal> SampledLoop for RobustLoop<T> {
@@ -468,10 +474,11 @@ impl<T: ReportReal> fmt::Display for RobustFinal<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::IdealLoopScenario;
     use crate::compare::{ROBUST_F32_VS_F64, f32_vs_f64_of, mismatches_of};
     use crate::report::{RobustLine, StateLine, parse_robust, parse_state};
     use crate::run;
-    use crate::{IdealLoopScenario, LoopError};
+    use crate::sampled::testing::assert_refused;
     use std::string::ToString;
     use std::vec::Vec;
     use std::{format, println};
@@ -609,13 +616,12 @@ mod tests {
     fn setup_errors_are_reported_as_such() {
         let mut scenario = RobustScenario::<f32>::paper_case1();
         scenario.substeps = 0;
-        let err = run(&scenario).unwrap_err();
-        assert_eq!(err, LoopError::Setup(Error::InvalidParameter { name: "substeps" }));
+        assert_refused(&scenario, "substeps");
         scenario = RobustScenario::paper_case1();
         scenario.plant_step_s = 0.0;
-        assert_eq!(
-            run(&scenario).unwrap_err(),
-            LoopError::Setup(Error::InvalidParameter { name: "plant_step_s" })
-        );
+        assert_refused(&scenario, "plant_step_s");
+        scenario = RobustScenario::paper_case1();
+        scenario.tau_max_nm = f32::NAN;
+        assert_refused(&scenario, "tau_max_nm");
     }
 }

@@ -74,9 +74,13 @@ pub trait SampledLoop: Sized {
     /// As [`SampledLoop::update`].
     fn control(&mut self) -> Result<Self::Output, Error> {
         let (t, q, velocity) = self.measurement();
-        let out = self.update(t, &q, &velocity)?;
-        self.hold(&out);
-        Ok(out)
+        // Held through a borrow of the result itself: a borrow of an unwrapped copy would give
+        // the output a second stack slot in every caller (264 B more in a whole f32 run).
+        let out = self.update(t, &q, &velocity);
+        if let Ok(out) = &out {
+            self.hold(out);
+        }
+        out
     }
 
     /// One sampling period: controller update, then the plant over Ts.
@@ -145,5 +149,22 @@ impl<T> LoopError<T> {
     /// The run stopped in sampling period `period` (0-based) at `t_s` because of `cause`.
     pub fn at(period: u32, t_s: T, cause: FailureCause<T>) -> Self {
         LoopError::Run { period, failure: RunFailure::at(t_s, cause) }
+    }
+}
+
+/// Assertions that the loops' tests share.
+#[cfg(test)]
+pub(crate) mod testing {
+    use super::{LoopScenario, run};
+    use crate::LoopError;
+    use ttwr_core::Error;
+
+    /// Asserts that `scenario` is refused at setup, naming the parameter `name`.
+    pub(crate) fn assert_refused<S: LoopScenario>(scenario: &S, name: &'static str) {
+        match run(scenario) {
+            Err(LoopError::Setup(error)) => assert_eq!(error, Error::InvalidParameter { name }),
+            Err(other) => panic!("expected a setup error naming {name}, got {other:?}"),
+            Ok(_) => panic!("expected a setup error naming {name}, the run succeeded"),
+        }
     }
 }

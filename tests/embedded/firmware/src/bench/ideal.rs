@@ -5,6 +5,7 @@ use core::fmt;
 use ttwr_core::dynamic_control::ControlOutput;
 use ttwr_core::dynamics::Reduced;
 use ttwr_core::math::lit;
+use ttwr_core::{Configuration, Error, Velocity};
 use ttwr_loop::{ClosedLoop, IdealLoopScenario, LoopController, ReportReal, SampledLoop};
 
 use super::{BenchLoop, time_reference};
@@ -18,6 +19,15 @@ impl<T: ReportReal> BenchLoop for ClosedLoop<T> {
     const PLANT_STEPS_WORD: &'static str = "RK4 step(s)";
     /// Every RAFLDC update takes the same path, the first one included.
     const WARM_UP_PERIODS: u32 = 0;
+
+    fn timed_update(
+        &mut self,
+        t: T,
+        q: &Configuration<T>,
+        u: &Velocity<T>,
+    ) -> Result<ControlOutput<T>, Error> {
+        self.controller_mut().step(t, q, u)
+    }
 
     type Scenario = IdealLoopScenario<T>;
 

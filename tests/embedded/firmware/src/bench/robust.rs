@@ -1,10 +1,12 @@
 //! The robust paper-case1 loop as the benchmark sees it: its update's stages.
 
 use core::fmt;
+use nalgebra::Vector2;
 use ttwr_core::dynamics::ReducedNu;
 use ttwr_core::kinematics::{Trig, u_from_nu_matrix};
 use ttwr_core::math::lit;
 use ttwr_core::robust::{RobustOutput, RobustState};
+use ttwr_core::{Configuration, Error};
 use ttwr_loop::robust::{RobustLoop, RobustLoopController, RobustScenario};
 use ttwr_loop::{ReportReal, SampledLoop};
 
@@ -21,6 +23,16 @@ impl<T: ReportReal> BenchLoop for RobustLoop<T> {
     /// The second update is the first that runs the observer's correction (it needs a previous
     /// sample).
     const WARM_UP_PERIODS: u32 = 1;
+
+    fn timed_update(
+        &mut self,
+        t: T,
+        q: &Configuration<T>,
+        nu: &Vector2<T>,
+    ) -> Result<RobustOutput<T>, Error> {
+        let (controller, state) = self.controller_mut();
+        controller.step(state, t, q, nu)
+    }
 
     type Scenario = RobustScenario<T>;
 
