@@ -110,6 +110,15 @@ fn controller_step<L: BenchLoop>(
     closed.timed_update(t, q, velocity)
 }
 
+/// One controller update on the current measurement, timed. Not inlined, so that the timed
+/// stretch around the update's call is compiled on its own, free of the register pressure of the
+/// benchmark loop around it (which cost one shuffle inside the stretch).
+#[inline(never)]
+fn timed_update<L: BenchLoop>(closed: &mut L, timer: &Timer) -> (Result<L::Output, Error>, u32) {
+    let (t, q, velocity) = closed.measurement();
+    timer.count((t, q, velocity), |(t, q, v)| controller_step(closed, t, &q, &v))
+}
+
 /// The plant over one period.
 #[inline(never)]
 fn plant_period<L: SampledLoop>(closed: &mut L) -> Result<(), Error> {
@@ -134,9 +143,8 @@ fn timed_run<L: BenchLoop>(timer: &Timer) -> bool {
     let stages = &mut all_stages[..L::STAGE_NAMES.len()];
     for step in 0..scenario.control_steps() {
         closed.time_stages(timer, stages);
-        let (t, q, velocity) = closed.measurement();
-        let (out, instructions) =
-            timer.count((t, q, velocity), |(t, q, v)| controller_step(&mut closed, t, &q, &v));
+        let t = closed.time_s();
+        let (out, instructions) = timed_update(&mut closed, timer);
         control.add(instructions);
         match out {
             Ok(out) => closed.hold(&out),
