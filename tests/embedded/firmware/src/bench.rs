@@ -41,15 +41,24 @@ pub trait BenchLoop: SampledLoop<Final: ReportLines> {
     /// steady-state update).
     const WARM_UP_PERIODS: u32;
 
-    /// The update of [`SampledLoop::update`], called on the controller itself: so that the
-    /// controller's step is compiled on its own, as a control task would call it, and not
-    /// inlined into the loop's update (where the register allocation came out 7 instructions
-    /// dearer in f32). The final-state check shows that it is the tested computation.
+    /// What the timed update needs of the loop: its controller (and the controller's state),
+    /// borrowed apart from the rest, as a control task would hold them.
+    type Parts<'a>
+    where
+        Self: 'a;
+
+    /// Borrows [`BenchLoop::Parts`] out of the loop.
+    fn parts(&mut self) -> Self::Parts<'_>;
+
+    /// The update of [`SampledLoop::update`], called on the parts: so that the controller's step
+    /// is compiled on its own, as a control task would call it, and not inlined into the loop's
+    /// update (where the register allocation came out 7 instructions dearer in f32). The
+    /// final-state check shows that it is the tested computation.
     ///
     /// # Errors
     /// The controller's error.
     fn timed_update(
-        &mut self,
+        parts: Self::Parts<'_>,
         t: Self::Real,
         q: &Configuration<Self::Real>,
         velocity: &nalgebra::Vector2<Self::Real>,
@@ -102,12 +111,12 @@ pub fn main<Single: BenchLoop<Real = f32>, Double: BenchLoop<Real = f64>>(name: 
 /// of its own for the stack probe.
 #[inline(never)]
 fn controller_step<L: BenchLoop>(
-    closed: &mut L,
+    parts: L::Parts<'_>,
     t: L::Real,
     q: &Configuration<L::Real>,
     velocity: &nalgebra::Vector2<L::Real>,
 ) -> Result<L::Output, Error> {
-    closed.timed_update(t, q, velocity)
+    L::timed_update(parts, t, q, velocity)
 }
 
 /// One controller update on the current measurement, timed. Not inlined, so that the timed
@@ -116,7 +125,8 @@ fn controller_step<L: BenchLoop>(
 #[inline(never)]
 fn timed_update<L: BenchLoop>(closed: &mut L, timer: &Timer) -> (Result<L::Output, Error>, u32) {
     let (t, q, velocity) = closed.measurement();
-    timer.count((t, q, velocity), |(t, q, v)| controller_step(closed, t, &q, &v))
+    let parts = closed.parts();
+    timer.count((t, q, velocity), |(t, q, v)| controller_step::<L>(parts, t, &q, &v))
 }
 
 /// The plant over one period.
@@ -198,7 +208,7 @@ fn stack_use<L: BenchLoop>() -> bool {
     let (t, q, velocity) = closed.measurement();
     let probe = StackProbe::paint();
     let sp = cortex_m::register::msp::read() as usize;
-    let out = controller_step(black_box(&mut closed), black_box(t), &q, &velocity);
+    let out = controller_step::<L>(black_box(closed.parts()), black_box(t), &q, &velocity);
     let update = probe.depth_below(sp);
     let ok = black_box(out).is_ok();
 

@@ -20,13 +20,19 @@ impl<T: ReportReal> BenchLoop for ClosedLoop<T> {
     /// Every RAFLDC update takes the same path, the first one included.
     const WARM_UP_PERIODS: u32 = 0;
 
+    type Parts<'a> = &'a mut LoopController<T>;
+
+    fn parts(&mut self) -> &mut LoopController<T> {
+        self.controller_mut()
+    }
+
     fn timed_update(
-        &mut self,
+        controller: &mut LoopController<T>,
         t: T,
         q: &Configuration<T>,
         u: &Velocity<T>,
     ) -> Result<ControlOutput<T>, Error> {
-        self.controller_mut().step(t, q, u)
+        controller.step(t, q, u)
     }
 
     type Scenario = IdealLoopScenario<T>;

@@ -24,13 +24,18 @@ impl<T: ReportReal> BenchLoop for RobustLoop<T> {
     /// sample).
     const WARM_UP_PERIODS: u32 = 1;
 
+    type Parts<'a> = (&'a RobustLoopController<T>, &'a mut RobustState<T>);
+
+    fn parts(&mut self) -> (&RobustLoopController<T>, &mut RobustState<T>) {
+        self.controller_mut()
+    }
+
     fn timed_update(
-        &mut self,
+        (controller, state): (&RobustLoopController<T>, &mut RobustState<T>),
         t: T,
         q: &Configuration<T>,
         nu: &Vector2<T>,
     ) -> Result<RobustOutput<T>, Error> {
-        let (controller, state) = self.controller_mut();
         controller.step(state, t, q, nu)
     }
 
