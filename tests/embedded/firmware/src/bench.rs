@@ -23,7 +23,7 @@ use ttwr_core::reference::Reference;
 use ttwr_loop::report::ReportLines;
 use ttwr_loop::{LoopError, LoopScenario, ReportReal, SampledLoop, run};
 
-use crate::measure::{StackProbe, Stats, Timer};
+use crate::measure::{StackProbe, Stats, Timer, spin};
 use crate::{check_fpu, finish, report};
 
 /// The most stages a loop's breakdown has.
@@ -153,6 +153,10 @@ fn timed_run<L: BenchLoop>(timer: &Timer) -> bool {
     let stages = &mut all_stages[..L::STAGE_NAMES.len()];
     for step in 0..scenario.control_steps() {
         closed.time_stages(timer, stages);
+        // A tick is 40 instructions, and a loop whose periods cost nearly the same number of
+        // instructions would start every update at nearly the same phase of a tick, biasing the
+        // mean by up to half a tick. Spinning 2 to 40 instructions (untimed) spreads the phase.
+        spin(1 + step % 20);
         let t = closed.time_s();
         let (out, instructions) = timed_update(&mut closed, timer);
         control.add(instructions);
