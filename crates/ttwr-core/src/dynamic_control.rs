@@ -273,14 +273,18 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
         let eps = kinematic.u_c - u;
         let tau_feedforward = dagger.m2dag * u + dagger.m1dag * kinematic.du_c + dagger.cdag;
         let tau_feedback = dagger.m1dag * self.k.component_mul(&eps);
-        let s_dot_norm = spectral_norm_4x2(&reduced.s_dot);
-        let q_wrapped = Configuration::new(q[0], q[1], wrap_angle(q[2]), wrap_angle(q[3]));
-        let q_norm = q_wrapped.norm();
-        let u_norm = u.norm();
-        let regressor = Vector4::new(T::one(), q_norm, u_norm * u_norm, s_dot_norm * u_norm);
-        let (rho, gamma_dot, tau_robust) = match self.kind {
-            ControllerKind::Fldc => (T::zero(), Vector4::zeros(), Torque::zeros()),
+        // FLDC uses neither the regressor nor ‖Ṡ‖: they are evaluated for RAFLDC only (and are
+        // zero in FLDC's output).
+        let (rho, gamma_dot, tau_robust, regressor, s_dot_norm) = match self.kind {
+            ControllerKind::Fldc => {
+                (T::zero(), Vector4::zeros(), Torque::zeros(), Vector4::zeros(), T::zero())
+            }
             ControllerKind::Rafldc { beta, robust } => {
+                let s_dot_norm = spectral_norm_4x2(&reduced.s_dot);
+                let q_wrapped = Configuration::new(q[0], q[1], wrap_angle(q[2]), wrap_angle(q[3]));
+                let q_norm = q_wrapped.norm();
+                let u_norm = u.norm();
+                let regressor = Vector4::new(T::one(), q_norm, u_norm * u_norm, s_dot_norm * u_norm);
                 let rho = gamma_hat.dot(&regressor);
                 let direction = match robust {
                     RobustTerm::Sign => eps.map(signum0),
@@ -288,7 +292,7 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
                 };
                 let eps_norm = eps.norm();
                 let gamma_dot = Vector4::from(beta).component_mul(&regressor) * eps_norm;
-                (rho, gamma_dot, dagger.m1dag * direction * rho)
+                (rho, gamma_dot, dagger.m1dag * direction * rho, regressor, s_dot_norm)
             }
         };
         let tau = tau_feedforward + tau_feedback + tau_robust;
