@@ -22,6 +22,8 @@ use ttwr_sim::runner::{Job, parallel_map_polled, run_job_recorded};
 use ttwr_sim::scenario::{ControllerSpec, Scenario, TrajectorySpec};
 use ttwr_sim::{ControllerChoice, Mode};
 
+mod sweep;
+
 create_exception!(_ttwr, TtwrError, PyValueError, "An error reported by the ttwr Rust core (a ValueError).");
 
 fn err(e: impl std::fmt::Display) -> PyErr {
@@ -608,6 +610,7 @@ fn _ttwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(defaults, m)?)?;
     m.add_function(wrap_pyfunction!(recover_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(reference, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::run_summaries, m)?)?;
     m.add_class::<PyStepper>()?;
     Ok(())
 }
