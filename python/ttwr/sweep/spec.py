@@ -1,0 +1,282 @@
+"""A sweep's description (:class:`SweepSpec`, from TOML or Python) and its expansion into runs
+(:class:`SweepRun`), each with a stable key."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import hashlib
+import itertools
+import json
+import os
+import sys
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from ttwr import _ttwr
+from ttwr.names import controller_name, mode_name
+from ttwr.scenario import Scenario, _dumps
+from ttwr.sweep.axes import Axis
+from ttwr.sweep.paths import get_path, set_path
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+SPEC_KEYS = frozenset(
+    {"scenario", "controllers", "modes", "seed", "set", "axes", "combine", "logs", "batch_size"}
+)
+"""Every top-level key of a sweep TOML."""
+
+LOG_CHOICES = ("none", "failed", "all")
+"""Which runs write an MCAP log."""
+
+COMBINE_CHOICES = ("product", "zip")
+"""How the axes combine: every combination, or the i-th value of each axis together."""
+
+
+def _error(what: str) -> _ttwr.TtwrError:
+    return _ttwr.TtwrError(f"sweep: {what}")
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepRun:
+    """One run of a sweep: its position ``index``, stable ``key``, the swept ``values`` (by
+    column), the controller and mode, and the resolved scenario document."""
+
+    index: int
+    key: str
+    values: dict[str, Any]
+    controller: str
+    mode: str
+    scenario: dict[str, Any]
+
+    def job(self, mcap: str | None = None) -> dict[str, Any]:
+        """The run as a job of :func:`ttwr._ttwr.run_summaries`."""
+        return {
+            "scenario": self.scenario,
+            "controller": self.controller,
+            "mode": self.mode,
+            "mcap": mcap,
+        }
+
+
+def run_key(scenario: Mapping[str, Any], controller: str, mode: str) -> str:
+    """The stable key of a run: a hash of its resolved scenario, controller, mode and the
+    ttwr version (16 hex digits)."""
+    text = json.dumps(
+        [scenario, controller, mode, _ttwr.__version__], sort_keys=True, allow_nan=False
+    )
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepSpec:
+    """A sweep: a base ``scenario`` (a built-in name, a TOML path or a :class:`Scenario`),
+    ``controllers`` × ``modes``, fixed overrides ``set`` (dotted path or nested tables → value),
+    ``axes`` (:class:`Axis`), how they ``combine`` (``product`` or ``zip``), one ``seed`` for
+    every random axis, which runs write a log (``logs``: ``none``, ``failed``, ``all``) and the
+    runs per batch (``batch_size``, default: chosen from the sweep's size)."""
+
+    scenario: str | Scenario = "paper-case1"
+    controllers: tuple[str, ...] = ("rafldc-sat",)
+    modes: tuple[str, ...] = ("continuous",)
+    seed: int = 0
+    set: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    axes: tuple[Axis, ...] = ()
+    combine: str = "product"
+    logs: str = "none"
+    batch_size: int | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "controllers", tuple(self.controllers))
+        object.__setattr__(self, "modes", tuple(self.modes))
+        object.__setattr__(self, "axes", tuple(self.axes))
+        if not self.controllers or not self.modes:
+            raise _error("`controllers` and `modes` must each name at least one")
+        for c in self.controllers:
+            controller_name(c)
+        for m in self.modes:
+            mode_name(m)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise _error(f"`seed` must be a whole number of at least 0, not {self.seed!r}")
+        if self.combine not in COMBINE_CHOICES:
+            raise _error(f"`combine` must be one of {list(COMBINE_CHOICES)}, not {self.combine!r}")
+        if self.logs not in LOG_CHOICES:
+            raise _error(f"`logs` must be one of {list(LOG_CHOICES)}, not {self.logs!r}")
+        b = self.batch_size
+        if b is not None and (isinstance(b, bool) or not isinstance(b, int) or b < 1):
+            raise _error(f"`batch_size` must be a whole number of at least 1, not {b!r}")
+        if not isinstance(self.set, Mapping):
+            raise _error(f"`set` must be a table, not {type(self.set).__name__}")
+        columns = [a.column for a in self.axes]
+        reserved = {"controller", "mode"} | set(RESULT_COLUMNS)
+        for c in columns:
+            if columns.count(c) > 1 or c in reserved:
+                raise _error(f"axis column `{c}` is used twice (give the axis a `name`)")
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], base_dir: str | None = None) -> SweepSpec:
+        """A spec from its TOML tables; a relative scenario path is relative to ``base_dir``."""
+        unknown = sorted(set(data) - SPEC_KEYS)
+        if unknown:
+            raise _error(f"unknown keys {unknown} (accepted: {sorted(SPEC_KEYS)})")
+        scenario = data.get("scenario", "paper-case1")
+        if not isinstance(scenario, str):
+            raise _error(f"`scenario` must be a built-in name or a TOML path, not {scenario!r}")
+        if base_dir and scenario.endswith(".toml") and not os.path.isabs(scenario):
+            scenario = os.path.join(base_dir, scenario)
+        axes = data.get("axes", [])
+        if not isinstance(axes, list):
+            raise _error("`axes` must be an array of tables ([[axes]])")
+        kw: dict[str, Any] = {k: data[k] for k in ("seed", "combine", "logs", "batch_size", "set")
+                              if k in data}
+        for k in ("controllers", "modes"):
+            if k in data:
+                v = data[k]
+                if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
+                    raise _error(f"`{k}` must be a list of names, not {v!r}")
+                kw[k] = tuple(v)
+        return cls(
+            scenario=scenario,
+            axes=tuple(Axis.from_dict(a, i) for i, a in enumerate(axes)),
+            **kw,
+        )
+
+    @classmethod
+    def from_toml(cls, text_or_path: str | os.PathLike[str]) -> SweepSpec:
+        """A spec from TOML text or a ``.toml`` file path (errors name the file)."""
+        text = os.fspath(text_or_path)
+        base: str | None = None
+        if isinstance(text_or_path, os.PathLike) or ("\n" not in text and text.endswith(".toml")):
+            if not os.path.isfile(text):
+                raise _error(f"spec file not found: {text}")
+            base = os.path.dirname(os.path.abspath(text))
+            where = text
+            with open(text, encoding="utf-8") as f:
+                text = f.read()
+        else:
+            where = "spec"
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as e:
+            raise _error(f"{where} is not valid TOML: {e}") from e
+        try:
+            return cls.from_dict(data, base)
+        except _ttwr.TtwrError as e:
+            raise _ttwr.TtwrError(f"{where}: {e}") from e
+
+    def to_dict(self) -> dict[str, Any]:
+        """The spec as JSON-ready tables (a :class:`Scenario` base is embedded whole)."""
+        base: Any = self.scenario.to_dict() if isinstance(self.scenario, Scenario) else self.scenario
+        return {
+            "scenario": base,
+            "controllers": list(self.controllers),
+            "modes": list(self.modes),
+            "seed": self.seed,
+            "set": dict(self.set),
+            "axes": [dataclasses.asdict(a) for a in self.axes],
+            "combine": self.combine,
+            "logs": self.logs,
+        }
+
+    def base(self) -> dict[str, Any]:
+        """The base scenario document with ``set`` applied."""
+        data = Scenario.resolve(self.scenario).to_dict()
+        for path, value in self.set.items():
+            set_path(data, path, value)
+        return data
+
+    def points(self) -> list[dict[str, Any]]:
+        """The swept values of every point, as {column: value} (product or zip of the axes)."""
+        columns = [a.column for a in self.axes]
+        values = [a.values(self.seed, i) for i, a in enumerate(self.axes)]
+        if self.combine == "zip":
+            lengths = {len(v) for v in values}
+            if len(lengths) > 1:
+                sizes = {a.column: len(v) for a, v in zip(self.axes, values)}
+                raise _error(f"`combine = \"zip\"` needs axes of one length, not {sizes}")
+            combos: Any = zip(*values)
+        else:
+            combos = itertools.product(*values)
+        return [dict(zip(columns, c)) for c in combos]
+
+    def runs(self) -> list[SweepRun]:
+        """Every run, each scenario resolved and validated by the core before anything runs:
+        an unknown path or a value outside a field's validation is an error naming the field
+        (and the swept values that produced it)."""
+        base = self.base()
+        self._check_base(base)
+        resolved: list[tuple[dict[str, Any], dict[str, Any]]] = []
+        cache: dict[str, dict[str, Any]] = {}
+        for point in self.points():
+            data = copy.deepcopy(base)
+            for axis in self.axes:
+                v = point[axis.column]
+                if axis.relative:
+                    v = _scaled(get_path(base, axis.path), v, axis.path)
+                set_path(data, axis.path, v)
+            text = _dumps_for(data, point)
+            if text not in cache:
+                cache[text] = _normalized(text, point)
+            resolved.append((point, cache[text]))
+        out: list[SweepRun] = []
+        for c, m in itertools.product(self.controllers, self.modes):
+            c_name, m_name = controller_name(c).value, mode_name(m).value
+            for point, scenario in resolved:
+                key = run_key(scenario, c_name, m_name)
+                out.append(SweepRun(len(out), key, point, c_name, m_name, scenario))
+        return out
+
+    def _check_base(self, base: dict[str, Any]) -> None:
+        """Every axis path exists in the base scenario (before any value is tried)."""
+        for axis in self.axes:
+            get_path(base, axis.path)
+
+
+RESULT_COLUMNS = ("key", "run", "controller", "mode", "survived", "failure", "t_end")
+"""The leading columns of a sweep's table (before the swept values and the metrics)."""
+
+
+def _scaled(base: Any, factor: Any, path: str) -> Any:
+    """``base`` × ``factor`` for a relative axis (numbers or lists of numbers)."""
+    if isinstance(base, (int, float)) and not isinstance(base, bool):
+        return float(base) * float(factor)
+    if isinstance(base, list):
+        return [float(b) * float(factor) for b in base]
+    raise _error(f"relative axis `{path}` needs a numeric field, not {base!r}")
+
+
+def _dumps_for(data: dict[str, Any], point: Mapping[str, Any]) -> str:
+    try:
+        return _dumps(data)
+    except (_ttwr.TtwrError, TypeError) as e:
+        raise _ttwr.TtwrError(f"sweep point {_describe(point)}: {e}") from e
+
+
+def _normalized(text: str, point: Mapping[str, Any]) -> dict[str, Any]:
+    try:
+        return dict(json.loads(_ttwr.normalize_scenario(text)))
+    except _ttwr.TtwrError as e:
+        raise _ttwr.TtwrError(f"sweep point {_describe(point)}: {e}") from e
+
+
+def _describe(point: Mapping[str, Any]) -> str:
+    return "{" + ", ".join(f"{k} = {v!r}" for k, v in point.items()) + "}"
+
+
+def as_spec(spec: SweepSpec | Mapping[str, Any] | str | os.PathLike[str]) -> SweepSpec:
+    """A :class:`SweepSpec` from itself, its tables, TOML text or a TOML path."""
+    if isinstance(spec, SweepSpec):
+        return spec
+    if isinstance(spec, Mapping):
+        return SweepSpec.from_dict(spec)
+    if isinstance(spec, (str, os.PathLike)):
+        return SweepSpec.from_toml(spec)
+    raise TypeError(f"a sweep spec is a SweepSpec, a dict or a TOML path, not {type(spec).__name__}")
+
+
+def axis_columns(spec: SweepSpec) -> Sequence[str]:
+    """The table columns of the spec's axes, in order."""
+    return [a.column for a in spec.axes]
