@@ -1,4 +1,5 @@
-"""``python -m ttwr plot DIR``: renders every figure of a ``ttwr-sim paper`` run to PNG files.
+"""``python -m ttwr plot DIR``: renders every figure of a ``ttwr-sim paper`` run to PNG files
+(or of a sweep folder); ``python -m ttwr sweep SPEC.toml --out DIR`` runs a sweep.
 
 Per scenario: a one-page overview and the path, tracking, errors, torques and estimates figures.
 Progress goes to stderr (a bar on a terminal, one line per file read or written elsewhere); the
@@ -10,6 +11,8 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+
+from ttwr.sweep.cli import is_sweep_folder, plot_sweep, run_sweep, sweep_parser
 
 
 def _dpi(text: str) -> int:
@@ -32,7 +35,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=None, help="where the PNGs go (FOLDER/figures)")
     p.add_argument("--dpi", type=_dpi, default=110, help="resolution of the PNGs (110)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    sweep_parser(sub)
     args = parser.parse_args(argv)
+    if args.command == "sweep":
+        return run_sweep(args)
+    if is_sweep_folder(args.folder):
+        return plot_sweep(args)
     from ttwr import TtwrError
     from ttwr.plot import paper_figures
 

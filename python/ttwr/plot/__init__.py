@@ -12,6 +12,7 @@ symlog axis where they span decades.
 
 from ttwr.plot.figures import errors, estimates, overview, path, torques, tracking
 from ttwr.plot.paper import KINDS, load_runs, paper_figures, save
+from ttwr.plot.sweep import sweep_figures, sweep_hist, sweep_map
 
 __all__ = [
     "KINDS",
@@ -22,6 +23,9 @@ __all__ = [
     "paper_figures",
     "path",
     "save",
+    "sweep_figures",
+    "sweep_hist",
+    "sweep_map",
     "torques",
     "tracking",
 ]

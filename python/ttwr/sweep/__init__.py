@@ -1,26 +1,46 @@
 """Sweeps and Monte Carlo runs at scale: a sweep description (:class:`SweepSpec`, TOML or
 Python), :func:`sweep` to run it in-process or on a Dask cluster, results as a Parquet dataset
-that an interrupted sweep resumes from (docs/sweeps.md)."""
+that an interrupted sweep resumes from (docs/sweeps.md).
 
+This module is callable: ``ttwr.sweep(spec, ...)`` is :func:`sweep`. Its names load on first
+use, so that ``import ttwr`` and ``python -m ttwr plot`` work without the ``sweep`` extra
+(pandas, pyarrow, dask).
+"""
+
+from __future__ import annotations
+
+import importlib
 import sys
 import types
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ttwr.sweep.axes import Axis
-from ttwr.sweep.runner import sweep
-from ttwr.sweep.spec import SweepRun, SweepSpec, run_key
-from ttwr.sweep.store import is_sweep_folder, read_spec, read_table
+if TYPE_CHECKING:
+    from ttwr.sweep.axes import Axis
+    from ttwr.sweep.runner import sweep
+    from ttwr.sweep.spec import SweepRun, SweepSpec, run_key
+    from ttwr.sweep.folder import is_sweep_folder
+    from ttwr.sweep.store import read_spec, read_table
 
-__all__ = [
-    "Axis",
-    "SweepRun",
-    "SweepSpec",
-    "is_sweep_folder",
-    "read_spec",
-    "read_table",
-    "run_key",
-    "sweep",
-]
+_HOMES = {
+    "Axis": "ttwr.sweep.axes",
+    "SweepRun": "ttwr.sweep.spec",
+    "SweepSpec": "ttwr.sweep.spec",
+    "run_key": "ttwr.sweep.spec",
+    "sweep": "ttwr.sweep.runner",
+    "is_sweep_folder": "ttwr.sweep.folder",
+    "read_spec": "ttwr.sweep.store",
+    "read_table": "ttwr.sweep.store",
+}
+
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name: str) -> Any:
+    """Loads a public name from its module on first use."""
+    home = _HOMES.get(name)
+    if home is None:
+        raise AttributeError(f"module 'ttwr.sweep' has no attribute {name!r}")
+    return getattr(importlib.import_module(home), name)
 
 
 class _CallableModule(types.ModuleType):
@@ -28,6 +48,8 @@ class _CallableModule(types.ModuleType):
     while ``ttwr.sweep.SweepSpec`` stays reachable)."""
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        from ttwr.sweep.runner import sweep
+
         return sweep(*args, **kwargs)
 
 

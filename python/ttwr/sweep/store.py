@@ -17,8 +17,9 @@ import pyarrow.parquet as pq
 
 from ttwr import _ttwr
 
-SPEC_FILE = "sweep.json"
-"""The file that marks a folder as a sweep's and holds its spec."""
+from ttwr.sweep.folder import SPEC_FILE, is_sweep_folder
+
+__all__ = ["SweepStore", "frame", "is_sweep_folder", "read_spec", "read_table"]
 
 TABLE_DIR = "table"
 """The Parquet dataset's folder."""
@@ -27,11 +28,6 @@ LOG_DIR = "logs"
 """The MCAP logs' folder."""
 
 _TMP_SUFFIX = ".tmp"
-
-
-def is_sweep_folder(folder: str | os.PathLike[str]) -> bool:
-    """Whether ``folder`` is a sweep's output folder."""
-    return (Path(folder) / SPEC_FILE).is_file()
 
 
 class SweepStore:

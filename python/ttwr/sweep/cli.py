@@ -1,0 +1,81 @@
+"""The ``sweep`` subcommand of ``python -m ttwr`` and the sweep branch of its ``plot``
+command (pandas, pyarrow and dask are imported only when they run)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from ttwr.sweep.folder import is_sweep_folder
+
+__all__ = ["is_sweep_folder", "plot_sweep", "run_sweep", "sweep_parser"]
+
+
+def _workers(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected at least 1, not {value}")
+    return value
+
+
+def sweep_parser(sub: Any) -> None:
+    """Adds ``sweep SPEC.toml --out DIR [--scheduler ADDRESS] [--workers N] [--quiet]``."""
+    p = sub.add_parser("sweep", help="run a sweep spec (TOML) to a Parquet folder")
+    p.add_argument("spec", type=Path, help="the sweep spec (TOML, docs/sweeps.md)")
+    p.add_argument("--out", type=Path, required=True, help="output folder (resumed if it exists)")
+    p.add_argument(
+        "--scheduler", default=None, help="a Dask scheduler address (default: run in-process)"
+    )
+    p.add_argument("--workers", type=_workers, default=None, help="threads in-process (all)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run_sweep(args: argparse.Namespace) -> int:
+    """Runs ``python -m ttwr sweep``; prints the table's size and where it is."""
+    from ttwr import TtwrError
+    from ttwr.sweep.runner import sweep
+
+    client = None
+    try:
+        if args.scheduler is not None:
+            from distributed import Client
+
+            client = Client(args.scheduler)
+        df = sweep(
+            args.spec, client=client, out=args.out, progress=not args.quiet, workers=args.workers
+        )
+    except (TtwrError, ValueError, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"interrupted: finished batches are in {args.out}; rerun to resume", file=sys.stderr)
+        return 130
+    finally:
+        if client is not None:
+            client.close()
+    survived = int(df["survived"].sum()) if len(df) else 0
+    print(
+        f"{len(df)} runs ({df.attrs['ran']} ran, {df.attrs['reused']} already stored), "
+        f"{survived} survived: {args.out}"
+    )
+    return 0
+
+
+def plot_sweep(args: argparse.Namespace) -> int:
+    """Renders a sweep folder's figures (``python -m ttwr plot OUT``)."""
+    from ttwr import TtwrError
+    from ttwr.plot.sweep import sweep_figures
+
+    try:
+        written = sweep_figures(args.folder, args.out, dpi=args.dpi)
+    except (TtwrError, ValueError, KeyError, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    for w in written:
+        print(w)
+    return 0
