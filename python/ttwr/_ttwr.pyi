@@ -90,6 +90,7 @@ __all__ = [
     "read_control_log",
     "recover_mcap",
     "reference",
+    "run_summaries",
     "scenario_from_toml",
     "scenario_to_toml",
     "simulate",
@@ -152,6 +153,13 @@ def simulate_many(
     given) after each. Returns, in input order, (summary JSON, columns) for each run that ran and
     the error message (a str) for each that could not. `record_every` and the limits as for
     `simulate`, for every run."""
+
+def run_summaries(
+    jobs_json: str, workers: int | None = None, progress: Callable[[], None] | None = None
+) -> str:
+    """Runs a JSON list of jobs ``{"scenario", "controller", "mode", "mcap"}`` (GIL released);
+    returns a JSON list with one ``summary.json`` entry per job, a failing job's ``failure``
+    saying why."""
 
 def evaluate(
     t: float,

@@ -169,9 +169,9 @@ def simulate_many(
     """Runs many simulations in parallel on every core (or ``workers``), GIL released.
 
     Each run is a scenario, a tuple ``(scenario, controller[, mode[, mcap]])`` or a dict with
-    the keywords of :func:`simulate`. ``progress=True`` prints a progress bar on stderr; a
-    callable is called after each run. Results come back in input order, one per run: a run
-    that cannot run (a bad scenario, controller or log path) gives a result whose ``error``
+    the keywords of :func:`simulate`. ``progress=True`` shows a tqdm bar (runs/s, ETA) on
+    stderr; a callable is called after each run. Results come back in input order, one per
+    run: a run that cannot run (a bad scenario, controller or log path) gives a result whose ``error``
     says why, with empty arrays and ``survived`` False, and the others are not lost. With
     ``raise_on_error=True`` the first such run raises :class:`TtwrError` instead.
     ``record_every``, ``max_log_bytes``, ``max_memory_bytes``: as for :func:`simulate`, for
@@ -296,24 +296,18 @@ def _failed_result(scenario: str | None, controller: str, mode: str, error: str)
 
 
 class _ProgressBar:
-    """A dependency-free text progress bar on stderr."""
+    """A tqdm progress bar on stderr over the runs, with runs/s and the ETA."""
 
     def __init__(self, total: int):
-        self.total = max(total, 1)
-        self.done = 0
+        from ttwr.sweep.progress import run_bar
+
+        self._bar = run_bar(total)
 
     def __call__(self) -> None:
-        import sys
-
-        self.done += 1
-        filled = int(30 * self.done / self.total)
-        sys.stderr.write(f"\r[{'#' * filled}{'.' * (30 - filled)}] {self.done}/{self.total} runs")
-        sys.stderr.flush()
+        self._bar.update(1)
 
     def close(self) -> None:
-        import sys
-
-        sys.stderr.write("\n")
+        self._bar.close()
 
 
 def read_control_log(path: str | os.PathLike[str]) -> SimResult:

@@ -27,7 +27,7 @@ def _require(df: Any, *columns: str) -> None:
 
 def _levels(column: Any) -> Any:
     """A swept column as map levels: its values, or equal-width bins when there are many."""
-    import pandas as pd
+    import pandas as pd  # type: ignore[import-untyped,unused-ignore]
 
     if column.nunique() <= MAX_LEVELS or not np.issubdtype(column.dtype, np.number):
         return column
@@ -66,11 +66,13 @@ def sweep_map(
         tables.append(part.groupby(["_y", "_x"], observed=True)["_v"].agg(agg).unstack("_x"))
     finite = [t.to_numpy(dtype=float) for t in tables]
     values = np.concatenate([f[np.isfinite(f)] for f in finite]) if finite else np.array([])
-    vmin, vmax = (0.0, 1.0) if value == "survived" or values.size == 0 else (
-        float(values.min()), float(values.max())
+    vmin, vmax = (
+        (0.0, 1.0)
+        if value == "survived" or values.size == 0
+        else (float(values.min()), float(values.max()))
     )
     image = None
-    for ax, (name, _), table in zip(axes, groups, tables):
+    for ax, (name, _), table in zip(axes, groups, tables, strict=True):
         image = ax.imshow(
             table.to_numpy(dtype=float),
             origin="lower",
@@ -92,9 +94,7 @@ def sweep_map(
     return fig
 
 
-def sweep_hist(
-    df: Any, value: str, *, by: str | None = "controller", bins: int = 30
-) -> Figure:
+def sweep_hist(df: Any, value: str, *, by: str | None = "controller", bins: int = 30) -> Figure:
     """Histograms of ``value`` (NaN left out: runs without that metric), one per value of
     ``by`` on shared bins, drawn as outlines so that every group stays visible."""
     _require(df, value, *(() if by is None else (by,)))
@@ -107,7 +107,9 @@ def sweep_hist(
     for name, part in groups:
         v = part[value].astype(float).to_numpy()
         v = v[np.isfinite(v)]
-        ax.hist(v, bins=edges, histtype="step", linewidth=1.6, label=f"{name} ({v.size} runs)")
+        ax.hist(
+            v, bins=list(edges), histtype="step", linewidth=1.6, label=f"{name} ({v.size} runs)"
+        )
     ax.set_xlabel(value)
     ax.set_ylabel("runs")
     ax.legend()
@@ -121,7 +123,7 @@ def sweep_figures(
     the survival map and the map of the first window's RMS lateral error over the spec's first
     two axes (when it has two), and the histogram of that error per controller."""
     from ttwr.plot.paper import save
-    from ttwr.sweep import read_spec, read_table
+    from ttwr.sweep.store import read_spec, read_table
 
     df = read_table(folder)
     if not len(df):

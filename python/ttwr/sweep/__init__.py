@@ -15,11 +15,14 @@ import types
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from ttwr.sweep.axes import Axis
-    from ttwr.sweep.runner import sweep
-    from ttwr.sweep.spec import SweepRun, SweepSpec, run_key
-    from ttwr.sweep.folder import is_sweep_folder
-    from ttwr.sweep.store import read_spec, read_table
+    from ttwr.sweep.axes import Axis as Axis
+    from ttwr.sweep.folder import is_sweep_folder as is_sweep_folder
+    from ttwr.sweep.runner import sweep as sweep
+    from ttwr.sweep.spec import SweepRun as SweepRun
+    from ttwr.sweep.spec import SweepSpec as SweepSpec
+    from ttwr.sweep.spec import run_key as run_key
+    from ttwr.sweep.store import read_spec as read_spec
+    from ttwr.sweep.store import read_table as read_table
 
 _HOMES = {
     "Axis": "ttwr.sweep.axes",
@@ -48,7 +51,7 @@ class _CallableModule(types.ModuleType):
     while ``ttwr.sweep.SweepSpec`` stays reachable)."""
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
-        from ttwr.sweep.runner import sweep
+        from ttwr.sweep.runner import sweep as sweep
 
         return sweep(*args, **kwargs)
 

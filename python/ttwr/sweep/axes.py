@@ -115,9 +115,7 @@ class Axis:
         where = f"axis `{path}`"
         kinds = [k for k in (*GRID_KINDS, *RANDOM_KINDS) if k in table]
         if len(kinds) != 1:
-            raise _error(
-                where, f"needs exactly one of {[*GRID_KINDS, *RANDOM_KINDS]}, has {kinds}"
-            )
+            raise _error(where, f"needs exactly one of {[*GRID_KINDS, *RANDOM_KINDS]}, has {kinds}")
         kind = kinds[0]
         raw = table[kind]
         samples = table.get("samples")

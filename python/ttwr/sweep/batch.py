@@ -35,7 +35,7 @@ class BatchRun(NamedTuple):
     controller, mode) and where its log goes when one is written (or None)."""
 
     key: str
-    index: int
+    position: int
     values: dict[str, Any]
     job: dict[str, Any]
     log_path: str | None
@@ -68,7 +68,7 @@ def run_batch(
         again = [dict(batch[i].job, mcap=batch[i].log_path) for i in failed]
         if again:
             run_summaries(again, workers)
-    return [row(r, s) for r, s in zip(batch, summaries)]
+    return [row(r, s) for r, s in zip(batch, summaries, strict=True)]
 
 
 def row(run: BatchRun, summary: Mapping[str, Any]) -> dict[str, Any]:
@@ -77,7 +77,7 @@ def row(run: BatchRun, summary: Mapping[str, Any]) -> dict[str, Any]:
     the run has no metrics of)."""
     out: dict[str, Any] = {
         "key": run.key,
-        "run": run.index,
+        "run": run.position,
         "controller": run.job["controller"],
         "mode": run.job["mode"],
     }

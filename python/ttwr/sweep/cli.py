@@ -40,12 +40,13 @@ def run_sweep(args: argparse.Namespace) -> int:
     from ttwr import TtwrError
     from ttwr.sweep.runner import sweep
 
-    client = None
+    client: Any = None
     try:
         if args.scheduler is not None:
-            from distributed import Client
+            import distributed
 
-            client = Client(args.scheduler)
+            make_client: Any = distributed.Client  # untyped
+            client = make_client(args.scheduler)
         df = sweep(
             args.spec, client=client, out=args.out, progress=not args.quiet, workers=args.workers
         )

@@ -40,7 +40,9 @@ def run_on_client(
 ) -> Iterator[list[dict[str, Any]]]:
     """Submits every batch to ``client`` and yields each one's rows as it finishes. Leaving
     the iterator early (an interrupt) cancels the batches not yet finished."""
-    from distributed import as_completed
+    import distributed
+
+    as_completed: Any = distributed.as_completed  # untyped
 
     futures = [
         client.submit(worker_batch, list(b), logs, key=batch_key(b), retries=RETRIES, pure=False)

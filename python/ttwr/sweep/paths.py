@@ -39,7 +39,9 @@ def get_path(data: dict[str, Any], path: str) -> Any:
     for step in _steps(path):
         if isinstance(step, int):
             if not isinstance(here, list) or step >= len(here):
-                raise _ttwr.TtwrError(f"unknown scenario field `{path}`: index {step} is out of range")
+                raise _ttwr.TtwrError(
+                    f"unknown scenario field `{path}`: index {step} is out of range"
+                )
         elif not isinstance(here, dict) or step not in here:
             raise _unknown(path, here if isinstance(here, dict) else {}, step)
         here = here[step]

@@ -7,7 +7,7 @@ import contextlib
 from collections.abc import Iterator
 from typing import Any
 
-from tqdm import tqdm
+from tqdm import tqdm  # type: ignore[import-untyped,unused-ignore]
 
 
 class _NoBar:
@@ -17,6 +17,11 @@ class _NoBar:
         """Counts nothing."""
 
 
+def run_bar(total: int, initial: int = 0) -> Any:
+    """A tqdm bar on stderr over ``total`` runs of which ``initial`` are done."""
+    return tqdm(total=total, initial=initial, unit="run", dynamic_ncols=True, smoothing=0.1)
+
+
 @contextlib.contextmanager
 def progress_bar(total: int, initial: int = 0, *, enabled: bool = True) -> Iterator[Any]:
     """A bar over ``total`` runs of which ``initial`` are already done (closed on exit), or a
@@ -24,7 +29,7 @@ def progress_bar(total: int, initial: int = 0, *, enabled: bool = True) -> Itera
     if not enabled:
         yield _NoBar()
         return
-    bar = tqdm(total=total, initial=initial, unit="run", dynamic_ncols=True, smoothing=0.1)
+    bar = run_bar(total, initial)
     try:
         yield bar
     finally:

@@ -9,7 +9,7 @@ import os
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
-import pandas as pd
+import pandas as pd  # type: ignore[import-untyped,unused-ignore]
 
 from ttwr.sweep.batch import BatchRun, run_batch
 from ttwr.sweep.progress import progress_bar
@@ -128,6 +128,6 @@ def _batch_run(run: SweepRun, store: SweepStore | None) -> BatchRun:
 def _client_threads(client: Any) -> int:
     """The worker threads of a Dask client's cluster in all (at least 1)."""
     try:
-        return max(1, sum(client.nthreads().values()))
+        return max(1, int(sum(client.nthreads().values())))
     except Exception:  # a client without workers yet: size as for one thread
         return 1

@@ -130,8 +130,9 @@ class SweepSpec:
         axes = data.get("axes", [])
         if not isinstance(axes, list):
             raise _error("`axes` must be an array of tables ([[axes]])")
-        kw: dict[str, Any] = {k: data[k] for k in ("seed", "combine", "logs", "batch_size", "set")
-                              if k in data}
+        kw: dict[str, Any] = {
+            k: data[k] for k in ("seed", "combine", "logs", "batch_size", "set") if k in data
+        }
         for k in ("controllers", "modes"):
             if k in data:
                 v = data[k]
@@ -169,7 +170,9 @@ class SweepSpec:
 
     def to_dict(self) -> dict[str, Any]:
         """The spec as JSON-ready tables (a :class:`Scenario` base is embedded whole)."""
-        base: Any = self.scenario.to_dict() if isinstance(self.scenario, Scenario) else self.scenario
+        base: Any = (
+            self.scenario.to_dict() if isinstance(self.scenario, Scenario) else self.scenario
+        )
         return {
             "scenario": base,
             "controllers": list(self.controllers),
@@ -195,12 +198,12 @@ class SweepSpec:
         if self.combine == "zip":
             lengths = {len(v) for v in values}
             if len(lengths) > 1:
-                sizes = {a.column: len(v) for a, v in zip(self.axes, values)}
-                raise _error(f"`combine = \"zip\"` needs axes of one length, not {sizes}")
-            combos: Any = zip(*values)
+                sizes = {a.column: len(v) for a, v in zip(self.axes, values, strict=True)}
+                raise _error(f'`combine = "zip"` needs axes of one length, not {sizes}')
+            combos: Any = zip(*values, strict=True)
         else:
             combos = itertools.product(*values)
-        return [dict(zip(columns, c)) for c in combos]
+        return [dict(zip(columns, c, strict=True)) for c in combos]
 
     def runs(self) -> list[SweepRun]:
         """Every run, each scenario resolved and validated by the core before anything runs:
@@ -274,7 +277,9 @@ def as_spec(spec: SweepSpec | Mapping[str, Any] | str | os.PathLike[str]) -> Swe
         return SweepSpec.from_dict(spec)
     if isinstance(spec, (str, os.PathLike)):
         return SweepSpec.from_toml(spec)
-    raise TypeError(f"a sweep spec is a SweepSpec, a dict or a TOML path, not {type(spec).__name__}")
+    raise TypeError(
+        f"a sweep spec is a SweepSpec, a dict or a TOML path, not {type(spec).__name__}"
+    )
 
 
 def axis_columns(spec: SweepSpec) -> Sequence[str]:

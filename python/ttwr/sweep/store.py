@@ -11,12 +11,11 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
+import pandas as pd  # type: ignore[import-untyped,unused-ignore]
+import pyarrow as pa  # type: ignore[import-untyped,unused-ignore]
+import pyarrow.parquet as pq  # type: ignore[import-untyped,unused-ignore]
 
 from ttwr import _ttwr
-
 from ttwr.sweep.folder import SPEC_FILE, is_sweep_folder
 
 __all__ = ["SweepStore", "frame", "is_sweep_folder", "read_spec", "read_table"]
