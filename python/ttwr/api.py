@@ -171,8 +171,8 @@ def simulate_many(
     Each run is a scenario, a tuple ``(scenario, controller[, mode[, mcap]])`` or a dict with
     the keywords of :func:`simulate`. ``progress=True`` shows a tqdm bar (runs/s, ETA) on
     stderr; a callable is called after each run. Results come back in input order, one per
-    run: a run that cannot run (a bad scenario, controller or log path) gives a result whose ``error``
-    says why, with empty arrays and ``survived`` False, and the others are not lost. With
+    run: a run that cannot run (a bad scenario, controller or log path) gives a result whose
+    ``error`` says why, with empty arrays and ``survived`` False, and the others are not lost. With
     ``raise_on_error=True`` the first such run raises :class:`TtwrError` instead.
     ``record_every``, ``max_log_bytes``, ``max_memory_bytes``: as for :func:`simulate`, for
     every run.
