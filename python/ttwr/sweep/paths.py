@@ -11,10 +11,12 @@ from ttwr import _ttwr
 
 _PART = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)$")
 
+Step = str | int
 
-def _steps(path: str) -> list[str | int]:
+
+def _steps(path: str) -> list[Step]:
     """The keys and indices of ``path``, or an error naming it."""
-    steps: list[str | int] = []
+    steps: list[Step] = []
     for part in path.split("."):
         m = _PART.match(part)
         if m is None:
@@ -27,37 +29,69 @@ def _steps(path: str) -> list[str | int]:
     return steps
 
 
-def _unknown(path: str, here: dict[str, Any], key: str) -> _ttwr.TtwrError:
+def _unknown(path: str, here: Any, key: Step) -> _ttwr.TtwrError:
+    if isinstance(key, int) or not isinstance(here, dict):
+        return _ttwr.TtwrError(f"unknown scenario field `{path}`: no element {key!r} there")
     close = difflib.get_close_matches(key, list(here), n=1)
-    hint = f"; did you mean `{close[0]}`?" if close else f" (fields here: {', '.join(here)})"
+    parent = path[: path.rfind(key)]
+    hint = (
+        f"; did you mean `{parent}{close[0]}`?" if close else f" (fields here: {', '.join(here)})"
+    )
     return _ttwr.TtwrError(f"unknown scenario field `{path}`{hint}")
+
+
+def _child(here: Any, step: Step, path: str) -> Any:
+    """``here[step]``, or an error naming ``path``."""
+    if isinstance(step, int):
+        if isinstance(here, list) and step < len(here):
+            return here[step]
+    elif isinstance(here, dict) and step in here:
+        return here[step]
+    raise _unknown(path, here, step)
 
 
 def get_path(data: dict[str, Any], path: str) -> Any:
     """The value at ``path`` in a scenario document, or an error naming the path."""
     here: Any = data
     for step in _steps(path):
-        if isinstance(step, int):
-            if not isinstance(here, list) or step >= len(here):
-                raise _ttwr.TtwrError(
-                    f"unknown scenario field `{path}`: index {step} is out of range"
-                )
-        elif not isinstance(here, dict) or step not in here:
-            raise _unknown(path, here if isinstance(here, dict) else {}, step)
-        here = here[step]
+        here = _child(here, step, path)
     return here
 
 
-def set_path(data: dict[str, Any], path: str, value: Any) -> None:
-    """Sets the field at ``path`` (which must exist) to ``value``, in place; a table value
-    for a table field updates its keys (deep), any other value replaces the field."""
+def has_path(data: dict[str, Any], path: str) -> bool:
+    """Whether the document has a value at ``path`` (an optional field left at its default,
+    such as ``allow_implausible``, has none)."""
+    try:
+        get_path(data, path)
+    except _ttwr.TtwrError:
+        return False
+    return True
+
+
+def unknown_field(data: dict[str, Any], path: str) -> _ttwr.TtwrError:
+    """The error of a path the scenario format does not have, naming the closest field."""
     steps = _steps(path)
-    get_path(data, path)
     here: Any = data
     for step in steps[:-1]:
-        here = here[step]
+        here = _child(here, step, path)
+    return _unknown(path, here, steps[-1])
+
+
+def set_path(data: dict[str, Any], path: str, value: Any) -> None:
+    """Sets the field at ``path`` to ``value``, in place; a table value for a table field
+    updates its keys (deep), any other value replaces the field. Every table on the way must
+    exist; the last key may be missing (an optional field: the core rejects unknown ones)."""
+    steps = _steps(path)
+    here: Any = data
+    for step in steps[:-1]:
+        here = _child(here, step, path)
     last = steps[-1]
-    if isinstance(value, dict) and isinstance(here[last], dict):
+    if isinstance(last, int):
+        _child(here, last, path)
+    elif not isinstance(here, dict):
+        raise _unknown(path, here, last)
+    current = here.get(last) if isinstance(here, dict) else here[last]
+    if isinstance(value, dict) and isinstance(current, dict):
         for k, v in value.items():
             set_path(data, f"{path}.{k}", v)
     else:

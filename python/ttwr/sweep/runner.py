@@ -14,7 +14,7 @@ import pandas as pd  # type: ignore[import-untyped,unused-ignore]
 from ttwr.sweep.batch import BatchRun, run_batch
 from ttwr.sweep.progress import progress_bar
 from ttwr.sweep.spec import SweepRun, SweepSpec, as_spec
-from ttwr.sweep.store import SweepStore, frame
+from ttwr.sweep.store import SweepStore, arrow_rows, frame
 
 BATCHES_PER_THREAD = 32
 """Batches per worker thread: enough that the last batches keep every thread busy to the end."""
@@ -67,7 +67,7 @@ def sweep(
         store.prepare_logs()
     done = set() if store is None else set(store.done)
     todo = [_batch_run(r, store) for r in runs if r.key not in done]
-    collected: list[pd.DataFrame] = []
+    collected: list[Any] = []  # Arrow tables of the batches, without a store
     with progress_bar(len(runs), len(runs) - len(todo), enabled=progress) as bar:
         if client is None:
             _run_local(s, todo, store, workers, bar, collected)
@@ -90,7 +90,7 @@ def _run_local(
     store: SweepStore | None,
     workers: int | None,
     bar: Any,
-    collected: list[pd.DataFrame],
+    collected: list[Any],
 ) -> None:
     threads = workers or os.cpu_count() or 1
     size = spec.batch_size or batch_size_for(len(todo), threads)
@@ -104,11 +104,11 @@ def _keep(rows: list[dict[str, Any]], store: SweepStore | None, collected: list[
     if store is not None:
         store.write(rows)
     else:
-        collected.append(pd.DataFrame(rows))
+        collected.append(arrow_rows(rows))
 
 
 def _result(
-    runs: Sequence[SweepRun], store: SweepStore | None, collected: list[pd.DataFrame]
+    runs: Sequence[SweepRun], store: SweepStore | None, collected: list[Any]
 ) -> pd.DataFrame:
     """The sweep's table: the store's rows of this spec's keys, or the rows kept in memory."""
     if store is None:

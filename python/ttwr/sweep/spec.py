@@ -17,7 +17,7 @@ from ttwr import _ttwr
 from ttwr.names import controller_name, mode_name
 from ttwr.scenario import Scenario, _dumps
 from ttwr.sweep.axes import Axis
-from ttwr.sweep.paths import get_path, set_path
+from ttwr.sweep.paths import get_path, has_path, set_path, unknown_field
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -188,6 +188,7 @@ class SweepSpec:
         """The base scenario document with ``set`` applied."""
         data = Scenario.resolve(self.scenario).to_dict()
         for path, value in self.set.items():
+            _check_field(data, path, value)
             set_path(data, path, value)
         return data
 
@@ -234,12 +235,29 @@ class SweepSpec:
 
     def _check_base(self, base: dict[str, Any]) -> None:
         """Every axis path exists in the base scenario (before any value is tried)."""
-        for axis in self.axes:
-            get_path(base, axis.path)
+        for i, axis in enumerate(self.axes):
+            first = axis.values(self.seed, i)[0]
+            if axis.relative:  # the field must be there to scale it
+                first = _scaled(get_path(base, axis.path), first, axis.path)
+            _check_field(base, axis.path, first)
 
 
 RESULT_COLUMNS = ("key", "run", "controller", "mode", "survived", "failure", "t_end")
 """The leading columns of a sweep's table (before the swept values and the metrics)."""
+
+
+def _check_field(base: dict[str, Any], path: str, value: Any) -> None:
+    """An error naming ``path`` if the scenario format has no such field (an optional field
+    absent from the document is tried with ``value`` on the core)."""
+    if has_path(base, path):
+        return
+    trial = copy.deepcopy(base)
+    set_path(trial, path, value)
+    try:
+        _ttwr.normalize_scenario(_dumps(trial))
+    except (_ttwr.TtwrError, TypeError) as e:
+        if "unknown field" in str(e):
+            raise unknown_field(base, path) from e
 
 
 def _scaled(base: Any, factor: Any, path: str) -> Any:

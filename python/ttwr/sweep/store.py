@@ -18,7 +18,7 @@ import pyarrow.parquet as pq  # type: ignore[import-untyped,unused-ignore]
 from ttwr import _ttwr
 from ttwr.sweep.folder import SPEC_FILE, is_sweep_folder
 
-__all__ = ["SweepStore", "frame", "is_sweep_folder", "read_spec", "read_table"]
+__all__ = ["SweepStore", "arrow_rows", "frame", "is_sweep_folder", "read_spec", "read_table"]
 
 TABLE_DIR = "table"
 """The Parquet dataset's folder."""
@@ -87,7 +87,7 @@ class SweepStore:
         name = "part-" + hashlib.sha256("".join(keys).encode()).hexdigest()[:16] + ".parquet"
         final = self.table_dir / name
         tmp = final.with_name(final.name + _TMP_SUFFIX)
-        pq.write_table(pa.Table.from_pylist([dict(r) for r in new]), tmp)
+        pq.write_table(arrow_rows(new), tmp)
         os.replace(tmp, final)
         self.done.update(keys)
         return len(new)
@@ -96,16 +96,20 @@ class SweepStore:
 def read_table(folder: str | os.PathLike[str]) -> pd.DataFrame:
     """Every stored row of a sweep folder, ordered by run, as a DataFrame."""
     table_dir = Path(folder) / TABLE_DIR
-    frames = [pq.read_table(p).to_pandas() for p in sorted(table_dir.glob("part-*.parquet"))]
-    return frame(frames)
+    return frame(pq.read_table(p) for p in sorted(table_dir.glob("part-*.parquet")))
 
 
-def frame(parts: Iterable[pd.DataFrame]) -> pd.DataFrame:
-    """One table from parts, ordered by the run's position in the sweep."""
-    frames = [p for p in parts if len(p)]
-    if not frames:
+def arrow_rows(rows: Sequence[Mapping[str, Any]]) -> Any:
+    """Rows as an Arrow table (the one conversion of rows, stored or kept in memory)."""
+    return pa.Table.from_pylist([dict(r) for r in rows])
+
+
+def frame(parts: Iterable[Any]) -> pd.DataFrame:
+    """One DataFrame from Arrow tables, ordered by the run's position in the sweep."""
+    tables = [t for t in parts if t.num_rows]
+    if not tables:
         return pd.DataFrame()
-    df = pd.concat(frames, ignore_index=True)
+    df = pa.concat_tables(tables, promote_options="default").to_pandas()
     return df.sort_values("run", kind="stable").reset_index(drop=True)
 
 
