@@ -1,0 +1,141 @@
+"""Sweeps on a real Dask ``LocalCluster`` (2 worker processes, 1 thread each): the same table
+as in-process, a worker killed mid-sweep, the client interrupted mid-sweep and the sweep
+re-run, a failing run as a row."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pandas as pd  # type: ignore[import-untyped,unused-ignore]
+import pyarrow.parquet as pq  # type: ignore[import-untyped,unused-ignore]
+import pytest
+
+from ttwr.sweep import read_table, sweep
+
+distributed: Any = pytest.importorskip("distributed")
+
+# 2 controllers x 6 x 4 = 48 runs of 8 s (paper-ideal survives them): a few seconds on 2 cores.
+LONG: dict[str, Any] = {
+    "scenario": "paper-ideal",
+    "controllers": ["fldc", "rafldc-sat"],
+    "seed": 5,
+    "set": {"duration_s": 8.0},
+    "axes": [
+        {"path": "plant.m0_kg", "uniform": [0.7, 1.1], "samples": 6},
+        {"path": "plant.d0_m", "linspace": [0.0, 0.03, 4]},
+    ],
+    "batch_size": 2,
+}
+
+
+@pytest.fixture(scope="module")
+def client() -> Iterator[Any]:
+    cluster = distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    )
+    c = distributed.Client(cluster)
+    try:
+        yield c
+    finally:
+        c.close()
+        cluster.close()
+
+
+def _sorted(df: pd.DataFrame) -> pd.DataFrame:
+    return df.sort_values("key").reset_index(drop=True)
+
+
+def test_dask_gives_the_identical_table_as_in_process(client: Any, tmp_path: Path) -> None:
+    short = {**LONG, "set": {"duration_s": 2.0}}
+    on_dask = sweep(short, client=client, out=tmp_path, progress=False)
+    local = sweep(short, progress=False)
+    assert on_dask.attrs["ran"] == 48
+    pd.testing.assert_frame_equal(_sorted(on_dask), _sorted(local))
+    pd.testing.assert_frame_equal(on_dask, local)  # both ordered by run
+
+
+def test_a_worker_killed_mid_sweep_every_key_exactly_once(client: Any, tmp_path: Path) -> None:
+    pids = list(client.run(os.getpid).values())
+    table = tmp_path / "table"
+    killed: list[int] = []
+
+    def kill_one_when_started() -> None:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if table.is_dir() and len(list(table.glob("part-*.parquet"))) >= 2:
+                killed.append(len(list(table.glob("part-*.parquet"))))
+                os.kill(pids[0], signal.SIGKILL)
+                return
+            time.sleep(0.005)
+
+    killer = threading.Thread(target=kill_one_when_started)
+    killer.start()
+    df = sweep(LONG, client=client, out=tmp_path, progress=False)
+    killer.join()
+    assert killed and killed[0] < 24, "the worker was not killed mid-sweep"
+    assert len(df) == 48 and df["key"].is_unique
+    stored = pd.concat([pq.read_table(p).to_pandas() for p in table.glob("part-*.parquet")])
+    assert len(stored) == 48 and stored["key"].is_unique
+    client.wait_for_workers(2, timeout=60)
+
+
+_INTERRUPTED = """
+import sys, distributed
+from ttwr.sweep import sweep
+spec = {spec!r}
+if __name__ == "__main__":
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as c:
+        try:
+            sweep(spec, client=c, out=sys.argv[1], progress=False)
+        except KeyboardInterrupt:
+            sys.exit(130)
+"""
+
+
+def test_client_interrupted_then_rerun_runs_only_missing_keys(client: Any, tmp_path: Path) -> None:
+    script = tmp_path / "run.py"
+    script.write_text(_INTERRUPTED.format(spec=LONG))
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    proc = subprocess.Popen([sys.executable, str(script), str(out)], env=env)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            if len(list((out / "table").glob("part-*.parquet"))) >= 3:
+                break
+            time.sleep(0.005)
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=60) == 130, "the sweep ended before it could be interrupted"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    # Only whole Parquet files are left, each readable.
+    assert not list((out / "table").glob("*.tmp"))
+    stored_before = read_table(out)
+    assert 0 < len(stored_before) < 48 and stored_before["key"].is_unique
+    df = sweep(LONG, client=client, out=out, progress=False)
+    assert df.attrs == {"ran": 48 - len(stored_before), "reused": len(stored_before)}
+    assert len(df) == 48 and df["key"].is_unique
+    assert set(stored_before["key"]) <= set(df["key"])
+
+
+def test_a_failing_run_is_a_row_on_dask(client: Any) -> None:
+    spec = {
+        "scenario": "paper-ideal",
+        "controllers": ["fldc"],
+        "set": {"duration_s": 1.0},
+        "axes": [{"path": "initial.q[0]", "values": [0.0, 1e300, 0.1]}],
+        "batch_size": 3,
+    }
+    df = sweep(spec, client=client, progress=False)
+    assert list(df["survived"]) == [True, False, True]
+    assert "non-finite" in df["failure"].iloc[1]
