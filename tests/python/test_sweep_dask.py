@@ -92,8 +92,9 @@ import sys, distributed
 from ttwr.sweep import sweep
 spec = {spec!r}
 if __name__ == "__main__":
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as c:
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                       dashboard_address=None)
+    with cluster, distributed.Client(cluster) as c:
         try:
             sweep(spec, client=c, out=sys.argv[1], progress=False)
         except KeyboardInterrupt:
