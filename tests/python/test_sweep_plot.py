@@ -11,7 +11,7 @@ from ttwr.plot import sweep_hist, sweep_map
 
 
 def _table() -> pd.DataFrame:
-    rows = []
+    rows: list[dict[str, object]] = []
     for c in ("fldc", "rafldc-sat"):
         for a in (0.0, 0.5, 1.0):
             for t in (0.001, 0.01):
@@ -60,7 +60,9 @@ def test_histogram_counts_finite_values_per_group() -> None:
     df = _table()
     fig = sweep_hist(df, "0-50/rms_ey", bins=10)
     ax = fig.axes[0]
-    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    legend = ax.get_legend()
+    assert legend is not None
+    labels = [t.get_text() for t in legend.get_texts()]
     n_fldc = int(df[df.controller == "fldc"]["0-50/rms_ey"].notna().sum())
     n_rsat = int(df[df.controller == "rafldc-sat"]["0-50/rms_ey"].notna().sum())
     assert labels == [f"fldc ({n_fldc} runs)", f"rafldc-sat ({n_rsat} runs)"]
