@@ -98,6 +98,7 @@ def test_vector_fields_elements_and_relative_axes() -> None:
     assert len(runs) == 4
     assert runs[0].scenario["initial"]["q"] == [0.0, 0.0, 1.0, 1.0]
     assert runs[0].scenario["plant"]["i0_kgm2"] == pytest.approx(0.7 * 0.0035)
+    assert runs[0].values["plant.i0_kgm2"] == runs[0].scenario["plant"]["i0_kgm2"]
     assert runs[3].scenario["initial"]["u"] == [0.05, 0.0]
 
 

@@ -54,7 +54,8 @@ class Axis:
     n]`` (``linspace``, ``logspace``: exponents of ten), ``[low, high]`` (``uniform``,
     ``loguniform``) or ``[mean, std]`` (``normal``); ``samples``: how many draws (random kinds);
     ``seed``: this axis's own seed (default: the sweep's, mixed with the axis's position);
-    ``relative``: the values multiply the base scenario's value instead of replacing it;
+    ``relative``: the values multiply the base scenario's value instead of replacing it (the
+    table's column holds the resulting value);
     ``name``: the column of the results table (default: the path).
     """
 

@@ -218,8 +218,8 @@ class SweepSpec:
             data = copy.deepcopy(base)
             for axis in self.axes:
                 v = point[axis.column]
-                if axis.relative:
-                    v = _scaled(get_path(base, axis.path), v, axis.path)
+                if axis.relative:  # the table holds the field's value, not the factor
+                    v = point[axis.column] = _scaled(get_path(base, axis.path), v, axis.path)
                 set_path(data, axis.path, v)
             text = _dumps_for(data, point)
             if text not in cache:
