@@ -188,3 +188,14 @@ def test_command_line_runs_resumes_and_plots(
     assert main(["sweep", str(spec), "--out", str(tmp_path / "o2"), "--quiet"]) == 2
     assert "unknown scenario field `plant.mass`" in capsys.readouterr().err
     assert json.loads((out / "sweep.json").read_text())["spec"]["seed"] == 1
+
+
+def test_batch_sizes_keep_scheduling_small_and_every_thread_busy() -> None:
+    from ttwr.sweep.runner import batch_size_for, batches, local_batch_size_for
+
+    # 10,000 runs on 2 worker threads: 64 batches of 157 runs (~6 s each), not 10,000 tasks.
+    assert batch_size_for(10_000, 2) == 157
+    assert batch_size_for(24, 2) == 8 and batch_size_for(10**7, 2) == 1000
+    assert local_batch_size_for(10_000, 2) == 1000 and local_batch_size_for(24, 2) == 16
+    parts = list(batches(list(range(10)), 4))
+    assert parts == [[0, 1, 2, 3], [4, 5, 6, 7], [8, 9]]

@@ -26,10 +26,21 @@ MAX_BATCH = 1000
 """Runs per batch at most (a batch's rows are held until it ends)."""
 
 
+LOCAL_BATCHES = 10
+"""Batches of an in-process sweep: each ends with its slowest run while the other threads
+wait, so few and large, and still enough that an interruption loses at most a tenth."""
+
+
 def batch_size_for(runs: int, threads: int) -> int:
-    """The runs per batch of a sweep of ``runs`` on ``threads`` threads in all."""
+    """The runs per batch of a sweep of ``runs`` on a cluster of ``threads`` threads in all."""
     size = math.ceil(runs / max(threads, 1) / BATCHES_PER_THREAD)
     return max(MIN_BATCH, min(MAX_BATCH, size))
+
+
+def local_batch_size_for(runs: int, threads: int) -> int:
+    """The runs per batch of an in-process sweep of ``runs`` on ``threads`` threads."""
+    size = math.ceil(runs / LOCAL_BATCHES)
+    return max(MIN_BATCH, 8 * max(threads, 1), min(MAX_BATCH, size))
 
 
 def batches(runs: Sequence[BatchRun], size: int) -> Iterator[list[BatchRun]]:
@@ -93,7 +104,7 @@ def _run_local(
     collected: list[Any],
 ) -> None:
     threads = workers or os.cpu_count() or 1
-    size = spec.batch_size or batch_size_for(len(todo), threads)
+    size = spec.batch_size or local_batch_size_for(len(todo), threads)
     for batch in batches(todo, size):
         rows = run_batch(batch, spec.logs, workers, lambda: bar.update(1))
         _keep(rows, store, collected)

@@ -1,0 +1,114 @@
+"""The sweep goals of the issue, measured on this machine (not part of the test run).
+
+    python benches/python/bench_sweep.py [--runs 10000] [--out out/bench_sweep]
+
+Runs the Monte Carlo of ``examples/sweeps/monte_carlo.toml`` (``--runs`` draws, 10,000 by
+default) twice, each time after a warm-up sweep of a tenth of its size:
+
+1. in-process on every core, to a Parquet folder, then its figures: the wall time (goal:
+   10,000 runs in at most 8 minutes on 2 cores);
+2. on a ``LocalCluster`` of as many single-threaded worker processes as cores: the wall time
+   and the throughput against 1 (goal: at least 90 %), each worker's peak RSS after the
+   warm-up and after the full sweep (goal: flat), and whether the table is identical to the
+   in-process one sorted by key.
+
+Prints one JSON object with every number.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import platform
+import resource
+import shutil
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from ttwr.plot.sweep import sweep_figures
+from ttwr.sweep import SweepSpec, sweep
+
+SPEC = Path(__file__).resolve().parents[2] / "examples" / "sweeps" / "monte_carlo.toml"
+
+
+def monte_carlo(runs: int, seed: int) -> SweepSpec:
+    """The example Monte Carlo with ``runs`` draws of every axis."""
+    spec = SweepSpec.from_toml(SPEC)
+    axes = tuple(dataclasses.replace(a, samples=runs) for a in spec.axes)
+    return dataclasses.replace(spec, axes=axes, seed=seed)
+
+
+def peak_rss_mib() -> float:
+    """This process's peak resident set size [MiB] (Linux: ru_maxrss is in KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def timed(spec: SweepSpec, out: Path, client: Any = None) -> tuple[Any, float]:
+    shutil.rmtree(out, ignore_errors=True)
+    start = time.perf_counter()
+    df = sweep(spec, client=client, out=out, progress=sys.stderr.isatty())
+    return df, time.perf_counter() - start
+
+
+def main() -> int:
+    """Runs the benchmark and prints its JSON."""
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--runs", type=int, default=10_000)
+    p.add_argument("--out", type=Path, default=Path("out/bench_sweep"))
+    args = p.parse_args()
+    cores = os.cpu_count() or 1
+    full, warm = monte_carlo(args.runs, 2024), monte_carlo(max(args.runs // 10, 1), 7)
+    report: dict[str, Any] = {
+        "machine": f"{platform.processor() or platform.machine()}, {cores} cores",
+        "runs": args.runs,
+    }
+    start = time.perf_counter()
+    n = len(full.runs())
+    report["expand_s"] = round(time.perf_counter() - start, 2)
+    assert n == args.runs
+
+    _, t_warm = timed(warm, args.out / "local_warm")
+    report["local_peak_rss_mib_after_warmup"] = round(peak_rss_mib(), 1)
+    local, t_local = timed(full, args.out / "local")
+    report["local_peak_rss_mib_after_full"] = round(peak_rss_mib(), 1)
+    start = time.perf_counter()
+    figures = sweep_figures(args.out / "local")
+    report["local_s"] = round(t_local, 1)
+    report["local_figures_s"] = round(time.perf_counter() - start, 1)
+    report["local_runs_per_s"] = round(args.runs / t_local, 1)
+    report["local_warmup_runs_per_s"] = round(len(warm.runs()) / t_warm, 1)
+    report["figures"] = [str(f) for f in figures]
+    report["survived_fraction"] = round(float(local["survived"].mean()), 4)
+
+    import distributed
+
+    dist: Any = distributed  # untyped
+    cluster = dist.LocalCluster(
+        n_workers=cores, threads_per_worker=1, processes=True, dashboard_address=None
+    )
+    with cluster, dist.Client(cluster) as client:
+
+        def worker_rss() -> list[float]:
+            rss = client.run(lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+            return [round(v, 1) for v in rss.values()]
+
+        _, _ = timed(warm, args.out / "dask_warm", client)
+        report["dask_worker_peak_rss_mib_after_warmup"] = worker_rss()
+        on_dask, t_dask = timed(full, args.out / "dask", client)
+        report["dask_worker_peak_rss_mib_after_full"] = worker_rss()
+    report["dask_s"] = round(t_dask, 1)
+    report["dask_runs_per_s"] = round(args.runs / t_dask, 1)
+    report["dask_throughput_vs_local"] = round(t_local / t_dask, 3)
+    a = local.sort_values("key").reset_index(drop=True)
+    b = on_dask.sort_values("key").reset_index(drop=True)
+    report["identical_tables"] = bool(a.equals(b))
+    print(json.dumps(report, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
