@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterator, Mapping, Sequence
-from typing import Any
+from typing import Any, TypeVar
 
 import pandas as pd  # type: ignore[import-untyped,unused-ignore]
 
@@ -15,6 +15,8 @@ from ttwr.sweep.batch import BatchRun, run_batch
 from ttwr.sweep.progress import progress_bar
 from ttwr.sweep.spec import SweepRun, SweepSpec, as_spec
 from ttwr.sweep.store import SweepStore, arrow_rows, frame
+
+_T = TypeVar("_T")
 
 BATCHES_PER_THREAD = 32
 """Batches per worker thread: enough that the last batches keep every thread busy to the end."""
@@ -43,7 +45,7 @@ def local_batch_size_for(runs: int, threads: int) -> int:
     return max(MIN_BATCH, 8 * max(threads, 1), min(MAX_BATCH, size))
 
 
-def batches(runs: Sequence[BatchRun], size: int) -> Iterator[list[BatchRun]]:
+def batches(runs: Sequence[_T], size: int) -> Iterator[list[_T]]:
     """``runs`` in consecutive batches of ``size``."""
     for start in range(0, len(runs), size):
         yield list(runs[start : start + size])
