@@ -159,3 +159,19 @@ def test_an_optional_field_can_be_set_and_a_scenario_file_is_relative_to_the_spe
     runs = SweepSpec.from_toml(tmp_path / "spec.toml").runs()
     assert runs[0].scenario["name"] == "mine"
     assert runs[0].scenario["allow_implausible"] is True
+
+
+def test_the_python_form_of_the_docs_is_the_toml_form() -> None:
+    spec = SweepSpec(
+        scenario="paper-case1",
+        controllers=("fldc", "rafldc-sat"),
+        seed=7,
+        set={"duration_s": 30.0},
+        axes=(
+            Axis("disturbance.amplitude", "values", (0.0, 0.2, 0.4, 0.65)),
+            Axis("plant.m0_kg", "uniform", (0.7, 1.1), samples=3),
+        ),
+    )
+    toml = SweepSpec.from_toml(EXAMPLES / "issue.toml")
+    assert [r.key for r in spec.runs()] == [r.key for r in toml.runs()]
+    assert spec.to_dict() == toml.to_dict()
