@@ -129,14 +129,20 @@ def test_client_interrupted_then_rerun_runs_only_missing_keys(client: Any, tmp_p
     assert set(stored_before["key"]) <= set(df["key"])
 
 
-def test_a_failing_run_is_a_row_on_dask(client: Any) -> None:
+def test_a_failing_run_is_a_row_on_dask_and_its_worker_writes_its_log(
+    client: Any, tmp_path: Path
+) -> None:
     spec = {
         "scenario": "paper-ideal",
         "controllers": ["fldc"],
         "set": {"duration_s": 1.0},
+        # 1e300 m passes validation (positions are unbounded); the controller's inputs become
+        # non-finite at once.
         "axes": [{"path": "initial.q[0]", "values": [0.0, 1e300, 0.1]}],
         "batch_size": 3,
+        "logs": "failed",
     }
-    df = sweep(spec, client=client, progress=False)
+    df = sweep(spec, client=client, out=tmp_path, progress=False)
     assert list(df["survived"]) == [True, False, True]
     assert "non-finite" in df["failure"].iloc[1]
+    assert [p.stem for p in (tmp_path / "logs").glob("*.mcap")] == [df["key"].iloc[1]]
