@@ -65,6 +65,8 @@ def main() -> int:
     report: dict[str, Any] = {
         "machine": f"{platform.processor() or platform.machine()}, {cores} cores",
         "runs": args.runs,
+        # The machine is shared: the load says how much of it the benchmark had.
+        "load_average_1_5_15_at_start": [round(v, 2) for v in os.getloadavg()],
     }
     start = time.perf_counter()
     n = len(full.runs())
@@ -72,9 +74,11 @@ def main() -> int:
     assert n == args.runs
 
     _, t_warm = timed(warm, args.out / "local_warm")
+    report["load_average_1_after_local_warmup"] = round(os.getloadavg()[0], 2)
     report["local_peak_rss_mib_after_warmup"] = round(peak_rss_mib(), 1)
     local, t_local = timed(full, args.out / "local")
     report["local_peak_rss_mib_after_full"] = round(peak_rss_mib(), 1)
+    report["load_average_1_after_local"] = round(os.getloadavg()[0], 2)
     start = time.perf_counter()
     figures = sweep_figures(args.out / "local")
     report["local_s"] = round(t_local, 1)
@@ -106,6 +110,7 @@ def main() -> int:
     a = local.sort_values("key").reset_index(drop=True)
     b = on_dask.sort_values("key").reset_index(drop=True)
     report["identical_tables"] = bool(a.equals(b))
+    report["load_average_1_5_15_at_end"] = [round(v, 2) for v in os.getloadavg()]
     print(json.dumps(report, indent=1))
     return 0
 
