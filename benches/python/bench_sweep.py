@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import os
 import platform
 import resource
@@ -43,7 +44,12 @@ def monte_carlo(runs: int, seed: int) -> SweepSpec:
 
 
 def peak_rss_mib() -> float:
-    """This process's peak resident set size [MiB] (Linux: ru_maxrss is in KiB)."""
+    """This process's peak resident set size [MiB]: ``VmHWM`` of ``/proc/self/status`` (not
+    ``ru_maxrss``, which a spawned worker inherits from its parent across exec)."""
+    with open("/proc/self/status", encoding="ascii") as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
@@ -59,6 +65,7 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--runs", type=int, default=10_000)
     p.add_argument("--out", type=Path, default=Path("out/bench_sweep"))
+    p.add_argument("--dask-only", action="store_true", help="skip the in-process sweeps")
     args = p.parse_args()
     cores = os.cpu_count() or 1
     full, warm = monte_carlo(args.runs, 2024), monte_carlo(max(args.runs // 10, 1), 7)
@@ -73,20 +80,23 @@ def main() -> int:
     report["expand_s"] = round(time.perf_counter() - start, 2)
     assert n == args.runs
 
-    _, t_warm = timed(warm, args.out / "local_warm")
-    report["load_average_1_after_local_warmup"] = round(os.getloadavg()[0], 2)
-    report["local_peak_rss_mib_after_warmup"] = round(peak_rss_mib(), 1)
-    local, t_local = timed(full, args.out / "local")
-    report["local_peak_rss_mib_after_full"] = round(peak_rss_mib(), 1)
-    report["load_average_1_after_local"] = round(os.getloadavg()[0], 2)
-    start = time.perf_counter()
-    figures = sweep_figures(args.out / "local")
-    report["local_s"] = round(t_local, 1)
-    report["local_figures_s"] = round(time.perf_counter() - start, 1)
-    report["local_runs_per_s"] = round(args.runs / t_local, 1)
-    report["local_warmup_runs_per_s"] = round(len(warm.runs()) / t_warm, 1)
-    report["figures"] = [str(f) for f in figures]
-    report["survived_fraction"] = round(float(local["survived"].mean()), 4)
+    local: Any = None
+    t_local = math.nan
+    if not args.dask_only:
+        _, t_warm = timed(warm, args.out / "local_warm")
+        report["load_average_1_after_local_warmup"] = round(os.getloadavg()[0], 2)
+        report["local_peak_rss_mib_after_warmup"] = round(peak_rss_mib(), 1)
+        local, t_local = timed(full, args.out / "local")
+        report["local_peak_rss_mib_after_full"] = round(peak_rss_mib(), 1)
+        report["load_average_1_after_local"] = round(os.getloadavg()[0], 2)
+        start = time.perf_counter()
+        figures = sweep_figures(args.out / "local")
+        report["local_s"] = round(t_local, 1)
+        report["local_figures_s"] = round(time.perf_counter() - start, 1)
+        report["local_runs_per_s"] = round(args.runs / t_local, 1)
+        report["local_warmup_runs_per_s"] = round(len(warm.runs()) / t_warm, 1)
+        report["figures"] = [str(f) for f in figures]
+        report["survived_fraction"] = round(float(local["survived"].mean()), 4)
 
     import distributed
 
@@ -97,7 +107,7 @@ def main() -> int:
     with cluster, dist.Client(cluster) as client:
 
         def worker_rss() -> list[float]:
-            rss = client.run(lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+            rss = client.run(peak_rss_mib)
             return [round(v, 1) for v in rss.values()]
 
         _, _ = timed(warm, args.out / "dask_warm", client)
@@ -106,10 +116,11 @@ def main() -> int:
         report["dask_worker_peak_rss_mib_after_full"] = worker_rss()
     report["dask_s"] = round(t_dask, 1)
     report["dask_runs_per_s"] = round(args.runs / t_dask, 1)
-    report["dask_throughput_vs_local"] = round(t_local / t_dask, 3)
-    a = local.sort_values("key").reset_index(drop=True)
-    b = on_dask.sort_values("key").reset_index(drop=True)
-    report["identical_tables"] = bool(a.equals(b))
+    if local is not None:
+        report["dask_throughput_vs_local"] = round(t_local / t_dask, 3)
+        a = local.sort_values("key").reset_index(drop=True)
+        b = on_dask.sort_values("key").reset_index(drop=True)
+        report["identical_tables"] = bool(a.equals(b))
     report["load_average_1_5_15_at_end"] = [round(v, 2) for v in os.getloadavg()]
     print(json.dumps(report, indent=1))
     return 0
