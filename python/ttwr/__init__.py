@@ -9,6 +9,8 @@ live in Rust (`ttwr._ttwr`); this package adapts them to numpy, matplotlib and p
 (True, 1.8)
 """
 
+from typing import Any
+
 from ttwr import plot
 from ttwr._ttwr import FIELDS, TtwrError, __version__
 from ttwr.api import (
@@ -60,3 +62,13 @@ __all__ = [
     "simulate",
     "simulate_many",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """``ttwr.sweep`` on first use (PEP 562): it needs pandas, pyarrow and dask (``ttwr[sweep]``),
+    which ``import ttwr`` does not."""
+    if name == "sweep":
+        import importlib
+
+        return importlib.import_module("ttwr.sweep")
+    raise AttributeError(f"module 'ttwr' has no attribute {name!r}")

@@ -30,6 +30,7 @@ EXPECTED = {
     "01_case_studies.ipynb",
     "02_custom_trajectory.ipynb",
     "03_camera_pipeline.ipynb",
+    "04_sweep.ipynb",
 }
 
 #: Kernel spec name used only inside the temporary kernel folder.

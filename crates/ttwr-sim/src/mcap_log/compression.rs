@@ -3,10 +3,10 @@
 
 use crate::error::SimError;
 
-/// Chunk compression of a log. LZ4 is the default. On the 50 s paper-ideal FLDC log (30.2 MB
-/// uncompressed) LZ4 gives 22.4 MB and zstd at [`LogCompression::ZSTD_LEVEL`] 20.1 MB, but the
+/// Chunk compression of a log. LZ4 is the default. On the 50 s paper-ideal FLDC log (29.2 MB
+/// uncompressed) LZ4 gives 21.5 MB and zstd at [`LogCompression::ZSTD_LEVEL`] 19.2 MB, but the
 /// writer thread spends about 1.3× as much CPU time on zstd as on LZ4, and with LZ4 it already
-/// takes about as long as the simulation (the `sim` benchmark's `threaded_*` cases): 10 % of
+/// takes about as long as the simulation (the `sim` benchmark's `threaded_*` cases): 11 % of
 /// size is not worth the slower log.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LogCompression {
