@@ -125,8 +125,10 @@ impl Default for ControllerSpec {
 
 impl ControllerSpec {
     /// Checks every field: the laws' rules through the core's own validation
-    /// ([`ControllerConfig::validate`], [`RobustConfig::validate`]; one implementation of each
-    /// rule), then what only a scenario has (γ̂(0), the sample period as a multiple of `dt_s`).
+    /// ([`ControllerConfig::validate`],
+    /// [`RobustConfig::validate`](ttwr_core::robust::RobustConfig::validate); one
+    /// implementation of each rule), then what only a scenario has (γ̂(0), the sample period as a
+    /// multiple of `dt_s`).
     ///
     /// # Errors
     /// [`SimError::InvalidScenario`] naming the field as written in the scenario.
