@@ -381,7 +381,8 @@ fn evaluate<'py>(
     d.set_item("ref", reference_dict(py, &fl.reference)?)?;
     d.set_item("S", matrix::<4, 2>(py, &red.s)?)?;
     d.set_item("Sdot", matrix::<4, 2>(py, &red.s_dot)?)?;
-    d.set_item("Sdot_norm", fl.s_dot_norm)?;
+    // FLDC does not evaluate ‖Ṡ‖ (it uses no regressor); RAFLDC does.
+    d.set_item("Sdot_norm", ra.s_dot_norm)?;
     let m2 = |m: &Matrix2<f64>| matrix::<2, 2>(py, m);
     d.set_item("M1bar", m2(&red.m1bar)?)?;
     d.set_item("M2bar", m2(&red.m2bar)?)?;
