@@ -12,18 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from ttwr.sweep.cli import is_sweep_folder, plot_sweep, run_sweep, sweep_parser
-
-
-def _dpi(text: str) -> int:
-    """A ``--dpi`` value: a whole number of at least 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected at least 1, not {value}")
-    return value
+from ttwr.sweep.cli import is_sweep_folder, plot_sweep, positive_int, run_sweep, sweep_parser
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -33,7 +22,7 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("plot", help="render the figures of a ttwr-sim paper output folder")
     p.add_argument("folder", type=Path, help="folder with the *.mcap logs (e.g. out/paper)")
     p.add_argument("--out", type=Path, default=None, help="where the PNGs go (FOLDER/figures)")
-    p.add_argument("--dpi", type=_dpi, default=110, help="resolution of the PNGs (110)")
+    p.add_argument("--dpi", type=positive_int, default=110, help="resolution of the PNGs (110)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     sweep_parser(sub)
     args = parser.parse_args(argv)

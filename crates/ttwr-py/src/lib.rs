@@ -204,15 +204,7 @@ fn simulate_many<'py>(
             job(&s, &c, &m, p).map(|j| Job { record_every, limits, ..j }).map_err(|e| message(py, &e))
         })
         .collect();
-    let tick = || {
-        if let Some(cb) = &progress {
-            Python::attach(|py| {
-                if let Err(e) = cb.call0(py) {
-                    e.write_unraisable(py, None);
-                }
-            });
-        }
-    };
+    let tick = || progress_tick(progress.as_ref());
     let one = |j: &Result<Job, String>| match j {
         Ok(j) => run_job_recorded(j).map_err(|e| e.to_string()),
         Err(e) => Err(e.clone()),
@@ -590,6 +582,18 @@ impl PyStepper {
     fn advance(&mut self, py: Python<'_>, duration_s: f64) -> PyResult<()> {
         let inner = &mut self.inner;
         py.detach(|| inner.advance(duration_s)).map_err(err)
+    }
+}
+
+/// Calls a Python progress callback (if any) after one run; its errors are reported as
+/// unraisable (a progress bar must never stop the runs).
+pub(crate) fn progress_tick(progress: Option<&Py<PyAny>>) {
+    if let Some(cb) = progress {
+        Python::attach(|py| {
+            if let Err(e) = cb.call0(py) {
+                e.write_unraisable(py, None);
+            }
+        });
     }
 }
 

@@ -52,15 +52,7 @@ pub fn run_summaries(
     let specs: Vec<Value> = serde_json::from_str(jobs_json)
         .map_err(|e| err(format!("jobs_json must be a JSON list of jobs: {e}")))?;
     let jobs: Vec<Result<Job, String>> = specs.iter().map(|v| batch_job(py, v)).collect();
-    let tick = || {
-        if let Some(cb) = &progress {
-            Python::attach(|py| {
-                if let Err(e) = cb.call0(py) {
-                    e.write_unraisable(py, None);
-                }
-            });
-        }
-    };
+    let tick = || crate::progress_tick(progress.as_ref());
     let one = |j: &Result<Job, String>| match j {
         Ok(j) => Ok(run_job(j).unwrap_or_else(|e| unfinished_summary(j, &e))),
         Err(e) => Err(e.clone()),

@@ -13,7 +13,8 @@ from ttwr.sweep.folder import is_sweep_folder
 __all__ = ["is_sweep_folder", "plot_sweep", "run_sweep", "sweep_parser"]
 
 
-def _workers(text: str) -> int:
+def positive_int(text: str) -> int:
+    """An option value that is a whole number of at least 1 (``--dpi``, ``--workers``)."""
     try:
         value = int(text)
     except ValueError:
@@ -31,7 +32,7 @@ def sweep_parser(sub: Any) -> None:
     p.add_argument(
         "--scheduler", default=None, help="a Dask scheduler address (default: run in-process)"
     )
-    p.add_argument("--workers", type=_workers, default=None, help="threads in-process (all)")
+    p.add_argument("--workers", type=positive_int, default=None, help="threads in-process (all)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
