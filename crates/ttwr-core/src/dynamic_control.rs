@@ -8,7 +8,7 @@ use crate::flat::FlatOutput;
 use crate::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw, KinematicOutput};
 use crate::kinematics::Trig;
 use crate::math::Real;
-use crate::math::{lit, sat_unit, signum0, spectral_norm_4x2, wrap_angle};
+use crate::math::{lit, mat_mul, sat_unit, signum0, spectral_norm_4x2, wrap_angle};
 use crate::model::Model;
 use crate::params::VehicleParams;
 use crate::reference::{Reference, ReferenceConfig};
@@ -226,6 +226,7 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
     ///
     /// # Errors
     /// As [`Reference::at`].
+    #[inline(always)]
     pub fn reference(&self, t_s: T) -> Result<Reference<T>, Error> {
         Reference::at(&self.flat, t_s, &self.reference)
     }
@@ -254,6 +255,7 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
     ///
     /// # Errors
     /// As [`Controller::update`].
+    #[inline(always)]
     pub fn update_with(
         &self,
         reference: &Reference<T>,
@@ -271,8 +273,9 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
         let reduced = Reduced::from_trig(&self.model, &trig, u)?;
         let dagger = reduced.dagger()?;
         let eps = kinematic.u_c - u;
-        let tau_feedforward = dagger.m2dag * u + dagger.m1dag * kinematic.du_c + dagger.cdag;
-        let tau_feedback = dagger.m1dag * self.k.component_mul(&eps);
+        let tau_feedforward =
+            mat_mul(&dagger.m2dag, u) + mat_mul(&dagger.m1dag, &kinematic.du_c) + dagger.cdag;
+        let tau_feedback = mat_mul(&dagger.m1dag, &self.k.component_mul(&eps));
         // FLDC uses neither the regressor nor ‖Ṡ‖: they are evaluated for RAFLDC only (and are
         // zero in FLDC's output).
         let (rho, gamma_dot, tau_robust, regressor, s_dot_norm) = match self.kind {
@@ -292,7 +295,7 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
                 };
                 let eps_norm = eps.norm();
                 let gamma_dot = Vector4::from(beta).component_mul(&regressor) * eps_norm;
-                (rho, gamma_dot, dagger.m1dag * direction * rho, regressor, s_dot_norm)
+                (rho, gamma_dot, mat_mul(&dagger.m1dag, &direction) * rho, regressor, s_dot_norm)
             }
         };
         let tau = tau_feedforward + tau_feedback + tau_robust;

@@ -3,7 +3,7 @@
 
 use crate::error::Error;
 use crate::kinematics::{Trig, s_dot_trig, s_matrix_trig, s_nu_dot, s_nu_matrix, u_from_nu_matrix};
-use crate::math::Real;
+use crate::math::{Real, mat_mul};
 use crate::model::Model;
 use crate::{Configuration, Torque, Velocity};
 use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2, Vector4};
@@ -13,6 +13,7 @@ pub fn mass_matrix<T: Real>(model: &Model<T>, q: &Configuration<T>) -> Matrix4<T
     mass_matrix_trig(model, &Trig::new(q))
 }
 
+#[inline(always)]
 pub(crate) fn mass_matrix_trig<T: Real>(model: &Model<T>, t: &Trig<T>) -> Matrix4<T> {
     let p = model.params();
     let m = model.mass_total;
@@ -46,6 +47,7 @@ pub fn coriolis<T: Real>(model: &Model<T>, q: &Configuration<T>, q_dot: &Configu
     coriolis_trig(model, &Trig::new(q), q_dot)
 }
 
+#[inline(always)]
 pub(crate) fn coriolis_trig<T: Real>(model: &Model<T>, t: &Trig<T>, q_dot: &Configuration<T>) -> Vector4<T> {
     let p = model.params();
     let a = model.mass_moment_trailer;
@@ -62,6 +64,7 @@ pub fn input_matrix<T: Real>(model: &Model<T>, q: &Configuration<T>) -> Matrix4x
     input_matrix_trig(model, &Trig::new(q))
 }
 
+#[inline(always)]
 pub(crate) fn input_matrix_trig<T: Real>(model: &Model<T>, t: &Trig<T>) -> Matrix4x2<T> {
     let p = model.params();
     let inv_r = T::one() / p.r_m;
@@ -100,6 +103,7 @@ pub struct Dagger<T> {
     pub bbar_inv: Matrix2<T>,
 }
 
+#[inline(always)]
 pub(crate) fn inverse2<T: Real>(m: &Matrix2<T>, what: &'static str) -> Result<Matrix2<T>, Error> {
     let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
     let scale = m.abs().max();
@@ -119,18 +123,19 @@ impl<T: Real> Reduced<T> {
         Self::from_trig(model, &Trig::new(q), u)
     }
 
+    #[inline(always)]
     pub(crate) fn from_trig(model: &Model<T>, t: &Trig<T>, u: &Velocity<T>) -> Result<Self, Error> {
         let s = s_matrix_trig(model, t)?;
         let s_dot = s_dot_trig(model, t, u)?;
         let m = mass_matrix_trig(model, t);
-        let q_dot = s * u;
+        let q_dot = mat_mul(&s, u);
         let st = s.transpose();
-        let st_m = st * m;
+        let st_m = mat_mul(&st, &m);
         Ok(Self {
-            m1bar: st_m * s,
-            m2bar: st_m * s_dot,
-            cbar: st * coriolis_trig(model, t, &q_dot),
-            bbar: st * input_matrix_trig(model, t),
+            m1bar: mat_mul(&st_m, &s),
+            m2bar: mat_mul(&st_m, &s_dot),
+            cbar: mat_mul(&st, &coriolis_trig(model, t, &q_dot)),
+            bbar: mat_mul(&st, &input_matrix_trig(model, t)),
             s,
             s_dot,
         })
@@ -141,12 +146,13 @@ impl<T: Real> Reduced<T> {
     /// # Errors
     /// [`Error::Singular`] if B̄ is singular (sec ψ = 0 cannot happen where S exists, so only on
     /// non-finite input).
+    #[inline(always)]
     pub fn dagger(&self) -> Result<Dagger<T>, Error> {
         let bbar_inv = inverse2(&self.bbar, "Bbar")?;
         Ok(Dagger {
-            m1dag: bbar_inv * self.m1bar,
-            m2dag: bbar_inv * self.m2bar,
-            cdag: bbar_inv * self.cbar,
+            m1dag: mat_mul(&bbar_inv, &self.m1bar),
+            m2dag: mat_mul(&bbar_inv, &self.m2bar),
+            cdag: mat_mul(&bbar_inv, &self.cbar),
             bbar_inv,
         })
     }
@@ -208,17 +214,18 @@ impl<T: Real> ReducedNu<T> {
     }
 
     /// As [`ReducedNu::new`] with the trigonometry of q already evaluated.
+    #[inline(always)]
     pub fn from_trig(model: &Model<T>, t: &Trig<T>, nu: &Vector2<T>) -> Self {
         let s_nu = s_nu_matrix(model, t);
         let s_nu_dot = s_nu_dot(model, t, nu);
         let m = mass_matrix_trig(model, t);
         let st = s_nu.transpose();
-        let st_m = st * m;
+        let st_m = mat_mul(&st, &m);
         Self {
-            m1bar: st_m * s_nu,
-            m2bar: st_m * s_nu_dot,
-            cbar: st * coriolis_trig(model, t, &(s_nu * nu)),
-            bbar: st * input_matrix_trig(model, t),
+            m1bar: mat_mul(&st_m, &s_nu),
+            m2bar: mat_mul(&st_m, &s_nu_dot),
+            cbar: mat_mul(&st, &coriolis_trig(model, t, &mat_mul(&s_nu, nu))),
+            bbar: mat_mul(&st, &input_matrix_trig(model, t)),
             s_nu,
         }
     }
@@ -227,6 +234,7 @@ impl<T: Real> ReducedNu<T> {
     ///
     /// # Errors
     /// As [`ReducedNu::nu_dot`].
+    #[inline(always)]
     pub fn nu_dot_disturbed(
         &self,
         nu: &Vector2<T>,
@@ -240,9 +248,10 @@ impl<T: Real> ReducedNu<T> {
     ///
     /// # Errors
     /// [`Error::Singular`] only on non-finite input (M̄1ν is positive definite).
+    #[inline(always)]
     pub fn nu_dot(&self, nu: &Vector2<T>, tau: &Torque<T>) -> Result<Vector2<T>, Error> {
         let m1_inv = inverse2(&self.m1bar, "M1nu")?;
-        Ok(m1_inv * (self.bbar * tau - self.m2bar * nu - self.cbar))
+        Ok(mat_mul(&m1_inv, &(mat_mul(&self.bbar, tau) - mat_mul(&self.m2bar, nu) - self.cbar)))
     }
 }
 
@@ -259,7 +268,7 @@ pub fn torque_equivalent_of_acceleration<T: Real>(
 ) -> Result<Torque<T>, Error> {
     let r = Reduced::from_trig(model, t, u)?;
     let d = r.dagger()?;
-    Ok(d.m1dag * accel)
+    Ok(mat_mul(&d.m1dag, accel))
 }
 
 /// u̇ from ν and ν̇: u̇ = J(ψ)·ν̇ + J̇·ν with J̇ = [[−sin ψ·ψ̇, d0·cos ψ·ψ̇], [0, 0]].

@@ -27,6 +27,7 @@ impl<T, F: FlatOutput<T> + ?Sized> FlatOutput<T> for &F {
 }
 
 /// Derivatives 0..=4 of cos(ω t + φ) and sin(ω t + φ).
+#[inline(always)]
 fn harmonic<T: Real>(omega: T, angle: T) -> ([T; 5], [T; 5]) {
     let (s, c) = angle.sin_cos_fast();
     let w2 = omega * omega;
@@ -36,6 +37,7 @@ fn harmonic<T: Real>(omega: T, angle: T) -> ([T; 5], [T; 5]) {
 }
 
 /// Leibniz rule for the derivatives 0..=4 of a product f·g.
+#[inline(always)]
 fn product<T: Real>(f: &[T; 5], g: &[T; 5]) -> [T; 5] {
     let two: T = lit(2.0);
     let three: T = lit(3.0);
@@ -75,6 +77,7 @@ impl<T: Real> Default for PaperPath<T> {
 }
 
 impl<T: Real> FlatOutput<T> for PaperPath<T> {
+    #[inline(always)]
     fn sample(&self, t_s: T) -> FlatSample<T> {
         let wobble_rate = lit::<T>(36.0) / self.period_s;
         let orbit_rate = lit::<T>(6.0) / self.period_s;
@@ -253,6 +256,7 @@ impl<T: Real> Trajectory<T> {
 }
 
 impl<T: Real> FlatOutput<T> for Trajectory<T> {
+    #[inline(always)]
     fn sample(&self, t_s: T) -> FlatSample<T> {
         match self {
             Trajectory::Paper(p) => p.sample(t_s),

@@ -151,6 +151,7 @@ impl<T: Real> KinematicLaw<T> {
     ///
     /// # Errors
     /// As [`KinematicLaw::evaluate`].
+    #[inline(always)]
     pub fn evaluate_trig(
         &self,
         r: &Reference<T>,

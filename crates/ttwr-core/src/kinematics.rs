@@ -77,6 +77,7 @@ pub fn s_matrix<T: Real>(model: &Model<T>, q: &Configuration<T>) -> Result<Matri
     s_matrix_trig(model, &Trig::new(q))
 }
 
+#[inline(always)]
 pub(crate) fn s_matrix_trig<T: Real>(model: &Model<T>, t: &Trig<T>) -> Result<Matrix4x2<T>, Error> {
     let p = model.params();
     let (tp, sec) = t.tan_sec_psi()?;
@@ -125,6 +126,7 @@ pub fn s_dot<T: Real>(
     s_dot_trig(model, &Trig::new(q), u)
 }
 
+#[inline(always)]
 pub(crate) fn s_dot_trig<T: Real>(
     model: &Model<T>,
     t: &Trig<T>,
@@ -183,6 +185,7 @@ pub fn nu_from_u<T: Real>(
 
 /// S_ν(q) = S(q)·J(ψ): q̇ = S_ν(q)·ν, regular for every ψ. Columns
 /// (cos ψ cos θ1, cos ψ sin θ1, sin ψ / d1, 0) and (d0 sin ψ cos θ1, d0 sin ψ sin θ1, −d0 cos ψ / d1, 1).
+#[inline(always)]
 pub fn s_nu_matrix<T: Real>(model: &Model<T>, t: &Trig<T>) -> Matrix4x2<T> {
     let p = model.params();
     let inv_d1 = T::one() / p.d1_m;
@@ -213,6 +216,7 @@ pub fn angle_rates_nu_with_offset<T: Real>(t: &Trig<T>, nu: &Vector2<T>, d0_m: T
 }
 
 /// Ṡ_ν = dS_ν/dt along q̇ = S_ν(q)·ν.
+#[inline(always)]
 pub fn s_nu_dot<T: Real>(model: &Model<T>, t: &Trig<T>, nu: &Vector2<T>) -> Matrix4x2<T> {
     let p = model.params();
     let (th1_dot, psi_dot) = angle_rates_nu(model, t, nu);

@@ -1,6 +1,6 @@
 //! Small numeric helpers shared by the model and the laws.
 
-use nalgebra::{ComplexField, Matrix4x2, RealField};
+use nalgebra::{ComplexField, Matrix4x2, RealField, SMatrix};
 
 /// The float types of the core: nalgebra's `RealField` plus a sine–cosine that can be made fast
 /// per type. `f64` uses the platform's `sin_cos`; `f32` a single-precision Cody–Waite reduction
@@ -47,6 +47,25 @@ pub fn sin_cos_f32(x: f32) -> (f32, f32) {
         2 => (-s, -c),
         _ => (-c, s),
     }
+}
+
+/// The product a·b of two small fixed-size matrices (a matrix–vector product included), always
+/// inlined. nalgebra's own `*` is a generic kernel call that the optimizer does not inline into
+/// the closed loop's stage, which then spends its time in calls and copies; this sums
+/// a_ik·b_kj in ascending k from the first term, the order of nalgebra's kernel, so the result is
+/// the same to the bit. `K` ≥ 1.
+#[inline(always)]
+pub fn mat_mul<T: Real, const R: usize, const K: usize, const C: usize>(
+    a: &SMatrix<T, R, K>,
+    b: &SMatrix<T, K, C>,
+) -> SMatrix<T, R, C> {
+    SMatrix::from_fn(|i, j| {
+        let mut sum = a[(i, 0)] * b[(0, j)];
+        for k in 1..K {
+            sum += a[(i, k)] * b[(k, j)];
+        }
+        sum
+    })
 }
 
 /// Converts an `f64` literal into the working float type.
@@ -125,6 +144,28 @@ mod tests {
         let svd = m.svd(false, false);
         let expected = svd.singular_values.max();
         assert!((spectral_norm_4x2(&m) - expected).abs() < 1e-12);
+    }
+
+    proptest::proptest! {
+        /// `mat_mul` is nalgebra's product to the bit, for every shape the model uses (the
+        /// closed loop's results must not move when it replaces `*`).
+        #[test]
+        fn mat_mul_is_nalgebras_product_to_the_bit(v in proptest::collection::vec(-1e3f64..1e3, 48)) {
+            use nalgebra::{Matrix2, Matrix2x4, Matrix4, Vector2, Vector4};
+            let m4 = Matrix4::from_iterator(v[0..16].iter().copied());
+            let m24 = Matrix2x4::from_iterator(v[16..24].iter().copied());
+            let m42 = Matrix4x2::from_iterator(v[24..32].iter().copied());
+            let m2 = Matrix2::from_iterator(v[32..36].iter().copied());
+            let v2 = Vector2::from_iterator(v[36..38].iter().copied());
+            let v4 = Vector4::from_iterator(v[38..42].iter().copied());
+            let bits = |m: &[f64]| m.iter().map(|x| x.to_bits()).collect::<std::vec::Vec<_>>();
+            proptest::prop_assert_eq!(bits(mat_mul(&m24, &m4).as_slice()), bits((m24 * m4).as_slice()));
+            proptest::prop_assert_eq!(bits(mat_mul(&m24, &m42).as_slice()), bits((m24 * m42).as_slice()));
+            proptest::prop_assert_eq!(bits(mat_mul(&m24, &v4).as_slice()), bits((m24 * v4).as_slice()));
+            proptest::prop_assert_eq!(bits(mat_mul(&m42, &v2).as_slice()), bits((m42 * v2).as_slice()));
+            proptest::prop_assert_eq!(bits(mat_mul(&m2, &m2).as_slice()), bits((m2 * m2).as_slice()));
+            proptest::prop_assert_eq!(bits(mat_mul(&m2, &v2).as_slice()), bits((m2 * v2).as_slice()));
+        }
     }
 
     #[test]

@@ -11,7 +11,7 @@ use nalgebra::Vector2;
 use crate::dynamics::ReducedNu;
 use crate::error::Error;
 use crate::kinematics::{Trig, u_from_nu_matrix};
-use crate::math::{Real, lit};
+use crate::math::{Real, lit, mat_mul};
 use crate::model::Model;
 use crate::{Configuration, Torque, Velocity};
 
@@ -65,6 +65,7 @@ impl<T: Real> PlantRates<T> {
 ///
 /// # Errors
 /// [`Error::Singular`] if M̄1ν is not invertible (only for a non-finite state or parameters).
+#[inline(always)]
 pub fn rates_nu<T: Real>(
     model: &Model<T>,
     trig: &Trig<T>,
@@ -74,7 +75,11 @@ pub fn rates_nu<T: Real>(
 ) -> Result<PlantRates<T>, Error> {
     let reduced = ReducedNu::from_trig(model, trig, &state.nu);
     let nu_dot = reduced.nu_dot_disturbed(&state.nu, tau_applied, disturbance_torque)?;
-    Ok(PlantRates { q_dot: reduced.s_nu * state.nu, nu_dot, disturbance_torque: *disturbance_torque })
+    Ok(PlantRates {
+        q_dot: mat_mul(&reduced.s_nu, &state.nu),
+        nu_dot,
+        disturbance_torque: *disturbance_torque,
+    })
 }
 
 /// What a closed loop needs of a plant. A simulator implements it with its parameter phases,

@@ -93,6 +93,7 @@ impl<T: Real> Reference<T> {
     /// # Errors
     /// [`Error::NonFinite`] for a non-finite time or sample, [`Error::ReferenceSpeedTooLow`] where
     /// |u1r| ≤ `cfg.min_speed_mps`. `cfg` is assumed validated ([`ReferenceConfig::validate`]).
+    #[inline(always)]
     pub fn at<F: FlatOutput<T> + ?Sized>(flat: &F, t_s: T, cfg: &ReferenceConfig<T>) -> Result<Self, Error> {
         if !t_s.is_finite() {
             return Err(Error::NonFinite { what: "reference time" });

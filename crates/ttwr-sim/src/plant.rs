@@ -67,6 +67,7 @@ impl Plant {
     }
 
     /// The per-wheel saturation: τ_applied = clamp(τ, −τmax, τmax), and which wheels saturated.
+    #[inline(always)]
     pub fn saturate(&self, tau: &Torque<f64>) -> (Torque<f64>, [bool; 2]) {
         match self.tau_max_nm {
             None => (*tau, [false, false]),
@@ -136,12 +137,14 @@ impl CorePlant<f64> for Plant {
         ctx.model
     }
 
+    #[inline(always)]
     fn saturate(&self, tau_cmd: &Torque<f64>) -> (Torque<f64>, [bool; 2]) {
         Plant::saturate(self, tau_cmd)
     }
 
     /// The rates with the scenario's disturbance: D(t) at torque level as it is, or at
     /// acceleration level as its torque equivalent.
+    #[inline(always)]
     fn rates(
         &self,
         ctx: &StepContext<'_>,

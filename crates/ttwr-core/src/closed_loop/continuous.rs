@@ -55,6 +55,7 @@ impl<T: Real> Stage<T> {
     }
 }
 
+#[inline(always)]
 fn stage<T: Real, C: ContinuousControl<T>, P: Plant<T>>(
     controller: &C,
     plant: &P,

@@ -77,10 +77,12 @@ pub trait ContinuousControl<T: Real> {
 }
 
 impl<T: Real, F: FlatOutput<T>> ContinuousControl<T> for Controller<T, F> {
+    #[inline(always)]
     fn reference(&self, t_s: T) -> Result<Reference<T>, Error> {
         Controller::reference(self, t_s)
     }
 
+    #[inline(always)]
     fn evaluate(
         &self,
         reference: &Reference<T>,
