@@ -7,7 +7,8 @@ default) twice, each time after a warm-up sweep of a tenth of its size:
 
 1. in-process on every core, to a Parquet folder, then its figures: the wall time (goal:
    10,000 runs in at most 8 minutes on 2 cores);
-2. on a ``LocalCluster`` of as many single-threaded worker processes as cores: the wall time
+2. on a ``LocalCluster`` of as many single-threaded worker processes as cores (made by
+   ``ttwr.sweep.local_cluster``, Dask's defaults with ``--dask-defaults``): the wall time
    and the throughput against 1 (goal: at least 90 %), each worker's peak RSS after the
    warm-up and after the full sweep (goal: flat), and whether the table is identical to the
    in-process one sorted by key.
@@ -32,6 +33,7 @@ from typing import Any
 
 from ttwr.plot.sweep import sweep_figures
 from ttwr.sweep import SweepSpec, sweep
+from ttwr.sweep.cluster import local_cluster
 
 SPEC = Path(__file__).resolve().parents[2] / "examples" / "sweeps" / "monte_carlo.toml"
 
@@ -66,6 +68,11 @@ def main() -> int:
     p.add_argument("--runs", type=int, default=10_000)
     p.add_argument("--out", type=Path, default=Path("out/bench_sweep"))
     p.add_argument("--dask-only", action="store_true", help="skip the in-process sweeps")
+    p.add_argument(
+        "--dask-defaults",
+        action="store_true",
+        help="a LocalCluster with Dask's default settings instead of ttwr.sweep.local_cluster",
+    )
     args = p.parse_args()
     cores = os.cpu_count() or 1
     full, warm = monte_carlo(args.runs, 2024), monte_carlo(max(args.runs // 10, 1), 7)
@@ -101,9 +108,15 @@ def main() -> int:
     import distributed
 
     dist: Any = distributed  # untyped
-    cluster = dist.LocalCluster(
-        n_workers=cores, threads_per_worker=1, processes=True, dashboard_address=None
-    )
+    # The LocalCluster made with ttwr's sweep settings (ttwr.sweep.cluster); --dask-defaults
+    # measures Dask's own defaults instead.
+    if args.dask_defaults:
+        cluster = dist.LocalCluster(
+            n_workers=cores, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+    else:
+        cluster = local_cluster(cores, threads_per_worker=1)
+    report["dask_settings"] = "dask defaults" if args.dask_defaults else "SWEEP_DASK_CONFIG"
     with cluster, dist.Client(cluster) as client:
 
         def worker_rss() -> list[float]:

@@ -146,3 +146,24 @@ def test_a_failing_run_is_a_row_on_dask_and_its_worker_writes_its_log(
     assert list(df["survived"]) == [True, False, True]
     assert "non-finite" in df["failure"].iloc[1]
     assert [p.stem for p in (tmp_path / "logs").glob("*.mcap")] == [df["key"].iloc[1]]
+
+
+def _worker_settings() -> dict[str, Any]:
+    import dask
+
+    from ttwr.sweep.cluster import SWEEP_DASK_CONFIG
+
+    return {key: dask.config.get(key) for key in SWEEP_DASK_CONFIG}
+
+
+def test_local_cluster_hands_the_sweep_settings_to_its_workers(tmp_path: Path) -> None:
+    from ttwr.sweep import SWEEP_DASK_CONFIG, local_cluster
+
+    short = {**LONG, "set": {"duration_s": 1.0}}
+    with local_cluster(2) as cluster, distributed.Client(cluster) as c:
+        assert len(cluster.workers) == 2
+        settings = list(c.run(_worker_settings).values())
+        assert settings == [SWEEP_DASK_CONFIG, SWEEP_DASK_CONFIG]
+        assert SWEEP_DASK_CONFIG["distributed.worker.profile.enabled"] is False
+        on_dask = sweep(short, client=c, out=tmp_path, progress=False)
+    pd.testing.assert_frame_equal(on_dask, sweep(short, progress=False))

@@ -16,6 +16,8 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from ttwr.sweep.axes import Axis as Axis
+    from ttwr.sweep.cluster import SWEEP_DASK_CONFIG as SWEEP_DASK_CONFIG
+    from ttwr.sweep.cluster import local_cluster as local_cluster
     from ttwr.sweep.folder import is_sweep_folder as is_sweep_folder
     from ttwr.sweep.runner import sweep as sweep
     from ttwr.sweep.spec import SweepRun as SweepRun
@@ -26,6 +28,8 @@ if TYPE_CHECKING:
 
 _HOMES = {
     "Axis": "ttwr.sweep.axes",
+    "SWEEP_DASK_CONFIG": "ttwr.sweep.cluster",
+    "local_cluster": "ttwr.sweep.cluster",
     "SweepRun": "ttwr.sweep.spec",
     "SweepSpec": "ttwr.sweep.spec",
     "run_key": "ttwr.sweep.spec",
