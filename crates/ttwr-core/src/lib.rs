@@ -60,6 +60,7 @@ pub mod params;
 pub mod plant;
 pub mod reference;
 pub mod robust;
+pub mod spline;
 
 pub use error::Error;
 pub use nalgebra;
