@@ -22,6 +22,7 @@ use ttwr_sim::runner::{Job, parallel_map_polled, run_job_recorded};
 use ttwr_sim::scenario::{ControllerSpec, Scenario, TrajectorySpec};
 use ttwr_sim::{ControllerChoice, Mode};
 
+mod flat_sample;
 mod sweep;
 
 create_exception!(_ttwr, TtwrError, PyValueError, "An error reported by the ttwr Rust core (a ValueError).");
@@ -79,7 +80,7 @@ fn recorder_dict<'py>(py: Python<'py>, r: Recorder) -> PyResult<Bound<'py, PyDic
 /// Names of the built-in scenarios.
 #[pyfunction]
 fn builtin_names() -> Vec<&'static str> {
-    builtins::NAMES.to_vec()
+    builtins::NAMES.iter().chain(&ttwr_sim::builtins_spline::SPLINE_NAMES).copied().collect()
 }
 
 /// A built-in scenario as JSON.
@@ -284,7 +285,7 @@ impl FlatOutput<f64> for PyFlat {
 
 /// Either a built-in trajectory or a Python callable.
 enum AnyFlat {
-    Builtin(ttwr_core::flat::Trajectory<f64>),
+    Builtin(ttwr_sim::trajectory::ScenarioFlat),
     Python(PyFlat),
 }
 
@@ -361,7 +362,7 @@ fn evaluate<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec: ControllerSpec = serde_json::from_str(controller_json)
         .map_err(|e| err(format!("malformed controller settings: {e}")))?;
-    let flat = any_flat(trajectory_json, flat)?;
+    let flat = any_flat(trajectory_json, flat, &spec)?;
     let (q, u, g) = (Configuration::from(q), Velocity::from(u), Vector4::from(gamma_hat));
     let fl = update(&spec, ControllerChoice::Fldc, &flat, t, &q, &u, &g)?;
     let ra = update(&spec, ControllerChoice::Rafldc, &flat, t, &q, &u, &g)?;
@@ -411,7 +412,9 @@ fn reference<'py>(
     flat: Option<Py<PyAny>>,
     min_speed_mps: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let flat = any_flat(trajectory_json, flat)?;
+    let mut controller = ControllerSpec { min_ref_speed_mps: min_speed_mps, ..ControllerSpec::default() };
+    controller.params.d1_m = d_m;
+    let flat = any_flat(trajectory_json, flat, &controller)?;
     let cfg = ttwr_core::reference::ReferenceConfig {
         d_m,
         min_speed_mps,
@@ -425,15 +428,21 @@ fn reference<'py>(
     reference_dict(py, &r.map_err(err)?)
 }
 
-fn any_flat(trajectory_json: Option<&str>, flat: Option<Py<PyAny>>) -> PyResult<AnyFlat> {
+/// The flat output: a Python callable, or the trajectory table (a spline's unset limits from
+/// `controller`).
+fn any_flat(
+    trajectory_json: Option<&str>,
+    flat: Option<Py<PyAny>>,
+    controller: &ControllerSpec,
+) -> PyResult<AnyFlat> {
     Ok(match (trajectory_json, flat) {
         (_, Some(f)) => AnyFlat::Python(PyFlat { f, error: Mutex::new(None) }),
         (Some(j), None) => {
             let t: TrajectorySpec =
                 serde_json::from_str(j).map_err(|e| err(format!("malformed trajectory: {e}")))?;
-            AnyFlat::Builtin(t)
+            AnyFlat::Builtin(t.flat(controller).map_err(err)?)
         }
-        (None, None) => AnyFlat::Builtin(TrajectorySpec::default()),
+        (None, None) => AnyFlat::Builtin(TrajectorySpec::default().flat(controller).map_err(err)?),
     })
 }
 
@@ -616,6 +625,7 @@ fn _ttwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(recover_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(reference, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::run_summaries, m)?)?;
+    m.add_function(wrap_pyfunction!(flat_sample::sample_trajectory, m)?)?;
     m.add_class::<PyStepper>()?;
     Ok(())
 }

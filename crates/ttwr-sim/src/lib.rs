@@ -8,6 +8,7 @@
 
 pub mod atomic;
 pub mod builtins;
+pub mod builtins_spline;
 pub mod choice;
 pub mod control_log;
 pub mod control_message;
@@ -29,6 +30,7 @@ pub mod scenario;
 pub mod sim;
 pub mod stepper;
 pub mod summary;
+pub mod trajectory;
 
 pub use choice::{ControllerChoice, Mode};
 pub use error::SimError;

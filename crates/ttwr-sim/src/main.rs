@@ -273,10 +273,12 @@ fn main() -> ExitCode {
             run(&scenario, &controller, &mode, out, &compression, &max_log_bytes, summary)
         }
         Command::Recover { file, out } => done(recover(&file, out)),
-        Command::Scenarios => done(NAMES.iter().try_for_each(|name| {
-            let d = builtins::builtin(name).map(|s| s.description).unwrap_or_default();
-            say(&format!("{name:<26} {d}\n"))
-        })),
+        Command::Scenarios => {
+            done(NAMES.iter().chain(&ttwr_sim::builtins_spline::SPLINE_NAMES).try_for_each(|name| {
+                let d = builtins::builtin(name).map(|s| s.description).unwrap_or_default();
+                say(&format!("{name:<26} {d}\n"))
+            }))
+        }
         Command::Controllers => done(
             ControllerChoice::ALL
                 .iter()

@@ -5,7 +5,6 @@
 
 use serde::{Deserialize, Serialize};
 use ttwr_core::dynamic_control::{BOUNDARY_LAYER_PHI, ControllerConfig, ControllerKind};
-use ttwr_core::flat::Trajectory;
 use ttwr_core::kinematic_law::KinematicGains;
 use ttwr_core::params::VehicleParams;
 use ttwr_core::robust::RobustSettings;
@@ -67,10 +66,7 @@ impl Default for Initial {
     }
 }
 
-/// The flat output to track, as written in a scenario: the core's [`Trajectory`], a table
-/// tagged by `kind` (`paper` with `r`, `period_s`, `scale_m`, each defaulting to Sec. VII.B;
-/// `circle`, `line`, `lemniscate` with their fields).
-pub type TrajectorySpec = Trajectory<f64>;
+pub use crate::trajectory::TrajectorySpec;
 
 /// Vehicle parameters as written in a scenario: the fields of [`VehicleParams`] (SI units,
 /// Table I defaults, e.g. `m0_kg = 0.9`, `d0_m = 0.04` for the off-axle hitch).
@@ -368,10 +364,16 @@ impl Scenario {
         for (i, v) in self.initial.q.iter().chain(self.initial.u.iter()).enumerate() {
             finite(if i < 4 { "initial.q" } else { "initial.u" }, *v)?;
         }
-        self.trajectory.validate().map_err(|e| core_field("trajectory", &e))?;
+        if let TrajectorySpec::Builtin(t) = &self.trajectory {
+            t.validate().map_err(|e| core_field("trajectory", &e))?;
+        }
         let plant: VehicleParams<f64> = self.plant;
         plant.validate().map_err(|e| SimError::invalid("plant", &e.to_string()))?;
         self.controller.validate(self.dt_s)?;
+        // After the controller: a spline's default limits come from its model and law.
+        if let TrajectorySpec::Spline(spline) = &self.trajectory {
+            spline.validate(&self.controller, self.duration_s)?;
+        }
         if let Some(d) = &self.disturbance {
             finite("disturbance.amplitude", d.amplitude)?;
             finite("disturbance.onset_s", d.onset_s)?;

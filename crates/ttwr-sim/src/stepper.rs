@@ -4,7 +4,6 @@
 use nalgebra::Vector4;
 use ttwr_core::closed_loop::{FailureCause, Measurement, RunFailure, SampledControl};
 use ttwr_core::dynamic_control::{ControlOutput, Controller, euler_estimates};
-use ttwr_core::flat::Trajectory;
 use ttwr_core::plant::DivergenceLimits;
 use ttwr_core::robust::{RobustController, RobustState};
 use ttwr_core::{Configuration, Torque, Velocity};
@@ -14,11 +13,12 @@ use crate::error::SimError;
 use crate::plant::PlantState;
 use crate::scenario::Scenario;
 use crate::sim::{Simulation, robust_config};
+use crate::trajectory::ScenarioFlat;
 
 /// The `robust` controller and its state.
 #[derive(Debug, Clone)]
 struct Robust {
-    controller: RobustController<f64, Trajectory<f64>>,
+    controller: RobustController<f64, ScenarioFlat>,
     state: RobustState<f64>,
 }
 
@@ -33,7 +33,7 @@ struct Robust {
 #[derive(Debug, Clone)]
 pub struct Stepper {
     sim: Simulation,
-    controller: Controller<f64, Trajectory<f64>>,
+    controller: Controller<f64, ScenarioFlat>,
     /// The `robust` controller and its state when it is the choice.
     robust: Option<Robust>,
     gamma_hat: Vector4<f64>,
@@ -53,12 +53,12 @@ impl Stepper {
     /// The scenario's validation errors and an initial state at a singularity.
     pub fn new(scenario: &Scenario, choice: ControllerChoice) -> Result<Self, SimError> {
         let sim = Simulation::new(scenario, choice, Mode::Sampled)?;
-        let controller = *sim.controller();
+        let controller = sim.controller().clone();
         let robust = match choice {
             ControllerChoice::Robust => {
                 // Designed for the scenario's sample period, the period a camera loop runs at.
                 let config = robust_config(&scenario.controller, scenario.controller.sample_period_s);
-                let controller = RobustController::new(config, scenario.trajectory)?;
+                let controller = RobustController::new(config, sim.controller().flat().clone())?;
                 Some(Robust { state: controller.initial_state(), controller })
             }
             _ => None,

@@ -7,6 +7,7 @@
 use ttwr_core::dynamic_control::{ControllerKind, RobustTerm};
 use ttwr_core::flat::{Circle, Lemniscate, Line, PaperPath, Trajectory};
 use ttwr_core::kinematic_law::KinematicGains;
+use ttwr_sim::scenario::TrajectorySpec;
 use ttwr_sim::{Scenario, SimError};
 
 #[test]
@@ -18,9 +19,9 @@ fn every_trajectory_kind_round_trips_through_toml_as_the_core_type() {
         Trajectory::Lemniscate(Lemniscate { cx_m: 0.0, cy_m: 0.0, half_width_m: 0.6, rate_radps: 0.1 }),
     ];
     for t in kinds {
-        let s = Scenario { trajectory: t, ..Scenario::default() };
+        let s = Scenario { trajectory: t.into(), ..Scenario::default() };
         let back = Scenario::from_toml(&s.to_toml().unwrap()).unwrap();
-        assert_eq!(back.trajectory, t);
+        assert_eq!(back.trajectory, t.into());
     }
 }
 
@@ -28,9 +29,12 @@ fn every_trajectory_kind_round_trips_through_toml_as_the_core_type() {
 fn a_trajectory_table_as_written_before_loads_with_its_defaults() {
     // `kind` tags the table; the paper path's fields and the circle's phase default.
     let s = Scenario::from_toml("[trajectory]\nkind = \"paper\"\n").unwrap();
-    assert_eq!(s.trajectory, Trajectory::Paper(PaperPath::default()));
+    assert_eq!(s.trajectory, Trajectory::Paper(PaperPath::default()).into());
     let c = "[trajectory]\nkind = \"circle\"\ncx_m = 0.0\ncy_m = 0.0\nradius_m = 0.5\nrate_radps = 0.1\n";
-    let Trajectory::Circle(circle) = Scenario::from_toml(c).unwrap().trajectory else { panic!() };
+    let TrajectorySpec::Builtin(Trajectory::Circle(circle)) = Scenario::from_toml(c).unwrap().trajectory
+    else {
+        panic!()
+    };
     assert_eq!(circle.phase_rad, 0.0);
 }
 

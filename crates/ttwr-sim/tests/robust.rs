@@ -54,7 +54,8 @@ fn closed_loop(
 ) -> PlantState {
     let sim = Simulation::new(scenario, ControllerChoice::Fldc, Mode::Sampled).unwrap();
     let controller =
-        RobustController::new(robust_config(&scenario.controller, period_s), scenario.trajectory).unwrap();
+        RobustController::new(robust_config(&scenario.controller, period_s), sim.controller().flat().clone())
+            .unwrap();
     let mut state = controller.initial_state();
     let mut plant = sim
         .plant()

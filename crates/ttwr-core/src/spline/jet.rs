@@ -7,7 +7,12 @@ use crate::math::Real;
 
 /// Taylor coefficients at `at` (value, 1st, …, 5th divided by k!) of the Newton-form polynomial
 /// with nodes `z[..n]` and coefficients `c[..n]`.
-fn newton_to_taylor<T: Real>(z: &[T; 10], c: &[T; 10], n: usize, at: T) -> [T; 5] {
+fn newton_to_taylor<T: Real>(
+    z: &[T; 2 * HERMITE_WINDOW],
+    c: &[T; 2 * HERMITE_WINDOW],
+    n: usize,
+    at: T,
+) -> [T; 5] {
     // Only the first five Taylor coefficients are kept: higher ones never feed lower ones.
     let mut q = [T::zero(); 5];
     q[0] = c[n - 1];
@@ -34,12 +39,12 @@ fn derivatives<T: Real>(q: &[T; 5]) -> [T; 5] {
 }
 
 /// Derivatives 0..=4 at `at` of the polynomial of degree 2m − 1 with values `p[i]` and first
-/// derivatives `v[i]` at the m ≤ 5 distinct times `t[i]`.
+/// derivatives `v[i]` at the m ≤ 7 distinct times `t[i]`.
 pub(crate) fn hermite_derivatives<T: Real>(t: &[T], p: &[T], v: &[T], at: T) -> [T; 5] {
     let m = t.len().min(HERMITE_WINDOW);
     let n = 2 * m;
-    let mut z = [T::zero(); 10];
-    let mut d = [T::zero(); 10];
+    let mut z = [T::zero(); 2 * HERMITE_WINDOW];
+    let mut d = [T::zero(); 2 * HERMITE_WINDOW];
     for i in 0..m {
         z[2 * i] = t[i];
         z[2 * i + 1] = t[i];
@@ -59,8 +64,8 @@ pub(crate) fn hermite_derivatives<T: Real>(t: &[T], p: &[T], v: &[T], at: T) -> 
 /// times `t[i]` (a line or a parabola).
 pub(crate) fn lagrange_velocity<T: Real>(t: &[T], p: &[T], at: T) -> T {
     let m = t.len().min(LAGRANGE_WINDOW);
-    let mut z = [T::zero(); 10];
-    let mut d = [T::zero(); 10];
+    let mut z = [T::zero(); 2 * HERMITE_WINDOW];
+    let mut d = [T::zero(); 2 * HERMITE_WINDOW];
     z[..m].copy_from_slice(&t[..m]);
     d[..m].copy_from_slice(&p[..m]);
     for level in 1..m {
@@ -72,7 +77,7 @@ pub(crate) fn lagrange_velocity<T: Real>(t: &[T], p: &[T], at: T) -> T {
 }
 
 /// Knots in the window of the higher derivatives' fit (positions and velocities).
-pub(crate) const HERMITE_WINDOW: usize = 5;
+pub(crate) const HERMITE_WINDOW: usize = 7;
 /// Knots in the window of a velocity's fit from positions only (a parabola).
 pub(crate) const LAGRANGE_WINDOW: usize = 3;
 

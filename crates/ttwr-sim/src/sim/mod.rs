@@ -15,7 +15,7 @@ use ttwr_core::closed_loop::{
     FailureCause, FailureStage, LoopEnd, RunFailure, Timing, hold_step, run_continuous, run_sampled,
 };
 use ttwr_core::dynamic_control::{Controller, SampledController};
-use ttwr_core::flat::{FlatOutput, Trajectory};
+use ttwr_core::flat::FlatOutput;
 use ttwr_core::integrate::StepTimes;
 use ttwr_core::plant::DivergenceLimits;
 use ttwr_core::robust::RobustController;
@@ -27,6 +27,7 @@ use crate::plant::{Plant, PlantState, StepContext};
 use crate::record::Sink;
 use crate::scenario::Scenario;
 use crate::summary::{MetricsAccumulator, Summary};
+use crate::trajectory::ScenarioFlat;
 use observer::RunObserver;
 
 /// A run: scenario, controller and mode, validated and ready. Running it does not change it,
@@ -35,7 +36,7 @@ use observer::RunObserver;
 /// `F` is the flat output tracked: the scenario's built-in trajectory by default, or any
 /// [`FlatOutput`] given to [`Simulation::with_flat`] (a closure, a Python function, a spline).
 #[derive(Clone)]
-pub struct Simulation<F = Trajectory<f64>> {
+pub struct Simulation<F = ScenarioFlat> {
     scenario: Scenario,
     choice: ControllerChoice,
     mode: Mode,
@@ -64,7 +65,7 @@ impl Simulation {
     /// # Errors
     /// [`SimError::InvalidScenario`] or [`SimError::Core`] naming what is wrong.
     pub fn new(scenario: &Scenario, choice: ControllerChoice, mode: Mode) -> Result<Self, SimError> {
-        Simulation::with_flat(scenario, choice, mode, scenario.trajectory)
+        Simulation::with_flat(scenario, choice, mode, scenario.trajectory.flat(&scenario.controller)?)
     }
 }
 

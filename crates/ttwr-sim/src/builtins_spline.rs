@@ -1,0 +1,86 @@
+//! Built-in scenarios tracking splines through waypoints (`kind = "spline"`), kept apart from
+//! the paper's case studies ([`crate::builtins::NAMES`]) so that `ttwr-sim paper` and the golden
+//! summaries stay the paper's.
+
+use ttwr_core::flat::{FlatOutput, PaperPath};
+use ttwr_core::reference::{Reference, ReferenceConfig};
+
+use crate::scenario::{Initial, Scenario, TrajectorySpec};
+use crate::trajectory::SplineSpec;
+
+/// The spline scenarios' names, in report order.
+pub const SPLINE_NAMES: [&str; 2] = ["spline-paper", "spline-s-curve"];
+
+/// The paper path's own samples every `every_s` over `duration_s`: position, heading and speed
+/// at each, and the sample times as knot times.
+pub fn paper_path_samples(every_s: f64, duration_s: f64) -> SplineSpec {
+    let path = PaperPath::<f64>::default();
+    let count = (duration_s / every_s).round() as usize;
+    let times: Vec<f64> = (0..=count).map(|k| k as f64 * every_s).collect();
+    let waypoints = times
+        .iter()
+        .map(|&t| {
+            let s = path.sample(t);
+            vec![s.x[0], s.y[0], s.y[1].atan2(s.x[1]), s.x[1].hypot(s.y[1])]
+        })
+        .collect();
+    SplineSpec {
+        waypoints,
+        times_s: Some(times),
+        max_speed_mps: 0.06,
+        max_accel_mps2: 0.05,
+        ..SplineSpec::default()
+    }
+}
+
+/// The waypoints of `spline-s-curve`: an S through positions only [m], times from the profile.
+const S_CURVE_M: [[f64; 2]; 9] = [
+    [0.0, 0.0],
+    [0.4, 0.0],
+    [0.8, 0.1],
+    [1.1, 0.35],
+    [1.3, 0.7],
+    [1.5, 1.05],
+    [1.8, 1.3],
+    [2.2, 1.4],
+    [2.6, 1.4],
+];
+
+/// A spline built-in scenario by name, `None` for another name.
+pub fn builtin(name: &str) -> Option<Scenario> {
+    let base = Scenario { name: name.to_owned(), ..Scenario::default() };
+    match name {
+        "spline-paper" => Some(Scenario {
+            description: "paper-ideal tracking a spline through the paper path's own samples every 2 s \
+                          (position, heading, speed, time) instead of the analytic path."
+                .into(),
+            trajectory: TrajectorySpec::Spline(paper_path_samples(2.0, 50.0)),
+            ..base
+        }),
+        "spline-s-curve" => {
+            let spline = SplineSpec {
+                waypoints: S_CURVE_M.iter().map(|p| p.to_vec()).collect(),
+                max_speed_mps: 0.05,
+                max_accel_mps2: 0.02,
+                ..SplineSpec::default()
+            };
+            let built = spline.build(&base.controller).ok()?;
+            // A whole number of plant steps within the spline.
+            let duration_s = (built.end_s() / base.dt_s).floor() * base.dt_s;
+            let mut cfg = ReferenceConfig::new(base.controller.params.d1_m);
+            cfg.min_speed_mps = base.controller.min_ref_speed_mps;
+            let start = Reference::at(&built, 0.0, &cfg).ok()?;
+            Some(Scenario {
+                description: "An S-curve through nine (x, y) waypoints, times from the speed profile \
+                              (0.05 m/s, 0.02 m/s^2), starting on the reference at its speed."
+                    .into(),
+                duration_s,
+                initial: Initial { q: start.q().into(), u: start.u().into() },
+                trajectory: TrajectorySpec::Spline(spline),
+                windows: vec![[0.0, duration_s], [duration_s / 2.0, duration_s]],
+                ..base
+            })
+        }
+        _ => None,
+    }
+}
