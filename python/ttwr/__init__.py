@@ -28,6 +28,7 @@ from ttwr.names import Controller, ControllerName, Mode, ModeName
 from ttwr.params import ControllerSettings, Gains, VehicleParams
 from ttwr.result import SimResult
 from ttwr.scenario import Scenario, builtin_names
+from ttwr.spline import Spline
 from ttwr.trajectories import Circle, FlatFunction, Lemniscate, Line, PaperPath
 
 __all__ = [
@@ -47,6 +48,7 @@ __all__ = [
     "ReferenceState",
     "Scenario",
     "SimResult",
+    "Spline",
     "Stepper",
     "StepperControl",
     "TtwrError",

@@ -91,6 +91,7 @@ __all__ = [
     "recover_mcap",
     "reference",
     "run_summaries",
+    "sample_trajectory",
     "scenario_from_toml",
     "scenario_to_toml",
     "simulate",
@@ -193,6 +194,16 @@ def reference(
 ) -> _ReferenceDict:
     """The flatness map (7)–(10) at `t` for a trailer length `d_m`: the reference dict of
     `evaluate`."""
+
+def sample_trajectory(
+    trajectory_json: str,
+    t_s: Sequence[float],
+    controller_json: str | None = None,
+) -> tuple[list[list[float]], list[list[float]], list[float]]:
+    """(x, y, knot times) of the `[trajectory]` table `trajectory_json` at the times `t_s`: `x[i]`
+    and `y[i]` hold the value and the first four derivatives at `t_s[i]`; the knot times are a
+    spline's waypoint times (empty for an analytic trajectory). A spline's unset limits come
+    from `controller_json` (the defaults if absent)."""
 
 @final
 class Stepper:

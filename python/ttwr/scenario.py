@@ -82,7 +82,8 @@ class Scenario:
         elif trajectory is not None:
             if not hasattr(trajectory, "spec"):
                 raise _ttwr.TtwrError(
-                    "a scenario takes a built-in trajectory (PaperPath, Circle, Line, Lemniscate); "
+                    "a scenario takes a built-in trajectory "
+                    "(PaperPath, Circle, Line, Lemniscate, Spline); "
                     "pass a FlatFunction to ttwr.simulate(..., trajectory=...) instead"
                 )
             data["trajectory"] = trajectory.spec()

@@ -7,6 +7,7 @@ from dataclasses import asdict, dataclass
 from typing import Any, ClassVar
 
 from ttwr import _defaults
+from ttwr.spline import Spline
 
 _PAPER = _defaults.paper_trajectory()
 
@@ -101,7 +102,7 @@ class FlatFunction:
         return xs, ys
 
 
-Trajectory = PaperPath | Circle | Line | Lemniscate
+Trajectory = PaperPath | Circle | Line | Lemniscate | Spline
 
 
 def trajectory_from_spec(table: dict[str, Any]) -> Trajectory:
@@ -120,8 +121,10 @@ def trajectory_from_spec(table: dict[str, Any]) -> Trajectory:
             return Line(**fields)
         if kind == "lemniscate":
             return Lemniscate(**fields)
+        if kind == "spline":
+            return Spline.from_spec(table)
     except (KeyError, TypeError) as e:
         raise TtwrError(f"trajectory table of kind {kind!r}: {e}") from e
     raise TtwrError(
-        f"unknown trajectory kind {kind!r}: expected one of paper, circle, line, lemniscate"
+        f"unknown trajectory kind {kind!r}: expected one of paper, circle, line, lemniscate, spline"
     )
