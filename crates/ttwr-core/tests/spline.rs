@@ -68,7 +68,7 @@ fn the_paper_path_from_its_samples_every_2_s_is_within_1_mm() {
         worst_pos
     );
     assert!(worst_pos < 1e-3, "{worst_pos}");
-    assert!(worst_th0 < 1e-2, "{worst_th0}");
+    assert!(worst_th0 < 5e-3, "{worst_th0}");
 }
 
 /// A curvy untimed set with a stop in the middle.
@@ -193,6 +193,33 @@ fn f32_follows_f64() {
     }
     println!("f32 vs f64, relative, derivatives 0..=4: {worst:?}");
     assert!(worst.iter().all(|&e| e < 2e-3), "{worst:?}");
+    // Timed waypoints (the 7-knot fit) in f32 too: the paper path's samples.
+    let (w, times) = paper_waypoints();
+    let w32: Vec<Waypoint<f32>> = w
+        .iter()
+        .map(|w| Waypoint {
+            x_m: w.x_m as f32,
+            y_m: w.y_m as f32,
+            heading_rad: w.heading_rad.map(|h| h as f32),
+            speed_mps: w.speed_mps.map(|v| v as f32),
+            stop: false,
+        })
+        .collect();
+    let t32: Vec<f32> = times.iter().map(|&t| t as f32).collect();
+    let s64 = spline(&w, Some(&times), &p).unwrap();
+    let s32 = spline(&w32, Some(&t32), &p32).unwrap();
+    let mut worst = [0.0f64; 5];
+    for i in 0..=1000 {
+        let t = 50.0 * i as f64 / 1000.0;
+        let (a, b) = (s64.sample(t), s32.sample(t as f32));
+        for k in 0..5 {
+            let scale = a.x[k].abs().max(a.y[k].abs()).max(1e-3);
+            worst[k] =
+                worst[k].max((a.x[k] - b.x[k] as f64).abs().max((a.y[k] - b.y[k] as f64).abs()) / scale);
+        }
+    }
+    println!("f32 vs f64, timed paper samples, relative to each derivative's size: {worst:?}");
+    assert!(worst.iter().all(|&e| e < 1e-2), "{worst:?}");
 }
 
 #[test]

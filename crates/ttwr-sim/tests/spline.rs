@@ -118,3 +118,19 @@ fn bad_spline_tables_are_refused_naming_the_field() {
     let e = refusal(&format!("{SPLINE_TOML}max_curvature_1pm = 0.5\n"));
     assert!(e.contains("invalid scenario field `trajectory.waypoints`: segment "), "{e}");
 }
+
+#[test]
+fn the_cli_lists_and_shows_the_spline_scenarios() {
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_ttwr-sim")).args(args).output().unwrap();
+        assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let listing = run(&["scenarios"]);
+    for name in ttwr_sim::builtins_spline::SPLINE_NAMES {
+        assert!(listing.contains(name), "{name} missing from `scenarios`");
+        let shown = run(&["show", name]);
+        assert!(shown.contains("kind = \"spline\""), "{shown}");
+        assert_eq!(Scenario::from_toml(&shown).unwrap(), builtin(name).unwrap());
+    }
+}

@@ -1,7 +1,7 @@
 //! The derivatives a knot carries, estimated from its neighbours: the (confluent) Hermite
-//! interpolating polynomial through up to five consecutive knots, expanded as a Taylor series at
-//! the knot. Local, so one far waypoint does not disturb the rest, and exact for polynomials of
-//! the interpolant's degree (degree 9 through five knots' positions and velocities).
+//! interpolating polynomial through up to seven consecutive knots, expanded as a Taylor series
+//! at the knot. Local, so one far waypoint does not disturb the rest, and exact for polynomials
+//! of the interpolant's degree (2m − 1 through m knots' positions and velocities).
 
 use crate::math::Real;
 
@@ -76,9 +76,11 @@ pub(crate) fn lagrange_velocity<T: Real>(t: &[T], p: &[T], at: T) -> T {
     newton_to_taylor(&z, &d, m, at)[1]
 }
 
-/// Knots in the window of the higher derivatives' fit (positions and velocities).
+/// Knots in the window of the higher derivatives' fit of timed waypoints (positions, velocities
+/// and times are data, so a high degree adds accuracy: degree 13).
 pub(crate) const HERMITE_WINDOW: usize = 7;
-/// Knots in the window of a velocity's fit from positions only (a parabola).
+/// Knots in the window of a velocity's fit from positions only (a parabola), and of the higher
+/// derivatives' fit of untimed waypoints (their velocities are estimates: degree 5).
 pub(crate) const LAGRANGE_WINDOW: usize = 3;
 
 /// The window of up to `size` (odd) consecutive knots centred on knot `i` of `n`, shifted inwards

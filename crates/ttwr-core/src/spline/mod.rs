@@ -379,8 +379,8 @@ fn build<T: Real>(knots: &Knots<'_, T>, timed: bool, profile: &SpeedProfile<T>, 
 }
 
 /// The jets (derivatives 0..=4 of x and y) at knot `i`: position and velocity as given or
-/// estimated, acceleration, jerk and snap from the Hermite quintic through the neighbouring
-/// knots. At a stop the higher derivatives are projected on the direction of motion, so that the
+/// estimated, acceleration, jerk and snap from the Hermite interpolant through the neighbouring
+/// knots (seven for timed waypoints, three for untimed ones). At a stop the higher derivatives are projected on the direction of motion, so that the
 /// path is straight to fourth order there and its curvature stays bounded as the speed vanishes.
 fn knot_jet<T: Real>(
     knots: &Knots<'_, T>,
