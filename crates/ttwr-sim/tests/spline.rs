@@ -20,7 +20,11 @@ impl Sink for Track {
 }
 
 fn track(scenario: &Scenario) -> Track {
-    let sim = Simulation::new(scenario, ControllerChoice::Fldc, Mode::Continuous).unwrap();
+    track_in(scenario, Mode::Continuous)
+}
+
+fn track_in(scenario: &Scenario, mode: Mode) -> Track {
+    let sim = Simulation::new(scenario, ControllerChoice::Fldc, mode).unwrap();
     let mut t = Track::default();
     let summary = sim.run(&mut t).unwrap();
     assert!(summary.survived, "{}: {:?}", scenario.name, summary.failure);
@@ -29,22 +33,24 @@ fn track(scenario: &Scenario) -> Track {
 
 #[test]
 fn tracking_the_spline_through_the_paper_samples_matches_the_analytic_path_within_1_mm() {
-    let analytic = track(&builtin("paper-ideal").unwrap());
-    let spline = track(&builtin("spline-paper").unwrap());
-    assert_eq!(analytic.0.len(), spline.0.len());
-    let n = analytic.0.len() as f64;
-    let (mut sq_pos, mut sq_lat) = (0.0, 0.0);
-    for (a, s) in analytic.0.iter().zip(&spline.0) {
-        sq_pos += (a.0 - s.0).powi(2) + (a.1 - s.1).powi(2);
-        sq_lat += (a.2 - s.2).powi(2);
+    for mode in [Mode::Continuous, Mode::Sampled] {
+        let analytic = track_in(&builtin("paper-ideal").unwrap(), mode);
+        let spline = track_in(&builtin("spline-paper").unwrap(), mode);
+        assert_eq!(analytic.0.len(), spline.0.len());
+        let n = analytic.0.len() as f64;
+        let (mut sq_pos, mut sq_lat) = (0.0, 0.0);
+        for (a, s) in analytic.0.iter().zip(&spline.0) {
+            sq_pos += (a.0 - s.0).powi(2) + (a.1 - s.1).powi(2);
+            sq_lat += (a.2 - s.2).powi(2);
+        }
+        let (rms_pos, rms_lat) = ((sq_pos / n).sqrt(), (sq_lat / n).sqrt());
+        println!(
+            "FLDC {mode}, paper-ideal, 0-50 s: RMS trailer-position difference spline vs analytic = \
+             {rms_pos:.3e} m, RMS lateral-error difference = {rms_lat:.3e} m"
+        );
+        assert!(rms_pos <= 1e-3, "{mode}: {rms_pos}");
+        assert!(rms_lat <= 1e-3, "{mode}: {rms_lat}");
     }
-    let (rms_pos, rms_lat) = ((sq_pos / n).sqrt(), (sq_lat / n).sqrt());
-    println!(
-        "FLDC, paper-ideal, 0-50 s: RMS trailer-position difference spline vs analytic = {rms_pos:.3e} m, \
-         RMS lateral-error difference = {rms_lat:.3e} m"
-    );
-    assert!(rms_pos <= 1e-3, "{rms_pos}");
-    assert!(rms_lat <= 1e-3, "{rms_lat}");
 }
 
 #[test]
