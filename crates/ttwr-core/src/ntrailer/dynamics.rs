@@ -70,7 +70,7 @@ impl<T: Real, const N: usize, const D: usize> NTrailerModel<T, N, D> {
         m
     }
 
-    /// The kinetic energy ½·q̇ᵀM(q)q̇ [J].
+    /// The kinetic energy ½·q̇ᵀM(q)q̇ \[J\].
     pub fn kinetic_energy(&self, t: &ChainTrig<T, D>, q_dot: &SVector<T, D>) -> T {
         (q_dot.transpose() * self.mass_matrix(t) * q_dot)[(0, 0)] * crate::math::lit(0.5)
     }

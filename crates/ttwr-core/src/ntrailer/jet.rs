@@ -52,8 +52,8 @@ impl<T: Real> Jet<T> {
     pub fn dt(&self) -> Self {
         let mut coef = [T::zero(); JET_LEN];
         let len = self.len.saturating_sub(1);
-        for k in 0..len {
-            coef[k] = self.coef[k + 1] * lit::<T>((k + 1) as f64);
+        for (k, c) in coef.iter_mut().enumerate().take(len) {
+            *c = self.coef[k + 1] * lit::<T>((k + 1) as f64);
         }
         Self { coef, len }
     }
@@ -62,8 +62,8 @@ impl<T: Real> Jet<T> {
     pub fn add(&self, g: &Self) -> Self {
         let len = self.len.min(g.len);
         let mut coef = [T::zero(); JET_LEN];
-        for k in 0..len {
-            coef[k] = self.coef[k] + g.coef[k];
+        for ((c, a), b) in coef.iter_mut().zip(&self.coef).zip(&g.coef).take(len) {
+            *c = *a + *b;
         }
         Self { coef, len }
     }
@@ -86,12 +86,8 @@ impl<T: Real> Jet<T> {
     pub fn mul(&self, g: &Self) -> Self {
         let len = self.len.min(g.len);
         let mut coef = [T::zero(); JET_LEN];
-        for k in 0..len {
-            let mut acc = T::zero();
-            for j in 0..=k {
-                acc += self.coef[j] * g.coef[k - j];
-            }
-            coef[k] = acc;
+        for (k, c) in coef.iter_mut().enumerate().take(len) {
+            *c = (0..=k).fold(T::zero(), |acc, j| acc + self.coef[j] * g.coef[k - j]);
         }
         Self { coef, len }
     }

@@ -114,7 +114,7 @@ pub struct ChainControlOutput<T, const D: usize> {
     pub eps: Vector2<T>,
     /// τ [N·m] before any actuator saturation.
     pub tau: Torque<T>,
-    /// V = (e_x² + e_y²)/2 + (1 − cos e_θ)/k_y, the tractor law's Lyapunov function [m²].
+    /// V = (e_x² + e_y²)/2 + (1 − cos e_θ)/k_y, the tractor law's Lyapunov function \[m²\].
     pub lyapunov_m2: T,
 }
 

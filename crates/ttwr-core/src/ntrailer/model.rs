@@ -174,16 +174,12 @@ impl<T: Real, const N: usize, const D: usize> NTrailerModel<T, N, D> {
         };
         let mut mass_moment = [T::zero(); D];
         let mut inertia = SMatrix::<T, D, D>::zeros();
+        // Sums over every body i of m_i times its arms (positions 0, 1 carry no mass).
+        let over_bodies = |f: &dyn Fn(usize) -> T| (2..D).fold(T::zero(), |acc, i| acc + masses[i] * f(i));
         for j in 2..D {
-            for i in 2..D {
-                mass_moment[j] += masses[i] * arm(i, j);
-            }
+            mass_moment[j] = over_bodies(&|i| arm(i, j));
             for k in 2..D {
-                let mut g = T::zero();
-                for i in 2..D {
-                    g += masses[i] * arm(i, j) * arm(i, k);
-                }
-                inertia[(j, k)] = g;
+                inertia[(j, k)] = over_bodies(&|i| arm(i, j) * arm(i, k));
             }
             inertia[(j, j)] += inertias[j];
         }
