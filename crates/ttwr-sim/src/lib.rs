@@ -8,6 +8,7 @@
 
 pub mod atomic;
 pub mod builtins;
+pub mod builtins_ntrailer;
 pub mod choice;
 pub mod control_log;
 pub mod control_message;
@@ -19,6 +20,8 @@ pub mod log_reader;
 pub mod mcap_log;
 pub mod mcap_read;
 pub mod name;
+pub mod ntrailer_log;
+pub mod ntrailer_run;
 pub mod plant;
 pub mod plausibility;
 pub mod record;

@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use ttwr_sim::atomic;
 use ttwr_sim::builtins::{self, NAMES};
+use ttwr_sim::builtins_ntrailer;
 use ttwr_sim::folder_lock::FolderLock;
 use ttwr_sim::interrupt;
 use ttwr_sim::limits::{self, Limits};
@@ -48,9 +49,10 @@ enum Command {
     Run {
         /// Built-in name or path to a TOML scenario.
         scenario: String,
-        /// fldc, rafldc, rafldc-sat or robust (docs/robust.md).
-        #[arg(long, default_value = "rafldc-sat")]
-        controller: String,
+        /// fldc, rafldc, rafldc-sat or robust (docs/robust.md); default rafldc-sat. An N-trailer
+        /// scenario (ntrailer-*) has one controller, chain-cascade (docs/ntrailer.md).
+        #[arg(long)]
+        controller: Option<String>,
         /// continuous or sampled.
         #[arg(long, default_value = "continuous")]
         mode: String,
@@ -210,6 +212,49 @@ fn run(
     Ok(ExitCode::SUCCESS)
 }
 
+/// `ttwr-sim run ntrailer-*`: an N-trailer run (docs/ntrailer.md) with its MCAP log and summary.
+fn run_chain(
+    scenario: &str,
+    controller: Option<&str>,
+    mode: &str,
+    out: Option<PathBuf>,
+    compression: &str,
+    summary_path: Option<PathBuf>,
+) -> Result<ExitCode> {
+    use ttwr_sim::ntrailer_run::{CHAIN_CONTROLLER, run_chain};
+    if let Some(c) = controller.filter(|c| *c != CHAIN_CONTROLLER) {
+        bail!(
+            "invalid --controller `{c}`: {scenario} is an N-trailer scenario, whose one controller is {CHAIN_CONTROLLER}"
+        );
+    }
+    let s = builtins_ntrailer::builtin(scenario)?;
+    let mode: Mode = mode.parse()?;
+    let compression: LogCompression = compression.parse()?;
+    let path = out
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}__{CHAIN_CONTROLLER}__{mode}.mcap", s.name)));
+    let folder = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let _lock = FolderLock::acquire(folder)?;
+    let mut sink = ttwr_sim::ntrailer_log::ChainMcapSink::create(&path, &s, compression)?;
+    let summary = match run_chain(&s, mode, &mut sink) {
+        Ok(summary) => summary,
+        Err(e @ SimError::Interrupted { signal, .. }) => {
+            drop(sink);
+            eprintln!("error: {e}; log: {}", ttwr_sim::atomic::tagged_path(&path, "partial").display());
+            return Ok(ExitCode::from(interrupt::exit_code(signal)));
+        }
+        Err(e) => return Err(e.into()),
+    };
+    say(&format!("{}\n", summary.line()))?;
+    let summary_path = summary_path.unwrap_or_else(|| path.with_extension("summary.json"));
+    atomic::write(&summary_path, serde_json::to_string_pretty(&summary)?.as_bytes())
+        .with_context(|| format!("{}: cannot write the summary", summary_path.display()))?;
+    say(&format!("log: {}\nsummary: {}\n", path.display(), summary_path.display()))?;
+    if !summary.survived {
+        bail!("the run stopped early: {}", summary.failure.unwrap_or_default());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn recover(file: &std::path::Path, out: Option<PathBuf>) -> Result<()> {
     let out = out.unwrap_or_else(|| ttwr_sim::recover::default_output(file));
     let r = ttwr_sim::recover::recover_file(file, &out)?;
@@ -270,13 +315,28 @@ fn main() -> ExitCode {
             paper(out, &mode, workers, &compression, &max_log_bytes)
         }
         Command::Run { scenario, controller, mode, out, compression, max_log_bytes, summary } => {
-            run(&scenario, &controller, &mode, out, &compression, &max_log_bytes, summary)
+            if builtins_ntrailer::NAMES.contains(&scenario.as_str()) {
+                run_chain(&scenario, controller.as_deref(), &mode, out, &compression, summary)
+            } else {
+                let controller = controller.as_deref().unwrap_or("rafldc-sat");
+                run(&scenario, controller, &mode, out, &compression, &max_log_bytes, summary)
+            }
         }
         Command::Recover { file, out } => done(recover(&file, out)),
-        Command::Scenarios => done(NAMES.iter().try_for_each(|name| {
-            let d = builtins::builtin(name).map(|s| s.description).unwrap_or_default();
-            say(&format!("{name:<26} {d}\n"))
-        })),
+        Command::Scenarios => done(
+            NAMES
+                .iter()
+                .try_for_each(|name| {
+                    let d = builtins::builtin(name).map(|s| s.description).unwrap_or_default();
+                    say(&format!("{name:<26} {d}\n"))
+                })
+                .and_then(|()| {
+                    builtins_ntrailer::NAMES.iter().try_for_each(|name| {
+                        let d = builtins_ntrailer::builtin(name).map(|s| s.description).unwrap_or_default();
+                        say(&format!("{name:<26} {d}\n"))
+                    })
+                }),
+        ),
         Command::Controllers => done(
             ControllerChoice::ALL
                 .iter()

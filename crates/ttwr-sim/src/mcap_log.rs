@@ -35,8 +35,8 @@ pub const TF_TOPIC: &str = "/tf";
 /// Topic of the scene.
 pub const SCENE_TOPIC: &str = "/scene";
 
-const FRAME_TRANSFORMS_SCHEMA: &str = r#"{"title":"foxglove.FrameTransforms","type":"object","properties":{"transforms":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}},"parent_frame_id":{"type":"string"},"child_frame_id":{"type":"string"},"translation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},"rotation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}}}}"#;
-const SCENE_UPDATE_SCHEMA: &str = r#"{"title":"foxglove.SceneUpdate","type":"object","properties":{"deletions":{"type":"array"},"entities":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object"},"frame_id":{"type":"string"},"id":{"type":"string"},"lifetime":{"type":"object"},"frame_locked":{"type":"boolean"},"metadata":{"type":"array"},"arrows":{"type":"array"},"cubes":{"type":"array"},"spheres":{"type":"array"},"cylinders":{"type":"array"},"lines":{"type":"array"},"triangles":{"type":"array"},"texts":{"type":"array"},"models":{"type":"array"}}}}}}"#;
+pub(crate) const FRAME_TRANSFORMS_SCHEMA: &str = r#"{"title":"foxglove.FrameTransforms","type":"object","properties":{"transforms":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}},"parent_frame_id":{"type":"string"},"child_frame_id":{"type":"string"},"translation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},"rotation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}}}}"#;
+pub(crate) const SCENE_UPDATE_SCHEMA: &str = r#"{"title":"foxglove.SceneUpdate","type":"object","properties":{"deletions":{"type":"array"},"entities":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object"},"frame_id":{"type":"string"},"id":{"type":"string"},"lifetime":{"type":"object"},"frame_locked":{"type":"boolean"},"metadata":{"type":"array"},"arrows":{"type":"array"},"cubes":{"type":"array"},"spheres":{"type":"array"},"cylinders":{"type":"array"},"lines":{"type":"array"},"triangles":{"type":"array"},"texts":{"type":"array"},"models":{"type":"array"}}}}}}"#;
 
 /// Writes one run to an MCAP file. The writer is finished in [`Sink::end`], and also when the
 /// sink is dropped early, so that a file is always finished and readable. A file made by
@@ -78,13 +78,13 @@ fn ns(step: u64, dt_ns: u64) -> u64 {
     step * dt_ns
 }
 
-fn stamp(t_ns: u64) -> serde_json::Value {
+pub(crate) fn stamp(t_ns: u64) -> serde_json::Value {
     json!({"sec": t_ns / 1_000_000_000, "nsec": t_ns % 1_000_000_000})
 }
 
 /// A number as JSON: Rust's `Display` of a finite f64 is a valid JSON number (never an
 /// exponent, never `inf`); non-finite values, which JSON cannot hold, become null.
-fn write_number(out: &mut String, v: f64) {
+pub(crate) fn write_number(out: &mut String, v: f64) {
     use std::fmt::Write as _;
     if v.is_finite() {
         let _ = write!(out, "{v}");
@@ -94,7 +94,7 @@ fn write_number(out: &mut String, v: f64) {
 }
 
 /// One `foxglove.FrameTransform` (world → `child`) as JSON, without allocating.
-fn write_transform(out: &mut String, t_ns: u64, child: &str, x: f64, y: f64, yaw: f64) {
+pub(crate) fn write_transform(out: &mut String, t_ns: u64, child: &str, x: f64, y: f64, yaw: f64) {
     use std::fmt::Write as _;
     let (s, c) = (0.5 * yaw).sin_cos();
     let _ = write!(
@@ -113,15 +113,15 @@ fn write_transform(out: &mut String, t_ns: u64, child: &str, x: f64, y: f64, yaw
     out.push_str("}}");
 }
 
-fn color(r: f64, g: f64, b: f64, a: f64) -> serde_json::Value {
+pub(crate) fn color(r: f64, g: f64, b: f64, a: f64) -> serde_json::Value {
     json!({"r": r, "g": g, "b": b, "a": a})
 }
 
-fn pose(x: f64, y: f64, z: f64) -> serde_json::Value {
+pub(crate) fn pose(x: f64, y: f64, z: f64) -> serde_json::Value {
     json!({"position": {"x": x, "y": y, "z": z}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}})
 }
 
-fn entity(
+pub(crate) fn entity(
     frame: &str,
     id: &str,
     cubes: serde_json::Value,
@@ -133,6 +133,85 @@ fn entity(
         "frame_locked": true, "metadata": [], "arrows": [], "cubes": cubes, "spheres": spheres,
         "cylinders": [], "lines": lines, "triangles": [], "texts": [], "models": [],
     })
+}
+
+/// A line strip through `points` in the entity's frame.
+fn line(points: serde_json::Value, c: serde_json::Value, thickness: f64) -> serde_json::Value {
+    json!({"type": 0, "pose": pose(0.0, 0.0, 0.0), "thickness": thickness, "scale_invariant": false,
+           "points": points, "color": c, "colors": [], "indices": []})
+}
+
+/// A 4 cm high box centred at (x, y) of the entity's frame.
+fn cube(x: f64, y: f64, sx: f64, sy: f64, c: serde_json::Value) -> serde_json::Value {
+    json!({"pose": pose(x, y, 0.02), "size": {"x": sx, "y": sy, "z": 0.04}, "color": c})
+}
+
+/// A trailer in frame `frame` (its axle midpoint): a box and its hitch bar of `length_m` forward.
+pub(crate) fn trailer_entity(frame: &str, length_m: f64) -> serde_json::Value {
+    entity(
+        frame,
+        frame,
+        json!([cube(0.04, 0.0, 0.10, 0.10, color(0.8, 0.2, 0.2, 0.8))]),
+        json!([line(
+            json!([{"x": 0.0, "y": 0.0, "z": 0.03}, {"x": length_m, "y": 0.0, "z": 0.03}]),
+            color(0.9, 0.9, 0.9, 1.0),
+            0.008
+        )]),
+        json!([]),
+    )
+}
+
+/// The tractor in frame `tractor`: body, two wheels of half track `b_m`, and the off-axle bar
+/// of `d0_m` back to the hitch.
+pub(crate) fn tractor_entity(b_m: f64, d0_m: f64) -> serde_json::Value {
+    entity(
+        "tractor",
+        "tractor",
+        json!([
+            cube(0.03, 0.0, 0.10, 2.0 * b_m - 0.02, color(0.2, 0.4, 0.9, 0.8)),
+            cube(0.0, b_m, 0.052, 0.012, color(0.1, 0.1, 0.1, 1.0)),
+            cube(0.0, -b_m, 0.052, 0.012, color(0.1, 0.1, 0.1, 1.0))
+        ]),
+        json!([line(
+            json!([{"x": 0.0, "y": 0.0, "z": 0.03}, {"x": -d0_m, "y": 0.0, "z": 0.03}]),
+            color(0.9, 0.9, 0.9, 1.0),
+            0.008
+        )]),
+        json!([]),
+    )
+}
+
+/// The reference point in frame `reference`: a green sphere.
+pub(crate) fn reference_entity() -> serde_json::Value {
+    entity(
+        "reference",
+        "reference",
+        json!([]),
+        json!([]),
+        json!([{"pose": pose(0.0, 0.0, 0.01), "size": {"x": 0.02, "y": 0.02, "z": 0.02}, "color": color(0.1, 0.9, 0.2, 1.0)}]),
+    )
+}
+
+/// The reference path `xy(t)` sampled every 50 ms over `duration_s` (at most 20,000 points).
+pub(crate) fn sampled_path(duration_s: f64, xy: impl Fn(f64) -> (f64, f64)) -> Vec<serde_json::Value> {
+    let n = ((duration_s / 0.05).ceil() as usize).clamp(2, 20_000);
+    (0..=n)
+        .map(|i| {
+            let (x, y) = xy(duration_s * i as f64 / n as f64);
+            json!({"x": x, "y": y, "z": 0.0})
+        })
+        .collect()
+}
+
+/// The reference path through `points` (world frame).
+pub(crate) fn path_entity(points: Vec<serde_json::Value>) -> serde_json::Value {
+    entity(
+        "world",
+        "reference-path",
+        json!([]),
+        json!([line(json!(points), color(0.1, 0.8, 0.2, 0.6), 0.004)]),
+        json!([]),
+    )
 }
 
 impl McapSink<BufWriter<File>> {
@@ -252,60 +331,15 @@ impl<W: Write + Seek> McapSink<W> {
     fn write_scene<F: FlatOutput<f64> + Clone>(&mut self, sim: &Simulation<F>) -> Result<(), SimError> {
         let g = self.geometry;
         let s = sim.scenario();
-        // The reference path, sampled every 50 ms over the run.
         let flat = sim.controller().flat();
-        let n = ((s.duration_s / 0.05).ceil() as usize).clamp(2, 20_000);
-        let points: Vec<_> = (0..=n)
-            .map(|i| {
-                let f = flat.sample(s.duration_s * i as f64 / n as f64);
-                json!({"x": f.x[0], "y": f.y[0], "z": 0.0})
-            })
-            .collect();
-        let line = |points: serde_json::Value, c: serde_json::Value, thickness: f64| {
-            json!({"type": 0, "pose": pose(0.0, 0.0, 0.0), "thickness": thickness, "scale_invariant": false,
-                   "points": points, "color": c, "colors": [], "indices": []})
-        };
-        let cube = |x: f64, y: f64, sx: f64, sy: f64, c: serde_json::Value| json!({"pose": pose(x, y, 0.02), "size": {"x": sx, "y": sy, "z": 0.04}, "color": c});
-        let trailer = entity(
-            "trailer",
-            "trailer",
-            json!([cube(0.04, 0.0, 0.10, 0.10, color(0.8, 0.2, 0.2, 0.8))]),
-            json!([line(
-                json!([{"x": 0.0, "y": 0.0, "z": 0.03}, {"x": g.d1, "y": 0.0, "z": 0.03}]),
-                color(0.9, 0.9, 0.9, 1.0),
-                0.008
-            )]),
-            json!([]),
-        );
-        let tractor = entity(
-            "tractor",
-            "tractor",
-            json!([
-                cube(0.03, 0.0, 0.10, 2.0 * g.b - 0.02, color(0.2, 0.4, 0.9, 0.8)),
-                cube(0.0, g.b, 0.052, 0.012, color(0.1, 0.1, 0.1, 1.0)),
-                cube(0.0, -g.b, 0.052, 0.012, color(0.1, 0.1, 0.1, 1.0))
-            ]),
-            json!([line(
-                json!([{"x": 0.0, "y": 0.0, "z": 0.03}, {"x": -g.d0, "y": 0.0, "z": 0.03}]),
-                color(0.9, 0.9, 0.9, 1.0),
-                0.008
-            )]),
-            json!([]),
-        );
-        let reference = entity(
-            "reference",
-            "reference",
-            json!([]),
-            json!([]),
-            json!([{"pose": pose(0.0, 0.0, 0.01), "size": {"x": 0.02, "y": 0.02, "z": 0.02}, "color": color(0.1, 0.9, 0.2, 1.0)}]),
-        );
-        let path = entity(
-            "world",
-            "reference-path",
-            json!([]),
-            json!([line(json!(points), color(0.1, 0.8, 0.2, 0.6), 0.004)]),
-            json!([]),
-        );
+        let points = sampled_path(s.duration_s, |t| {
+            let f = flat.sample(t);
+            (f.x[0], f.y[0])
+        });
+        let trailer = trailer_entity("trailer", g.d1);
+        let tractor = tractor_entity(g.b, g.d0);
+        let reference = reference_entity();
+        let path = path_entity(points);
         let scene = json!({"deletions": [], "entities": [path, trailer, tractor, reference]});
         let bytes = serde_json::to_vec(&scene)?;
         let ch = self.scene;
@@ -376,7 +410,7 @@ impl<W: Write + Seek> McapSink<W> {
     }
 }
 
-fn json_map(v: &serde_json::Value) -> BTreeMap<String, String> {
+pub(crate) fn json_map(v: &serde_json::Value) -> BTreeMap<String, String> {
     match v {
         serde_json::Value::Object(m) => m.iter().map(|(k, v)| (k.clone(), v.to_string())).collect(),
         other => BTreeMap::from([("value".to_owned(), other.to_string())]),

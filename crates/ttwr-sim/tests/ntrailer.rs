@@ -1,0 +1,148 @@
+//! N-trailer runs in the simulator: the built-in lemniscates meet the goal (N = 2, 3: RMS lateral
+//! error of the last trailer ≤ 10 mm over the second half, continuous and sampled at 33 ms),
+//! their MCAP log has every body in the 3D scene at the chain's geometry, the CLI runs them,
+//! and they stay out of the paper's name list.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::io::Cursor;
+use std::process::Command;
+
+use ttwr_sim::builtins_ntrailer::{self, lemniscate_scenario};
+use ttwr_sim::mcap_log::LogCompression;
+use ttwr_sim::ntrailer_log::{CHAIN_TOPIC, ChainMcapSink};
+use ttwr_sim::ntrailer_run::{NullChainSink, run_chain};
+use ttwr_sim::{Mode, SimError};
+
+#[test]
+fn two_and_three_trailer_lemniscates_meet_the_goal() {
+    for name in ["ntrailer-2-lemniscate", "ntrailer-3-lemniscate"] {
+        let s = builtins_ntrailer::builtin(name).unwrap();
+        for mode in [Mode::Continuous, Mode::Sampled] {
+            let summary = run_chain(&s, mode, &mut NullChainSink).unwrap();
+            println!("{}", summary.line());
+            assert!(summary.survived, "{name} {mode}");
+            assert!(
+                summary.rms_lateral_last_half_m <= 0.010,
+                "{name} {mode}: {}",
+                summary.rms_lateral_last_half_m
+            );
+            assert!(summary.max_abs_hitch_rad < 1.5 && summary.max_abs_tau_nm <= 1.0);
+            assert_eq!(summary.steps, 120_000);
+        }
+    }
+}
+
+#[test]
+fn the_log_shows_every_body_at_the_chain_geometry() {
+    let s = lemniscate_scenario(3, 2.0);
+    let mut buf = Cursor::new(Vec::new());
+    {
+        let mut sink = ChainMcapSink::new(&mut buf, &s, LogCompression::Lz4).unwrap();
+        let summary = run_chain(&s, Mode::Continuous, &mut sink).unwrap();
+        assert!(summary.survived);
+    }
+    let bytes = buf.into_inner();
+    let mut per_topic: BTreeMap<String, usize> = BTreeMap::new();
+    let mut frames = BTreeSet::new();
+    let mut scene_ids = BTreeSet::new();
+    let mut worst_bar: f64 = 0.0;
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = message.unwrap();
+        *per_topic.entry(m.channel.topic.clone()).or_default() += 1;
+        let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        match m.channel.topic.as_str() {
+            "/tf" => {
+                let mut at = BTreeMap::new();
+                for t in v["transforms"].as_array().unwrap() {
+                    let id = t["child_frame_id"].as_str().unwrap().to_owned();
+                    at.insert(
+                        id.clone(),
+                        (t["translation"]["x"].as_f64().unwrap(), t["translation"]["y"].as_f64().unwrap()),
+                    );
+                    frames.insert(id);
+                }
+                // Consecutive axles are one hitch bar (0.17 m) apart.
+                for (a, b) in [("tractor", "trailer1"), ("trailer1", "trailer2"), ("trailer2", "trailer3")] {
+                    let (pa, pb) = (at[a], at[b]);
+                    worst_bar = worst_bar.max(((pa.0 - pb.0).hypot(pa.1 - pb.1) - 0.17).abs());
+                }
+            }
+            "/scene" => {
+                for e in v["entities"].as_array().unwrap() {
+                    scene_ids.insert(e["id"].as_str().unwrap().to_owned());
+                }
+            }
+            t if t == CHAIN_TOPIC => {
+                assert_eq!(v["hitch_rad"].as_array().unwrap().len(), 3);
+                assert!(v["lateral_error_m"].is_number() && v["tau"].as_array().unwrap().len() == 2);
+            }
+            other => panic!("unexpected topic {other}"),
+        }
+    }
+    let want: BTreeSet<String> =
+        ["tractor", "trailer1", "trailer2", "trailer3", "reference"].map(String::from).into();
+    assert_eq!(frames, want);
+    assert!(
+        want.iter().all(|f| scene_ids.contains(f)) && scene_ids.contains("reference-path"),
+        "{scene_ids:?}"
+    );
+    assert!(worst_bar < 1e-12, "hitch bars off by {worst_bar} m");
+    // 2 s at 20 ms: 101 transforms and chain messages, one scene.
+    assert_eq!(per_topic["/tf"], 101);
+    assert_eq!(per_topic[CHAIN_TOPIC], 101);
+    assert_eq!(per_topic["/scene"], 1);
+}
+
+#[test]
+fn invalid_chain_scenarios_name_the_field() {
+    let mut s = lemniscate_scenario(2, 1.0);
+    s.trailers = 6;
+    let err = run_chain(&s, Mode::Continuous, &mut NullChainSink).unwrap_err();
+    assert!(matches!(&err, SimError::InvalidScenario { field, .. } if field == "trailers"), "{err}");
+    let mut s = lemniscate_scenario(2, 1.0);
+    s.sample_period_s = 0.0335;
+    let err = run_chain(&s, Mode::Sampled, &mut NullChainSink).unwrap_err();
+    assert!(matches!(&err, SimError::InvalidScenario { field, .. } if field == "sample_period_s"), "{err}");
+}
+
+#[test]
+fn chain_names_are_not_paper_case_studies() {
+    for name in builtins_ntrailer::NAMES {
+        assert!(!ttwr_sim::builtins::NAMES.contains(&name));
+        assert!(ttwr_sim::builtins::builtin(name).is_err());
+        assert_eq!(builtins_ntrailer::builtin(name).unwrap().name, name);
+    }
+    assert!(builtins_ntrailer::builtin("ntrailer-6-lemniscate").is_err());
+}
+
+#[test]
+fn the_cli_runs_a_chain_and_refuses_another_controller() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("n1.mcap");
+    let run = |extra: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_ttwr-sim"))
+            .args(["run", "ntrailer-1-lemniscate", "--out", log.to_str().unwrap()])
+            .args(extra)
+            .output()
+            .unwrap();
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (ok, out, err) = run(&["--mode", "sampled"]);
+    assert!(ok, "{err}");
+    assert!(out.contains("ran to the end") && log.exists(), "{out}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(log.with_extension("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["trailers"], 1);
+    assert_eq!(summary["mode"], "sampled");
+    let (ok, _, err) = run(&["--controller", "rafldc"]);
+    assert!(!ok && err.contains("invalid --controller `rafldc`") && err.lines().count() == 1, "{err}");
+    let out = Command::new(env!("CARGO_BIN_EXE_ttwr-sim")).arg("scenarios").output().unwrap();
+    let listing = String::from_utf8_lossy(&out.stdout);
+    assert!(builtins_ntrailer::NAMES.iter().all(|n| listing.contains(n)));
+}
