@@ -185,7 +185,9 @@ impl<T: Real, const D: usize> ChainReference<T, D> {
         for k in 2..D - 1 {
             let (ex, ey, _) = heading_jets(&px, &py, sign);
             q[k] = ey.value().atan2(ex.value());
-            q_dot[k] = turn_rate(&ex, &ey).value();
+            // Only the rate's value is needed here: θ̇ = e_x·ė_y − e_y·ė_x at t (coefficient 1 of a
+            // jet is the first derivative).
+            q_dot[k] = ex.coef[0] * ey.coef[1] - ey.coef[0] * ex.coef[1];
             let length = model.length_at(k);
             px = px.add(&ex.scale(length));
             py = py.add(&ey.scale(length));

@@ -20,9 +20,11 @@ pub struct Jet<T> {
     pub len: usize,
 }
 
-/// k! for k < [`JET_LEN`].
+/// k! for k < [`JET_LEN`] (a table: the conversions run in every reference evaluation).
+const FACTORIAL: [f64; JET_LEN] = [1.0, 1.0, 2.0, 6.0, 24.0, 120.0, 720.0, 5040.0, 40320.0];
+
 fn factorial<T: Real>(k: usize) -> T {
-    lit((1..=k).fold(1.0, |acc, i| acc * i as f64))
+    lit(FACTORIAL[k])
 }
 
 impl<T: Real> Jet<T> {

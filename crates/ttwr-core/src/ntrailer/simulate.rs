@@ -8,7 +8,7 @@ use core::ops::{Add, Mul};
 use nalgebra::{SVector, Vector2};
 
 use super::dynamics::ChainReducedNu;
-use super::flat::FlatJet;
+use super::flat::{ChainReference, FlatJet};
 use super::kinematics::ChainTrig;
 use super::law::{ChainControlOutput, ChainController};
 use super::model::NTrailerModel;
@@ -135,16 +135,20 @@ impl<T: Real, const N: usize, const D: usize, F: FlatJet<T>> ChainLoop<'_, T, N,
         };
         let mut x = x0;
         let mut held: Option<ChainControlOutput<T, D>> = None;
+        // The reference at a step's end is the next step's start (the same time, t_{k+1}):
+        // evaluated once.
+        let mut start_reference: Option<ChainReference<T, D>> = None;
         for k in 0..=timing.steps {
             let start_s = timing.time_s(k);
             let times = StepTimes { start_s, mid_s: start_s + h * lit(0.5), end_s: timing.time_s(k + 1) };
             let trig = ChainTrig::new(&x.q);
             let control = match (self.mode, held) {
                 (ChainMode::Sampled { .. }, Some(c)) if k % steps_per_sample != 0 => Ok(c),
-                _ => self
-                    .controller
-                    .reference(start_s)
-                    .and_then(|r| self.controller.update_with(&r, &x.q, &trig, &x.nu)),
+                _ => match start_reference.take() {
+                    Some(r) => Ok(r),
+                    None => self.controller.reference(start_s),
+                }
+                .and_then(|r| self.controller.update_with(&r, &x.q, &trig, &x.nu)),
             };
             let control = match control {
                 Ok(c) => c,
@@ -168,12 +172,15 @@ impl<T: Real, const N: usize, const D: usize, F: FlatJet<T>> ChainLoop<'_, T, N,
                     let mid = self.controller.reference(times.mid_s);
                     let end = self.controller.reference(times.end_s);
                     match (mid, end) {
-                        (Ok(mid), Ok(end)) => rk4_step(&x, &k1, h, &times, |ts, s: &ChainState<T, D>| {
-                            let r = if ts == times.end_s { &end } else { &mid };
-                            let trig = ChainTrig::new(&s.q);
-                            let c = self.controller.update_with(r, &s.q, &trig, &s.nu)?;
-                            chain_rate(self.plant, s, &trig, &self.saturate(c.tau))
-                        }),
+                        (Ok(mid), Ok(end)) => {
+                            start_reference = Some(end);
+                            rk4_step(&x, &k1, h, &times, |ts, s: &ChainState<T, D>| {
+                                let r = if ts == times.end_s { &end } else { &mid };
+                                let trig = ChainTrig::new(&s.q);
+                                let c = self.controller.update_with(r, &s.q, &trig, &s.nu)?;
+                                chain_rate(self.plant, s, &trig, &self.saturate(c.tau))
+                            })
+                        }
                         (Err(e), _) | (_, Err(e)) => Err(e),
                     }
                 }

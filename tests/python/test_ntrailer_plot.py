@@ -1,0 +1,59 @@
+"""The N-trailer figures: a ``ttwr-sim run ntrailer-2-lemniscate`` log read back (every body,
+the chain's geometry, the lateral error), its figure, the step-cost figure and bad input."""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ttwr.plot.ntrailer import chain_figure, read_chain_log, step_cost_figure
+
+
+@pytest.fixture(scope="module")
+def chain_log_path(tmp_path_factory: pytest.TempPathFactory, ttwr_sim_binary: Path) -> Path:
+    out = tmp_path_factory.mktemp("ntrailer") / "n2.mcap"
+    subprocess.run(
+        [str(ttwr_sim_binary), "run", "ntrailer-2-lemniscate", "--out", str(out)],
+        check=True,
+        capture_output=True,
+    )
+    return out
+
+
+def test_the_log_reads_back_every_body(chain_log_path: Path) -> None:
+    log = read_chain_log(chain_log_path)
+    assert log.scenario == "ntrailer-2-lemniscate"
+    assert log.frames == ("tractor", "trailer1", "trailer2", "reference")
+    assert log.hitch_rad.shape == (len(log.t_s), 2)
+    # Consecutive axles are one hitch bar (0.17 m) apart at every sample.
+    for a, b in [("tractor", "trailer1"), ("trailer1", "trailer2")]:
+        bar = np.hypot(*(log.xy_m[a] - log.xy_m[b]).T)
+        assert np.allclose(bar, 0.17, atol=1e-9)
+    half = log.t_s >= 60.0
+    assert np.sqrt(np.mean(log.lateral_error_m[half] ** 2)) <= 0.010
+    fig = chain_figure(log)
+    assert len(fig.axes) == 3
+    assert len(fig.axes[0].lines) == 4  # reference + 3 bodies
+
+
+def test_step_cost_figure_and_bad_input(tmp_path: Path) -> None:
+    fig = step_cost_figure({1: 4.5, 2: 5.8, 3: 8.6})
+    assert np.array_equal(np.asarray(fig.axes[0].lines[0].get_xdata()), [1, 2, 3])
+    with pytest.raises(ValueError, match="at least one"):
+        step_cost_figure({})
+    not_a_log = tmp_path / "x.mcap"
+    from mcap.writer import Writer
+
+    with not_a_log.open("wb") as f:
+        w = Writer(f)
+        w.start()
+        w.finish()  # type: ignore[no-untyped-call]
+    with pytest.raises(ValueError, match=r"x\.mcap: not an N-trailer log"):
+        read_chain_log(not_a_log)
+    garbage = tmp_path / "garbage.mcap"
+    garbage.write_bytes(b"not an mcap file at all")
+    with pytest.raises(ValueError, match=r"garbage\.mcap: not a readable MCAP file"):
+        read_chain_log(garbage)
