@@ -1,8 +1,8 @@
-"""The N-trailer step-cost figure from the criterion benchmark's results.
+"""The N-trailer step-cost figure from the benchmark's results.
 
-Run ``cargo bench -p ttwr-sim --bench ntrailer`` first; this reads each N's median from
-``target/criterion/ntrailer_lemniscate_10s/<N>/new/estimates.json``, prints the table (µs per
-RK4 step, ratio to N = 1) and writes ``docs/figures/ntrailer_step_cost.png``.
+Run ``cargo bench -p ttwr-sim --bench ntrailer`` first: it writes each N's median step cost over
+interleaved rounds to ``target/criterion/ntrailer_step_cost_us.json``. This prints the table (µs
+per RK4 step, ratio to N = 1) and writes ``docs/figures/ntrailer_step_cost.png``.
 """
 
 from __future__ import annotations
@@ -14,18 +14,15 @@ from pathlib import Path
 from ttwr.plot.ntrailer import step_cost_figure
 
 ROOT = Path(__file__).resolve().parents[2]
-STEPS = 10_000  # a 10 s run at 1 ms
+COSTS = ROOT / "target/criterion/ntrailer_step_cost_us.json"
 
 
 def main() -> int:
     """Reads the estimates, prints the table, writes the figure."""
-    costs: dict[int, float] = {}
-    for n in range(1, 6):
-        path = ROOT / "target/criterion/ntrailer_lemniscate_10s" / str(n) / "new/estimates.json"
-        if not path.exists():
-            print(f"error: {path}: missing (run cargo bench -p ttwr-sim --bench ntrailer)")
-            return 1
-        costs[n] = json.loads(path.read_text())["median"]["point_estimate"] / 1e3 / STEPS
+    if not COSTS.exists():
+        print(f"error: {COSTS}: missing (run cargo bench -p ttwr-sim --bench ntrailer)")
+        return 1
+    costs = {int(n): float(c) for n, c in json.loads(COSTS.read_text()).items()}
     print("| N | µs per step | × N = 1 |\n|---|---|---|")
     for n, c in costs.items():
         print(f"| {n} | {c:.2f} | {c / costs[1]:.2f} |")

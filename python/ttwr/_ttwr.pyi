@@ -87,9 +87,11 @@ __all__ = [
     "defaults",
     "evaluate",
     "normalize_scenario",
+    "ntrailer_builtin_names",
     "read_control_log",
     "recover_mcap",
     "reference",
+    "run_ntrailer",
     "run_summaries",
     "scenario_from_toml",
     "scenario_to_toml",
@@ -110,6 +112,13 @@ def builtin_names() -> list[str]:
 
 def builtin_scenario(name: str) -> str:
     """A built-in scenario as JSON."""
+
+def ntrailer_builtin_names() -> list[str]:
+    """Names of the built-in N-trailer scenarios (see `ttwr.ntrailer`)."""
+
+def run_ntrailer(name: str, mode: str = "continuous", mcap: str | None = None) -> str:
+    """Runs a built-in N-trailer scenario (`mode`: continuous or sampled), writing its MCAP log to
+    `mcap` when given; returns the summary as JSON."""
 
 def scenario_from_toml(text: str) -> str:
     """Parses and validates a TOML scenario; returns its JSON with every default filled in."""

@@ -57,3 +57,19 @@ def test_step_cost_figure_and_bad_input(tmp_path: Path) -> None:
     garbage.write_bytes(b"not an mcap file at all")
     with pytest.raises(ValueError, match=r"garbage\.mcap: not a readable MCAP file"):
         read_chain_log(garbage)
+
+
+def test_the_bindings_run_a_chain(tmp_path: Path) -> None:
+    from ttwr import ntrailer
+    from ttwr._ttwr import TtwrError
+
+    assert ntrailer.builtin_names() == [f"ntrailer-{n}-lemniscate" for n in range(1, 6)]
+    log = tmp_path / "n3.mcap"
+    summary = ntrailer.run("ntrailer-3-lemniscate", "sampled", log)
+    assert summary["survived"] and summary["trailers"] == 3 and summary["mode"] == "sampled"
+    assert summary["rms_lateral_last_half_m"] <= 0.010
+    assert read_chain_log(log).frames[-2] == "trailer3"
+    with pytest.raises(TtwrError, match="unknown scenario `ntrailer-9-lemniscate`"):
+        ntrailer.run("ntrailer-9-lemniscate")
+    with pytest.raises(TtwrError, match="unknown mode `fast`"):
+        ntrailer.run("ntrailer-1-lemniscate", "fast")

@@ -15,7 +15,7 @@ use ttwr_core::ntrailer::kinematics::ChainTrig;
 use ttwr_core::ntrailer::law::{ChainController, ChainControllerConfig};
 use ttwr_core::ntrailer::simulate::{ChainLoop, ChainMode, ChainState};
 
-/// The goal's figure-eight: half-width 1 m, one lap per 60 s (≈ 0.1 m/s, curvature ≤ 1/m).
+/// The goal's figure-eight: half-width 1 m, one lap per 60 s (0.07–0.15 m/s, curvature up to 4.8 /m).
 fn lemniscate() -> Lemniscate<f64> {
     Lemniscate { cx_m: 0.0, cy_m: 0.0, half_width_m: 1.0, rate_radps: 2.0 * core::f64::consts::PI / 60.0 }
 }

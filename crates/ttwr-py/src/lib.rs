@@ -22,6 +22,7 @@ use ttwr_sim::runner::{Job, parallel_map_polled, run_job_recorded};
 use ttwr_sim::scenario::{ControllerSpec, Scenario, TrajectorySpec};
 use ttwr_sim::{ControllerChoice, Mode};
 
+mod ntrailer;
 mod sweep;
 
 create_exception!(_ttwr, TtwrError, PyValueError, "An error reported by the ttwr Rust core (a ValueError).");
@@ -616,6 +617,8 @@ fn _ttwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(recover_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(reference, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::run_summaries, m)?)?;
+    m.add_function(wrap_pyfunction!(ntrailer::ntrailer_builtin_names, m)?)?;
+    m.add_function(wrap_pyfunction!(ntrailer::run_ntrailer, m)?)?;
     m.add_class::<PyStepper>()?;
     Ok(())
 }

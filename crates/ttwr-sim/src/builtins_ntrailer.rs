@@ -16,7 +16,8 @@ pub const NAMES: [&str; 5] = [
     "ntrailer-5-lemniscate",
 ];
 
-/// The lemniscate of the goal: half-width 1 m, a lap per 60 s (about 0.1 m/s, curvature ≤ 1/m).
+/// The lemniscate of the goal: half-width 1 m, a lap per 60 s (0.07–0.15 m/s; curvature up to
+/// 4.8 /m near the tops of the lobes, where the hitch angles reach about 0.7 rad).
 pub fn goal_lemniscate() -> Trajectory<f64> {
     Trajectory::Lemniscate(Lemniscate {
         cx_m: 0.0,

@@ -1,0 +1,37 @@
+//! N-trailer runs from Python (`ttwr.ntrailer`): the built-in names and one run with an optional
+//! MCAP log, its summary back as JSON. The runs themselves are `ttwr_sim::ntrailer_run`.
+
+use pyo3::prelude::*;
+use ttwr_sim::Mode;
+use ttwr_sim::builtins_ntrailer;
+use ttwr_sim::mcap_log::LogCompression;
+use ttwr_sim::ntrailer_log::ChainMcapSink;
+use ttwr_sim::ntrailer_run::{NullChainSink, run_chain};
+
+use super::err;
+
+/// Names of the built-in N-trailer scenarios (see `ttwr.ntrailer`).
+#[pyfunction]
+pub(crate) fn ntrailer_builtin_names() -> Vec<&'static str> {
+    builtins_ntrailer::NAMES.to_vec()
+}
+
+/// Runs a built-in N-trailer scenario (`mode`: continuous or sampled), writing its MCAP log to
+/// `mcap` when given; returns the summary as JSON.
+#[pyfunction]
+#[pyo3(signature = (name, mode = "continuous", mcap = None))]
+pub(crate) fn run_ntrailer(py: Python<'_>, name: &str, mode: &str, mcap: Option<String>) -> PyResult<String> {
+    let scenario = builtins_ntrailer::builtin(name).map_err(err)?;
+    let mode: Mode = mode.parse().map_err(err)?;
+    let summary = py
+        .detach(|| match &mcap {
+            Some(path) => {
+                let path = std::path::Path::new(path);
+                let mut sink = ChainMcapSink::create(path, &scenario, LogCompression::default())?;
+                run_chain(&scenario, mode, &mut sink)
+            }
+            None => run_chain(&scenario, mode, &mut NullChainSink),
+        })
+        .map_err(err)?;
+    serde_json::to_string(&summary).map_err(err)
+}
