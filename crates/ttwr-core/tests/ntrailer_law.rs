@@ -205,3 +205,61 @@ fn the_law_refuses_a_jackknife_and_bad_gains() {
     let err = ChainController::<f64, 2, 5, _>::new(cfg, circle).unwrap_err();
     assert_eq!(err, Error::InvalidParameter { name: "max_abs_hitch_rad" });
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+
+    /// Over random times, perturbations and velocities: ν̇_c matches finite differences along
+    /// q̇ = S_ν·ν, and with ν = ν_c the Lyapunov rate is the formula's (and ≤ 0).
+    #[test]
+    fn the_law_claims_hold_at_random_states(
+        t in 0.0..120.0f64,
+        dx in -0.2..0.2f64, dy in -0.2..0.2f64, dth0 in -1.0..1.0f64, dth_n in -0.5..0.5f64,
+        v0 in -0.3..0.3f64, w0 in -1.5..1.5f64,
+    ) {
+        let c = controller::<3, 6>();
+        let gains = ChainControllerConfig::<f64, 3>::paper_chain().gains;
+        let x = perturbed(&c, [dx, dy, dth0, dth_n]);
+        let nu = Vector2::new(v0, w0);
+        let h = 1e-6;
+        let out = c.update(t, &x.q, &nu).unwrap();
+        let q_dot = c.model().s_nu(&ChainTrig::new(&x.q)) * nu;
+        let nu_c = |dt: f64| c.update(t + dt, &(x.q + q_dot * dt), &nu).unwrap().nu_c;
+        let fd = (nu_c(h) - nu_c(-h)) / (2.0 * h);
+        proptest::prop_assert!((fd - out.dnu_c).norm() < 1e-5 * (1.0 + fd.norm()), "{} vs {}", fd, out.dnu_c);
+        let q_dot_c = c.model().s_nu(&ChainTrig::new(&x.q)) * out.nu_c;
+        let v = |dt: f64| c.update(t + dt, &(x.q + q_dot_c * dt), &out.nu_c).unwrap().lyapunov_m2;
+        let v_dot = (v(h) - v(-h)) / (2.0 * h);
+        let (ex, et) = (out.e[0], out.e[2]);
+        let expected =
+            -gains.k_x_per_s * ex * ex - out.reference.v0r * gains.k_theta_per_m * et.sin().powi(2) / gains.k_y_per_m2;
+        proptest::prop_assert!((v_dot - expected).abs() < 1e-6 * (1.0 + expected.abs()), "{} vs {}", v_dot, expected);
+        proptest::prop_assert!(expected <= 0.0);
+    }
+}
+
+/// The law in f32 (the embedded float) gives the f64 torque to single precision.
+#[test]
+fn f32_law_agrees_with_f64() {
+    let c64 = controller::<2, 5>();
+    let lem32 = Lemniscate {
+        cx_m: 0.0f32,
+        cy_m: 0.0,
+        half_width_m: 1.0,
+        rate_radps: 2.0 * core::f32::consts::PI / 60.0,
+    };
+    let c32: ChainController<f32, 2, 5, _> =
+        ChainController::new(ChainControllerConfig::paper_chain(), lem32).unwrap();
+    for (t, p) in [(2.0, [0.05, -0.03, 0.3, -0.2]), (47.0, [-0.1, 0.02, -0.4, 0.1])] {
+        let x = perturbed(&c64, p);
+        let nu = Vector2::new(0.08, 0.3);
+        let tau64 = c64.update(t, &x.q, &nu).unwrap().tau;
+        let tau32 = c32.update(t as f32, &x.q.map(|v| v as f32), &nu.map(|v| v as f32)).unwrap().tau;
+        for k in 0..2 {
+            assert!(
+                (tau64[k] - f64::from(tau32[k])).abs() < 1e-4 * (1.0 + tau64[k].abs()),
+                "{tau64} vs {tau32}"
+            );
+        }
+    }
+}
