@@ -23,6 +23,7 @@ use ttwr_sim::scenario::{ControllerSpec, Scenario, TrajectorySpec};
 use ttwr_sim::{ControllerChoice, Mode};
 
 mod flat_sample;
+mod ntrailer;
 mod sweep;
 
 create_exception!(_ttwr, TtwrError, PyValueError, "An error reported by the ttwr Rust core (a ValueError).");
@@ -626,6 +627,8 @@ fn _ttwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(reference, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::run_summaries, m)?)?;
     m.add_function(wrap_pyfunction!(flat_sample::sample_trajectory, m)?)?;
+    m.add_function(wrap_pyfunction!(ntrailer::ntrailer_builtin_names, m)?)?;
+    m.add_function(wrap_pyfunction!(ntrailer::run_ntrailer, m)?)?;
     m.add_class::<PyStepper>()?;
     Ok(())
 }
