@@ -5,13 +5,14 @@
 use crate::dynamics::Reduced;
 use crate::error::Error;
 use crate::flat::FlatOutput;
+use crate::jackknife::JackknifeGuard;
 use crate::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw, KinematicOutput};
 use crate::kinematics::Trig;
 use crate::math::Real;
 use crate::math::{lit, sat_unit, signum0, spectral_norm_4x2, wrap_angle};
 use crate::model::Model;
 use crate::params::VehicleParams;
-use crate::reference::{Reference, ReferenceConfig};
+use crate::reference::{Direction, Reference, ReferenceConfig};
 use crate::{Configuration, Torque, Velocity};
 use nalgebra::{Vector2, Vector4};
 
@@ -184,9 +185,36 @@ pub struct Controller<T, F> {
     k: Vector2<T>,
     kind: ControllerKind<T>,
     flat: F,
+    /// Jackknife protection, off unless [`Controller::with_jackknife_guard`] sets it.
+    jackknife: Option<JackknifeGuard<T>>,
 }
 
 impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
+    /// The same controller tracking its flat output in `direction` (forward by default;
+    /// reverse: u1r < 0, docs/reverse.md).
+    pub fn with_direction(mut self, direction: Direction) -> Self {
+        self.reference.direction = direction;
+        self
+    }
+
+    /// The same controller with the hitch-angle governor `guard` between the kinematic law and
+    /// the dynamic controller (docs/reverse.md, §3); `None` removes it.
+    ///
+    /// # Errors
+    /// As [`JackknifeGuard::validate`].
+    pub fn with_jackknife_guard(mut self, guard: Option<JackknifeGuard<T>>) -> Result<Self, Error> {
+        if let Some(g) = &guard {
+            g.validate()?;
+        }
+        self.jackknife = guard;
+        Ok(self)
+    }
+
+    /// The direction the reference is tracked in.
+    pub fn direction(&self) -> Direction {
+        self.reference.direction
+    }
+
     /// Validates `config` and builds the controller.
     ///
     /// # Errors
@@ -204,6 +232,7 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
             k: Vector2::new(config.k_dynamic[0], config.k_dynamic[1]),
             kind: config.kind,
             flat,
+            jackknife: None,
         })
     }
 
@@ -266,7 +295,10 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
             return Err(Error::NonFinite { what: "gamma_hat" });
         }
         let reference = *reference;
-        let kinematic = self.law.evaluate_trig(&reference, q, trig, u)?;
+        let mut kinematic = self.law.evaluate_trig(&reference, q, trig, u)?;
+        if let Some(guard) = &self.jackknife {
+            kinematic = guard.apply(&kinematic, q, trig, u, self.reference.d_m);
+        }
         let trig = *trig;
         let reduced = Reduced::from_trig(&self.model, &trig, u)?;
         let dagger = reduced.dagger()?;

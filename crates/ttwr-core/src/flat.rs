@@ -212,6 +212,8 @@ pub enum Trajectory<T> {
     Line(Line<T>),
     /// [`Lemniscate`].
     Lemniscate(Lemniscate<T>),
+    /// [`SCurve`](crate::s_curve::SCurve), tagged `s-curve`.
+    SCurve(crate::s_curve::SCurve<T>),
 }
 
 impl<T: Real> Default for Trajectory<T> {
@@ -244,6 +246,7 @@ impl<T: Real> Trajectory<T> {
                 ("half_width_m", l.half_width_m),
                 ("rate_radps", l.rate_radps),
             ],
+            Trajectory::SCurve(s) => return s.validate(),
         };
         match fields.iter().find(|(_, v)| !v.is_finite()) {
             Some((name, _)) => Err(Error::InvalidParameter { name }),
@@ -259,6 +262,7 @@ impl<T: Real> FlatOutput<T> for Trajectory<T> {
             Trajectory::Circle(c) => c.sample(t_s),
             Trajectory::Line(l) => l.sample(t_s),
             Trajectory::Lemniscate(l) => l.sample(t_s),
+            Trajectory::SCurve(s) => s.sample(t_s),
         }
     }
 }

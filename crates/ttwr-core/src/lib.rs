@@ -52,6 +52,7 @@ pub mod dynamics;
 pub mod error;
 pub mod flat;
 pub mod integrate;
+pub mod jackknife;
 pub mod kinematic_law;
 pub mod kinematics;
 pub mod math;
@@ -60,6 +61,7 @@ pub mod params;
 pub mod plant;
 pub mod reference;
 pub mod robust;
+pub mod s_curve;
 
 pub use error::Error;
 pub use nalgebra;

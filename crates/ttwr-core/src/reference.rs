@@ -9,6 +9,7 @@ use crate::{Configuration, Velocity};
 
 /// Which way the trailer moves along the flat output: u1 = ±√(ẋ² + ẏ²) in (9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize), serde(rename_all = "kebab-case"))]
 pub enum Direction {
     /// Forward, u1r > 0 (the paper's case).
     #[default]

@@ -76,10 +76,10 @@ fn recorder_dict<'py>(py: Python<'py>, r: Recorder) -> PyResult<Bound<'py, PyDic
     Ok(d)
 }
 
-/// Names of the built-in scenarios.
+/// Names of the built-in scenarios: the paper's case studies, then the reverse-motion ones.
 #[pyfunction]
 fn builtin_names() -> Vec<&'static str> {
-    builtins::NAMES.to_vec()
+    builtins::NAMES.iter().chain(ttwr_sim::builtins_reverse::REVERSE_NAMES.iter()).copied().collect()
 }
 
 /// A built-in scenario as JSON.

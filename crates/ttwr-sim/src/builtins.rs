@@ -83,7 +83,7 @@ pub fn builtin(name: &str) -> Result<Scenario, SimError> {
             }
             s
         }
-        _ => return Err(SimError::UnknownScenario(name.to_owned())),
+        _ => return crate::builtins_reverse::require_reverse(name),
     };
     Ok(s)
 }
@@ -93,7 +93,7 @@ pub fn builtin(name: &str) -> Result<Scenario, SimError> {
 /// # Errors
 /// [`SimError::UnknownScenario`] for a name that is neither; the TOML and validation errors.
 pub fn resolve(name_or_path: &str) -> Result<Scenario, SimError> {
-    if NAMES.contains(&name_or_path) {
+    if NAMES.contains(&name_or_path) || crate::builtins_reverse::REVERSE_NAMES.contains(&name_or_path) {
         return builtin(name_or_path);
     }
     let path = std::path::Path::new(name_or_path);

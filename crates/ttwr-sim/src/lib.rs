@@ -8,6 +8,7 @@
 
 pub mod atomic;
 pub mod builtins;
+pub mod builtins_reverse;
 pub mod choice;
 pub mod control_log;
 pub mod control_message;

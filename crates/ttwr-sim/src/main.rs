@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use ttwr_sim::atomic;
 use ttwr_sim::builtins::{self, NAMES};
+use ttwr_sim::builtins_reverse::REVERSE_NAMES;
 use ttwr_sim::folder_lock::FolderLock;
 use ttwr_sim::interrupt;
 use ttwr_sim::limits::{self, Limits};
@@ -273,7 +274,7 @@ fn main() -> ExitCode {
             run(&scenario, &controller, &mode, out, &compression, &max_log_bytes, summary)
         }
         Command::Recover { file, out } => done(recover(&file, out)),
-        Command::Scenarios => done(NAMES.iter().try_for_each(|name| {
+        Command::Scenarios => done(NAMES.iter().chain(REVERSE_NAMES.iter()).try_for_each(|name| {
             let d = builtins::builtin(name).map(|s| s.description).unwrap_or_default();
             say(&format!("{name:<26} {d}\n"))
         })),

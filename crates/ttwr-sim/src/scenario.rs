@@ -6,8 +6,10 @@
 use serde::{Deserialize, Serialize};
 use ttwr_core::dynamic_control::{BOUNDARY_LAYER_PHI, ControllerConfig, ControllerKind};
 use ttwr_core::flat::Trajectory;
+use ttwr_core::jackknife::JackknifeGuard;
 use ttwr_core::kinematic_law::KinematicGains;
 use ttwr_core::params::VehicleParams;
+use ttwr_core::reference::Direction;
 use ttwr_core::robust::RobustSettings;
 
 use crate::choice::ControllerChoice;
@@ -31,6 +33,10 @@ pub struct Scenario {
     pub initial: Initial,
     /// The flat output to track.
     pub trajectory: TrajectorySpec,
+    /// Which way the trajectory is tracked: `forward` (default, u1r > 0) or `reverse` (u1r < 0,
+    /// the trailer leads; docs/reverse.md). Written out only when `reverse`.
+    #[serde(skip_serializing_if = "is_forward")]
+    pub direction: Direction,
     /// The true vehicle parameters of the plant (Table I by default; `d0_m` off-axle).
     pub plant: ParamsSpec,
     /// Controller settings (nominal model, gains, sampling).
@@ -102,6 +108,10 @@ pub struct ControllerSpec {
     pub min_ref_speed_mps: f64,
     /// Settings of the `robust` controller that the paper has no value for (docs/robust.md).
     pub robust: RobustSpec,
+    /// Jackknife protection, the `[controller.jackknife]` table (docs/reverse.md, §3); none by
+    /// default (written out only when set).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jackknife: Option<JackknifeGuard<f64>>,
 }
 
 impl Default for ControllerSpec {
@@ -119,6 +129,7 @@ impl Default for ControllerSpec {
             max_abs_psi_rad: paper.limits.max_abs_psi_rad,
             min_ref_speed_mps: paper.min_ref_speed_mps,
             robust: RobustSpec::default(),
+            jackknife: None,
         }
     }
 }
@@ -138,6 +149,9 @@ impl ControllerSpec {
             .validate()
             .map_err(|e| core_field("controller", &e))?;
         robust_config(self, dt_s).validate().map_err(|e| core_field("controller", &e))?;
+        if let Some(guard) = &self.jackknife {
+            guard.validate().map_err(|e| core_field("controller", &e))?;
+        }
         for g in self.gamma_hat0 {
             finite("controller.gamma_hat0", g)?;
         }
@@ -184,6 +198,9 @@ fn requirement(core_name: &str) -> &'static str {
         | "supervisor.enter_abs_psi_rad"
         | "supervisor.max_psi_rad" => "must lie in (0, pi/2)",
         name if name.starts_with("beta") => "must be finite and non-negative",
+        "jackknife.limit_psi_rad" => "must lie between activation_psi_rad and pi/2",
+        "lead_in_s" => "must be finite and non-negative",
+        "heading_rad" | "offset_m" => "must be finite",
         name if name.starts_with("supervisor.exit_") => {
             "must be positive and below the matching enter threshold"
         }
@@ -296,6 +313,7 @@ impl Default for Scenario {
             dt_s: 0.001,
             initial: Initial::default(),
             trajectory: TrajectorySpec::default(),
+            direction: Direction::Forward,
             plant: ParamsSpec::default(),
             controller: ControllerSpec::default(),
             disturbance: None,
@@ -306,6 +324,11 @@ impl Default for Scenario {
             allow_implausible: false,
         }
     }
+}
+
+/// Whether `d` is the default direction (so that existing scenarios write out as before).
+fn is_forward(d: &Direction) -> bool {
+    *d == Direction::Forward
 }
 
 fn finite(name: &str, v: f64) -> Result<(), SimError> {

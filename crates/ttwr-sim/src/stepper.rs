@@ -58,7 +58,8 @@ impl Stepper {
             ControllerChoice::Robust => {
                 // Designed for the scenario's sample period, the period a camera loop runs at.
                 let config = robust_config(&scenario.controller, scenario.controller.sample_period_s);
-                let controller = RobustController::new(config, scenario.trajectory)?;
+                let controller =
+                    RobustController::new(config, scenario.trajectory)?.with_direction(scenario.direction);
                 Some(Robust { state: controller.initial_state(), controller })
             }
             _ => None,

@@ -270,6 +270,12 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         Ok(Self { k_discrete: config.velocity_gain(), config, model, law, reference, flat })
     }
 
+    /// The same controller tracking its flat output in `direction` (docs/reverse.md).
+    pub fn with_direction(mut self, direction: crate::reference::Direction) -> Self {
+        self.reference.direction = direction;
+        self
+    }
+
     /// The configuration.
     pub fn config(&self) -> &RobustConfig<T> {
         &self.config

@@ -92,12 +92,15 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
             SimError::invalid("controller.sample_period_s", "must be at least one plant step dt_s")
         })?;
         let robust = match choice {
-            ControllerChoice::Robust => {
-                Some(RobustController::new(robust_config(&scenario.controller, period_s), flat.clone())?)
-            }
+            ControllerChoice::Robust => Some(
+                RobustController::new(robust_config(&scenario.controller, period_s), flat.clone())?
+                    .with_direction(scenario.direction),
+            ),
             _ => None,
         };
-        let controller = Controller::new(controller_config(&scenario.controller, choice), flat)?;
+        let controller = Controller::new(controller_config(&scenario.controller, choice), flat)?
+            .with_direction(scenario.direction)
+            .with_jackknife_guard(scenario.controller.jackknife)?;
         Ok(Self { scenario: scenario.clone(), choice, mode, plant, controller, robust, per_sample })
     }
 
