@@ -3,6 +3,7 @@
 //! in [`crate::builtins::NAMES`] (which `ttwr-sim paper` and the golden tests iterate over).
 
 use ttwr_core::flat::{Circle, Trajectory};
+use ttwr_core::jackknife::JackknifeGuard;
 use ttwr_core::reference::Direction;
 use ttwr_core::s_curve::SCurve;
 
@@ -42,12 +43,14 @@ pub fn reverse_park_bay() -> [f64; 3] {
 
 /// A reverse-motion built-in by name; `None` for a name that is not one.
 pub fn builtin_reverse(name: &str) -> Option<Scenario> {
-    let base = Scenario {
+    let mut base = Scenario {
         name: name.to_owned(),
         direction: Direction::Reverse,
         tau_max_nm: Some(TAU_MAX_NM),
         ..Scenario::default()
     };
+    // Jackknife protection on: |ψ| is kept below 0.9 rad (inactive below 0.6 rad).
+    base.controller.jackknife = Some(JackknifeGuard::default());
     let s = match name {
         "reverse-circle" => Scenario {
             description: "Backing around a circle of R = 1 m at 0.1 m/s (u1r < 0), from 5 cm outside \
