@@ -214,6 +214,9 @@ pub enum Trajectory<T> {
     Lemniscate(Lemniscate<T>),
     /// [`SCurve`](crate::s_curve::SCurve), tagged `s-curve`.
     SCurve(crate::s_curve::SCurve<T>),
+    /// [`ForwardReverse`](crate::forward_reverse::ForwardReverse), tagged `forward-reverse`: two
+    /// segments with a stop, run by the stop-and-go controller.
+    ForwardReverse(crate::forward_reverse::ForwardReverse<T>),
 }
 
 impl<T: Real> Default for Trajectory<T> {
@@ -247,6 +250,7 @@ impl<T: Real> Trajectory<T> {
                 ("rate_radps", l.rate_radps),
             ],
             Trajectory::SCurve(s) => return s.validate(),
+            Trajectory::ForwardReverse(f) => return f.validate(),
         };
         match fields.iter().find(|(_, v)| !v.is_finite()) {
             Some((name, _)) => Err(Error::InvalidParameter { name }),
@@ -263,6 +267,7 @@ impl<T: Real> FlatOutput<T> for Trajectory<T> {
             Trajectory::Line(l) => l.sample(t_s),
             Trajectory::Lemniscate(l) => l.sample(t_s),
             Trajectory::SCurve(s) => s.sample(t_s),
+            Trajectory::ForwardReverse(f) => f.sample(t_s),
         }
     }
 }

@@ -136,7 +136,8 @@ impl<T: Real> KinematicLaw<T> {
     ///
     /// # Errors
     /// [`Error::NonFinite`] for a non-finite q or u; [`Error::TrailerHeadingErrorLimit`] or
-    /// [`Error::HitchAngleLimit`] outside the domain; [`Error::ReferenceSpeedTooLow`] if u1r = 0.
+    /// [`Error::HitchAngleLimit`] outside the domain; [`Error::ReferenceSpeedTooLow`] if u1r = 0 without the reference
+    /// being at rest ([`Reference::is_standstill`]).
     pub fn evaluate(
         &self,
         r: &Reference<T>,
@@ -164,7 +165,9 @@ impl<T: Real> KinematicLaw<T> {
         if !u.iter().all(|v| v.is_finite()) {
             return Err(Error::NonFinite { what: "velocity u" });
         }
-        if r.u1r == T::zero() {
+        // At rest every term of the law is finite and the command is zero (docs/reverse.md, §4);
+        // a zero speed with non-zero rates is not a reference.
+        if r.u1r == T::zero() && !r.is_standstill() {
             return Err(Error::ReferenceSpeedTooLow);
         }
         let e = tracking_error(r, q);

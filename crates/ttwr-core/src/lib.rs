@@ -51,6 +51,7 @@ pub mod dynamic_control;
 pub mod dynamics;
 pub mod error;
 pub mod flat;
+pub mod forward_reverse;
 pub mod integrate;
 pub mod jackknife;
 pub mod kinematic_law;
@@ -62,6 +63,7 @@ pub mod plant;
 pub mod reference;
 pub mod robust;
 pub mod s_curve;
+pub mod stop_and_go;
 
 pub use error::Error;
 pub use nalgebra;

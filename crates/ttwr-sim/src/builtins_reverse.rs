@@ -3,6 +3,7 @@
 //! in [`crate::builtins::NAMES`] (which `ttwr-sim paper` and the golden tests iterate over).
 
 use ttwr_core::flat::{Circle, Trajectory};
+use ttwr_core::forward_reverse::ForwardReverse;
 use ttwr_core::jackknife::JackknifeGuard;
 use ttwr_core::reference::Direction;
 use ttwr_core::s_curve::SCurve;
@@ -11,7 +12,7 @@ use crate::error::SimError;
 use crate::scenario::{Initial, Scenario};
 
 /// The reverse-motion scenario names, in report order.
-pub const REVERSE_NAMES: [&str; 2] = ["reverse-circle", "reverse-park"];
+pub const REVERSE_NAMES: [&str; 3] = ["reverse-circle", "reverse-park", "forward-reverse"];
 
 /// The actuator limit of both scenarios [N·m] (the paper's case-1 saturation).
 const TAU_MAX_NM: f64 = 1.0;
@@ -40,6 +41,28 @@ pub fn reverse_park_bay() -> [f64; 3] {
     let along = p.speed_mps * REVERSE_PARK_DURATION_S;
     [p.x0_m - along, p.y0_m - p.offset_m, 0.0]
 }
+
+/// `forward-reverse`'s manoeuvre: 10 s forward along +x at 8 cm/s, 5 s braking to rest at
+/// x = 1.0 m, 2 s at rest, 5 s accelerating backwards, then backing along an S 0.4 m to +y over
+/// 1 m; the reference holds the stop's pose below 5 mm/s.
+pub fn forward_reverse_path() -> ForwardReverse<f64> {
+    ForwardReverse {
+        x0_m: 0.0,
+        y0_m: 0.0,
+        heading_rad: 0.0,
+        speed_mps: 0.08,
+        cruise_s: 10.0,
+        brake_s: 5.0,
+        dwell_s: 2.0,
+        accel_s: 5.0,
+        s_length_m: 1.0,
+        s_offset_m: 0.4,
+        hold_speed_mps: 0.005,
+    }
+}
+
+/// `forward-reverse`'s duration [s]: the S ends at 34.5 s, then 10.5 s of straight backing.
+pub const FORWARD_REVERSE_DURATION_S: f64 = 45.0;
 
 /// A reverse-motion built-in by name; `None` for a name that is not one.
 pub fn builtin_reverse(name: &str) -> Option<Scenario> {
@@ -79,6 +102,17 @@ pub fn builtin_reverse(name: &str) -> Option<Scenario> {
             trajectory: Trajectory::SCurve(reverse_park_path()),
             initial: Initial { q: [0.03, 0.02, 0.05, 0.05], u: [0.0, 0.0] },
             windows: vec![[0.0, REVERSE_PARK_DURATION_S], [30.0, REVERSE_PARK_DURATION_S]],
+            ..base
+        },
+        "forward-reverse" => Scenario {
+            description: "Forward 1 m along +x, stop (u1r = 0: the reference holds the stop's pose below \
+                          5 mm/s), then back out along an S 0.4 m to the side, |tau| <= 1 N.m."
+                .into(),
+            direction: Direction::Forward,
+            duration_s: FORWARD_REVERSE_DURATION_S,
+            trajectory: Trajectory::ForwardReverse(forward_reverse_path()),
+            initial: Initial { q: [-0.02, 0.02, 0.0, 0.0], u: [0.0, 0.0] },
+            windows: vec![[0.0, FORWARD_REVERSE_DURATION_S], [35.0, FORWARD_REVERSE_DURATION_S]],
             ..base
         },
         _ => return None,

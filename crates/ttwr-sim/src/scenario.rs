@@ -199,8 +199,9 @@ fn requirement(core_name: &str) -> &'static str {
         | "supervisor.max_psi_rad" => "must lie in (0, pi/2)",
         name if name.starts_with("beta") => "must be finite and non-negative",
         "jackknife.limit_psi_rad" => "must lie between activation_psi_rad and pi/2",
-        "lead_in_s" => "must be finite and non-negative",
-        "heading_rad" | "offset_m" => "must be finite",
+        "lead_in_s" | "cruise_s" | "dwell_s" => "must be finite and non-negative",
+        "hold_speed_mps" => "must be positive and below speed_mps",
+        "heading_rad" | "offset_m" | "s_offset_m" => "must be finite",
         name if name.starts_with("supervisor.exit_") => {
             "must be positive and below the matching enter threshold"
         }
@@ -392,6 +393,12 @@ impl Scenario {
             finite(if i < 4 { "initial.q" } else { "initial.u" }, *v)?;
         }
         self.trajectory.validate().map_err(|e| core_field("trajectory", &e))?;
+        if matches!(self.trajectory, Trajectory::ForwardReverse(_)) && self.direction != Direction::Forward {
+            return Err(SimError::invalid(
+                "direction",
+                "a forward-reverse trajectory sets its segments' directions itself (leave it forward)",
+            ));
+        }
         let plant: VehicleParams<f64> = self.plant;
         plant.validate().map_err(|e| SimError::invalid("plant", &e.to_string()))?;
         self.controller.validate(self.dt_s)?;

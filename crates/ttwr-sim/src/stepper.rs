@@ -52,6 +52,12 @@ impl Stepper {
     /// # Errors
     /// The scenario's validation errors and an initial state at a singularity.
     pub fn new(scenario: &Scenario, choice: ControllerChoice) -> Result<Self, SimError> {
+        if matches!(scenario.trajectory, ttwr_core::flat::Trajectory::ForwardReverse(_)) {
+            return Err(SimError::invalid(
+                "trajectory",
+                "the stepper does not run forward-reverse (stop-and-go) trajectories; use Simulation",
+            ));
+        }
         let sim = Simulation::new(scenario, choice, Mode::Sampled)?;
         let controller = *sim.controller();
         let robust = match choice {

@@ -4,7 +4,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use ttwr_core::flat::Trajectory;
 use ttwr_core::math::wrap_angle;
+use ttwr_core::reference::Direction;
 use ttwr_sim::builtins::{NAMES, builtin, resolve};
 use ttwr_sim::builtins_reverse::{REVERSE_NAMES, reverse_park_bay};
 use ttwr_sim::record::{SampleRecord, Sink};
@@ -80,6 +82,76 @@ fn reverse_park_ends_within_1_cm_and_1_degree_of_the_bay() {
 }
 
 #[test]
+fn forward_reverse_stops_at_the_cusp_and_backs_out_on_track() {
+    let scenario = builtin("forward-reverse").unwrap();
+    let Trajectory::ForwardReverse(path) = scenario.trajectory else { panic!("not a forward-reverse") };
+    let w = path.stop_window();
+    let limit = scenario.controller.jackknife.unwrap().limit_psi_rad;
+    for choice in [ControllerChoice::Fldc, ControllerChoice::RafldcSat] {
+        for mode in MODES {
+            let mut samples = Records::default();
+            let summary = Simulation::new(&scenario, choice, mode).unwrap().run(&mut samples).unwrap();
+            assert!(summary.survived, "{choice:?} {mode:?}: {:?}", summary.failure);
+            // At rest during the dwell, close to the cusp.
+            let dwell: Vec<&Record> =
+                samples.0.iter().filter(|r| r.t > path.stop_s() && r.t < path.restart_s()).collect();
+            let max_speed = dwell.iter().map(|r| r.u[0].abs()).fold(0.0, f64::max);
+            let max_gap = dwell.iter().map(|r| (r.q[0] - w.x_m).hypot(r.q[1] - w.y_m)).fold(0.0, f64::max);
+            // The tracking error when the stop's pose took over: the vehicle stops that far
+            // from the cusp and does not drift.
+            let hand_over = samples.0.iter().find(|r| r.t >= w.start_s).unwrap();
+            let error_at_hand_over = hand_over.e[0].hypot(hand_over.e[1]);
+            // The segments' directions: forward before the window, reverse after it.
+            let fwd = samples.0.iter().filter(|r| r.t > 1.0 && r.t < w.start_s).all(|r| r.u_c[0] > 0.0);
+            let rev = samples.0.iter().filter(|r| r.t > w.end_s + 1.0).all(|r| r.u_c[0] < 0.0);
+            let last: Vec<f64> =
+                samples.0.iter().filter(|r| r.t >= scenario.duration_s - 10.0).map(|r| r.e[1]).collect();
+            let rms = (last.iter().map(|e| e * e).sum::<f64>() / last.len() as f64).sqrt();
+            let psi = samples.0.iter().map(|r| wrap_angle(r.q[3] - r.q[2]).abs()).fold(0.0, f64::max);
+            let end = samples.0.last().unwrap();
+            let end_gap = (end.q[0] - end.q_ref[0]).hypot(end.q[1] - end.q_ref[1]);
+            eprintln!(
+                "forward-reverse {choice:?} {mode:?}: dwell |u1| <= {:.2} mm/s, P1 within {:.2} mm of the cusp \
+                 (error at the hand-over {:.2} mm); \
+                 RMS lateral error last 10 s {:.3} mm; end {:.2} mm from the reference; max |psi| {psi:.3}",
+                max_speed * 1e3,
+                max_gap * 1e3,
+                error_at_hand_over * 1e3,
+                rms * 1e3,
+                end_gap * 1e3
+            );
+            assert!(fwd && rev, "the command's direction does not follow the segments");
+            assert!(max_speed < 2e-3 && max_gap < error_at_hand_over + 2e-3);
+            assert!(rms <= 5e-3 && end_gap <= 0.01 && psi < limit);
+        }
+    }
+    // The robust controller does not run it, and says so.
+    let e = Simulation::new(&scenario, ControllerChoice::Robust, Mode::Continuous).unwrap_err();
+    assert!(e.to_string().contains("trajectory"), "{e}");
+}
+
+/// What the forward-reverse test reads of a plant sample.
+struct Record {
+    t: f64,
+    q: [f64; 4],
+    q_ref: [f64; 4],
+    u: [f64; 2],
+    u_c: [f64; 2],
+    e: [f64; 4],
+}
+
+#[derive(Default)]
+struct Records(Vec<Record>);
+
+impl Sink for Records {
+    fn on_sample(&mut self, r: &SampleRecord) -> Result<(), SimError> {
+        let (q, q_ref, u, u_c, e) = (r.q.into(), r.q_ref.into(), r.u.into(), r.u_c.into(), r.e.into());
+        self.0.push(Record { t: r.t_s, q, q_ref, u, u_c, e });
+        Ok(())
+    }
+}
+
+#[test]
 fn reverse_names_resolve_and_stay_out_of_the_paper_list() {
     for name in REVERSE_NAMES {
         assert!(!NAMES.contains(&name));
@@ -87,7 +159,8 @@ fn reverse_names_resolve_and_stay_out_of_the_paper_list() {
         assert_eq!(s.name, name);
         // They write out and read back (the direction and the guard are in the TOML).
         let toml = s.to_toml().unwrap();
-        assert!(toml.contains("direction = \"reverse\"") && toml.contains("[controller.jackknife]"));
+        assert!(toml.contains("[controller.jackknife]"));
+        assert_eq!(toml.contains("direction = \"reverse\""), s.direction == Direction::Reverse);
         assert_eq!(ttwr_sim::Scenario::from_toml(&toml).unwrap(), s);
     }
     // The paper's scenarios do not mention either field.

@@ -19,6 +19,7 @@ use ttwr_core::flat::{FlatOutput, Trajectory};
 use ttwr_core::integrate::StepTimes;
 use ttwr_core::plant::DivergenceLimits;
 use ttwr_core::robust::RobustController;
+use ttwr_core::stop_and_go::StopAndGo;
 use ttwr_core::{Configuration, Torque};
 
 use crate::choice::{ControllerChoice, Mode};
@@ -45,6 +46,8 @@ pub struct Simulation<F = Trajectory<f64>> {
     robust: Option<RobustController<f64, F>>,
     /// Plant steps per controller sample (1 for `robust` in continuous mode).
     per_sample: NonZeroU64,
+    /// The stop-and-go controller of a `forward-reverse` trajectory (docs/reverse.md, §4).
+    stop_and_go: Option<StopAndGo<f64, F>>,
 }
 
 impl<F> std::fmt::Debug for Simulation<F> {
@@ -101,7 +104,30 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
         let controller = Controller::new(controller_config(&scenario.controller, choice), flat)?
             .with_direction(scenario.direction)
             .with_jackknife_guard(scenario.controller.jackknife)?;
-        Ok(Self { scenario: scenario.clone(), choice, mode, plant, controller, robust, per_sample })
+        let stop_and_go = match scenario.trajectory {
+            Trajectory::ForwardReverse(_) if choice == ControllerChoice::Robust => {
+                return Err(SimError::invalid(
+                    "trajectory",
+                    "a forward-reverse trajectory runs fldc, rafldc or rafldc-sat (not robust)",
+                ));
+            }
+            Trajectory::ForwardReverse(fr) => Some(StopAndGo::new(
+                controller.clone(),
+                fr.stop_window(),
+                scenario.controller.sample_period_s,
+            )?),
+            _ => None,
+        };
+        Ok(Self {
+            scenario: scenario.clone(),
+            choice,
+            mode,
+            plant,
+            controller,
+            robust,
+            per_sample,
+            stop_and_go,
+        })
     }
 
     /// The scenario.
@@ -194,6 +220,15 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
         observer: &mut RunObserver<'_, S>,
     ) -> Result<LoopEnd<f64>, SimError> {
         let (plant, timing, limits) = (&self.plant, self.timing(), DivergenceLimits::default());
+        if let Some(sg) = &self.stop_and_go {
+            let mut gamma_hat = gamma_hat0;
+            return match self.mode {
+                Mode::Continuous => run_continuous(sg, plant, &timing, x0, gamma_hat0, &limits, observer),
+                Mode::Sampled => {
+                    run_sampled(sg, &mut gamma_hat, self.per_sample, plant, &timing, x0, &limits, observer)
+                }
+            };
+        }
         match (&self.robust, self.mode) {
             (Some(robust), _) => {
                 let mut state = robust.initial_state();
