@@ -31,7 +31,7 @@ pub fn reverse_park_path() -> SCurve<f64> {
     }
 }
 
-/// `reverse-park`'s duration: the S ends at 29 s, the last 6 s back straight into the bay [s].
+/// `reverse-park`'s duration: the S ends at 29 s, the last 6 s back straight into the bay \[s\].
 pub const REVERSE_PARK_DURATION_S: f64 = 35.0;
 
 /// The bay of `reverse-park`: the trailer pose (x, y, θ1) [m, m, rad] that the reference
@@ -61,7 +61,7 @@ pub fn forward_reverse_path() -> ForwardReverse<f64> {
     }
 }
 
-/// `forward-reverse`'s duration [s]: the S ends at 34.5 s, then 10.5 s of straight backing.
+/// `forward-reverse`'s duration \[s\]: the S ends at 34.5 s, then 10.5 s of straight backing.
 pub const FORWARD_REVERSE_DURATION_S: f64 = 45.0;
 
 /// A reverse-motion built-in by name; `None` for a name that is not one.
