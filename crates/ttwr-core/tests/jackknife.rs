@@ -206,3 +206,31 @@ fn invalid_guards_are_refused_naming_the_field() {
         assert_eq!(c.with_jackknife_guard(Some(g)).unwrap_err(), Error::InvalidParameter { name });
     }
 }
+
+#[test]
+fn f32_agrees_with_f64_on_the_guarded_command() {
+    let g64 = JackknifeGuard::<f64>::default();
+    let g32 = JackknifeGuard::<f32>::default();
+    let law32 = KinematicLaw::<f32>::new(KinematicGains::default(), DomainLimits::default(), 0.17).unwrap();
+    let flat32 = Trajectory::Circle(Circle {
+        cx_m: 0.0f32,
+        cy_m: 0.0,
+        radius_m: 1.0,
+        rate_radps: 0.1,
+        phase_rad: 0.0,
+    });
+    let cfg32 = ReferenceConfig { direction: Direction::Reverse, ..ReferenceConfig::new(0.17f32) };
+    for (t, psi) in [(1.0, 0.65), (7.0, -0.75), (13.0, 0.85), (20.0, -0.95)] {
+        let q = state(&flats()[0], t, (0.05, -0.04, 0.2, psi));
+        let u = Velocity::new(-0.05, 0.3);
+        let (u64c, du64c) = command(&flats()[0], Some(&g64), t, &q, &u).unwrap();
+        let q32 = q.map(|v| v as f32);
+        let u32v = u.map(|v| v as f32);
+        let r32 = Reference::at(&flat32, t as f32, &cfg32).unwrap();
+        let out32 =
+            g32.apply(&law32.evaluate(&r32, &q32, &u32v).unwrap(), &q32, &Trig::new(&q32), &u32v, 0.17);
+        for (a, b) in u64c.iter().chain(du64c.iter()).zip(out32.u_c.iter().chain(out32.du_c.iter())) {
+            assert!((f64::from(*b) - a).abs() < 2e-3 * (1.0 + a.abs()), "f32 {b} vs f64 {a} at t = {t}");
+        }
+    }
+}

@@ -151,3 +151,35 @@ fn invalid_manoeuvres_are_refused_naming_the_field() {
     }
     assert_eq!(ok.validate(), Ok(()));
 }
+
+#[test]
+fn f32_agrees_with_f64_on_the_manoeuvre_and_its_stop_window() {
+    let p = path();
+    let p32 = ForwardReverse {
+        x0_m: 0.2f32,
+        y0_m: -0.1,
+        heading_rad: 0.7,
+        speed_mps: 0.08,
+        cruise_s: 4.0,
+        brake_s: 3.0,
+        dwell_s: 1.5,
+        accel_s: 2.5,
+        s_length_m: 0.8,
+        s_offset_m: -0.3,
+        hold_speed_mps: 0.005,
+    };
+    for t in [1.0, 5.0, 6.9, 8.0, 9.5, 11.0, 14.0, 20.0] {
+        let (a, b) = (p.sample(t), p32.sample(t as f32));
+        for k in 0..5 {
+            let tol = 1e-5 * (1.0 + a.x[k].abs() + a.y[k].abs());
+            assert!(
+                (f64::from(b.x[k]) - a.x[k]).abs() < tol && (f64::from(b.y[k]) - a.y[k]).abs() < tol,
+                "order {k} at {t}"
+            );
+        }
+    }
+    let (w, w32) = (p.stop_window(), p32.stop_window());
+    assert!(
+        (f64::from(w32.start_s) - w.start_s).abs() < 1e-4 && (f64::from(w32.end_s) - w.end_s).abs() < 1e-4
+    );
+}
