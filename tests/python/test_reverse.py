@@ -32,3 +32,31 @@ def test_reverse_circle_really_reverses() -> None:
     assert (res.u[len(res.u) // 2 :, 0] < 0.0).all()
     scenario = ttwr.Scenario.builtin("reverse-circle")
     assert "reverse" in scenario.to_toml()
+
+
+def test_a_keyword_scenario_can_reverse_along_any_trajectory() -> None:
+    q0 = [1.0, 0.0, -np.pi / 2, -np.pi / 2 - 0.17]
+    scenario = ttwr.Scenario(
+        name="back-around",
+        duration_s=10,
+        direction="reverse",
+        trajectory=ttwr.Circle(radius_m=1.0, rate_radps=0.1),
+        initial={"q": q0, "u": [0.0, 0.0]},
+        windows=[[0.0, 10.0]],
+    )
+    res = ttwr.simulate(scenario, controller="fldc", record_every=100)
+    assert res.survived, res.failure
+    assert (res.u[5:, 0] < 0.0).all()
+    assert np.abs(res.e[:, 1]).max() < 5e-3
+
+
+def test_a_bad_direction_is_one_error_naming_the_field() -> None:
+    with pytest.raises(ttwr.TtwrError, match="direction must be `forward` or `reverse`"):
+        ttwr.Scenario(direction="sideways")
+    with pytest.raises(ttwr.TtwrError, match="hold_speed_mps"):
+        ttwr.Scenario.builtin("forward-reverse").replace(
+            trajectory={
+                **ttwr.Scenario.builtin("forward-reverse")["trajectory"],
+                "hold_speed_mps": 1.0,
+            }
+        )

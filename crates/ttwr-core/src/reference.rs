@@ -9,13 +9,41 @@ use crate::{Configuration, Velocity};
 
 /// Which way the trailer moves along the flat output: u1 = ±√(ẋ² + ẏ²) in (9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize), serde(rename_all = "kebab-case"))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize), serde(rename_all = "kebab-case"))]
 pub enum Direction {
     /// Forward, u1r > 0 (the paper's case).
     #[default]
     Forward,
     /// Reversing, u1r < 0: the trailer leads and θ1r = atan2(ẏ, ẋ) + π.
     Reverse,
+}
+
+/// Reads `"forward"` or `"reverse"`; anything else is an error that names the field.
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for Direction {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Unknown<'a>(&'a str);
+        impl core::fmt::Display for Unknown<'_> {
+            fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                write!(f, "direction must be `forward` or `reverse`, not `{}`", self.0)
+            }
+        }
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = Direction;
+            fn expecting(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                f.write_str("a direction, `forward` or `reverse`")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Direction, E> {
+                match v {
+                    "forward" => Ok(Direction::Forward),
+                    "reverse" => Ok(Direction::Reverse),
+                    other => Err(E::custom(Unknown(other))),
+                }
+            }
+        }
+        deserializer.deserialize_str(Visitor)
+    }
 }
 
 /// How a reference is generated: the trailer length of the controller's model, the minimum

@@ -170,7 +170,9 @@ fn reverse_names_resolve_and_stay_out_of_the_paper_list() {
 #[test]
 fn bad_direction_and_guard_fields_are_errors_naming_them() {
     let e = ttwr_sim::Scenario::from_toml("direction = \"sideways\"\n").unwrap_err().to_string();
-    assert!(e.contains("direction") || e.contains("sideways"), "{e}");
+    assert!(e.contains("direction must be `forward` or `reverse`, not `sideways`"), "{e}");
+    let e = ttwr_sim::Scenario::from_toml("direction = 3\n").unwrap_err().to_string();
+    assert!(e.contains("a direction, `forward` or `reverse`"), "{e}");
     let e = ttwr_sim::Scenario::from_toml("[controller.jackknife]\nlimit_psi_rad = 0.3\n")
         .unwrap_err()
         .to_string();
