@@ -59,6 +59,37 @@ fn reverse_circle_tracks_within_5_mm_rms_and_never_jackknifes() {
     }
 }
 
+/// V1 (19) of every controller evaluation.
+#[derive(Default)]
+struct LyapunovHistory(Vec<(f64, f64)>);
+
+impl Sink for LyapunovHistory {
+    fn on_loop(&mut self, r: &ttwr_sim::record::LoopRecord<'_>) -> Result<(), SimError> {
+        self.0.push((r.t_s, r.out.kinematic.v1));
+        Ok(())
+    }
+}
+
+#[test]
+fn reverse_circle_v1_falls_through_the_dynamics_continuous_and_sampled() {
+    // The kinematic tests check (R5) on q̇ = S(q)·u_c; here the whole loop (FLDC, plant, 1 N·m
+    // saturation) in reverse, at every RK4 step and at every 33 ms sample: V1 falls over every
+    // 5 s and ends far below its start.
+    let scenario = builtin("reverse-circle").unwrap();
+    for mode in MODES {
+        let mut h = LyapunovHistory::default();
+        let summary = Simulation::new(&scenario, ControllerChoice::Fldc, mode).unwrap().run(&mut h).unwrap();
+        assert!(summary.survived);
+        // The last sample of the sampled mode is at 59.994 s (a multiple of 33 ms).
+        let at = |t: f64| h.0.iter().find(|(s, _)| *s >= t - 1e-9).or(h.0.last()).unwrap().1;
+        let marks: Vec<f64> = (0..=12).map(|k| at(5.0 * f64::from(k))).collect();
+        let shown: Vec<String> = marks.iter().map(|v| format!("{v:.2e}")).collect();
+        eprintln!("reverse-circle FLDC {mode:?}: V1 every 5 s {}", shown.join(" "));
+        assert!(marks.windows(2).all(|p| p[1] < p[0]), "V1 rose over a 5 s span");
+        assert!(marks[12] < 1e-2 * marks[0]);
+    }
+}
+
 #[test]
 fn reverse_park_ends_within_1_cm_and_1_degree_of_the_bay() {
     let [xb, yb, thb] = reverse_park_bay();
