@@ -190,9 +190,10 @@ def reference(
     trajectory_json: str | None = None,
     flat: Callable[[float], Any] | None = None,
     min_speed_mps: float = 1e-3,
+    direction: str = "forward",
 ) -> _ReferenceDict:
     """The flatness map (7)–(10) at `t` for a trailer length `d_m`: the reference dict of
-    `evaluate`."""
+    `evaluate`; `direction` is `"forward"` or `"reverse"` (docs/reverse.md)."""
 
 @final
 class Stepper:

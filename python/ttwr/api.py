@@ -17,7 +17,7 @@ from ttwr.names import Controller, ControllerName, Mode, ModeName, controller_na
 from ttwr.params import ControllerSettings, VehicleParams
 from ttwr.result import SimResult
 from ttwr.scenario import Scenario
-from ttwr.trajectories import FlatFunction, PaperPath, Trajectory, trajectory_from_spec
+from ttwr.trajectories import FlatFunction, PaperPath, Trajectory
 
 ScenarioLike = str | os.PathLike[str] | Scenario
 """A built-in scenario's name, a TOML path or a :class:`Scenario`."""
@@ -413,8 +413,15 @@ class Stepper:
         """The reference configuration (xr, yr, θ1r, θ0r) of the scenario's trajectory at
         ``t_s``, for the controller's nominal trailer length."""
         params = VehicleParams.from_dict(self._scenario["controller"]["params"])
-        traj = trajectory_from_spec(self._scenario["trajectory"])
-        return reference(float(t_s), trajectory=traj, params=params).q
+        data = self._scenario.to_dict()
+        # The scenario's table as it is (any kind) and its direction (reverse scenarios).
+        native = _ttwr.reference(
+            float(t_s),
+            params.d1_m,
+            trajectory_json=json.dumps(data["trajectory"]),
+            direction=data.get("direction", "forward"),
+        )
+        return ReferenceState.from_native(native).q
 
     @property
     def q(self) -> NDArray[np.float64]:

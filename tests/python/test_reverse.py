@@ -60,3 +60,17 @@ def test_a_bad_direction_is_one_error_naming_the_field() -> None:
                 "hold_speed_mps": 1.0,
             }
         )
+
+
+def test_the_stepper_reference_follows_the_scenario_direction() -> None:
+    stepper = ttwr.Stepper("reverse-circle", controller="fldc")
+    q_ref = stepper.reference(0.0)
+    # Backing counter-clockwise from (1, 0): the trailer faces −y, the tractor turned outwards.
+    assert np.allclose(q_ref[:2], [1.0, 0.0])
+    assert np.isclose(q_ref[2], -np.pi / 2)
+    assert np.isclose(q_ref[3], -np.pi / 2 - np.arctan(0.17))
+    # Any trajectory kind of a scenario is readable, the S-curve of reverse-park too.
+    park = ttwr.Stepper("reverse-park", controller="fldc").reference(0.0)
+    assert np.allclose(park, [0.0, 0.0, 0.0, 0.0])
+    with pytest.raises(ttwr.TtwrError, match="direction must be"):
+        ttwr._ttwr.reference(0.0, 0.17, trajectory_json='{"kind": "paper"}', direction="up")

@@ -400,9 +400,9 @@ fn evaluate<'py>(
 }
 
 /// The flatness map (7)–(10) at `t` for a trailer length `d_m`: the reference dict of
-/// `evaluate`.
+/// `evaluate`; `direction` is `"forward"` or `"reverse"` (docs/reverse.md).
 #[pyfunction]
-#[pyo3(signature = (t, d_m, trajectory_json=None, flat=None, min_speed_mps=1e-3))]
+#[pyo3(signature = (t, d_m, trajectory_json=None, flat=None, min_speed_mps=1e-3, direction="forward"))]
 fn reference<'py>(
     py: Python<'py>,
     t: f64,
@@ -410,13 +410,11 @@ fn reference<'py>(
     trajectory_json: Option<&str>,
     flat: Option<Py<PyAny>>,
     min_speed_mps: f64,
+    direction: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let flat = any_flat(trajectory_json, flat)?;
-    let cfg = ttwr_core::reference::ReferenceConfig {
-        d_m,
-        min_speed_mps,
-        direction: ttwr_core::reference::Direction::Forward,
-    };
+    let direction = serde_json::from_value(serde_json::Value::from(direction)).map_err(err)?;
+    let cfg = ttwr_core::reference::ReferenceConfig { d_m, min_speed_mps, direction };
     cfg.validate().map_err(err)?;
     let r = ttwr_core::reference::Reference::at(&flat, t, &cfg);
     if let Some(e) = flat.take_error() {
