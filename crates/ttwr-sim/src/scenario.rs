@@ -109,7 +109,8 @@ pub struct ControllerSpec {
     /// Settings of the `robust` controller that the paper has no value for (docs/robust.md).
     pub robust: RobustSpec,
     /// Jackknife protection, the `[controller.jackknife]` table (docs/reverse.md, §3); none by
-    /// default (written out only when set).
+    /// default (written out only when set). It governs `fldc`, `rafldc` and `rafldc-sat`; the
+    /// `robust` controller keeps its own supervisor (docs/robust.md) and does not use it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub jackknife: Option<JackknifeGuard<f64>>,
 }
