@@ -9,12 +9,41 @@ use crate::{Configuration, Velocity};
 
 /// Which way the trailer moves along the flat output: u1 = ±√(ẋ² + ẏ²) in (9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize), serde(rename_all = "kebab-case"))]
 pub enum Direction {
     /// Forward, u1r > 0 (the paper's case).
     #[default]
     Forward,
     /// Reversing, u1r < 0: the trailer leads and θ1r = atan2(ẏ, ẋ) + π.
     Reverse,
+}
+
+/// Reads `"forward"` or `"reverse"`; anything else is an error that names the field.
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for Direction {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Unknown<'a>(&'a str);
+        impl core::fmt::Display for Unknown<'_> {
+            fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                write!(f, "direction must be `forward` or `reverse`, not `{}`", self.0)
+            }
+        }
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = Direction;
+            fn expecting(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                f.write_str("a direction, `forward` or `reverse`")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Direction, E> {
+                match v {
+                    "forward" => Ok(Direction::Forward),
+                    "reverse" => Ok(Direction::Reverse),
+                    other => Err(E::custom(Unknown(other))),
+                }
+            }
+        }
+        deserializer.deserialize_str(Visitor)
+    }
 }
 
 /// How a reference is generated: the trailer length of the controller's model, the minimum
@@ -158,6 +187,51 @@ impl<T: Real> Reference<T> {
             dtan_psi_r: d * n / u1_sq,
             ddtan_psi_r: d * (n_dot / u1_sq - two * n * u1_dot / (u1_sq * u1)),
         })
+    }
+
+    /// A reference at rest at (x_r, y_r) with trailer heading `th1r_rad` and hitch angle
+    /// `psi_r_rad`: u1r = 0 and every rate zero. The flatness map is singular at rest (θ1r and
+    /// ψr are not determined by the flat output there), so a stop's pose is given, not derived:
+    /// the hand-over of a stop-and-go reference (docs/reverse.md, §4).
+    pub fn standstill(t_s: T, xr: T, yr: T, th1r_rad: T, psi_r_rad: T) -> Self {
+        let z = T::zero();
+        let th1r = wrap_angle(th1r_rad);
+        let (sin_th1r, cos_th1r) = th1r.sin_cos_fast();
+        Self {
+            t_s,
+            xr,
+            yr,
+            th1r,
+            sin_th1r,
+            cos_th1r,
+            th0r: wrap_angle(th1r + psi_r_rad),
+            u1r: z,
+            omega1r: z,
+            u2r: z,
+            du1r: z,
+            domega1r: z,
+            du2r: z,
+            tan_psi_r: psi_r_rad.tan(),
+            dtan_psi_r: z,
+            ddtan_psi_r: z,
+        }
+    }
+
+    /// Whether this is a reference at rest: u1r and every rate zero ([`Reference::standstill`]).
+    pub fn is_standstill(&self) -> bool {
+        let z = T::zero();
+        [
+            self.u1r,
+            self.omega1r,
+            self.u2r,
+            self.du1r,
+            self.domega1r,
+            self.du2r,
+            self.dtan_psi_r,
+            self.ddtan_psi_r,
+        ]
+        .iter()
+        .all(|v| *v == z)
     }
 
     /// The reference configuration q_r = (x_r, y_r, θ1r, θ0r).

@@ -7,21 +7,22 @@
 use nalgebra::{SVector, Vector2};
 use proptest::prelude::*;
 use ttwr_core::Error;
-use ttwr_core::flat::{Circle, FlatOutput, Lemniscate, Line, PaperPath, Trajectory};
+use ttwr_core::flat::{Circle, FlatOutput, Lemniscate, Line, PaperPath};
 use ttwr_core::integrate::{StepTimes, rk4_step};
 use ttwr_core::math::wrap_angle;
 use ttwr_core::ntrailer::NTrailerModel;
+use ttwr_core::ntrailer::flat::ChainPath;
 use ttwr_core::ntrailer::flat::{ChainReference, ChainReferenceConfig, FlatJet};
 use ttwr_core::ntrailer::jet::{JET_LEN, Jet};
 use ttwr_core::ntrailer::kinematics::ChainTrig;
 use ttwr_core::reference::{Direction, Reference, ReferenceConfig};
 
-fn shapes() -> [Trajectory<f64>; 4] {
+fn shapes() -> [ChainPath<f64>; 4] {
     [
-        Trajectory::Paper(PaperPath::default()),
-        Trajectory::Circle(Circle { cx_m: 0.2, cy_m: -0.1, radius_m: 0.8, rate_radps: 0.15, phase_rad: 0.3 }),
-        Trajectory::Line(Line { x0_m: 0.1, y0_m: 0.2, vx_mps: 0.05, vy_mps: -0.03 }),
-        Trajectory::Lemniscate(Lemniscate { cx_m: 0.0, cy_m: 0.5, half_width_m: 1.0, rate_radps: 0.1 }),
+        ChainPath::Paper(PaperPath::default()),
+        ChainPath::Circle(Circle { cx_m: 0.2, cy_m: -0.1, radius_m: 0.8, rate_radps: 0.15, phase_rad: 0.3 }),
+        ChainPath::Line(Line { x0_m: 0.1, y0_m: 0.2, vx_mps: 0.05, vy_mps: -0.03 }),
+        ChainPath::Lemniscate(Lemniscate { cx_m: 0.0, cy_m: 0.5, half_width_m: 1.0, rate_radps: 0.1 }),
     ]
 }
 
@@ -99,7 +100,7 @@ proptest! {
     }
 }
 
-fn check_reference<const N: usize, const D: usize>(flat: &Trajectory<f64>, t: f64) {
+fn check_reference<const N: usize, const D: usize>(flat: &ChainPath<f64>, t: f64) {
     let model = NTrailerModel::<f64, N, D>::paper_chain();
     let cfg = ChainReferenceConfig::default();
     let r = ChainReference::at(&model, flat, t, &cfg).unwrap();
@@ -146,7 +147,7 @@ fn reference_rates_constraints_and_tractor_pose_hold_for_every_n() {
 }
 
 /// The kinematic chain driven open-loop by ν_r(t) from q_r(0) stays on q_r(t).
-fn open_loop<const N: usize, const D: usize>(flat: &Trajectory<f64>) -> f64 {
+fn open_loop<const N: usize, const D: usize>(flat: &ChainPath<f64>) -> f64 {
     let model = NTrailerModel::<f64, N, D>::paper_chain();
     let cfg = ChainReferenceConfig::default();
     let reference = |t: f64| ChainReference::<f64, D>::at(&model, flat, t, &cfg).unwrap();

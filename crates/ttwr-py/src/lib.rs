@@ -78,10 +78,15 @@ fn recorder_dict<'py>(py: Python<'py>, r: Recorder) -> PyResult<Bound<'py, PyDic
     Ok(d)
 }
 
-/// Names of the built-in scenarios.
+/// Names of the built-in scenarios: the paper's case studies, then the reverse-motion ones.
 #[pyfunction]
 fn builtin_names() -> Vec<&'static str> {
-    builtins::NAMES.iter().chain(&ttwr_sim::builtins_spline::SPLINE_NAMES).copied().collect()
+    builtins::NAMES
+        .iter()
+        .chain(&ttwr_sim::builtins_spline::SPLINE_NAMES)
+        .chain(ttwr_sim::builtins_reverse::REVERSE_NAMES.iter())
+        .copied()
+        .collect()
 }
 
 /// A built-in scenario as JSON.
@@ -402,9 +407,9 @@ fn evaluate<'py>(
 }
 
 /// The flatness map (7)–(10) at `t` for a trailer length `d_m`: the reference dict of
-/// `evaluate`.
+/// `evaluate`; `direction` is `"forward"` or `"reverse"` (docs/reverse.md).
 #[pyfunction]
-#[pyo3(signature = (t, d_m, trajectory_json=None, flat=None, min_speed_mps=1e-3))]
+#[pyo3(signature = (t, d_m, trajectory_json=None, flat=None, min_speed_mps=1e-3, direction="forward"))]
 fn reference<'py>(
     py: Python<'py>,
     t: f64,
@@ -412,15 +417,13 @@ fn reference<'py>(
     trajectory_json: Option<&str>,
     flat: Option<Py<PyAny>>,
     min_speed_mps: f64,
+    direction: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut controller = ControllerSpec { min_ref_speed_mps: min_speed_mps, ..ControllerSpec::default() };
     controller.params.d1_m = d_m;
     let flat = any_flat(trajectory_json, flat, &controller)?;
-    let cfg = ttwr_core::reference::ReferenceConfig {
-        d_m,
-        min_speed_mps,
-        direction: ttwr_core::reference::Direction::Forward,
-    };
+    let direction = serde_json::from_value(serde_json::Value::from(direction)).map_err(err)?;
+    let cfg = ttwr_core::reference::ReferenceConfig { d_m, min_speed_mps, direction };
     cfg.validate().map_err(err)?;
     let r = ttwr_core::reference::Reference::at(&flat, t, &cfg);
     if let Some(e) = flat.take_error() {

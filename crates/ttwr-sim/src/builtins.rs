@@ -84,8 +84,10 @@ pub fn builtin(name: &str) -> Result<Scenario, SimError> {
             s
         }
         _ => {
-            return crate::builtins_spline::builtin(name)
-                .ok_or_else(|| SimError::UnknownScenario(name.to_owned()));
+            if let Some(s) = crate::builtins_spline::builtin(name) {
+                return Ok(s);
+            }
+            return crate::builtins_reverse::require_reverse(name);
         }
     };
     Ok(s)
@@ -96,7 +98,10 @@ pub fn builtin(name: &str) -> Result<Scenario, SimError> {
 /// # Errors
 /// [`SimError::UnknownScenario`] for a name that is neither; the TOML and validation errors.
 pub fn resolve(name_or_path: &str) -> Result<Scenario, SimError> {
-    if NAMES.contains(&name_or_path) || crate::builtins_spline::SPLINE_NAMES.contains(&name_or_path) {
+    if NAMES.contains(&name_or_path)
+        || crate::builtins_spline::SPLINE_NAMES.contains(&name_or_path)
+        || crate::builtins_reverse::REVERSE_NAMES.contains(&name_or_path)
+    {
         return builtin(name_or_path);
     }
     let path = std::path::Path::new(name_or_path);

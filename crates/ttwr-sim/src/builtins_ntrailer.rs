@@ -2,7 +2,8 @@
 //! case studies ([`crate::builtins::NAMES`]): the last trailer of a chain of N = 1…5 copies of the
 //! paper's trailer tracks a lemniscate forward.
 
-use ttwr_core::flat::{Lemniscate, Trajectory};
+use ttwr_core::flat::Lemniscate;
+use ttwr_core::ntrailer::flat::ChainPath;
 
 use crate::error::SimError;
 use crate::ntrailer_run::ChainScenario;
@@ -18,8 +19,8 @@ pub const NAMES: [&str; 5] = [
 
 /// The lemniscate of the goal: half-width 1 m, a lap per 60 s (0.07–0.15 m/s; curvature up to
 /// 4.8 /m near the tops of the lobes, where the hitch angles reach about 0.7 rad).
-pub fn goal_lemniscate() -> Trajectory<f64> {
-    Trajectory::Lemniscate(Lemniscate {
+pub fn goal_lemniscate() -> ChainPath<f64> {
+    ChainPath::Lemniscate(Lemniscate {
         cx_m: 0.0,
         cy_m: 0.0,
         half_width_m: 1.0,

@@ -9,6 +9,7 @@
 pub mod atomic;
 pub mod builtins;
 pub mod builtins_ntrailer;
+pub mod builtins_reverse;
 pub mod builtins_spline;
 pub mod choice;
 pub mod control_log;

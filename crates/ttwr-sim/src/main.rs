@@ -9,6 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use ttwr_sim::atomic;
 use ttwr_sim::builtins::{self, NAMES};
 use ttwr_sim::builtins_ntrailer;
+use ttwr_sim::builtins_reverse::REVERSE_NAMES;
 use ttwr_sim::folder_lock::FolderLock;
 use ttwr_sim::interrupt;
 use ttwr_sim::limits::{self, Limits};
@@ -327,6 +328,7 @@ fn main() -> ExitCode {
             NAMES
                 .iter()
                 .chain(&ttwr_sim::builtins_spline::SPLINE_NAMES)
+                .chain(REVERSE_NAMES.iter())
                 .try_for_each(|name| {
                     let d = builtins::builtin(name).map(|s| s.description).unwrap_or_default();
                     say(&format!("{name:<26} {d}\n"))

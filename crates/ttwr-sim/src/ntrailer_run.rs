@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 use ttwr_core::closed_loop::Timing;
-use ttwr_core::flat::Trajectory;
+use ttwr_core::ntrailer::flat::ChainPath;
 use ttwr_core::ntrailer::kinematics::ChainTrig;
 use ttwr_core::ntrailer::law::{ChainController, ChainControllerConfig};
 use ttwr_core::ntrailer::simulate::{ChainLoop, ChainMode, ChainSample, ChainState};
@@ -27,7 +27,7 @@ pub struct ChainScenario {
     /// N, 1…5.
     pub trailers: usize,
     /// The last trailer's reference P_N(t).
-    pub trajectory: Trajectory<f64>,
+    pub trajectory: ChainPath<f64>,
     /// Duration \[s\].
     pub duration_s: f64,
     /// RK4 step \[s\].

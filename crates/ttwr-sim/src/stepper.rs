@@ -52,13 +52,23 @@ impl Stepper {
     /// # Errors
     /// The scenario's validation errors and an initial state at a singularity.
     pub fn new(scenario: &Scenario, choice: ControllerChoice) -> Result<Self, SimError> {
+        if matches!(
+            scenario.trajectory,
+            crate::trajectory::TrajectorySpec::Builtin(ttwr_core::flat::Trajectory::ForwardReverse(_))
+        ) {
+            return Err(SimError::invalid(
+                "trajectory",
+                "the stepper does not run forward-reverse (stop-and-go) trajectories; use Simulation",
+            ));
+        }
         let sim = Simulation::new(scenario, choice, Mode::Sampled)?;
         let controller = sim.controller().clone();
         let robust = match choice {
             ControllerChoice::Robust => {
                 // Designed for the scenario's sample period, the period a camera loop runs at.
                 let config = robust_config(&scenario.controller, scenario.controller.sample_period_s);
-                let controller = RobustController::new(config, sim.controller().flat().clone())?;
+                let controller = RobustController::new(config, sim.controller().flat().clone())?
+                    .with_direction(scenario.direction);
                 Some(Robust { state: controller.initial_state(), controller })
             }
             _ => None,

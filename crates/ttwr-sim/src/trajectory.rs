@@ -6,14 +6,16 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 use ttwr_core::flat::{Circle, FlatOutput, FlatSample, Lemniscate, Line, PaperPath, Trajectory};
+use ttwr_core::forward_reverse::ForwardReverse;
+use ttwr_core::s_curve::SCurve;
 use ttwr_core::spline::{Piece, SpeedProfile, Spline, Waypoint};
 
 use crate::error::SimError;
 use crate::scenario::ControllerSpec;
 
 /// The `[trajectory]` table of a scenario: a table tagged by `kind` — `paper` (with `r`,
-/// `period_s`, `scale_m`, each defaulting to Sec. VII.B), `circle`, `line`, `lemniscate` with
-/// their fields, or `spline` ([`SplineSpec`]).
+/// `period_s`, `scale_m`, each defaulting to Sec. VII.B), `circle`, `line`, `lemniscate`,
+/// `s-curve`, `forward-reverse` with their fields, or `spline` ([`SplineSpec`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(from = "TrajectoryTable", into = "TrajectoryTable")]
 pub enum TrajectorySpec {
@@ -44,6 +46,8 @@ enum TrajectoryTable {
     Circle(Circle<f64>),
     Line(Line<f64>),
     Lemniscate(Lemniscate<f64>),
+    SCurve(SCurve<f64>),
+    ForwardReverse(ForwardReverse<f64>),
     Spline(SplineSpec),
 }
 
@@ -54,6 +58,8 @@ impl From<TrajectoryTable> for TrajectorySpec {
             TrajectoryTable::Circle(c) => Trajectory::Circle(c).into(),
             TrajectoryTable::Line(l) => Trajectory::Line(l).into(),
             TrajectoryTable::Lemniscate(l) => Trajectory::Lemniscate(l).into(),
+            TrajectoryTable::SCurve(c) => Trajectory::SCurve(c).into(),
+            TrajectoryTable::ForwardReverse(f) => Trajectory::ForwardReverse(f).into(),
             TrajectoryTable::Spline(s) => TrajectorySpec::Spline(s),
         }
     }
@@ -66,6 +72,8 @@ impl From<TrajectorySpec> for TrajectoryTable {
             TrajectorySpec::Builtin(Trajectory::Circle(c)) => TrajectoryTable::Circle(c),
             TrajectorySpec::Builtin(Trajectory::Line(l)) => TrajectoryTable::Line(l),
             TrajectorySpec::Builtin(Trajectory::Lemniscate(l)) => TrajectoryTable::Lemniscate(l),
+            TrajectorySpec::Builtin(Trajectory::SCurve(c)) => TrajectoryTable::SCurve(c),
+            TrajectorySpec::Builtin(Trajectory::ForwardReverse(f)) => TrajectoryTable::ForwardReverse(f),
             TrajectorySpec::Spline(s) => TrajectoryTable::Spline(s),
         }
     }

@@ -11,7 +11,7 @@ use nalgebra::SVector;
 use super::jet::{JET_LEN, Jet};
 use super::model::NTrailerModel;
 use crate::error::Error;
-use crate::flat::{Circle, Lemniscate, Line, PaperPath, Trajectory};
+use crate::flat::{Circle, FlatOutput, FlatSample, Lemniscate, Line, PaperPath, Trajectory};
 use crate::math::{Real, lit, wrap_angle};
 use crate::reference::Direction;
 
@@ -96,13 +96,61 @@ impl<T: Real> FlatJet<T> for PaperPath<T> {
     }
 }
 
-impl<T: Real> FlatJet<T> for Trajectory<T> {
+/// The flat outputs a chain can track: the analytic shapes, whose derivatives of every order
+/// the flatness map of N trailers (order N + 3) can have. The piecewise shapes of [`Trajectory`]
+/// (the s-curve, forward-reverse) are smooth only to the fourth order the single-trailer map
+/// needs, so they are not offered here. With the `serde` feature a table tagged by `kind`, as
+/// [`Trajectory`]'s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(tag = "kind", rename_all = "kebab-case", bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
+pub enum ChainPath<T> {
+    /// [`PaperPath`].
+    Paper(PaperPath<T>),
+    /// [`Circle`].
+    Circle(Circle<T>),
+    /// [`Line`].
+    Line(Line<T>),
+    /// [`Lemniscate`].
+    Lemniscate(Lemniscate<T>),
+}
+
+impl<T: Real> ChainPath<T> {
+    /// The same shape as a [`Trajectory`] (what the single-trailer code and its checks take).
+    pub fn trajectory(&self) -> Trajectory<T> {
+        match *self {
+            ChainPath::Paper(p) => Trajectory::Paper(p),
+            ChainPath::Circle(c) => Trajectory::Circle(c),
+            ChainPath::Line(l) => Trajectory::Line(l),
+            ChainPath::Lemniscate(l) => Trajectory::Lemniscate(l),
+        }
+    }
+
+    /// Checks that every number of the shape is finite.
+    ///
+    /// # Errors
+    /// As [`Trajectory::validate`].
+    pub fn validate(&self) -> Result<(), crate::Error> {
+        self.trajectory().validate()
+    }
+}
+
+impl<T: Real> FlatOutput<T> for ChainPath<T> {
+    fn sample(&self, t_s: T) -> FlatSample<T> {
+        self.trajectory().sample(t_s)
+    }
+}
+
+impl<T: Real> FlatJet<T> for ChainPath<T> {
     fn jet(&self, t_s: T, len: usize) -> (Jet<T>, Jet<T>) {
         match self {
-            Trajectory::Paper(p) => p.jet(t_s, len),
-            Trajectory::Circle(c) => c.jet(t_s, len),
-            Trajectory::Line(l) => l.jet(t_s, len),
-            Trajectory::Lemniscate(l) => l.jet(t_s, len),
+            ChainPath::Paper(p) => p.jet(t_s, len),
+            ChainPath::Circle(c) => c.jet(t_s, len),
+            ChainPath::Line(l) => l.jet(t_s, len),
+            ChainPath::Lemniscate(l) => l.jet(t_s, len),
         }
     }
 }

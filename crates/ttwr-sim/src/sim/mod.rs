@@ -15,10 +15,11 @@ use ttwr_core::closed_loop::{
     FailureCause, FailureStage, LoopEnd, RunFailure, Timing, hold_step, run_continuous, run_sampled,
 };
 use ttwr_core::dynamic_control::{Controller, SampledController};
-use ttwr_core::flat::FlatOutput;
+use ttwr_core::flat::{FlatOutput, Trajectory};
 use ttwr_core::integrate::StepTimes;
 use ttwr_core::plant::DivergenceLimits;
 use ttwr_core::robust::RobustController;
+use ttwr_core::stop_and_go::StopAndGo;
 use ttwr_core::{Configuration, Torque};
 
 use crate::choice::{ControllerChoice, Mode};
@@ -27,7 +28,7 @@ use crate::plant::{Plant, PlantState, StepContext};
 use crate::record::Sink;
 use crate::scenario::Scenario;
 use crate::summary::{MetricsAccumulator, Summary};
-use crate::trajectory::ScenarioFlat;
+use crate::trajectory::{ScenarioFlat, TrajectorySpec};
 use observer::RunObserver;
 
 /// A run: scenario, controller and mode, validated and ready. Running it does not change it,
@@ -46,6 +47,8 @@ pub struct Simulation<F = ScenarioFlat> {
     robust: Option<RobustController<f64, F>>,
     /// Plant steps per controller sample (1 for `robust` in continuous mode).
     per_sample: NonZeroU64,
+    /// The stop-and-go controller of a `forward-reverse` trajectory (docs/reverse.md, §4).
+    stop_and_go: Option<StopAndGo<f64, F>>,
 }
 
 impl<F> std::fmt::Debug for Simulation<F> {
@@ -93,13 +96,39 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
             SimError::invalid("controller.sample_period_s", "must be at least one plant step dt_s")
         })?;
         let robust = match choice {
-            ControllerChoice::Robust => {
-                Some(RobustController::new(robust_config(&scenario.controller, period_s), flat.clone())?)
-            }
+            ControllerChoice::Robust => Some(
+                RobustController::new(robust_config(&scenario.controller, period_s), flat.clone())?
+                    .with_direction(scenario.direction),
+            ),
             _ => None,
         };
-        let controller = Controller::new(controller_config(&scenario.controller, choice), flat)?;
-        Ok(Self { scenario: scenario.clone(), choice, mode, plant, controller, robust, per_sample })
+        let controller = Controller::new(controller_config(&scenario.controller, choice), flat)?
+            .with_direction(scenario.direction)
+            .with_jackknife_guard(scenario.controller.jackknife)?;
+        let stop_and_go = match scenario.trajectory {
+            TrajectorySpec::Builtin(Trajectory::ForwardReverse(_)) if choice == ControllerChoice::Robust => {
+                return Err(SimError::invalid(
+                    "trajectory",
+                    "a forward-reverse trajectory runs fldc, rafldc or rafldc-sat (not robust)",
+                ));
+            }
+            TrajectorySpec::Builtin(Trajectory::ForwardReverse(fr)) => Some(StopAndGo::new(
+                controller.clone(),
+                fr.stop_window(),
+                scenario.controller.sample_period_s,
+            )?),
+            _ => None,
+        };
+        Ok(Self {
+            scenario: scenario.clone(),
+            choice,
+            mode,
+            plant,
+            controller,
+            robust,
+            per_sample,
+            stop_and_go,
+        })
     }
 
     /// The scenario.
@@ -192,6 +221,15 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
         observer: &mut RunObserver<'_, S>,
     ) -> Result<LoopEnd<f64>, SimError> {
         let (plant, timing, limits) = (&self.plant, self.timing(), DivergenceLimits::default());
+        if let Some(sg) = &self.stop_and_go {
+            let mut gamma_hat = gamma_hat0;
+            return match self.mode {
+                Mode::Continuous => run_continuous(sg, plant, &timing, x0, gamma_hat0, &limits, observer),
+                Mode::Sampled => {
+                    run_sampled(sg, &mut gamma_hat, self.per_sample, plant, &timing, x0, &limits, observer)
+                }
+            };
+        }
         match (&self.robust, self.mode) {
             (Some(robust), _) => {
                 let mut state = robust.initial_state();
