@@ -167,3 +167,24 @@ def test_local_cluster_hands_the_sweep_settings_to_its_workers(tmp_path: Path) -
         assert SWEEP_DASK_CONFIG["distributed.worker.profile.enabled"] is False
         on_dask = sweep(short, client=c, out=tmp_path, progress=False)
     pd.testing.assert_frame_equal(on_dask, sweep(short, progress=False))
+
+
+def test_the_documented_dask_settings_are_the_ones_local_cluster_uses() -> None:
+    import re
+
+    import dask
+    import yaml  # type: ignore[import-untyped,unused-ignore]
+
+    from ttwr.sweep import SWEEP_DASK_CONFIG
+
+    doc = (Path(__file__).parents[2] / "docs" / "sweeps.md").read_text(encoding="utf-8")
+    block = re.search(r"```yaml\n(.*?)```", doc, re.S)
+    assert block, "docs/sweeps.md has no yaml block"
+    documented = dask.config.expand_environment_variables(yaml.safe_load(block.group(1)))
+    for key, value in SWEEP_DASK_CONFIG.items():
+        node: Any = documented
+        for part in key.split("."):
+            node = node[part]
+        assert node == value, key
+        env = "DASK_" + "__".join(key.upper().replace("-", "_").split("."))
+        assert f"{env}={value}" in doc, env

@@ -1,7 +1,8 @@
 //! Criterion benchmarks: one controller update, one plant RK4 step, and a whole 50 s
 //! `paper-ideal` FLDC continuous run without and with MCAP logging (into memory), on the
 //! simulation's thread (`mcap_in_memory*`) and on a writer thread (`threaded_*`), for each
-//! chunk compression. Each `threaded_*` case first prints its log's size.
+//! chunk compression. Each `threaded_*` case first prints its log's size. The same run sampled
+//! (`paper_ideal_fldc_sampled_50s`: control every 33 ms, plant every 1 ms).
 
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
@@ -71,6 +72,13 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
+    group.finish();
+    // Sampled-data FLDC (33 ms control period, 1 ms plant steps) against the continuous run
+    // above: the controller is evaluated once per period instead of at every RK4 stage.
+    let sampled = Simulation::new(&scenario, ControllerChoice::Fldc, Mode::Sampled).unwrap();
+    let mut group = c.benchmark_group("paper_ideal_fldc_sampled_50s");
+    group.sample_size(10);
+    group.bench_function("unlogged", |b| b.iter(|| sampled.run(&mut NullSink).unwrap()));
     group.finish();
 }
 

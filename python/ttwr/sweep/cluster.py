@@ -1,13 +1,14 @@
 """Dask settings for sweeps, and a ``LocalCluster`` made with them.
 
 A sweep's worker spends its time in one long GIL-free Rust call per batch; what Dask does
-besides is bookkeeping that a sweep does not need at the rate Dask's defaults do it. Measured on
-the 2-core development machine (a 2,000-run Monte Carlo, CPU per run): the workers' statistical
-profiler (every 10 ms), the system monitors of the scheduler, the nannies and the workers (every
-500 ms) and the event-loop health checks (every 20 ms) together cost the cluster about as much
-CPU as a tenth of the runs themselves. :data:`SWEEP_DASK_CONFIG` turns the profiler off and
-slows the monitors down; nothing a sweep relies on changes (a dead worker is still noticed by
-its nanny and its batch rescheduled, memory limits are still enforced).
+besides is bookkeeping that a sweep does not need at the rate Dask's defaults do it: the
+workers' statistical profiler (every 10 ms), the system monitors of the scheduler, the nannies
+and the workers (every 500 ms) and the event-loop health checks (every 20 ms).
+:data:`SWEEP_DASK_CONFIG` turns the profiler off and slows the rest down; nothing a sweep relies
+on changes (a dead worker is still noticed and its batch rescheduled, memory limits still
+hold). On the 2-core development machine, the 10,000-run Monte Carlo of
+``benches/python/bench_sweep.py`` on 2 single-threaded workers ran at 0.966 of the in-process
+throughput with Dask's defaults and 0.989 with these settings (one run each, idle machine).
 
 For a cluster you start yourself (``dask-jobqueue``, Kubernetes, ``dask scheduler`` by hand),
 put the same keys in a Dask configuration file of the scheduler's and workers' environment
