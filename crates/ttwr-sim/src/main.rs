@@ -202,13 +202,25 @@ fn run(
         Err(e) => return Err(e.into()),
     };
     say(&table(std::slice::from_ref(&summary)))?;
-    // The same object as each entry of `paper`'s summary.json, written atomically.
-    let summary_path = summary_path.unwrap_or_else(|| path.with_extension("summary.json"));
-    atomic::write(&summary_path, serde_json::to_string_pretty(&summary)?.as_bytes())
+    // The same object as each entry of `paper`'s summary.json.
+    finish_run(&path, summary_path, &summary, summary.survived, summary.failure.as_deref())
+}
+
+/// Writes a run's summary (atomically; beside the log unless `summary_path` says where), names
+/// both files, and fails with the run's failure if it stopped early.
+fn finish_run<S: serde::Serialize>(
+    log: &std::path::Path,
+    summary_path: Option<PathBuf>,
+    summary: &S,
+    survived: bool,
+    failure: Option<&str>,
+) -> Result<ExitCode> {
+    let summary_path = summary_path.unwrap_or_else(|| log.with_extension("summary.json"));
+    atomic::write(&summary_path, serde_json::to_string_pretty(summary)?.as_bytes())
         .with_context(|| format!("{}: cannot write the summary", summary_path.display()))?;
-    say(&format!("log: {}\nsummary: {}\n", path.display(), summary_path.display()))?;
-    if !summary.survived {
-        bail!("the run stopped early: {}", summary.failure.unwrap_or_default());
+    say(&format!("log: {}\nsummary: {}\n", log.display(), summary_path.display()))?;
+    if !survived {
+        bail!("the run stopped early: {}", failure.unwrap_or_default());
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -240,20 +252,14 @@ fn run_chain(
         Ok(summary) => summary,
         Err(e @ SimError::Interrupted { signal, .. }) => {
             drop(sink);
-            eprintln!("error: {e}; log: {}", ttwr_sim::atomic::tagged_path(&path, "partial").display());
+            let tag = ttwr_sim::mcap_log::incomplete_tag();
+            eprintln!("error: {e}; log: {}", ttwr_sim::atomic::tagged_path(&path, tag).display());
             return Ok(ExitCode::from(interrupt::exit_code(signal)));
         }
         Err(e) => return Err(e.into()),
     };
     say(&format!("{}\n", summary.line()))?;
-    let summary_path = summary_path.unwrap_or_else(|| path.with_extension("summary.json"));
-    atomic::write(&summary_path, serde_json::to_string_pretty(&summary)?.as_bytes())
-        .with_context(|| format!("{}: cannot write the summary", summary_path.display()))?;
-    say(&format!("log: {}\nsummary: {}\n", path.display(), summary_path.display()))?;
-    if !summary.survived {
-        bail!("the run stopped early: {}", summary.failure.unwrap_or_default());
-    }
-    Ok(ExitCode::SUCCESS)
+    finish_run(&path, summary_path, &summary, summary.survived, summary.failure.as_deref())
 }
 
 fn recover(file: &std::path::Path, out: Option<PathBuf>) -> Result<()> {

@@ -62,9 +62,9 @@ pub struct McapSink<W: Write + Seek> {
 }
 
 /// Where a created file is written and where it goes once finished.
-struct Placement {
-    tmp: PathBuf,
-    dest: PathBuf,
+pub(crate) struct Placement {
+    pub(crate) tmp: PathBuf,
+    pub(crate) dest: PathBuf,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -385,29 +385,45 @@ impl<W: Write + Seek> McapSink<W> {
 
     /// Finishes the file; a created one goes to its place (`complete`) or beside it.
     fn close(&mut self, complete: bool) -> Result<(), SimError> {
-        let Some(mut w) = self.writer.take() else { return Ok(()) };
-        let metadata = std::mem::take(&mut self.metadata);
-        let written = (|| -> Result<(), SimError> {
-            for (name, map) in metadata {
-                w.write_metadata(&mcap::records::Metadata { name, metadata: map })?;
-            }
-            w.finish()?;
-            w.into_inner().flush()?;
-            Ok(())
-        })();
-        let Some(p) = self.placement.take() else { return written };
-        match written {
-            Ok(()) if complete => atomic::place(&p.tmp, &p.dest),
-            Ok(()) => {
-                let tag = if crate::interrupt::requested().is_some() { "interrupted" } else { "partial" };
-                atomic::place(&p.tmp, &atomic::tagged_path(&p.dest, tag))
-            }
-            Err(e) => {
-                let _ = std::fs::remove_file(&p.tmp);
-                Err(SimError::in_file(&p.dest, e))
-            }
+        let Some(w) = self.writer.take() else { return Ok(()) };
+        finish_log(w, std::mem::take(&mut self.metadata), self.placement.take(), complete)
+    }
+}
+
+/// Finishes an MCAP log: its metadata records, the summary section, a flush. A file created
+/// under a temporary name ([`Placement`]) then goes to its place when `complete`, or beside it
+/// tagged `interrupted` (a signal asked the run to stop) or `partial`; a file that could not be
+/// finished is removed and the error names its destination. The one way every ttwr log ends
+/// (the single-trailer and the N-trailer logs).
+pub(crate) fn finish_log<W: std::io::Write + std::io::Seek>(
+    mut w: mcap::Writer<W>,
+    metadata: BTreeMap<String, BTreeMap<String, String>>,
+    placement: Option<Placement>,
+    complete: bool,
+) -> Result<(), SimError> {
+    let written = (|| -> Result<(), SimError> {
+        for (name, map) in metadata {
+            w.write_metadata(&mcap::records::Metadata { name, metadata: map })?;
+        }
+        w.finish()?;
+        w.into_inner().flush()?;
+        Ok(())
+    })();
+    let Some(p) = placement else { return written };
+    match written {
+        Ok(()) if complete => atomic::place(&p.tmp, &p.dest),
+        Ok(()) => atomic::place(&p.tmp, &atomic::tagged_path(&p.dest, incomplete_tag())),
+        Err(e) => {
+            let _ = std::fs::remove_file(&p.tmp);
+            Err(SimError::in_file(&p.dest, e))
         }
     }
+}
+
+/// The tag of a log that did not complete: `interrupted` when a signal asked the run to stop,
+/// else `partial`.
+pub fn incomplete_tag() -> &'static str {
+    if crate::interrupt::requested().is_some() { "interrupted" } else { "partial" }
 }
 
 pub(crate) fn json_map(v: &serde_json::Value) -> BTreeMap<String, String> {

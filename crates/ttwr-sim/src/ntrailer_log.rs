@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde_json::json;
 use ttwr_core::flat::FlatOutput;
@@ -17,9 +17,9 @@ use ttwr_core::flat::FlatOutput;
 use crate::atomic;
 use crate::error::SimError;
 use crate::mcap_log::{
-    FRAME_TRANSFORMS_SCHEMA, LogCompression, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, TF_TOPIC, json_map,
-    path_entity, reference_entity, sampled_path, tractor_entity, trailer_entity, write_number,
-    write_transform,
+    FRAME_TRANSFORMS_SCHEMA, LogCompression, Placement, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, TF_TOPIC,
+    finish_log, json_map, path_entity, reference_entity, sampled_path, tractor_entity, trailer_entity,
+    write_number, write_transform,
 };
 use crate::ntrailer_run::{CHAIN_CONTROLLER, ChainRecord, ChainScenario, ChainSink, ChainSummary};
 
@@ -43,7 +43,7 @@ pub struct ChainMcapSink<W: Write + Seek> {
     frames: Vec<String>,
     text: String,
     metadata: BTreeMap<String, BTreeMap<String, String>>,
-    placement: Option<(PathBuf, PathBuf)>,
+    placement: Option<Placement>,
 }
 
 impl ChainMcapSink<BufWriter<File>> {
@@ -55,7 +55,7 @@ impl ChainMcapSink<BufWriter<File>> {
         let (file, tmp) = atomic::create_temp(path)?;
         match Self::new(BufWriter::with_capacity(1 << 20, file), s, compression) {
             Ok(mut sink) => {
-                sink.placement = Some((tmp, path.to_owned()));
+                sink.placement = Some(Placement { tmp, dest: path.to_owned() });
                 Ok(sink)
             }
             Err(e) => {
@@ -144,25 +144,8 @@ impl<W: Write + Seek> ChainMcapSink<W> {
 
     /// Finishes the file; a created one goes to its place (`complete`) or beside it.
     fn close(&mut self, complete: bool) -> Result<(), SimError> {
-        let Some(mut w) = self.writer.take() else { return Ok(()) };
-        let metadata = std::mem::take(&mut self.metadata);
-        let written = (|| -> Result<(), SimError> {
-            for (name, map) in metadata {
-                w.write_metadata(&mcap::records::Metadata { name, metadata: map })?;
-            }
-            w.finish()?;
-            w.into_inner().flush()?;
-            Ok(())
-        })();
-        let Some((tmp, dest)) = self.placement.take() else { return written };
-        match written {
-            Ok(()) if complete => atomic::place(&tmp, &dest),
-            Ok(()) => atomic::place(&tmp, &atomic::tagged_path(&dest, "partial")),
-            Err(e) => {
-                let _ = std::fs::remove_file(&tmp);
-                Err(SimError::in_file(&dest, e))
-            }
-        }
+        let Some(w) = self.writer.take() else { return Ok(()) };
+        finish_log(w, std::mem::take(&mut self.metadata), self.placement.take(), complete)
     }
 }
 
