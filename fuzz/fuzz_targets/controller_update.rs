@@ -9,7 +9,7 @@ use nalgebra::Vector4;
 use ttwr_core::dynamic_control::Controller;
 use ttwr_core::{Configuration, Velocity};
 use ttwr_sim::ControllerChoice;
-use ttwr_sim::scenario::{ControllerSpec, TrajectorySpec};
+use ttwr_sim::scenario::ControllerSpec;
 
 /// f64s from the input, 8 bytes each (raw bits: NaN, infinities and subnormals included).
 fn numbers(data: &[u8]) -> impl Iterator<Item = f64> + '_ {
@@ -46,7 +46,7 @@ fuzz_target!(|data: &[u8]| {
             spec.phi = phi;
         }
     }
-    let flat = TrajectorySpec::default();
+    let flat = ttwr_core::flat::Trajectory::<f64>::default();
     if choice == ControllerChoice::Robust {
         let period_s = next();
         let d0 = next();
