@@ -1,11 +1,12 @@
-//! The stop-and-go controller: a reference in segments of opposite direction joined at a stop,
-//! tracked by one FLDC / RAFLDC whose reference switches at the stop (docs/reverse.md, §4).
+//! The stop-and-go controller: a reference in segments joined at stops, tracked by one FLDC /
+//! RAFLDC whose reference switches at each stop (docs/reverse.md, §4).
 //!
-//! Before the stop window the reference is the flat output's in the forward direction, after it
-//! in reverse, and inside it the stop's pose at rest ([`Reference::standstill`]). At rest the
-//! kinematic law's command is exactly zero and its terms are all finite (the gains scale with
-//! |u1r|, the feedforward with the reference's rates), so no division by u1r = 0 occurs: the
-//! dynamic controller brakes the vehicle to rest and holds it until the reverse segment starts.
+//! Between stop windows the reference is the flat output's, in the segment's direction (forward,
+//! or reverse after a cusp); inside a window it is the stop's pose at rest
+//! ([`Reference::standstill`]). At rest the kinematic law's command is exactly zero and its terms
+//! are all finite (the gains scale with |u1r|, the feedforward with the reference's rates), so no
+//! division by u1r = 0 occurs: the dynamic controller brakes the vehicle to rest and holds it
+//! until the next segment starts.
 
 use nalgebra::Vector4;
 
@@ -19,12 +20,28 @@ use crate::math::Real;
 use crate::reference::{Direction, Reference};
 use crate::{Configuration, Velocity};
 
-/// FLDC / RAFLDC on a two-segment reference with a stop in between.
+/// A stop of a segmented reference: its window and the direction of travel after it (the
+/// direction before it is the previous stop's `after`, or the reference's initial direction).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stop<T> {
+    /// Where the reference holds the stop's pose.
+    pub window: StopWindow<T>,
+    /// Direction of the segment after the stop: the one before it again (a stop on the way) or
+    /// the opposite (a cusp).
+    pub after: Direction,
+}
+
+/// FLDC / RAFLDC on a reference in segments joined at up to `N` stops (one by default: the
+/// forward-reverse manoeuvre). The stops live in a fixed array: no allocation.
 #[derive(Debug, Clone, Copy)]
-pub struct StopAndGo<T, F> {
+pub struct StopAndGo<T, F, const N: usize = 1> {
     forward: Controller<T, F>,
     reverse: Controller<T, F>,
-    window: StopWindow<T>,
+    /// Direction of the segment before the first stop.
+    initial: Direction,
+    /// The stops in time order; entries from `count` on repeat the first and are unused.
+    stops: [Stop<T>; N],
+    count: usize,
     period_s: T,
 }
 
@@ -37,22 +54,77 @@ impl<T: Real, F: FlatOutput<T> + Clone> StopAndGo<T, F> {
     /// [`Error::InvalidParameter`] for a window that does not run forward in time or a
     /// non-positive period.
     pub fn new(controller: Controller<T, F>, window: StopWindow<T>, period_s: T) -> Result<Self, Error> {
-        if !(window.start_s.is_finite() && window.end_s.is_finite() && window.start_s < window.end_s) {
-            return Err(Error::InvalidParameter { name: "stop_window" });
+        Self::with_stops(controller, Direction::Forward, &[Stop { window, after: Direction::Reverse }], period_s)
+    }
+}
+
+impl<T: Real, F: FlatOutput<T> + Clone, const N: usize> StopAndGo<T, F, N> {
+    /// Tracks `controller`'s flat output in `initial` direction before the first of `stops`, at
+    /// rest inside each stop's window and in the stop's `after` direction from its end to the
+    /// next stop.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`]: `stops` empty or more than `N` (`"stops"`), a window that does
+    /// not run forward in time or starts before the previous one ends (`"stop_window"`), a
+    /// non-positive period (`"period_s"`).
+    pub fn with_stops(
+        controller: Controller<T, F>,
+        initial: Direction,
+        stops: &[Stop<T>],
+        period_s: T,
+    ) -> Result<Self, Error> {
+        let Some(first) = stops.first() else {
+            return Err(Error::InvalidParameter { name: "stops" });
+        };
+        if stops.len() > N {
+            return Err(Error::InvalidParameter { name: "stops" });
+        }
+        let mut previous_end: Option<T> = None;
+        for s in stops {
+            let w = &s.window;
+            let ordered = previous_end.is_none_or(|end| w.start_s > end);
+            if !(w.start_s.is_finite() && w.end_s.is_finite() && w.start_s < w.end_s && ordered) {
+                return Err(Error::InvalidParameter { name: "stop_window" });
+            }
+            previous_end = Some(w.end_s);
         }
         if !(period_s.is_finite() && period_s > T::zero()) {
             return Err(Error::InvalidParameter { name: "period_s" });
         }
+        let mut array = [*first; N];
+        array[..stops.len()].copy_from_slice(stops);
         let forward = controller.clone().with_direction(Direction::Forward);
         let reverse = controller.with_direction(Direction::Reverse);
-        Ok(Self { forward, reverse, window, period_s })
+        Ok(Self { forward, reverse, initial, stops: array, count: stops.len(), period_s })
     }
 }
 
 impl<T: Real, F: FlatOutput<T>> StopAndGo<T, F> {
     /// The stop window.
     pub fn window(&self) -> &StopWindow<T> {
-        &self.window
+        &self.stops[0].window
+    }
+}
+
+impl<T: Real, F: FlatOutput<T>, const N: usize> StopAndGo<T, F, N> {
+    /// The stops, in time order.
+    pub fn stops(&self) -> &[Stop<T>] {
+        &self.stops[..self.count]
+    }
+
+    /// The direction of travel at `t_s`: `None` inside a stop window (at rest).
+    pub fn direction_at(&self, t_s: T) -> Option<Direction> {
+        let mut direction = self.initial;
+        for s in self.stops() {
+            if t_s < s.window.start_s {
+                return Some(direction);
+            }
+            if t_s <= s.window.end_s {
+                return None;
+            }
+            direction = s.after;
+        }
+        Some(direction)
     }
 
     /// The reference at `t_s`: the segment's, or the stop's pose at rest.
@@ -60,11 +132,15 @@ impl<T: Real, F: FlatOutput<T>> StopAndGo<T, F> {
     /// # Errors
     /// As [`Reference::at`].
     pub fn reference(&self, t_s: T) -> Result<Reference<T>, Error> {
-        let w = &self.window;
-        match w.direction_at(t_s) {
+        match self.direction_at(t_s) {
             Some(Direction::Forward) => self.forward.reference(t_s),
             Some(Direction::Reverse) => self.reverse.reference(t_s),
-            None => Ok(Reference::standstill(t_s, w.x_m, w.y_m, w.th1_rad, w.psi_rad)),
+            None => {
+                // Inside a window: the first stop that has not ended yet.
+                let s = self.stops().iter().find(|s| t_s <= s.window.end_s).unwrap_or(&self.stops[0]);
+                let w = &s.window;
+                Ok(Reference::standstill(t_s, w.x_m, w.y_m, w.th1_rad, w.psi_rad))
+            }
         }
     }
 
@@ -85,7 +161,7 @@ impl<T: Real, F: FlatOutput<T>> StopAndGo<T, F> {
     }
 }
 
-impl<T: Real, F: FlatOutput<T>> ContinuousControl<T> for StopAndGo<T, F> {
+impl<T: Real, F: FlatOutput<T>, const N: usize> ContinuousControl<T> for StopAndGo<T, F, N> {
     fn reference(&self, t_s: T) -> Result<Reference<T>, Error> {
         StopAndGo::reference(self, t_s)
     }
@@ -103,7 +179,7 @@ impl<T: Real, F: FlatOutput<T>> ContinuousControl<T> for StopAndGo<T, F> {
 }
 
 /// Sampled as [`crate::dynamic_control::SampledController`]: γ̂ advanced by forward Euler.
-impl<T: Real, F: FlatOutput<T>> SampledControl<T> for StopAndGo<T, F> {
+impl<T: Real, F: FlatOutput<T>, const N: usize> SampledControl<T> for StopAndGo<T, F, N> {
     type State = Vector4<T>;
 
     fn reference(&self, t_s: T) -> Result<Reference<T>, Error> {

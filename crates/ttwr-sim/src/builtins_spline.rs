@@ -3,13 +3,14 @@
 //! summaries stay the paper's.
 
 use ttwr_core::flat::{FlatOutput, PaperPath};
+use ttwr_core::jackknife::JackknifeGuard;
 use ttwr_core::reference::{Reference, ReferenceConfig};
 
 use crate::scenario::{Initial, Scenario, TrajectorySpec};
 use crate::trajectory::SplineSpec;
 
 /// The spline scenarios' names, in report order.
-pub const SPLINE_NAMES: [&str; 2] = ["spline-paper", "spline-s-curve"];
+pub const SPLINE_NAMES: [&str; 3] = ["spline-paper", "spline-s-curve", "spline-stop-and-go"];
 
 /// The paper path's own samples every `every_s` over `duration_s`: position, heading and speed
 /// at each, and the sample times as knot times.
@@ -46,6 +47,32 @@ const S_CURVE_M: [[f64; 2]; 9] = [
     [2.6, 1.4],
 ];
 
+/// The waypoints of `spline-stop-and-go` [m, m, rad]: forward along +x with a stop on the way
+/// (waypoint 3, it goes on forward), to a cusp (waypoint 6, facing +x), then backing along −x and
+/// 0.3 m to the left. Each stop has three collinear waypoints on either side (the knot jets reach
+/// two knots out), so that the path is straight around it: the hitch angle held at rest is then the path's (0), not d·κ of a curve
+/// crawling at the hold speed (docs/spline.md §8).
+pub const STOP_AND_GO_M: [&[f64]; 15] = [
+    &[0.0, 0.0, 0.0],
+    &[0.3, 0.0],
+    &[0.6, 0.0],
+    &[0.9, 0.0],
+    &[1.2, 0.0],
+    &[1.5, 0.0],
+    &[1.8, 0.0],
+    &[1.5, 0.0],
+    &[1.2, 0.0],
+    &[0.9, 0.0],
+    &[0.6, 0.1],
+    &[0.3, 0.25],
+    &[0.0, 0.3],
+    &[-0.3, 0.3],
+    &[-0.6, 0.3],
+];
+
+/// The stops of `spline-stop-and-go`: waypoint 3 (on the way), waypoint 6 (the cusp).
+pub const STOP_AND_GO_STOPS: [usize; 2] = [3, 6];
+
 /// A spline built-in scenario by name, `None` for another name.
 pub fn builtin(name: &str) -> Option<Scenario> {
     let base = Scenario { name: name.to_owned(), ..Scenario::default() };
@@ -78,6 +105,38 @@ pub fn builtin(name: &str) -> Option<Scenario> {
                 initial: Initial { q: start.q().into(), u: start.u().into() },
                 trajectory: TrajectorySpec::Spline(spline),
                 windows: vec![[0.0, duration_s], [duration_s / 2.0, duration_s]],
+                ..base
+            })
+        }
+        "spline-stop-and-go" => {
+            let spline = SplineSpec {
+                waypoints: STOP_AND_GO_M.iter().map(|p| p.to_vec()).collect(),
+                stops: STOP_AND_GO_STOPS.to_vec(),
+                max_speed_mps: 0.05,
+                max_accel_mps2: 0.02,
+                ..SplineSpec::default()
+            };
+            let built = spline.build(&base.controller).ok()?;
+            let duration_s = (built.end_s() / base.dt_s).floor() * base.dt_s;
+            let mut cfg = ReferenceConfig::new(base.controller.params.d1_m);
+            cfg.min_speed_mps = base.controller.min_ref_speed_mps;
+            let start = Reference::at(&built, 0.0, &cfg).ok()?;
+            let mut controller = base.controller.clone();
+            // Backing after the cusp: the jackknife guard on, as in the reverse scenarios.
+            controller.jackknife = Some(JackknifeGuard::default());
+            Some(Scenario {
+                description: "A spline through fifteen waypoints with a stop on the way (waypoint 3, then \
+                              forward again) and a cusp (waypoint 6, then backing along -x), each held \
+                              at rest below 5 mm/s, |tau| <= 1 N.m."
+                    .into(),
+                duration_s,
+                tau_max_nm: Some(1.0),
+                // On the reference's pose but at rest (it starts at cruise speed): the errors the
+                // run tracks out are the start's and the stop hand-overs'.
+                initial: Initial { q: start.q().into(), u: [0.0, 0.0] },
+                trajectory: TrajectorySpec::Spline(spline),
+                windows: vec![[0.0, duration_s]],
+                controller,
                 ..base
             })
         }

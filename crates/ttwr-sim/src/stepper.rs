@@ -61,6 +61,12 @@ impl Stepper {
                 "the stepper does not run forward-reverse (stop-and-go) trajectories; use Simulation",
             ));
         }
+        if matches!(&scenario.trajectory, crate::trajectory::TrajectorySpec::Spline(s) if !s.stops.is_empty()) {
+            return Err(SimError::invalid(
+                "trajectory.stops",
+                "the stepper does not run splines with stops (stop-and-go); use Simulation",
+            ));
+        }
         let sim = Simulation::new(scenario, choice, Mode::Sampled)?;
         let controller = sim.controller().clone();
         let robust = match choice {

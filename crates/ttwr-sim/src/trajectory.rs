@@ -6,9 +6,11 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 use ttwr_core::flat::{Circle, FlatOutput, FlatSample, Lemniscate, Line, PaperPath, Trajectory};
-use ttwr_core::forward_reverse::ForwardReverse;
+use ttwr_core::forward_reverse::{ForwardReverse, StopWindow};
+use ttwr_core::reference::{Direction, ReferenceConfig};
+use ttwr_core::stop_and_go::Stop;
 use ttwr_core::s_curve::SCurve;
-use ttwr_core::spline::{Piece, SpeedProfile, Spline, Waypoint};
+use ttwr_core::spline::{Piece, SpeedProfile, Spline, SplineError, Waypoint};
 
 use crate::error::SimError;
 use crate::scenario::ControllerSpec;
@@ -103,7 +105,18 @@ pub struct SplineSpec {
     /// Smallest speed away from stops [m/s]; absent: `controller.min_ref_speed_mps`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub min_speed_mps: Option<f64>,
+    /// Below this speed, around each stop, the reference is the stop's pose at rest [m/s]
+    /// (the stop-and-go hold, docs/spline.md §8); absent: [`DEFAULT_HOLD_SPEED_MPS`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hold_speed_mps: Option<f64>,
 }
+
+/// The hold speed of a spline's stops when `hold_speed_mps` is absent [m/s] (as
+/// `forward-reverse`'s).
+pub const DEFAULT_HOLD_SPEED_MPS: f64 = 0.005;
+
+/// The most stops a spline scenario may declare (the stop-and-go controller's fixed capacity).
+pub const MAX_STOPS: usize = 16;
 
 impl Default for SplineSpec {
     fn default() -> Self {
@@ -115,6 +128,7 @@ impl Default for SplineSpec {
             max_accel_mps2: 0.05,
             max_curvature_1pm: None,
             min_speed_mps: None,
+            hold_speed_mps: None,
         }
     }
 }
@@ -181,6 +195,9 @@ impl SplineSpec {
     /// As [`SplineSpec::build`]; `duration_s` longer than the spline.
     pub fn validate(&self, controller: &ControllerSpec, duration_s: f64) -> Result<(), SimError> {
         let spline = self.build(controller)?;
+        if !self.stops.is_empty() {
+            self.stops_of(&spline, controller, Direction::Forward)?;
+        }
         if duration_s > spline.end_s() + 1e-9 {
             return Err(SimError::invalid(
                 "duration_s",
@@ -188,6 +205,48 @@ impl SplineSpec {
             ));
         }
         Ok(())
+    }
+}
+
+impl SplineSpec {
+    /// The stops of the built `spline` with their windows and the direction after each, the
+    /// first segment driven in `initial` direction (docs/spline.md §8).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidScenario`]: more than [`MAX_STOPS`] stops (`trajectory.stops`), a hold
+    /// speed not above the minimum reference speed or not below `max_speed_mps`
+    /// (`trajectory.hold_speed_mps`).
+    pub fn stops_of(
+        &self,
+        spline: &VecSpline,
+        controller: &ControllerSpec,
+        initial: Direction,
+    ) -> Result<Vec<Stop<f64>>, SimError> {
+        if self.stops.len() > MAX_STOPS {
+            return Err(SimError::invalid(
+                "trajectory.stops",
+                &format!("at most {MAX_STOPS} stops, {} given", self.stops.len()),
+            ));
+        }
+        let hold = self.hold_speed_mps.unwrap_or(DEFAULT_HOLD_SPEED_MPS);
+        if !(hold < self.max_speed_mps) {
+            return Err(SimError::invalid("trajectory.hold_speed_mps", "must be below max_speed_mps"));
+        }
+        let mut cfg = ReferenceConfig::new(controller.params.d1_m);
+        cfg.min_speed_mps = controller.min_ref_speed_mps;
+        cfg.direction = initial;
+        let rest = StopWindow { start_s: 0.0, end_s: 0.0, x_m: 0.0, y_m: 0.0, th1_rad: 0.0, psi_rad: 0.0 };
+        let mut out = vec![Stop { window: rest, after: initial }; self.stops.len()];
+        let count = spline.stop_windows(hold, &cfg, &mut out).map_err(|e| {
+            let field = if matches!(e, SplineError::HoldSpeedNotReached { .. } | SplineError::InvalidHoldSpeed) {
+                "trajectory.hold_speed_mps"
+            } else {
+                "trajectory.stops"
+            };
+            SimError::invalid(field, &e.to_string())
+        })?;
+        out.truncate(count);
+        Ok(out)
     }
 }
 

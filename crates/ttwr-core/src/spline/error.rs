@@ -42,6 +42,14 @@ pub enum SplineError {
         /// The segment's index.
         segment: usize,
     },
+    /// A hold speed (of the stop windows) that is not finite or not above the reference's
+    /// minimum speed.
+    InvalidHoldSpeed,
+    /// The speed never reaches the hold speed on either side of a stop.
+    HoldSpeedNotReached {
+        /// The stop's waypoint index.
+        waypoint: usize,
+    },
     /// The knot times are not as many as the waypoints.
     TimesLength {
         /// How many times were given.
@@ -111,6 +119,13 @@ impl fmt::Display for SplineError {
                 f,
                 "segment {segment}: waypoints {segment} and {} are both stops; the segment would not move",
                 segment + 1
+            ),
+            SplineError::InvalidHoldSpeed => {
+                write!(f, "`hold_speed_mps` must be finite and above the reference's minimum speed")
+            }
+            SplineError::HoldSpeedNotReached { waypoint } => write!(
+                f,
+                "waypoint {waypoint}: the speed never reaches `hold_speed_mps` around this stop"
             ),
             SplineError::TimesLength { times, waypoints } => {
                 write!(f, "{times} knot times for {waypoints} waypoints: give one time per waypoint")

@@ -11,6 +11,7 @@
 mod error;
 mod jet;
 mod piece;
+mod stops;
 
 pub use error::SplineError;
 pub use piece::{KnotJet, Piece};
@@ -329,6 +330,10 @@ fn arc_length<T: Real>(p: &Piece<T>) -> T {
 /// waypoints) or the time law's planned speed (2·L/h averaged over the adjacent segments).
 fn knot_velocity<T: Real>(knots: &Knots<'_, T>, i: usize, timed: bool, profile: &SpeedProfile<T>) -> (T, T) {
     let (w, t) = (knots.waypoints, knots.times);
+    if w[i].stop {
+        // At rest: no direction needed (at a cusp the parabola's own would be degenerate).
+        return (T::zero(), T::zero());
+    }
     let n = w.len();
     let win = jet::window(i, n, jet::LAGRANGE_WINDOW);
     let mut ts = [T::zero(); 3];
@@ -353,10 +358,8 @@ fn knot_velocity<T: Real>(knots: &Knots<'_, T>, i: usize, timed: bool, profile: 
         }
     };
     let speed = if !timed {
-        // The time law's speed: the target (given, cruise or a stop) within the acceleration.
+        // The time law's speed: the target (given or cruise) within the acceleration.
         knots.speeds[i]
-    } else if w[i].stop {
-        T::zero()
     } else if let Some(v) = w[i].speed_mps {
         v
     } else {
@@ -422,7 +425,8 @@ fn knot_jet<T: Real>(
 }
 
 /// Direction of motion at a stop: the heading, or the chord from the previous to the next
-/// waypoint.
+/// waypoint; at a cusp (the chords in and out of the stop more than 90° apart, docs/spline.md
+/// §8) the difference of the two chords, the direction the path arrives in and leaves against.
 fn stop_direction<T: Real>(knots: &Knots<'_, T>, i: usize) -> (T, T) {
     let w = knots.waypoints;
     if let Some(h) = w[i].heading_rad {
@@ -431,7 +435,10 @@ fn stop_direction<T: Real>(knots: &Knots<'_, T>, i: usize) -> (T, T) {
     }
     let a = &w[i.saturating_sub(1)];
     let b = &w[(i + 1).min(w.len() - 1)];
-    let (dx, dy) = (b.x_m - a.x_m, b.y_m - a.y_m);
+    let p = &w[i];
+    let (ix, iy) = (p.x_m - a.x_m, p.y_m - a.y_m);
+    let (ox, oy) = (b.x_m - p.x_m, b.y_m - p.y_m);
+    let (dx, dy) = if ix * ox + iy * oy < T::zero() { (ix - ox, iy - oy) } else { (b.x_m - a.x_m, b.y_m - a.y_m) };
     let norm = dx.hypot(dy);
     (dx / norm, dy / norm)
 }

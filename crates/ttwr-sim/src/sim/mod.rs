@@ -19,7 +19,8 @@ use ttwr_core::flat::{FlatOutput, Trajectory};
 use ttwr_core::integrate::StepTimes;
 use ttwr_core::plant::DivergenceLimits;
 use ttwr_core::robust::RobustController;
-use ttwr_core::stop_and_go::StopAndGo;
+use ttwr_core::reference::Direction;
+use ttwr_core::stop_and_go::{Stop, StopAndGo};
 use ttwr_core::{Configuration, Torque};
 
 use crate::choice::{ControllerChoice, Mode};
@@ -28,7 +29,7 @@ use crate::plant::{Plant, PlantState, StepContext};
 use crate::record::Sink;
 use crate::scenario::Scenario;
 use crate::summary::{MetricsAccumulator, Summary};
-use crate::trajectory::{ScenarioFlat, TrajectorySpec};
+use crate::trajectory::{MAX_STOPS, ScenarioFlat, TrajectorySpec};
 use observer::RunObserver;
 
 /// A run: scenario, controller and mode, validated and ready. Running it does not change it,
@@ -47,8 +48,9 @@ pub struct Simulation<F = ScenarioFlat> {
     robust: Option<RobustController<f64, F>>,
     /// Plant steps per controller sample (1 for `robust` in continuous mode).
     per_sample: NonZeroU64,
-    /// The stop-and-go controller of a `forward-reverse` trajectory (docs/reverse.md, §4).
-    stop_and_go: Option<StopAndGo<f64, F>>,
+    /// The stop-and-go controller of a `forward-reverse` trajectory or a spline with stops
+    /// (docs/reverse.md, §4; docs/spline.md, §8).
+    stop_and_go: Option<StopAndGo<f64, F, MAX_STOPS>>,
 }
 
 impl<F> std::fmt::Debug for Simulation<F> {
@@ -105,18 +107,29 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
         let controller = Controller::new(controller_config(&scenario.controller, choice), flat)?
             .with_direction(scenario.direction)
             .with_jackknife_guard(scenario.controller.jackknife)?;
-        let stop_and_go = match scenario.trajectory {
+        let period_s = scenario.controller.sample_period_s;
+        let stop_and_go = match &scenario.trajectory {
             TrajectorySpec::Builtin(Trajectory::ForwardReverse(_)) if choice == ControllerChoice::Robust => {
                 return Err(SimError::invalid(
                     "trajectory",
                     "a forward-reverse trajectory runs fldc, rafldc or rafldc-sat (not robust)",
                 ));
             }
-            TrajectorySpec::Builtin(Trajectory::ForwardReverse(fr)) => Some(StopAndGo::new(
-                controller.clone(),
-                fr.stop_window(),
-                scenario.controller.sample_period_s,
-            )?),
+            TrajectorySpec::Builtin(Trajectory::ForwardReverse(fr)) => {
+                let stop = Stop { window: fr.stop_window(), after: Direction::Reverse };
+                Some(StopAndGo::with_stops(controller.clone(), Direction::Forward, &[stop], period_s)?)
+            }
+            TrajectorySpec::Spline(s) if !s.stops.is_empty() && choice == ControllerChoice::Robust => {
+                return Err(SimError::invalid(
+                    "trajectory.stops",
+                    "a spline with stops runs fldc, rafldc or rafldc-sat (not robust)",
+                ));
+            }
+            TrajectorySpec::Spline(s) if !s.stops.is_empty() => {
+                let spline = s.build(&scenario.controller)?;
+                let stops = s.stops_of(&spline, &scenario.controller, scenario.direction)?;
+                Some(StopAndGo::with_stops(controller.clone(), scenario.direction, &stops, period_s)?)
+            }
             _ => None,
         };
         Ok(Self {
