@@ -54,7 +54,12 @@ impl<T: Real, F: FlatOutput<T> + Clone> StopAndGo<T, F> {
     /// [`Error::InvalidParameter`] for a window that does not run forward in time or a
     /// non-positive period.
     pub fn new(controller: Controller<T, F>, window: StopWindow<T>, period_s: T) -> Result<Self, Error> {
-        Self::with_stops(controller, Direction::Forward, &[Stop { window, after: Direction::Reverse }], period_s)
+        Self::with_stops(
+            controller,
+            Direction::Forward,
+            &[Stop { window, after: Direction::Reverse }],
+            period_s,
+        )
     }
 }
 

@@ -61,7 +61,8 @@ impl Stepper {
                 "the stepper does not run forward-reverse (stop-and-go) trajectories; use Simulation",
             ));
         }
-        if matches!(&scenario.trajectory, crate::trajectory::TrajectorySpec::Spline(s) if !s.stops.is_empty()) {
+        if matches!(&scenario.trajectory, crate::trajectory::TrajectorySpec::Spline(s) if !s.stops.is_empty())
+        {
             return Err(SimError::invalid(
                 "trajectory.stops",
                 "the stepper does not run splines with stops (stop-and-go); use Simulation",

@@ -8,9 +8,9 @@ use serde::{Deserialize, Serialize};
 use ttwr_core::flat::{Circle, FlatOutput, FlatSample, Lemniscate, Line, PaperPath, Trajectory};
 use ttwr_core::forward_reverse::{ForwardReverse, StopWindow};
 use ttwr_core::reference::{Direction, ReferenceConfig};
-use ttwr_core::stop_and_go::Stop;
 use ttwr_core::s_curve::SCurve;
 use ttwr_core::spline::{Piece, SpeedProfile, Spline, SplineError, Waypoint};
+use ttwr_core::stop_and_go::Stop;
 
 use crate::error::SimError;
 use crate::scenario::ControllerSpec;
@@ -238,11 +238,12 @@ impl SplineSpec {
         let rest = StopWindow { start_s: 0.0, end_s: 0.0, x_m: 0.0, y_m: 0.0, th1_rad: 0.0, psi_rad: 0.0 };
         let mut out = vec![Stop { window: rest, after: initial }; self.stops.len()];
         let count = spline.stop_windows(hold, &cfg, &mut out).map_err(|e| {
-            let field = if matches!(e, SplineError::HoldSpeedNotReached { .. } | SplineError::InvalidHoldSpeed) {
-                "trajectory.hold_speed_mps"
-            } else {
-                "trajectory.stops"
-            };
+            let field =
+                if matches!(e, SplineError::HoldSpeedNotReached { .. } | SplineError::InvalidHoldSpeed) {
+                    "trajectory.hold_speed_mps"
+                } else {
+                    "trajectory.stops"
+                };
             SimError::invalid(field, &e.to_string())
         })?;
         out.truncate(count);

@@ -46,7 +46,10 @@ fn the_stops_are_one_on_the_way_and_one_cusp() {
     assert_eq!(stops[0].after, Direction::Forward);
     assert_eq!(stops[1].after, Direction::Reverse);
     for st in &stops {
-        eprintln!("stop window {:.3}..{:.3} s at ({:.3}, {:.3})", st.window.start_s, st.window.end_s, st.window.x_m, st.window.y_m);
+        eprintln!(
+            "stop window {:.3}..{:.3} s at ({:.3}, {:.3})",
+            st.window.start_s, st.window.end_s, st.window.x_m, st.window.y_m
+        );
     }
 }
 

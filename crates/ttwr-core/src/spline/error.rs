@@ -123,10 +123,9 @@ impl fmt::Display for SplineError {
             SplineError::InvalidHoldSpeed => {
                 write!(f, "`hold_speed_mps` must be finite and above the reference's minimum speed")
             }
-            SplineError::HoldSpeedNotReached { waypoint } => write!(
-                f,
-                "waypoint {waypoint}: the speed never reaches `hold_speed_mps` around this stop"
-            ),
+            SplineError::HoldSpeedNotReached { waypoint } => {
+                write!(f, "waypoint {waypoint}: the speed never reaches `hold_speed_mps` around this stop")
+            }
             SplineError::TimesLength { times, waypoints } => {
                 write!(f, "{times} knot times for {waypoints} waypoints: give one time per waypoint")
             }

@@ -438,7 +438,8 @@ fn stop_direction<T: Real>(knots: &Knots<'_, T>, i: usize) -> (T, T) {
     let p = &w[i];
     let (ix, iy) = (p.x_m - a.x_m, p.y_m - a.y_m);
     let (ox, oy) = (b.x_m - p.x_m, b.y_m - p.y_m);
-    let (dx, dy) = if ix * ox + iy * oy < T::zero() { (ix - ox, iy - oy) } else { (b.x_m - a.x_m, b.y_m - a.y_m) };
+    let (dx, dy) =
+        if ix * ox + iy * oy < T::zero() { (ix - ox, iy - oy) } else { (b.x_m - a.x_m, b.y_m - a.y_m) };
     let norm = dx.hypot(dy);
     (dx / norm, dy / norm)
 }

@@ -122,14 +122,8 @@ impl<T: Real, S: AsRef<[Piece<T>]>> Spline<T, S> {
                 .map_err(|_| SplineError::HoldSpeedNotReached { waypoint: i })?;
             let (th1_rad, psi_rad) = (r.th1r, r.tan_psi_r.atan());
             let at_stop = self.sample(t_stop);
-            let window = StopWindow {
-                start_s,
-                end_s,
-                x_m: at_stop.x[0],
-                y_m: at_stop.y[0],
-                th1_rad,
-                psi_rad,
-            };
+            let window =
+                StopWindow { start_s, end_s, x_m: at_stop.x[0], y_m: at_stop.y[0], th1_rad, psi_rad };
             out[written] = Stop { window, after: after_direction };
             written += 1;
             direction = after_direction;

@@ -18,8 +18,8 @@ use ttwr_core::dynamic_control::{Controller, SampledController};
 use ttwr_core::flat::{FlatOutput, Trajectory};
 use ttwr_core::integrate::StepTimes;
 use ttwr_core::plant::DivergenceLimits;
-use ttwr_core::robust::RobustController;
 use ttwr_core::reference::Direction;
+use ttwr_core::robust::RobustController;
 use ttwr_core::stop_and_go::{Stop, StopAndGo};
 use ttwr_core::{Configuration, Torque};
 
