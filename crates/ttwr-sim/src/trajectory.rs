@@ -229,7 +229,7 @@ impl SplineSpec {
             ));
         }
         let hold = self.hold_speed_mps.unwrap_or(DEFAULT_HOLD_SPEED_MPS);
-        if !(hold < self.max_speed_mps) {
+        if !(hold.is_finite() && hold < self.max_speed_mps) {
             return Err(SimError::invalid("trajectory.hold_speed_mps", "must be below max_speed_mps"));
         }
         let mut cfg = ReferenceConfig::new(controller.params.d1_m);
