@@ -12,6 +12,8 @@ use crate::stop_and_go::Stop;
 /// Speed samples per piece when marching out of a stop to the hold speed; the crossing is then
 /// refined by bisection.
 const MARCH_PER_PIECE: usize = 256;
+/// The most march samples of one crossing (a span of 2²⁰ shortest pieces).
+const MAX_MARCH: usize = 1 << 28;
 /// Bisection steps of a crossing (the bracket shrinks to 2⁻⁶⁰ of a march step).
 const BISECTIONS: usize = 60;
 
@@ -38,10 +40,11 @@ impl<T: Real, S: AsRef<[Piece<T>]>> Spline<T, S> {
     fn hold_crossing(&self, t_stop_s: T, bound_s: T, hold_speed_mps: T) -> T {
         let pieces = self.pieces();
         let shortest = pieces.iter().fold(pieces[0].h_s, |m, p| m.min(p.h_s));
-        let step = shortest / lit((MARCH_PER_PIECE) as f64);
+        let step = shortest / lit(MARCH_PER_PIECE as f64);
         let sign = if bound_s < t_stop_s { -T::one() } else { T::one() };
         let mut inside = t_stop_s;
-        loop {
+        // Bounded, so that a non-finite time (it cannot be for a built spline) cannot hang.
+        for _ in 0..MAX_MARCH {
             let next = inside + sign * step;
             if (next - bound_s) * sign >= T::zero() {
                 if self.speed_mps(bound_s) < hold_speed_mps {
@@ -54,6 +57,7 @@ impl<T: Real, S: AsRef<[Piece<T>]>> Spline<T, S> {
             }
             inside = next;
         }
+        bound_s
     }
 
     /// The crossing between `inside` (speed below the hold speed) and `outside` (at or above it).
