@@ -38,8 +38,9 @@ def local_cluster(n_workers: int | None = None, threads_per_worker: int = 1, **k
     """A ``dask.distributed.LocalCluster`` of ``n_workers`` worker processes (default: one per
     core) with ``threads_per_worker`` threads each, started under :data:`SWEEP_DASK_CONFIG`
     (which the nannies hand on to their workers). Further keyword arguments go to
-    ``LocalCluster`` (e.g. ``memory_limit``); the dashboard is off unless ``dashboard_address``
-    is given. Use it as a context manager, with a ``Client``::
+    ``LocalCluster`` (e.g. ``memory_limit``, ``dashboard_address``: None by default, which asks
+    Dask for no dashboard; the scheduler's HTTP server still starts, on port 8787 or, when that
+    is taken, another). Use it as a context manager, with a ``Client``::
 
         with local_cluster() as cluster, distributed.Client(cluster) as client:
             df = ttwr.sweep(spec, client=client, out="out/mc")
