@@ -4,6 +4,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod support;
+
 use nalgebra::Vector4;
 use proptest::prelude::*;
 use ttwr_core::dynamic_control::{Controller, ControllerConfig, ControllerKind};
@@ -46,15 +48,6 @@ fn command(
         None => out,
     };
     Ok((out.u_c, out.du_c))
-}
-
-/// Central difference refined by one Richardson step: error O(h⁴).
-fn richardson<V>(f: impl Fn(f64) -> V, h: f64) -> V
-where
-    V: core::ops::Sub<Output = V> + core::ops::Mul<f64, Output = V> + Copy,
-{
-    let d = |h: f64| (f(h) - f(-h)) * (1.0 / (2.0 * h));
-    (d(h / 2.0) * 4.0 - d(h)) * (1.0 / 3.0)
 }
 
 fn state(flat: &Trajectory<f64>, t: f64, (dx, dy, de1, psi): (f64, f64, f64, f64)) -> Configuration<f64> {
@@ -161,7 +154,7 @@ proptest! {
         let u = Velocity::new(u1, u2);
         let (_, du) = command(&flat, Some(&g), t, &q, &u).unwrap();
         let qd = q_dot(&Model::paper(), &q, &u).unwrap();
-        let fd = richardson(
+        let fd = support::richardson(
             |s| command(&flat, Some(&g), t + s, &(q + qd * s), &Velocity::zeros()).unwrap().0,
             1e-5 / (1.0 + qd.abs().max()),
         );

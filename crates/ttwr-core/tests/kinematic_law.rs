@@ -3,6 +3,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod support;
+
 use proptest::prelude::*;
 use ttwr_core::flat::{Lemniscate, PaperPath, Trajectory};
 use ttwr_core::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw};
@@ -26,8 +28,7 @@ fn u_c(flat: &Trajectory<f64>, t: f64, q: &Configuration<f64>) -> Velocity<f64> 
     law().evaluate(&reference(flat, t), q, &Velocity::zeros()).unwrap().u_c
 }
 
-/// A state near the reference at t: offsets of position, trailer heading and hitch angle, with
-/// |ψ| kept within 1.2 rad (the paper's path itself reaches ψr ≈ 0.83 rad at its wobbles).
+/// A state near the reference at t (`support::near`).
 fn near_reference(
     flat: &Trajectory<f64>,
     t: f64,
@@ -36,19 +37,7 @@ fn near_reference(
     de1: f64,
     dpsi: f64,
 ) -> Configuration<f64> {
-    let r = reference(flat, t);
-    let th1 = r.th1r + de1;
-    let psi = (r.th0r - r.th1r + dpsi).clamp(-1.2, 1.2);
-    Configuration::new(r.xr + dx, r.yr + dy, th1, th1 + psi)
-}
-
-/// Central difference refined by one Richardson step: error O(h⁴).
-fn richardson<V>(f: impl Fn(f64) -> V, h: f64) -> V
-where
-    V: core::ops::Sub<Output = V> + core::ops::Mul<f64, Output = V> + Copy,
-{
-    let d = |h: f64| (f(h) - f(-h)) * (1.0 / (2.0 * h));
-    (d(h / 2.0) * 4.0 - d(h)) * (1.0 / 3.0)
+    support::near(&reference(flat, t), dx, dy, de1, dpsi)
 }
 
 fn flats() -> [Trajectory<f64>; 2] {
@@ -76,7 +65,7 @@ proptest! {
         let m = Model::paper();
         let qd = q_dot(&m, &q, &u).unwrap();
         // The step follows the speed of the motion: far from the reference q̇ reaches 10³ rad/s.
-        let fd = richardson(|s| u_c(&flat, t + s, &(q + qd * s)), 1e-4 / (1.0 + qd.abs().max()));
+        let fd = support::richardson(|s| u_c(&flat, t + s, &(q + qd * s)), 1e-4 / (1.0 + qd.abs().max()));
         let scale = 1.0 + fd.abs().max();
         prop_assert!((out.du_c - fd).abs().max() < 2e-5 * scale, "du_c {} vs fd {}", out.du_c, fd);
     }
@@ -91,7 +80,7 @@ proptest! {
         let out = law().evaluate(&reference(&flat, t), &q, &Velocity::zeros()).unwrap();
         let qd = q_dot(&Model::paper(), &q, &out.u_c).unwrap();
         let z = |s: f64| law().evaluate(&reference(&flat, t + s), &(q + qd * s), &Velocity::zeros()).unwrap().z;
-        let zd = richardson(z, 1e-4 / (1.0 + qd.abs().max()));
+        let zd = support::richardson(z, 1e-4 / (1.0 + qd.abs().max()));
         prop_assert!((zd[3] - out.w[1]).abs() < 1e-5 * (1.0 + out.w[1].abs()), "z4' {} vs w2 {}", zd[3], out.w[1]);
         let omega1r = reference(&flat, t).omega1r;
         prop_assert!((zd[0] - omega1r * out.z[1] - out.w[0]).abs() < 1e-6);

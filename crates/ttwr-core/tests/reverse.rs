@@ -4,6 +4,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod support;
+
 use proptest::prelude::*;
 use ttwr_core::flat::{Circle, FlatOutput, Lemniscate, Trajectory};
 use ttwr_core::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw};
@@ -52,6 +54,7 @@ fn u_c(flat: &Trajectory<f64>, t: f64, q: &Configuration<f64>) -> Velocity<f64> 
     law().evaluate(&reference(flat, t), q, &Velocity::zeros()).unwrap().u_c
 }
 
+/// A state near the reference at t (`support::near`).
 fn near_reference(
     flat: &Trajectory<f64>,
     t: f64,
@@ -60,19 +63,7 @@ fn near_reference(
     de1: f64,
     dpsi: f64,
 ) -> Configuration<f64> {
-    let r = reference(flat, t);
-    let th1 = r.th1r + de1;
-    let psi = (r.th0r - r.th1r + dpsi).clamp(-1.2, 1.2);
-    Configuration::new(r.xr + dx, r.yr + dy, th1, th1 + psi)
-}
-
-/// Central difference refined by one Richardson step: error O(h⁴).
-fn richardson<V>(f: impl Fn(f64) -> V, h: f64) -> V
-where
-    V: core::ops::Sub<Output = V> + core::ops::Mul<f64, Output = V> + Copy,
-{
-    let d = |h: f64| (f(h) - f(-h)) * (1.0 / (2.0 * h));
-    (d(h / 2.0) * 4.0 - d(h)) * (1.0 / 3.0)
+    support::near(&reference(flat, t), dx, dy, de1, dpsi)
 }
 
 proptest! {
@@ -92,7 +83,7 @@ proptest! {
         prop_assume!(out.is_ok());
         let out = out.unwrap();
         let qd = q_dot(&Model::paper(), &q, &u).unwrap();
-        let fd = richardson(|s| u_c(&flat, t + s, &(q + qd * s)), 1e-4 / (1.0 + qd.abs().max()));
+        let fd = support::richardson(|s| u_c(&flat, t + s, &(q + qd * s)), 1e-4 / (1.0 + qd.abs().max()));
         let scale = 1.0 + fd.abs().max();
         prop_assert!((out.du_c - fd).abs().max() < 2e-5 * scale, "du_c {} vs fd {}", out.du_c, fd);
     }
@@ -112,7 +103,7 @@ proptest! {
         let out = out.unwrap();
         let qd = q_dot(&Model::paper(), &q, &out.u_c).unwrap();
         let v1 = |s: f64| law().evaluate(&reference(&flat, t + s), &(q + qd * s), &Velocity::zeros()).unwrap().v1;
-        let v1_dot = richardson(v1, 1e-4 / (1.0 + qd.abs().max()));
+        let v1_dot = support::richardson(v1, 1e-4 / (1.0 + qd.abs().max()));
         let g = KinematicGains::<f64>::default();
         let speed = r.u1r.abs();
         let derived = -out.w[0] * out.w[0] / (g.k1 * speed) - g.k3 / g.k2 * speed * out.z[3] * out.z[3];
@@ -255,7 +246,7 @@ fn smoothstep9_derivatives_match_finite_differences_and_vanish_at_the_ends() {
     for p in [0.1, 0.33, 0.5, 0.77, 0.95] {
         let s = smoothstep9::<f64>(p);
         for k in 0..4 {
-            let fd = richardson(|h| smoothstep9::<f64>(p + h)[k], 1e-3);
+            let fd = support::richardson(|h| smoothstep9::<f64>(p + h)[k], 1e-3);
             assert!(
                 (fd - s[k + 1]).abs() < 1e-6 * (1.0 + s[k + 1].abs()),
                 "order {k} at {p}: {fd} vs {}",
@@ -284,8 +275,8 @@ fn s_curve_samples_are_derivatives_of_each_other_and_f32_agrees() {
     for t in [1.0, 4.0, 10.0, 15.0, 19.0, 25.0] {
         let s = c.sample(t);
         for k in 0..4 {
-            let fx = richardson(|h| c.sample(t + h).x[k], 1e-3);
-            let fy = richardson(|h| c.sample(t + h).y[k], 1e-3);
+            let fx = support::richardson(|h| c.sample(t + h).x[k], 1e-3);
+            let fy = support::richardson(|h| c.sample(t + h).y[k], 1e-3);
             assert!((fx - s.x[k + 1]).abs() < 1e-8 && (fy - s.y[k + 1]).abs() < 1e-8, "order {k} at {t}");
         }
         let s32 = c32.sample(t as f32);

@@ -4,6 +4,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod support;
+
 use nalgebra::Vector4;
 use proptest::prelude::*;
 use ttwr_core::dynamic_control::{Controller, ControllerConfig, ControllerKind};
@@ -30,12 +32,6 @@ fn path() -> ForwardReverse<f64> {
     }
 }
 
-/// Central difference refined by one Richardson step: error O(h⁴).
-fn richardson(f: impl Fn(f64) -> f64, h: f64) -> f64 {
-    let d = |h: f64| (f(h) - f(-h)) / (2.0 * h);
-    (4.0 * d(h / 2.0) - d(h)) / 3.0
-}
-
 proptest! {
     #![proptest_config(ProptestConfig { cases: 400, rng_seed: proptest::test_runner::RngSeed::Fixed(0x57_0b_60), failure_persistence: None, ..ProptestConfig::default() })]
 
@@ -44,8 +40,8 @@ proptest! {
         let p = path();
         let s = p.sample(t);
         for k in 0..4 {
-            let fx = richardson(|h| p.sample(t + h).x[k], 1e-3);
-            let fy = richardson(|h| p.sample(t + h).y[k], 1e-3);
+            let fx = support::richardson(|h| p.sample(t + h).x[k], 1e-3);
+            let fy = support::richardson(|h| p.sample(t + h).y[k], 1e-3);
             let tol = 1e-6 * (1.0 + s.x[k + 1].abs() + s.y[k + 1].abs());
             prop_assert!((fx - s.x[k + 1]).abs() < tol && (fy - s.y[k + 1]).abs() < tol, "order {} at t = {}", k, t);
         }
