@@ -224,16 +224,25 @@ impl McapSink<BufWriter<File>> {
         sim: &Simulation<F>,
         compression: LogCompression,
     ) -> Result<Self, SimError> {
-        let (file, tmp) = atomic::create_temp(path)?;
-        match Self::with_compression(BufWriter::with_capacity(1 << 20, file), sim, compression) {
-            Ok(mut sink) => {
-                sink.placement = Some(Placement { tmp, dest: path.to_owned() });
-                Ok(sink)
-            }
-            Err(e) => {
-                let _ = std::fs::remove_file(&tmp);
-                Err(SimError::in_file(path, e))
-            }
+        let (mut sink, placement) = create_log(path, |w| Self::with_compression(w, sim, compression))?;
+        sink.placement = Some(placement);
+        Ok(sink)
+    }
+}
+
+/// Creates a log file for `path` under a temporary name and starts a writer on it with `start`;
+/// the writer's [`Placement`] says where the file goes once finished ([`finish_log`]). A writer
+/// that cannot start leaves no file behind. The one way every ttwr log begins.
+pub(crate) fn create_log<S>(
+    path: &Path,
+    start: impl FnOnce(BufWriter<std::fs::File>) -> Result<S, SimError>,
+) -> Result<(S, Placement), SimError> {
+    let (file, tmp) = atomic::create_temp(path)?;
+    match start(BufWriter::with_capacity(1 << 20, file)) {
+        Ok(sink) => Ok((sink, Placement { tmp, dest: path.to_owned() })),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(SimError::in_file(path, e))
         }
     }
 }

@@ -14,12 +14,11 @@ use std::path::Path;
 use serde_json::json;
 use ttwr_core::flat::FlatOutput;
 
-use crate::atomic;
 use crate::error::SimError;
 use crate::mcap_log::{
     FRAME_TRANSFORMS_SCHEMA, LogCompression, Placement, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, TF_TOPIC,
-    finish_log, json_map, path_entity, reference_entity, sampled_path, tractor_entity, trailer_entity,
-    write_number, write_transform,
+    create_log, finish_log, json_map, path_entity, reference_entity, sampled_path, tractor_entity,
+    trailer_entity, write_number, write_transform,
 };
 use crate::ntrailer_run::{CHAIN_CONTROLLER, ChainRecord, ChainScenario, ChainSink, ChainSummary};
 
@@ -52,17 +51,9 @@ impl ChainMcapSink<BufWriter<File>> {
     /// # Errors
     /// I/O and MCAP errors, naming the file.
     pub fn create(path: &Path, s: &ChainScenario, compression: LogCompression) -> Result<Self, SimError> {
-        let (file, tmp) = atomic::create_temp(path)?;
-        match Self::new(BufWriter::with_capacity(1 << 20, file), s, compression) {
-            Ok(mut sink) => {
-                sink.placement = Some(Placement { tmp, dest: path.to_owned() });
-                Ok(sink)
-            }
-            Err(e) => {
-                let _ = std::fs::remove_file(&tmp);
-                Err(SimError::in_file(path, e))
-            }
-        }
+        let (mut sink, placement) = create_log(path, |w| Self::new(w, s, compression))?;
+        sink.placement = Some(placement);
+        Ok(sink)
     }
 }
 
