@@ -9,6 +9,16 @@ use ttwr_core::reference::{Reference, ReferenceConfig};
 use crate::scenario::{Initial, Scenario, TrajectorySpec};
 use crate::trajectory::SplineSpec;
 
+/// The longest duration within `spline` that is a whole number of `base`'s plant steps, and the
+/// reference at t = 0 (for the scenario's initial state), with `base`'s controller settings.
+fn span_and_start(spline: &SplineSpec, base: &Scenario) -> Option<(f64, Reference<f64>)> {
+    let built = spline.build(&base.controller).ok()?;
+    let duration_s = (built.end_s() / base.dt_s).floor() * base.dt_s;
+    let mut cfg = ReferenceConfig::new(base.controller.params.d1_m);
+    cfg.min_speed_mps = base.controller.min_ref_speed_mps;
+    Some((duration_s, Reference::at(&built, 0.0, &cfg).ok()?))
+}
+
 /// The spline scenarios' names, in report order.
 pub const SPLINE_NAMES: [&str; 3] = ["spline-paper", "spline-s-curve", "spline-stop-and-go"];
 
@@ -91,12 +101,7 @@ pub fn builtin(name: &str) -> Option<Scenario> {
                 max_accel_mps2: 0.02,
                 ..SplineSpec::default()
             };
-            let built = spline.build(&base.controller).ok()?;
-            // A whole number of plant steps within the spline.
-            let duration_s = (built.end_s() / base.dt_s).floor() * base.dt_s;
-            let mut cfg = ReferenceConfig::new(base.controller.params.d1_m);
-            cfg.min_speed_mps = base.controller.min_ref_speed_mps;
-            let start = Reference::at(&built, 0.0, &cfg).ok()?;
+            let (duration_s, start) = span_and_start(&spline, &base)?;
             Some(Scenario {
                 description: "An S-curve through nine (x, y) waypoints, times from the speed profile \
                               (0.05 m/s, 0.02 m/s^2), starting on the reference at its speed."
@@ -116,11 +121,7 @@ pub fn builtin(name: &str) -> Option<Scenario> {
                 max_accel_mps2: 0.02,
                 ..SplineSpec::default()
             };
-            let built = spline.build(&base.controller).ok()?;
-            let duration_s = (built.end_s() / base.dt_s).floor() * base.dt_s;
-            let mut cfg = ReferenceConfig::new(base.controller.params.d1_m);
-            cfg.min_speed_mps = base.controller.min_ref_speed_mps;
-            let start = Reference::at(&built, 0.0, &cfg).ok()?;
+            let (duration_s, start) = span_and_start(&spline, &base)?;
             let mut controller = base.controller.clone();
             // Backing after the cusp: the jackknife guard on, as in the reverse scenarios.
             controller.jackknife = Some(JackknifeGuard::default());
