@@ -2,11 +2,13 @@
 //! (27)–(31), in the paper's u-coordinates and in the regular tractor velocities ν.
 
 use crate::error::Error;
-use crate::kinematics::{Trig, s_dot_trig, s_matrix_trig, s_nu_dot, s_nu_matrix, u_from_nu_matrix};
+use crate::kinematics::{Trig, s_dot_trig, s_matrix_trig, s_nu_matrix, u_from_nu_matrix};
 use crate::math::{Real, mat_mul};
 use crate::model::Model;
 use crate::{Configuration, Torque, Velocity};
 use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2, Vector4};
+
+mod closed_form;
 
 /// Inertia matrix M(q) of (26), for a general hitch (a0 → a0 + d0, d → d1; ERRATA).
 pub fn mass_matrix<T: Real>(model: &Model<T>, q: &Configuration<T>) -> Matrix4<T> {
@@ -127,18 +129,8 @@ impl<T: Real> Reduced<T> {
     pub(crate) fn from_trig(model: &Model<T>, t: &Trig<T>, u: &Velocity<T>) -> Result<Self, Error> {
         let s = s_matrix_trig(model, t)?;
         let s_dot = s_dot_trig(model, t, u)?;
-        let m = mass_matrix_trig(model, t);
-        let q_dot = mat_mul(&s, u);
-        let st = s.transpose();
-        let st_m = mat_mul(&st, &m);
-        Ok(Self {
-            m1bar: mat_mul(&st_m, &s),
-            m2bar: mat_mul(&st_m, &s_dot),
-            cbar: mat_mul(&st, &coriolis_trig(model, t, &q_dot)),
-            bbar: mat_mul(&st, &input_matrix_trig(model, t)),
-            s,
-            s_dot,
-        })
+        let terms = closed_form::reduced_u(model, t, u)?;
+        Ok(Self { m1bar: terms.m1bar, m2bar: terms.m2bar, cbar: terms.cbar, bbar: terms.bbar, s, s_dot })
     }
 
     /// M1†, M2†, C† of (31).
@@ -216,17 +208,13 @@ impl<T: Real> ReducedNu<T> {
     /// As [`ReducedNu::new`] with the trigonometry of q already evaluated.
     #[inline(always)]
     pub fn from_trig(model: &Model<T>, t: &Trig<T>, nu: &Vector2<T>) -> Self {
-        let s_nu = s_nu_matrix(model, t);
-        let s_nu_dot = s_nu_dot(model, t, nu);
-        let m = mass_matrix_trig(model, t);
-        let st = s_nu.transpose();
-        let st_m = mat_mul(&st, &m);
+        let terms = closed_form::reduced_nu(model, t, nu);
         Self {
-            m1bar: mat_mul(&st_m, &s_nu),
-            m2bar: mat_mul(&st_m, &s_nu_dot),
-            cbar: mat_mul(&st, &coriolis_trig(model, t, &mat_mul(&s_nu, nu))),
-            bbar: mat_mul(&st, &input_matrix_trig(model, t)),
-            s_nu,
+            m1bar: terms.m1bar,
+            m2bar: terms.m2bar,
+            cbar: terms.cbar,
+            bbar: terms.bbar,
+            s_nu: s_nu_matrix(model, t),
         }
     }
 
