@@ -69,7 +69,7 @@ pub fn input_matrix<T: Real>(model: &Model<T>, q: &Configuration<T>) -> Matrix4x
 #[inline(always)]
 pub(crate) fn input_matrix_trig<T: Real>(model: &Model<T>, t: &Trig<T>) -> Matrix4x2<T> {
     let p = model.params();
-    let inv_r = T::one() / p.r_m;
+    let inv_r = model.inv_r;
     let (bx, by, bth1, bth0) = (t.c0 * inv_r, t.s0 * inv_r, p.d1_m * t.sp * inv_r, p.b_m * inv_r);
     Matrix4x2::new(bx, bx, by, by, bth1, bth1, bth0, -bth0)
 }

@@ -75,6 +75,8 @@ pub struct KinematicLaw<T> {
     gains: KinematicGains<T>,
     limits: DomainLimits<T>,
     d_m: T,
+    /// 1/d, which every evaluation needs.
+    inv_d_m: T,
 }
 
 /// Everything the law computes at one instant.
@@ -123,7 +125,7 @@ impl<T: Real> KinematicLaw<T> {
                 return Err(Error::InvalidParameter { name });
             }
         }
-        Ok(Self { gains, limits, d_m })
+        Ok(Self { gains, limits, d_m, inv_d_m: T::one() / d_m })
     }
 
     /// The gains.
@@ -180,7 +182,6 @@ impl<T: Real> KinematicLaw<T> {
             return Err(Error::HitchAngleLimit);
         }
         let KinematicGains { k1, k2, k3 } = self.gains;
-        let d = self.d_m;
         let (one, two, three): (T, T, T) = (T::one(), lit(2.0), lit(3.0));
         let (ex, ey) = (e[0], e[1]);
         // sin, cos of e_θ1 = θ1 − θ1r by the difference formulas; of ψ from the configuration.
@@ -193,7 +194,7 @@ impl<T: Real> KinematicLaw<T> {
         let inv_c2 = inv_c * inv_c;
         let inv_c3 = inv_c2 * inv_c;
         let inv_c4 = inv_c2 * inv_c2;
-        let inv_d = one / d;
+        let inv_d = self.inv_d_m;
 
         // Coordinates (15).
         let z3 = s * inv_c;

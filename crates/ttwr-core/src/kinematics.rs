@@ -33,7 +33,7 @@ pub struct Trig<T> {
 
 impl<T: Real> Trig<T> {
     /// Evaluates the trigonometry of q = (x, y, θ1, θ0).
-    #[inline]
+    #[inline(always)]
     pub fn new(q: &Configuration<T>) -> Self {
         let (s1, c1) = q[2].sin_cos_fast();
         let (s0, c0) = q[3].sin_cos_fast();
@@ -81,7 +81,7 @@ pub fn s_matrix<T: Real>(model: &Model<T>, q: &Configuration<T>) -> Result<Matri
 pub(crate) fn s_matrix_trig<T: Real>(model: &Model<T>, t: &Trig<T>) -> Result<Matrix4x2<T>, Error> {
     let p = model.params();
     let (tp, sec) = t.tan_sec_psi()?;
-    let inv_d1 = T::one() / p.d1_m;
+    let inv_d1 = model.inv_d1;
     Ok(Matrix4x2::new(
         t.c1,
         T::zero(), //
@@ -135,7 +135,7 @@ pub(crate) fn s_dot_trig<T: Real>(
     let p = model.params();
     let (tp, sec) = t.tan_sec_psi()?;
     let (th1_dot, psi_dot) = angle_rates(model, tp, sec, u);
-    let inv_d1 = T::one() / p.d1_m;
+    let inv_d1 = model.inv_d1;
     // d/dt tan ψ = sec²ψ·ψ̇ and d/dt sec ψ = sec ψ·tan ψ·ψ̇.
     Ok(Matrix4x2::new(
         -t.s1 * th1_dot,
@@ -188,7 +188,7 @@ pub fn nu_from_u<T: Real>(
 #[inline(always)]
 pub fn s_nu_matrix<T: Real>(model: &Model<T>, t: &Trig<T>) -> Matrix4x2<T> {
     let p = model.params();
-    let inv_d1 = T::one() / p.d1_m;
+    let inv_d1 = model.inv_d1;
     Matrix4x2::new(
         t.cp * t.c1,
         p.d0_m * t.sp * t.c1, //
@@ -220,7 +220,7 @@ pub fn angle_rates_nu_with_offset<T: Real>(t: &Trig<T>, nu: &Vector2<T>, d0_m: T
 pub fn s_nu_dot<T: Real>(model: &Model<T>, t: &Trig<T>, nu: &Vector2<T>) -> Matrix4x2<T> {
     let p = model.params();
     let (th1_dot, psi_dot) = angle_rates_nu(model, t, nu);
-    let inv_d1 = T::one() / p.d1_m;
+    let inv_d1 = model.inv_d1;
     let d0 = p.d0_m;
     Matrix4x2::new(
         -t.sp * psi_dot * t.c1 - t.cp * t.s1 * th1_dot,

@@ -2,19 +2,42 @@
 
 use nalgebra::{ComplexField, Matrix4x2, RealField, SMatrix};
 
+mod sin_cos_f64;
+pub use sin_cos_f64::{MEDIUM_RANGE, sin_cos_f64};
+
 /// The float types of the core: nalgebra's `RealField` plus a sine–cosine that can be made fast
-/// per type. `f64` uses the platform's `sin_cos`; `f32` a single-precision Cody–Waite reduction
+/// per type. `f64` uses fdlibm's algorithm inlined ([`sin_cos_f64`]); `f32` a single-precision Cody–Waite reduction
 /// with minimax polynomials, because libm's `sinf`/`cosf` work in f64 internally, which costs
 /// ~2,250 instructions on a Cortex-M4F that has only a single-precision FPU.
 pub trait Real: RealField + Copy {
     /// (sin x, cos x).
     fn sin_cos_fast(self) -> (Self, Self);
+    /// ⌈x⌉, bit for bit as `ceil` (the sign of a zero result included).
+    fn ceil_fast(self) -> Self;
 }
 
 impl Real for f64 {
-    #[inline]
+    #[inline(always)]
     fn sin_cos_fast(self) -> (f64, f64) {
-        ComplexField::sin_cos(self)
+        match sin_cos_f64(self) {
+            Some(sc) => sc,
+            None => ComplexField::sin_cos(self),
+        }
+    }
+
+    /// Without SSE4.1 (the baseline x86-64 target) `ceil` is a libm call; below 2⁵² a round
+    /// trip through i64 truncates toward zero, one comparison makes it the ceiling.
+    #[inline(always)]
+    fn ceil_fast(self) -> f64 {
+        const TWO_POW_52: f64 = 4_503_599_627_370_496.0;
+        // Larger magnitudes are integers already; NaN takes the same path.
+        if !(self.abs() < TWO_POW_52) {
+            return ComplexField::ceil(self);
+        }
+        let truncated = self as i64 as f64;
+        let c = if truncated < self { truncated + 1.0 } else { truncated };
+        // ceil(−0.3) = −0: a zero result keeps the argument's sign.
+        if c == 0.0 { f64::from_bits(self.to_bits() & (1 << 63)) } else { c }
     }
 }
 
@@ -22,6 +45,11 @@ impl Real for f32 {
     #[inline]
     fn sin_cos_fast(self) -> (f32, f32) {
         sin_cos_f32(self)
+    }
+
+    #[inline]
+    fn ceil_fast(self) -> f32 {
+        ComplexField::ceil(self)
     }
 }
 
@@ -78,7 +106,7 @@ pub fn lit<T: RealField>(x: f64) -> T {
 #[inline]
 pub fn wrap_angle<T: Real>(angle_rad: T) -> T {
     let two_pi = T::two_pi();
-    angle_rad - two_pi * ((angle_rad - T::pi()) / two_pi).ceil()
+    angle_rad - two_pi * ((angle_rad - T::pi()) / two_pi).ceil_fast()
 }
 
 /// Spectral norm (largest singular value) of a 4×2 matrix, in closed form from the 2×2 Gram
@@ -124,6 +152,18 @@ pub fn all_finite<T: Real, I: IntoIterator<Item = T>>(values: I) -> bool {
 mod tests {
     use super::*;
     use core::f64::consts::PI;
+
+    #[test]
+    fn ceil_fast_is_ceil_bit_for_bit() {
+        let mut xs = vec![0.0, -0.0, 0.3, -0.3, 1.0, -1.0, 1.5, -1.5, 2.0f64.powi(52), -(2.0f64.powi(52))];
+        xs.extend([2.0f64.powi(52) - 0.5, -(2.0f64.powi(52)) + 0.5, 1e300, -1e300, 5e-324, -5e-324]);
+        xs.extend([f64::INFINITY, f64::NEG_INFINITY, f64::MAX, f64::MIN]);
+        xs.extend((-20_000..20_000).map(|i| i as f64 * 0.137));
+        for x in xs {
+            assert_eq!(Real::ceil_fast(x).to_bits(), x.ceil().to_bits(), "{x:e}");
+        }
+        assert!(Real::ceil_fast(f64::NAN).is_nan());
+    }
 
     #[test]
     fn wrap_angle_range_and_identity() {

@@ -22,6 +22,10 @@ pub struct Model<T> {
     pub(crate) inertia_theta1: T,
     /// I_θ0 = m0·L0² + I0 [kg·m²].
     pub(crate) inertia_theta0: T,
+    /// 1/d1 [1/m]: the kinematics divide by the hitch length at every evaluation.
+    pub(crate) inv_d1: T,
+    /// 1/r [1/m]: the input matrix divides by the wheel radius.
+    pub(crate) inv_r: T,
 }
 
 impl<T: Real> Model<T> {
@@ -45,6 +49,8 @@ impl<T: Real> Model<T> {
             m0_l0: p.m0_kg * l0,
             inertia_theta1: p.m1_kg * p.a1_m * p.a1_m + p.m0_kg * p.d1_m * p.d1_m + p.i1_kgm2,
             inertia_theta0: p.m0_kg * l0 * l0 + p.i0_kgm2,
+            inv_d1: T::one() / p.d1_m,
+            inv_r: T::one() / p.r_m,
         }
     }
 

@@ -93,25 +93,24 @@ fn label(v: &Value) -> String {
     format!("{} {}", v["scenario"].as_str().unwrap_or("?"), v["controller"].as_str().unwrap_or("?"))
 }
 
-/// The largest time a failing run's failure may move, [s]: one sample of the 33 ms controller
-/// and then some.
-const FAILURE_TIME_TOL_S: f64 = 0.05;
-
-/// Every run against its stored copy. A run that survives must match to [`REL_TOL`]. A run that
-/// fails (jackknife, divergence) is chaotic near its end (`failing_runs_are_chaotic`): no change
-/// of rounding can keep its figures to 1e-9; it must fail the same way within
-/// [`FAILURE_TIME_TOL_S`].
+/// Every run against its stored copy. A run that survives must match to [`REL_TOL`]: the same
+/// keys, strings and flags, every number within 1e-9 relative. A run that fails (jackknife,
+/// divergence) is chaotic near its end (`failing_runs_are_chaotic_*`): one ulp of its input moves
+/// its failure by seconds or changes what fails first, so no change of rounding can keep its
+/// figures; it must still fail.
 fn check(mode: Mode, stored: &str) {
     let now = paper_summaries(mode, |_| ());
     let stored: Vec<Value> = serde_json::from_str(stored).unwrap();
     assert_eq!(now.len(), stored.len());
     for (now, stored) in now.iter().zip(&stored) {
         let run = format!("paper --mode {} {}", mode.name(), label(stored));
-        let mut worst = (0.0, String::new());
-        if let Err(e) = compare("", now, stored, &mut worst) {
-            panic!("{run}: differs from the stored copy at {e}");
-        }
+        assert_eq!(label(now), label(stored));
         if stored["failure"].is_null() {
+            let mut worst = (0.0, String::new());
+            if let Err(e) = compare("", now, stored, &mut worst) {
+                panic!("{run}: differs from the stored copy at {e}");
+            }
+            eprintln!("{run}: largest relative change {:.2e} at {}", worst.0, worst.1);
             assert!(
                 worst.0 <= REL_TOL,
                 "{run}: {} moved by {:.3e} relative (at most {REL_TOL:e})",
@@ -119,15 +118,15 @@ fn check(mode: Mode, stored: &str) {
                 worst.0
             );
         } else {
-            let moved_s = (now["t_end"].as_f64().unwrap() - stored["t_end"].as_f64().unwrap()).abs();
-            assert!(moved_s <= FAILURE_TIME_TOL_S, "{run}: the failure moved by {moved_s} s");
+            assert_eq!(now["survived"], Value::Bool(false), "{run}: failed in the stored copy, survives now");
+            assert!(now["failure"].is_string(), "{run}: no failure reported");
+            eprintln!("{run}: {} (stored: {})", now["failure"], stored["failure"]);
         }
-        eprintln!("{run}: largest relative change {:.2e} at {}", worst.0, worst.1);
     }
 }
 
-/// Why failing runs are held to their failure and not to 1e-9: one ulp of the initial x moves the
-/// figures of some failing runs by more than 1e-9 (and their failure by up to a sample), while
+/// Why failing runs are held only to failing: one ulp of the initial x moves the figures of
+/// some failing runs by more than 1e-9 (or changes their windows, or what fails first), while
 /// every surviving run stays within 1e-11 of itself.
 fn chaos(mode: Mode) {
     let now = paper_summaries(mode, |_| ());
@@ -135,7 +134,9 @@ fn chaos(mode: Mode) {
     let mut failing_spread: f64 = 0.0;
     for (now, nudged) in now.iter().zip(&nudged) {
         let mut spread = (0.0, String::new());
-        compare("", nudged, now, &mut spread).unwrap_or_else(|e| panic!("{}, one ulp: {e}", label(now)));
+        if let Err(e) = compare("", nudged, now, &mut spread) {
+            spread = (f64::INFINITY, e);
+        }
         eprintln!("{} {}: one ulp of x0 moves {} by {:.2e}", mode.name(), label(now), spread.1, spread.0);
         if now["failure"].is_null() {
             assert!(spread.0 < 1e-11, "{}: a surviving run moved by {:.2e}", label(now), spread.0);

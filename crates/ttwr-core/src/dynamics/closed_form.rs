@@ -133,7 +133,7 @@ pub(crate) fn reduced_u<T: Real>(
 ) -> Result<ReducedTerms<T>, Error> {
     let p = model.params();
     let (tp, sec) = t.tan_sec_psi()?;
-    let inv_d1 = T::one() / p.d1_m;
+    let inv_d1 = model.inv_d1;
     let (th1_dot, psi_dot) = angle_rates(model, tp, sec, u);
     // S_b = [(1, 0, tan ψ/d1, 0), (0, 0, −d0·sec ψ/d1, 1)].
     let cols = [
@@ -152,7 +152,7 @@ pub(crate) fn reduced_u<T: Real>(
     let body = BodyFrame::new(model, t);
     let (m1bar, m2bar, cbar) = reduce(model, &body, cols, rates, (th1_dot, u[1]));
     // S_bᵀB_b: (cos ψ + tan ψ·sin ψ)/r = sec ψ/r; (±b − d0·tan ψ)/r.
-    let inv_r = T::one() / p.r_m;
+    let inv_r = model.inv_r;
     let (top, offset) = (sec * inv_r, p.d0_m * tp * inv_r);
     let b = p.b_m * inv_r;
     let bbar = Matrix2::new(top, top, b - offset, -b - offset);
@@ -163,7 +163,7 @@ pub(crate) fn reduced_u<T: Real>(
 #[inline(always)]
 pub(crate) fn reduced_nu<T: Real>(model: &Model<T>, t: &Trig<T>, nu: &Vector2<T>) -> ReducedTerms<T> {
     let p = model.params();
-    let inv_d1 = T::one() / p.d1_m;
+    let inv_d1 = model.inv_d1;
     let d0 = p.d0_m;
     let (th1_dot, psi_dot) = angle_rates_nu(model, t, nu);
     // S_ν,b = [(cos ψ, 0, sin ψ/d1, 0), (d0·sin ψ, 0, −d0·cos ψ/d1, 1)].
@@ -182,7 +182,7 @@ pub(crate) fn reduced_nu<T: Real>(model: &Model<T>, t: &Trig<T>, nu: &Vector2<T>
     let body = BodyFrame::new(model, t);
     let (m1bar, m2bar, cbar) = reduce(model, &body, cols, rates, (th1_dot, nu[1]));
     // S_ν,bᵀB_b: cos²ψ/r + sin²ψ/r = 1/r; d0·(sin ψ cos ψ − cos ψ sin ψ)/r ± b/r = ±b/r.
-    let inv_r = T::one() / p.r_m;
+    let inv_r = model.inv_r;
     let b = p.b_m * inv_r;
     let bbar = Matrix2::new(inv_r, inv_r, b, -b);
     ReducedTerms { m1bar, m2bar, cbar, bbar }
