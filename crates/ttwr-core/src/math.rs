@@ -31,7 +31,7 @@ impl Real for f64 {
     fn ceil_fast(self) -> f64 {
         const TWO_POW_52: f64 = 4_503_599_627_370_496.0;
         // Larger magnitudes are integers already; NaN takes the same path.
-        if !(self.abs() < TWO_POW_52) {
+        if self.is_nan() || self.abs() >= TWO_POW_52 {
             return ComplexField::ceil(self);
         }
         let truncated = self as i64 as f64;

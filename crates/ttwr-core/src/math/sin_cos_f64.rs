@@ -92,8 +92,7 @@ fn kernel_cos(x: f64, y: f64) -> f64 {
 /// non-finite x (the caller takes libm's path there).
 #[inline(always)]
 pub fn sin_cos_f64(x: f64) -> Option<(f64, f64)> {
-    // `!(a <= b)` is also true for NaN.
-    if !(x.abs() <= MEDIUM_RANGE) {
+    if x.is_nan() || x.abs() > MEDIUM_RANGE {
         return None;
     }
     let (n, y0, y1) = reduce(x);
