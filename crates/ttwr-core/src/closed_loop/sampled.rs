@@ -31,10 +31,24 @@ pub fn hold_step<T: Real, P: Plant<T>>(
     x: &PlantState<T>,
     tau_applied: &Torque<T>,
 ) -> Result<PlantState<T>, Error> {
+    hold_step_with(plant, ctx, times, h, (x, &Trig::new(&x.q)), tau_applied)
+}
+
+/// As [`hold_step`] with the trigonometry of `x` already evaluated (the loop has it from the
+/// measurement), so that the first stage does not evaluate it again.
+#[inline(always)]
+fn hold_step_with<T: Real, P: Plant<T>>(
+    plant: &P,
+    ctx: &P::Context<'_>,
+    times: &StepTimes<T>,
+    h: T,
+    (x, trig): (&PlantState<T>, &Trig<T>),
+    tau_applied: &Torque<T>,
+) -> Result<PlantState<T>, Error> {
     let rate = |t: T, xs: &PlantState<T>| {
         plant.rates(ctx, t, xs, &Trig::new(&xs.q), tau_applied).map(|r| r.as_state())
     };
-    let k1 = rate(times.start_s, x)?;
+    let k1 = plant.rates(ctx, times.start_s, x, trig, tau_applied)?.as_state();
     rk4_step(x, &k1, h, times, rate)
 }
 
@@ -168,7 +182,7 @@ where
             break;
         }
         let times = StepTimes::new(t, timing.dt_s);
-        x = match hold_step(plant, &ctx, &times, timing.dt_s, &x, &hold.tau_applied) {
+        x = match hold_step_with(plant, &ctx, &times, timing.dt_s, (&x, &trig), &hold.tau_applied) {
             Ok(next) => next,
             Err(e) => return end(RunFailure::at(t, FailureCause::Plant(e)), t_end_s, C::estimates(state)),
         };
