@@ -12,7 +12,7 @@ use crate::math::Real;
 use crate::math::{lit, mat_mul, sat_unit, signum0, spectral_norm_4x2, wrap_angle};
 use crate::model::Model;
 use crate::params::VehicleParams;
-use crate::reference::{Direction, Reference, ReferenceConfig};
+use crate::reference::{Direction, Reference, ReferenceConfig, ReferencePose};
 use crate::{Configuration, Torque, Velocity};
 use nalgebra::{Vector2, Vector4};
 
@@ -258,6 +258,14 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
     #[inline(always)]
     pub fn reference(&self, t_s: T) -> Result<Reference<T>, Error> {
         Reference::at(&self.flat, t_s, &self.reference)
+    }
+
+    /// The reference's pose at `t_s` ([`Reference::pose_at`]).
+    ///
+    /// # Errors
+    /// As [`Reference::at`].
+    pub fn reference_pose(&self, t_s: T) -> Result<ReferencePose<T>, Error> {
+        Reference::pose_at(&self.flat, t_s, &self.reference)
     }
 
     /// One control update at time `t_s` on the measured q, u with adaptive estimates

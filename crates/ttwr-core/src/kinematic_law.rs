@@ -6,7 +6,7 @@ use crate::error::Error;
 use crate::kinematics::Trig;
 use crate::math::Real;
 use crate::math::{lit, wrap_angle};
-use crate::reference::Reference;
+use crate::reference::{Reference, ReferencePose};
 use crate::{Configuration, Velocity};
 use nalgebra::{Vector2, Vector4};
 
@@ -98,6 +98,12 @@ pub struct KinematicOutput<T> {
 
 /// The error (12)–(13) with the angle errors wrapped to (−π, π] (ERRATA: order e_θ1, e_θ0).
 pub fn tracking_error<T: Real>(r: &Reference<T>, q: &Configuration<T>) -> Vector4<T> {
+    pose_error(&r.pose(), q)
+}
+
+/// [`tracking_error`] from the reference's pose alone ([`Reference::pose_at`]).
+#[inline]
+pub fn pose_error<T: Real>(r: &ReferencePose<T>, q: &Configuration<T>) -> Vector4<T> {
     let (s, c) = (r.sin_th1r, r.cos_th1r);
     let dx = q[0] - r.xr;
     let dy = q[1] - r.yr;

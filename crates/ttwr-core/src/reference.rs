@@ -116,6 +116,83 @@ pub struct Reference<T> {
     pub ddtan_psi_r: T,
 }
 
+/// The reference configuration q_r and the sine and cosine of θ1r: the part of a [`Reference`]
+/// that the tracking error (12)–(13) uses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferencePose<T> {
+    /// x_r [m].
+    pub xr: T,
+    /// y_r [m].
+    pub yr: T,
+    /// θ1r [rad], (7).
+    pub th1r: T,
+    /// sin θ1r.
+    pub sin_th1r: T,
+    /// cos θ1r.
+    pub cos_th1r: T,
+    /// θ0r = θ1r + ψr [rad], (8), wrapped to (−π, π].
+    pub th0r: T,
+}
+
+impl<T: Real> ReferencePose<T> {
+    /// q_r = (x_r, y_r, θ1r, θ0r).
+    #[inline]
+    pub fn q(&self) -> Configuration<T> {
+        Configuration::new(self.xr, self.yr, self.th1r, self.th0r)
+    }
+}
+
+/// What the pose and the rates of the flatness map share: the checked sample, the pose, the
+/// speed v = |Ṗ1|, the yaw rate ω1r = c/v², the direction's sign and tan ψr.
+struct Base<T> {
+    pose: ReferencePose<T>,
+    v: T,
+    w: T,
+    sign: T,
+    tan_psi_r: T,
+}
+
+impl<T: Real> Base<T> {
+    #[inline(always)]
+    fn at<F: FlatOutput<T> + ?Sized>(
+        flat: &F,
+        t_s: T,
+        cfg: &ReferenceConfig<T>,
+    ) -> Result<(crate::flat::FlatSample<T>, Self), Error> {
+        if !t_s.is_finite() {
+            return Err(Error::NonFinite { what: "reference time" });
+        }
+        let f = flat.sample(t_s);
+        if !(f.x.iter().chain(f.y.iter()).all(|v| v.is_finite())) {
+            return Err(Error::NonFinite { what: "flat-output sample" });
+        }
+        let [x0, x1, x2, ..] = f.x;
+        let [y0, y1, y2, ..] = f.y;
+        let speed = (x1 * x1 + y1 * y1).sqrt();
+        // The sample is finite, so the speed is too: a plain comparison suffices.
+        if speed <= cfg.min_speed_mps {
+            return Err(Error::ReferenceSpeedTooLow);
+        }
+        let v = speed;
+        let w = (x1 * y2 - y1 * x2) / (v * v);
+        let sign = match cfg.direction {
+            Direction::Forward => T::one(),
+            Direction::Reverse => -T::one(),
+        };
+        let th1r = (sign * y1).atan2(sign * x1);
+        let tan_psi_r = cfg.d_m * w / (sign * v);
+        let pose = ReferencePose {
+            xr: x0,
+            yr: y0,
+            th1r,
+            sin_th1r: sign * y1 / v,
+            cos_th1r: sign * x1 / v,
+            th0r: wrap_angle(th1r + tan_psi_r.atan()),
+        };
+        Ok((f, Self { pose, v, w, sign, tan_psi_r }))
+    }
+}
+
 impl<T: Real> Reference<T> {
     /// Evaluates the flatness map for `flat` at `t_s`.
     ///
@@ -124,44 +201,25 @@ impl<T: Real> Reference<T> {
     /// |u1r| ≤ `cfg.min_speed_mps`. `cfg` is assumed validated ([`ReferenceConfig::validate`]).
     #[inline(always)]
     pub fn at<F: FlatOutput<T> + ?Sized>(flat: &F, t_s: T, cfg: &ReferenceConfig<T>) -> Result<Self, Error> {
-        if !t_s.is_finite() {
-            return Err(Error::NonFinite { what: "reference time" });
-        }
-        let f = flat.sample(t_s);
-        if !(f.x.iter().chain(f.y.iter()).all(|v| v.is_finite())) {
-            return Err(Error::NonFinite { what: "flat-output sample" });
-        }
-        let [x0, x1, x2, x3, x4] = f.x;
-        let [y0, y1, y2, y3, y4] = f.y;
-        let speed = (x1 * x1 + y1 * y1).sqrt();
-        // The sample is finite, so the speed is too: a plain comparison suffices.
-        if speed <= cfg.min_speed_mps {
-            return Err(Error::ReferenceSpeedTooLow);
-        }
+        let (f, base) = Base::at(flat, t_s, cfg)?;
+        let [_, x1, x2, x3, x4] = f.x;
+        let [_, y1, y2, y3, y4] = f.y;
+        let Base { pose, v, w, sign, .. } = base;
         let two: T = lit(2.0);
         let d = cfg.d_m;
         // Speed and curvature-rate algebra in v = |Ṗ1| and c = ẋÿ − ẏẍ.
         let p = x1 * x2 + y1 * y2;
         let p_dot = x2 * x2 + y2 * y2 + x1 * x3 + y1 * y3;
-        let c = x1 * y2 - y1 * x2;
         let c_dot = x1 * y3 - y1 * x3;
         let c_ddot = x2 * y3 - y2 * x3 + x1 * y4 - y1 * x4;
-        let v = speed;
         let v2 = v * v;
         let v_dot = p / v;
         let v_ddot = (p_dot - v_dot * v_dot) / v;
-        let w = c / v2;
         let w_dot = (c_dot - two * w * v * v_dot) / v2;
         let w_ddot =
             (c_ddot - lit::<T>(4.0) * w_dot * v * v_dot - two * w * (v_dot * v_dot + v * v_ddot)) / v2;
-        let sign = match cfg.direction {
-            Direction::Forward => T::one(),
-            Direction::Reverse => -T::one(),
-        };
         let (u1, u1_dot, u1_ddot) = (sign * v, sign * v_dot, sign * v_ddot);
-        let th1r = (sign * y1).atan2(sign * x1);
         // ψr = atan(d·ω/u1) (8), ψ̇r = d·N/Dn with N = ω̇u1 − ωu̇1, Dn = u1² + d²ω².
-        let tan_psi_r = d * w / u1;
         let n = w_dot * u1 - w * u1_dot;
         let n_dot = w_ddot * u1 - w * u1_ddot;
         let dn = u1 * u1 + d * d * w * w;
@@ -171,22 +229,38 @@ impl<T: Real> Reference<T> {
         let u1_sq = u1 * u1;
         Ok(Self {
             t_s,
-            xr: x0,
-            yr: y0,
-            th1r,
-            sin_th1r: sign * y1 / v,
-            cos_th1r: sign * x1 / v,
-            th0r: wrap_angle(th1r + tan_psi_r.atan()),
+            xr: pose.xr,
+            yr: pose.yr,
+            th1r: pose.th1r,
+            sin_th1r: pose.sin_th1r,
+            cos_th1r: pose.cos_th1r,
+            th0r: pose.th0r,
             u1r: u1,
             omega1r: w,
             u2r: w + psi_r_dot,
             du1r: u1_dot,
             domega1r: w_dot,
             du2r: w_dot + psi_r_ddot,
-            tan_psi_r,
+            tan_psi_r: base.tan_psi_r,
             dtan_psi_r: d * n / u1_sq,
             ddtan_psi_r: d * (n_dot / u1_sq - two * n * u1_dot / (u1_sq * u1)),
         })
+    }
+
+    /// The reference pose alone at `t_s`: what a plant sample's record and the tracking error
+    /// need, without the rates a controller update needs (a sampled loop records every plant
+    /// step but updates once per period). The same numbers, to the bit, as the pose of
+    /// [`Reference::at`].
+    ///
+    /// # Errors
+    /// As [`Reference::at`].
+    #[inline]
+    pub fn pose_at<F: FlatOutput<T> + ?Sized>(
+        flat: &F,
+        t_s: T,
+        cfg: &ReferenceConfig<T>,
+    ) -> Result<ReferencePose<T>, Error> {
+        Base::at(flat, t_s, cfg).map(|(_, base)| base.pose)
     }
 
     /// A reference at rest at (x_r, y_r) with trailer heading `th1r_rad` and hitch angle
@@ -232,6 +306,19 @@ impl<T: Real> Reference<T> {
         ]
         .iter()
         .all(|v| *v == z)
+    }
+
+    /// The pose part: q_r and the sine and cosine of θ1r.
+    #[inline]
+    pub fn pose(&self) -> ReferencePose<T> {
+        ReferencePose {
+            xr: self.xr,
+            yr: self.yr,
+            th1r: self.th1r,
+            sin_th1r: self.sin_th1r,
+            cos_th1r: self.cos_th1r,
+            th0r: self.th0r,
+        }
     }
 
     /// The reference configuration q_r = (x_r, y_r, θ1r, θ0r).

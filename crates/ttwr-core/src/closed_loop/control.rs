@@ -9,7 +9,7 @@ use crate::error::Error;
 use crate::flat::FlatOutput;
 use crate::kinematics::{Trig, nu_from_u};
 use crate::math::Real;
-use crate::reference::Reference;
+use crate::reference::{Reference, ReferencePose};
 use crate::robust::{RobustController, RobustOutput, RobustState};
 use crate::{Configuration, Velocity};
 
@@ -36,6 +36,15 @@ pub trait SampledControl<T: Real> {
     /// # Errors
     /// The reference's errors.
     fn reference(&self, t_s: T) -> Result<Reference<T>, Error>;
+
+    /// The reference's pose at `t_s`, what the loop records at every plant step (the pose of
+    /// [`SampledControl::reference`], to the bit; a controller may skip the rates).
+    ///
+    /// # Errors
+    /// The reference's errors.
+    fn reference_pose(&self, t_s: T) -> Result<ReferencePose<T>, Error> {
+        self.reference(t_s).map(|r| r.pose())
+    }
 
     /// One update at `t_s`: the output, and `state` advanced over one period. A failed update
     /// leaves `state` as it was.
@@ -104,6 +113,10 @@ impl<T: Real, F: FlatOutput<T>> SampledControl<T> for SampledController<T, F> {
         self.controller().reference(t_s)
     }
 
+    fn reference_pose(&self, t_s: T) -> Result<ReferencePose<T>, Error> {
+        self.controller().reference_pose(t_s)
+    }
+
     fn update(
         &self,
         t_s: T,
@@ -127,6 +140,10 @@ impl<T: Real, F: FlatOutput<T>> SampledControl<T> for RobustController<T, F> {
 
     fn reference(&self, t_s: T) -> Result<Reference<T>, Error> {
         RobustController::reference(self, t_s)
+    }
+
+    fn reference_pose(&self, t_s: T) -> Result<ReferencePose<T>, Error> {
+        RobustController::reference_pose(self, t_s)
     }
 
     fn update(

@@ -12,7 +12,7 @@ use super::{
 use crate::dynamic_control::ControlOutput;
 use crate::error::Error;
 use crate::integrate::{StepTimes, rk4_step};
-use crate::kinematic_law::tracking_error;
+use crate::kinematic_law::pose_error;
 use crate::kinematics::Trig;
 use crate::math::Real;
 use crate::plant::{DivergenceLimits, Plant, PlantState};
@@ -114,7 +114,7 @@ fn sample_record<T: Real, C: SampledControl<T>>(
     u: Velocity<T>,
     held: &Held<T>,
 ) -> Result<SampleRecord<T>, RunFailure<T>> {
-    let r = controller.reference(t).map_err(|e| RunFailure::at(t, FailureCause::Reference(e)))?;
+    let r = controller.reference_pose(t).map_err(|e| RunFailure::at(t, FailureCause::Reference(e)))?;
     let (tau_cmd, u_c) = (held.out.tau, held.out.kinematic.u_c);
     let (tau_applied, saturated, gamma_hat) = (held.tau_applied, held.saturated, held.gamma_used);
     Ok(SampleRecord {
@@ -124,7 +124,7 @@ fn sample_record<T: Real, C: SampledControl<T>>(
         q_ref: r.q(),
         u,
         u_c,
-        e: tracking_error(&r, &x.q),
+        e: pose_error(&r, &x.q),
         tau_cmd,
         tau_applied,
         saturated,
@@ -165,15 +165,19 @@ where
         let trig = Trig::new(&x.q);
         let u = plant.measured_u(&ctx, &x, &trig);
         // A sample is due every `per_sample` steps; k = 0 is one, so something is always held.
-        let hold = match held {
-            Some(h) if k % per_sample != 0 => h,
-            _ => match sample(controller, state, plant, &ctx, (k, t), &x, (&trig, u), observer)? {
-                Ok(h) => h,
+        // The hold is replaced in place and read by reference: it is large (a whole controller
+        // output), and copying it at every plant step cost more than the step's bookkeeping.
+        if held.is_none() || k % per_sample == 0 {
+            match sample(controller, state, plant, &ctx, (k, t), &x, (&trig, u), observer)? {
+                Ok(h) => held = Some(h),
                 Err((failure, gamma)) => return end(failure, t_end_s, gamma),
-            },
+            }
+        }
+        let Some(hold) = &held else {
+            // Not reached: the first step samples.
+            return Ok(LoopEnd { failure: None, t_end_s, gamma_hat: C::estimates(state) });
         };
-        held = Some(hold);
-        match sample_record(controller, (k, t), &x, u, &hold) {
+        match sample_record(controller, (k, t), &x, u, hold) {
             Ok(record) => observer.on_sample(&record)?,
             Err(failure) => return end(failure, t_end_s, C::estimates(state)),
         }

@@ -304,6 +304,14 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         Reference::at(&self.flat, t_s, &self.reference)
     }
 
+    /// The reference's pose at `t_s` ([`Reference::pose_at`]).
+    ///
+    /// # Errors
+    /// As [`Reference::at`].
+    pub fn reference_pose(&self, t_s: T) -> Result<crate::reference::ReferencePose<T>, Error> {
+        Reference::pose_at(&self.flat, t_s, &self.reference)
+    }
+
     /// One sample at time `t_s` with the measured configuration `q` and tractor velocities `nu`:
     /// observer correction, supervisor, velocity command, computed torque with compensation,
     /// allocation. `state` is advanced only when the update succeeds.
