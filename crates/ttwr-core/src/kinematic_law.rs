@@ -193,7 +193,8 @@ impl<T: Real> KinematicLaw<T> {
         // sin, cos of e_θ1 = θ1 − θ1r by the difference formulas; of ψ from the configuration.
         let s = trig.s1 * r.cos_th1r - trig.c1 * r.sin_th1r;
         let c = trig.c1 * r.cos_th1r + trig.s1 * r.sin_th1r;
-        let tp = trig.sp / trig.cp;
+        // tan ψ as the reduced dynamics compute it (sin ψ·sec ψ), so that one division serves both.
+        let (tp, _) = trig.tan_sec_psi()?;
         let (tr, tr_dot, tr_ddot) = (r.tan_psi_r, r.dtan_psi_r, r.ddtan_psi_r);
         let (u1r, omega1r) = (r.u1r, r.omega1r);
         let inv_c = one / c;
@@ -244,7 +245,8 @@ impl<T: Real> KinematicLaw<T> {
         let g_t = -inv_c2 * inv_d;
         let coef = (one + tp * tp) * inv_c3 * inv_d;
         let rest = g_e * e_dot_c + g_t * tr_dot + ey_dot_c;
-        let u2c = th1_dot_c + (w2 - rest) / coef;
+        let inv_coef = one / coef;
+        let u2c = th1_dot_c + (w2 - rest) * inv_coef;
 
         let th1_dot_c_dot = (u1c_dot * tp + u1c * tp_dot) * inv_d;
         let e_dot_c_dot = th1_dot_c_dot - r.domega1r;
@@ -259,7 +261,8 @@ impl<T: Real> KinematicLaw<T> {
         let rest_dot =
             g_e_dot * e_dot_c + g_e * e_dot_c_dot + g_t_dot * tr_dot + g_t * tr_ddot + ey_dot_c_dot;
         let coef_dot = (two * tp * tp_dot * inv_c3 - three * (one + tp * tp) * c_dot * inv_c4) * inv_d;
-        let u2c_dot = th1_dot_c_dot + ((w2_dot - rest_dot) * coef - (w2 - rest) * coef_dot) / (coef * coef);
+        let u2c_dot =
+            th1_dot_c_dot + ((w2_dot - rest_dot) * coef - (w2 - rest) * coef_dot) * (inv_coef * inv_coef);
 
         let v1 = (ex * ex + ey * ey + z3 * z3 + z4 * z4 / k2) * lit(0.5);
         let out = KinematicOutput {
