@@ -103,8 +103,14 @@ pub fn lit<T: RealField>(x: f64) -> T {
 }
 
 /// Wraps an angle to (−π, π].
-#[inline]
+#[inline(always)]
 pub fn wrap_angle<T: Real>(angle_rad: T) -> T {
+    // Most angles (errors, hitch angles) are already in range. On (−3, π] the quotient below
+    // lies in (−0.98, 0] and its ceiling is ±0, so the formula returns the angle itself, bit
+    // for bit (0 excepted: −0 becomes +0): skip its division there.
+    if angle_rad > lit(-3.0) && angle_rad <= T::pi() && angle_rad != T::zero() {
+        return angle_rad;
+    }
     let two_pi = T::two_pi();
     angle_rad - two_pi * ((angle_rad - T::pi()) / two_pi).ceil_fast()
 }
@@ -152,6 +158,23 @@ pub fn all_finite<T: Real, I: IntoIterator<Item = T>>(values: I) -> bool {
 mod tests {
     use super::*;
     use core::f64::consts::PI;
+
+    #[test]
+    fn wrap_angle_is_the_formula_bit_for_bit() {
+        let formula = |a: f64| a - 2.0 * PI * ((a - PI) / (2.0 * PI)).ceil();
+        let mut xs: Vec<f64> = (-200_000..200_000).map(|i| i as f64 * 1.37e-4).collect();
+        xs.extend([0.0, -0.0, PI, -PI, 3.0, -3.0, -2.999_999_999_999_999_6, 1e-300, -1e-300]);
+        xs.extend([PI + 1e-15, -PI - 1e-15, 7.0 * PI, -7.0 * PI, 1e6, -1e6]);
+        for x in xs {
+            assert_eq!(wrap_angle(x).to_bits(), formula(x).to_bits(), "{x:e}");
+            let x32 = x as f32;
+            let f32_formula = x32
+                - 2.0
+                    * core::f32::consts::PI
+                    * ((x32 - core::f32::consts::PI) / (2.0 * core::f32::consts::PI)).ceil();
+            assert_eq!(wrap_angle(x32).to_bits(), f32_formula.to_bits(), "f32 {x32:e}");
+        }
+    }
 
     #[test]
     fn ceil_fast_is_ceil_bit_for_bit() {
