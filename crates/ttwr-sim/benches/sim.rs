@@ -2,7 +2,10 @@
 //! `paper-ideal` FLDC continuous run without and with MCAP logging (into memory), on the
 //! simulation's thread (`mcap_in_memory*`) and on a writer thread (`threaded_*`), for each
 //! chunk compression. Each `threaded_*` case first prints its log's size. The same run sampled
-//! (`paper_ideal_fldc_sampled_50s`: control every 33 ms, plant every 1 ms).
+//! (`paper_ideal_fldc_sampled_50s`: control every 33 ms, plant every 1 ms). The writer thread's
+//! work alone (`writer_only_fldc_continuous_50s/*`): the run's records, captured once, encoded
+//! and written by an [`McapSink`] into a reused buffer; its time / 50,001 loops is the writer's
+//! CPU time per loop record.
 
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
@@ -12,9 +15,10 @@ use std::hint::black_box;
 use std::io::Cursor;
 use ttwr_core::Velocity;
 use ttwr_sim::builtins::builtin;
+use ttwr_sim::control_message::{self, FIELDS};
 use ttwr_sim::mcap_log::{LogCompression, McapSink, ThreadedMcapSink};
 use ttwr_sim::plant::PlantState;
-use ttwr_sim::record::NullSink;
+use ttwr_sim::record::{LoopRecord, NullSink, SampleRecord, Sink};
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
 
 fn benches(c: &mut Criterion) {
@@ -73,6 +77,7 @@ fn benches(c: &mut Criterion) {
         });
     }
     group.finish();
+    writer_only(c, &sim);
     // Sampled-data FLDC (33 ms control period, 1 ms plant steps) against the continuous run
     // above: the controller is evaluated once per period instead of at every RK4 stage.
     let sampled = Simulation::new(&scenario, ControllerChoice::Fldc, Mode::Sampled).unwrap();
@@ -80,6 +85,73 @@ fn benches(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("unlogged", |b| b.iter(|| sampled.run(&mut NullSink).unwrap()));
     group.finish();
+}
+
+/// One record of a run as the writer thread receives it.
+#[allow(clippy::large_enum_variant)]
+enum Captured {
+    Loop(u64, [f64; FIELDS.len()]),
+    Sample(SampleRecord),
+}
+
+/// Keeps every record of a run, in order.
+#[derive(Default)]
+struct Capture(Vec<Captured>);
+
+impl Sink for Capture {
+    fn on_loop(&mut self, r: &LoopRecord<'_>) -> Result<(), ttwr_sim::SimError> {
+        self.0.push(Captured::Loop(r.step, control_message::values(r)));
+        Ok(())
+    }
+    fn on_sample(&mut self, r: &SampleRecord) -> Result<(), ttwr_sim::SimError> {
+        self.0.push(Captured::Sample(*r));
+        Ok(())
+    }
+}
+
+/// The writer thread's work alone: the 50 s run's records (captured once) encoded, compressed
+/// and written to memory by an [`McapSink`], for each compression. Its time over the number of
+/// loops is the writer's CPU time per loop record.
+fn writer_only<F: ttwr_core::flat::FlatOutput<f64> + Clone>(c: &mut Criterion, sim: &Simulation<F>) {
+    let mut capture = Capture::default();
+    sim.run(&mut capture).unwrap();
+    let records = capture.0;
+    let mut group = c.benchmark_group("writer_only_fldc_continuous_50s");
+    group.sample_size(10);
+    for compression in [LogCompression::None, LogCompression::Lz4, LogCompression::Zstd] {
+        let size = std::cell::OnceCell::new();
+        group.bench_function(compression.name(), |b| {
+            let mut out = Vec::with_capacity(40 << 20);
+            size.get_or_init(|| {
+                replay(&records, sim, compression, &mut out);
+                eprintln!("log size, {}: {} bytes", compression.name(), out.len());
+            });
+            b.iter(|| replay(&records, sim, compression, &mut out))
+        });
+    }
+    group.finish();
+}
+
+/// The log of `records` written by an [`McapSink`] into `out` (emptied first). Reusing `out`
+/// keeps the kernel's page faults of a fresh 30 MB buffer out of the writer's time.
+fn replay<F: ttwr_core::flat::FlatOutput<f64> + Clone>(
+    records: &[Captured],
+    sim: &Simulation<F>,
+    compression: LogCompression,
+    out: &mut Vec<u8>,
+) {
+    out.clear();
+    let mut buf = Cursor::new(std::mem::take(out));
+    let mut sink = McapSink::with_compression(&mut buf, sim, compression).unwrap();
+    for r in records {
+        match r {
+            Captured::Loop(step, values) => sink.write_loop(*step, values).unwrap(),
+            Captured::Sample(s) => sink.write_sample(s).unwrap(),
+        }
+    }
+    sink.finish().unwrap();
+    drop(sink);
+    *out = buf.into_inner();
 }
 
 criterion_group!(sim_benches, benches);

@@ -443,9 +443,14 @@ pub(crate) fn json_map(v: &serde_json::Value) -> BTreeMap<String, String> {
 }
 
 impl<W: Write + Seek> McapSink<W> {
-    /// Writes the control message of the loop at `step` with these field values: the part of
-    /// [`Sink::on_loop`] after the signal check, shared by the writer thread.
-    fn write_loop(&mut self, step: u64, values: &[f64; FIELDS.len()]) -> Result<(), SimError> {
+    /// Writes the control message of the loop at `step` with these field values
+    /// ([`control_message::values`]): the part of [`Sink::on_loop`] after the signal check, what
+    /// the writer thread does with a loop record (public so that a benchmark can time the
+    /// writer alone).
+    ///
+    /// # Errors
+    /// MCAP and I/O errors.
+    pub fn write_loop(&mut self, step: u64, values: &[f64; FIELDS.len()]) -> Result<(), SimError> {
         let mut buf = std::mem::take(&mut self.buf);
         control_message::encode(values, &mut buf);
         let ch = self.control;
@@ -455,8 +460,12 @@ impl<W: Write + Seek> McapSink<W> {
     }
 
     /// Notes the sample and writes its transforms when the 3D view is due: the part of
-    /// [`Sink::on_sample`] after the signal check, shared by the writer thread.
-    fn write_sample(&mut self, r: &SampleRecord) -> Result<(), SimError> {
+    /// [`Sink::on_sample`] after the signal check, what the writer thread does with a sample
+    /// record (public for the same benchmark).
+    ///
+    /// # Errors
+    /// MCAP and I/O errors.
+    pub fn write_sample(&mut self, r: &SampleRecord) -> Result<(), SimError> {
         self.last = Some((r.t_s, r.gamma_hat));
         if r.step.is_multiple_of(self.viz_every) {
             self.write_transforms(r)?;
