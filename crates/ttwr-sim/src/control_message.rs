@@ -188,26 +188,60 @@ pub fn values(r: &LoopRecord<'_>) -> [f64; FIELDS.len()] {
     ]
 }
 
-/// Writes the protobuf encoding of `values` to `buf` (cleared first): for each non-zero field a
-/// tag (varint of number·8 + 1, wire type 64-bit) and the little-endian double. Zeros are left
-/// out, as proto3 does: every reader decodes an absent double as 0 (a quarter of the fields of an
-/// FLDC run are zero: γ̂, γ̂̇, the robust torque, the disturbance, d0, the saturation flags).
-pub fn encode(values: &[f64; FIELDS.len()], buf: &mut Vec<u8>) {
-    buf.clear();
-    for (i, v) in values.iter().enumerate() {
-        // `-0.0 == 0.0`: a negative zero also reads back as +0, which no plot can tell apart.
-        if *v == 0.0 {
-            continue;
-        }
+/// Fields 1–15 have a one-byte tag (a varint of number·8 + 1 < 128), the others two.
+const SHORT_TAGS: usize = 15;
+
+/// The longest encoding of a message: every field present.
+pub const MAX_ENCODED_LEN: usize = SHORT_TAGS * 9 + (FIELDS.len() - SHORT_TAGS) * 10;
+
+/// Each field's tag (varint of number·8 + 1, wire type 64-bit), the one-byte ones in the first
+/// byte: built at compile time, so that the encoder does no varint arithmetic.
+const TAGS: [[u8; 2]; FIELDS.len()] = {
+    let mut tags = [[0u8; 2]; FIELDS.len()];
+    let mut i = 0;
+    while i < FIELDS.len() {
         let tag = ((i as u32 + 1) << 3) | 1;
-        if tag < 0x80 {
-            buf.push(tag as u8);
-        } else {
-            buf.push((tag as u8 & 0x7f) | 0x80);
-            buf.push((tag >> 7) as u8);
-        }
-        buf.extend_from_slice(&v.to_le_bytes());
+        tags[i] = if tag < 0x80 { [tag as u8, 0] } else { [(tag as u8 & 0x7f) | 0x80, (tag >> 7) as u8] };
+        i += 1;
     }
+    tags
+};
+
+/// Writes the protobuf encoding of `values` to `buf` (cleared first): for each field that is
+/// not +0.0 a tag (varint of number·8 + 1, wire type 64-bit) and the little-endian double.
+/// +0.0 is left out, as proto3 does (every reader decodes an absent double as +0.0; a quarter
+/// of the fields of an FLDC run are zero: γ̂, γ̂̇, the robust torque, the disturbance, d0, the
+/// saturation flags); −0.0, NaN and ±∞ are written, so every value reads back bit for bit.
+pub fn encode(values: &[f64; FIELDS.len()], buf: &mut Vec<u8>) {
+    // This is the writer thread's hot loop. Every field is written into its slot and the end
+    // only advances past a present one: no branch on the data (which fields are zero changes
+    // from loop to loop) and no capacity check per field.
+    let mut out = [0u8; MAX_ENCODED_LEN];
+    let mut end = 0;
+    let (short, long) = values.split_at(SHORT_TAGS);
+    let (short_tags, long_tags) = TAGS.split_at(SHORT_TAGS);
+    for (v, tag) in short.iter().zip(short_tags) {
+        let mut field = [tag[0]; 9];
+        field[1..].copy_from_slice(&v.to_le_bytes());
+        put(&mut out, &mut end, &field, v.to_bits() != 0);
+    }
+    for (v, tag) in long.iter().zip(long_tags) {
+        let mut field = [tag[0], tag[1], 0, 0, 0, 0, 0, 0, 0, 0];
+        field[2..].copy_from_slice(&v.to_le_bytes());
+        put(&mut out, &mut end, &field, v.to_bits() != 0);
+    }
+    buf.clear();
+    buf.extend_from_slice(out.get(..end).unwrap_or_default());
+}
+
+/// Writes `field` at `end` of `out` and moves `end` past it if it is `present`. `end` grows by
+/// at most one field per field before, so the slot always fits.
+#[inline(always)]
+fn put(out: &mut [u8; MAX_ENCODED_LEN], end: &mut usize, field: &[u8], present: bool) {
+    if let Some(slot) = out.get_mut(*end..*end + field.len()) {
+        slot.copy_from_slice(field);
+    }
+    *end += usize::from(present) * field.len();
 }
 
 /// Decodes a message written by [`encode`] (or any protobuf encoder of the same schema): fields
@@ -272,5 +306,71 @@ mod tests {
         names.sort_unstable();
         names.dedup();
         assert_eq!(names.len(), FIELDS.len(), "field names must be unique");
+    }
+
+    /// Fields 1 (`t`), 2 (`x`), 15 (`u2r`, the last one-byte tag), 16 (`omega1r`, the first
+    /// two-byte tag) and 69 (`b`) as prost reads them: an independent proto3 decoder, which
+    /// skips the fields it does not know.
+    #[derive(Clone, PartialEq, prost::Message)]
+    struct Some5 {
+        #[prost(double, tag = "1")]
+        t: f64,
+        #[prost(double, tag = "2")]
+        x: f64,
+        #[prost(double, tag = "15")]
+        u2r: f64,
+        #[prost(double, tag = "16")]
+        omega1r: f64,
+        #[prost(double, tag = "69")]
+        b: f64,
+    }
+
+    /// +0.0 is left out and reads back as +0.0; −0.0, NaN (with its payload), ±∞ and the
+    /// smallest subnormal are written and read back bit for bit, by [`decode`] and by prost.
+    #[test]
+    fn zeros_are_left_out_and_every_other_value_round_trips_bit_for_bit() {
+        let nan = f64::from_bits(0x7ff8_0000_dead_beef);
+        let specials = [-0.0, nan, f64::INFINITY, f64::NEG_INFINITY, f64::from_bits(1), 1.0];
+        let mut buf = Vec::new();
+        for (k, special) in specials.into_iter().enumerate() {
+            // Every field +0.0 except a rotating subset holding the special value.
+            let mut v = [0.0; FIELDS.len()];
+            for (i, x) in v.iter_mut().enumerate() {
+                if (i + k) % 3 == 0 || [0, 1, 14, 15, 68].contains(&i) {
+                    *x = special;
+                }
+            }
+            encode(&v, &mut buf);
+            let present = v.iter().enumerate().filter(|(_, x)| x.to_bits() != 0);
+            let len: usize = present.map(|(i, _)| if i < 15 { 9 } else { 10 }).sum();
+            assert_eq!(buf.len(), len, "only the +0.0 fields are left out ({special})");
+            let back = decode(&buf).unwrap();
+            assert_eq!(back.map(f64::to_bits), v.map(f64::to_bits), "{special}");
+            let p = Some5::decode(buf.as_slice()).unwrap();
+            for (got, want) in [(p.t, v[0]), (p.x, v[1]), (p.u2r, v[14]), (p.omega1r, v[15]), (p.b, v[68])] {
+                assert_eq!(got.to_bits(), want.to_bits(), "prost reads {special} back");
+            }
+        }
+        encode(&[0.0; FIELDS.len()], &mut buf);
+        assert!(buf.is_empty(), "an all-zero message is empty");
+        assert_eq!(decode(&buf).unwrap().map(f64::to_bits), [0; FIELDS.len()]);
+        assert_eq!(Some5::decode(buf.as_slice()).unwrap(), Some5::default(), "absent reads as 0.0");
+    }
+
+    /// The encoding is the one prost writes for the same values (proto3: a field at +0.0 left
+    /// out), field for field, for a message with every field present.
+    #[test]
+    fn a_full_message_is_what_a_protobuf_encoder_writes() {
+        let v: [f64; FIELDS.len()] = std::array::from_fn(|i| (i as f64 - 30.5) * 0.37);
+        let mut buf = Vec::new();
+        encode(&v, &mut buf);
+        assert_eq!(buf.len(), MAX_ENCODED_LEN);
+        let p = Some5 { t: v[0], x: v[1], u2r: v[14], omega1r: v[15], b: v[68] };
+        let ours = Some5::decode(buf.as_slice()).unwrap();
+        assert_eq!(ours, p);
+        // prost's own bytes for the five fields are ours with the other 64 fields left out.
+        let five = std::array::from_fn(|i| if [0, 1, 14, 15, 68].contains(&i) { v[i] } else { 0.0 });
+        encode(&five, &mut buf);
+        assert_eq!(buf, p.encode_to_vec());
     }
 }
