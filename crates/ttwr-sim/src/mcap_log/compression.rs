@@ -3,11 +3,14 @@
 
 use crate::error::SimError;
 
-/// Chunk compression of a log. LZ4 is the default. On the 50 s paper-ideal FLDC log (29.2 MB
-/// uncompressed) LZ4 gives 21.5 MB and zstd at [`LogCompression::ZSTD_LEVEL`] 19.2 MB, but the
-/// writer thread spends about 1.3× as much CPU time on zstd as on LZ4, and with LZ4 it already
-/// takes about as long as the simulation (the `sim` benchmark's `threaded_*` cases): 11 % of
-/// size is not worth the slower log.
+/// Chunk compression of a log. LZ4 is the default. On the 50 s paper-ideal FLDC log (50,001
+/// control messages, 29.2 MB uncompressed) LZ4 gives 21.5 MB and zstd at
+/// [`LogCompression::ZSTD_LEVEL`] 20.4 MB (19.1 MB at level 1). The writer thread's CPU time for
+/// that run (the `sim` benchmark's `writer_only_*` cases, 2-core machine) is about 30 ms
+/// uncompressed, 80 ms with LZ4 and 77 ms with zstd at −3 (110 ms at level 1): at −3 zstd is
+/// both smaller and no slower than LZ4. Most of a compressed log's time is the codec as the
+/// mcap crate drives it: several small writes per message into a streaming compressor, and for
+/// LZ4 a frame content checksum (XXH32, 14 % of the time) that the chunk's CRC makes redundant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LogCompression {
     /// Uncompressed chunks.
