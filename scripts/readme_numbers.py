@@ -13,7 +13,7 @@ Each regenerated block sits in the README between ``<!-- readme_numbers: NAME --
   (`scripts/summary_table.py`), run with ``--compression none`` (the logs do not change the
   numbers, only the time it takes) in a scratch folder;
 - ``robust-40-50``: `robust`'s RMS e_x / e_y over 40–50 s in both modes, from the same runs;
-- ``lz4-size``: the size of the paper-ideal FLDC continuous log with LZ4 and without.
+- ``log-size``: the size of the paper-ideal FLDC continuous log with zstd, LZ4 and none.
 
 The binary is ``--sim``, else ``target/release/ttwr-sim`` (``cargo build --release -p
 ttwr-sim``) if it exists, else ``ttwr-sim`` on PATH (``cargo install --path crates/ttwr-sim``).
@@ -97,19 +97,18 @@ def robust_table(continuous: list[Run], sampled: list[Run]) -> str:
     return "\n".join(lines)
 
 
-def lz4_size(sim: Path, scratch: Path) -> str:
-    """How much smaller LZ4 makes the paper-ideal FLDC continuous log, with both sizes."""
+def log_size(sim: Path, scratch: Path) -> str:
+    """The paper-ideal FLDC continuous log's size with each chunk compression."""
     sizes_mb = {}
-    for compression in ("lz4", "none"):
+    for compression in ("zstd", "lz4", "none"):
         log = scratch / f"size-{compression}.mcap"
         args = ["run", "paper-ideal", "--controller", "fldc", "--out", str(log)]
         run_sim(sim, [*args, "--compression", compression], scratch)
         sizes_mb[compression] = log.stat().st_size / 1e6
         log.unlink()
-    ratio = sizes_mb["none"] / sizes_mb["lz4"]
     return (
-        f"files {ratio:.2f}× smaller: {sizes_mb['lz4']:.1f} vs {sizes_mb['none']:.1f} MB "
-        "for the 50 s paper-ideal FLDC log"
+        f"{sizes_mb['zstd']:.1f} MB with zstd (the default), {sizes_mb['lz4']:.1f} MB with LZ4, "
+        f"{sizes_mb['none']:.1f} MB uncompressed for the 50 s paper-ideal FLDC log"
     )
 
 
@@ -127,7 +126,7 @@ def regenerate(sim: Path) -> dict[str, str]:
             "paper-continuous": markdown_table(continuous),
             "paper-sampled": markdown_table(sampled),
             "robust-40-50": robust_table(continuous, sampled),
-            "lz4-size": lz4_size(sim, scratch),
+            "log-size": log_size(sim, scratch),
         }
 
 

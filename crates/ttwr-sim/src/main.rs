@@ -40,7 +40,7 @@ enum Command {
         #[arg(long)]
         workers: Option<usize>,
         /// MCAP chunk compression: none, lz4 or zstd.
-        #[arg(long, default_value = "lz4")]
+        #[arg(long, default_value = "zstd")]
         compression: String,
         /// Largest estimated log of a run, e.g. 2GiB, 500M (runs over it are refused).
         #[arg(long, default_value = "2GiB")]
@@ -61,7 +61,7 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// MCAP chunk compression: none, lz4 or zstd.
-        #[arg(long, default_value = "lz4")]
+        #[arg(long, default_value = "zstd")]
         compression: String,
         /// Largest estimated log, e.g. 2GiB, 500M (a run over it is refused before it starts).
         #[arg(long, default_value = "2GiB")]

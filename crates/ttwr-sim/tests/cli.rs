@@ -396,3 +396,29 @@ fn a_reader_that_closed_the_pipe_ends_the_output_quietly() {
         assert!(stderr.is_empty(), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn the_default_compression_is_the_libraries_and_every_name_is_used() {
+    // The CLI's `--compression` default is `LogCompression::default()`, and each name writes
+    // chunks with its own compression (read back from the log's chunk index).
+    let dir = tempfile::tempdir().unwrap();
+    let chunk_compressions = |args: &[&str]| {
+        let log = dir.path().join("c.mcap");
+        let log_s = log.to_str().unwrap().to_owned();
+        let mut all = vec!["run", "paper-ideal", "--controller", "fldc", "--out", log_s.as_str()];
+        all.extend_from_slice(args);
+        let (ok, _, err) = ttwr_sim(&all);
+        assert!(ok, "{err}");
+        let bytes = std::fs::read(&log).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        let names: std::collections::BTreeSet<String> =
+            summary.chunk_indexes.iter().map(|c| c.compression.clone()).collect();
+        names
+    };
+    let default = ttwr_sim::mcap_log::LogCompression::default().name();
+    assert_eq!(default, "zstd");
+    assert_eq!(chunk_compressions(&[]), [default.to_owned()].into());
+    for (name, in_file) in [("none", ""), ("lz4", "lz4"), ("zstd", "zstd")] {
+        assert_eq!(chunk_compressions(&["--compression", name]), [in_file.to_owned()].into(), "{name}");
+    }
+}

@@ -3,22 +3,23 @@
 
 use crate::error::SimError;
 
-/// Chunk compression of a log. LZ4 is the default. On the 50 s paper-ideal FLDC log (50,001
-/// control messages, 29.2 MB uncompressed) LZ4 gives 21.5 MB and zstd at
-/// [`LogCompression::ZSTD_LEVEL`] 20.4 MB (19.1 MB at level 1). The writer thread's CPU time for
-/// that run (the `sim` benchmark's `writer_only_*` cases, 2-core machine) is about 30 ms
-/// uncompressed, 80 ms with LZ4 and 77 ms with zstd at −3 (110 ms at level 1): at −3 zstd is
-/// both smaller and no slower than LZ4. Most of a compressed log's time is the codec as the
-/// mcap crate drives it: several small writes per message into a streaming compressor, and for
-/// LZ4 a frame content checksum (XXH32, 14 % of the time) that the chunk's CRC makes redundant.
+/// Chunk compression of a log. zstd at [`LogCompression::ZSTD_LEVEL`] is the default: on the
+/// 50 s paper-ideal FLDC log (50,001 control messages, 29.2 MB uncompressed) it gives 20.4 MB
+/// against LZ4's 21.5 MB, and its writer is the faster of the two (the `sim` benchmark's
+/// `writer_only_*` cases on the idle 2-core machine: 29 ms uncompressed, 79 ms with LZ4, 74 ms
+/// with zstd at −3; a logged run on a writer thread, `threaded_*`: 49 / 103 / 85 ms). Most of a
+/// compressed log's time is the codec as the mcap crate drives it: several small writes per
+/// message into a streaming compressor, and for LZ4 a frame content checksum (XXH32, 14 % of
+/// the time) that the chunk's CRC makes redundant. LZ4 decompresses faster, for a reader that
+/// cares.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LogCompression {
     /// Uncompressed chunks.
     None,
     /// LZ4-compressed chunks.
-    #[default]
     Lz4,
     /// zstd-compressed chunks at [`LogCompression::ZSTD_LEVEL`].
+    #[default]
     Zstd,
 }
 
