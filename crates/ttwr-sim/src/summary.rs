@@ -74,6 +74,14 @@ pub struct MetricsAccumulator {
     t_last: f64,
 }
 
+/// max(m, v) for a running maximum m that is never NaN and an absolute value v: what `f64::max`
+/// returns there (a NaN v leaves m), in one compare-and-select, not `max`'s NaN-handling sequence; it runs for every
+/// window at every plant step.
+#[inline(always)]
+fn larger(m: f64, v: f64) -> f64 {
+    if v > m { v } else { m }
+}
+
 impl MetricsAccumulator {
     /// Windows as [start, end] in seconds, for samples every `dt_s`.
     pub fn new(windows: &[[f64; 2]], dt_s: f64) -> Self {
@@ -97,10 +105,10 @@ impl MetricsAccumulator {
             for i in 0..4 {
                 let e = r.e[i];
                 a.sum_sq[i] += e * e;
-                a.max_abs[i] = a.max_abs[i].max(e.abs());
+                a.max_abs[i] = larger(a.max_abs[i], e.abs());
             }
             for i in 0..2 {
-                a.max_tau[i] = a.max_tau[i].max(r.tau_cmd[i].abs());
+                a.max_tau[i] = larger(a.max_tau[i], r.tau_cmd[i].abs());
             }
             a.saturated += u64::from(r.saturated[0] || r.saturated[1]);
             a.samples += 1;
@@ -135,5 +143,21 @@ impl MetricsAccumulator {
                 (key, metrics)
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::larger;
+
+    #[test]
+    fn larger_is_f64_max_for_a_running_maximum() {
+        // As used: v is an absolute value (never −0), m starts at +0 and stays a number.
+        let values = [0.0, -0.0, 1.5, -2.0, f64::NAN, f64::INFINITY, 1e-300, 3.0].map(f64::abs);
+        for m in [0.0, 0.5, 2.0, f64::INFINITY] {
+            for v in values {
+                assert_eq!(larger(m, v).to_bits(), m.max(v).to_bits(), "max({m}, {v})");
+            }
+        }
     }
 }
