@@ -19,7 +19,7 @@ fn by_products(
     s: &Matrix4x2<f64>,
     s_dot: &Matrix4x2<f64>,
     v: &Vector2<f64>,
-) -> (Matrix2<f64>, Matrix2<f64>, Vector2<f64>, Matrix2<f64>) {
+) -> Terms {
     let mm = mass_matrix(m, q);
     let st = s.transpose();
     (st * mm * s, st * mm * s_dot, st * coriolis(m, q, &(s * v)), st * input_matrix(m, q))
@@ -44,6 +44,19 @@ fn scale_of(terms: &[&[f64]]) -> f64 {
     1.0 + terms.iter().flat_map(|t| t.iter()).fold(0.0f64, |a, v| a.max(v.abs()))
 }
 
+type Terms = (Matrix2<f64>, Matrix2<f64>, Vector2<f64>, Matrix2<f64>);
+
+/// The closed form's (M̄1, M̄2, C̄, B̄) against the products', to 1e-13 of their largest entry.
+fn agree(closed: Terms, printed: Terms) -> Result<(), TestCaseError> {
+    let (m1, m2, c, b) = printed;
+    let scale = scale_of(&[m1.as_slice(), m2.as_slice(), c.as_slice(), b.as_slice()]);
+    prop_assert!(close(closed.0.as_slice(), m1.as_slice(), scale), "M1 {} vs {}", closed.0, m1);
+    prop_assert!(close(closed.1.as_slice(), m2.as_slice(), scale), "M2 {} vs {}", closed.1, m2);
+    prop_assert!(close(closed.2.as_slice(), c.as_slice(), scale), "C {} vs {}", closed.2, c);
+    prop_assert!(close(closed.3.as_slice(), b.as_slice(), scale), "B {} vs {}", closed.3, b);
+    Ok(())
+}
+
 fn state() -> impl Strategy<Value = (Configuration<f64>, Vector2<f64>, Model<f64>)> {
     (
         (-3.0..3.0f64, -3.0..3.0f64, -7.0..7.0f64, -1.45..1.45f64),
@@ -64,11 +77,7 @@ proptest! {
         let r = Reduced::new(&m, &q, &u).unwrap();
         let (m1, m2, c, b) =
             by_products(&m, &q, &s_matrix(&m, &q).unwrap(), &s_dot(&m, &q, &u).unwrap(), &u);
-        let scale = scale_of(&[m1.as_slice(), m2.as_slice(), c.as_slice(), b.as_slice()]);
-        prop_assert!(close(r.m1bar.as_slice(), m1.as_slice(), scale), "M1 {} vs {}", r.m1bar, m1);
-        prop_assert!(close(r.m2bar.as_slice(), m2.as_slice(), scale), "M2 {} vs {}", r.m2bar, m2);
-        prop_assert!(close(r.cbar.as_slice(), c.as_slice(), scale), "C {} vs {}", r.cbar, c);
-        prop_assert!(close(r.bbar.as_slice(), b.as_slice(), scale), "B {} vs {}", r.bbar, b);
+        agree((r.m1bar, r.m2bar, r.cbar, r.bbar), (m1, m2, c, b))?;
     }
 
     #[test]
@@ -76,11 +85,7 @@ proptest! {
         let t = Trig::new(&q);
         let r = ReducedNu::new(&m, &q, &nu);
         let (m1, m2, c, b) = by_products(&m, &q, &s_nu_matrix(&m, &t), &s_nu_dot(&m, &t, &nu), &nu);
-        let scale = scale_of(&[m1.as_slice(), m2.as_slice(), c.as_slice(), b.as_slice()]);
-        prop_assert!(close(r.m1bar.as_slice(), m1.as_slice(), scale), "M1 {} vs {}", r.m1bar, m1);
-        prop_assert!(close(r.m2bar.as_slice(), m2.as_slice(), scale), "M2 {} vs {}", r.m2bar, m2);
-        prop_assert!(close(r.cbar.as_slice(), c.as_slice(), scale), "C {} vs {}", r.cbar, c);
-        prop_assert!(close(r.bbar.as_slice(), b.as_slice(), scale), "B {} vs {}", r.bbar, b);
+        agree((r.m1bar, r.m2bar, r.cbar, r.bbar), (m1, m2, c, b))?;
     }
 
     #[test]
