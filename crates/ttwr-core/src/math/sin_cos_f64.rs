@@ -89,8 +89,10 @@ fn kernel_cos(x: f64, y: f64) -> f64 {
 }
 
 /// (sin x, cos x), each within 1 ulp, for |x| ≤ [`MEDIUM_RANGE`]; `None` beyond it or for a
-/// non-finite x (the caller takes libm's path there).
-#[inline(always)]
+/// non-finite x (the caller takes libm's path there). Inlined into every caller on a host
+/// (`std`); one shared function on an embedded target, where f64 is soft-float and each inlined
+/// copy would cost about 2 kB of flash.
+#[cfg_attr(feature = "std", inline(always))]
 pub fn sin_cos_f64(x: f64) -> Option<(f64, f64)> {
     if x.is_nan() || x.abs() > MEDIUM_RANGE {
         return None;
