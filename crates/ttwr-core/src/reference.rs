@@ -120,17 +120,17 @@ pub struct Reference<T> {
 /// that the tracking error (12)–(13) uses.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReferencePose<T> {
-    /// x_r [m].
+    /// x_r \[m\].
     pub xr: T,
-    /// y_r [m].
+    /// y_r \[m\].
     pub yr: T,
-    /// θ1r [rad], (7).
+    /// θ1r \[rad\], (7).
     pub th1r: T,
     /// sin θ1r.
     pub sin_th1r: T,
     /// cos θ1r.
     pub cos_th1r: T,
-    /// θ0r = θ1r + ψr [rad], (8), wrapped to (−π, π].
+    /// θ0r = θ1r + ψr \[rad\], (8), wrapped to (−π, π\].
     pub th0r: T,
 }
 
