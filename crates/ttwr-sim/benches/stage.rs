@@ -41,8 +41,12 @@ fn benches(c: &mut Criterion) {
     let n = states.len();
     let mut group = c.benchmark_group("paper_ideal_fldc_stage_parts");
     let mut i = 0;
+    // A compare, not `%`: an integer division would cost as much as a small part.
     let mut next = || {
-        i = (i + 1) % n;
+        i += 1;
+        if i == n {
+            i = 0;
+        }
         i
     };
     group.bench_function("reference_at", |b| b.iter(|| controller.reference(black_box(states[next()].0))));
