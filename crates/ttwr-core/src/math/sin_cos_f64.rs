@@ -39,6 +39,14 @@ const C6: f64 = f64::from_bits(0xBDA8_FAE9_BE88_38D4);
 /// x, [`sin_cos_f64`] returns `None`.
 pub const MEDIUM_RANGE: f64 = 1_647_099.0;
 
+/// One more round of the reduction: r − n·(part + tail), the exact rest and the new tail.
+#[inline(always)]
+fn refine(r: f64, f_n: f64, part: f64, tail: f64) -> (f64, f64) {
+    let w = f_n * part;
+    let rest = r - w;
+    (rest, f_n * tail - ((r - rest) - w))
+}
+
 /// x − n·π/2 as y0 + y1 (y1 the rounding tail of y0) and n, for |x| ≤ [`MEDIUM_RANGE`].
 #[inline(always)]
 fn reduce(x: f64) -> (i64, f64, f64) {
@@ -51,16 +59,10 @@ fn reduce(x: f64) -> (i64, f64, f64) {
     let ex = exponent(x);
     // Where x is close to a multiple of π/2 the first round cancels: refine with the next parts.
     if ex - exponent(y0) > 16 {
-        let t = r;
-        w = f_n * PIO2_2;
-        r = t - w;
-        w = f_n * PIO2_2T - ((t - r) - w); // good to 118 bits
+        (r, w) = refine(r, f_n, PIO2_2, PIO2_2T); // good to 118 bits
         y0 = r - w;
         if ex - exponent(y0) > 49 {
-            let t = r;
-            w = f_n * PIO2_3;
-            r = t - w;
-            w = f_n * PIO2_3T - ((t - r) - w); // good to 151 bits
+            (r, w) = refine(r, f_n, PIO2_3, PIO2_3T); // good to 151 bits
             y0 = r - w;
         }
     }
