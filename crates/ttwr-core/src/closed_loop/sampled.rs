@@ -167,15 +167,12 @@ where
         // A sample is due every `per_sample` steps; k = 0 is one, so something is always held.
         // The hold is replaced in place and read by reference: it is large (a whole controller
         // output), and copying it at every plant step cost more than the step's bookkeeping.
-        if held.is_none() || k % per_sample == 0 {
-            match sample(controller, state, plant, &ctx, (k, t), &x, (&trig, u), observer)? {
-                Ok(h) => held = Some(h),
+        let hold: &Held<T> = match held {
+            Some(ref h) if k % per_sample != 0 => h,
+            _ => match sample(controller, state, plant, &ctx, (k, t), &x, (&trig, u), observer)? {
+                Ok(h) => held.insert(h),
                 Err((failure, gamma)) => return end(failure, t_end_s, gamma),
-            }
-        }
-        let Some(hold) = &held else {
-            // Not reached: the first step samples.
-            return Ok(LoopEnd { failure: None, t_end_s, gamma_hat: C::estimates(state) });
+            },
         };
         match sample_record(controller, (k, t), &x, u, hold) {
             Ok(record) => observer.on_sample(&record)?,
