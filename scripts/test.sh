@@ -6,6 +6,15 @@ cd "$(dirname "$0")/.."
 
 step() { printf '\n==> %s\n' "$*"; }
 
+# A fresh run writes about 3.5 GB (Rust build folders 2.1 GB, the venv 0.9 GB, rustup targets):
+# say so up front, since a full disk otherwise shows up minutes later as a failed compile.
+step "Disk space"
+free_kb=$(df -Pk . | awk 'NR == 2 {print $4}')
+echo "free here: $((free_kb / 1024)) MiB (a run from a fresh clone writes about 3.5 GB)"
+if [ "$free_kb" -lt $((4 * 1024 * 1024)) ]; then
+  echo "warning: less than 4 GiB free; the build may fail with 'No space left on device'" >&2
+fi
+
 step "Rust toolchain components and targets"
 rustup component add rustfmt clippy >/dev/null
 rustup target add thumbv7em-none-eabihf thumbv6m-none-eabi >/dev/null
@@ -59,3 +68,6 @@ python -m mypy --strict python/ttwr
 
 step "pytest (API, parity with the binary, MCAP read back, figures, stub, README, vision)"
 python -m pytest tests/python
+
+step "Disk used by this run's build folders"
+du -sh target tests/embedded/target fuzz/target .venv 2>/dev/null || true
