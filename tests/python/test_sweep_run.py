@@ -89,6 +89,30 @@ def test_an_interrupted_sweep_resumes_only_the_missing_keys(tmp_path: Path) -> N
     pd.testing.assert_frame_equal(stored, full)
 
 
+def test_a_write_interrupted_mid_file_leaves_no_temporary_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    out = tmp_path / "sw"
+    real_write = pq.write_table
+    calls: list[int] = []
+
+    def interrupted_on_the_second_part(table: Any, where: Any, **kw: Any) -> None:
+        calls.append(1)
+        if len(calls) == 2:
+            Path(where).write_bytes(b"PAR1 half")  # what a write cut short leaves
+            raise KeyboardInterrupt
+        real_write(table, where, **kw)
+
+    monkeypatch.setattr(pq, "write_table", interrupted_on_the_second_part)
+    with pytest.raises(KeyboardInterrupt):
+        sweep(SMALL, out=out, progress=False)
+    assert not list((out / "table").glob("*.tmp"))
+    assert len(list((out / "table").glob("part-*.parquet"))) == 1
+    monkeypatch.setattr(pq, "write_table", real_write)
+    again = sweep(SMALL, out=out, progress=False)
+    assert again.attrs == {"ran": 8 - 3, "reused": 3}
+
+
 def test_a_folder_of_another_sweep_is_refused(tmp_path: Path) -> None:
     sweep(SMALL, out=tmp_path, progress=False)
     other = {**SMALL, "seed": 4}

@@ -87,8 +87,15 @@ class SweepStore:
         name = "part-" + hashlib.sha256("".join(keys).encode()).hexdigest()[:16] + ".parquet"
         final = self.table_dir / name
         tmp = final.with_name(final.name + _TMP_SUFFIX)
-        pq.write_table(arrow_rows(new), tmp)
-        os.replace(tmp, final)
+        try:
+            pq.write_table(arrow_rows(new), tmp)
+            os.replace(tmp, final)
+        except BaseException:
+            # Interrupted (Ctrl-C lands here as KeyboardInterrupt) or failed mid-write: the
+            # half-written file goes, so the folder holds only whole parts. A killed process
+            # leaves it to the next open, which removes it.
+            tmp.unlink(missing_ok=True)
+            raise
         self.done.update(keys)
         return len(new)
 
