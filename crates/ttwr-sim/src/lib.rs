@@ -26,6 +26,7 @@ pub mod ntrailer_log;
 pub mod ntrailer_run;
 pub mod plant;
 pub mod plausibility;
+pub mod prefault;
 pub mod record;
 pub mod recorder;
 pub mod recover;

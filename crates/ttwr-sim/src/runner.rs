@@ -141,7 +141,7 @@ pub fn run_recorded_with<F: FlatOutput<f64> + Clone>(
             let mut sink = (ThreadedMcapSink::create(path, sim, compression)?, &mut recorder);
             sim.run(&mut sink).map_err(|e| SimError::in_file(path, e))?
         }
-        None => sim.run(&mut recorder)?,
+        None => crate::prefault::run_with_prefault(&mut recorder, |r| sim.run(r))?,
     };
     Ok((summary, recorder))
 }

@@ -273,6 +273,7 @@ pub enum ScenarioFlat {
 }
 
 impl FlatOutput<f64> for ScenarioFlat {
+    #[inline]
     fn sample(&self, t_s: f64) -> FlatSample<f64> {
         match self {
             ScenarioFlat::Builtin(t) => t.sample(t_s),

@@ -1,0 +1,98 @@
+//! Faulting in a recorder's reserved buffers on another core while the run fills them.
+//!
+//! A 50 s run at 1 ms records 10 MB; written for the first time, those pages cost the
+//! simulation thread about 1,300 page faults (measured: ~5 ms of a ~35 ms run). Asking the
+//! kernel to map them writable from a helper thread (`MADV_POPULATE_WRITE`, Linux 5.14) moves
+//! that work to a free core. The kernel maps the pages without touching their contents, so the
+//! simulation thread writing the same buffers meanwhile is not a data race: no memory is read
+//! or written by the helper. Elsewhere, or where the kernel refuses the advice, nothing is done
+//! and the run faults its pages in as before.
+
+use crate::recorder::Recorder;
+
+/// Below this many reserved bytes a helper thread costs more than the faults it saves.
+pub const MIN_BYTES: usize = 1 << 20;
+
+/// The page-aligned address ranges (start, length) of a recorder's unused capacity: the memory
+/// its run will write. Plain numbers, not references: the ranges are only handed to the kernel.
+pub fn spare_ranges(recorder: &mut Recorder) -> Vec<(usize, usize)> {
+    let page = page_size();
+    let columns = [
+        &mut recorder.t,
+        &mut recorder.q,
+        &mut recorder.q_ref,
+        &mut recorder.u,
+        &mut recorder.u_c,
+        &mut recorder.tau_cmd,
+        &mut recorder.tau,
+        &mut recorder.gamma_hat,
+        &mut recorder.e,
+    ];
+    columns
+        .into_iter()
+        .filter_map(|column| {
+            let spare = column.spare_capacity_mut();
+            let start = spare.as_ptr() as usize;
+            let end = start + core::mem::size_of_val(spare);
+            // Whole pages only: the advice takes a page-aligned start.
+            let first = start.div_ceil(page) * page;
+            let last = end / page * page;
+            (last > first).then(|| (first, last - first))
+        })
+        .collect()
+}
+
+/// Maps `ranges` writable, ahead of their first write. Returns whether the kernel took the
+/// advice for every range (false off Linux or on kernels older than 5.14).
+pub fn populate(ranges: &[(usize, usize)]) -> bool {
+    ranges.iter().all(|&(start, len)| populate_range(start, len))
+}
+
+#[cfg(target_os = "linux")]
+#[allow(unsafe_code)]
+fn page_size() -> usize {
+    // SAFETY: sysconf reads a constant of the system.
+    let size = unsafe { libc::sysconf(libc::_SC_PAGESIZE) };
+    usize::try_from(size).ok().filter(|&s| s > 0).unwrap_or(4096)
+}
+
+#[cfg(not(target_os = "linux"))]
+fn page_size() -> usize {
+    4096
+}
+
+#[cfg(target_os = "linux")]
+#[allow(unsafe_code)]
+fn populate_range(start: usize, len: usize) -> bool {
+    // MADV_POPULATE_WRITE, from <linux/mman.h> (libc 0.2 does not name it on every target).
+    const MADV_POPULATE_WRITE: libc::c_int = 23;
+    // SAFETY: madvise reads and writes no memory of this process; for MADV_POPULATE_WRITE it
+    // only installs writable page-table entries for mapped pages, preserving their contents. A
+    // range that is not (or no longer) mapped gives an error (ENOMEM), nothing else.
+    unsafe { libc::madvise(start as *mut libc::c_void, len, MADV_POPULATE_WRITE) == 0 }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn populate_range(_start: usize, _len: usize) -> bool {
+    false
+}
+
+/// Runs `run` on this thread while a helper thread populates `recorder`'s reserved buffers,
+/// where they are large enough and a second core is free to do it. `run` gets the recorder.
+pub fn run_with_prefault<R>(recorder: &mut Recorder, run: impl FnOnce(&mut Recorder) -> R) -> R {
+    let ranges = spare_ranges(recorder);
+    let bytes: usize = ranges.iter().map(|&(_, len)| len).sum();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if bytes < MIN_BYTES || cores < 2 {
+        return run(recorder);
+    }
+    // Scoped: the helper has finished before the recorder is handed on or dropped. Should the
+    // run outgrow the reservation, a column moves and its old range is freed while the helper
+    // may still advise it: the kernel then refuses (unmapped) or maps heap pages early, and
+    // either is harmless. A helper that cannot be started leaves the faults to the run.
+    std::thread::scope(|s| {
+        let _helper =
+            std::thread::Builder::new().name("ttwr-prefault".into()).spawn_scoped(s, || populate(&ranges));
+        run(recorder)
+    })
+}

@@ -1,0 +1,64 @@
+//! The recorder's buffers faulted in on a helper thread: the ranges handed to the kernel lie
+//! inside the reserved, unwritten capacity; the advice keeps contents; a run with it records
+//! exactly what a run without it records.
+
+use ttwr_sim::builtins::builtin;
+use ttwr_sim::prefault::{MIN_BYTES, populate, run_with_prefault, spare_ranges};
+use ttwr_sim::recorder::Recorder;
+use ttwr_sim::{ControllerChoice, Mode, Simulation};
+
+#[test]
+fn spare_ranges_are_whole_pages_inside_the_unwritten_capacity() {
+    let mut r = Recorder::with_capacity(50_001);
+    r.t.extend_from_slice(&[1.0; 1000]);
+    let t_written_end = r.t.as_ptr() as usize + 1000 * 8;
+    let ranges = spare_ranges(&mut r);
+    assert_eq!(ranges.len(), 9, "one range per column");
+    let columns: [&Vec<f64>; 9] =
+        [&r.t, &r.q, &r.q_ref, &r.u, &r.u_c, &r.tau_cmd, &r.tau, &r.gamma_hat, &r.e];
+    for (&(start, len), column) in ranges.iter().zip(columns) {
+        assert_eq!(start % 4096, 0);
+        assert_eq!(len % 4096, 0);
+        assert!(len > 0);
+        let begin = column.as_ptr() as usize + column.len() * 8;
+        let end = column.as_ptr() as usize + column.capacity() * 8;
+        assert!(start >= begin && start + len <= end, "{start:#x}+{len} outside {begin:#x}..{end:#x}");
+    }
+    assert!(ranges[0].0 >= t_written_end, "the written rows are not advised");
+    let bytes: usize = ranges.iter().map(|&(_, len)| len).sum();
+    assert!((MIN_BYTES..=25 * 50_001 * 8).contains(&bytes));
+}
+
+#[test]
+fn a_recorder_without_reserve_has_no_ranges() {
+    assert!(spare_ranges(&mut Recorder::default()).is_empty());
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn the_advice_keeps_contents_and_refuses_unmapped_memory() {
+    let data: Vec<u64> = (0..(1u64 << 18)).map(|i| i.wrapping_mul(0x9e37_79b9_7f4a_7c15)).collect();
+    let start = (data.as_ptr() as usize).div_ceil(4096) * 4096;
+    let end = (data.as_ptr() as usize + data.len() * 8) / 4096 * 4096;
+    assert!(populate(&[(start, end - start)]), "kernel ≥ 5.14 takes MADV_POPULATE_WRITE");
+    assert!(data.iter().enumerate().all(|(i, &v)| v == (i as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)));
+    // Page zero is never mapped: the kernel refuses, and nothing else happens.
+    assert!(!populate(&[(0, 4096)]));
+}
+
+#[test]
+fn a_run_with_the_helper_records_what_a_run_without_it_records() {
+    let scenario = builtin("paper-ideal").unwrap();
+    let sim = Simulation::new(&scenario, ControllerChoice::Fldc, Mode::Continuous).unwrap();
+    let rows = usize::try_from(scenario.steps()).unwrap() + 1;
+    let mut plain = Recorder::with_capacity(rows);
+    let plain_summary = sim.run(&mut plain).unwrap();
+    let mut helped = Recorder::with_capacity(rows);
+    let helped_summary = run_with_prefault(&mut helped, |r| sim.run(r)).unwrap();
+    assert_eq!(plain, helped);
+    assert_eq!(
+        serde_json::to_string(&plain_summary).unwrap(),
+        serde_json::to_string(&helped_summary).unwrap()
+    );
+    assert_eq!(helped.len(), rows);
+}
