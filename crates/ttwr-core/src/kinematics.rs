@@ -204,8 +204,10 @@ pub fn s_nu_matrix<T: Real>(model: &Model<T>, t: &Trig<T>) -> Matrix4x2<T> {
 /// (θ̇1, ψ̇) in tractor velocities: θ̇1 = (v0·sin ψ − d0·ω0·cos ψ)/d1, ψ̇ = ω0 − θ̇1.
 #[inline]
 pub fn angle_rates_nu<T: Real>(model: &Model<T>, t: &Trig<T>, nu: &Vector2<T>) -> (T, T) {
-    let p = model.params();
-    angle_rates_nu_with_offset(t, nu, p.d0_m, p.d1_m)
+    // 1/d1 kept in the model: a multiplication instead of a division on the plant's
+    // ν → θ̇1 → ν̇ chain, evaluated at every RK4 stage.
+    let th1_dot = (nu[0] * t.sp - model.params().d0_m * nu[1] * t.cp) * model.inv_d1;
+    (th1_dot, nu[1] - th1_dot)
 }
 
 /// (θ̇1, ψ̇) of [`angle_rates_nu`] for a hitch offset `d0_m` other than the model's (an estimate).
