@@ -4,14 +4,14 @@
 use crate::error::SimError;
 
 /// Chunk compression of a log. zstd at [`LogCompression::ZSTD_LEVEL`] is the default: on the
-/// 50 s paper-ideal FLDC log (50,001 control messages, 29.2 MB uncompressed) it gives 20.4 MB
-/// against LZ4's 21.5 MB, and its writer is the faster of the two (the `sim` benchmark's
-/// `writer_only_*` cases on the idle 2-core machine: 29 ms uncompressed, 79 ms with LZ4, 74 ms
-/// with zstd at −3; a logged run on a writer thread, `threaded_*`: 49 / 103 / 85 ms). Most of a
-/// compressed log's time is the codec as the mcap crate drives it: several small writes per
-/// message into a streaming compressor, and for LZ4 a frame content checksum (XXH32, 14 % of
-/// the time) that the chunk's CRC makes redundant. LZ4 decompresses faster, for a reader that
-/// cares.
+/// 50 s paper-ideal FLDC log (50,001 control messages, 29.2 MB uncompressed) it gives 23.8 MB
+/// against LZ4's 21.5 MB, and a logged run with it takes 1.55× the unlogged run against LZ4's
+/// 2.55× (the `sim` benchmark on the idle 2-core machine, one benchmark run: unlogged 30.8 ms;
+/// on a writer thread, `threaded_*`, none / LZ4 / zstd 39.5 / 78.7 / 47.8 ms; the writer's work
+/// alone, `writer_only_*`, 19.4 / 66.8 / 37.4 ms). Most of a compressed log's time is the codec
+/// as the mcap crate drives it: several small writes per message into a streaming compressor,
+/// and for LZ4 a frame content checksum (XXH32, 14 % of the time) that the chunk's CRC makes
+/// redundant. LZ4 decompresses faster, for a reader that cares.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LogCompression {
     /// Uncompressed chunks.
@@ -24,10 +24,13 @@ pub enum LogCompression {
 }
 
 impl LogCompression {
-    /// The zstd level: −3, one of zstd's negative "fast" levels. On these float-heavy messages
-    /// higher levels gain little ratio for their time: level 1 made a 6 % smaller log than −3
-    /// but took about 1.5× the writer's CPU time, and −3 is smaller and faster than LZ4.
-    pub const ZSTD_LEVEL: i32 = -3;
+    /// The zstd level: −14, one of zstd's negative "fast" levels, chosen for the writer's speed.
+    /// Measured on that log in one session (the writer alone / a logged run on a writer
+    /// thread / size; the unlogged run 30.8 ms): −3 60.4 / 71.5 ms / 20.4 MB, −7 47.5 /
+    /// 59.7 ms / 22.7 MB, −10 38.6 / 49.7 ms / 23.9 MB, −14 37.4 / 47.8 ms / 23.8 MB, −20
+    /// 36.5 / 46.4 ms / 24.2 MB. Past −14 the time barely moves and the log grows; level 1
+    /// makes a 20 % smaller log (19.1 MB) at 87.6 / 98.4 ms.
+    pub const ZSTD_LEVEL: i32 = -14;
 
     /// The names accepted by `--compression`, in the order of the help text.
     pub const NAMES: [&'static str; 3] = ["none", "lz4", "zstd"];
