@@ -34,6 +34,9 @@ impl<T: Real> StepTimes<T> {
 ///
 /// # Errors
 /// The first error of `rate`.
+// Inlined into its loop: a call returns the state through memory, which cost the sampled loop
+// about 4 % of a step (`cargo bench -p ttwr-sim --bench sim -- sampled`).
+#[inline(always)]
 pub fn rk4_step<T, S, E>(
     x: &S,
     k1: &S,

@@ -40,6 +40,28 @@ impl<T: Real> Trig<T> {
         Self { s1, c1, s0, c0, sp: s0 * c1 - c0 * s1, cp: c0 * c1 + s0 * s1 }
     }
 
+    /// The trigonometry of `q_new` from this one, which is of `q`: where both angles moved by at
+    /// most [`SHIFT_MAX_RAD`] (an RK4 stage's state against its step's start), sin(θ + δ) and
+    /// cos(θ + δ) by the angle-addition formulas with a short series for δ; otherwise, and for a
+    /// non-finite `q_new`, as [`Trig::new`]. Each sine and cosine is within 2⁻⁵² of the exact
+    /// value, an absolute bound as sin ψ and cos ψ by the difference formulas already have (near
+    /// a zero of the sine this is more than an ulp of the value itself); at δ = 0 the result is
+    /// `self` to the bit. About half the cost of [`Trig::new`]: no argument reduction.
+    #[inline(always)]
+    pub fn shifted(&self, q: &Configuration<T>, q_new: &Configuration<T>) -> Self {
+        // δ = θ_new − θ is exact where the two are within a factor 2 of each other (Sterbenz),
+        // so the formulas evaluate the sine of θ_new itself, not of a rounded neighbour.
+        let (d1, d0) = (q_new[2] - q[2], q_new[3] - q[3]);
+        let limit: T = lit(SHIFT_MAX_RAD);
+        // Written so that a NaN step takes the full evaluation.
+        if !(d1.abs() <= limit && d0.abs() <= limit) {
+            return Self::new(q_new);
+        }
+        let (s1, c1) = rotate(self.s1, self.c1, d1);
+        let (s0, c0) = rotate(self.s0, self.c0, d0);
+        Self { s1, c1, s0, c0, sp: s0 * c1 - c0 * s1, cp: c0 * c1 + s0 * s1 }
+    }
+
     /// tan ψ and sec ψ, or [`Error::HitchAngleLimit`] where cos ψ vanishes.
     #[inline]
     pub fn tan_sec_psi(&self) -> Result<(T, T), Error> {
@@ -49,6 +71,25 @@ impl<T: Real> Trig<T> {
         let sec = T::one() / self.cp;
         Ok((self.sp * sec, sec))
     }
+}
+
+/// The largest angle step that [`Trig::shifted`] takes by the angle-addition formulas: 1/32 rad,
+/// where the series below are exact to far below an ulp (their first omitted terms are δ⁹/9!
+/// and δ¹⁰/10!, under 10⁻¹⁹ of δ). A 1 ms RK4 stage moves the paper's angles by about 10⁻³.
+pub const SHIFT_MAX_RAD: f64 = 0.031_25;
+
+/// (sin(θ + δ), cos(θ + δ)) from s = sin θ, c = cos θ and |δ| ≤ [`SHIFT_MAX_RAD`]: the Taylor
+/// series of sin δ to δ⁷ and of cos δ − 1 to δ⁸, added to s and c as small corrections so that
+/// their rounding stays far below an ulp of the result.
+#[inline(always)]
+fn rotate<T: Real>(s: T, c: T, delta: T) -> (T, T) {
+    let z = delta * delta;
+    let sin_d = delta
+        + delta * z * (lit::<T>(-1.0 / 6.0) + z * (lit::<T>(1.0 / 120.0) + z * lit::<T>(-1.0 / 5040.0)));
+    let cos_d_minus_1 = z
+        * (lit::<T>(-0.5)
+            + z * (lit::<T>(1.0 / 24.0) + z * (lit::<T>(-1.0 / 720.0) + z * lit::<T>(1.0 / 40320.0))));
+    (s + (s * cos_d_minus_1 + c * sin_d), c + (c * cos_d_minus_1 - s * sin_d))
 }
 
 /// Constraint matrix A(q) of (1), general hitch: rows are the no-side-slip conditions of the

@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the parts of one closed-loop RK4 step of the 50 s `paper-ideal` FLDC
 //! run (docs/performance.md counts what each evaluates): the reference at one instant (two per
-//! step), the state's trigonometry, the FLDC law on a shared reference and trigonometry, and the
+//! step), the state's trigonometry (in full at a step's start, shifted from it at the three later
+//! stages), the FLDC law on a shared reference and trigonometry, and the
 //! plant's ν-form rates (one of each per stage, four stages per step). Inputs are taken along
 //! the run itself, so that the branches are the ones a run takes.
 
@@ -51,6 +52,20 @@ fn benches(c: &mut Criterion) {
     };
     group.bench_function("reference_at", |b| b.iter(|| controller.reference(black_box(states[next()].0))));
     group.bench_function("trig", |b| b.iter(|| Trig::new(black_box(&states[next()].1.q))));
+    // A later stage's trigonometry from the step's start: the angles 0.5 ms of the run's rates
+    // away (the next recorded state is 100 steps on; a hundredth of the way there is one step).
+    let shifted: Vec<_> = (0..n)
+        .map(|k| {
+            let (q, q_next) = (states[k].1.q, states[(k + 1) % n].1.q);
+            (q, Trig::new(&q), q + (q_next - q) * 0.005)
+        })
+        .collect();
+    group.bench_function("trig_shifted", |b| {
+        b.iter(|| {
+            let (q, trig, q_stage) = &shifted[next()];
+            black_box(trig).shifted(q, black_box(q_stage))
+        })
+    });
     group.bench_function("fldc_update_with", |b| {
         b.iter(|| {
             let k = next();

@@ -62,29 +62,31 @@ fn stage<T: Real, C: ContinuousControl<T>, P: Plant<T>>(
     ctx: &P::Context<'_>,
     t: T,
     reference: &Reference<T>,
-    x: &LoopState<T>,
+    (x, trig): (&LoopState<T>, &Trig<T>),
 ) -> Result<Stage<T>, FailureCause<T>> {
-    // One evaluation of the state's sines and cosines serves the measurement, the controller
-    // and the plant.
-    let trig = Trig::new(&x.plant.q);
-    let u = plant.measured_u(ctx, &x.plant, &trig);
+    // One evaluation of the state's sines and cosines (`trig`) serves the measurement, the
+    // controller and the plant.
+    let u = plant.measured_u(ctx, &x.plant, trig);
     let out = controller
-        .evaluate(reference, &x.plant.q, &trig, &u, &x.gamma_hat)
+        .evaluate(reference, &x.plant.q, trig, &u, &x.gamma_hat)
         .map_err(FailureCause::Controller)?;
     let (tau_applied, saturated) = plant.saturate(&out.tau);
-    let rates = plant.rates(ctx, t, &x.plant, &trig, &tau_applied).map_err(FailureCause::Plant)?;
+    let rates = plant.rates(ctx, t, &x.plant, trig, &tau_applied).map_err(FailureCause::Plant)?;
     Ok(Stage { out, u, rates, tau_applied, saturated })
 }
 
-/// The RK4 step from `x` whose first stage `s1` is evaluated; the reference at the step's end
-/// comes back for the next step's first stage.
+/// The RK4 step from `x` (its trigonometry `trig`) whose first stage `s1` is evaluated; the
+/// reference at the step's end comes back for the next step's first stage. The later stages'
+/// trigonometry is `trig` shifted ([`Trig::shifted`]): their angles are a stage away.
+// Inlined: called, it returned the next state and reference through memory, 7 % of a step.
+#[inline(always)]
 fn step<T: Real, C: ContinuousControl<T>, P: Plant<T>>(
     controller: &C,
     plant: &P,
     ctx: &P::Context<'_>,
     times: &StepTimes<T>,
     dt: T,
-    x: &LoopState<T>,
+    (x, trig): (&LoopState<T>, &Trig<T>),
     s1: &Stage<T>,
 ) -> Result<(LoopState<T>, Reference<T>), FailureCause<T>> {
     let r_mid = controller.reference(times.mid_s).map_err(FailureCause::Reference)?;
@@ -94,7 +96,8 @@ fn step<T: Real, C: ContinuousControl<T>, P: Plant<T>>(
     let next = rk4_step(x, &s1.rate(), dt, times, |t, xs| {
         later_stage += 1;
         let r = if later_stage < 3 { &r_mid } else { &r_end };
-        stage(controller, plant, ctx, t, r, xs).map(|s| s.rate())
+        let stage_trig = trig.shifted(&x.plant.q, &xs.plant.q);
+        stage(controller, plant, ctx, t, r, (xs, &stage_trig)).map(|s| s.rate())
     })?;
     Ok((next, r_end))
 }
@@ -173,7 +176,8 @@ where
     for k in 0..=timing.steps {
         let t = timing.time_s(k);
         let ctx = plant.context(t);
-        let s1 = match stage(controller, plant, &ctx, t, &r_start, &x) {
+        let trig = Trig::new(&x.plant.q);
+        let s1 = match stage(controller, plant, &ctx, t, &r_start, (&x, &trig)) {
             Ok(s) => s,
             Err(cause) => return end(Some(RunFailure::at(t, cause)), t_end_s, &x),
         };
@@ -184,7 +188,7 @@ where
         }
         let times =
             StepTimes { start_s: t, mid_s: t + lit::<T>(0.5) * timing.dt_s, end_s: timing.time_s(k + 1) };
-        let (next, r_end) = match step(controller, plant, &ctx, &times, timing.dt_s, &x, &s1) {
+        let (next, r_end) = match step(controller, plant, &ctx, &times, timing.dt_s, (&x, &trig), &s1) {
             Ok(v) => v,
             Err(cause) => return end(Some(RunFailure::inside_step(t, cause)), t_end_s, &x),
         };

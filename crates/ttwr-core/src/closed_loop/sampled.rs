@@ -46,7 +46,7 @@ fn hold_step_with<T: Real, P: Plant<T>>(
     tau_applied: &Torque<T>,
 ) -> Result<PlantState<T>, Error> {
     let rate = |t: T, xs: &PlantState<T>| {
-        plant.rates(ctx, t, xs, &Trig::new(&xs.q), tau_applied).map(|r| r.as_state())
+        plant.rates(ctx, t, xs, &trig.shifted(&x.q, &xs.q), tau_applied).map(|r| r.as_state())
     };
     let k1 = plant.rates(ctx, times.start_s, x, trig, tau_applied)?.as_state();
     rk4_step(x, &k1, h, times, rate)
@@ -107,6 +107,8 @@ fn sample<T: Real, C: SampledControl<T>, P: Plant<T>, O: LoopObserver<T>>(
 }
 
 /// The sample record of step `k` with the held control; a reference failure is the run's.
+// Inlined: called, it returned the record through a memcpy, 6 % of a sampled step.
+#[inline(always)]
 fn sample_record<T: Real, C: SampledControl<T>>(
     controller: &C,
     (k, t): (u64, T),
