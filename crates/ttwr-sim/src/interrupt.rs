@@ -34,6 +34,7 @@ pub fn request(signal: i32) {
 /// Forgets a request (an embedding program that goes on after handling it).
 pub fn clear() {
     flag().store(0, Ordering::Relaxed);
+    received().store(0, Ordering::SeqCst);
 }
 
 /// The name of a signal number.
@@ -50,19 +51,44 @@ pub fn exit_code(signal: i32) -> u8 {
     u8::try_from(128 + signal).unwrap_or(1)
 }
 
+/// Signals SIGINT or SIGTERM received since [`install`] (or the last [`clear`]).
+fn received() -> &'static AtomicUsize {
+    static RECEIVED: AtomicUsize = AtomicUsize::new(0);
+    &RECEIVED
+}
+
 /// Installs the handlers of SIGINT and SIGTERM: the first one is recorded for [`requested`];
-/// any later one exits the process at once with its code.
+/// any later one exits the process at once with its code. Installing again does nothing.
+///
+/// Each handler counts the signal and decides by the count it read, in one atomic step: two
+/// signals delivered at once to two threads (a stopped process continued with both pending)
+/// cannot both take themselves for the first. Registering signal-hook's conditional shutdown
+/// and flag actions one after the other left that window open (one test in 4 saw both signals
+/// finish the log).
 ///
 /// # Errors
 /// The handlers could not be installed.
 pub fn install() -> Result<(), SimError> {
-    let armed = Arc::new(AtomicBool::new(false));
+    static INSTALLED: AtomicBool = AtomicBool::new(false);
+    if INSTALLED.swap(true, Ordering::SeqCst) {
+        return Ok(());
+    }
     for signal in [SIGINT, SIGTERM] {
         let code = i32::from(exit_code(signal));
-        // Registered first, so it runs before this signal arms it: only a later one exits.
-        signal_hook::flag::register_conditional_shutdown(signal, code, Arc::clone(&armed))?;
-        signal_hook::flag::register_usize(signal, Arc::clone(flag()), usize::try_from(signal).unwrap_or(1))?;
-        signal_hook::flag::register(signal, Arc::clone(&armed))?;
+        let value = usize::try_from(signal).unwrap_or(1);
+        let flag = Arc::clone(flag());
+        let action = move || {
+            if received().fetch_add(1, Ordering::SeqCst) > 0 {
+                signal_hook::low_level::exit(code);
+            }
+            flag.store(value, Ordering::SeqCst);
+        };
+        // SAFETY: the action runs inside a signal handler and does only what is
+        // async-signal-safe there: lock-free atomic operations on memory that lives for the
+        // whole process (a static, and an Arc it owns) and `_exit`. It allocates nothing, takes
+        // no lock and does not panic.
+        #[allow(unsafe_code)]
+        unsafe { signal_hook::low_level::register(signal, action) }?;
     }
     Ok(())
 }

@@ -7,8 +7,45 @@
 //! simulation thread writing the same buffers meanwhile is not a data race: no memory is read
 //! or written by the helper. Elsewhere, or where the kernel refuses the advice, nothing is done
 //! and the run faults its pages in as before.
+//!
+//! The free core is counted, not assumed: runs on every core at once (`simulate_many` with two
+//! workers on two cores) leave none, and a helper there took the second worker's time (measured
+//! on the 2-core machine: 1.36–1.55× throughput for two workers over one, against 1.89–1.91×
+//! without helpers), so the helper only starts while the runs in progress leave a core idle.
+
+use core::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::recorder::Recorder;
+
+/// Recorded runs in progress in this process (each counts itself while it runs).
+static RUNS_IN_PROGRESS: AtomicUsize = AtomicUsize::new(0);
+
+/// A run counted in [`RUNS_IN_PROGRESS`] until it is dropped (a panicking run included).
+struct InProgress;
+
+impl InProgress {
+    /// Counts one more run; returns its guard and how many runs are in progress with it.
+    fn start() -> (Self, usize) {
+        (Self, RUNS_IN_PROGRESS.fetch_add(1, Ordering::Relaxed) + 1)
+    }
+}
+
+impl Drop for InProgress {
+    fn drop(&mut self) {
+        RUNS_IN_PROGRESS.fetch_sub(1, Ordering::Relaxed);
+    }
+}
+
+/// The recorded runs in progress in this process ([`run_with_prefault`] calls not yet returned).
+pub fn runs_in_progress() -> usize {
+    RUNS_IN_PROGRESS.load(Ordering::Relaxed)
+}
+
+/// Whether a helper thread would have a core to itself: fewer runs in progress (this one
+/// included) than cores.
+pub fn core_is_free(runs_in_progress: usize, cores: usize) -> bool {
+    runs_in_progress < cores
+}
 
 /// Below this many reserved bytes a helper thread costs more than the faults it saves.
 pub const MIN_BYTES: usize = 1 << 20;
@@ -78,12 +115,14 @@ fn populate_range(_start: usize, _len: usize) -> bool {
 }
 
 /// Runs `run` on this thread while a helper thread populates `recorder`'s reserved buffers,
-/// where they are large enough and a second core is free to do it. `run` gets the recorder.
+/// where they are large enough and the recorded runs in progress leave a core free for it
+/// ([`core_is_free`]). `run` gets the recorder.
 pub fn run_with_prefault<R>(recorder: &mut Recorder, run: impl FnOnce(&mut Recorder) -> R) -> R {
+    let (_counted, runs) = InProgress::start();
     let ranges = spare_ranges(recorder);
     let bytes: usize = ranges.iter().map(|&(_, len)| len).sum();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    if bytes < MIN_BYTES || cores < 2 {
+    if bytes < MIN_BYTES || !core_is_free(runs, cores) {
         return run(recorder);
     }
     // Scoped: the helper has finished before the recorder is handed on or dropped. Should the
