@@ -79,6 +79,39 @@ pub fn spare_ranges(recorder: &mut Recorder) -> Vec<(usize, usize)> {
         .collect()
 }
 
+/// The parts of `ranges` (page-aligned, as from [`spare_ranges`]) whose pages are not in memory
+/// yet: what the run would fault in. A recorder's buffers often reuse memory a previous run
+/// freed (the allocator keeps it), and advising those pages again is work for nothing: measured
+/// in a loop of `ttwr.simulate` calls, about 430 of its 2,450 pages were missing per run, and
+/// advising all of them cost the helper ~14 ms of CPU per run. Where the kernel cannot tell
+/// (off Linux, or it refuses), the whole range.
+pub fn missing_pages(ranges: &[(usize, usize)]) -> Vec<(usize, usize)> {
+    let page = page_size();
+    let mut missing = Vec::new();
+    for &(start, len) in ranges {
+        let Some(resident) = resident_pages(start, len, page) else {
+            missing.push((start, len));
+            continue;
+        };
+        let mut run_start = None;
+        for (i, in_memory) in resident.into_iter().enumerate() {
+            let addr = start + i * page;
+            match (in_memory, run_start) {
+                (false, None) => run_start = Some(addr),
+                (true, Some(s)) => {
+                    missing.push((s, addr - s));
+                    run_start = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(s) = run_start {
+            missing.push((s, start + len - s));
+        }
+    }
+    missing
+}
+
 /// Maps `ranges` writable, ahead of their first write. Returns whether the kernel took the
 /// advice for every range (false off Linux or on kernels older than 5.14).
 pub fn populate(ranges: &[(usize, usize)]) -> bool {
@@ -114,12 +147,29 @@ fn populate_range(_start: usize, _len: usize) -> bool {
     false
 }
 
+/// Whether each page of the page-aligned range [start, start + len) is in memory.
+#[cfg(target_os = "linux")]
+#[allow(unsafe_code)]
+fn resident_pages(start: usize, len: usize, page: usize) -> Option<Vec<bool>> {
+    let mut status = vec![0u8; len.div_ceil(page)];
+    // SAFETY: mincore writes one byte per page of the range into `status`, which holds one byte
+    // for each of them; it reads and writes no memory of the range itself. `start` is
+    // page-aligned. A range that is not mapped gives an error (ENOMEM), nothing else.
+    let ok = unsafe { libc::mincore(start as *mut libc::c_void, len, status.as_mut_ptr()) } == 0;
+    ok.then(|| status.into_iter().map(|b| b & 1 == 1).collect())
+}
+
+#[cfg(not(target_os = "linux"))]
+fn resident_pages(_start: usize, _len: usize, _page: usize) -> Option<Vec<bool>> {
+    None
+}
+
 /// Runs `run` on this thread while a helper thread populates `recorder`'s reserved buffers,
 /// where they are large enough and the recorded runs in progress leave a core free for it
 /// ([`core_is_free`]). `run` gets the recorder.
 pub fn run_with_prefault<R>(recorder: &mut Recorder, run: impl FnOnce(&mut Recorder) -> R) -> R {
     let (_counted, runs) = InProgress::start();
-    let ranges = spare_ranges(recorder);
+    let ranges = missing_pages(&spare_ranges(recorder));
     let bytes: usize = ranges.iter().map(|&(_, len)| len).sum();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     if bytes < MIN_BYTES || !core_is_free(runs, cores) {

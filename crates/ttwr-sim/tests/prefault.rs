@@ -62,3 +62,61 @@ fn a_run_with_the_helper_records_what_a_run_without_it_records() {
     );
     assert_eq!(helped.len(), rows);
 }
+
+/// A fresh anonymous mapping of `pages` pages, unmapped when dropped.
+#[cfg(target_os = "linux")]
+struct Mapping {
+    start: usize,
+    len: usize,
+}
+
+#[cfg(target_os = "linux")]
+#[allow(unsafe_code)]
+impl Mapping {
+    fn new(pages: usize) -> Self {
+        let len = pages * 4096;
+        // SAFETY: a new private anonymous mapping; nothing else refers to it.
+        let p = unsafe {
+            libc::mmap(
+                std::ptr::null_mut(),
+                len,
+                libc::PROT_READ | libc::PROT_WRITE,
+                libc::MAP_PRIVATE | libc::MAP_ANONYMOUS,
+                -1,
+                0,
+            )
+        };
+        assert_ne!(p, libc::MAP_FAILED);
+        Self { start: p as usize, len }
+    }
+
+    fn touch(&self, page: usize) {
+        // SAFETY: the byte lies inside this mapping, which is readable and writable.
+        unsafe { std::ptr::write_volatile((self.start + page * 4096) as *mut u8, 1) }
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[allow(unsafe_code)]
+impl Drop for Mapping {
+    fn drop(&mut self) {
+        // SAFETY: the mapping made in `new`, unmapped once.
+        unsafe { libc::munmap(self.start as *mut libc::c_void, self.len) };
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn only_the_pages_not_in_memory_yet_are_missing_and_populating_maps_them() {
+    use ttwr_sim::prefault::missing_pages;
+    let m = Mapping::new(64);
+    let page = |k: usize| m.start + k * 4096;
+    assert_eq!(missing_pages(&[(m.start, m.len)]), vec![(m.start, m.len)], "a fresh mapping");
+    for k in [3, 10, 11, 12, 63] {
+        m.touch(k);
+    }
+    let missing = missing_pages(&[(m.start, m.len)]);
+    assert_eq!(missing, vec![(page(0), 3 * 4096), (page(4), 6 * 4096), (page(13), 50 * 4096)]);
+    assert!(populate(&missing));
+    assert!(missing_pages(&[(m.start, m.len)]).is_empty(), "populated pages are in memory");
+}
