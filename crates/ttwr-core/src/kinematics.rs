@@ -43,8 +43,9 @@ impl<T: Real> Trig<T> {
     /// The trigonometry of `q_new` from this one, which is of `q`: where both angles moved by at
     /// most [`SHIFT_MAX_RAD`] (an RK4 stage's state against its step's start), sin(θ + δ) and
     /// cos(θ + δ) by the angle-addition formulas with a short series for δ; otherwise, and for a
-    /// non-finite `q_new`, as [`Trig::new`]. Each sine and cosine is within 2⁻⁵² of the exact
-    /// value, an absolute bound as sin ψ and cos ψ by the difference formulas already have (near
+    /// non-finite `q_new`, as [`Trig::new`]. Each sine and cosine is within two ulp of 1 of the
+    /// exact value (2⁻⁵² in f64), an absolute bound as sin ψ and cos ψ by the difference formulas
+    /// already have (near
     /// a zero of the sine this is more than an ulp of the value itself); at δ = 0 the result is
     /// `self` to the bit. About half the cost of [`Trig::new`]: no argument reduction.
     #[inline(always)]
@@ -74,8 +75,8 @@ impl<T: Real> Trig<T> {
 }
 
 /// The largest angle step that [`Trig::shifted`] takes by the angle-addition formulas: 1/32 rad,
-/// where the series below are exact to far below an ulp (their first omitted terms are δ⁹/9!
-/// and δ¹⁰/10!, under 10⁻¹⁹ of δ). A 1 ms RK4 stage moves the paper's angles by about 10⁻³.
+/// where the series below are exact to far below an ulp (their first omitted terms, δ⁹/9! and
+/// δ¹⁰/10!, are under 10⁻¹⁹ there). A 1 ms RK4 stage moves the paper's angles by about 10⁻³.
 pub const SHIFT_MAX_RAD: f64 = 0.031_25;
 
 /// (sin(θ + δ), cos(θ + δ)) from s = sin θ, c = cos θ and |δ| ≤ [`SHIFT_MAX_RAD`]: the Taylor
