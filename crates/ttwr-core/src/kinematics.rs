@@ -37,6 +37,12 @@ impl<T: Real> Trig<T> {
     pub fn new(q: &Configuration<T>) -> Self {
         let (s1, c1) = q[2].sin_cos_fast();
         let (s0, c0) = q[3].sin_cos_fast();
+        Self::from_angles((s1, c1), (s0, c0))
+    }
+
+    /// From the sines and cosines of θ1 and θ0; sin ψ and cos ψ by the difference formulas.
+    #[inline(always)]
+    fn from_angles((s1, c1): (T, T), (s0, c0): (T, T)) -> Self {
         Self { s1, c1, s0, c0, sp: s0 * c1 - c0 * s1, cp: c0 * c1 + s0 * s1 }
     }
 
@@ -58,9 +64,7 @@ impl<T: Real> Trig<T> {
         if !(d1.abs() <= limit && d0.abs() <= limit) {
             return Self::new(q_new);
         }
-        let (s1, c1) = rotate(self.s1, self.c1, d1);
-        let (s0, c0) = rotate(self.s0, self.c0, d0);
-        Self { s1, c1, s0, c0, sp: s0 * c1 - c0 * s1, cp: c0 * c1 + s0 * s1 }
+        Self::from_angles(rotate(self.s1, self.c1, d1), rotate(self.s0, self.c0, d0))
     }
 
     /// tan ψ and sec ψ, or [`Error::HitchAngleLimit`] where cos ψ vanishes.

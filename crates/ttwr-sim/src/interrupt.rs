@@ -63,8 +63,8 @@ fn received() -> &'static AtomicUsize {
 /// Each handler counts the signal and decides by the count it read, in one atomic step: two
 /// signals delivered at once to two threads (a stopped process continued with both pending)
 /// cannot both take themselves for the first. Registering signal-hook's conditional shutdown
-/// and flag actions one after the other left that window open (one test in 4 saw both signals
-/// finish the log).
+/// and flag actions one after the other left that window open (`a_second_signal_exits_at_once`
+/// saw both signals finish the log in 1 run of 25).
 ///
 /// # Errors
 /// The handlers could not be installed.
