@@ -311,11 +311,15 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
         }
         let trig = *trig;
         let reduced = Reduced::from_trig(&self.model, &trig, u)?;
-        let dagger = reduced.dagger()?;
         let eps = kinematic.u_c - u;
-        let tau_feedforward =
-            mat_mul(&dagger.m2dag, u) + mat_mul(&dagger.m1dag, &kinematic.du_c) + dagger.cdag;
-        let tau_feedback = mat_mul(&dagger.m1dag, &self.k.component_mul(&eps));
+        // (52) with B̄⁻¹ taken out of each term: M2†u + M1†u̇_c + C† = B̄⁻¹(M̄2·u + M̄1·u̇_c + C̄)
+        // and M1†Kε = B̄⁻¹(M̄1·Kε). One product by B̄⁻¹ per term, not the products M1†, M2†
+        // and C† of (31) first.
+        let b_inv = &reduced.bbar_inv;
+        let generalized_ff =
+            mat_mul(&reduced.m2bar, u) + mat_mul(&reduced.m1bar, &kinematic.du_c) + reduced.cbar;
+        let tau_feedforward = mat_mul(b_inv, &generalized_ff);
+        let tau_feedback = mat_mul(b_inv, &mat_mul(&reduced.m1bar, &self.k.component_mul(&eps)));
         // FLDC uses neither the regressor nor ‖Ṡ‖: they are evaluated for RAFLDC only (and are
         // zero in FLDC's output).
         let (rho, gamma_dot, tau_robust, regressor, s_dot_norm) = match self.kind {
@@ -335,7 +339,8 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
                 };
                 let eps_norm = eps.norm();
                 let gamma_dot = Vector4::from(beta).component_mul(&regressor) * eps_norm;
-                (rho, gamma_dot, mat_mul(&dagger.m1dag, &direction) * rho, regressor, s_dot_norm)
+                let tau_robust = mat_mul(b_inv, &mat_mul(&reduced.m1bar, &direction)) * rho;
+                (rho, gamma_dot, tau_robust, regressor, s_dot_norm)
             }
         };
         let tau = tau_feedforward + tau_feedback + tau_robust;

@@ -86,6 +86,8 @@ pub struct Reduced<T> {
     pub cbar: Vector2<T>,
     /// B̄ = SᵀB.
     pub bbar: Matrix2<T>,
+    /// B̄⁻¹, in closed form (it exists wherever the u-form does).
+    pub bbar_inv: Matrix2<T>,
     /// S(q) of (4)/(71).
     pub s: Matrix4x2<T>,
     /// Ṡ along q̇ = S·u.
@@ -130,23 +132,28 @@ impl<T: Real> Reduced<T> {
         let s = s_matrix_trig(model, t)?;
         let s_dot = s_dot_trig(model, t, u)?;
         let terms = closed_form::reduced_u(model, t, u)?;
-        Ok(Self { m1bar: terms.m1bar, m2bar: terms.m2bar, cbar: terms.cbar, bbar: terms.bbar, s, s_dot })
+        let bbar_inv = closed_form::bbar_inverse_u(model, t);
+        Ok(Self {
+            m1bar: terms.m1bar,
+            m2bar: terms.m2bar,
+            cbar: terms.cbar,
+            bbar: terms.bbar,
+            bbar_inv,
+            s,
+            s_dot,
+        })
     }
 
-    /// M1†, M2†, C† of (31).
-    ///
-    /// # Errors
-    /// [`Error::Singular`] if B̄ is singular (sec ψ = 0 cannot happen where S exists, so only on
-    /// non-finite input).
+    /// M1†, M2†, C† of (31). B̄ is regular wherever the u-form exists, so this cannot fail.
     #[inline(always)]
-    pub fn dagger(&self) -> Result<Dagger<T>, Error> {
-        let bbar_inv = inverse2(&self.bbar, "Bbar")?;
-        Ok(Dagger {
+    pub fn dagger(&self) -> Dagger<T> {
+        let bbar_inv = self.bbar_inv;
+        Dagger {
             m1dag: mat_mul(&bbar_inv, &self.m1bar),
             m2dag: mat_mul(&bbar_inv, &self.m2bar),
             cdag: mat_mul(&bbar_inv, &self.cbar),
             bbar_inv,
-        })
+        }
     }
 
     /// Forward dynamics (27): u̇ = M̄1⁻¹(B̄·τ − M̄2·u − C̄) for the torque that drives the wheels.
@@ -173,12 +180,8 @@ impl<T: Real> Reduced<T> {
     }
 
     /// Inverse dynamics (29): τ = B̄⁻¹(M̄1·u̇ + M̄2·u + C̄).
-    ///
-    /// # Errors
-    /// [`Error::Singular`] if B̄ is singular.
-    pub fn torque(&self, u: &Velocity<T>, u_dot: &Velocity<T>) -> Result<Torque<T>, Error> {
-        let bbar_inv = inverse2(&self.bbar, "Bbar")?;
-        Ok(bbar_inv * (self.m1bar * u_dot + self.m2bar * u + self.cbar))
+    pub fn torque(&self, u: &Velocity<T>, u_dot: &Velocity<T>) -> Torque<T> {
+        self.bbar_inv * (self.m1bar * u_dot + self.m2bar * u + self.cbar)
     }
 }
 
@@ -255,8 +258,7 @@ pub fn torque_equivalent_of_acceleration<T: Real>(
     accel: &Vector2<T>,
 ) -> Result<Torque<T>, Error> {
     let r = Reduced::from_trig(model, t, u)?;
-    let d = r.dagger()?;
-    Ok(mat_mul(&d.m1dag, accel))
+    Ok(mat_mul(&r.dagger().m1dag, accel))
 }
 
 /// u̇ from ν and ν̇: u̇ = J(ψ)·ν̇ + J̇·ν with J̇ = [[−sin ψ·ψ̇, d0·cos ψ·ψ̇], [0, 0]].

@@ -26,6 +26,12 @@ pub struct Model<T> {
     pub(crate) inv_d1: T,
     /// 1/r [1/m]: the input matrix divides by the wheel radius.
     pub(crate) inv_r: T,
+    /// r/2 [m], a constant of B̄⁻¹ in closed form (`dynamics::closed_form::bbar_inverse_u`).
+    pub(crate) half_r: T,
+    /// 1/b [1/m], likewise.
+    pub(crate) inv_b: T,
+    /// d0/b, likewise.
+    pub(crate) d0_over_b: T,
 }
 
 impl<T: Real> Model<T> {
@@ -51,6 +57,9 @@ impl<T: Real> Model<T> {
             inertia_theta0: p.m0_kg * l0 * l0 + p.i0_kgm2,
             inv_d1: T::one() / p.d1_m,
             inv_r: T::one() / p.r_m,
+            half_r: p.r_m * crate::math::lit(0.5),
+            inv_b: T::one() / p.b_m,
+            d0_over_b: p.d0_m / p.b_m,
         }
     }
 

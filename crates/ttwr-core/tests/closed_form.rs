@@ -1,6 +1,7 @@
 //! The closed-form reductions (docs/closed_form.md) against the printed ones: M̄1 = SᵀMS,
 //! M̄2 = SᵀMṠ, C̄ = SᵀC(q, S·u) and B̄ = SᵀB of (27)–(28) as matrix products of M, C, B of (26) and
-//! S, Ṡ, in both the u-form and the ν-form, over random states, hitch offsets and parameters.
+//! S, Ṡ, in both the u-form and the ν-form, over random states, hitch offsets and parameters; and
+//! B̄⁻¹ of the u-form in closed form against the inverse of the printed B̄.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -78,6 +79,21 @@ proptest! {
         let (m1, m2, c, b) =
             by_products(&m, &q, &s_matrix(&m, &q).unwrap(), &s_dot(&m, &q, &u).unwrap(), &u);
         agree((r.m1bar, r.m2bar, r.cbar, r.bbar), (m1, m2, c, b))?;
+    }
+
+    /// B̄⁻¹ in closed form is the inverse of the printed B̄ = SᵀB, any hitch offset, to rounding
+    /// relative to its entries (|ψ| < 1.45 keeps sec ψ, and so B̄, within a factor 10 of 1/r).
+    #[test]
+    fn u_form_closed_form_inverse_inverts_the_printed_input_matrix((q, u, m) in state()) {
+        let u: Velocity<f64> = u;
+        let r = Reduced::new(&m, &q, &u).unwrap();
+        let b = s_matrix(&m, &q).unwrap().transpose() * input_matrix(&m, &q);
+        let identity = Matrix2::<f64>::identity();
+        let scale = r.bbar_inv.abs().max() * b.abs().max();
+        prop_assert!((r.bbar_inv * b - identity).abs().max() <= 1e-14 * scale, "{} · {b}", r.bbar_inv);
+        prop_assert!((b * r.bbar_inv - identity).abs().max() <= 1e-14 * scale, "{b} · {}", r.bbar_inv);
+        let numeric = b.try_inverse().unwrap();
+        prop_assert!((r.bbar_inv - numeric).abs().max() <= 1e-13 * numeric.abs().max());
     }
 
     #[test]

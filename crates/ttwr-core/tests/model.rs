@@ -194,9 +194,9 @@ proptest! {
         let m = model_with_d0(d0);
         let r = Reduced::new(&m, &q, &u).unwrap();
         let ud = Vector2::new(a1, a2);
-        let tau = r.torque(&u, &ud).unwrap();
+        let tau = r.torque(&u, &ud);
         prop_assert!((r.u_dot(&u, &tau).unwrap() - ud).abs().max() < 1e-9);
-        let d = r.dagger().unwrap();
+        let d = r.dagger();
         let tau30 = d.m1dag * ud + d.m2dag * u + d.cdag;
         prop_assert!((tau30 - tau).abs().max() < 1e-12);
         // (33): with a disturbance D the same acceleration needs τ + D

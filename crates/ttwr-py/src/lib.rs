@@ -375,7 +375,7 @@ fn evaluate<'py>(
     let rs = update(&spec, ControllerChoice::RafldcSat, &flat, t, &q, &u, &g)?;
     let model = ttwr_core::model::Model::new(spec.params).map_err(err)?;
     let red = Reduced::new(&model, &q, &u).map_err(err)?;
-    let dag = red.dagger().map_err(err)?;
+    let dag = red.dagger();
     let d = PyDict::new(py);
     d.set_item("ref", reference_dict(py, &fl.reference)?)?;
     d.set_item("S", matrix::<4, 2>(py, &red.s)?)?;

@@ -159,6 +159,18 @@ pub(crate) fn reduced_u<T: Real>(
     Ok(ReducedTerms { m1bar, m2bar, cbar, bbar })
 }
 
+/// B̄⁻¹ of the u-form without a division. B̄ = (1/r)·[[sec ψ, sec ψ], [b − d0·tan ψ, −b − d0·tan ψ]]
+/// has the determinant −2b·sec ψ/r², never zero where the u-form exists, so
+/// B̄⁻¹ = (r/2)·[[cos ψ + (d0/b)·sin ψ, 1/b], [cos ψ − (d0/b)·sin ψ, −1/b]] (d0·tan ψ·cos ψ = d0·sin ψ;
+/// docs/closed_form.md). The general 2×2 inverse it replaces cost a division, a determinant and a
+/// conditioning test at every controller evaluation.
+#[inline(always)]
+pub(crate) fn bbar_inverse_u<T: Real>(model: &Model<T>, t: &Trig<T>) -> Matrix2<T> {
+    let offset = model.d0_over_b * t.sp;
+    let (inv_b, half_r) = (model.inv_b, model.half_r);
+    Matrix2::new(t.cp + offset, inv_b, t.cp - offset, -inv_b) * half_r
+}
+
 /// The ν-form terms at (q, ν), general hitch offset d0 (S_ν = S·J).
 #[inline(always)]
 pub(crate) fn reduced_nu<T: Real>(model: &Model<T>, t: &Trig<T>, nu: &Vector2<T>) -> ReducedTerms<T> {

@@ -55,8 +55,7 @@ impl<T: ReportReal> BenchLoop for ClosedLoop<T> {
         let (_, instructions) = timer.count((reference, q, u), |(r, q, u)| law.evaluate(&r, &q, &u));
         stages[1].add(instructions);
         let model = controller.model();
-        let (_, instructions) =
-            timer.count((q, u), |(q, u)| Reduced::new(model, &q, &u).and_then(|r| r.dagger()));
+        let (_, instructions) = timer.count((q, u), |(q, u)| Reduced::new(model, &q, &u).map(|r| r.dagger()));
         stages[2].add(instructions);
     }
 
