@@ -260,6 +260,17 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
         Reference::at(&self.flat, t_s, &self.reference)
     }
 
+    /// The reference at `t_s` without θ1r and θ0r ([`Reference::at_without_angles`]): what an
+    /// update whose tracking error nobody reads needs (an RK4 step's midpoint stages). The
+    /// update's torque and every other output are those of the full reference, to the bit.
+    ///
+    /// # Errors
+    /// As [`Reference::at`].
+    #[inline(always)]
+    pub fn stage_reference(&self, t_s: T) -> Result<Reference<T>, Error> {
+        Reference::at_without_angles(&self.flat, t_s, &self.reference)
+    }
+
     /// The reference's pose at `t_s` ([`Reference::pose_at`]).
     ///
     /// # Errors

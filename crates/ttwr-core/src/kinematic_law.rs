@@ -77,6 +77,9 @@ pub struct KinematicLaw<T> {
     d_m: T,
     /// 1/d, which every evaluation needs.
     inv_d_m: T,
+    /// cos of `limits.max_abs_e_theta1_rad`: the domain test on e_θ1 is cos e_θ1 < this, which
+    /// needs no angle of the reference (|e_θ1| > limit ⟺ cos e_θ1 < cos limit on (−π, π]).
+    cos_max_e_theta1: T,
 }
 
 /// Everything the law computes at one instant.
@@ -131,7 +134,8 @@ impl<T: Real> KinematicLaw<T> {
                 return Err(Error::InvalidParameter { name });
             }
         }
-        Ok(Self { gains, limits, d_m, inv_d_m: T::one() / d_m })
+        let cos_max_e_theta1 = limits.max_abs_e_theta1_rad.cos();
+        Ok(Self { gains, limits, d_m, inv_d_m: T::one() / d_m, cos_max_e_theta1 })
     }
 
     /// The gains.
@@ -180,7 +184,13 @@ impl<T: Real> KinematicLaw<T> {
             return Err(Error::ReferenceSpeedTooLow);
         }
         let e = tracking_error(r, q);
-        if e[2].abs() > self.limits.max_abs_e_theta1_rad {
+        // sin, cos of e_θ1 = θ1 − θ1r by the difference formulas; of ψ from the configuration.
+        let s = trig.s1 * r.cos_th1r - trig.c1 * r.sin_th1r;
+        let c = trig.c1 * r.cos_th1r + trig.s1 * r.sin_th1r;
+        // |e_θ1| > limit, by its cosine: a reference without angles
+        // ([`Reference::at_without_angles`]) has the same domain. c is finite: q is, and so are
+        // the reference's sine and cosine.
+        if c < self.cos_max_e_theta1 {
             return Err(Error::TrailerHeadingErrorLimit);
         }
         let psi = wrap_angle(q[3] - q[2]);
@@ -190,9 +200,6 @@ impl<T: Real> KinematicLaw<T> {
         let KinematicGains { k1, k2, k3 } = self.gains;
         let (one, two, three): (T, T, T) = (T::one(), lit(2.0), lit(3.0));
         let (ex, ey) = (e[0], e[1]);
-        // sin, cos of e_θ1 = θ1 − θ1r by the difference formulas; of ψ from the configuration.
-        let s = trig.s1 * r.cos_th1r - trig.c1 * r.sin_th1r;
-        let c = trig.c1 * r.cos_th1r + trig.s1 * r.sin_th1r;
         // tan ψ as the reduced dynamics compute it (sin ψ·sec ψ), so that one division serves both.
         let (tp, _) = trig.tan_sec_psi()?;
         let (tr, tr_dot, tr_ddot) = (r.tan_psi_r, r.dtan_psi_r, r.ddtan_psi_r);

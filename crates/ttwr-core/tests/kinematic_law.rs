@@ -9,6 +9,7 @@ use proptest::prelude::*;
 use ttwr_core::flat::{Lemniscate, PaperPath, Trajectory};
 use ttwr_core::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw};
 use ttwr_core::kinematics::q_dot;
+use ttwr_core::math::wrap_angle;
 use ttwr_core::model::Model;
 use ttwr_core::reference::{Reference, ReferenceConfig};
 use ttwr_core::{Configuration, Error, Velocity};
@@ -222,6 +223,51 @@ fn out_of_domain_states_return_the_documented_errors() {
         KinematicLaw::new(KinematicGains::default(), wide, D).unwrap_err(),
         Error::InvalidParameter { name: "max_abs_e_theta1_rad" }
     );
+}
+
+/// The domain test on e_θ1 compares its cosine: the same verdict as |e_θ1| > limit wherever
+/// |e_θ1| is not within rounding of the limit, for any limit, on both sides of ±π, and on a
+/// reference without its angles; the same output (to the bit) on both references.
+#[test]
+fn the_heading_domain_by_cosine_is_the_domain_by_angle() {
+    let flat = flats()[0];
+    let cfg = ReferenceConfig::new(D);
+    let zero_u = Velocity::new(0.02, -0.1);
+    for limit in [0.3, 1.0, 1.5, 1.57] {
+        let limits = DomainLimits { max_abs_e_theta1_rad: limit, ..DomainLimits::default() };
+        let l = KinematicLaw::new(KinematicGains::default(), limits, D).unwrap();
+        let mut inside = 0;
+        for i in 0..4000 {
+            let t = 0.3 + 0.0123 * f64::from(i);
+            let r = Reference::at(&flat, t, &cfg).unwrap();
+            let bare = Reference::at_without_angles(&flat, t, &cfg).unwrap();
+            // e_θ1 over (−π, π], plus whole turns of θ1, a hitch angle well inside its domain.
+            let de1 = 0.999 * std::f64::consts::PI * (f64::from((i * 37) % 4000) / 2000.0 - 1.0);
+            let mut q = near_reference(&flat, t, 0.01, -0.02, de1, 0.2);
+            q[2] += 2.0 * std::f64::consts::PI * f64::from(i % 3) - 2.0 * std::f64::consts::PI;
+            q[3] += 2.0 * std::f64::consts::PI * f64::from(i % 3) - 2.0 * std::f64::consts::PI;
+            let e1 = wrap_angle(q[2] - r.th1r);
+            if (e1.abs() - limit).abs() < 1e-9 {
+                continue;
+            }
+            let full = l.evaluate(&r, &q, &zero_u);
+            let stage = l.evaluate(&bare, &q, &zero_u);
+            if e1.abs() > limit {
+                assert_eq!(full.unwrap_err(), Error::TrailerHeadingErrorLimit, "limit {limit}, e = {e1}");
+                assert_eq!(stage.unwrap_err(), Error::TrailerHeadingErrorLimit, "limit {limit}, e = {e1}");
+            } else {
+                inside += 1;
+                let (a, b) = (full.unwrap(), stage.unwrap());
+                for (x, y) in a.u_c.iter().chain(a.du_c.iter()).zip(b.u_c.iter().chain(b.du_c.iter())) {
+                    assert_eq!(x.to_bits(), y.to_bits(), "limit {limit}, e = {e1}");
+                }
+                assert_eq!(a.z, b.z);
+                assert_eq!((a.e[0], a.e[1]), (b.e[0], b.e[1]));
+                assert!(b.e[2].is_nan() && b.e[3].is_nan(), "a reference without angles has no angle errors");
+            }
+        }
+        assert!(inside > 100, "limit {limit}: {inside} states inside");
+    }
 }
 
 #[test]

@@ -182,3 +182,31 @@ fn the_pose_alone_is_the_pose_of_the_full_reference_to_the_bit() {
         Some(Error::NonFinite { what: "reference time" })
     );
 }
+
+#[test]
+fn a_reference_without_angles_is_the_full_reference_less_its_angles_to_the_bit() {
+    // The midpoint stages of an RK4 step use it (`Controller::stage_reference`).
+    for (name, flat) in flats() {
+        for direction in [Direction::Forward, Direction::Reverse] {
+            let mut cfg = ReferenceConfig::new(0.17);
+            cfg.direction = direction;
+            for i in 0..2000 {
+                let t = i as f64 * 0.0377;
+                match (Reference::at(&flat, t, &cfg), Reference::at_without_angles(&flat, t, &cfg)) {
+                    (Ok(a), Ok(b)) => {
+                        assert!(b.th1r.is_nan() && b.th0r.is_nan(), "{name} t = {t}");
+                        let mut angled = b;
+                        (angled.th1r, angled.th0r) = (a.th1r, a.th0r);
+                        assert_eq!(format!("{a:?}"), format!("{angled:?}"), "{name} {direction:?} t = {t}");
+                        assert_eq!(a, angled, "{name} {direction:?} t = {t}");
+                    }
+                    (Err(a), Err(b)) => assert_eq!(a, b, "{name} t = {t}"),
+                    (a, b) => panic!("{name} t = {t}: {a:?} vs {b:?}"),
+                }
+            }
+        }
+    }
+    let still = Line { x0_m: 0.0, y0_m: 0.0, vx_mps: 0.0, vy_mps: 0.0 };
+    let cfg = ReferenceConfig::new(0.17);
+    assert_eq!(Reference::at_without_angles(&still, 1.0, &cfg).err(), Reference::at(&still, 1.0, &cfg).err());
+}

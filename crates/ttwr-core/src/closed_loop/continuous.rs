@@ -89,7 +89,8 @@ fn step<T: Real, C: ContinuousControl<T>, P: Plant<T>>(
     (x, trig): (&LoopState<T>, &Trig<T>),
     s1: &Stage<T>,
 ) -> Result<(LoopState<T>, Reference<T>), FailureCause<T>> {
-    let r_mid = controller.reference(times.mid_s).map_err(FailureCause::Reference)?;
+    // The midpoint's stages are never recorded: their reference can skip θ1r and θ0r.
+    let r_mid = controller.stage_reference(times.mid_s).map_err(FailureCause::Reference)?;
     let r_end = controller.reference(times.end_s).map_err(FailureCause::Reference)?;
     // Stages 2 and 3 share the midpoint's reference.
     let mut later_stage = 0;

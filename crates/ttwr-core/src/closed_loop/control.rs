@@ -71,6 +71,18 @@ pub trait ContinuousControl<T: Real> {
     /// The reference's errors.
     fn reference(&self, t_s: T) -> Result<Reference<T>, Error>;
 
+    /// The reference for the inner stages of an RK4 step at `t_s`, whose outputs are never
+    /// recorded: [`ContinuousControl::reference`] unless the controller can skip what only a
+    /// recorded output needs (FLDC and RAFLDC skip θ1r and θ0r,
+    /// [`Reference::at_without_angles`]). [`ContinuousControl::evaluate`] on it gives the same
+    /// torque and rates as on the full reference, to the bit.
+    ///
+    /// # Errors
+    /// The reference's errors.
+    fn stage_reference(&self, t_s: T) -> Result<Reference<T>, Error> {
+        self.reference(t_s)
+    }
+
     /// The law at one RK4 stage (`trig` = `Trig::new(q)`, shared with the plant).
     ///
     /// # Errors
@@ -89,6 +101,11 @@ impl<T: Real, F: FlatOutput<T>> ContinuousControl<T> for Controller<T, F> {
     #[inline(always)]
     fn reference(&self, t_s: T) -> Result<Reference<T>, Error> {
         Controller::reference(self, t_s)
+    }
+
+    #[inline(always)]
+    fn stage_reference(&self, t_s: T) -> Result<Reference<T>, Error> {
+        Controller::stage_reference(self, t_s)
     }
 
     #[inline(always)]
