@@ -275,6 +275,7 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
     ///
     /// # Errors
     /// As [`Reference::at`].
+    #[inline(always)]
     pub fn reference_pose(&self, t_s: T) -> Result<ReferencePose<T>, Error> {
         Reference::pose_at(&self.flat, t_s, &self.reference)
     }

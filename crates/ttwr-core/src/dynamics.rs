@@ -118,6 +118,29 @@ pub(crate) fn inverse2<T: Real>(m: &Matrix2<T>, what: &'static str) -> Result<Ma
     Ok(Matrix2::new(m[(1, 1)], -m[(0, 1)], -m[(1, 0)], m[(0, 0)]) * inv_det)
 }
 
+/// x with m·x = b for a symmetric positive definite 2×2 `m` (Cramer's rule: one division, the
+/// adjugate applied to b before the division, not the inverse formed first). The plant solves
+/// M̄1ν·ν̇ = … at every RK4 stage; M̄1ν = S_νᵀMS_ν is positive definite for every valid model
+/// and hitch angle, so its determinant is positive and needs no conditioning test.
+///
+/// # Errors
+/// [`Error::Singular`] naming `what` when the determinant is not positive and finite (only on
+/// non-finite input).
+#[inline(always)]
+pub(crate) fn solve_positive_definite2<T: Real>(
+    m: &Matrix2<T>,
+    b: &Vector2<T>,
+    what: &'static str,
+) -> Result<Vector2<T>, Error> {
+    let (a, c, d) = (m[(0, 0)], m[(0, 1)], m[(1, 1)]);
+    let det = a * d - c * m[(1, 0)];
+    if !(det > T::zero() && det.is_finite()) {
+        return Err(Error::Singular { what });
+    }
+    let inv_det = T::one() / det;
+    Ok(Vector2::new((d * b[0] - c * b[1]) * inv_det, (a * b[1] - m[(1, 0)] * b[0]) * inv_det))
+}
+
 impl<T: Real> Reduced<T> {
     /// Evaluates the reduced model at (q, u).
     ///
@@ -241,8 +264,8 @@ impl<T: Real> ReducedNu<T> {
     /// [`Error::Singular`] only on non-finite input (M̄1ν is positive definite).
     #[inline(always)]
     pub fn nu_dot(&self, nu: &Vector2<T>, tau: &Torque<T>) -> Result<Vector2<T>, Error> {
-        let m1_inv = inverse2(&self.m1bar, "M1nu")?;
-        Ok(mat_mul(&m1_inv, &(mat_mul(&self.bbar, tau) - mat_mul(&self.m2bar, nu) - self.cbar)))
+        let rhs = mat_mul(&self.bbar, tau) - mat_mul(&self.m2bar, nu) - self.cbar;
+        solve_positive_definite2(&self.m1bar, &rhs, "M1nu")
     }
 }
 
@@ -273,4 +296,23 @@ pub fn u_dot_from_nu<T: Real>(
     let d0 = model.params().d0_m;
     let j_dot = Matrix2::new(-t.sp * psi_dot, d0 * t.cp * psi_dot, T::zero(), T::zero());
     j * nu_dot + j_dot * nu
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_positive_definite_solve_solves_and_refuses_a_determinant_that_is_not_positive() {
+        let m = Matrix2::new(4.0, 1.0, 1.0, 3.0);
+        let b = Vector2::new(1.0, -2.0);
+        let x = solve_positive_definite2(&m, &b, "m");
+        assert!(x.is_ok_and(|x| (m * x - b).abs().max() < 1e-15), "{x:?}");
+        let indefinite = Matrix2::new(1.0, 2.0, 2.0, 1.0);
+        assert_eq!(solve_positive_definite2(&indefinite, &b, "m"), Err(Error::Singular { what: "m" }));
+        let nan = Matrix2::new(f64::NAN, 0.0, 0.0, 1.0);
+        assert_eq!(solve_positive_definite2(&nan, &b, "m"), Err(Error::Singular { what: "m" }));
+        let huge = Matrix2::new(1e300, 0.0, 0.0, 1e300);
+        assert_eq!(solve_positive_definite2(&huge, &b, "m"), Err(Error::Singular { what: "m" }));
+    }
 }

@@ -283,7 +283,7 @@ impl<T: Real> Reference<T> {
     ///
     /// # Errors
     /// As [`Reference::at`].
-    #[inline]
+    #[inline(always)]
     pub fn pose_at<F: FlatOutput<T> + ?Sized>(
         flat: &F,
         t_s: T,

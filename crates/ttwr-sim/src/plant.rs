@@ -79,6 +79,9 @@ impl Plant {
     }
 
     /// Raw D(t) (before the level is applied), zero when off.
+    // Inlined: the plant evaluates it at every RK4 stage, and without a disturbance the call
+    // returned a zero vector through memory.
+    #[inline(always)]
     pub fn disturbance(&self, ctx: &StepContext<'_>, t_s: f64) -> Vector2<f64> {
         match (&self.disturbance, ctx.disturbance_on) {
             (Some(d), true) => {

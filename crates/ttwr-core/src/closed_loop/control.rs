@@ -130,6 +130,9 @@ impl<T: Real, F: FlatOutput<T>> SampledControl<T> for SampledController<T, F> {
         self.controller().reference(t_s)
     }
 
+    // Inlined: the sampled loop records the pose at every plant step, and called it returned
+    // the pose through memory.
+    #[inline(always)]
     fn reference_pose(&self, t_s: T) -> Result<ReferencePose<T>, Error> {
         self.controller().reference_pose(t_s)
     }
