@@ -142,37 +142,42 @@ fn a_stopped_reference_is_an_error_not_a_nan() {
     assert_eq!(bad.validate().unwrap_err(), Error::InvalidParameter { name: "d_m" });
 }
 
-#[test]
-fn the_pose_alone_is_the_pose_of_the_full_reference_to_the_bit() {
-    // The sampled loop records the pose at every plant step without the rates: the same bits.
+/// Calls `check(name, flat, direction, cfg, t)` at 2,000 times of every flat output of
+/// [`flats`], in both directions.
+fn at_sample_times(mut check: impl FnMut(&str, &Trajectory<f64>, Direction, &ReferenceConfig<f64>, f64)) {
     for (name, flat) in flats() {
         for direction in [Direction::Forward, Direction::Reverse] {
             let mut cfg = ReferenceConfig::new(0.17);
             cfg.direction = direction;
             for i in 0..2000 {
-                let t = i as f64 * 0.0377;
-                let full = Reference::at(&flat, t, &cfg);
-                let pose = Reference::pose_at(&flat, t, &cfg);
-                match (full, pose) {
-                    (Ok(r), Ok(p)) => {
-                        let (a, b) = (r.pose(), p);
-                        for (x, y) in [
-                            (a.xr, b.xr),
-                            (a.yr, b.yr),
-                            (a.th1r, b.th1r),
-                            (a.sin_th1r, b.sin_th1r),
-                            (a.cos_th1r, b.cos_th1r),
-                            (a.th0r, b.th0r),
-                        ] {
-                            assert_eq!(x.to_bits(), y.to_bits(), "{name} {direction:?} t = {t}");
-                        }
-                    }
-                    (Err(a), Err(b)) => assert_eq!(a, b, "{name} t = {t}"),
-                    (a, b) => panic!("{name} t = {t}: {a:?} vs {b:?}"),
-                }
+                check(name, &flat, direction, &cfg, i as f64 * 0.0377);
             }
         }
     }
+}
+
+#[test]
+fn the_pose_alone_is_the_pose_of_the_full_reference_to_the_bit() {
+    // The sampled loop records the pose at every plant step without the rates: the same bits.
+    at_sample_times(|name, flat, direction, cfg, t| {
+        match (Reference::at(flat, t, cfg), Reference::pose_at(flat, t, cfg)) {
+            (Ok(r), Ok(p)) => {
+                let (a, b) = (r.pose(), p);
+                for (x, y) in [
+                    (a.xr, b.xr),
+                    (a.yr, b.yr),
+                    (a.th1r, b.th1r),
+                    (a.sin_th1r, b.sin_th1r),
+                    (a.cos_th1r, b.cos_th1r),
+                    (a.th0r, b.th0r),
+                ] {
+                    assert_eq!(x.to_bits(), y.to_bits(), "{name} {direction:?} t = {t}");
+                }
+            }
+            (Err(a), Err(b)) => assert_eq!(a, b, "{name} t = {t}"),
+            (a, b) => panic!("{name} t = {t}: {a:?} vs {b:?}"),
+        }
+    });
     // And its errors are the full reference's.
     let still = Line { x0_m: 0.0, y0_m: 0.0, vx_mps: 0.0, vy_mps: 0.0 };
     let cfg = ReferenceConfig::new(0.17);
@@ -186,26 +191,19 @@ fn the_pose_alone_is_the_pose_of_the_full_reference_to_the_bit() {
 #[test]
 fn a_reference_without_angles_is_the_full_reference_less_its_angles_to_the_bit() {
     // The midpoint stages of an RK4 step use it (`Controller::stage_reference`).
-    for (name, flat) in flats() {
-        for direction in [Direction::Forward, Direction::Reverse] {
-            let mut cfg = ReferenceConfig::new(0.17);
-            cfg.direction = direction;
-            for i in 0..2000 {
-                let t = i as f64 * 0.0377;
-                match (Reference::at(&flat, t, &cfg), Reference::at_without_angles(&flat, t, &cfg)) {
-                    (Ok(a), Ok(b)) => {
-                        assert!(b.th1r.is_nan() && b.th0r.is_nan(), "{name} t = {t}");
-                        let mut angled = b;
-                        (angled.th1r, angled.th0r) = (a.th1r, a.th0r);
-                        assert_eq!(format!("{a:?}"), format!("{angled:?}"), "{name} {direction:?} t = {t}");
-                        assert_eq!(a, angled, "{name} {direction:?} t = {t}");
-                    }
-                    (Err(a), Err(b)) => assert_eq!(a, b, "{name} t = {t}"),
-                    (a, b) => panic!("{name} t = {t}: {a:?} vs {b:?}"),
-                }
+    at_sample_times(|name, flat, direction, cfg, t| {
+        match (Reference::at(flat, t, cfg), Reference::at_without_angles(flat, t, cfg)) {
+            (Ok(a), Ok(b)) => {
+                assert!(b.th1r.is_nan() && b.th0r.is_nan(), "{name} t = {t}");
+                let mut angled = b;
+                (angled.th1r, angled.th0r) = (a.th1r, a.th0r);
+                assert_eq!(format!("{a:?}"), format!("{angled:?}"), "{name} {direction:?} t = {t}");
+                assert_eq!(a, angled, "{name} {direction:?} t = {t}");
             }
+            (Err(a), Err(b)) => assert_eq!(a, b, "{name} t = {t}"),
+            (a, b) => panic!("{name} t = {t}: {a:?} vs {b:?}"),
         }
-    }
+    });
     let still = Line { x0_m: 0.0, y0_m: 0.0, vx_mps: 0.0, vy_mps: 0.0 };
     let cfg = ReferenceConfig::new(0.17);
     assert_eq!(Reference::at_without_angles(&still, 1.0, &cfg).err(), Reference::at(&still, 1.0, &cfg).err());
