@@ -103,7 +103,7 @@ pub struct Dagger<T> {
     pub m2dag: Matrix2<T>,
     /// C† = B̄⁻¹C̄.
     pub cdag: Vector2<T>,
-    /// B̄⁻¹, kept because a controller multiplies by it again.
+    /// B̄⁻¹ ([`Reduced::bbar_inv`]), for a caller that multiplies by it again.
     pub bbar_inv: Matrix2<T>,
 }
 
@@ -124,8 +124,8 @@ pub(crate) fn inverse2<T: Real>(m: &Matrix2<T>, what: &'static str) -> Result<Ma
 /// and hitch angle, so its determinant is positive and needs no conditioning test.
 ///
 /// # Errors
-/// [`Error::Singular`] naming `what` when the determinant is not positive and finite (only on
-/// non-finite input).
+/// [`Error::Singular`] naming `what` when the determinant is not positive and finite (non-finite
+/// input, or entries so large that the determinant overflows).
 #[inline(always)]
 pub(crate) fn solve_positive_definite2<T: Real>(
     m: &Matrix2<T>,

@@ -209,8 +209,8 @@ impl<T: Real> Reference<T> {
     /// [`Reference::at`] without the angles θ1r (7) and θ0r (8), which are NaN; every other
     /// field is the same to the bit. For the inner stages of an RK4 step: the tracking law needs
     /// only the sine and cosine of θ1r (its domain test compares cos e_θ1), and an inner stage's
-    /// tracking error is neither recorded nor returned. It saves an atan2 and an atan, about 5 %
-    /// of a continuous step.
+    /// tracking error is neither recorded nor returned. It saves an atan2 and an atan: 2–3 % of
+    /// a continuous run (docs/performance.md).
     ///
     /// # Errors
     /// As [`Reference::at`].

@@ -232,7 +232,7 @@ fn out_of_domain_states_return_the_documented_errors() {
 fn the_heading_domain_by_cosine_is_the_domain_by_angle() {
     let flat = flats()[0];
     let cfg = ReferenceConfig::new(D);
-    let zero_u = Velocity::new(0.02, -0.1);
+    let u = Velocity::new(0.02, -0.1);
     for limit in [0.3, 1.0, 1.5, 1.57] {
         let limits = DomainLimits { max_abs_e_theta1_rad: limit, ..DomainLimits::default() };
         let l = KinematicLaw::new(KinematicGains::default(), limits, D).unwrap();
@@ -250,8 +250,8 @@ fn the_heading_domain_by_cosine_is_the_domain_by_angle() {
             if (e1.abs() - limit).abs() < 1e-9 {
                 continue;
             }
-            let full = l.evaluate(&r, &q, &zero_u);
-            let stage = l.evaluate(&bare, &q, &zero_u);
+            let full = l.evaluate(&r, &q, &u);
+            let stage = l.evaluate(&bare, &q, &u);
             if e1.abs() > limit {
                 assert_eq!(full.unwrap_err(), Error::TrailerHeadingErrorLimit, "limit {limit}, e = {e1}");
                 assert_eq!(stage.unwrap_err(), Error::TrailerHeadingErrorLimit, "limit {limit}, e = {e1}");
