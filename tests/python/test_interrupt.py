@@ -14,11 +14,13 @@ import pytest
 
 import ttwr
 
+# The runs are long enough that none ends before the signal (0.5 s after the first log starts, and
+# up to 30 s on a loaded machine): a logged 600 s run took 0.6 s once the log writer got faster.
 SCRIPT = """
 import sys, ttwr
 out, many = sys.argv[1], sys.argv[2] == "many"
 s = ttwr.Scenario.builtin("paper-ideal").replace(
-    name="long", duration_s=600.0, windows=[[0.0, 600.0]]
+    name="long", duration_s=1500.0, windows=[[0.0, 1500.0]]
 )
 print("start", flush=True)
 if many:
@@ -63,8 +65,8 @@ def test_ctrl_c_raises_keyboard_interrupt_and_finishes_the_logs(tmp_path: Path, 
     for q in logs:
         r = ttwr.read_mcap(q)
         assert r.metrics["truncated"] is False and r.metrics["interrupted"] is True
-        assert 0 < r.metrics["t_end"] < 600 and len(r) > 0
-        assert r.window("0-600") is None and len(r.metrics["gamma_hat"]) == 4
+        assert 0 < r.metrics["t_end"] < 1500 and len(r) > 0
+        assert r.window("0-1500") is None and len(r.metrics["gamma_hat"]) == 4
 
 
 def test_sigkill_leaves_recoverable_logs(tmp_path: Path) -> None:

@@ -213,35 +213,44 @@ const TAGS: [[u8; 2]; FIELDS.len()] = {
 /// of the fields of an FLDC run are zero: γ̂, γ̂̇, the robust torque, the disturbance, d0, the
 /// saturation flags); −0.0, NaN and ±∞ are written, so every value reads back bit for bit.
 pub fn encode(values: &[f64; FIELDS.len()], buf: &mut Vec<u8>) {
-    // This is the writer thread's hot loop. Every field is written into its slot and the end
-    // only advances past a present one: no branch on the data (which fields are zero changes
-    // from loop to loop) and no capacity check per field.
-    let mut out = [0u8; MAX_ENCODED_LEN];
-    let mut end = 0;
+    buf.clear();
+    encode_into(values, buf);
+}
+
+/// Appends the protobuf encoding of `values` to `out`, as [`encode`] writes it: what the log
+/// writer calls to encode a message straight into its chunk.
+pub fn encode_into(values: &[f64; FIELDS.len()], out: &mut Vec<u8>) {
+    // This is the writer thread's hot loop. Every field is written into its slot of room made
+    // for the longest message and the end only advances past a present one: no branch on the
+    // data and no capacity check per field. The tag and the double are stored apart, not built
+    // as one array first: reading such an array back stalls on store forwarding.
+    let start = out.len();
+    out.resize(start + MAX_ENCODED_LEN, 0);
+    let mut end = start;
     let (short, long) = values.split_at(SHORT_TAGS);
     let (short_tags, long_tags) = TAGS.split_at(SHORT_TAGS);
     for (v, tag) in short.iter().zip(short_tags) {
-        let mut field = [tag[0]; 9];
-        field[1..].copy_from_slice(&v.to_le_bytes());
-        put(&mut out, &mut end, &field, v.to_bits() != 0);
+        put(out, &mut end, [tag[0]], v);
     }
     for (v, tag) in long.iter().zip(long_tags) {
-        let mut field = [tag[0], tag[1], 0, 0, 0, 0, 0, 0, 0, 0];
-        field[2..].copy_from_slice(&v.to_le_bytes());
-        put(&mut out, &mut end, &field, v.to_bits() != 0);
+        put(out, &mut end, *tag, v);
     }
-    buf.clear();
-    buf.extend_from_slice(out.get(..end).unwrap_or_default());
+    out.truncate(end);
 }
 
-/// Writes `field` at `end` of `out` and moves `end` past it if it is `present`. `end` grows by
-/// at most one field per field before, so the slot always fits.
+/// Writes `tag` and `v` at `end` of `out` and moves `end` past them if `v` is not +0.0. `end`
+/// grows by at most one field per field before, so the slot always fits the room made. The
+/// tag's length is a constant, so that both copies are single stores.
 #[inline(always)]
-fn put(out: &mut [u8; MAX_ENCODED_LEN], end: &mut usize, field: &[u8], present: bool) {
-    if let Some(slot) = out.get_mut(*end..*end + field.len()) {
-        slot.copy_from_slice(field);
+fn put<const N: usize>(out: &mut [u8], end: &mut usize, tag: [u8; N], v: &f64) {
+    let at = *end;
+    if let Some(slot) = out.get_mut(at..at + N) {
+        slot.copy_from_slice(&tag);
     }
-    *end += usize::from(present) * field.len();
+    if let Some(slot) = out.get_mut(at + N..at + N + 8) {
+        slot.copy_from_slice(&v.to_le_bytes());
+    }
+    *end += usize::from(v.to_bits() != 0) * (N + 8);
 }
 
 /// Decodes a message written by [`encode`] (or any protobuf encoder of the same schema): fields

@@ -32,9 +32,6 @@ pub enum SimError {
     /// File or log I/O.
     #[error("i/o: {0}")]
     Io(#[from] std::io::Error),
-    /// The MCAP writer failed.
-    #[error("mcap: {0}")]
-    Mcap(#[from] mcap::McapError),
     /// JSON encoding failed.
     #[error("json: {0}")]
     Json(#[from] serde_json::Error),

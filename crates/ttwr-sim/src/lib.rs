@@ -21,6 +21,7 @@ pub mod limits;
 pub mod log_reader;
 pub mod mcap_log;
 pub mod mcap_read;
+pub mod mcap_write;
 pub mod name;
 pub mod ntrailer_log;
 pub mod ntrailer_run;

@@ -10,7 +10,7 @@
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::{BufWriter, Seek, Write};
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use ttwr_core::flat::FlatOutput;
 
@@ -24,9 +24,13 @@ pub use threaded::ThreadedMcapSink;
 use crate::atomic;
 use crate::control_message::{self, FIELDS};
 use crate::error::SimError;
+use crate::mcap_write::McapWriter;
 use crate::record::{LoopRecord, SampleRecord, Sink};
 use crate::sim::Simulation;
 use crate::summary::Summary;
+
+/// The library named in every ttwr log's MCAP header.
+pub(crate) const LIBRARY: &str = concat!("ttwr-sim ", env!("CARGO_PKG_VERSION"));
 
 /// Topic of the per-loop control message.
 pub const CONTROL_TOPIC: &str = "/ttwr/control";
@@ -44,15 +48,14 @@ pub(crate) const SCENE_UPDATE_SCHEMA: &str = r#"{"title":"foxglove.SceneUpdate",
 /// ends, or to `<stem>.partial.mcap` when it stops early (an error or a signal), so that a
 /// complete log already at `path` is never replaced by a partial one; a killed process leaves
 /// the `.incomplete` file, which `ttwr-sim recover` rewrites as a valid log.
-pub struct McapSink<W: Write + Seek> {
-    writer: Option<mcap::Writer<W>>,
+pub struct McapSink<W: Write> {
+    writer: Option<McapWriter<W>>,
     control: u16,
     tf: u16,
     scene: u16,
     sequence: u32,
     dt_ns: u64,
     viz_every: u64,
-    buf: Vec<u8>,
     text: String,
     metadata: BTreeMap<String, BTreeMap<String, String>>,
     geometry: Geometry,
@@ -247,7 +250,7 @@ pub(crate) fn create_log<S>(
     }
 }
 
-impl<W: Write + Seek> McapSink<W> {
+impl<W: Write> McapSink<W> {
     /// Starts an MCAP stream on `w` for `sim`: schemas, channels, metadata, and the static scene.
     ///
     /// # Errors
@@ -265,8 +268,7 @@ impl<W: Write + Seek> McapSink<W> {
         sim: &Simulation<F>,
         compression: LogCompression,
     ) -> Result<Self, SimError> {
-        let mut writer =
-            compression.apply(mcap::WriteOptions::new()).profile("").chunk_size(Some(4 << 20)).create(w)?;
+        let mut writer = McapWriter::new(w, compression, LIBRARY)?;
         let control_schema = writer.add_schema(
             control_message::SCHEMA_NAME,
             "protobuf",
@@ -310,7 +312,6 @@ impl<W: Write + Seek> McapSink<W> {
             sequence: 0,
             dt_ns,
             viz_every,
-            buf: Vec::with_capacity(1024),
             text: String::with_capacity(1024),
             metadata,
             geometry,
@@ -324,15 +325,7 @@ impl<W: Write + Seek> McapSink<W> {
     fn write(&mut self, channel: u16, log_time: u64, data: &[u8]) -> Result<(), SimError> {
         self.sequence = self.sequence.wrapping_add(1);
         if let Some(w) = self.writer.as_mut() {
-            w.write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id: channel,
-                    sequence: self.sequence,
-                    log_time,
-                    publish_time: log_time,
-                },
-                data,
-            )?;
+            w.message(channel, self.sequence, log_time, data)?;
         }
         Ok(())
     }
@@ -404,18 +397,17 @@ impl<W: Write + Seek> McapSink<W> {
 /// tagged `interrupted` (a signal asked the run to stop) or `partial`; a file that could not be
 /// finished is removed and the error names its destination. The one way every ttwr log ends
 /// (the single-trailer and the N-trailer logs).
-pub(crate) fn finish_log<W: std::io::Write + std::io::Seek>(
-    mut w: mcap::Writer<W>,
+pub(crate) fn finish_log<W: std::io::Write>(
+    mut w: McapWriter<W>,
     metadata: BTreeMap<String, BTreeMap<String, String>>,
     placement: Option<Placement>,
     complete: bool,
 ) -> Result<(), SimError> {
     let written = (|| -> Result<(), SimError> {
-        for (name, map) in metadata {
-            w.write_metadata(&mcap::records::Metadata { name, metadata: map })?;
+        for (name, map) in &metadata {
+            w.write_metadata(name, map)?;
         }
         w.finish()?;
-        w.into_inner().flush()?;
         Ok(())
     })();
     let Some(p) = placement else { return written };
@@ -442,7 +434,7 @@ pub(crate) fn json_map(v: &serde_json::Value) -> BTreeMap<String, String> {
     }
 }
 
-impl<W: Write + Seek> McapSink<W> {
+impl<W: Write> McapSink<W> {
     /// Writes the control message of the loop at `step` with these field values
     /// ([`control_message::values`]): the part of [`Sink::on_loop`] after the signal check, what
     /// the writer thread does with a loop record (public so that a benchmark can time the
@@ -451,12 +443,15 @@ impl<W: Write + Seek> McapSink<W> {
     /// # Errors
     /// MCAP and I/O errors.
     pub fn write_loop(&mut self, step: u64, values: &[f64; FIELDS.len()]) -> Result<(), SimError> {
-        let mut buf = std::mem::take(&mut self.buf);
-        control_message::encode(values, &mut buf);
-        let ch = self.control;
-        let res = self.write(ch, ns(step, self.dt_ns), &buf);
-        self.buf = buf;
-        res
+        self.sequence = self.sequence.wrapping_add(1);
+        let t_ns = ns(step, self.dt_ns);
+        if let Some(w) = self.writer.as_mut() {
+            // Encoded straight into the writer's open chunk.
+            w.message_with(self.control, self.sequence, t_ns, t_ns, |out| {
+                control_message::encode_into(values, out)
+            })?;
+        }
+        Ok(())
     }
 
     /// Notes the sample and writes its transforms when the 3D view is due: the part of
@@ -466,11 +461,16 @@ impl<W: Write + Seek> McapSink<W> {
     /// # Errors
     /// MCAP and I/O errors.
     pub fn write_sample(&mut self, r: &SampleRecord) -> Result<(), SimError> {
-        self.last = Some((r.t_s, r.gamma_hat));
+        self.note_sample(r.t_s, r.gamma_hat);
         if r.step.is_multiple_of(self.viz_every) {
             self.write_transforms(r)?;
         }
         Ok(())
+    }
+
+    /// Notes the time and γ̂ of the latest sample: what an interrupted run's `result` says.
+    fn note_sample(&mut self, t_s: f64, gamma_hat: nalgebra::Vector4<f64>) {
+        self.last = Some((t_s, gamma_hat));
     }
 
     /// Records in the `result` metadata that `signal` stopped the run at `t_s`, as a failed run
@@ -490,7 +490,7 @@ impl<W: Write + Seek> McapSink<W> {
     }
 }
 
-impl<W: Write + Seek> Sink for McapSink<W> {
+impl<W: Write> Sink for McapSink<W> {
     fn on_loop(&mut self, r: &LoopRecord<'_>) -> Result<(), SimError> {
         if let Some(signal) = crate::interrupt::requested() {
             return Err(self.mark_interrupted(signal, r.t_s, &r.gamma_hat));
@@ -512,7 +512,7 @@ impl<W: Write + Seek> Sink for McapSink<W> {
     }
 }
 
-impl<W: Write + Seek> Drop for McapSink<W> {
+impl<W: Write> Drop for McapSink<W> {
     fn drop(&mut self) {
         // An early exit must still leave a readable file; errors here have nowhere to go. A run
         // that another sink stopped on a signal is marked interrupted here.

@@ -8,7 +8,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::fs::File;
-use std::io::{BufWriter, Seek, Write};
+use std::io::{BufWriter, Write};
 use std::path::Path;
 
 use serde_json::json;
@@ -16,10 +16,11 @@ use ttwr_core::flat::FlatOutput;
 
 use crate::error::SimError;
 use crate::mcap_log::{
-    FRAME_TRANSFORMS_SCHEMA, LogCompression, Placement, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, TF_TOPIC,
+    FRAME_TRANSFORMS_SCHEMA, LIBRARY, LogCompression, Placement, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, TF_TOPIC,
     create_log, finish_log, json_map, path_entity, reference_entity, sampled_path, tractor_entity,
     trailer_entity, write_number, write_transform,
 };
+use crate::mcap_write::McapWriter;
 use crate::ntrailer_run::{CHAIN_CONTROLLER, ChainRecord, ChainScenario, ChainSink, ChainSummary};
 
 /// Topic of the chain's state.
@@ -33,8 +34,8 @@ fn frame(body: usize) -> String {
 }
 
 /// Writes one chain run to MCAP.
-pub struct ChainMcapSink<W: Write + Seek> {
-    writer: Option<mcap::Writer<W>>,
+pub struct ChainMcapSink<W: Write> {
+    writer: Option<McapWriter<W>>,
     tf: u16,
     chain: u16,
     sequence: u32,
@@ -57,14 +58,13 @@ impl ChainMcapSink<BufWriter<File>> {
     }
 }
 
-impl<W: Write + Seek> ChainMcapSink<W> {
+impl<W: Write> ChainMcapSink<W> {
     /// Starts the stream on `w`: schemas, channels, metadata and the static scene.
     ///
     /// # Errors
     /// MCAP and JSON errors.
     pub fn new(w: W, s: &ChainScenario, compression: LogCompression) -> Result<Self, SimError> {
-        let mut writer =
-            compression.apply(mcap::WriteOptions::new()).profile("").chunk_size(Some(4 << 20)).create(w)?;
+        let mut writer = McapWriter::new(w, compression, LIBRARY)?;
         let tf_schema = writer.add_schema(
             "foxglove.FrameTransforms",
             "jsonschema",
@@ -107,13 +107,7 @@ impl<W: Write + Seek> ChainMcapSink<W> {
     fn write(&mut self, channel: u16, log_time: u64, data: &[u8]) -> Result<(), SimError> {
         self.sequence = self.sequence.wrapping_add(1);
         if let Some(w) = self.writer.as_mut() {
-            let header = mcap::records::MessageHeader {
-                channel_id: channel,
-                sequence: self.sequence,
-                log_time,
-                publish_time: log_time,
-            };
-            w.write_to_known_channel(&header, data)?;
+            w.message(channel, self.sequence, log_time, data)?;
         }
         Ok(())
     }
@@ -151,7 +145,7 @@ fn push_array(out: &mut String, values: &[f64]) {
     out.push(']');
 }
 
-impl<W: Write + Seek> ChainSink for ChainMcapSink<W> {
+impl<W: Write> ChainSink for ChainMcapSink<W> {
     fn on_record(&mut self, r: &ChainRecord) -> Result<(), SimError> {
         if let Some(signal) = crate::interrupt::requested() {
             return Err(SimError::Interrupted { signal, t_s: Some(r.t_s) });
@@ -199,7 +193,7 @@ impl<W: Write + Seek> ChainSink for ChainMcapSink<W> {
     }
 }
 
-impl<W: Write + Seek> Drop for ChainMcapSink<W> {
+impl<W: Write> Drop for ChainMcapSink<W> {
     fn drop(&mut self) {
         // An early exit still leaves a readable file; errors here have nowhere to go.
         let _ = self.close(false);

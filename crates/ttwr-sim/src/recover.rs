@@ -2,11 +2,13 @@
 //! finished MCAP file holding every record that could be trusted.
 
 use std::collections::BTreeMap;
-use std::io::{Seek, Write};
+use std::io::Write;
 use std::path::Path;
 
 use crate::error::SimError;
+use crate::mcap_log::{LIBRARY, LogCompression};
 use crate::mcap_read::{self, Event};
+use crate::mcap_write::McapWriter;
 
 /// What a recovery kept.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -31,15 +33,11 @@ pub const RECOVERY_METADATA: &str = "recovery";
 ///
 /// # Errors
 /// `source` is not MCAP at all; MCAP or I/O errors writing `out`.
-pub fn recover_into<W: Write + Seek>(source: &[u8], out: W) -> Result<Recovery, SimError> {
-    let mut writer = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Lz4))
-        .profile("")
-        .chunk_size(Some(4 << 20))
-        .create(out)?;
+pub fn recover_into<W: Write>(source: &[u8], out: W) -> Result<Recovery, SimError> {
+    let mut writer = McapWriter::new(out, LogCompression::Lz4, LIBRARY)?;
     let mut schema_ids: BTreeMap<u16, u16> = BTreeMap::new();
     let mut channel_ids: BTreeMap<u16, u16> = BTreeMap::new();
-    let mut failed: Option<mcap::McapError> = None;
+    let mut failed: Option<std::io::Error> = None;
     let mut messages = 0;
     let end = mcap_read::scan(source, &mut |e| {
         if failed.is_some() {
@@ -58,21 +56,13 @@ pub fn recover_into<W: Write + Seek>(source: &[u8], out: W) -> Result<Recovery, 
             Event::Message(m) => match channel_ids.get(&m.channel_id) {
                 Some(&channel_id) => {
                     messages += 1;
-                    writer.write_to_known_channel(
-                        &mcap::records::MessageHeader {
-                            channel_id,
-                            sequence: m.sequence,
-                            log_time: m.log_time,
-                            publish_time: m.publish_time,
-                        },
-                        m.data,
-                    )
+                    writer.message_with(channel_id, m.sequence, m.log_time, m.publish_time, |out| {
+                        out.extend_from_slice(m.data);
+                    })
                 }
                 None => Ok(()),
             },
-            Event::Metadata(name, metadata) => {
-                writer.write_metadata(&mcap::records::Metadata { name, metadata })
-            }
+            Event::Metadata(name, metadata) => writer.write_metadata(&name, &metadata),
         };
         if let Err(e) = r {
             failed = Some(e);
@@ -98,7 +88,7 @@ pub fn recover_into<W: Write + Seek>(source: &[u8], out: W) -> Result<Recovery, 
     if let Some(p) = &recovery.problem {
         md.insert("problem".to_owned(), p.clone());
     }
-    writer.write_metadata(&mcap::records::Metadata { name: RECOVERY_METADATA.to_owned(), metadata: md })?;
+    writer.write_metadata(RECOVERY_METADATA, &md)?;
     writer.finish()?;
     Ok(recovery)
 }

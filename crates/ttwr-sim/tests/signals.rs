@@ -47,10 +47,10 @@ fn finish(child: Child) -> (i32, String) {
 
 fn long_scenario(dir: &Path) -> PathBuf {
     // Long enough that no run ends before the latest signal (1.53 s) on a fast, idle machine: a
-    // logged 600 s run took about 1.4 s once the engine got faster, and a run that completes
+    // logged 1,500 s run took 1.4 s once the log writer got faster, and a run that completes
     // rightly replaces the earlier log. The log estimate stays under the 2 GiB default limit.
     let p = dir.join("long.toml");
-    std::fs::write(&p, "name = \"long\"\nduration_s = 1500.0\nwindows = [[0.0, 1500.0]]\n").unwrap();
+    std::fs::write(&p, "name = \"long\"\nduration_s = 2500.0\nwindows = [[0.0, 2500.0]]\n").unwrap();
     p
 }
 

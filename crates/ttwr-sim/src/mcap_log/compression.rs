@@ -43,22 +43,6 @@ impl LogCompression {
             LogCompression::Zstd => "zstd",
         }
     }
-
-    /// `options` set to write chunks with this compression. zstd runs on one thread: the log
-    /// already has its own writer thread, and a single-threaded encoder makes the same bytes
-    /// on every machine.
-    pub(crate) fn apply(self, options: mcap::WriteOptions) -> mcap::WriteOptions {
-        match self {
-            LogCompression::None => options.compression(None),
-            LogCompression::Lz4 => options.compression(Some(mcap::Compression::Lz4)),
-            // The option is a u32 that the mcap crate hands to zstd as an i32 (`as i32`): the
-            // two's complement cast carries a negative level through unchanged.
-            LogCompression::Zstd => options
-                .compression(Some(mcap::Compression::Zstd))
-                .compression_level(Self::ZSTD_LEVEL as u32)
-                .compression_threads(0),
-        }
-    }
 }
 
 impl std::str::FromStr for LogCompression {
@@ -90,39 +74,39 @@ mod tests {
         assert_eq!(e.as_deref(), Some("invalid --compression: `brotli`: expected none, lz4 or zstd"));
     }
 
-    /// A zstd log of `data` in one message, written with `options`; its bytes.
-    fn zstd_log(options: mcap::WriteOptions, data: &[u8]) -> Vec<u8> {
-        let mut out = std::io::Cursor::new(Vec::new());
-        let mut w = options.create(&mut out).unwrap_or_else(|e| unreachable!("{e}"));
-        let no_meta = std::collections::BTreeMap::new();
-        let ch = w.add_channel(0, "/x", "raw", &no_meta).unwrap_or_else(|e| unreachable!("{e}"));
-        let header =
-            mcap::records::MessageHeader { channel_id: ch, sequence: 0, log_time: 0, publish_time: 0 };
-        w.write_to_known_channel(&header, data).unwrap_or_else(|e| unreachable!("{e}"));
-        w.finish().unwrap_or_else(|e| unreachable!("{e}"));
-        drop(w);
-        out.into_inner()
-    }
-
-    /// The negative level reaches zstd as a negative level: its chunk is larger than level 1's
-    /// (a wrapped-around u32 would be read as a very high level and be smaller), and it reads
-    /// back.
+    /// The zstd level reaches zstd as it is, negative: the chunk of a log of one message is
+    /// what zstd makes of the chunk's records at [`LogCompression::ZSTD_LEVEL`], larger than
+    /// at level 1 (a wrapped-around or dropped level would not be), and the message reads back
+    /// through an independent reader.
     #[test]
     fn the_zstd_level_reaches_zstd_negative() {
         // Doubles of a slowly varying signal, as the control messages hold: compressible, but
         // not trivially.
         let data: Vec<u8> = (0..20_000).flat_map(|i| (f64::from(i) * 1e-3).sin().to_le_bytes()).collect();
-        let fast = zstd_log(LogCompression::Zstd.apply(mcap::WriteOptions::new()), &data);
-        let level1 =
-            zstd_log(LogCompression::Zstd.apply(mcap::WriteOptions::new()).compression_level(1), &data);
+        let mut w = crate::mcap_write::McapWriter::new(Vec::new(), LogCompression::Zstd, "test")
+            .unwrap_or_else(|e| unreachable!("{e}"));
+        let ch = w
+            .add_channel(0, "/x", "raw", &std::collections::BTreeMap::new())
+            .unwrap_or_else(|e| unreachable!("{e}"));
+        w.message(ch, 0, 0, &data).unwrap_or_else(|e| unreachable!("{e}"));
+        let log = w.finish().unwrap_or_else(|e| unreachable!("{e}"));
+        let summary = mcap::Summary::read(&log).ok().flatten().unwrap_or_else(|| unreachable!("no summary"));
+        let [chunk] = summary.chunk_indexes.as_slice() else { unreachable!("one chunk") };
+        assert_eq!(chunk.compression, "zstd");
+        let end = (chunk.chunk_start_offset + chunk.chunk_length) as usize;
+        let stored = log.get(end - chunk.compressed_size as usize..end).unwrap_or_default();
+        let records = zstd::bulk::decompress(stored, chunk.uncompressed_size as usize).unwrap_or_default();
+        assert_eq!(records.len() as u64, chunk.uncompressed_size);
+        let at_level = |level| zstd::bulk::compress(&records, level).unwrap_or_default();
+        assert_eq!(stored, at_level(LogCompression::ZSTD_LEVEL).as_slice());
         assert!(
-            fast.len() > level1.len(),
+            stored.len() > at_level(1).len(),
             "level {}: {} bytes, level 1: {}",
             LogCompression::ZSTD_LEVEL,
-            fast.len(),
-            level1.len()
+            stored.len(),
+            at_level(1).len()
         );
-        let messages = mcap::MessageStream::new(&fast).unwrap_or_else(|e| unreachable!("{e}"));
+        let messages = mcap::MessageStream::new(&log).unwrap_or_else(|e| unreachable!("{e}"));
         let back: Vec<_> = messages
             .map(|m| m.map(|m| m.data.into_owned()))
             .collect::<Result<_, _>>()

@@ -33,8 +33,11 @@ const QUEUE_SLOTS: usize = 4;
 enum Message {
     /// A control loop: its step and its message's field values.
     Loop { step: u64, values: [f64; FIELDS.len()] },
-    /// A plant sample.
+    /// A plant sample that the sink draws.
     Sample(SampleRecord),
+    /// The time and γ̂ of the latest plant sample, not drawn: the sink's last state when the
+    /// run stops before it draws another.
+    Last { t_s: f64, gamma_hat: Vector4<f64> },
     /// A signal stopped the run at `t_s` with this γ̂ (the result metadata says so).
     Interrupted { signal: i32, t_s: f64, gamma_hat: Vector4<f64> },
     /// The run ended with this summary: finish the file as complete.
@@ -51,8 +54,10 @@ pub struct ThreadedMcapSink {
     writer: Option<JoinHandle<Result<(), SimError>>>,
     /// The sink's 3D-view stride: only the samples it draws cross the queue.
     viz_every: u64,
-    /// The latest sample not sent (not drawn): the sink's last state if the run stops early.
-    unsent: Option<SampleRecord>,
+    /// Time and γ̂ of the latest sample not sent (not drawn): the sink's last state if the run
+    /// stops early. Only these two, not the whole sample: copying a sample at every plant step
+    /// cost 4 % of the simulation thread.
+    unsent: Option<(f64, Vector4<f64>)>,
 }
 
 impl ThreadedMcapSink {
@@ -159,6 +164,7 @@ fn serve<W: Write + Seek>(mut sink: McapSink<W>, queue: &Consumer<Message>) -> R
             match message {
                 Message::Loop { step, values } => sink.write_loop(step, &values)?,
                 Message::Sample(r) => sink.write_sample(&r)?,
+                Message::Last { t_s, gamma_hat } => sink.note_sample(t_s, gamma_hat),
                 Message::Interrupted { signal, t_s, gamma_hat } => {
                     let _ = sink.mark_interrupted(signal, t_s, &gamma_hat);
                 }
@@ -189,7 +195,7 @@ impl Sink for ThreadedMcapSink {
             self.unsent = None;
             self.send(Message::Sample(*r))
         } else {
-            self.unsent = Some(*r);
+            self.unsent = Some((r.t_s, r.gamma_hat));
             Ok(())
         }
     }
@@ -205,10 +211,10 @@ impl Drop for ThreadedMcapSink {
         // An early exit (an error elsewhere, a signal) still waits for the writer, which
         // finishes the file as partial or interrupted, from the last sample (as one thread
         // would); errors here have nowhere to go.
-        if let Some(r) = self.unsent.take()
+        if let Some((t_s, gamma_hat)) = self.unsent.take()
             && self.writer.is_some()
         {
-            let _ = self.send(Message::Sample(r));
+            let _ = self.send(Message::Last { t_s, gamma_hat });
         }
         let _ = self.join();
     }
