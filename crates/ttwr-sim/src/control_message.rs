@@ -222,8 +222,8 @@ pub fn encode(values: &[f64; FIELDS.len()], buf: &mut Vec<u8>) {
 pub fn encode_into(values: &[f64; FIELDS.len()], out: &mut Vec<u8>) {
     // This is the writer thread's hot loop. Every field is written into its slot of room made
     // for the longest message and the end only advances past a present one: no branch on the
-    // data and no capacity check per field. The tag and the double are stored apart, not built
-    // as one array first: reading such an array back stalls on store forwarding.
+    // data and no capacity check per field; the writer passes its open chunk as `out`, so the
+    // message is not copied again.
     let start = out.len();
     out.resize(start + MAX_ENCODED_LEN, 0);
     let mut end = start;
@@ -239,8 +239,7 @@ pub fn encode_into(values: &[f64; FIELDS.len()], out: &mut Vec<u8>) {
 }
 
 /// Writes `tag` and `v` at `end` of `out` and moves `end` past them if `v` is not +0.0. `end`
-/// grows by at most one field per field before, so the slot always fits the room made. The
-/// tag's length is a constant, so that both copies are single stores.
+/// grows by at most one field per field before, so the slot always fits the room made.
 #[inline(always)]
 fn put<const N: usize>(out: &mut [u8], end: &mut usize, tag: [u8; N], v: &f64) {
     let at = *end;

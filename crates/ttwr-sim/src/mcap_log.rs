@@ -3,9 +3,9 @@
 //! `/scene` (JSON) so that the robot moves in Foxglove's 3D panel. Scenario, parameters, gains,
 //! software version and the run's result are MCAP metadata.
 //!
-//! [`McapSink`] writes on the simulation's thread; [`ThreadedMcapSink`] runs the same sink on a
-//! writer thread fed through a bounded queue (what `ttwr-sim` and the Python bindings use), and
-//! writes the same bytes.
+//! [`McapSink`] writes on the simulation's thread, through [`crate::mcap_write::McapWriter`];
+//! [`ThreadedMcapSink`] runs the same sink on a writer thread fed through a bounded queue (what
+//! `ttwr-sim` and the Python bindings use), and writes the same bytes.
 
 use serde_json::json;
 use std::collections::BTreeMap;

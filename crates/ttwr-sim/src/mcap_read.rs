@@ -13,7 +13,7 @@ use std::io::Read;
 /// The 8 bytes that open and close every MCAP file.
 pub const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 
-/// The largest decompressed chunk accepted \[bytes\]: far above the 4 MiB chunks of ttwr-sim,
+/// The largest decompressed chunk accepted \[bytes\]: far above the 512 KiB chunks of ttwr-sim,
 /// far below what could exhaust memory.
 pub const MAX_CHUNK_BYTES: u64 = 256 << 20;
 

@@ -11,7 +11,7 @@ use ttwr_sim::mcap_read::MAGIC;
 use ttwr_sim::recover::{RECOVERY_METADATA, recover_into};
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
 
-/// A real log of `duration_s` of paper-ideal (several 4 MiB chunks from ~7 s on).
+/// A real log of `duration_s` of paper-ideal (a 512 KiB chunk about every 0.9 s).
 fn real_log(duration_s: f64, compression: LogCompression) -> Vec<u8> {
     let mut s = builtin("paper-ideal").unwrap();
     s.duration_s = duration_s;

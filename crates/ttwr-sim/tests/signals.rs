@@ -61,7 +61,7 @@ fn sigint_and_sigterm_finish_the_log_of_run_and_mark_it_interrupted() {
         let scenario = long_scenario(dir.path());
         let log = dir.path().join("long.mcap");
         let child = spawn(&["run", scenario.to_str().unwrap(), "--out", log.to_str().unwrap()]);
-        // After a first chunk (4 MiB uncompressed, ~2 MB on disk) has reached the file.
+        // After the first chunks (512 KiB uncompressed each) have reached the file.
         wait_for(dir.path(), ".incomplete", 2_000_000);
         signal(&child, sig);
         let (status, err) = finish(child);

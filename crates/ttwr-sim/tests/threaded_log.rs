@@ -19,7 +19,7 @@ fn sim(duration_s: f64) -> Simulation {
 
 #[test]
 fn the_threaded_writer_writes_the_single_threaded_file_byte_for_byte() {
-    // 9 s: several 4 MiB chunks uncompressed, and many batches of the writer's queue.
+    // 9 s: several 512 KiB chunks, and many batches of the writer's queue.
     let sim = sim(9.0);
     let dir = tempfile::tempdir().unwrap();
     let mut sizes = Vec::new();

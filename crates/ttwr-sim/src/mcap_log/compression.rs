@@ -1,17 +1,17 @@
-//! The chunk compression of a log: none, LZ4 or zstd, and how each maps onto the MCAP writer's
-//! options.
+//! The chunk compression of a log: none, LZ4 or zstd (what [`crate::mcap_write::McapWriter`]
+//! applies to each chunk).
 
 use crate::error::SimError;
 
 /// Chunk compression of a log. zstd at [`LogCompression::ZSTD_LEVEL`] is the default: on the
 /// 50 s paper-ideal FLDC log (50,001 control messages, 29.2 MB uncompressed) it gives 23.8 MB
-/// against LZ4's 21.5 MB, and a logged run with it takes 1.55× the unlogged run against LZ4's
-/// 2.55× (the `sim` benchmark on the idle 2-core machine, one benchmark run: unlogged 30.8 ms;
-/// on a writer thread, `threaded_*`, none / LZ4 / zstd 39.5 / 78.7 / 47.8 ms; the writer's work
-/// alone, `writer_only_*`, 19.4 / 66.8 / 37.4 ms). Most of a compressed log's time is the codec
-/// as the mcap crate drives it: several small writes per message into a streaming compressor,
-/// and for LZ4 a frame content checksum (XXH32, 14 % of the time) that the chunk's CRC makes
-/// redundant. LZ4 decompresses faster, for a reader that cares.
+/// against LZ4's 21.5 MB, and a logged run with it takes 1.9–2.0× the unlogged run against
+/// LZ4's 2.7–3.0× (the `sim` benchmark on the 2-core dev machine, three runs alternated with
+/// the previous writer, 2026-12-15: unlogged 24.3–26.9 ms; on a writer thread, `threaded_*`,
+/// none / LZ4 / zstd 33.9–35.1 / 69.0–76.8 / 48.8–50.2 ms; the writer's work alone,
+/// `writer_only_*`, 21.9–22.3 / 59.4–62.6 / 37.3–38.6 ms). Each chunk goes to the codec in one
+/// call, so what remains is the codec's own speed on the data: zstd at −14 is about twice as
+/// fast as LZ4 at its default level. LZ4 decompresses faster, for a reader that cares.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LogCompression {
     /// Uncompressed chunks.
@@ -25,11 +25,13 @@ pub enum LogCompression {
 
 impl LogCompression {
     /// The zstd level: −14, one of zstd's negative "fast" levels, chosen for the writer's speed.
-    /// Measured on that log in one session (the writer alone / a logged run on a writer
-    /// thread / size; the unlogged run 30.8 ms): −3 60.4 / 71.5 ms / 20.4 MB, −7 47.5 /
-    /// 59.7 ms / 22.7 MB, −10 38.6 / 49.7 ms / 23.9 MB, −14 37.4 / 47.8 ms / 23.8 MB, −20
-    /// 36.5 / 46.4 ms / 24.2 MB. Past −14 the time barely moves and the log grows; level 1
-    /// makes a 20 % smaller log (19.1 MB) at 87.6 / 98.4 ms.
+    /// Measured on that log (the writer alone / a logged run on a writer thread / size): with
+    /// the streaming writer of the mcap crate, before this writer, against a 30.8 ms unlogged
+    /// run: −3 60.4 / 71.5 ms / 20.4 MB, −7 47.5 / 59.7 ms / 22.7 MB, −10 38.6 / 49.7 ms /
+    /// 23.9 MB, −14 37.4 / 47.8 ms / 23.8 MB, −20 36.5 / 46.4 ms / 24.2 MB, level 1 87.6 /
+    /// 98.4 ms / 19.1 MB. With this writer, against a 24.3 ms unlogged run: −14 35.5 / 47.1 ms
+    /// / 23.8 MB, −30 32.2 / 43.2 ms / 25.3 MB, −100 28.1 / 44.0 ms / 28.0 MB: past −14 the
+    /// logged run barely moves and the log grows.
     pub const ZSTD_LEVEL: i32 = -14;
 
     /// The names accepted by `--compression`, in the order of the help text.
