@@ -19,6 +19,7 @@ pub mod folder_lock;
 pub mod interrupt;
 pub mod limits;
 pub mod log_reader;
+pub mod mcap_format;
 pub mod mcap_log;
 pub mod mcap_read;
 pub mod mcap_write;

@@ -10,20 +10,12 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Read;
 
-/// The 8 bytes that open and close every MCAP file.
-pub const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+pub use crate::mcap_format::MAGIC;
+use crate::mcap_format::{OP_CHANNEL, OP_CHUNK, OP_FOOTER, OP_HEADER, OP_MESSAGE, OP_METADATA, OP_SCHEMA};
 
 /// The largest decompressed chunk accepted \[bytes\]: far above the 512 KiB chunks of ttwr-sim,
 /// far below what could exhaust memory.
 pub const MAX_CHUNK_BYTES: u64 = 256 << 20;
-
-const OP_HEADER: u8 = 0x01;
-const OP_FOOTER: u8 = 0x02;
-const OP_SCHEMA: u8 = 0x03;
-const OP_CHANNEL: u8 = 0x04;
-const OP_MESSAGE: u8 = 0x05;
-const OP_CHUNK: u8 = 0x06;
-const OP_METADATA: u8 = 0x0C;
 
 /// A schema record.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -24,24 +24,11 @@
 use std::collections::BTreeMap;
 use std::io::{self, Write};
 
+use crate::mcap_format::{
+    MAGIC, OP_CHANNEL, OP_CHUNK, OP_CHUNK_INDEX, OP_DATA_END, OP_FOOTER, OP_HEADER, OP_MESSAGE,
+    OP_MESSAGE_INDEX, OP_METADATA, OP_METADATA_INDEX, OP_SCHEMA, OP_STATISTICS, OP_SUMMARY_OFFSET,
+};
 use crate::mcap_log::LogCompression;
-
-/// The 8 bytes that open and close every MCAP file.
-const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
-
-const OP_HEADER: u8 = 0x01;
-const OP_FOOTER: u8 = 0x02;
-const OP_SCHEMA: u8 = 0x03;
-const OP_CHANNEL: u8 = 0x04;
-const OP_MESSAGE: u8 = 0x05;
-const OP_CHUNK: u8 = 0x06;
-const OP_MESSAGE_INDEX: u8 = 0x07;
-const OP_CHUNK_INDEX: u8 = 0x08;
-const OP_STATISTICS: u8 = 0x0B;
-const OP_METADATA: u8 = 0x0C;
-const OP_METADATA_INDEX: u8 = 0x0D;
-const OP_SUMMARY_OFFSET: u8 = 0x0E;
-const OP_DATA_END: u8 = 0x0F;
 
 /// Bytes of a message record before its data: opcode, length, channel, sequence, log and
 /// publish time.
@@ -80,7 +67,10 @@ enum Codec {
 /// An MCAP file being written to `W`. Every record is written in order; nothing is sought back,
 /// so `W` needs only [`Write`]. [`McapWriter::finish`] ends the file; a writer dropped without
 /// it leaves a file without summary and footer, which [`crate::mcap_read`] reads as far as its
-/// last whole chunk (and `ttwr-sim recover` rewrites).
+/// last whole chunk (and `ttwr-sim recover` rewrites). After an error of the output or the codec
+/// every call is refused: the bytes written and the writer's counts may no longer agree, and a
+/// file finished from there would misstate what it holds. An id or a field that is refused
+/// (an unknown channel, a string over 4 GiB) writes nothing and leaves the writer usable.
 pub struct McapWriter<W: Write> {
     out: W,
     /// Bytes written to `out`.
@@ -108,6 +98,9 @@ pub struct McapWriter<W: Write> {
     metadata_count: u32,
     /// A record's body while it is built.
     body: Vec<u8>,
+    /// An output or codec error happened: the bytes written and the state no longer agree, so
+    /// every later call is refused rather than finishing a file that would misstate its content.
+    failed: bool,
 }
 
 fn put_u16(b: &mut Vec<u8>, v: u16) {
@@ -178,6 +171,7 @@ impl<W: Write> McapWriter<W> {
             metadata_indexes: Vec::new(),
             metadata_count: 0,
             body: Vec::new(),
+            failed: false,
         };
         w.emit(MAGIC)?;
         let mut body = std::mem::take(&mut w.body);
@@ -191,7 +185,10 @@ impl<W: Write> McapWriter<W> {
 
     /// Writes `bytes` to the data section.
     fn emit(&mut self, bytes: &[u8]) -> io::Result<()> {
-        self.out.write_all(bytes)?;
+        if let Err(e) = self.out.write_all(bytes) {
+            self.failed = true;
+            return Err(e);
+        }
         self.data_crc.update(bytes);
         self.position += bytes.len() as u64;
         Ok(())
@@ -206,17 +203,42 @@ impl<W: Write> McapWriter<W> {
         self.emit(body)
     }
 
+    /// An error if an earlier call failed on the output or the codec.
+    fn usable(&self) -> io::Result<()> {
+        if self.failed {
+            return Err(io::Error::other("the MCAP writer failed earlier: the file cannot be continued"));
+        }
+        Ok(())
+    }
+
+    /// Runs `step`, marking the writer failed if it fails.
+    fn guarded<T>(&mut self, step: impl FnOnce(&mut Self) -> io::Result<T>) -> io::Result<T> {
+        self.usable()?;
+        let result = step(self);
+        if result.is_err() {
+            self.failed = true;
+        }
+        result
+    }
+
     /// Adds a schema and writes its record; its id (1, 2, …).
     ///
     /// # Errors
     /// I/O errors; more than 65,535 schemas.
     pub fn add_schema(&mut self, name: &str, encoding: &str, data: &[u8]) -> io::Result<u16> {
+        self.usable()?;
         let id = u16::try_from(self.schemas.len() + 1)
             .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "more than 65,535 MCAP schemas"))?;
-        self.finish_chunk()?;
         let schema = Schema { name: name.to_owned(), encoding: encoding.to_owned(), data: data.to_vec() };
         let mut body = std::mem::take(&mut self.body);
-        let written = schema_body(&mut body, id, &schema).and_then(|()| self.emit_record(OP_SCHEMA, &body));
+        // The record is built before anything is written: a field too long for it is refused
+        // with the writer still usable.
+        let written = schema_body(&mut body, id, &schema).and_then(|()| {
+            self.guarded(|w| {
+                w.finish_chunk()?;
+                w.emit_record(OP_SCHEMA, &body)
+            })
+        });
         self.body = body;
         written?;
         self.schemas.push(schema);
@@ -234,6 +256,7 @@ impl<W: Write> McapWriter<W> {
         message_encoding: &str,
         metadata: &BTreeMap<String, String>,
     ) -> io::Result<u16> {
+        self.usable()?;
         if usize::from(schema_id) > self.schemas.len() {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidInput,
@@ -242,7 +265,6 @@ impl<W: Write> McapWriter<W> {
         }
         let id = u16::try_from(self.channels.len())
             .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "more than 65,536 MCAP channels"))?;
-        self.finish_chunk()?;
         let channel = Channel {
             schema_id,
             topic: topic.to_owned(),
@@ -252,8 +274,12 @@ impl<W: Write> McapWriter<W> {
             index: Vec::new(),
         };
         let mut body = std::mem::take(&mut self.body);
-        let written =
-            channel_body(&mut body, id, &channel).and_then(|()| self.emit_record(OP_CHANNEL, &body));
+        let written = channel_body(&mut body, id, &channel).and_then(|()| {
+            self.guarded(|w| {
+                w.finish_chunk()?;
+                w.emit_record(OP_CHANNEL, &body)
+            })
+        });
         self.body = body;
         written?;
         self.channels.push(channel);
@@ -281,6 +307,7 @@ impl<W: Write> McapWriter<W> {
         publish_time: u64,
         encode: impl FnOnce(&mut Vec<u8>),
     ) -> io::Result<()> {
+        self.usable()?;
         let Some(ch) = self.channels.get_mut(usize::from(channel)) else {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidInput,
@@ -300,7 +327,15 @@ impl<W: Write> McapWriter<W> {
         prefix[23..31].copy_from_slice(&publish_time.to_le_bytes());
         self.chunk.extend_from_slice(&prefix);
         encode(&mut self.chunk);
-        let len = (self.chunk.len() - start - 9) as u64;
+        let Some(len) = self.chunk.len().checked_sub(start + 9) else {
+            // The encoder cut into the chunk: the messages before this one are damaged.
+            self.failed = true;
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                "an MCAP message encoder removed bytes of the chunk",
+            ));
+        };
+        let len = len as u64;
         if let Some(slot) = self.chunk.get_mut(start + 1..start + 9) {
             slot.copy_from_slice(&len.to_le_bytes());
         }
@@ -308,7 +343,7 @@ impl<W: Write> McapWriter<W> {
         ch.index.push((log_time, start as u64));
         self.chunk_times = Some(self.chunk_times.map_or((log_time, log_time), |b| widen(b, log_time)));
         self.times = Some(self.times.map_or((log_time, log_time), |b| widen(b, log_time)));
-        if self.chunk.len() >= CHUNK_BYTES { self.finish_chunk() } else { Ok(()) }
+        if self.chunk.len() >= CHUNK_BYTES { self.guarded(Self::finish_chunk) } else { Ok(()) }
     }
 
     /// Compresses and writes the open chunk (if any) and its message indexes, and notes its
@@ -418,13 +453,18 @@ impl<W: Write> McapWriter<W> {
     /// # Errors
     /// I/O errors.
     pub fn write_metadata(&mut self, name: &str, metadata: &BTreeMap<String, String>) -> io::Result<()> {
-        self.finish_chunk()?;
-        let offset = self.position;
+        self.usable()?;
         let mut body = std::mem::take(&mut self.body);
         body.clear();
-        let written = put_str(&mut body, name)
-            .and_then(|()| put_string_map(&mut body, metadata))
-            .and_then(|()| self.emit_record(OP_METADATA, &body));
+        let mut offset = 0;
+        let written =
+            put_str(&mut body, name).and_then(|()| put_string_map(&mut body, metadata)).and_then(|()| {
+                self.guarded(|w| {
+                    w.finish_chunk()?;
+                    offset = w.position;
+                    w.emit_record(OP_METADATA, &body)
+                })
+            });
         self.body = body;
         written?;
         let length = self.position - offset;
@@ -444,6 +484,7 @@ impl<W: Write> McapWriter<W> {
     /// # Errors
     /// I/O errors.
     pub fn finish(mut self) -> io::Result<W> {
+        self.usable()?;
         self.finish_chunk()?;
         let data_crc = std::mem::take(&mut self.data_crc).finalize();
         self.emit_record(OP_DATA_END, &data_crc.to_le_bytes())?;

@@ -246,3 +246,50 @@ fn a_failing_output_is_an_error_wherever_it_fails() {
     }
     assert!(write_some(Failing { left: full }).is_ok(), "exactly enough room");
 }
+
+/// An output that fails its first large write and takes everything else.
+struct FailsOnce {
+    failed: bool,
+}
+
+impl Write for FailsOnce {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if !self.failed && buf.len() > 1_000 {
+            self.failed = true;
+            return Err(std::io::Error::other("disk full"));
+        }
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// After an output error every call is refused, so that a file whose bytes and counts no
+/// longer agree is never finished as if whole (a sink dropped after the error then removes it);
+/// an id that is refused leaves the writer usable.
+#[test]
+fn after_an_output_error_every_call_is_refused() {
+    let mut w = McapWriter::new(FailsOnce { failed: false }, LogCompression::None, "ttwr test").unwrap();
+    let ch = w.add_channel(0, "/x", "raw", &BTreeMap::new()).unwrap();
+    assert!(w.message(ch + 1, 0, 0, b"x").is_err(), "an unknown channel");
+    let first_error = (0..3_000u32).find_map(|i| w.message(ch, i, u64::from(i), &[7u8; 600]).err());
+    assert!(first_error.expect("the first chunk's write fails").to_string().contains("disk full"));
+    let later = [
+        w.message(ch, 0, 0, b"x").err(),
+        w.write_metadata("m", &BTreeMap::new()).err(),
+        w.add_channel(0, "/y", "raw", &BTreeMap::new()).err(),
+        w.add_schema("s", "jsonschema", b"{}").err(),
+    ];
+    for e in later {
+        assert!(e.expect("refused").to_string().contains("failed earlier"));
+    }
+    assert!(w.finish().err().expect("refused").to_string().contains("failed earlier"));
+    // An encoder that cuts into the chunk damages the messages before it: refused likewise.
+    let mut w = McapWriter::new(Vec::new(), LogCompression::Zstd, "ttwr test").unwrap();
+    let ch = w.add_channel(0, "/x", "raw", &BTreeMap::new()).unwrap();
+    w.message(ch, 0, 0, b"first").unwrap();
+    let e = w.message_with(ch, 1, 1, 1, Vec::clear).unwrap_err();
+    assert_eq!(e.kind(), std::io::ErrorKind::InvalidInput);
+    assert!(w.finish().is_err());
+}
