@@ -241,7 +241,11 @@ pub(crate) fn create_log<S>(
     start: impl FnOnce(BufWriter<std::fs::File>) -> Result<S, SimError>,
 ) -> Result<(S, Placement), SimError> {
     let (file, tmp) = atomic::create_temp(path)?;
-    match start(BufWriter::with_capacity(1 << 20, file)) {
+    // The buffer gathers the small records; a chunk (hundreds of KiB) is larger and goes to the
+    // file without being copied into it: a 1 MiB buffer took each chunk in and copied it out
+    // again (`ttwr-sim run paper-ideal --controller fldc`, 8 runs of each alternated: median
+    // 66.9 ms against 62.9 ms with this one, the same file).
+    match start(BufWriter::with_capacity(64 << 10, file)) {
         Ok(sink) => Ok((sink, Placement { tmp, dest: path.to_owned() })),
         Err(e) => {
             let _ = std::fs::remove_file(&tmp);
