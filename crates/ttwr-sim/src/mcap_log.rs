@@ -85,12 +85,13 @@ pub(crate) fn stamp(t_ns: u64) -> serde_json::Value {
     json!({"sec": t_ns / 1_000_000_000, "nsec": t_ns % 1_000_000_000})
 }
 
-/// A number as JSON: Rust's `Display` of a finite f64 is a valid JSON number (never an
-/// exponent, never `inf`); non-finite values, which JSON cannot hold, become null.
+/// A number as JSON: the shortest decimal that reads back as `v` (zmij, the formatter serde_json
+/// itself uses; `1e-7` where Rust's `Display` writes `0.0000001`, both JSON numbers): with
+/// `Display` the log writer alone took 22 ms instead of 19.5 ms on the 50 s paper-ideal log.
+/// Non-finite values, which JSON cannot hold, become null.
 pub(crate) fn write_number(out: &mut String, v: f64) {
-    use std::fmt::Write as _;
     if v.is_finite() {
-        let _ = write!(out, "{v}");
+        out.push_str(zmij::Buffer::new().format_finite(v));
     } else {
         out.push_str("null");
     }
@@ -527,5 +528,50 @@ impl<W: Write> Drop for McapSink<W> {
             let _ = self.mark_interrupted(signal, t, &g);
         }
         let _ = self.close(false);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every finite number is written as a JSON number that reads back to the same bits (signs,
+    /// subnormals, extremes, integers, the angles and positions of a run), and the others as
+    /// null; a whole transform is valid JSON.
+    #[test]
+    fn numbers_are_json_and_read_back_bit_for_bit() {
+        let mut values =
+            vec![0.0, -0.0, 1.0, -1.0, 0.1, 1e-7, 1e21, 123_456_789.0, f64::MAX, f64::MIN_POSITIVE];
+        values.extend([f64::from_bits(1), -f64::from_bits(3), std::f64::consts::PI, 2.0f64.powi(53) + 2.0]);
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        for _ in 0..20_000 {
+            // A xorshift stream of bit patterns: every exponent and mantissa.
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            values.push(f64::from_bits(x));
+        }
+        for v in values.into_iter().filter(|v| v.is_finite()) {
+            let mut out = String::new();
+            write_number(&mut out, v);
+            // JSON's grammar by serde_json; the value by Rust's correctly rounded parser (serde_json's
+            // default one may be off by an ulp, as is its documented trade-off).
+            let json: serde_json::Value =
+                serde_json::from_str(&out).unwrap_or_else(|e| unreachable!("{out}: {e}"));
+            assert!(json.is_number(), "{out} is not a number");
+            let back: f64 = out.parse().unwrap_or_else(|e| unreachable!("{out}: {e}"));
+            assert_eq!(back.to_bits(), v.to_bits(), "{v:e} written as {out}");
+        }
+        for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut out = String::new();
+            write_number(&mut out, v);
+            assert_eq!(out, "null");
+        }
+        let mut out = String::new();
+        write_transform(&mut out, 1_500_000_000, "tractor", 1e-9, -3.25, 0.5);
+        let t: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| unreachable!("{out}: {e}"));
+        assert_eq!(t["translation"]["x"].as_f64(), Some(1e-9));
+        assert_eq!(t["timestamp"]["sec"].as_u64(), Some(1));
+        assert_eq!(t["timestamp"]["nsec"].as_u64(), Some(500_000_000));
     }
 }
