@@ -12,7 +12,7 @@
 //! FLDC log (50,001 control messages) the writer's work alone went from 26 / 74 / 45 ms to
 //! 22 / 60 / 38 ms uncompressed / LZ4 / zstd, and a logged run on a writer thread from 36 / 98
 //! / 60 ms to 34 / 73 / 49 ms (the `sim` benchmark, both builds alternated three times on the
-//! 2-core dev machine; `docs/performance.md`). Chunks of 512 KiB, not the 4 MiB of before: with
+//! 2-core dev machine, before the faster number formatting of the 3D view; `docs/performance.md`). Chunks of 512 KiB, not the 4 MiB of before: with
 //! the simulation on the other core, a logged run with 4 MiB chunks took 45 / 77 / 57 ms.
 //!
 //! The layout follows the MCAP specification (<https://mcap.dev/spec>): magic, header, schema

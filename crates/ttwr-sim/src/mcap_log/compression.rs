@@ -5,11 +5,11 @@ use crate::error::SimError;
 
 /// Chunk compression of a log. zstd at [`LogCompression::ZSTD_LEVEL`] is the default: on the
 /// 50 s paper-ideal FLDC log (50,001 control messages, 29.2 MB uncompressed) it gives 23.8 MB
-/// against LZ4's 21.5 MB, and a logged run with it takes 1.9–2.0× the unlogged run against
-/// LZ4's 2.7–3.0× (the `sim` benchmark on the 2-core dev machine, three runs alternated with
-/// the previous writer, 2026-12-15: unlogged 24.3–26.9 ms; on a writer thread, `threaded_*`,
-/// none / LZ4 / zstd 33.9–35.1 / 69.0–76.8 / 48.8–50.2 ms; the writer's work alone,
-/// `writer_only_*`, 21.9–22.3 / 59.4–62.6 / 37.3–38.6 ms). Each chunk goes to the codec in one
+/// against LZ4's 21.5 MB, and a logged run with it takes 1.7× the unlogged run against LZ4's
+/// 2.7× (the `sim` benchmark on the 2-core dev machine, three runs, 2026-12-15: unlogged
+/// 24.4–24.7 ms; on a writer thread, `threaded_*`, none / LZ4 / zstd 32.6–33.4 / 63.6–67.9 /
+/// 41.2–42.9 ms; the writer's work alone, `writer_only_*`, 19.0–19.9 / 55.6–56.2 /
+/// 34.8–38.3 ms). Each chunk goes to the codec in one
 /// call, so what remains is the codec's own speed on the data: zstd at −14 is about twice as
 /// fast as LZ4 at its default level. LZ4 decompresses faster, for a reader that cares.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
