@@ -327,10 +327,16 @@ impl<W: Write> McapSink<W> {
         Ok(sink)
     }
 
-    fn write(&mut self, channel: u16, log_time: u64, data: &[u8]) -> Result<(), SimError> {
+    /// Writes the next message of `channel`, its data appended by `encode` to the writer's chunk.
+    fn write(
+        &mut self,
+        channel: u16,
+        log_time: u64,
+        encode: impl FnOnce(&mut Vec<u8>),
+    ) -> Result<(), SimError> {
         self.sequence = self.sequence.wrapping_add(1);
         if let Some(w) = self.writer.as_mut() {
-            w.message(channel, self.sequence, log_time, data)?;
+            w.message_with(channel, self.sequence, log_time, log_time, encode)?;
         }
         Ok(())
     }
@@ -350,7 +356,7 @@ impl<W: Write> McapSink<W> {
         let scene = json!({"deletions": [], "entities": [path, trailer, tractor, reference]});
         let bytes = serde_json::to_vec(&scene)?;
         let ch = self.scene;
-        self.write(ch, 0, &bytes)
+        self.write(ch, 0, |out| out.extend_from_slice(&bytes))
     }
 
     fn write_transforms(&mut self, r: &SampleRecord) -> Result<(), SimError> {
@@ -377,7 +383,7 @@ impl<W: Write> McapSink<W> {
         }
         text.push_str("]}");
         let ch = self.tf;
-        let res = self.write(ch, t_ns, text.as_bytes());
+        let res = self.write(ch, t_ns, |out| out.extend_from_slice(text.as_bytes()));
         self.text = text;
         res
     }
@@ -448,15 +454,9 @@ impl<W: Write> McapSink<W> {
     /// # Errors
     /// MCAP and I/O errors.
     pub fn write_loop(&mut self, step: u64, values: &[f64; FIELDS.len()]) -> Result<(), SimError> {
-        self.sequence = self.sequence.wrapping_add(1);
-        let t_ns = ns(step, self.dt_ns);
-        if let Some(w) = self.writer.as_mut() {
-            // Encoded straight into the writer's open chunk.
-            w.message_with(self.control, self.sequence, t_ns, t_ns, |out| {
-                control_message::encode_into(values, out)
-            })?;
-        }
-        Ok(())
+        let ch = self.control;
+        // Encoded straight into the writer's open chunk.
+        self.write(ch, ns(step, self.dt_ns), |out| control_message::encode_into(values, out))
     }
 
     /// Notes the sample and writes its transforms when the 3D view is due: the part of

@@ -12,8 +12,9 @@
 //! FLDC log (50,001 control messages) the writer's work alone went from 26 / 74 / 45 ms to
 //! 22 / 60 / 38 ms uncompressed / LZ4 / zstd, and a logged run on a writer thread from 36 / 98
 //! / 60 ms to 34 / 73 / 49 ms (the `sim` benchmark, both builds alternated three times on the
-//! 2-core dev machine, before the faster number formatting of the 3D view; `docs/performance.md`). Chunks of 512 KiB, not the 4 MiB of before: with
-//! the simulation on the other core, a logged run with 4 MiB chunks took 45 / 77 / 57 ms.
+//! 2-core dev machine, before the faster number formatting of the 3D view;
+//! `docs/performance.md`). Chunks of 512 KiB, not the 4 MiB of before: with the simulation on
+//! the other core, a build with 4 MiB chunks took 45 / 77 / 57 ms logged.
 //!
 //! The layout follows the MCAP specification (<https://mcap.dev/spec>): magic, header, schema
 //! and channel records in the data section before the first message that uses them, chunks each
@@ -221,6 +222,28 @@ impl<W: Write> McapWriter<W> {
         result
     }
 
+    /// Writes a record of the data section outside any chunk (the open one is finished first,
+    /// so that records stay in file order); where it starts. `fill` builds its body before
+    /// anything is written: a field it refuses (too long for MCAP) leaves the writer usable.
+    fn write_data_record(
+        &mut self,
+        op: u8,
+        fill: impl FnOnce(&mut Vec<u8>) -> io::Result<()>,
+    ) -> io::Result<u64> {
+        self.usable()?;
+        let mut body = std::mem::take(&mut self.body);
+        body.clear();
+        let written = fill(&mut body).and_then(|()| {
+            self.guarded(|w| {
+                w.finish_chunk()?;
+                let at = w.position;
+                w.emit_record(op, &body).map(|()| at)
+            })
+        });
+        self.body = body;
+        written
+    }
+
     /// Adds a schema and writes its record; its id (1, 2, …).
     ///
     /// # Errors
@@ -230,17 +253,7 @@ impl<W: Write> McapWriter<W> {
         let id = u16::try_from(self.schemas.len() + 1)
             .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "more than 65,535 MCAP schemas"))?;
         let schema = Schema { name: name.to_owned(), encoding: encoding.to_owned(), data: data.to_vec() };
-        let mut body = std::mem::take(&mut self.body);
-        // The record is built before anything is written: a field too long for it is refused
-        // with the writer still usable.
-        let written = schema_body(&mut body, id, &schema).and_then(|()| {
-            self.guarded(|w| {
-                w.finish_chunk()?;
-                w.emit_record(OP_SCHEMA, &body)
-            })
-        });
-        self.body = body;
-        written?;
+        self.write_data_record(OP_SCHEMA, |b| schema_body(b, id, &schema))?;
         self.schemas.push(schema);
         Ok(id)
     }
@@ -273,15 +286,7 @@ impl<W: Write> McapWriter<W> {
             messages: 0,
             index: Vec::new(),
         };
-        let mut body = std::mem::take(&mut self.body);
-        let written = channel_body(&mut body, id, &channel).and_then(|()| {
-            self.guarded(|w| {
-                w.finish_chunk()?;
-                w.emit_record(OP_CHANNEL, &body)
-            })
-        });
-        self.body = body;
-        written?;
+        self.write_data_record(OP_CHANNEL, |b| channel_body(b, id, &channel))?;
         self.channels.push(channel);
         Ok(id)
     }
@@ -347,11 +352,33 @@ impl<W: Write> McapWriter<W> {
     }
 
     /// Compresses and writes the open chunk (if any) and its message indexes, and notes its
-    /// chunk index for the summary.
+    /// chunk index for the summary. The chunk's buffers are kept for the next chunk, emptied.
     fn finish_chunk(&mut self) -> io::Result<()> {
         let Some((start_time, end_time)) = self.chunk_times.take() else { return Ok(()) };
-        let uncompressed_crc = crc32fast::hash(&self.chunk);
+        let chunk = std::mem::take(&mut self.chunk);
         let mut compressed = std::mem::take(&mut self.compressed);
+        let mut body = std::mem::take(&mut self.body);
+        let written = self.write_chunk(&chunk, (start_time, end_time), &mut compressed, &mut body);
+        self.chunk = chunk;
+        self.chunk.clear();
+        self.compressed = compressed;
+        self.body = body;
+        for ch in &mut self.channels {
+            ch.index.clear();
+        }
+        written
+    }
+
+    /// Writes `chunk` (records spanning `times`) as a chunk record, compressed through
+    /// `compressed`, then its message indexes, and notes its chunk index.
+    fn write_chunk(
+        &mut self,
+        chunk: &[u8],
+        (start_time, end_time): (u64, u64),
+        compressed: &mut Vec<u8>,
+        body: &mut Vec<u8>,
+    ) -> io::Result<()> {
+        let uncompressed_crc = crc32fast::hash(chunk);
         compressed.clear();
         match &mut self.codec {
             Codec::None => {}
@@ -362,88 +389,67 @@ impl<W: Write> McapWriter<W> {
                     .checksum(lz4::ContentChecksum::NoChecksum)
                     .block_mode(lz4::BlockMode::Independent)
                     .block_size(lz4::BlockSize::Max1MB)
-                    .build(compressed)?;
-                encoder.write_all(&self.chunk)?;
+                    .build(std::mem::take(compressed))?;
+                encoder.write_all(chunk)?;
                 let (out, finished) = encoder.finish();
                 finished?;
-                compressed = out;
+                *compressed = out;
             }
             Codec::Zstd(zstd) => {
-                compressed.reserve(zstd::zstd_safe::compress_bound(self.chunk.len()));
-                zstd.compress_to_buffer(self.chunk.as_slice(), &mut compressed)?;
+                compressed.reserve(zstd::zstd_safe::compress_bound(chunk.len()));
+                zstd.compress_to_buffer(chunk, compressed)?;
             }
         }
-        let chunk = std::mem::take(&mut self.chunk);
-        let records: &[u8] = if matches!(self.codec, Codec::None) { &chunk } else { &compressed };
+        let records: &[u8] = if matches!(self.codec, Codec::None) { chunk } else { compressed };
         let chunk_start = self.position;
-        let mut body = std::mem::take(&mut self.body);
         body.clear();
-        put_u64(&mut body, start_time);
-        put_u64(&mut body, end_time);
-        put_u64(&mut body, chunk.len() as u64);
-        put_u32(&mut body, uncompressed_crc);
-        put_str(&mut body, self.compression_name)?;
-        put_u64(&mut body, records.len() as u64);
+        put_u64(body, start_time);
+        put_u64(body, end_time);
+        put_u64(body, chunk.len() as u64);
+        put_u32(body, uncompressed_crc);
+        put_str(body, self.compression_name)?;
+        put_u64(body, records.len() as u64);
         let mut head = [0u8; 9];
         head[0] = OP_CHUNK;
         head[1..].copy_from_slice(&((body.len() + records.len()) as u64).to_le_bytes());
-        let mut written = self.emit(&head).and_then(|()| self.emit(&body)).and_then(|()| self.emit(records));
-        let (compressed_size, uncompressed_size) = (records.len() as u64, chunk.len() as u64);
+        self.emit(&head)?;
+        self.emit(body)?;
+        self.emit(records)?;
         let chunk_length = self.position - chunk_start;
         // The message indexes, one record per channel with messages here, in channel order.
         let index_start = self.position;
         let mut offsets: Vec<(u16, u64)> = Vec::new();
-        for id in 0..self.channels.len() {
-            if written.is_err() {
-                break;
-            }
-            let Some(ch) = self.channels.get_mut(id) else { break };
-            if ch.index.is_empty() {
-                continue;
-            }
-            let index = std::mem::take(&mut ch.index);
-            offsets.push((id as u16, self.position));
-            body.clear();
-            put_u16(&mut body, id as u16);
-            written = len_u32(index.len() * 16, "message index").map(|n| put_u32(&mut body, n));
-            for (t, offset) in &index {
-                put_u64(&mut body, *t);
-                put_u64(&mut body, *offset);
-            }
-            written = written.and_then(|()| self.emit_record(OP_MESSAGE_INDEX, &body));
-            if let Some(ch) = self.channels.get_mut(id) {
-                // Back without its entries, to be filled again by the next chunk.
-                ch.index = index;
-                ch.index.clear();
-            }
+        body.clear();
+        for (id, ch) in self.channels.iter().enumerate().filter(|(_, c)| !c.index.is_empty()) {
+            offsets.push((id as u16, index_start + body.len() as u64));
+            put_record(body, OP_MESSAGE_INDEX, |b| {
+                put_u16(b, id as u16);
+                put_u32(b, len_u32(ch.index.len() * 16, "message index")?);
+                for &(t, offset) in &ch.index {
+                    put_u64(b, t);
+                    put_u64(b, offset);
+                }
+                Ok(())
+            })?;
         }
+        self.emit(body)?;
         let index_length = self.position - index_start;
-        self.body = body;
-        self.compressed = compressed;
-        self.chunk = chunk;
-        self.chunk.clear();
-        written?;
-        let ix = &mut self.chunk_indexes;
-        let at = ix.len();
-        ix.push(OP_CHUNK_INDEX);
-        put_u64(ix, 0);
-        put_u64(ix, start_time);
-        put_u64(ix, end_time);
-        put_u64(ix, chunk_start);
-        put_u64(ix, chunk_length);
-        put_u32(ix, (offsets.len() * 10) as u32);
-        for (id, offset) in offsets {
-            put_u16(ix, id);
-            put_u64(ix, offset);
-        }
-        put_u64(ix, index_length);
-        put_str(ix, self.compression_name)?;
-        put_u64(ix, compressed_size);
-        put_u64(ix, uncompressed_size);
-        let len = (ix.len() - at - 9) as u64;
-        if let Some(slot) = ix.get_mut(at + 1..at + 9) {
-            slot.copy_from_slice(&len.to_le_bytes());
-        }
+        put_record(&mut self.chunk_indexes, OP_CHUNK_INDEX, |ix| {
+            put_u64(ix, start_time);
+            put_u64(ix, end_time);
+            put_u64(ix, chunk_start);
+            put_u64(ix, chunk_length);
+            put_u32(ix, len_u32(offsets.len() * 10, "chunk index")?);
+            for &(id, offset) in &offsets {
+                put_u16(ix, id);
+                put_u64(ix, offset);
+            }
+            put_u64(ix, index_length);
+            put_str(ix, self.compression_name)?;
+            put_u64(ix, records.len() as u64);
+            put_u64(ix, chunk.len() as u64);
+            Ok(())
+        })?;
         self.chunk_count += 1;
         Ok(())
     }
@@ -453,27 +459,16 @@ impl<W: Write> McapWriter<W> {
     /// # Errors
     /// I/O errors.
     pub fn write_metadata(&mut self, name: &str, metadata: &BTreeMap<String, String>) -> io::Result<()> {
-        self.usable()?;
-        let mut body = std::mem::take(&mut self.body);
-        body.clear();
-        let mut offset = 0;
-        let written =
-            put_str(&mut body, name).and_then(|()| put_string_map(&mut body, metadata)).and_then(|()| {
-                self.guarded(|w| {
-                    w.finish_chunk()?;
-                    offset = w.position;
-                    w.emit_record(OP_METADATA, &body)
-                })
-            });
-        self.body = body;
-        written?;
+        let offset = self.write_data_record(OP_METADATA, |b| {
+            put_str(b, name)?;
+            put_string_map(b, metadata)
+        })?;
         let length = self.position - offset;
-        let ix = &mut self.metadata_indexes;
-        ix.push(OP_METADATA_INDEX);
-        put_u64(ix, (8 + 8 + 4 + name.len()) as u64);
-        put_u64(ix, offset);
-        put_u64(ix, length);
-        put_str(ix, name)?;
+        put_record(&mut self.metadata_indexes, OP_METADATA_INDEX, |ix| {
+            put_u64(ix, offset);
+            put_u64(ix, length);
+            put_str(ix, name)
+        })?;
         self.metadata_count += 1;
         Ok(())
     }
@@ -496,32 +491,18 @@ impl<W: Write> McapWriter<W> {
                 groups.push((op, summary_start + from as u64, (summary.len() - from) as u64));
             }
         };
-        let mut body = Vec::new();
         let from = summary.len();
         for (i, schema) in self.schemas.iter().enumerate() {
-            body.clear();
-            schema_body(&mut body, i as u16 + 1, schema)?;
-            record(&mut summary, OP_SCHEMA, &body);
+            put_record(&mut summary, OP_SCHEMA, |b| schema_body(b, i as u16 + 1, schema))?;
         }
         group(&mut summary, OP_SCHEMA, from);
         let from = summary.len();
         for (i, channel) in self.channels.iter().enumerate() {
-            body.clear();
-            channel_body(&mut body, i as u16, channel)?;
-            record(&mut summary, OP_CHANNEL, &body);
+            put_record(&mut summary, OP_CHANNEL, |b| channel_body(b, i as u16, channel))?;
         }
         group(&mut summary, OP_CHANNEL, from);
         let from = summary.len();
-        body.clear();
         let (first, last) = self.times.unwrap_or((0, 0));
-        put_u64(&mut body, self.channels.iter().map(|c| c.messages).sum());
-        put_u16(&mut body, self.schemas.len() as u16);
-        put_u32(&mut body, self.channels.len() as u32);
-        put_u32(&mut body, 0); // attachments
-        put_u32(&mut body, self.metadata_count);
-        put_u32(&mut body, self.chunk_count);
-        put_u64(&mut body, first);
-        put_u64(&mut body, last);
         let counted: Vec<(u16, u64)> = self
             .channels
             .iter()
@@ -529,12 +510,22 @@ impl<W: Write> McapWriter<W> {
             .filter(|(_, c)| c.messages > 0)
             .map(|(i, c)| (i as u16, c.messages))
             .collect();
-        put_u32(&mut body, (counted.len() * 10) as u32);
-        for (id, n) in counted {
-            put_u16(&mut body, id);
-            put_u64(&mut body, n);
-        }
-        record(&mut summary, OP_STATISTICS, &body);
+        put_record(&mut summary, OP_STATISTICS, |b| {
+            put_u64(b, self.channels.iter().map(|c| c.messages).sum());
+            put_u16(b, self.schemas.len() as u16);
+            put_u32(b, self.channels.len() as u32);
+            put_u32(b, 0); // attachments
+            put_u32(b, self.metadata_count);
+            put_u32(b, self.chunk_count);
+            put_u64(b, first);
+            put_u64(b, last);
+            put_u32(b, len_u32(counted.len() * 10, "statistics")?);
+            for &(id, n) in &counted {
+                put_u16(b, id);
+                put_u64(b, n);
+            }
+            Ok(())
+        })?;
         group(&mut summary, OP_STATISTICS, from);
         let from = summary.len();
         summary.extend_from_slice(&self.chunk_indexes);
@@ -544,11 +535,12 @@ impl<W: Write> McapWriter<W> {
         group(&mut summary, OP_METADATA_INDEX, from);
         let summary_offset_start = summary_start + summary.len() as u64;
         for (op, start, length) in groups {
-            summary.extend_from_slice(&[OP_SUMMARY_OFFSET]);
-            put_u64(&mut summary, 17);
-            summary.push(op);
-            put_u64(&mut summary, start);
-            put_u64(&mut summary, length);
+            put_record(&mut summary, OP_SUMMARY_OFFSET, |b| {
+                b.push(op);
+                put_u64(b, start);
+                put_u64(b, length);
+                Ok(())
+            })?;
         }
         summary.push(OP_FOOTER);
         put_u64(&mut summary, 20);
@@ -564,15 +556,29 @@ impl<W: Write> McapWriter<W> {
     }
 }
 
-/// Appends a record (opcode, length, `body`) to `out`.
-fn record(out: &mut Vec<u8>, op: u8, body: &[u8]) {
+/// Appends a record to `out`: its opcode, its length, and the body that `fill` appends. A
+/// body that `fill` refuses leaves `out` as it was.
+fn put_record(
+    out: &mut Vec<u8>,
+    op: u8,
+    fill: impl FnOnce(&mut Vec<u8>) -> io::Result<()>,
+) -> io::Result<()> {
+    let at = out.len();
     out.push(op);
-    put_u64(out, body.len() as u64);
-    out.extend_from_slice(body);
+    put_u64(out, 0);
+    if let Err(e) = fill(out) {
+        out.truncate(at);
+        return Err(e);
+    }
+    let len = (out.len() - at - 9) as u64;
+    if let Some(slot) = out.get_mut(at + 1..at + 9) {
+        slot.copy_from_slice(&len.to_le_bytes());
+    }
+    Ok(())
 }
 
+/// Appends a schema record's body.
 fn schema_body(body: &mut Vec<u8>, id: u16, s: &Schema) -> io::Result<()> {
-    body.clear();
     put_u16(body, id);
     put_str(body, &s.name)?;
     put_str(body, &s.encoding)?;
@@ -581,8 +587,8 @@ fn schema_body(body: &mut Vec<u8>, id: u16, s: &Schema) -> io::Result<()> {
     Ok(())
 }
 
+/// Appends a channel record's body.
 fn channel_body(body: &mut Vec<u8>, id: u16, c: &Channel) -> io::Result<()> {
-    body.clear();
     put_u16(body, id);
     put_u16(body, c.schema_id);
     put_str(body, &c.topic)?;

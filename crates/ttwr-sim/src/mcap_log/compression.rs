@@ -29,7 +29,7 @@ impl LogCompression {
     /// the streaming writer of the mcap crate, before this writer, against a 30.8 ms unlogged
     /// run: −3 60.4 / 71.5 ms / 20.4 MB, −7 47.5 / 59.7 ms / 22.7 MB, −10 38.6 / 49.7 ms /
     /// 23.9 MB, −14 37.4 / 47.8 ms / 23.8 MB, −20 36.5 / 46.4 ms / 24.2 MB, level 1 87.6 /
-    /// 98.4 ms / 19.1 MB. With this writer, against a 24.3 ms unlogged run: −14 35.5 / 47.1 ms
+    /// 98.4 ms / 19.1 MB. With this writer (a build per level), against a 24.3 ms unlogged run: −14 35.5 / 47.1 ms
     /// / 23.8 MB, −30 32.2 / 43.2 ms / 25.3 MB, −100 28.1 / 44.0 ms / 28.0 MB: past −14 the
     /// logged run barely moves and the log grows.
     pub const ZSTD_LEVEL: i32 = -14;

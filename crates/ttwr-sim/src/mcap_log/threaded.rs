@@ -56,7 +56,7 @@ pub struct ThreadedMcapSink {
     viz_every: u64,
     /// Time and γ̂ of the latest sample not sent (not drawn): the sink's last state if the run
     /// stops early. Only these two, not the whole sample: copying a sample at every plant step
-    /// cost 4 % of the simulation thread.
+    /// cost 4 % of the simulation thread's time in a `perf` profile of a threaded run.
     unsent: Option<(f64, Vector4<f64>)>,
 }
 
