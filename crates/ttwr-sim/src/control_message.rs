@@ -110,12 +110,21 @@ pub fn descriptor_set() -> Vec<u8> {
 
 /// The field values of one loop, in [`FIELDS`] order.
 pub fn values(r: &LoopRecord<'_>) -> [f64; FIELDS.len()] {
+    let mut v = [0.0; FIELDS.len()];
+    write_values(r, &mut v);
+    v
+}
+
+/// Writes the field values of one loop, in [`FIELDS`] order, into `out`: what the threaded log
+/// calls to fill its queue's slot in place, without building the array elsewhere and copying it.
+#[inline]
+pub fn write_values(r: &LoopRecord<'_>, out: &mut [f64; FIELDS.len()]) {
     let o = r.out;
     let k = &o.kinematic;
     let rf = &o.reference;
     let p = r.plant_params;
     let flag = |b: bool| if b { 1.0 } else { 0.0 };
-    [
+    *out = [
         r.t_s,
         r.q[0],
         r.q[1],
@@ -185,7 +194,7 @@ pub fn values(r: &LoopRecord<'_>) -> [f64; FIELDS.len()] {
         p.d1_m,
         p.r_m,
         p.b_m,
-    ]
+    ];
 }
 
 /// Fields 1–15 have a one-byte tag (a varint of number·8 + 1 < 128), the others two.

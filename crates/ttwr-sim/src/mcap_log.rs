@@ -197,25 +197,61 @@ pub(crate) fn reference_entity() -> serde_json::Value {
 }
 
 /// The reference path `xy(t)` sampled every 50 ms over `duration_s` (at most 20,000 points).
-pub(crate) fn sampled_path(duration_s: f64, xy: impl Fn(f64) -> (f64, f64)) -> Vec<serde_json::Value> {
+pub(crate) fn sampled_path(duration_s: f64, xy: impl Fn(f64) -> (f64, f64)) -> Vec<(f64, f64)> {
     let n = ((duration_s / 0.05).ceil() as usize).clamp(2, 20_000);
-    (0..=n)
-        .map(|i| {
-            let (x, y) = xy(duration_s * i as f64 / n as f64);
-            json!({"x": x, "y": y, "z": 0.0})
-        })
-        .collect()
+    (0..=n).map(|i| xy(duration_s * i as f64 / n as f64)).collect()
 }
 
-/// The reference path through `points` (world frame).
-pub(crate) fn path_entity(points: Vec<serde_json::Value>) -> serde_json::Value {
+/// Stands for the reference path's points while the scene is serialized: [`scene_json`]
+/// writes the points in its place.
+const PATH_POINTS_MARK: &str = "ttwr:reference-path-points";
+
+/// The reference path (world frame), its points to be written by [`scene_json`].
+fn path_entity() -> serde_json::Value {
     entity(
         "world",
         "reference-path",
         json!([]),
-        json!([line(json!(points), color(0.1, 0.8, 0.2, 0.6), 0.004)]),
+        json!([line(json!(PATH_POINTS_MARK), color(0.1, 0.8, 0.2, 0.6), 0.004)]),
         json!([]),
     )
+}
+
+/// The static scene (`foxglove.SceneUpdate` JSON): the reference path through `path` (world
+/// frame), then `others`. The path's points are written by hand into the serialized scene, as
+/// serde_json writes them (`{"x":…,"y":…,"z":0.0}`, shortest round-trip numbers): as a
+/// `serde_json::Value` each point allocated a map and three keys, and building the scene took
+/// ~2 ms of the simulation thread before a logged 25 ms run could start.
+///
+/// # Errors
+/// JSON errors.
+pub(crate) fn scene_json(
+    path: &[(f64, f64)],
+    others: impl IntoIterator<Item = serde_json::Value>,
+) -> Result<Vec<u8>, SimError> {
+    let mut entities = vec![path_entity()];
+    entities.extend(others);
+    let text = serde_json::to_string(&json!({"deletions": [], "entities": entities}))?;
+    let mark = format!("\"{PATH_POINTS_MARK}\"");
+    let Some((before, after)) = text.split_once(&mark) else {
+        return Err(SimError::Io(std::io::Error::other("the scene's JSON lost the reference path's place")));
+    };
+    let mut out = String::with_capacity(text.len() + 48 * path.len());
+    out.push_str(before);
+    out.push('[');
+    for (i, &(x, y)) in path.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        out.push_str("{\"x\":");
+        write_number(&mut out, x);
+        out.push_str(",\"y\":");
+        write_number(&mut out, y);
+        out.push_str(",\"z\":0.0}");
+    }
+    out.push(']');
+    out.push_str(after);
+    Ok(out.into_bytes())
 }
 
 impl McapSink<BufWriter<File>> {
@@ -349,12 +385,8 @@ impl<W: Write> McapSink<W> {
             let f = flat.sample(t);
             (f.x[0], f.y[0])
         });
-        let trailer = trailer_entity("trailer", g.d1);
-        let tractor = tractor_entity(g.b, g.d0);
-        let reference = reference_entity();
-        let path = path_entity(points);
-        let scene = json!({"deletions": [], "entities": [path, trailer, tractor, reference]});
-        let bytes = serde_json::to_vec(&scene)?;
+        let others = [trailer_entity("trailer", g.d1), tractor_entity(g.b, g.d0), reference_entity()];
+        let bytes = scene_json(&points, others)?;
         let ch = self.scene;
         self.write(ch, 0, |out| out.extend_from_slice(&bytes))
     }
@@ -573,5 +605,36 @@ mod tests {
         assert_eq!(t["translation"]["x"].as_f64(), Some(1e-9));
         assert_eq!(t["timestamp"]["sec"].as_u64(), Some(1));
         assert_eq!(t["timestamp"]["nsec"].as_u64(), Some(500_000_000));
+    }
+
+    /// The scene with its path written by hand is, byte for byte, the scene serde_json writes
+    /// from a `Value` tree with a map per point (as the log was written before), for a path
+    /// through integers, signed zeros, tiny, huge and non-finite numbers and a trajectory's
+    /// points, and with no other entity or several.
+    #[test]
+    fn the_scene_is_what_serde_json_writes_from_values() {
+        let mut path =
+            vec![(0.0, -0.0), (1.0, 2.5), (1e-7, 1e21), (f64::NAN, f64::INFINITY), (f64::MIN_POSITIVE, -3.0)];
+        path.extend(sampled_path(50.0, |t| (0.5 * (0.3 * t).sin(), -1.25 * (0.15 * t).cos())));
+        for others in
+            [vec![], vec![trailer_entity("trailer", 0.3), tractor_entity(0.1, 0.05), reference_entity()]]
+        {
+            let points: Vec<serde_json::Value> =
+                path.iter().map(|&(x, y)| json!({"x": x, "y": y, "z": 0.0})).collect();
+            let by_values = entity(
+                "world",
+                "reference-path",
+                json!([]),
+                json!([line(json!(points), color(0.1, 0.8, 0.2, 0.6), 0.004)]),
+                json!([]),
+            );
+            let mut entities = vec![by_values];
+            entities.extend(others.iter().cloned());
+            let want =
+                serde_json::to_vec(&json!({"deletions": [], "entities": entities})).unwrap_or_default();
+            let got = scene_json(&path, others).unwrap_or_default();
+            assert!(!want.is_empty());
+            assert_eq!(String::from_utf8_lossy(&got), String::from_utf8_lossy(&want));
+        }
     }
 }

@@ -11,13 +11,12 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
-use serde_json::json;
 use ttwr_core::flat::FlatOutput;
 
 use crate::error::SimError;
 use crate::mcap_log::{
     FRAME_TRANSFORMS_SCHEMA, LIBRARY, LogCompression, Placement, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, TF_TOPIC,
-    create_log, finish_log, json_map, path_entity, reference_entity, sampled_path, tractor_entity,
+    create_log, finish_log, json_map, reference_entity, sampled_path, scene_json, tractor_entity,
     trailer_entity, write_number, write_transform,
 };
 use crate::mcap_write::McapWriter;
@@ -120,10 +119,10 @@ impl<W: Write> ChainMcapSink<W> {
             let f = trajectory.sample(t);
             (f.x[0], f.y[0])
         });
-        let mut entities = vec![path_entity(points), tractor_entity(b, 0.0)];
-        entities.extend((1..=s.trailers).map(|i| trailer_entity(&frame(i), length)));
-        entities.push(reference_entity());
-        let bytes = serde_json::to_vec(&json!({"deletions": [], "entities": entities}))?;
+        let mut others = vec![tractor_entity(b, 0.0)];
+        others.extend((1..=s.trailers).map(|i| trailer_entity(&frame(i), length)));
+        others.push(reference_entity());
+        let bytes = scene_json(&points, others)?;
         self.write(channel, 0, &bytes)
     }
 

@@ -28,7 +28,7 @@ const QUEUE_SLOTS: usize = 4;
 
 /// What the simulation thread hands to the writer: fixed-size records, no borrows.
 // Every record is as large as a loop's: boxing the large variant would allocate per loop, and
-// the queue's batches are reused, so the size costs memory once, not time.
+// the queue's slots are reused in place, so the size costs memory once, not time.
 #[allow(clippy::large_enum_variant)]
 enum Message {
     /// A control loop: its step and its message's field values.
@@ -42,6 +42,13 @@ enum Message {
     Interrupted { signal: i32, t_s: f64, gamma_hat: Vector4<f64> },
     /// The run ended with this summary: finish the file as complete.
     End(Box<Summary>),
+}
+
+/// What a queue slot holds before its first use: a loop, the record that fills it in place.
+impl Default for Message {
+    fn default() -> Self {
+        Self::Loop { step: 0, values: [0.0; FIELDS.len()] }
+    }
 }
 
 /// An MCAP log whose encoding, compression and I/O run on a writer thread (see the module
@@ -90,8 +97,14 @@ impl ThreadedMcapSink {
 
     /// Queues `message`; if the writer is gone, its error.
     fn send(&mut self, message: Message) -> Result<(), SimError> {
+        self.send_with(|slot| *slot = message)
+    }
+
+    /// Queues the message that `fill` writes into its queue slot; if the writer is gone, its
+    /// error.
+    fn send_with(&mut self, fill: impl FnOnce(&mut Message)) -> Result<(), SimError> {
         let Some(queue) = self.queue.as_mut() else { return Err(stopped()) };
-        match queue.push(message) {
+        match queue.push_with(fill) {
             Ok(()) => Ok(()),
             Err(record_queue::Disconnected) => self.join().and(Err(stopped())),
         }
@@ -160,15 +173,16 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 /// once; dropping `sink` then finishes its file as partial (or interrupted), as on one thread.
 fn serve<W: Write + Seek>(mut sink: McapSink<W>, queue: &Consumer<Message>) -> Result<(), SimError> {
     while let Some(mut batch) = queue.recv() {
-        for message in batch.drain(..) {
+        // Read in place: the slots go back to the simulation thread to be written again.
+        for message in batch.iter_mut() {
             match message {
-                Message::Loop { step, values } => sink.write_loop(step, &values)?,
-                Message::Sample(r) => sink.write_sample(&r)?,
-                Message::Last { t_s, gamma_hat } => sink.note_sample(t_s, gamma_hat),
+                Message::Loop { step, values } => sink.write_loop(*step, values)?,
+                Message::Sample(r) => sink.write_sample(r)?,
+                Message::Last { t_s, gamma_hat } => sink.note_sample(*t_s, *gamma_hat),
                 Message::Interrupted { signal, t_s, gamma_hat } => {
-                    let _ = sink.mark_interrupted(signal, t_s, &gamma_hat);
+                    let _ = sink.mark_interrupted(*signal, *t_s, gamma_hat);
                 }
-                Message::End(summary) => return sink.end(&summary),
+                Message::End(summary) => return sink.end(summary),
             }
         }
         queue.recycle(batch);
@@ -182,7 +196,15 @@ impl Sink for ThreadedMcapSink {
         if let Some(signal) = crate::interrupt::requested() {
             return Err(self.interrupt(signal, r.t_s, r.gamma_hat));
         }
-        self.send(Message::Loop { step: r.step, values: control_message::values(r) })
+        // Written straight into the slot: a slot last used by a loop (nearly all) is overwritten
+        // field by field, any other is replaced.
+        self.send_with(|slot| match slot {
+            Message::Loop { step, values } => {
+                *step = r.step;
+                control_message::write_values(r, values);
+            }
+            other => *other = Message::Loop { step: r.step, values: control_message::values(r) },
+        })
     }
 
     fn on_sample(&mut self, r: &SampleRecord) -> Result<(), SimError> {
