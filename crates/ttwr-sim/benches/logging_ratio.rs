@@ -5,12 +5,15 @@
 //! turns round by round, so that a noisy machine slows them alike; it prints, per case, the min
 //! and median wall time, their ratios to the unlogged run's, and the simulation thread's own CPU
 //! time (Linux), which tells what logging costs that thread from what it waits for the writer.
+//! One more case writes into memory that earlier runs already wrote (`threaded_mapped_*`): the
+//! writer's own work without the kernel's first mapping of the output's pages.
 //!
 //!     cargo bench -p ttwr-sim --bench logging_ratio [-- ROUNDS]
 
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
-use std::io::Cursor;
+use std::io::{Cursor, Seek, SeekFrom, Write};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 use ttwr_sim::builtins::builtin;
 use ttwr_sim::mcap_log::{LogCompression, McapSink, ThreadedMcapSink};
@@ -32,10 +35,31 @@ fn thread_cpu_ms() -> Option<f64> {
     None
 }
 
+/// An output buffer kept from one run to the next, so that its pages stay mapped.
+#[derive(Clone, Default)]
+struct Kept(Arc<Mutex<Vec<u8>>>);
+
+impl Write for Kept {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.lock().map_err(|_| std::io::Error::other("poisoned"))?.extend_from_slice(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl Seek for Kept {
+    fn seek(&mut self, _pos: SeekFrom) -> std::io::Result<u64> {
+        Err(std::io::Error::other("the log writer does not seek"))
+    }
+}
+
 #[derive(Clone, Copy)]
 enum Target {
     Unlogged,
     Memory(LogCompression),
+    Mapped(LogCompression),
     File(LogCompression),
 }
 
@@ -43,6 +67,7 @@ fn name(t: Target) -> String {
     match t {
         Target::Unlogged => "unlogged".into(),
         Target::Memory(c) => format!("threaded_memory_{}", c.name()),
+        Target::Mapped(c) => format!("threaded_mapped_{}", c.name()),
         Target::File(c) => format!("threaded_file_{}", c.name()),
     }
 }
@@ -63,10 +88,17 @@ fn main() {
         targets.push(Target::Memory(c));
         targets.push(Target::File(c));
     }
+    targets.push(Target::Mapped(LogCompression::Zstd));
+    let kept = Kept::default();
+    kept.0.lock().unwrap().resize(40 << 20, 1);
     let mut wall = vec![Vec::new(); targets.len()];
     let mut cpu = vec![Vec::new(); targets.len()];
     for round in 0..=rounds {
         for (k, &target) in targets.iter().enumerate() {
+            // Each file case writes a new file: the previous one is deleted here, untimed (its
+            // release is the kernel's work, ~12 ms for 24 MB on the 2-core machine's ext4, and
+            // would otherwise be timed in a later case).
+            let _ = std::fs::remove_file(&path);
             let (start, cpu_start) = (Instant::now(), thread_cpu_ms());
             match target {
                 Target::Unlogged => {
@@ -75,6 +107,11 @@ fn main() {
                 Target::Memory(c) => {
                     let sink = McapSink::with_compression(Cursor::new(Vec::with_capacity(40 << 20)), &sim, c)
                         .unwrap();
+                    sim.run(&mut ThreadedMcapSink::spawn(sink).unwrap()).unwrap();
+                }
+                Target::Mapped(c) => {
+                    kept.0.lock().unwrap().clear();
+                    let sink = McapSink::with_compression(kept.clone(), &sim, c).unwrap();
                     sim.run(&mut ThreadedMcapSink::spawn(sink).unwrap()).unwrap();
                 }
                 Target::File(c) => {

@@ -38,6 +38,7 @@ pub mod sim;
 pub mod stepper;
 pub mod summary;
 pub mod trajectory;
+pub mod writeback;
 
 pub use choice::{ControllerChoice, Mode};
 pub use error::SimError;

@@ -9,7 +9,6 @@
 
 use serde_json::json;
 use std::collections::BTreeMap;
-use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use ttwr_core::flat::FlatOutput;
@@ -28,6 +27,11 @@ use crate::mcap_write::McapWriter;
 use crate::record::{LoopRecord, SampleRecord, Sink};
 use crate::sim::Simulation;
 use crate::summary::Summary;
+use crate::writeback::WritebackFile;
+
+/// What a log file is written through: a buffer for the small records, and a file that starts
+/// the write-back of its data as they come ([`WritebackFile`]).
+pub type LogFile = BufWriter<WritebackFile>;
 
 /// The library named in every ttwr log's MCAP header.
 pub(crate) const LIBRARY: &str = concat!("ttwr-sim ", env!("CARGO_PKG_VERSION"));
@@ -254,7 +258,7 @@ pub(crate) fn scene_json(
     Ok(out.into_bytes())
 }
 
-impl McapSink<BufWriter<File>> {
+impl McapSink<LogFile> {
     /// Creates the file at `path` for `sim`.
     ///
     /// # Errors
@@ -275,14 +279,14 @@ impl McapSink<BufWriter<File>> {
 /// that cannot start leaves no file behind. The one way every ttwr log begins.
 pub(crate) fn create_log<S>(
     path: &Path,
-    start: impl FnOnce(BufWriter<std::fs::File>) -> Result<S, SimError>,
+    start: impl FnOnce(LogFile) -> Result<S, SimError>,
 ) -> Result<(S, Placement), SimError> {
     let (file, tmp) = atomic::create_temp(path)?;
     // The buffer gathers the small records; a chunk (hundreds of KiB) is larger and goes to the
     // file without being copied into it: a 1 MiB buffer took each chunk in and copied it out
     // again (`ttwr-sim run paper-ideal --controller fldc`, 8 runs of each alternated: median
     // 66.9 ms against 62.9 ms with this one, the same file).
-    match start(BufWriter::with_capacity(64 << 10, file)) {
+    match start(BufWriter::with_capacity(64 << 10, WritebackFile::new(file))) {
         Ok(sink) => Ok((sink, Placement { tmp, dest: path.to_owned() })),
         Err(e) => {
             let _ = std::fs::remove_file(&tmp);

@@ -7,16 +7,15 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::Path;
 
 use ttwr_core::flat::FlatOutput;
 
 use crate::error::SimError;
 use crate::mcap_log::{
-    FRAME_TRANSFORMS_SCHEMA, LIBRARY, LogCompression, Placement, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, TF_TOPIC,
-    create_log, finish_log, json_map, reference_entity, sampled_path, scene_json, tractor_entity,
+    FRAME_TRANSFORMS_SCHEMA, LIBRARY, LogCompression, LogFile, Placement, SCENE_TOPIC, SCENE_UPDATE_SCHEMA,
+    TF_TOPIC, create_log, finish_log, json_map, reference_entity, sampled_path, scene_json, tractor_entity,
     trailer_entity, write_number, write_transform,
 };
 use crate::mcap_write::McapWriter;
@@ -45,7 +44,7 @@ pub struct ChainMcapSink<W: Write> {
     placement: Option<Placement>,
 }
 
-impl ChainMcapSink<BufWriter<File>> {
+impl ChainMcapSink<LogFile> {
     /// Creates the log at `path` (written as a temporary file until the run ends).
     ///
     /// # Errors

@@ -4,8 +4,7 @@
 //! encoding, chunk compression, file I/O), so the file is byte for byte the one the
 //! single-threaded sink writes with the same settings.
 
-use std::fs::File;
-use std::io::{BufWriter, Seek, Write};
+use std::io::{Seek, Write};
 use std::path::Path;
 use std::thread::JoinHandle;
 
@@ -77,7 +76,7 @@ impl ThreadedMcapSink {
         sim: &Simulation<F>,
         compression: LogCompression,
     ) -> Result<Self, SimError> {
-        let sink: McapSink<BufWriter<File>> = McapSink::create(path, sim, compression)?;
+        let sink: McapSink<super::LogFile> = McapSink::create(path, sim, compression)?;
         Self::spawn(sink).map_err(|e| SimError::in_file(path, e))
     }
 
