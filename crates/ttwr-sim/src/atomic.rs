@@ -60,9 +60,11 @@ pub fn place(tmp: &Path, dest: &Path) -> Result<(), SimError> {
 }
 
 /// The file at `dest`, if any, opened so that replacing its name does not free it yet (Unix;
-/// elsewhere an open file may not be replaced, so nothing is held).
+/// elsewhere an open file may not be replaced, so nothing is held). Only a regular file is
+/// opened: a named pipe would block the open, and a link's target is not what the rename frees.
 fn held_for_release(dest: &Path) -> Option<File> {
-    if cfg!(unix) { File::open(dest).ok().filter(|f| f.metadata().is_ok_and(|m| m.is_file())) } else { None }
+    let regular = std::fs::symlink_metadata(dest).is_ok_and(|m| m.file_type().is_file());
+    if cfg!(unix) && regular { File::open(dest).ok() } else { None }
 }
 
 /// Closes a replaced file on a thread of its own, so that the kernel frees it there; where no
@@ -125,6 +127,37 @@ mod tests {
                 assert_eq!(got, want, "an open reader of the replaced file reads it whole");
             }
             reader = Some((File::open(&dest).unwrap(), bytes));
+        }
+        // A link in the way is replaced itself; its target stays as it was.
+        let target = dir.path().join("target.bin");
+        std::fs::write(&target, b"kept").unwrap();
+        #[cfg(unix)]
+        {
+            let link = dir.path().join("link.mcap");
+            std::os::unix::fs::symlink(&target, &link).unwrap();
+            write(&link, b"new").unwrap();
+            assert_eq!(std::fs::read(&link).unwrap(), b"new");
+            assert!(!std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+            assert_eq!(std::fs::read(&target).unwrap(), b"kept");
+        }
+        // A named pipe in the way is replaced without being opened (an open would wait for a
+        // writer forever).
+        #[cfg(target_os = "linux")]
+        {
+            let fifo = dir.path().join("pipe.mcap");
+            let c = std::ffi::CString::new(fifo.as_os_str().as_encoded_bytes()).unwrap();
+            // SAFETY: mkfifo reads the NUL-terminated path `c` and nothing else.
+            #[allow(unsafe_code)]
+            let made = unsafe { libc::mkfifo(c.as_ptr(), 0o600) } == 0;
+            assert!(made);
+            let (tx, rx) = std::sync::mpsc::channel();
+            let path = fifo.clone();
+            std::thread::spawn(move || {
+                let _ = tx.send(write(&path, b"log").map_err(|e| e.to_string()));
+            });
+            let placed = rx.recv_timeout(std::time::Duration::from_secs(10));
+            assert_eq!(placed, Ok(Ok(())), "placing over a pipe must not wait");
+            assert_eq!(std::fs::read(&fifo).unwrap(), b"log");
         }
         let folder = dir.path().join("taken");
         std::fs::create_dir(&folder).unwrap();
