@@ -43,7 +43,7 @@ pub fn create_temp(dest: &Path) -> Result<(File, PathBuf), SimError> {
 /// Moves the finished temporary file `tmp` to `dest`: its data reach the disk first, so that
 /// `dest` is always either the old file or the new one, whole.
 ///
-/// An earlier file at `dest` is released after the rename, off the caller's thread (Unix): the
+/// An earlier file at `dest` is released after the rename, off the caller's thread (Linux): the
 /// rename that replaced a 24 MB log took 12 ms of the writer thread (`strace -T`, the 2-core
 /// machine's ext4), the kernel freeing the old file's pages and blocks, while one onto a new
 /// name took 0.04 ms. Held open across the rename, the old file is freed when a short-lived
@@ -59,12 +59,25 @@ pub fn place(tmp: &Path, dest: &Path) -> Result<(), SimError> {
     Ok(())
 }
 
-/// The file at `dest`, if any, opened so that replacing its name does not free it yet (Unix;
-/// elsewhere an open file may not be replaced, so nothing is held). Only a regular file is
-/// opened: a named pipe would block the open, and a link's target is not what the rename frees.
+/// The file at `dest`, if any, opened so that replacing its name does not free it yet (Linux;
+/// elsewhere nothing is held, and the rename frees it as before). Only a regular file is held:
+/// the one open neither blocks (`O_NONBLOCK`: a named pipe there would wait for a writer) nor
+/// follows a link (`O_NOFOLLOW`: the rename replaces the link, not its target), so nothing
+/// swapped in between a check and the open can stall the writer.
+#[cfg(target_os = "linux")]
 fn held_for_release(dest: &Path) -> Option<File> {
-    let regular = std::fs::symlink_metadata(dest).is_ok_and(|m| m.file_type().is_file());
-    if cfg!(unix) && regular { File::open(dest).ok() } else { None }
+    use std::os::unix::fs::OpenOptionsExt;
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK | libc::O_NOFOLLOW)
+        .open(dest)
+        .ok()?;
+    file.metadata().is_ok_and(|m| m.is_file()).then_some(file)
+}
+
+#[cfg(not(target_os = "linux"))]
+fn held_for_release(_dest: &Path) -> Option<File> {
+    None
 }
 
 /// Closes a replaced file on a thread of its own, so that the kernel frees it there; where no

@@ -16,8 +16,9 @@
 //! 0.1 ms with a consumer that never sleeps. So an idle consumer sleeps at most [`POLL`] and
 //! looks again, and the producer wakes it only when the queue is full; a blocked producer is
 //! woken only once half the slots are free again. The cost is a consumer that wakes every
-//! [`POLL`] while the producer has nothing for it, and a delay of at most [`POLL`] before it
-//! sees a batch, within the room of the queue.
+//! [`POLL`] while the producer has nothing for it (less often while nothing comes: each empty
+//! look doubles its sleep up to [`POLL_MAX`]), and a delay of at most [`POLL_MAX`] before it sees
+//! a batch, within the room of the queue.
 
 use std::collections::VecDeque;
 use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
@@ -88,7 +89,7 @@ impl<T> Shared<T> {
     }
 }
 
-/// The producing end.
+/// The producing end. Dropping it drops a part-filled batch: [`Producer::flush`] first.
 pub(crate) struct Producer<T> {
     batch: Batch<T>,
     batch_len: usize,
