@@ -59,8 +59,13 @@ pub fn place(tmp: &Path, dest: &Path) -> Result<(), SimError> {
     Ok(())
 }
 
+/// Below this size a replaced file is freed by the rename itself: starting a thread costs more
+/// than freeing a few pages (a run's summary, a small log).
+const RELEASE_APART_BYTES: u64 = 1 << 20;
+
 /// The file at `dest`, if any, opened so that replacing its name does not free it yet (Linux;
-/// elsewhere nothing is held, and the rename frees it as before). Only a regular file is held:
+/// elsewhere nothing is held, and the rename frees it as before). Only a regular file of at
+/// least [`RELEASE_APART_BYTES`] is held:
 /// the one open neither blocks (`O_NONBLOCK`: a named pipe there would wait for a writer) nor
 /// follows a link (`O_NOFOLLOW`: the rename replaces the link, not its target), so nothing
 /// swapped in between a check and the open can stall the writer.
@@ -72,7 +77,7 @@ fn held_for_release(dest: &Path) -> Option<File> {
         .custom_flags(libc::O_NONBLOCK | libc::O_NOFOLLOW)
         .open(dest)
         .ok()?;
-    file.metadata().is_ok_and(|m| m.is_file()).then_some(file)
+    file.metadata().is_ok_and(|m| m.is_file() && m.len() >= RELEASE_APART_BYTES).then_some(file)
 }
 
 #[cfg(not(target_os = "linux"))]
@@ -131,7 +136,8 @@ mod tests {
         let dest = dir.path().join("run.mcap");
         let mut reader: Option<(File, Vec<u8>)> = None;
         for k in 0..20u8 {
-            let bytes = vec![k; 200_000 + 37_000 * usize::from(k % 5)];
+            // Sizes on both sides of RELEASE_APART_BYTES: freed by the rename, and apart.
+            let bytes = vec![k; 200_000 + 600_000 * usize::from(k % 5)];
             write(&dest, &bytes).unwrap();
             assert_eq!(std::fs::read(&dest).unwrap(), bytes, "replacement {k}");
             if let Some((mut old, want)) = reader.take() {

@@ -12,8 +12,9 @@
 //! **No wake-up per batch.** Handing a batch to a consumer asleep in a channel costs the
 //! producer a system call that wakes the other core (`futex`, and in a virtual machine an
 //! interrupt between virtual CPUs): on the 2-core machine that was 2.3 ms of the simulation
-//! thread's 50 s paper-ideal run (195 batches), nine tenths of its logging overhead, against
-//! 0.1 ms with a consumer that never sleeps. So an idle consumer sleeps at most [`POLL`] and
+//! thread's 50 s paper-ideal run (195 batches), against ~0.1 ms with a consumer that never
+//! sleeps and 1.3–1.5 ms for writing the records themselves (temporary programs timing the
+//! simulation thread's CPU time, not kept). So an idle consumer sleeps at most [`POLL`] and
 //! looks again, and the producer wakes it only when the queue is full; a blocked producer is
 //! woken only once half the slots are free again. The cost is a consumer that wakes every
 //! [`POLL`] while the producer has nothing for it (less often while nothing comes: each empty
