@@ -5,7 +5,8 @@
 //! (`paper_ideal_fldc_sampled_50s`: control every 33 ms, plant every 1 ms). The writer thread's
 //! work alone (`writer_only_fldc_continuous_50s/*`): the run's records, captured once, encoded
 //! and written by an [`McapSink`] into a reused buffer; its time / 50,001 loops is the writer's
-//! CPU time per loop record.
+//! CPU time per loop record. The zstd codec alone on that log's bytes for several hash-table
+//! sizes (`zstd_codec_50s/*`, the choice of [`LogCompression::ZSTD_HASH_LOG`]).
 
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
@@ -78,6 +79,7 @@ fn benches(c: &mut Criterion) {
     }
     group.finish();
     writer_only(c, &sim);
+    zstd_codec(c, &sim);
     // Sampled-data FLDC (33 ms control period, 1 ms plant steps) against the continuous run
     // above: the controller is evaluated once per period instead of at every RK4 stage.
     let sampled = Simulation::new(&scenario, ControllerChoice::Fldc, Mode::Sampled).unwrap();
@@ -152,6 +154,38 @@ fn replay<F: ttwr_core::flat::FlatOutput<f64> + Clone>(
     sink.finish().unwrap();
     drop(sink);
     *out = buf.into_inner();
+}
+
+/// The zstd codec alone on the run's uncompressed log, in pieces of the writer's chunk size, at
+/// [`LogCompression::ZSTD_LEVEL`] with hash logs 13 (the level's own), 12, 11 (the log's,
+/// [`LogCompression::ZSTD_HASH_LOG`]), 10 and 9: each case first prints the compressed size.
+fn zstd_codec<F: ttwr_core::flat::FlatOutput<f64> + Clone>(c: &mut Criterion, sim: &Simulation<F>) {
+    let mut log = Cursor::new(Vec::new());
+    sim.run(&mut McapSink::with_compression(&mut log, sim, LogCompression::None).unwrap()).unwrap();
+    let log = log.into_inner();
+    let chunks: Vec<&[u8]> = log.chunks(ttwr_sim::mcap_write::CHUNK_BYTES).collect();
+    let mut group = c.benchmark_group("zstd_codec_50s");
+    group.sample_size(20);
+    for hash_log in [13, 12, 11, 10, 9] {
+        let mut compressor = zstd::bulk::Compressor::new(LogCompression::ZSTD_LEVEL).unwrap();
+        compressor.set_parameter(zstd::stream::raw::CParameter::HashLog(hash_log)).unwrap();
+        let mut out = Vec::with_capacity(zstd::zstd_safe::compress_bound(ttwr_sim::mcap_write::CHUNK_BYTES));
+        let mut compress_all = |compressor: &mut zstd::bulk::Compressor<'_>| {
+            let mut size = 0;
+            for chunk in &chunks {
+                out.clear();
+                compressor.compress_to_buffer(chunk, &mut out).unwrap();
+                size += out.len();
+            }
+            size
+        };
+        let size = std::cell::OnceCell::new();
+        group.bench_function(format!("hash_log_{hash_log}"), |b| {
+            size.get_or_init(|| eprintln!("hash log {hash_log}: {} bytes", compress_all(&mut compressor)));
+            b.iter(|| compress_all(&mut compressor))
+        });
+    }
+    group.finish();
 }
 
 criterion_group!(sim_benches, benches);

@@ -8,6 +8,9 @@ use prost_types::{DescriptorProto, FieldDescriptorProto, FileDescriptorProto, Fi
 
 use crate::record::LoopRecord;
 
+mod encoder;
+pub use encoder::{Encoder, MAX_ENCODED_LEN, encode};
+
 /// Protobuf message name (the MCAP schema name).
 pub const SCHEMA_NAME: &str = "ttwr.ControlLoop";
 
@@ -195,70 +198,6 @@ pub fn write_values(r: &LoopRecord<'_>, out: &mut [f64; FIELDS.len()]) {
         p.r_m,
         p.b_m,
     ];
-}
-
-/// Fields 1–15 have a one-byte tag (a varint of number·8 + 1 < 128), the others two.
-const SHORT_TAGS: usize = 15;
-
-/// The longest encoding of a message: every field present.
-pub const MAX_ENCODED_LEN: usize = SHORT_TAGS * 9 + (FIELDS.len() - SHORT_TAGS) * 10;
-
-/// Each field's tag (varint of number·8 + 1, wire type 64-bit), the one-byte ones in the first
-/// byte: built at compile time, so that the encoder does no varint arithmetic.
-const TAGS: [[u8; 2]; FIELDS.len()] = {
-    let mut tags = [[0u8; 2]; FIELDS.len()];
-    let mut i = 0;
-    while i < FIELDS.len() {
-        let tag = ((i as u32 + 1) << 3) | 1;
-        tags[i] = if tag < 0x80 { [tag as u8, 0] } else { [(tag as u8 & 0x7f) | 0x80, (tag >> 7) as u8] };
-        i += 1;
-    }
-    tags
-};
-
-/// Writes the protobuf encoding of `values` to `buf` (cleared first): for each field that is
-/// not +0.0 a tag (varint of number·8 + 1, wire type 64-bit) and the little-endian double.
-/// +0.0 is left out, as proto3 does (every reader decodes an absent double as +0.0; a quarter
-/// of the fields of an FLDC run are zero: γ̂, γ̂̇, the robust torque, the disturbance, d0, the
-/// saturation flags); −0.0, NaN and ±∞ are written, so every value reads back bit for bit.
-pub fn encode(values: &[f64; FIELDS.len()], buf: &mut Vec<u8>) {
-    buf.clear();
-    encode_into(values, buf);
-}
-
-/// Appends the protobuf encoding of `values` to `out`, as [`encode`] writes it: what the log
-/// writer calls to encode a message straight into its chunk.
-pub fn encode_into(values: &[f64; FIELDS.len()], out: &mut Vec<u8>) {
-    // This is the writer thread's hot loop. Every field is written into its slot of room made
-    // for the longest message and the end only advances past a present one: no branch on the
-    // data and no capacity check per field; the writer passes its open chunk as `out`, so the
-    // message is not copied again.
-    let start = out.len();
-    out.resize(start + MAX_ENCODED_LEN, 0);
-    let mut end = start;
-    let (short, long) = values.split_at(SHORT_TAGS);
-    let (short_tags, long_tags) = TAGS.split_at(SHORT_TAGS);
-    for (v, tag) in short.iter().zip(short_tags) {
-        put(out, &mut end, [tag[0]], v);
-    }
-    for (v, tag) in long.iter().zip(long_tags) {
-        put(out, &mut end, *tag, v);
-    }
-    out.truncate(end);
-}
-
-/// Writes `tag` and `v` at `end` of `out` and moves `end` past them if `v` is not +0.0. `end`
-/// grows by at most one field per field before, so the slot always fits the room made.
-#[inline(always)]
-fn put<const N: usize>(out: &mut [u8], end: &mut usize, tag: [u8; N], v: &f64) {
-    let at = *end;
-    if let Some(slot) = out.get_mut(at..at + N) {
-        slot.copy_from_slice(&tag);
-    }
-    if let Some(slot) = out.get_mut(at + N..at + N + 8) {
-        slot.copy_from_slice(&v.to_le_bytes());
-    }
-    *end += usize::from(v.to_bits() != 0) * (N + 8);
 }
 
 /// Decodes a message written by [`encode`] (or any protobuf encoder of the same schema): fields

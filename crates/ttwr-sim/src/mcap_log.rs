@@ -55,6 +55,8 @@ pub(crate) const SCENE_UPDATE_SCHEMA: &str = r#"{"title":"foxglove.SceneUpdate",
 pub struct McapSink<W: Write> {
     writer: Option<McapWriter<W>>,
     control: u16,
+    /// The control messages' encoder, which keeps the last message's layout.
+    control_encoder: control_message::Encoder,
     tf: u16,
     scene: u16,
     sequence: u32,
@@ -352,6 +354,7 @@ impl<W: Write> McapSink<W> {
         let mut sink = Self {
             writer: Some(writer),
             control,
+            control_encoder: control_message::Encoder::default(),
             tf,
             scene,
             sequence: 0,
@@ -374,11 +377,7 @@ impl<W: Write> McapSink<W> {
         log_time: u64,
         encode: impl FnOnce(&mut Vec<u8>),
     ) -> Result<(), SimError> {
-        self.sequence = self.sequence.wrapping_add(1);
-        if let Some(w) = self.writer.as_mut() {
-            w.message_with(channel, self.sequence, log_time, log_time, encode)?;
-        }
-        Ok(())
+        put_message(&mut self.writer, &mut self.sequence, channel, log_time, encode)
     }
 
     fn write_scene<F: FlatOutput<f64> + Clone>(&mut self, sim: &Simulation<F>) -> Result<(), SimError> {
@@ -474,6 +473,23 @@ pub fn incomplete_tag() -> &'static str {
     if crate::interrupt::requested().is_some() { "interrupted" } else { "partial" }
 }
 
+/// Writes the next message of `channel` to `writer` (none once finished), numbered by
+/// `sequence`, its data appended by `encode` to the writer's chunk: [`McapSink`]'s writing, apart
+/// from the sink so that an encoder of the sink's can be borrowed beside it.
+fn put_message<W: Write>(
+    writer: &mut Option<McapWriter<W>>,
+    sequence: &mut u32,
+    channel: u16,
+    log_time: u64,
+    encode: impl FnOnce(&mut Vec<u8>),
+) -> Result<(), SimError> {
+    *sequence = sequence.wrapping_add(1);
+    if let Some(w) = writer.as_mut() {
+        w.message_with(channel, *sequence, log_time, log_time, encode)?;
+    }
+    Ok(())
+}
+
 pub(crate) fn json_map(v: &serde_json::Value) -> BTreeMap<String, String> {
     match v {
         serde_json::Value::Object(m) => m.iter().map(|(k, v)| (k.clone(), v.to_string())).collect(),
@@ -490,9 +506,11 @@ impl<W: Write> McapSink<W> {
     /// # Errors
     /// MCAP and I/O errors.
     pub fn write_loop(&mut self, step: u64, values: &[f64; FIELDS.len()]) -> Result<(), SimError> {
-        let ch = self.control;
-        // Encoded straight into the writer's open chunk.
-        self.write(ch, ns(step, self.dt_ns), |out| control_message::encode_into(values, out))
+        let (channel, log_time, encoder) = (self.control, ns(step, self.dt_ns), &mut self.control_encoder);
+        // Encoded straight into the writer's open chunk, the encoder borrowed beside the writer.
+        put_message(&mut self.writer, &mut self.sequence, channel, log_time, |out| {
+            encoder.encode_into(values, out);
+        })
     }
 
     /// Notes the sample and writes its transforms when the 3D view is due: the part of

@@ -151,9 +151,7 @@ impl<W: Write> McapWriter<W> {
         let (codec, compression_name) = match compression {
             LogCompression::None => (Codec::None, ""),
             LogCompression::Lz4 => (Codec::Lz4, "lz4"),
-            LogCompression::Zstd => {
-                (Codec::Zstd(Box::new(zstd::bulk::Compressor::new(LogCompression::ZSTD_LEVEL)?)), "zstd")
-            }
+            LogCompression::Zstd => (Codec::Zstd(Box::new(LogCompression::zstd_compressor()?)), "zstd"),
         };
         let mut w = Self {
             out,

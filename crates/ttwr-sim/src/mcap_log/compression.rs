@@ -3,15 +3,15 @@
 
 use crate::error::SimError;
 
-/// Chunk compression of a log. zstd at [`LogCompression::ZSTD_LEVEL`] is the default: on the
-/// 50 s paper-ideal FLDC log (50,001 control messages, 29.2 MB uncompressed) it gives 23.8 MB
-/// against LZ4's 21.5 MB, and a logged run with it takes 1.7× the unlogged run against LZ4's
-/// 2.7× (the `sim` benchmark on the 2-core dev machine, three runs, 2026-12-15: unlogged
-/// 24.4–24.7 ms; on a writer thread, `threaded_*`, none / LZ4 / zstd 32.6–33.4 / 63.6–67.9 /
-/// 41.2–42.9 ms; the writer's work alone, `writer_only_*`, 19.0–19.9 / 55.6–56.2 /
-/// 34.8–38.3 ms). Each chunk goes to the codec in one
-/// call, so what remains is the codec's own speed on the data: zstd at −14 is about twice as
-/// fast as LZ4 at its default level. LZ4 decompresses faster, for a reader that cares.
+/// Chunk compression of a log. zstd at [`LogCompression::ZSTD_LEVEL`] (with
+/// [`LogCompression::ZSTD_HASH_LOG`]) is the default: on the 50 s paper-ideal FLDC log (50,001
+/// control messages, 29.2 MB uncompressed) it gives 24.0 MB against LZ4's 21.5 MB, and a run
+/// logged with it to a new file takes 1.27–1.36× the unlogged run against LZ4's 2.23–2.36×
+/// (`logging_ratio` benchmark, min over the rounds, seven runs (five for LZ4), 2-core dev
+/// machine, 2026-12-15; the writer's work alone, `writer_only_*` of the `sim` benchmark, none / LZ4 /
+/// zstd 13.5–15.9 / 51.2–53.5 / 26.3–27.9 ms). Each chunk goes to the codec in one call, so
+/// what remains is the codec's own speed on the data: zstd at −14 is about three times as fast
+/// as LZ4 at its default level. LZ4 decompresses faster, for a reader that cares.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LogCompression {
     /// Uncompressed chunks.
@@ -33,6 +33,28 @@ impl LogCompression {
     /// / 23.8 MB, −30 32.2 / 43.2 ms / 25.3 MB, −100 28.1 / 44.0 ms / 28.0 MB: past −14 the
     /// logged run barely moves and the log grows.
     pub const ZSTD_LEVEL: i32 = -14;
+
+    /// The zstd hash table's size, log2 of its entries: 11 (8 KiB), where the level's own is 13
+    /// (32 KiB). A match finder at a fast level looks the table up at nearly every position of
+    /// the chunk, and a smaller table stays in the L1 cache beside the chunk streaming through;
+    /// these messages have few long matches to lose. Measured on the same 29.2 MB as
+    /// [`LogCompression::ZSTD_LEVEL`], in 512 KiB chunks at −14 (the codec alone,
+    /// `zstd_codec_50s/*` of the `sim` benchmark, medians, 2-core dev machine, 2026-12-15):
+    /// hash log 13 15.8 ms / 23.76 MB, 12 13.7 ms / 23.84 MB, 11 12.4 ms / 23.98 MB, 10 12.3 ms
+    /// / 24.21 MB, 9 11.9 ms / 24.51 MB. 11 takes a fifth off the codec's time for a file 0.9 %
+    /// larger; smaller tables gain little more and cost more size.
+    pub const ZSTD_HASH_LOG: u32 = 11;
+
+    /// A zstd compressor as the log's chunks are compressed with: [`LogCompression::ZSTD_LEVEL`]
+    /// and [`LogCompression::ZSTD_HASH_LOG`], one context reused for every chunk.
+    ///
+    /// # Errors
+    /// zstd refused a parameter.
+    pub fn zstd_compressor() -> std::io::Result<zstd::bulk::Compressor<'static>> {
+        let mut compressor = zstd::bulk::Compressor::new(Self::ZSTD_LEVEL)?;
+        compressor.set_parameter(zstd::stream::raw::CParameter::HashLog(Self::ZSTD_HASH_LOG))?;
+        Ok(compressor)
+    }
 
     /// The names accepted by `--compression`, in the order of the help text.
     pub const NAMES: [&'static str; 3] = ["none", "lz4", "zstd"];
@@ -76,15 +98,26 @@ mod tests {
         assert_eq!(e.as_deref(), Some("invalid --compression: `brotli`: expected none, lz4 or zstd"));
     }
 
-    /// The zstd level reaches zstd as it is, negative: the chunk of a log of one message is
-    /// what zstd makes of the chunk's records at [`LogCompression::ZSTD_LEVEL`], larger than
-    /// at level 1 (a wrapped-around or dropped level would not be), and the message reads back
-    /// through an independent reader.
+    /// The zstd level reaches zstd as it is, negative, and the hash log with it: the chunk of a
+    /// log of one message is what zstd makes of the chunk's records at
+    /// [`LogCompression::ZSTD_LEVEL`] with [`LogCompression::ZSTD_HASH_LOG`] (not what the level
+    /// alone makes), larger than at level 1 (a wrapped-around or dropped level would not be),
+    /// and the message reads back through an independent reader.
     #[test]
     fn the_zstd_level_reaches_zstd_negative() {
         // Doubles of a slowly varying signal, as the control messages hold: compressible, but
         // not trivially.
-        let data: Vec<u8> = (0..20_000).flat_map(|i| (f64::from(i) * 1e-3).sin().to_le_bytes()).collect();
+        // As large as a log's chunk: zstd sizes its tables down for small inputs, where the hash
+        // log then makes no difference.
+        let data: Vec<u8> = (0..80_000)
+            .flat_map(|i| {
+                (f64::from(i) * 1e-3)
+                    .sin()
+                    .to_le_bytes()
+                    .into_iter()
+                    .chain((f64::from(i % 700) * 0.25).to_le_bytes())
+            })
+            .collect();
         let mut w = crate::mcap_write::McapWriter::new(Vec::new(), LogCompression::Zstd, "test")
             .unwrap_or_else(|e| unreachable!("{e}"));
         let ch = w
@@ -100,7 +133,11 @@ mod tests {
         let records = zstd::bulk::decompress(stored, chunk.uncompressed_size as usize).unwrap_or_default();
         assert_eq!(records.len() as u64, chunk.uncompressed_size);
         let at_level = |level| zstd::bulk::compress(&records, level).unwrap_or_default();
-        assert_eq!(stored, at_level(LogCompression::ZSTD_LEVEL).as_slice());
+        let ours =
+            LogCompression::zstd_compressor().and_then(|mut c| c.compress(&records)).unwrap_or_default();
+        assert!(stored == ours.as_slice(), "the chunk is not what zstd_compressor makes");
+        // The hash log reaches zstd too: at the level alone (its own table) the bytes differ.
+        assert!(stored != at_level(LogCompression::ZSTD_LEVEL).as_slice(), "the hash log made no difference");
         assert!(
             stored.len() > at_level(1).len(),
             "level {}: {} bytes, level 1: {}",
