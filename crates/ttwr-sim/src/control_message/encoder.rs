@@ -71,7 +71,8 @@ impl Encoder {
             self.relayout(values);
             out.truncate(start);
             out.extend_from_slice(&self.layout);
-            self.fill(values, out);
+            let fits = self.fill(values, out);
+            debug_assert!(fits, "a layout made from the values fits them");
         }
         out.truncate(start + self.len);
     }
@@ -152,8 +153,8 @@ mod tests {
         out
     }
 
-    /// The values of a message: a field is +0.0 where `zero` says so, else a bit pattern drawn
-    /// from `seed` (any exponent and mantissa: −0.0, NaNs, ±∞ and subnormals included), never
+    /// The values of a message: a field is +0.0 where `zero` says so, else −0.0 (one in five)
+    /// or a bit pattern drawn from `seed` (any exponent and mantissa, NaNs among them), never
     /// +0.0.
     fn message(seed: u64, zero: &[bool]) -> [f64; FIELDS.len()] {
         let mut state = seed | 1;

@@ -10,15 +10,17 @@ use crate::error::SimError;
 /// (`logging_ratio` benchmark, min over the rounds, seven runs (five for LZ4), 2-core dev
 /// machine, 2026-12-15; the writer's work alone, `writer_only_*` of the `sim` benchmark, none / LZ4 /
 /// zstd 13.5–15.9 / 51.2–53.5 / 26.3–27.9 ms). Each chunk goes to the codec in one call, so
-/// what remains is the codec's own speed on the data: zstd at −14 is about three times as fast
-/// as LZ4 at its default level. LZ4 decompresses faster, for a reader that cares.
+/// what remains is the codec's own speed on the data: zstd at −14 with its smaller table is
+/// about three times as fast as LZ4 at its default level (the codecs alone on those bytes:
+/// 12.4 ms, `zstd_codec_50s/hash_log_11`, against 35 ms, `lz4 -b1`). LZ4 decompresses faster, for a reader that cares.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LogCompression {
     /// Uncompressed chunks.
     None,
     /// LZ4-compressed chunks.
     Lz4,
-    /// zstd-compressed chunks at [`LogCompression::ZSTD_LEVEL`].
+    /// zstd-compressed chunks at [`LogCompression::ZSTD_LEVEL`] with
+    /// [`LogCompression::ZSTD_HASH_LOG`].
     #[default]
     Zstd,
 }
@@ -35,11 +37,13 @@ impl LogCompression {
     pub const ZSTD_LEVEL: i32 = -14;
 
     /// The zstd hash table's size, log2 of its entries: 11 (8 KiB), where the level's own is 13
-    /// (32 KiB). A match finder at a fast level looks the table up at nearly every position of
-    /// the chunk, and a smaller table stays in the L1 cache beside the chunk streaming through;
-    /// these messages have few long matches to lose. Measured on the same 29.2 MB as
-    /// [`LogCompression::ZSTD_LEVEL`], in 512 KiB chunks at −14 (the codec alone,
-    /// `zstd_codec_50s/*` of the `sim` benchmark, medians, 2-core dev machine, 2026-12-15):
+    /// (32 KiB). The match finder looks the table up as it steps through the chunk (every 15
+    /// bytes or more at −14), and a smaller table is likely to stay in the L1 cache beside the
+    /// chunk streaming through (a reason not measured; the times are); these messages have few
+    /// long matches to lose. Measured on the same 29.2 MB as [`LogCompression::ZSTD_LEVEL`] (the
+    /// uncompressed log cut into 512 KiB pieces, so with the indexes a chunk does not hold) at
+    /// −14, the codec alone (`zstd_codec_50s/*` of the `sim` benchmark, medians, 2-core dev
+    /// machine, 2026-12-15):
     /// hash log 13 15.8 ms / 23.76 MB, 12 13.7 ms / 23.84 MB, 11 12.4 ms / 23.98 MB, 10 12.3 ms
     /// / 24.21 MB, 9 11.9 ms / 24.51 MB. 11 takes a fifth off the codec's time for a file 0.9 %
     /// larger; smaller tables gain little more and cost more size.
@@ -99,23 +103,24 @@ mod tests {
     }
 
     /// The zstd level reaches zstd as it is, negative, and the hash log with it: the chunk of a
-    /// log of one message is what zstd makes of the chunk's records at
-    /// [`LogCompression::ZSTD_LEVEL`] with [`LogCompression::ZSTD_HASH_LOG`] (not what the level
-    /// alone makes), larger than at level 1 (a wrapped-around or dropped level would not be),
-    /// and the message reads back through an independent reader.
+    /// log of one message is what a zstd context set up here, at [`LogCompression::ZSTD_LEVEL`]
+    /// with [`LogCompression::ZSTD_HASH_LOG`], makes of the chunk's records (not what the level
+    /// alone makes, nor level 1 with that table), smaller than the records and larger than at
+    /// level 1 (a wrapped-around or dropped level would not be), and the message reads back
+    /// through an independent reader.
     #[test]
     fn the_zstd_level_reaches_zstd_negative() {
-        // Doubles of a slowly varying signal, as the control messages hold: compressible, but
-        // not trivially.
-        // As large as a log's chunk: zstd sizes its tables down for small inputs, where the hash
-        // log then makes no difference.
+        // Doubles drawn from a thousand values (a xorshift stream), as large as a log's chunk:
+        // they compress, and their matches lie far apart and everywhere, so that the size of
+        // zstd's table changes what it finds. (A slowly varying signal does not compress at
+        // −14 at all: zstd stores it raw, whatever its table.)
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
         let data: Vec<u8> = (0..80_000)
-            .flat_map(|i| {
-                (f64::from(i) * 1e-3)
-                    .sin()
-                    .to_le_bytes()
-                    .into_iter()
-                    .chain((f64::from(i % 700) * 0.25).to_le_bytes())
+            .flat_map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                ((state % 1000) as f64 * 1e-3).to_le_bytes()
             })
             .collect();
         let mut w = crate::mcap_write::McapWriter::new(Vec::new(), LogCompression::Zstd, "test")
@@ -133,11 +138,17 @@ mod tests {
         let records = zstd::bulk::decompress(stored, chunk.uncompressed_size as usize).unwrap_or_default();
         assert_eq!(records.len() as u64, chunk.uncompressed_size);
         let at_level = |level| zstd::bulk::compress(&records, level).unwrap_or_default();
-        let ours =
-            LogCompression::zstd_compressor().and_then(|mut c| c.compress(&records)).unwrap_or_default();
-        assert!(stored == ours.as_slice(), "the chunk is not what zstd_compressor makes");
+        let with_table = |level| {
+            let mut c = zstd::bulk::Compressor::new(level).unwrap_or_else(|e| unreachable!("{e}"));
+            c.set_parameter(zstd::stream::raw::CParameter::HashLog(LogCompression::ZSTD_HASH_LOG))
+                .unwrap_or_else(|e| unreachable!("{e}"));
+            c.compress(&records).unwrap_or_default()
+        };
+        assert!(stored == with_table(LogCompression::ZSTD_LEVEL).as_slice(), "not the level with the table");
+        assert!(stored.len() < records.len(), "the records were stored, not compressed");
         // The hash log reaches zstd too: at the level alone (its own table) the bytes differ.
         assert!(stored != at_level(LogCompression::ZSTD_LEVEL).as_slice(), "the hash log made no difference");
+        assert!(stored != with_table(1).as_slice(), "level 1 with the table makes the same bytes");
         assert!(
             stored.len() > at_level(1).len(),
             "level {}: {} bytes, level 1: {}",
