@@ -167,7 +167,8 @@ fn zstd_codec<F: ttwr_core::flat::FlatOutput<f64> + Clone>(c: &mut Criterion, si
     let mut group = c.benchmark_group("zstd_codec_50s");
     group.sample_size(20);
     for hash_log in [13, 12, 11, 10, 9] {
-        let mut compressor = zstd::bulk::Compressor::new(LogCompression::ZSTD_LEVEL).unwrap();
+        // The log's own context, its table then resized.
+        let mut compressor = LogCompression::zstd_compressor().unwrap();
         compressor.set_parameter(zstd::stream::raw::CParameter::HashLog(hash_log)).unwrap();
         let mut out = Vec::with_capacity(zstd::zstd_safe::compress_bound(ttwr_sim::mcap_write::CHUNK_BYTES));
         let mut compress_all = |compressor: &mut zstd::bulk::Compressor<'_>| {

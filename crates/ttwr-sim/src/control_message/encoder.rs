@@ -31,8 +31,8 @@ const TAGS: [([u8; 2], usize); FIELDS.len()] = {
     tags
 };
 
-/// Encodes control messages, keeping the layout of the last one: which fields were present,
-/// their tags in place and where each value goes.
+/// Encodes control messages, keeping the layout of the last one: its tags in place and where
+/// each value goes (a field was present exactly when its value does not go to the scratch).
 ///
 /// A message whose present fields are the last one's is encoded by copying the layout and
 /// writing all 69 values at their places, independent stores with no data-dependent offset (a
@@ -45,16 +45,15 @@ pub struct Encoder {
     layout: [u8; ROOM],
     /// Its length, without the scratch.
     len: usize,
-    /// Whether field i was present (not +0.0) in it.
-    present: [bool; FIELDS.len()],
-    /// Where field i's value goes in it: after its tag if present, else [`SCRATCH`].
+    /// Where field i's value goes in it: after its tag if it was present (not +0.0), else
+    /// [`SCRATCH`].
     value_at: [usize; FIELDS.len()],
 }
 
 impl Default for Encoder {
     /// The layout of a message with every field +0.0: empty.
     fn default() -> Self {
-        Self { layout: [0; ROOM], len: 0, present: [false; FIELDS.len()], value_at: [SCRATCH; FIELDS.len()] }
+        Self { layout: [0; ROOM], len: 0, value_at: [SCRATCH; FIELDS.len()] }
     }
 }
 
@@ -85,14 +84,14 @@ impl Encoder {
             return false;
         };
         let mut misfit = false;
-        for ((v, &at), &present) in values.iter().zip(&self.value_at).zip(&self.present) {
+        for (v, &at) in values.iter().zip(&self.value_at) {
             // `at` is at most SCRATCH by construction; the clamp lets the compiler drop the
             // bounds check.
             let at = at.min(SCRATCH);
             if let Some(slot) = room.get_mut(at..at + 8) {
                 slot.copy_from_slice(&v.to_le_bytes());
             }
-            misfit |= (v.to_bits() != 0) != present;
+            misfit |= (v.to_bits() != 0) != (at != SCRATCH);
         }
         !misfit
     }
@@ -101,11 +100,9 @@ impl Encoder {
     /// fields' values sent to the scratch.
     fn relayout(&mut self, values: &[f64; FIELDS.len()]) {
         let mut end = 0;
-        let fields = values.iter().zip(&TAGS).zip(self.present.iter_mut().zip(&mut self.value_at));
-        for ((v, &(tag, tag_len)), (present, value_at)) in fields {
-            *present = v.to_bits() != 0;
+        for ((v, &(tag, tag_len)), value_at) in values.iter().zip(&TAGS).zip(&mut self.value_at) {
             *value_at = SCRATCH;
-            if *present {
+            if v.to_bits() != 0 {
                 if let (Some(slot), Some(tag)) = (self.layout.get_mut(end..end + tag_len), tag.get(..tag_len))
                 {
                     slot.copy_from_slice(tag);
