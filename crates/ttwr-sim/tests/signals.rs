@@ -46,12 +46,40 @@ fn finish(child: Child) -> (i32, String) {
 }
 
 fn long_scenario(dir: &Path) -> PathBuf {
-    // Long enough that no run ends before the latest signal (1.53 s) on a fast, idle machine: a
-    // logged 1,500 s run took 1.4 s once the log writer got faster, and a run that completes
-    // rightly replaces the earlier log. The log estimate stays under the 2 GiB default limit.
+    // Long enough that no run ends before the latest signal (1.53 s) on a fast machine, with
+    // room to spare: a run that completes rightly replaces the earlier log, which fails the
+    // tests below for a reason that is not theirs. A logged 1,500 s run took 1.4 s once the
+    // log writer got faster, and on a faster machine a 2,500 s run ended within 1.46 s. The
+    // signals stop the run long before its end, so only its estimated log (14.6 GB, under
+    // LONG_RUN_MAX_LOG) grows with the duration, not what it writes.
     let p = dir.join("long.toml");
-    std::fs::write(&p, "name = \"long\"\nduration_s = 2500.0\nwindows = [[0.0, 2500.0]]\n").unwrap();
+    std::fs::write(&p, "name = \"long\"\nduration_s = 25000.0\nwindows = [[0.0, 25000.0]]\n").unwrap();
     p
+}
+
+/// The log limit for [`long_scenario`]'s runs, whose estimate is over the 2 GiB default.
+const LONG_RUN_MAX_LOG: &str = "64GiB";
+
+/// `ttwr-sim run` of [`long_scenario`] into `log`.
+fn spawn_long_run(scenario: &Path, log: &Path) -> Child {
+    spawn(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        log.to_str().unwrap(),
+        "--max-log-bytes",
+        LONG_RUN_MAX_LOG,
+    ])
+}
+
+/// Whether two files' bytes are equal, and if not a short account of how they differ (their
+/// lengths and the first differing offset), not the bytes themselves: a log is up to gigabytes.
+fn same_bytes(a: &[u8], b: &[u8]) -> Result<(), String> {
+    if a == b {
+        return Ok(());
+    }
+    let first = a.iter().zip(b).position(|(x, y)| x != y).unwrap_or(a.len().min(b.len()));
+    Err(format!("{} bytes against {} bytes, first difference at byte {first}", a.len(), b.len()))
 }
 
 #[test]
@@ -60,7 +88,7 @@ fn sigint_and_sigterm_finish_the_log_of_run_and_mark_it_interrupted() {
         let dir = tempfile::tempdir().unwrap();
         let scenario = long_scenario(dir.path());
         let log = dir.path().join("long.mcap");
-        let child = spawn(&["run", scenario.to_str().unwrap(), "--out", log.to_str().unwrap()]);
+        let child = spawn_long_run(&scenario, &log);
         // After the first chunks (512 KiB uncompressed each) have reached the file.
         wait_for(dir.path(), ".incomplete", 2_000_000);
         signal(&child, sig);
@@ -140,7 +168,7 @@ fn a_second_signal_exits_at_once() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = long_scenario(dir.path());
     let log = dir.path().join("long.mcap");
-    let child = spawn(&["run", scenario.to_str().unwrap(), "--out", log.to_str().unwrap()]);
+    let child = spawn_long_run(&scenario, &log);
     wait_for(dir.path(), ".incomplete", 1);
     // Stopped, the process receives both signals together when it continues: the second one
     // exits before the log can be finished.
@@ -180,15 +208,19 @@ fn signals_at_random_times_never_damage_the_earlier_log() {
         let (mut finished, mut rows, mut unrecoverable) = (0, 0, 0);
         for trial in 0..10u64 {
             let delay = Duration::from_millis(30 + (trial * 7919 + k as u64 * 104_729) % 1500);
-            let child = spawn(&["run", scenario.to_str().unwrap(), "--out", l]);
+            let child = spawn_long_run(&scenario, &log);
             std::thread::sleep(delay);
             signal(&child, sig);
             let (status, err) = finish(child);
-            assert_eq!(
-                std::fs::read(&log).unwrap(),
-                earlier,
-                "SIG{sig} after {delay:?} changed the earlier log"
+            // A run that ended before the signal replaced the earlier log rightly: say so,
+            // rather than report a changed log.
+            assert_ne!(
+                status, 0,
+                "the run ended before SIG{sig} after {delay:?}: long_scenario is too short"
             );
+            if let Err(how) = same_bytes(&std::fs::read(&log).unwrap(), &earlier) {
+                panic!("SIG{sig} after {delay:?} changed the earlier log: {how}");
+            }
             let interrupted = dir.path().join("long.interrupted.mcap");
             let incomplete = dir.path().join("long.mcap.incomplete");
             if *sig == "KILL" {
