@@ -210,37 +210,20 @@ def analyse_functions(source: str, latency_ns: dict[str, float]) -> dict[str, St
     return result
 
 
-def _latencies(pairs: list[str]) -> dict[str, float]:
-    latency_ns = dict(DEFAULT_LATENCY_NS)
+def _key_numbers(pairs: list[str], flag: str, keys: dict[str, float] | None) -> dict[str, float]:
+    """`KEY=NUMBER` arguments of `flag` as a map; with `keys`, only those keys, over their
+    values."""
+    out = dict(keys or {})
     for pair in pairs:
         name, sep, value = pair.partition("=")
-        if not sep or name not in latency_ns:
-            raise CriticalPathError(
-                f"--latency-ns: expected KIND=NS with KIND one of {', '.join(latency_ns)}, "
-                f"got {pair!r}"
-            )
+        if not sep or (keys is not None and name not in keys):
+            expected = f"KEY one of {', '.join(keys)}" if keys is not None else "a workload"
+            raise CriticalPathError(f"{flag}: expected KEY=NUMBER with {expected}, got {pair!r}")
         try:
-            latency_ns[name] = float(value)
+            out[name] = float(value)
         except ValueError:
-            raise CriticalPathError(
-                f"--latency-ns {name}: expected a number, got {value!r}"
-            ) from None
-    return latency_ns
-
-
-def _step_times_ns(pairs: list[str]) -> dict[str, float]:
-    step_ns = {}
-    for pair in pairs:
-        name, sep, value = pair.partition("=")
-        try:
-            if not sep:
-                raise ValueError
-            step_ns[name] = float(value)
-        except ValueError:
-            raise CriticalPathError(
-                f"--step-ns: expected WORKLOAD=NS (a number), got {pair!r}"
-            ) from None
-    return step_ns
+            raise CriticalPathError(f"{flag} {name}: expected a number, got {value!r}") from None
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -261,8 +244,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = p.parse_args(argv)
     try:
-        latency_ns = _latencies(args.latency_ns)
-        step_ns = _step_times_ns(args.step_ns)
+        latency_ns = _key_numbers(args.latency_ns, "--latency-ns", DEFAULT_LATENCY_NS)
+        step_ns = _key_numbers(args.step_ns, "--step-ns", None)
         names = args.workload or sorted(
             d.name for d in args.build_dir.glob("*") if (d / "peer_step.c").is_file()
         )

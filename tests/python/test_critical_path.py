@@ -179,6 +179,8 @@ def test_the_command_reads_a_build_folder_and_refuses_bad_input(
     assert cp.main(["--build-dir", str(tmp_path), "--latency-ns", "div=x"]) == 1
     assert "--latency-ns div: expected a number" in capsys.readouterr().err
     assert cp.main(["--build-dir", str(tmp_path), "--step-ns", "450"]) == 1
-    assert "--step-ns: expected WORKLOAD=NS" in capsys.readouterr().err
+    assert "--step-ns: expected KEY=NUMBER with a workload" in capsys.readouterr().err
+    assert cp.main(["--build-dir", str(tmp_path), "--latency-ns", "tan=1"]) == 1
+    assert "--latency-ns: expected KEY=NUMBER with KEY one of add, mul" in capsys.readouterr().err
     assert cp.main(["--build-dir", str(tmp_path / "none")]) == 1
     assert "no generated peer" in capsys.readouterr().err

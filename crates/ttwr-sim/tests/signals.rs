@@ -50,8 +50,9 @@ fn long_scenario(dir: &Path) -> PathBuf {
     // room to spare: a run that completes rightly replaces the earlier log, which fails the
     // tests below for a reason that is not theirs. A logged 1,500 s run took 1.4 s once the
     // log writer got faster, and on a faster machine a 2,500 s run ended within 1.46 s. The
-    // signals stop the run long before its end, so only its estimated log (14.6 GB, under
-    // LONG_RUN_MAX_LOG) grows with the duration, not what it writes.
+    // signals stop the run long before its end, so only its estimated log (about 17.1 GiB, as
+    // `ttwr-sim run` estimates it; under LONG_RUN_MAX_LOG) grows with the duration, not what it
+    // writes.
     let p = dir.join("long.toml");
     std::fs::write(&p, "name = \"long\"\nduration_s = 25000.0\nwindows = [[0.0, 25000.0]]\n").unwrap();
     p
