@@ -29,6 +29,11 @@ pub enum Error {
     },
     /// The kinematic law (15)–(18) is derived for an on-axle hitch; the controller's model must have d0 = 0.
     OffAxleModel,
+    /// A time went back where times must not decrease (an estimator's events and estimates).
+    OutOfOrder {
+        /// Which time.
+        what: &'static str,
+    },
 }
 
 impl fmt::Display for Error {
@@ -53,6 +58,7 @@ impl fmt::Display for Error {
                 write!(f, "hitch angle |theta0 - theta1| reached its limit near pi/2 (jackknife)")
             }
             Error::Singular { what } => write!(f, "singular matrix: {what}"),
+            Error::OutOfOrder { what } => write!(f, "out of order: {what} went back"),
             Error::OffAxleModel => write!(
                 f,
                 "the kinematic law is derived for an on-axle hitch: the controller model needs d0 = 0"

@@ -51,6 +51,7 @@ pub mod closed_loop;
 pub mod dynamic_control;
 pub mod dynamics;
 pub mod error;
+pub mod estimator;
 pub mod flat;
 pub mod forward_reverse;
 pub mod integrate;

@@ -63,6 +63,13 @@ impl<T: Real> Model<T> {
         }
     }
 
+    /// The same model with the hitch offset d0 replaced (finite, any sign: a state estimator
+    /// varies it): only the constants that depend on d0 change.
+    #[inline]
+    pub fn with_hitch_offset(&self, d0_m: T) -> Self {
+        Self::from_valid(VehicleParams { d0_m, ..self.params })
+    }
+
     /// The paper's nominal model (Table I, on-axle).
     pub fn paper() -> Self {
         // Table I holds positive, finite constants: nothing to validate.

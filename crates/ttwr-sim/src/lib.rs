@@ -34,6 +34,7 @@ pub mod recorder;
 pub mod recover;
 pub mod runner;
 pub mod scenario;
+pub mod sensors;
 pub mod sim;
 pub mod stepper;
 pub mod summary;

@@ -10,6 +10,9 @@ pub type LoopRecord<'a> = ttwr_core::closed_loop::LoopRecord<'a, f64>;
 /// The plant at one sample instant t = step·dt, with the control in force (in f64).
 pub type SampleRecord = ttwr_core::closed_loop::SampleRecord<f64>;
 
+/// The estimator at one sample, against the truth (in f64).
+pub type EstimateRecord<'a> = ttwr_core::closed_loop::EstimateRecord<'a, f64>;
+
 /// Receives what a run reports. Every method has a no-op default.
 pub trait Sink {
     /// Once before the first step.
@@ -32,6 +35,13 @@ pub trait Sink {
     /// # Errors
     /// As [`Sink::begin`].
     fn on_sample(&mut self, _record: &SampleRecord) -> Result<(), SimError> {
+        Ok(())
+    }
+    /// Every sample of a run through sensors: the estimate against the truth.
+    ///
+    /// # Errors
+    /// As [`Sink::begin`].
+    fn on_estimate(&mut self, _record: &EstimateRecord<'_>) -> Result<(), SimError> {
         Ok(())
     }
     /// Once at the end, also when the run failed.
@@ -62,6 +72,10 @@ impl<A: Sink, B: Sink> Sink for (A, B) {
         self.0.on_sample(r)?;
         self.1.on_sample(r)
     }
+    fn on_estimate(&mut self, r: &EstimateRecord<'_>) -> Result<(), SimError> {
+        self.0.on_estimate(r)?;
+        self.1.on_estimate(r)
+    }
     fn end(&mut self, s: &Summary) -> Result<(), SimError> {
         self.0.end(s)?;
         self.1.end(s)
@@ -77,6 +91,9 @@ impl<S: Sink + ?Sized> Sink for &mut S {
     }
     fn on_sample(&mut self, r: &SampleRecord) -> Result<(), SimError> {
         (**self).on_sample(r)
+    }
+    fn on_estimate(&mut self, r: &EstimateRecord<'_>) -> Result<(), SimError> {
+        (**self).on_estimate(r)
     }
     fn end(&mut self, s: &Summary) -> Result<(), SimError> {
         (**self).end(s)

@@ -217,6 +217,7 @@ pub fn unfinished_summary(job: &Job, error: &SimError) -> Summary {
         failure: Some(format!("{UNFINISHED}{error}")),
         gamma_hat: [0.0; 4],
         windows: job.scenario.windows.iter().map(|w| (format!("{}-{}", w[0], w[1]), None)).collect(),
+        estimator: None,
     }
 }
 
@@ -421,6 +422,7 @@ mod tests {
             failure: None,
             gamma_hat: [0.0; 4],
             windows: windows.iter().map(|(k, v)| ((*k).to_owned(), Some(metrics(*v)))).collect(),
+            estimator: None,
         }
     }
 

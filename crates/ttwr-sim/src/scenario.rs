@@ -55,6 +55,11 @@ pub struct Scenario {
     /// instead of refusing them (default false; written out only when true).
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub allow_implausible: bool,
+    /// What the controller measures (docs/estimator.md): absent, perfect state feedback; with
+    /// a `[sensors.camera]` (and optionally `[sensors.encoders]`), only what the state estimator
+    /// makes of their measurements.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensors: Option<crate::sensors::SensorsSpec>,
 }
 
 /// Initial plant state.
@@ -321,6 +326,7 @@ impl Default for Scenario {
             windows: vec![[0.0, 50.0], [25.0, 50.0], [40.0, 50.0]],
             viz_period_s: 0.02,
             allow_implausible: false,
+            sensors: None,
         }
     }
 }
@@ -439,6 +445,9 @@ impl Scenario {
             }
         }
         positive("viz_period_s", self.viz_period_s)?;
+        if let Some(s) = &self.sensors {
+            s.validate()?;
+        }
         if !self.allow_implausible {
             crate::plausibility::check(self)?;
         }

@@ -148,7 +148,11 @@ impl Stepper {
         let t = self.t();
         let result = match &mut self.robust {
             // robust measures ν; from the measured u with the controller's (on-axle) model.
-            Some(r) => r.controller.update(t, &Measurement { q: *q, u: *u, nu: None }, &mut r.state),
+            Some(r) => r.controller.update(
+                t,
+                &Measurement { q: *q, u: *u, nu: None, disturbance_nm: None, hitch_offset_m: None },
+                &mut r.state,
+            ),
             None => {
                 let mut gamma = self.gamma_hat;
                 if let Some((t_prev, rate)) = self.last_update {

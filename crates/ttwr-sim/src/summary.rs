@@ -53,6 +53,10 @@ pub struct Summary {
     pub gamma_hat: [f64; 4],
     /// Keyed "start-end" in seconds; `null` for a window whose start the run did not reach.
     pub windows: BTreeMap<String, Option<WindowMetrics>>,
+    /// The state estimator's errors and consistency, for a run through sensors
+    /// (docs/estimator.md); absent on perfect feedback.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimator: Option<crate::sensors::EstimatorSummary>,
 }
 
 #[derive(Debug, Clone, Copy, Default)]

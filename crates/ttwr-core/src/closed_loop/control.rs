@@ -11,7 +11,7 @@ use crate::kinematics::{Trig, nu_from_u};
 use crate::math::Real;
 use crate::reference::{Reference, ReferencePose};
 use crate::robust::{RobustController, RobustOutput, RobustState};
-use crate::{Configuration, Velocity};
+use crate::{Configuration, Torque, Velocity};
 
 /// What a controller measures at a sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,6 +23,12 @@ pub struct Measurement<T> {
     /// ν = (v0, ω0) where it is measured directly (wheel encoders); `None` where only u is
     /// (a camera): a controller that needs ν then derives it from u with its own model.
     pub nu: Option<Vector2<T>>,
+    /// A state estimator's lumped disturbance torque δ̂ [N·m] (docs/estimator.md), where there
+    /// is one: `robust` then compensates it instead of running its own observer.
+    pub disturbance_nm: Option<Torque<T>>,
+    /// A state estimator's hitch offset d̂0 \[m\], where there is one: `robust` then uses it
+    /// (faded in as its own d0 estimate is) instead of running its own d0 estimator.
+    pub hitch_offset_m: Option<T>,
 }
 
 /// A controller run once per sample on a measurement, with a state of its own that the update
@@ -176,7 +182,11 @@ impl<T: Real, F: FlatOutput<T>> SampledControl<T> for RobustController<T, F> {
             Some(nu) => nu,
             None => nu_from_u(self.model(), &m.q, &m.u)?,
         };
-        self.step(state, t_s, &m.q, &nu).map(|out| out.to_control_output())
+        match (&m.disturbance_nm, m.hitch_offset_m) {
+            (Some(d), Some(d0)) => self.step_estimated(state, t_s, &m.q, &nu, d, d0),
+            _ => self.step(state, t_s, &m.q, &nu),
+        }
+        .map(|out| out.to_control_output())
     }
 
     fn estimates(_state: &RobustState<T>) -> Vector4<T> {

@@ -6,6 +6,8 @@ use core::fmt;
 use crate::error::Error;
 use crate::plant::Divergence;
 
+use super::SensingFailure;
+
 /// Where in a run a failure arose.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FailureStage {
@@ -30,6 +32,8 @@ pub enum FailureCause<T> {
     Reference(Error),
     /// The state left the divergence limits.
     Diverged(Divergence<T>),
+    /// The sensors and the estimator could not give a measurement (blind, refused input).
+    Sensing(SensingFailure<T>),
 }
 
 /// Why and when a run stopped.
@@ -62,7 +66,8 @@ impl<T> RunFailure<T> {
             | FailureCause::Controller(e)
             | FailureCause::Plant(e)
             | FailureCause::Reference(e) => Some(e),
-            FailureCause::Diverged(_) => None,
+            FailureCause::Sensing(SensingFailure::Estimator(e)) => Some(e),
+            FailureCause::Diverged(_) | FailureCause::Sensing(_) => None,
         }
     }
 }
@@ -75,6 +80,7 @@ impl<T: fmt::Display + fmt::LowerExp> fmt::Display for FailureCause<T> {
             FailureCause::Plant(e) => write!(f, "plant: {e}"),
             FailureCause::Reference(e) => write!(f, "reference: {e}"),
             FailureCause::Diverged(d) => write!(f, "{d}"),
+            FailureCause::Sensing(s) => write!(f, "{s}"),
         }
     }
 }

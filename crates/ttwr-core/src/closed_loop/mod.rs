@@ -14,12 +14,14 @@ mod control;
 mod failure;
 mod record;
 mod sampled;
+mod sensing;
 
 pub use continuous::{LoopState, run_continuous};
 pub use control::{ContinuousControl, Measurement, SampledControl};
 pub use failure::{FailureCause, FailureStage, RunFailure};
-pub use record::{IgnoreRecords, LoopObserver, LoopRecord, SampleRecord};
-pub use sampled::{hold_step, run_sampled};
+pub use record::{EstimateRecord, IgnoreRecords, LoopObserver, LoopRecord, SampleRecord};
+pub use sampled::{hold_step, run_sampled, run_sampled_sensed};
+pub use sensing::{PerfectFeedback, Sensed, Sensing, SensingFailure};
 
 use nalgebra::Vector4;
 

@@ -4,7 +4,9 @@
 use nalgebra::{Vector2, Vector4};
 
 use crate::dynamic_control::ControlOutput;
+use crate::estimator::{CameraPose, Estimate};
 use crate::params::VehicleParams;
+use crate::plant::PlantState;
 use crate::{Configuration, Torque, Velocity};
 
 /// One controller evaluation with the plant state it saw.
@@ -78,6 +80,34 @@ pub trait LoopObserver<T> {
     /// # Errors
     /// The observer's own failure.
     fn on_sample(&mut self, record: &SampleRecord<T>) -> Result<(), Self::Error>;
+
+    /// Every sample of a loop closed through a state estimator (docs/estimator.md): the
+    /// estimate the controller used, the true state, and the newest camera pose.
+    ///
+    /// # Errors
+    /// The observer's own failure.
+    fn on_estimate(&mut self, record: &EstimateRecord<'_, T>) -> Result<(), Self::Error> {
+        let _ = record;
+        Ok(())
+    }
+}
+
+/// The estimator at one sample, against the truth.
+#[derive(Debug, Clone, Copy)]
+pub struct EstimateRecord<'a, T> {
+    /// Time \[s\].
+    pub t_s: T,
+    /// Plant step index.
+    pub step: u64,
+    /// The estimate (q̂, ν̂, δ̂, standard deviations, status).
+    pub estimate: &'a Estimate<T>,
+    /// The true state.
+    pub truth: &'a PlantState<T>,
+    /// The disturbance the plant felt there, as a wheel torque [N·m] (the truth of δ̂ when the
+    /// model is otherwise exact).
+    pub disturbance_torque: Torque<T>,
+    /// The newest camera pose delivered at this sample.
+    pub pose: Option<CameraPose<T>>,
 }
 
 /// An observer that keeps nothing.

@@ -5,18 +5,21 @@ use core::num::NonZeroU64;
 
 use nalgebra::Vector4;
 
+use nalgebra::Vector2;
+
 use super::{
-    FailureCause, LoopEnd, LoopObserver, LoopRecord, Measurement, RunFailure, SampleRecord, SampledControl,
-    Timing,
+    EstimateRecord, FailureCause, LoopEnd, LoopObserver, LoopRecord, Measurement, PerfectFeedback,
+    RunFailure, SampleRecord, SampledControl, Sensed, Sensing, Timing,
 };
 use crate::dynamic_control::ControlOutput;
 use crate::error::Error;
 use crate::integrate::{StepTimes, rk4_step};
-use crate::kinematic_law::pose_error;
+use crate::kinematic_law::{KinematicOutput, pose_error, tracking_error};
 use crate::kinematics::Trig;
 use crate::math::Real;
 use crate::plant::{DivergenceLimits, Plant, PlantState};
-use crate::{Torque, Velocity};
+use crate::reference::Reference;
+use crate::{Configuration, Torque, Velocity};
 
 /// One RK4 step of the plant alone over `times` (of length `h`) with a held, already
 /// saturated torque.
@@ -68,27 +71,51 @@ type SampleOutcome<T> = Result<Held<T>, (RunFailure<T>, Vector4<T>)>;
 /// A sample at step `k`: the update on the measurement, its torque through the actuator, and
 /// its loop record. A failure comes back with the γ̂ the update used.
 #[allow(clippy::too_many_arguments)]
-fn sample<T: Real, C: SampledControl<T>, P: Plant<T>, O: LoopObserver<T>>(
-    controller: &C,
-    state: &mut C::State,
+fn sample<T: Real, C: SampledControl<T>, P: Plant<T>, S: Sensing<T>, O: LoopObserver<T>>(
+    (controller, state): (&C, &mut C::State),
     plant: &P,
     ctx: &P::Context<'_>,
     (k, t): (u64, T),
     x: &PlantState<T>,
     (trig, u): (&Trig<T>, Velocity<T>),
+    sensing: &mut S,
     observer: &mut O,
 ) -> Result<SampleOutcome<T>, O::Error> {
     let gamma_used = C::estimates(state);
-    let measurement = Measurement { q: x.q, u, nu: Some(x.nu) };
-    let out = match controller.update(t, &measurement, state) {
-        Ok(out) => out,
-        Err(e) => return Ok(Err((RunFailure::at(t, FailureCause::Controller(e)), gamma_used))),
+    let truth = Measurement { q: x.q, u, nu: Some(x.nu), disturbance_nm: None, hitch_offset_m: None };
+    let fail = |cause| Ok(Err((RunFailure::at(t, cause), gamma_used)));
+    let sensed = match sensing.measure(t, &truth) {
+        Ok(s) => s,
+        Err(e) => return fail(FailureCause::Sensing(e)),
     };
+    let out = match &sensed {
+        Sensed::Measured { measurement, .. } => match controller.update(t, measurement, state) {
+            Ok(out) => out,
+            Err(e) => return fail(FailureCause::Controller(e)),
+        },
+        Sensed::Waiting => match controller.reference(t) {
+            Ok(r) => idle_output(r, &x.q),
+            Err(e) => return fail(FailureCause::Reference(e)),
+        },
+    };
+    if let Err(e) = sensing.commanded(t, &out.tau) {
+        return fail(FailureCause::Sensing(e));
+    }
     let (tau_applied, saturated) = plant.saturate(&out.tau);
     let disturbance_torque = match plant.rates(ctx, t, x, trig, &tau_applied) {
         Ok(r) => r.disturbance_torque,
-        Err(e) => return Ok(Err((RunFailure::at(t, FailureCause::Plant(e)), gamma_used))),
+        Err(e) => return fail(FailureCause::Plant(e)),
     };
+    if let Sensed::Measured { estimate: Some(estimate), pose, .. } = &sensed {
+        observer.on_estimate(&EstimateRecord {
+            t_s: t,
+            step: k,
+            estimate,
+            truth: x,
+            disturbance_torque,
+            pose: *pose,
+        })?;
+    }
     let plant_params = plant.model(ctx).params();
     observer.on_loop(&LoopRecord {
         t_s: t,
@@ -104,6 +131,32 @@ fn sample<T: Real, C: SampledControl<T>, P: Plant<T>, O: LoopObserver<T>>(
         plant_params,
     })?;
     Ok(Ok(Held { out, tau_applied, saturated, gamma_used }))
+}
+
+/// The output held while there is nothing to measure yet: zero torque, the reference and the
+/// true tracking error for the logs, every other term zero.
+fn idle_output<T: Real>(reference: Reference<T>, q: &Configuration<T>) -> ControlOutput<T> {
+    let kinematic = KinematicOutput {
+        e: tracking_error(&reference, q),
+        z: Vector4::zeros(),
+        w: Vector2::zeros(),
+        u_c: Velocity::zeros(),
+        du_c: Velocity::zeros(),
+        v1: T::zero(),
+    };
+    ControlOutput {
+        reference,
+        kinematic,
+        eps: Vector2::zeros(),
+        tau_feedforward: Torque::zeros(),
+        tau_feedback: Torque::zeros(),
+        tau_robust: Torque::zeros(),
+        tau: Torque::zeros(),
+        rho: T::zero(),
+        regressor: Vector4::zeros(),
+        gamma_dot: Vector4::zeros(),
+        s_dot_norm: T::zero(),
+    }
 }
 
 /// The sample record of step `k` with the held control; a reference failure is the run's.
@@ -135,8 +188,9 @@ fn sample_record<T: Real, C: SampledControl<T>>(
 }
 
 /// Runs `controller` (its state `state`, advanced in place) sampled every `per_sample` plant
-/// steps on `plant` from `x0` over `timing`, its torque held in between; reports every sample
-/// to `observer`. The run stops at the first failure or when the state leaves `limits`.
+/// steps on `plant` from `x0` over `timing`, its torque held in between, on perfect state
+/// feedback; reports every sample to `observer`. The run stops at the first failure or when the
+/// state leaves `limits`.
 ///
 /// # Errors
 /// Only the observer's errors; the run's own failures are in [`LoopEnd::failure`].
@@ -157,6 +211,33 @@ where
     P: Plant<T>,
     O: LoopObserver<T>,
 {
+    let run = (controller, state, per_sample);
+    run_sampled_sensed(run, plant, timing, x0, limits, &mut PerfectFeedback, observer)
+}
+
+/// As [`run_sampled`], the controller measuring through `sensing` (sensor models and a state
+/// estimator, docs/estimator.md): the sensing sees the true state at every plant step, gives
+/// the controller its measurement at every sample (zero torque is held while it has none) and
+/// is told the torque commanded. A sensing failure (a blind estimator) ends the run.
+///
+/// # Errors
+/// Only the observer's errors; the run's own failures are in [`LoopEnd::failure`].
+pub fn run_sampled_sensed<T, C, P, S, O>(
+    (controller, state, per_sample): (&C, &mut C::State, NonZeroU64),
+    plant: &P,
+    timing: &Timing<T>,
+    x0: PlantState<T>,
+    limits: &DivergenceLimits<T>,
+    sensing: &mut S,
+    observer: &mut O,
+) -> Result<LoopEnd<T>, O::Error>
+where
+    T: Real,
+    C: SampledControl<T>,
+    P: Plant<T>,
+    S: Sensing<T>,
+    O: LoopObserver<T>,
+{
     let mut x = x0;
     let mut t_end_s = T::zero();
     let end = |failure, t_end_s, gamma_hat| Ok(LoopEnd { failure: Some(failure), t_end_s, gamma_hat });
@@ -166,12 +247,24 @@ where
         let ctx = plant.context(t);
         let trig = Trig::new(&x.q);
         let u = plant.measured_u(&ctx, &x, &trig);
+        if let Err(e) = sensing.plant_step(t, &x, plant.model(&ctx)) {
+            return end(RunFailure::at(t, FailureCause::Sensing(e)), t_end_s, C::estimates(state));
+        }
         // A sample is due every `per_sample` steps; k = 0 is one, so something is always held.
         // The hold is replaced in place and read by reference: it is large (a whole controller
         // output), and copying it at every plant step cost more than the step's bookkeeping.
         let hold: &Held<T> = match held {
             Some(ref h) if k % per_sample != 0 => h,
-            _ => match sample(controller, state, plant, &ctx, (k, t), &x, (&trig, u), observer)? {
+            _ => match sample(
+                (controller, &mut *state),
+                plant,
+                &ctx,
+                (k, t),
+                &x,
+                (&trig, u),
+                sensing,
+                observer,
+            )? {
                 Ok(h) => held.insert(h),
                 Err((failure, gamma)) => return end(failure, t_end_s, gamma),
             },

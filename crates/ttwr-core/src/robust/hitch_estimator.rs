@@ -18,6 +18,15 @@
 use crate::math::{Real, lit, wrap_angle};
 use nalgebra::Vector2;
 
+/// An estimate d̂0 as the kinematic law uses it: faded in linearly between 2 mm and 4 mm, so
+/// that noise around an on-axle hitch leaves the law exactly the paper's (this estimator's and
+/// the state estimator's d̂0 alike).
+pub fn faded_offset_m<T: Real>(estimate_m: T) -> T {
+    let (lo, hi): (T, T) = (lit(0.002), lit(0.004));
+    let weight = ((estimate_m.abs() - lo) / (hi - lo)).clamp(T::zero(), T::one());
+    estimate_m * weight
+}
+
 /// The integration window W \[s\].
 pub const WINDOW_S: f64 = 1.0;
 
@@ -77,9 +86,7 @@ impl<T: Real> HitchEstimator<T> {
     /// The offset the kinematic law uses: d̂0 faded in linearly between 2 mm and 4 mm, so that
     /// noise around an on-axle hitch leaves the law exactly the paper's.
     pub fn offset_in_use_m(&self) -> T {
-        let (lo, hi): (T, T) = (lit(0.002), lit(0.004));
-        let weight = ((self.estimate_m.abs() - lo) / (hi - lo)).clamp(T::zero(), T::one());
-        self.estimate_m * weight
+        faded_offset_m(self.estimate_m)
     }
 
     /// Processes the sample at `t_s` with the measured θ1, sin ψ, cos ψ and ν.

@@ -326,6 +326,45 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         q: &Configuration<T>,
         nu: &Vector2<T>,
     ) -> Result<RobustOutput<T>, Error> {
+        self.step_with(state, t_s, q, nu, None)
+    }
+
+    /// One sample on an *estimated* state (docs/estimator.md, §6): q̂ and ν̂ of the control
+    /// instant, the estimator's lumped disturbance δ̂ [N·m], which is then the compensation, and
+    /// its hitch offset d̂0 \[m\] (faded in as [`hitch_estimator::faded_offset_m`] says). The
+    /// controller's own one-period observer and d0 estimator are not run: the estimator already
+    /// is both, and two observers would read each other's lag as a disturbance.
+    ///
+    /// # Errors
+    /// As [`RobustController::step`]; [`Error::NonFinite`] for a non-finite δ̂.
+    pub fn step_estimated(
+        &self,
+        state: &mut RobustState<T>,
+        t_s: T,
+        q: &Configuration<T>,
+        nu: &Vector2<T>,
+        disturbance_nm: &Torque<T>,
+        hitch_offset_m: T,
+    ) -> Result<RobustOutput<T>, Error> {
+        if !(hitch_offset_m.is_finite() && all_finite(disturbance_nm.iter().copied())) {
+            return Err(Error::NonFinite { what: "disturbance or hitch offset estimate" });
+        }
+        let half_d1 = self.config.params.d1_m * lit(0.5);
+        let d0 = hitch_estimator::faded_offset_m(hitch_offset_m.clamp(-half_d1, half_d1));
+        self.step_with(state, t_s, q, nu, Some((disturbance_nm, d0)))
+    }
+
+    /// [`RobustController::step`] with the compensation either from the own observer (`None`)
+    /// or given (an estimator's δ̂, bounded by δ_max like the observer's).
+    fn step_with(
+        &self,
+        state: &mut RobustState<T>,
+        t_s: T,
+        q: &Configuration<T>,
+        nu: &Vector2<T>,
+        estimated: Option<(&Torque<T>, T)>,
+    ) -> Result<RobustOutput<T>, Error> {
+        let disturbance_nm = estimated.map(|(d, _)| d);
         if !all_finite(q.iter().copied()) {
             return Err(Error::NonFinite { what: "configuration q" });
         }
@@ -334,12 +373,17 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         }
         let reference = self.reference(t_s)?;
         let mut next = *state;
-        let disturbance_measured_nm = next.observer.correct(t_s, nu);
+        let disturbance_measured_nm = match disturbance_nm {
+            None => next.observer.correct(t_s, nu),
+            Some(_) => None,
+        };
         let trig = Trig::new(q);
         let e = tracking_error(&reference, q);
         let psi = wrap_angle(q[3] - q[2]);
         let mut mode = self.config.settings.supervisor.next_mode(state.mode, e[2], psi);
-        let d0 = if self.config.settings.estimate_hitch_offset {
+        let d0 = if let Some((_, d0)) = estimated {
+            d0
+        } else if self.config.settings.estimate_hitch_offset {
             next.hitch.update(t_s, q[2], trig.sp, trig.cp, nu);
             next.hitch.offset_in_use_m()
         } else {
@@ -398,13 +442,19 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         let eps = nu_c - nu;
         let tau_feedforward = gain * nu_c_dot + bias;
         let tau_feedback = gain * self.k_discrete.component_mul(&eps);
-        let tau_compensation = next.observer.compensation_nm();
+        let max = self.config.settings.disturbance_max_nm;
+        let tau_compensation = match disturbance_nm {
+            None => next.observer.compensation_nm(),
+            Some(d) => d.map(|v| v.clamp(-max, max)),
+        };
         let tau_unallocated = tau_feedforward + tau_feedback + tau_compensation;
         if !all_finite(tau_unallocated.iter().copied()) {
             return Err(Error::NonFinite { what: "torque command" });
         }
         let allocation = allocate_yaw_priority(&tau_unallocated, self.config.settings.tau_max_nm);
-        next.observer.record(t_s, nu, &allocation.tau, &gain, &bias);
+        if disturbance_nm.is_none() {
+            next.observer.record(t_s, nu, &allocation.tau, &gain, &bias);
+        }
         next.mode = mode;
         *state = next;
         Ok(RobustOutput {

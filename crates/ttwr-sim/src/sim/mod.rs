@@ -13,6 +13,7 @@ use std::num::NonZeroU64;
 use nalgebra::Vector4;
 use ttwr_core::closed_loop::{
     FailureCause, FailureStage, LoopEnd, RunFailure, Timing, hold_step, run_continuous, run_sampled,
+    run_sampled_sensed,
 };
 use ttwr_core::dynamic_control::{Controller, SampledController};
 use ttwr_core::flat::{FlatOutput, Trajectory};
@@ -28,6 +29,7 @@ use crate::error::SimError;
 use crate::plant::{Plant, PlantState, StepContext};
 use crate::record::Sink;
 use crate::scenario::Scenario;
+use crate::sensors::{EstimatorMetrics, SensorLoop};
 use crate::summary::{MetricsAccumulator, Summary};
 use crate::trajectory::{MAX_STOPS, ScenarioFlat, TrajectorySpec};
 use observer::RunObserver;
@@ -87,6 +89,12 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
         flat: F,
     ) -> Result<Self, SimError> {
         scenario.validate()?;
+        if scenario.sensors.is_some() && choice != ControllerChoice::Robust && mode == Mode::Continuous {
+            return Err(SimError::invalid(
+                "sensors",
+                "a controller behind sensors is sampled: run robust (either mode) or --mode sampled",
+            ));
+        }
         let plant = Plant::new(scenario)?;
         // A sampled-data controller by construction, `robust` samples at every plant step in
         // continuous mode.
@@ -132,6 +140,12 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
             }
             _ => None,
         };
+        if stop_and_go.is_some() && scenario.sensors.is_some() {
+            return Err(SimError::invalid(
+                "sensors",
+                "a trajectory with stops runs on perfect feedback only",
+            ));
+        }
         Ok(Self {
             scenario: scenario.clone(),
             choice,
@@ -199,10 +213,19 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
     pub fn run<S: Sink>(&self, sink: &mut S) -> Result<Summary, SimError> {
         sink.begin()?;
         let mut metrics = MetricsAccumulator::new(&self.scenario.windows, self.scenario.dt_s);
+        let mut estimator_metrics = EstimatorMetrics::default();
         let gamma_hat0 = Vector4::from(self.scenario.controller.gamma_hat0);
         let q0 = Configuration::from(self.scenario.initial.q);
+        let mut sensors = match &self.scenario.sensors {
+            Some(spec) => Some(SensorLoop::new(spec, self.controller.model())?),
+            None => None,
+        };
         let end = match self.plant.initial_state(q0, self.scenario.initial.u.into()) {
-            Ok(x0) => self.run_from(x0, gamma_hat0, &mut RunObserver { sink, metrics: &mut metrics })?,
+            Ok(x0) => {
+                let mut observer =
+                    RunObserver { sink, metrics: &mut metrics, estimator: &mut estimator_metrics };
+                self.run_from(x0, gamma_hat0, sensors.as_mut(), &mut observer)?
+            }
             Err(e) => {
                 let failure = RunFailure {
                     t_s: 0.0,
@@ -221,6 +244,7 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
             failure: end.failure.map(|f| f.to_string()),
             gamma_hat: end.gamma_hat.into(),
             windows: metrics.finish(),
+            estimator: sensors.as_ref().map(|s| estimator_metrics.finish(s.frames(), &s.counts())),
         };
         sink.end(&summary)?;
         Ok(summary)
@@ -231,9 +255,27 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
         &self,
         x0: PlantState,
         gamma_hat0: Vector4<f64>,
+        sensors: Option<&mut SensorLoop>,
         observer: &mut RunObserver<'_, S>,
     ) -> Result<LoopEnd<f64>, SimError> {
         let (plant, timing, limits) = (&self.plant, self.timing(), DivergenceLimits::default());
+        if let Some(sensing) = sensors {
+            // Validated in `with_flat`: through sensors only sampled controllers, no stops.
+            return match &self.robust {
+                Some(robust) => {
+                    let mut state = robust.initial_state();
+                    let run = (robust, &mut state, self.per_sample);
+                    run_sampled_sensed(run, plant, &timing, x0, &limits, sensing, observer)
+                }
+                None => {
+                    let period_s = self.scenario.controller.sample_period_s;
+                    let law = SampledController::new(self.controller.clone(), period_s, gamma_hat0)?;
+                    let mut gamma_hat = gamma_hat0;
+                    let run = (&law, &mut gamma_hat, self.per_sample);
+                    run_sampled_sensed(run, plant, &timing, x0, &limits, sensing, observer)
+                }
+            };
+        }
         if let Some(sg) = &self.stop_and_go {
             let mut gamma_hat = gamma_hat0;
             return match self.mode {

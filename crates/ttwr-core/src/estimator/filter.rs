@@ -1,0 +1,212 @@
+//! One extended Kalman filter over the augmented state of [`super`]: the nominal ν-form plant
+//! driven by the applied torque, the lumped disturbance as a random walk and the two wheel
+//! angles (docs/estimator.md, §2–§4). A [`Filter`] is a value (mean, covariance, time, the
+//! torque in force): the estimator keeps two of them, one at the last fused camera frame and
+//! one at the present.
+
+use nalgebra::{SMatrix, SVector, Vector2};
+
+use crate::error::Error;
+use crate::integrate::{StepTimes, rk4_step};
+use crate::kinematics::{Trig, wheel_rates_from_nu};
+use crate::math::{Real, lit};
+use crate::model::Model;
+use crate::plant::{PlantState, rates_nu};
+use crate::{Configuration, Torque};
+
+/// The number of estimated states: q (4), ν (2), δ (2), δ̇ (2), wheel angles φ (2), d0 (1).
+pub const STATES: usize = 13;
+/// Index of x [m] in the state vector.
+pub const X: usize = 0;
+/// Index of y [m].
+pub const Y: usize = 1;
+/// Index of θ1 [rad] (continuous: counts turns, never wrapped).
+pub const THETA1: usize = 2;
+/// Index of θ0 [rad] (continuous).
+pub const THETA0: usize = 3;
+/// Index of v0 [m/s].
+pub const V0: usize = 4;
+/// Index of ω0 [rad/s].
+pub const OMEGA0: usize = 5;
+/// Index of δ_r, the right wheel's lumped disturbance torque [N·m].
+pub const DELTA_R: usize = 6;
+/// Index of δ_l [N·m].
+pub const DELTA_L: usize = 7;
+/// Index of δ̇_r [N·m/s].
+pub const DELTA_RATE_R: usize = 8;
+/// Index of δ̇_l [N·m/s].
+pub const DELTA_RATE_L: usize = 9;
+/// Index of the right wheel's angle φ_r [rad], relative to the last fused encoder count.
+pub const PHI_R: usize = 10;
+/// Index of φ_l [rad].
+pub const PHI_L: usize = 11;
+/// Index of the hitch offset d0 \[m\] (constant: a random walk of small density).
+pub const HITCH_OFFSET: usize = 12;
+
+/// The state vector x = (x, y, θ1, θ0, v0, ω0, δ_r, δ_l, δ̇_r, δ̇_l, φ_r, φ_l, d0).
+pub type StateVector<T> = SVector<T, STATES>;
+/// Its covariance.
+pub type Covariance<T> = SMatrix<T, STATES, STATES>;
+
+/// The rate ẋ = f(x, τ) of the augmented model: q̇ = S_ν(q)·ν, ν̇ = M̄1ν⁻¹(B̄ν(τ − δ) − M̄2ν·ν −
+/// C̄ν) (the plant's own [`rates_nu`]), δ locally linear in time (dδ/dt = δ̇, dδ̇/dt = 0: a
+/// slowly varying disturbance is tracked without lag), φ̇ = ((v0 + b·ω0)/r, (v0 − b·ω0)/r),
+/// ḋ0 = 0; the model's d0 is the state's (kinematics (71) and dynamics alike).
+///
+/// # Errors
+/// [`Error::Singular`] for a non-finite state.
+#[inline]
+pub fn rate<T: Real>(model: &Model<T>, x: &StateVector<T>, tau: &Torque<T>) -> Result<StateVector<T>, Error> {
+    let q = Configuration::new(x[X], x[Y], x[THETA1], x[THETA0]);
+    let nu = Vector2::new(x[V0], x[OMEGA0]);
+    let delta = Torque::new(x[DELTA_R], x[DELTA_L]);
+    let model = model.with_hitch_offset(x[HITCH_OFFSET]);
+    let r = rates_nu(&model, &Trig::new(&q), &PlantState { q, nu }, tau, &delta)?;
+    let w = wheel_rates_from_nu(&model, &nu);
+    let mut out = StateVector::zeros();
+    out.fixed_rows_mut::<4>(X).copy_from(&r.q_dot);
+    out[V0] = r.nu_dot[0];
+    out[OMEGA0] = r.nu_dot[1];
+    out[DELTA_R] = x[DELTA_RATE_R];
+    out[DELTA_L] = x[DELTA_RATE_L];
+    out[PHI_R] = w[0];
+    out[PHI_L] = w[1];
+    Ok(out)
+}
+
+/// A = ∂f/∂x at (x, τ). f does not depend on x, y or φ: the columns of θ1, θ0, v0, ω0, δ_r,
+/// δ_l and d0 are central differences with step ε^(1/3) (the optimal step of a central difference in
+/// the float type; exact up to rounding for δ, in which f is linear), those of δ̇ the identity
+/// into δ, the others zero.
+///
+/// # Errors
+/// As [`rate`].
+pub fn jacobian<T: Real>(
+    model: &Model<T>,
+    x: &StateVector<T>,
+    tau: &Torque<T>,
+) -> Result<Covariance<T>, Error> {
+    let step = T::default_epsilon().cbrt();
+    let mut a = Covariance::zeros();
+    for j in [THETA1, THETA0, V0, OMEGA0, DELTA_R, DELTA_L, HITCH_OFFSET] {
+        let mut plus = *x;
+        let mut minus = *x;
+        plus[j] += step;
+        minus[j] -= step;
+        let column = (rate(model, &plus, tau)? - rate(model, &minus, tau)?) / (step + step);
+        a.set_column(j, &column);
+    }
+    a[(DELTA_R, DELTA_RATE_R)] = T::one();
+    a[(DELTA_L, DELTA_RATE_L)] = T::one();
+    Ok(a)
+}
+
+/// One filter: the estimate at `t_s`, its covariance, the torque applied from `t_s` on, and the
+/// sequence number of the first event it has not yet processed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Filter<T> {
+    /// The time of the estimate \[s\].
+    pub t_s: T,
+    /// The mean.
+    pub x: StateVector<T>,
+    /// The covariance.
+    pub p: Covariance<T>,
+    /// The torque in force from `t_s` on [N·m].
+    pub tau: Torque<T>,
+    /// The first event (sequence number) not yet applied to this filter.
+    pub next_event: u64,
+    /// The encoder counts the wheel-angle states are relative to, once an encoder reading was
+    /// processed.
+    pub encoder_base: Option<[i64; 2]>,
+}
+
+/// The process noise as continuous-time spectral densities, one per state (the diagonal of Q_c).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProcessNoise<T> {
+    /// The diagonal of Q_c, in the units of each state squared per second.
+    pub density: StateVector<T>,
+}
+
+impl<T: Real> Filter<T> {
+    /// Predicts over `dt_s` ≥ 0 with the torque in force, in substeps no longer than
+    /// `max_substep_s`: the mean by the classical RK4 ([`rk4_step`]), the covariance by
+    /// P ← F·P·Fᵀ + Q_d with F = I + A·h + A²h²/2 (A at the Euler midpoint of the substep) and Q_d = Q_c·h + (A·Q_c + Q_c·Aᵀ)·h²/2 (the
+    /// second-order Van Loan expansion, so that a disturbance's uncertainty reaches ν and q within
+    /// one substep).
+    ///
+    /// # Errors
+    /// As [`rate`].
+    pub fn predict(
+        &mut self,
+        model: &Model<T>,
+        noise: &ProcessNoise<T>,
+        dt_s: T,
+        max_substep_s: T,
+    ) -> Result<(), Error> {
+        if dt_s <= T::zero() {
+            return Ok(());
+        }
+        let steps = (dt_s / max_substep_s).ceil().max(T::one());
+        let h = dt_s / steps;
+        let n = steps.to_subset().unwrap_or(1.0) as u32;
+        let half_h2 = h * h * lit::<T>(0.5);
+        let qc = SMatrix::<T, STATES, STATES>::from_diagonal(&noise.density);
+        let tau = self.tau;
+        for _ in 0..n.max(1) {
+            let k1 = rate(model, &self.x, &tau)?;
+            // A at the substep's midpoint: then F is the prediction's Jacobian to O(h³) (at the
+            // start, F would miss the rate of change of A along the motion, an O(h²) error).
+            let a = jacobian(model, &(self.x + k1 * (h * lit::<T>(0.5))), &tau)?;
+            let f = Covariance::<T>::identity() + a * h + (a * a) * half_h2;
+            let aq = a * qc;
+            let qd = qc * h + (aq + aq.transpose()) * half_h2;
+            self.x = rk4_step(&self.x, &k1, h, &StepTimes::new(T::zero(), h), |_, x| rate(model, x, &tau))?;
+            self.p = f * self.p * f.transpose() + qd;
+            self.p = (self.p + self.p.transpose()) * lit::<T>(0.5);
+        }
+        self.t_s += dt_s;
+        Ok(())
+    }
+
+    /// Fuses a measurement of the states `idx` with residual `y` (measurement minus
+    /// prediction, angles already wrapped) and independent noise variances `variance`, unless
+    /// its squared Mahalanobis distance d² = yᵀS⁻¹y exceeds `gate` (S = H·P·Hᵀ + R). Returns d²
+    /// and whether it was fused. The covariance update is Joseph's form, which keeps P symmetric
+    /// positive semi-definite in single precision.
+    ///
+    /// # Errors
+    /// [`Error::Singular`] if S is not positive definite (a non-finite covariance).
+    pub fn fuse<const M: usize>(
+        &mut self,
+        idx: [usize; M],
+        y: &SVector<T, M>,
+        variance: &SVector<T, M>,
+        gate: T,
+    ) -> Result<(T, bool), Error> {
+        let ph: SMatrix<T, STATES, M> = SMatrix::from_fn(|i, j| self.p[(i, idx[j])]);
+        let s: SMatrix<T, M, M> = SMatrix::from_fn(|i, j| ph[(idx[i], j)]) + SMatrix::from_diagonal(variance);
+        let chol = s.cholesky().ok_or(Error::Singular { what: "innovation covariance S" })?;
+        let s_inv_y = chol.solve(y);
+        let d2 = y.dot(&s_inv_y);
+        if !d2.is_finite() {
+            return Err(Error::NonFinite { what: "innovation" });
+        }
+        if d2 > gate {
+            return Ok((d2, false));
+        }
+        // K = P·Hᵀ·S⁻¹, solved rather than inverted.
+        let k: SMatrix<T, STATES, M> = chol.solve(&ph.transpose()).transpose();
+        self.x += k * y;
+        // Joseph: (I − KH)·P·(I − KH)ᵀ + K·R·Kᵀ.
+        let mut i_kh = Covariance::<T>::identity();
+        for (j, &col) in idx.iter().enumerate() {
+            for i in 0..STATES {
+                i_kh[(i, col)] -= k[(i, j)];
+            }
+        }
+        let kr = SMatrix::<T, STATES, M>::from_fn(|i, j| k[(i, j)] * variance[j]);
+        self.p = i_kh * self.p * i_kh.transpose() + kr * k.transpose();
+        self.p = (self.p + self.p.transpose()) * lit::<T>(0.5);
+        Ok((d2, true))
+    }
+}

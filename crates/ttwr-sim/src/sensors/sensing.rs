@@ -1,0 +1,138 @@
+//! The controller's view through the sensor models: the camera's poses and the encoders'
+//! counts go into the core's [`Estimator`]; the controller gets its estimate (q̂, ν̂, δ̂) at
+//! every sample, and the estimator the torque commanded.
+
+use crate::plant::PlantState;
+use ttwr_core::Torque;
+use ttwr_core::closed_loop::{Measurement, Sensed, Sensing, SensingFailure};
+use ttwr_core::estimator::{
+    CameraOutcome, CameraPose, Estimator, EstimatorConfig, EstimatorCounts, EstimatorStatus,
+};
+use ttwr_core::kinematics::{Trig, u_from_nu_matrix};
+use ttwr_core::model::Model;
+
+use super::camera::CameraModel;
+use super::encoders::EncoderModel;
+use super::spec::SensorsSpec;
+
+/// Events the estimator keeps (torques and encoder readings since the last fused frame): with
+/// a controller at every 1 ms plant step it absorbs a latency plus frame period of about 2 s,
+/// at 33 ms about 67 s.
+pub const HISTORY: usize = 2048;
+
+/// The least camera noise the estimator assumes [m, rad]: a noise-free camera still quantises.
+const NOISE_FLOOR: (f64, f64) = (1e-4, 5e-4);
+
+/// The estimator's configuration for a scenario's sensors and the controller's nominal model:
+/// the recommended settings with the camera's noise (at least [`NOISE_FLOOR`]) and encoders.
+pub fn estimator_config(spec: &SensorsSpec, nominal: &Model<f64>) -> EstimatorConfig<f64> {
+    let c = &spec.camera;
+    let mut config =
+        EstimatorConfig::paper(c.position_noise_m.max(NOISE_FLOOR.0), c.heading_noise_rad.max(NOISE_FLOOR.1));
+    config.params = *nominal.params();
+    config.encoder_counts_per_rev = spec.encoders.map(|e| e.counts_per_rev);
+    if let Some(e) = &spec.estimator {
+        config.acceleration_noise = e.acceleration_noise.unwrap_or(config.acceleration_noise);
+        config.disturbance_rate_noise_nm =
+            e.disturbance_rate_noise_nm.unwrap_or(config.disturbance_rate_noise_nm);
+        config.disturbance_step_nm = e.disturbance_step_nm.unwrap_or(config.disturbance_step_nm);
+        config.camera_gate_chi2 = e.camera_gate_chi2.unwrap_or(config.camera_gate_chi2);
+        config.blind_after_s = e.blind_after_s.unwrap_or(config.blind_after_s);
+    }
+    config
+}
+
+/// The sensors of one run and the estimator behind them.
+pub struct SensorLoop {
+    camera: CameraModel,
+    encoders: Option<EncoderModel>,
+    estimator: Box<Estimator<f64, HISTORY>>,
+    /// The controller's nominal model (u = J(ψ̂)·ν̂).
+    nominal: Model<f64>,
+    arrived: Vec<CameraPose<f64>>,
+    last_fused_capture_s: Option<f64>,
+}
+
+impl SensorLoop {
+    /// The sensors of `spec` (validated) feeding an estimator on the nominal model.
+    ///
+    /// # Errors
+    /// The estimator's configuration errors.
+    pub fn new(spec: &SensorsSpec, nominal: &Model<f64>) -> Result<Self, ttwr_core::Error> {
+        Ok(Self {
+            camera: CameraModel::new(&spec.camera),
+            encoders: spec.encoders.as_ref().map(EncoderModel::new),
+            estimator: Box::new(Estimator::new(estimator_config(spec, nominal))?),
+            nominal: *nominal,
+            arrived: Vec::new(),
+            last_fused_capture_s: None,
+        })
+    }
+
+    /// What the estimator counted.
+    pub fn counts(&self) -> EstimatorCounts {
+        *self.estimator.counts()
+    }
+
+    /// Frames exposed and lost.
+    pub fn frames(&self) -> (u64, u64) {
+        self.camera.frames()
+    }
+
+    /// The estimator's present covariance (once it has an estimate).
+    pub fn covariance(&self) -> Option<&ttwr_core::estimator::filter::Covariance<f64>> {
+        self.estimator.covariance()
+    }
+}
+
+impl Sensing<f64> for SensorLoop {
+    fn plant_step(
+        &mut self,
+        t_s: f64,
+        x: &PlantState,
+        model: &Model<f64>,
+    ) -> Result<(), SensingFailure<f64>> {
+        self.camera.observe(t_s, x);
+        if let Some(e) = self.encoders.as_mut() {
+            e.observe(t_s, x, model);
+        }
+        Ok(())
+    }
+
+    fn measure(&mut self, t_s: f64, _truth: &Measurement<f64>) -> Result<Sensed<f64>, SensingFailure<f64>> {
+        let est = &mut self.estimator;
+        self.camera.arrived(t_s, &mut self.arrived);
+        self.arrived.sort_by(|a, b| a.capture_s.total_cmp(&b.capture_s));
+        for pose in &self.arrived {
+            match est.fuse_camera(pose).map_err(SensingFailure::Estimator)? {
+                CameraOutcome::Initialized | CameraOutcome::Fused(_) => {
+                    self.last_fused_capture_s = Some(pose.capture_s)
+                }
+                CameraOutcome::Gated(_) | CameraOutcome::TooOld => {}
+            }
+        }
+        if let Some(e) = &self.encoders {
+            est.read_encoders(t_s, e.counts()).map_err(SensingFailure::Estimator)?;
+        }
+        let Some(estimate) = est.estimate_at(t_s).map_err(SensingFailure::Estimator)? else {
+            return Ok(Sensed::Waiting);
+        };
+        if estimate.status == EstimatorStatus::Blind {
+            let since = t_s - self.last_fused_capture_s.unwrap_or(0.0);
+            return Err(SensingFailure::Blind(since, est.config().blind_after_s));
+        }
+        let u = u_from_nu_matrix(&self.nominal, &Trig::new(&estimate.q)) * estimate.nu;
+        let measurement = Measurement {
+            q: estimate.q,
+            u,
+            nu: Some(estimate.nu),
+            disturbance_nm: Some(estimate.disturbance_nm),
+            hitch_offset_m: Some(estimate.hitch_offset_in_use_m),
+        };
+        Ok(Sensed::Measured { measurement, estimate: Some(estimate), pose: self.arrived.last().copied() })
+    }
+
+    fn commanded(&mut self, t_s: f64, tau: &Torque<f64>) -> Result<(), SensingFailure<f64>> {
+        self.estimator.apply_torque(t_s, tau).map_err(SensingFailure::Estimator)
+    }
+}
