@@ -31,6 +31,8 @@ SCENARIOS = (
 )
 # The bound on the difference to perfect feedback [mm]: 5 on ideal/case1/accel, 10 on
 # case2/case3/offaxle-only (camera only); 2 everywhere with encoders.
+# Extra [sensors.camera] lines for every run (--camera), e.g. the noise.
+CAMERA_EXTRA = ""
 CAMERA_BOUND_MM = {"paper-case2": 10.0, "paper-case3": 10.0, "paper-case3-offaxle-only": 10.0}
 
 
@@ -43,7 +45,7 @@ def run_one(args: tuple[str, str, str, float | None, bool, str, int, str]) -> di
     name = f"{scenario}-{tag}"
     text = text.replace(f'name = "{scenario}"', f'name = "{name}"', 1)
     if latency is not None:
-        text += f"\n[sensors.camera]\nlatency_s = {latency!r}\nseed = {seed}\n"
+        text += f"\n[sensors.camera]\nlatency_s = {latency!r}\nseed = {seed}\n" + CAMERA_EXTRA
         if encoders:
             text += "\n[sensors.encoders]\ncounts_per_rev = 1024\n"
         if estimator:
@@ -81,8 +83,11 @@ def main() -> int:
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--estimator", default="", help="[sensors.estimator] lines, ';'-separated")
+    p.add_argument("--camera", default="", help="extra [sensors.camera] lines, ';'-separated")
     p.add_argument("--json")
     a = p.parse_args()
+    global CAMERA_EXTRA
+    CAMERA_EXTRA = a.camera.replace(";", "\n") + "\n" if a.camera else ""
     with tempfile.TemporaryDirectory() as folder:
         jobs = [(a.ttwr_sim, s, m, None, False, folder, a.seed, "") for s in a.scenarios for m in a.modes]
         jobs += [(a.ttwr_sim, s, m, lat, a.encoders, folder, a.seed, a.estimator)

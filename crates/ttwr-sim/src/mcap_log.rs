@@ -14,17 +14,19 @@ use std::path::{Path, PathBuf};
 use ttwr_core::flat::FlatOutput;
 
 mod compression;
+mod estimate;
 mod record_queue;
 mod threaded;
 
 pub use compression::LogCompression;
+pub use estimate::{ESTIMATE_FIELDS, ESTIMATE_TOPIC, estimate_values};
 pub use threaded::ThreadedMcapSink;
 
 use crate::atomic;
 use crate::control_message::{self, FIELDS};
 use crate::error::SimError;
 use crate::mcap_write::McapWriter;
-use crate::record::{LoopRecord, SampleRecord, Sink};
+use crate::record::{EstimateRecord, LoopRecord, SampleRecord, Sink};
 use crate::sim::Simulation;
 use crate::summary::Summary;
 use crate::writeback::WritebackFile;
@@ -59,6 +61,8 @@ pub struct McapSink<W: Write> {
     control_encoder: control_message::Encoder,
     tf: u16,
     scene: u16,
+    /// The estimator's channel, for a run through sensors.
+    estimate: Option<u16>,
     sequence: u32,
     dt_ns: u64,
     viz_every: u64,
@@ -333,6 +337,15 @@ impl<W: Write> McapSink<W> {
         let tf = writer.add_channel(tf_schema, TF_TOPIC, "json", &no_meta)?;
         let scene = writer.add_channel(scene_schema, SCENE_TOPIC, "json", &no_meta)?;
         let s = sim.scenario();
+        let estimate = match &s.sensors {
+            Some(_) => {
+                let schema = estimate::estimate_schema();
+                let id =
+                    writer.add_schema(estimate::ESTIMATE_SCHEMA_NAME, "jsonschema", schema.as_bytes())?;
+                Some(writer.add_channel(id, ESTIMATE_TOPIC, "json", &no_meta)?)
+            }
+            None => None,
+        };
         let dt_ns = (s.dt_s * 1e9).round() as u64;
         let viz_every = (s.viz_period_s / s.dt_s).round().max(1.0) as u64;
         let mut metadata = BTreeMap::new();
@@ -357,6 +370,7 @@ impl<W: Write> McapSink<W> {
             control_encoder: control_message::Encoder::default(),
             tf,
             scene,
+            estimate,
             sequence: 0,
             dt_ns,
             viz_every,
@@ -527,6 +541,28 @@ impl<W: Write> McapSink<W> {
         Ok(())
     }
 
+    /// Writes the estimator's message of `step` ([`estimate_values`]; nothing for a run without
+    /// sensors): the part of [`Sink::on_estimate`] the writer thread does.
+    ///
+    /// # Errors
+    /// MCAP and I/O errors.
+    pub fn write_estimate(
+        &mut self,
+        step: u64,
+        t_s: f64,
+        values: &[f64; ESTIMATE_FIELDS.len()],
+    ) -> Result<(), SimError> {
+        let Some(channel) = self.estimate else {
+            return Ok(());
+        };
+        let mut text = std::mem::take(&mut self.text);
+        text.clear();
+        estimate::write_estimate_json(&mut text, t_s, values);
+        let res = self.write(channel, ns(step, self.dt_ns), |out| out.extend_from_slice(text.as_bytes()));
+        self.text = text;
+        res
+    }
+
     /// Notes the time and γ̂ of the latest sample: what an interrupted run's `result` says.
     fn note_sample(&mut self, t_s: f64, gamma_hat: nalgebra::Vector4<f64>) {
         self.last = Some((t_s, gamma_hat));
@@ -563,6 +599,10 @@ impl<W: Write> Sink for McapSink<W> {
             return Err(self.mark_interrupted(signal, r.t_s, &r.gamma_hat));
         }
         self.write_sample(r)
+    }
+
+    fn on_estimate(&mut self, r: &EstimateRecord<'_>) -> Result<(), SimError> {
+        self.write_estimate(r.step, r.t_s, &estimate_values(r))
     }
 
     fn end(&mut self, summary: &Summary) -> Result<(), SimError> {

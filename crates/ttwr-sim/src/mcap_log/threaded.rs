@@ -12,10 +12,10 @@ use nalgebra::Vector4;
 use ttwr_core::flat::FlatOutput;
 
 use super::record_queue::{self, Consumer, Producer};
-use super::{LogCompression, McapSink};
+use super::{ESTIMATE_FIELDS, LogCompression, McapSink, estimate_values};
 use crate::control_message::{self, FIELDS};
 use crate::error::SimError;
-use crate::record::{LoopRecord, SampleRecord, Sink};
+use crate::record::{EstimateRecord, LoopRecord, SampleRecord, Sink};
 use crate::sim::Simulation;
 use crate::summary::Summary;
 
@@ -34,6 +34,8 @@ enum Message {
     Loop { step: u64, values: [f64; FIELDS.len()] },
     /// A plant sample that the sink draws.
     Sample(SampleRecord),
+    /// The estimator at a control instant (a run through sensors).
+    Estimate { step: u64, t_s: f64, values: [f64; ESTIMATE_FIELDS.len()] },
     /// The time and γ̂ of the latest plant sample, not drawn: the sink's last state when the
     /// run stops before it draws another.
     Last { t_s: f64, gamma_hat: Vector4<f64> },
@@ -177,6 +179,7 @@ fn serve<W: Write + Seek>(mut sink: McapSink<W>, queue: &Consumer<Message>) -> R
             match message {
                 Message::Loop { step, values } => sink.write_loop(*step, values)?,
                 Message::Sample(r) => sink.write_sample(r)?,
+                Message::Estimate { step, t_s, values } => sink.write_estimate(*step, *t_s, values)?,
                 Message::Last { t_s, gamma_hat } => sink.note_sample(*t_s, *gamma_hat),
                 Message::Interrupted { signal, t_s, gamma_hat } => {
                     let _ = sink.mark_interrupted(*signal, *t_s, gamma_hat);
@@ -219,6 +222,10 @@ impl Sink for ThreadedMcapSink {
             self.unsent = Some((r.t_s, r.gamma_hat));
             Ok(())
         }
+    }
+
+    fn on_estimate(&mut self, r: &EstimateRecord<'_>) -> Result<(), SimError> {
+        self.send(Message::Estimate { step: r.step, t_s: r.t_s, values: estimate_values(r) })
     }
 
     fn end(&mut self, summary: &Summary) -> Result<(), SimError> {

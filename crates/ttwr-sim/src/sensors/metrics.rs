@@ -43,6 +43,10 @@ pub struct EstimatorSummary {
     pub poses_gated: u64,
     /// Poses older than the history.
     pub poses_too_old: u64,
+    /// Gated poses fused after all as a disturbance step.
+    pub disturbance_steps: u64,
+    /// Poses fused without the gate after a lockout.
+    pub reacquisitions: u64,
 }
 
 /// Accumulates an [`EstimatorSummary`].
@@ -112,6 +116,8 @@ impl EstimatorMetrics {
             poses_fused: counts.poses_fused,
             poses_gated: counts.poses_gated,
             poses_too_old: counts.poses_too_old,
+            disturbance_steps: counts.disturbance_steps,
+            reacquisitions: counts.reacquisitions,
         }
     }
 }

@@ -114,12 +114,14 @@ impl Sensing<f64> for SensorLoop {
         if let Some(e) = &self.encoders {
             est.read_encoders(t_s, e.counts()).map_err(SensingFailure::Estimator)?;
         }
+        let limit = est.config().blind_after_s;
         let Some(estimate) = est.estimate_at(t_s).map_err(SensingFailure::Estimator)? else {
-            return Ok(Sensed::Waiting);
+            // No pose at all: waiting is blindness too once it lasts longer than the limit.
+            return if t_s > limit { Err(SensingFailure::Blind(t_s, limit)) } else { Ok(Sensed::Waiting) };
         };
         if estimate.status == EstimatorStatus::Blind {
             let since = t_s - self.last_fused_capture_s.unwrap_or(0.0);
-            return Err(SensingFailure::Blind(since, est.config().blind_after_s));
+            return Err(SensingFailure::Blind(since, limit));
         }
         let u = u_from_nu_matrix(&self.nominal, &Trig::new(&estimate.q)) * estimate.nu;
         let measurement = Measurement {
