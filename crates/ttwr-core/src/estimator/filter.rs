@@ -196,7 +196,7 @@ impl<T: Real> Filter<T> {
         }
         // K = P·Hᵀ·S⁻¹, solved rather than inverted.
         let k: SMatrix<T, STATES, M> = chol.solve(&ph.transpose()).transpose();
-        self.x += k * y;
+        let x = self.x + k * y;
         // Joseph: (I − KH)·P·(I − KH)ᵀ + K·R·Kᵀ.
         let mut i_kh = Covariance::<T>::identity();
         for (j, &col) in idx.iter().enumerate() {
@@ -205,8 +205,12 @@ impl<T: Real> Filter<T> {
             }
         }
         let kr = SMatrix::<T, STATES, M>::from_fn(|i, j| k[(i, j)] * variance[j]);
-        self.p = i_kh * self.p * i_kh.transpose() + kr * k.transpose();
-        self.p = (self.p + self.p.transpose()) * lit::<T>(0.5);
+        let p = i_kh * self.p * i_kh.transpose() + kr * k.transpose();
+        if !(x.iter().all(|v| v.is_finite()) && p.iter().all(|v| v.is_finite())) {
+            return Err(Error::NonFinite { what: "estimate after a fusion" });
+        }
+        self.x = x;
+        self.p = (p + p.transpose()) * lit::<T>(0.5);
         Ok((d2, true))
     }
 }

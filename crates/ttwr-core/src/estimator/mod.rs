@@ -35,6 +35,9 @@ use filter::{
     ProcessNoise, STATES, StateVector, THETA0, THETA1, V0, X, Y,
 };
 
+/// Gauss–Newton iterations of the disturbance-step hypothesis of a gated pose.
+const STEP_FIT_ITERATIONS: usize = 3;
+
 /// Every setting of the estimator. The defaults ([`EstimatorConfig::paper`]) are argued in
 /// docs/estimator.md, §5.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -516,29 +519,85 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let mut f = before;
         self.advance(&mut f, pose.capture_s)?;
         if reacquire {
-            self.reset_dynamics_covariance(&mut f);
+            // The filter lost the robot: start again from the pose (as from the first one),
+            // the velocity and disturbance kept but as uncertain as a re-acquisition is.
+            let d2 = self.restart_at_pose(&mut f, pose);
+            return Ok((f, d2, true, false));
         }
-        let (d2, fused) = self.fuse_pose(&mut f, pose, reacquire)?;
-        if fused || reacquire {
+        let (d2, fused) = self.fuse_pose(&mut f, pose, false)?;
+        if fused {
             return Ok((f, d2, fused, false));
         }
-        let mut stepped = before;
-        let step = self.config.disturbance_step_nm * self.config.disturbance_step_nm;
-        stepped.p[(DELTA_R, DELTA_R)] += step;
-        stepped.p[(DELTA_L, DELTA_L)] += step;
-        self.advance(&mut stepped, pose.capture_s)?;
-        match self.fuse_pose(&mut stepped, pose, false)? {
-            (d2_stepped, true) => Ok((stepped, d2_stepped, true, true)),
-            (_, false) => Ok((f, d2, false, false)),
-        }
+        // The step's effect on the pose is far from linear (a 1 N·m yaw torque turns the tractor
+        // by tenths of a radian in one frame), so the hypothesis is fitted by Gauss–Newton: the
+        // prediction is linearised again about the step the last fit found, the step's prior
+        // spread kept, until the fit passes the gate or the iterations run out.
+        // A fit that fails numerically (a step far beyond the bound spins the model) leaves the
+        // pose gated.
+        Ok(match self.fit_disturbance_step(&before, pose) {
+            Ok(Some((stepped, d2_stepped))) => (stepped, d2_stepped, true, true),
+            Ok(None) | Err(_) => (f, d2, false, false),
+        })
     }
 
-    /// Resets the covariance of ν and δ after a lockout, uncorrelated: δ to the step size
-    /// [`EstimatorConfig::disturbance_step_nm`], ν to what that step gives over one blind
-    /// second at most, bounded by [`EstimatorConfig::reacquire_velocity_std`].
-    fn reset_dynamics_covariance(&self, f: &mut Filter<T>) {
+    /// The filter with the pose fused under the disturbance-step hypothesis, if a fit passes
+    /// the gate (see [`Estimator::fuse_delayed`]). Each linearisation's step is kept within
+    /// 1.5 times [`EstimatorConfig::disturbance_step_nm`].
+    fn fit_disturbance_step(
+        &self,
+        before: &Filter<T>,
+        pose: &CameraPose<T>,
+    ) -> Result<Option<(Filter<T>, T)>, Error> {
+        let bound = self.config.disturbance_step_nm;
+        let (step, limit) = (bound * bound, bound * lit(1.5));
+        let mut guess = Torque::new(before.x[DELTA_R], before.x[DELTA_L]);
+        for _ in 0..STEP_FIT_ITERATIONS {
+            let mut stepped = *before;
+            stepped.x[DELTA_R] = guess[0];
+            stepped.x[DELTA_L] = guess[1];
+            stepped.p[(DELTA_R, DELTA_R)] += step;
+            stepped.p[(DELTA_L, DELTA_L)] += step;
+            self.advance(&mut stepped, pose.capture_s)?;
+            let mut fitted = stepped;
+            let (d2, fused) = self.fuse_pose(&mut stepped, pose, false)?;
+            if fused {
+                return Ok(Some((stepped, d2)));
+            }
+            // The fit the gate refused, as the next linearisation's step.
+            self.fuse_pose(&mut fitted, pose, true)?;
+            guess = Torque::new(fitted.x[DELTA_R], fitted.x[DELTA_L]).map(|v| v.clamp(-limit, limit));
+            if !all_finite(guess.iter().copied()) {
+                return Ok(None);
+            }
+        }
+        Ok(None)
+    }
+
+    /// Restarts `f` at the pose after a lockout: q the measured pose (angles continued by the
+    /// wrapped difference, so that θ keeps counting turns), ν and δ kept with the spreads of a
+    /// re-acquisition ([`EstimatorConfig::reacquire_velocity_std`],
+    /// [`EstimatorConfig::disturbance_step_nm`]), every correlation with them dropped. Returns
+    /// the pose's squared Mahalanobis distance before the restart.
+    fn restart_at_pose(&self, f: &mut Filter<T>, pose: &CameraPose<T>) -> T {
         let c = &self.config;
-        let initial = [
+        let y = Vector4::new(
+            pose.q[0] - f.x[X],
+            pose.q[1] - f.x[Y],
+            wrap_angle(pose.q[2] - f.x[THETA1]),
+            wrap_angle(pose.q[3] - f.x[THETA0]),
+        );
+        let (pn, hn) = (c.camera_position_noise_m, c.camera_heading_noise_rad);
+        let s: nalgebra::Matrix4<T> = nalgebra::Matrix4::from_fn(|i, j| f.p[(i, j)])
+            + nalgebra::Matrix4::from_diagonal(&Vector4::new(pn * pn, pn * pn, hn * hn, hn * hn));
+        let d2 = s.cholesky().map_or(T::max_value().unwrap_or(T::zero()), |ch| y.dot(&ch.solve(&y)));
+        for (i, v) in [(X, y[0]), (Y, y[1]), (THETA1, y[2]), (THETA0, y[3])] {
+            f.x[i] += v;
+        }
+        let spread = [
+            (X, pn),
+            (Y, pn),
+            (THETA1, hn),
+            (THETA0, hn),
             (V0, c.reacquire_velocity_std[0]),
             (OMEGA0, c.reacquire_velocity_std[1]),
             (DELTA_R, c.disturbance_step_nm),
@@ -546,11 +605,12 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             (DELTA_RATE_R, T::zero()),
             (DELTA_RATE_L, T::zero()),
         ];
-        for (i, std) in initial {
+        for (i, std) in spread {
             f.p.row_mut(i).fill(T::zero());
             f.p.column_mut(i).fill(T::zero());
             f.p[(i, i)] = std * std;
         }
+        d2
     }
 
     /// The camera residual (x, y, wrapped θ1, wrapped θ0) fused into `f` (without the gate when

@@ -20,8 +20,9 @@ use super::spec::SensorsSpec;
 /// at 33 ms about 67 s.
 pub const HISTORY: usize = 2048;
 
-/// The least camera noise the estimator assumes [m, rad]: a noise-free camera still quantises.
-const NOISE_FLOOR: (f64, f64) = (1e-4, 5e-4);
+/// The least camera noise the estimator assumes [m, rad]: a noise-free camera still quantises
+/// (the vision pipeline on clean frames: 0.02 mm, 0.2 mrad, docs/estimator.md, §7).
+const NOISE_FLOOR: (f64, f64) = (2e-5, 2e-4);
 
 /// The estimator's configuration for a scenario's sensors and the controller's nominal model:
 /// the recommended settings with the camera's noise (at least [`NOISE_FLOOR`]) and encoders.

@@ -66,15 +66,16 @@ pub struct CameraSpec {
 }
 
 impl Default for CameraSpec {
-    /// 30 Hz, 33 ms, no jitter, the noise measured on the vision pipeline at 640×480
-    /// (docs/estimator.md, §7), no drops, seed 1.
+    /// 30 Hz, 33 ms, no jitter, the noise measured on the vision pipeline at 640×480 with the
+    /// camera and rendering noise of its camera loop (docs/estimator.md, §7: 0.05 mm per axis,
+    /// 0.9 mrad, the tractor's heading, the noisier of the two), no drops, seed 1.
     fn default() -> Self {
         Self {
             rate_hz: 30.0,
             latency_s: 0.033,
             latency_jitter_s: 0.0,
-            position_noise_m: 0.0005,
-            heading_noise_rad: 0.002,
+            position_noise_m: 5e-5,
+            heading_noise_rad: 9e-4,
             drop_probability: 0.0,
             seed: 1,
         }
