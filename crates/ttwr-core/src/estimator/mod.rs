@@ -78,11 +78,12 @@ pub struct EstimatorConfig<T> {
     /// The χ² gate of a camera pose (4 degrees of freedom): larger distances are rejected.
     pub camera_gate_chi2: T,
     /// After this many poses in a row rejected by the gate, the filter no longer trusts itself:
-    /// the next pose is fused without the gate after the velocity and disturbance covariance
-    /// is reset to its initial size (a sudden disturbance, a lost track). 0: never.
+    /// it restarts at the next pose, with the velocity and disturbance as uncertain as a
+    /// re-acquisition is (a lost track). 0: never.
     pub camera_gate_lockout: u32,
-    /// The χ² gate of an encoder reading (2 degrees of freedom).
-    pub encoder_gate_chi2: T,
+    /// An encoder reading farther than this squared Mahalanobis distance (2 degrees of freedom)
+    /// is fused again under the disturbance-step hypothesis (readings are never rejected).
+    pub encoder_step_chi2: T,
     /// After this long without a fused camera pose the estimator is blind \[s\].
     pub blind_after_s: T,
     /// Standard deviation of (v0, ω0) at the first frame (the robot starts at rest).
@@ -114,7 +115,7 @@ impl<T: Real> EstimatorConfig<T> {
             disturbance_step_nm: lit(1.0),
             camera_gate_chi2: lit(18.47),
             camera_gate_lockout: 2,
-            encoder_gate_chi2: lit(13.82),
+            encoder_step_chi2: lit(13.82),
             blind_after_s: lit(1.0),
             initial_velocity_std: [lit(0.005), lit(0.02)],
             initial_disturbance_std_nm: lit(0.02),
@@ -141,7 +142,7 @@ impl<T: Real> EstimatorConfig<T> {
             ("max_substep_s", self.max_substep_s),
             ("camera_gate_chi2", self.camera_gate_chi2),
             ("disturbance_step_nm", self.disturbance_step_nm),
-            ("encoder_gate_chi2", self.encoder_gate_chi2),
+            ("encoder_step_chi2", self.encoder_step_chi2),
             ("blind_after_s", self.blind_after_s),
             ("hitch_offset_trusted_std_m", self.hitch_offset_trusted_std_m),
             ("initial_velocity_std[0]", self.initial_velocity_std[0]),
@@ -261,12 +262,22 @@ pub struct EstimatorCounts {
     pub reacquisitions: u64,
     /// Camera poses ignored because they were older than the history.
     pub poses_too_old: u64,
-    /// Encoder readings fused.
-    pub encoders_fused: u64,
-    /// Encoder readings rejected by the gate.
-    pub encoders_gated: u64,
     /// Events pushed out of a full history (the delayed filter then predicted over them).
     pub history_overflows: u64,
+}
+
+/// A filter and its state right after its last fusion (camera pose or encoder reading): a
+/// reading that a disturbance step explains better is fused again from there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Tracked<T> {
+    filter: Filter<T>,
+    at_last_fusion: Filter<T>,
+}
+
+impl<T: Copy> Tracked<T> {
+    fn new(filter: Filter<T>) -> Self {
+        Self { filter, at_last_fusion: filter }
+    }
 }
 
 /// The estimator with a history of at most `N` events (torques and encoder readings since the
@@ -278,9 +289,9 @@ pub struct Estimator<T, const N: usize> {
     model: Model<T>,
     noise: ProcessNoise<T>,
     /// The filter at the last fused camera frame.
-    delayed: Option<Filter<T>>,
+    delayed: Option<Tracked<T>>,
     /// The filter at the present.
-    present: Option<Filter<T>>,
+    present: Option<Tracked<T>>,
     events: EventRing<T, N>,
     /// The torque in force before the oldest event held (while there is no filter yet).
     tau_before_events: Torque<T>,
@@ -329,7 +340,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     /// The present covariance of (x, y, θ1, θ0, v0, ω0, δ_r, δ_l, δ̇_r, δ̇_l, φ_r, φ_l, d0), once there is an
     /// estimate.
     pub fn covariance(&self) -> Option<&Covariance<T>> {
-        self.present.as_ref().map(|f| &f.p)
+        self.present.as_ref().map(|f| &f.filter.p)
     }
 
     /// Records the torque applied from `t_s` on (what the controller commanded, after its own
@@ -371,12 +382,12 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         }
         let outcome = match self.delayed.take() {
             None => {
-                self.delayed = Some(self.first_filter(pose));
+                self.delayed = Some(Tracked::new(self.first_filter(pose)));
                 self.counts.poses_fused += 1;
                 self.last_fused_capture_s = Some(pose.capture_s);
                 CameraOutcome::Initialized
             }
-            Some(f) if pose.capture_s < f.t_s => {
+            Some(f) if pose.capture_s < f.filter.t_s => {
                 self.delayed = Some(f);
                 self.counts.poses_too_old += 1;
                 return Ok(CameraOutcome::TooOld);
@@ -408,7 +419,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             }
         };
         if let Some(f) = &self.delayed {
-            self.events.drop_before(f.next_event);
+            self.events.drop_before(f.filter.next_event);
         }
         // The present again from the corrected past.
         let mut present = self.delayed;
@@ -440,6 +451,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let result = self.advance(&mut present, t_s);
         self.present = Some(present);
         result?;
+        let present = present.filter;
         let status = match self.last_fused_capture_s {
             Some(t) if t_s - t > self.config.blind_after_s => EstimatorStatus::Blind,
             _ => EstimatorStatus::Tracking,
@@ -512,21 +524,21 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     /// explains stays rejected. After a lockout the pose is fused without the gate.
     fn fuse_delayed(
         &self,
-        before: Filter<T>,
+        before: Tracked<T>,
         pose: &CameraPose<T>,
         reacquire: bool,
-    ) -> Result<(Filter<T>, T, bool, bool), Error> {
+    ) -> Result<(Tracked<T>, T, bool, bool), Error> {
         let mut f = before;
         self.advance(&mut f, pose.capture_s)?;
         if reacquire {
             // The filter lost the robot: start again from the pose (as from the first one),
             // the velocity and disturbance kept but as uncertain as a re-acquisition is.
-            let d2 = self.restart_at_pose(&mut f, pose);
-            return Ok((f, d2, true, false));
+            let d2 = self.restart_at_pose(&mut f.filter, pose);
+            return Ok((Tracked::new(f.filter), d2, true, false));
         }
-        let (d2, fused) = self.fuse_pose(&mut f, pose, false)?;
+        let (d2, fused) = self.fuse_pose(&mut f.filter, pose, self.config.camera_gate_chi2)?;
         if fused {
-            return Ok((f, d2, fused, false));
+            return Ok((Tracked::new(f.filter), d2, fused, false));
         }
         // The step's effect on the pose is far from linear (a 1 N·m yaw torque turns the tractor
         // by tenths of a radian in one frame), so the hypothesis is fitted by Gauss–Newton: the
@@ -534,8 +546,10 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         // spread kept, until the fit passes the gate or the iterations run out.
         // A fit that fails numerically (a step far beyond the bound spins the model) leaves the
         // pose gated.
-        Ok(match self.fit_disturbance_step(&before, pose) {
-            Ok(Some((stepped, d2_stepped))) => (stepped, d2_stepped, true, true),
+        let reach = |t: &mut Tracked<T>| self.advance(t, pose.capture_s);
+        let measure = |f: &mut Filter<T>, gate: T| self.fuse_pose(f, pose, gate);
+        Ok(match self.fit_disturbance_step(&before, reach, measure, self.config.camera_gate_chi2) {
+            Ok(Some((stepped, d2_stepped))) => (Tracked::new(stepped), d2_stepped, true, true),
             Ok(None) | Err(_) => (f, d2, false, false),
         })
     }
@@ -545,26 +559,32 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     /// 1.5 times [`EstimatorConfig::disturbance_step_nm`].
     fn fit_disturbance_step(
         &self,
-        before: &Filter<T>,
-        pose: &CameraPose<T>,
+        before: &Tracked<T>,
+        mut reach: impl FnMut(&mut Tracked<T>) -> Result<(), Error>,
+        mut measure: impl FnMut(&mut Filter<T>, T) -> Result<(T, bool), Error>,
+        gate: T,
     ) -> Result<Option<(Filter<T>, T)>, Error> {
         let bound = self.config.disturbance_step_nm;
         let (step, limit) = (bound * bound, bound * lit(1.5));
-        let mut guess = Torque::new(before.x[DELTA_R], before.x[DELTA_L]);
+        let ungated = T::max_value().unwrap_or(gate);
+        let mut guess = Torque::new(before.filter.x[DELTA_R], before.filter.x[DELTA_L]);
         for _ in 0..STEP_FIT_ITERATIONS {
-            let mut stepped = *before;
-            stepped.x[DELTA_R] = guess[0];
-            stepped.x[DELTA_L] = guess[1];
-            stepped.p[(DELTA_R, DELTA_R)] += step;
-            stepped.p[(DELTA_L, DELTA_L)] += step;
-            self.advance(&mut stepped, pose.capture_s)?;
+            let mut tracked = *before;
+            let f = &mut tracked.filter;
+            f.x[DELTA_R] = guess[0];
+            f.x[DELTA_L] = guess[1];
+            f.p[(DELTA_R, DELTA_R)] += step;
+            f.p[(DELTA_L, DELTA_L)] += step;
+            tracked.at_last_fusion = tracked.filter;
+            reach(&mut tracked)?;
+            let mut stepped = tracked.filter;
             let mut fitted = stepped;
-            let (d2, fused) = self.fuse_pose(&mut stepped, pose, false)?;
+            let (d2, fused) = measure(&mut stepped, gate)?;
             if fused {
                 return Ok(Some((stepped, d2)));
             }
             // The fit the gate refused, as the next linearisation's step.
-            self.fuse_pose(&mut fitted, pose, true)?;
+            measure(&mut fitted, ungated)?;
             guess = Torque::new(fitted.x[DELTA_R], fitted.x[DELTA_L]).map(|v| v.clamp(-limit, limit));
             if !all_finite(guess.iter().copied()) {
                 return Ok(None);
@@ -613,9 +633,9 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         d2
     }
 
-    /// The camera residual (x, y, wrapped θ1, wrapped θ0) fused into `f` (without the gate when
-    /// `ungated`).
-    fn fuse_pose(&self, f: &mut Filter<T>, pose: &CameraPose<T>, ungated: bool) -> Result<(T, bool), Error> {
+    /// The camera residual (x, y, wrapped θ1, wrapped θ0) fused into `f` unless its squared
+    /// Mahalanobis distance exceeds `gate`.
+    fn fuse_pose(&self, f: &mut Filter<T>, pose: &CameraPose<T>, gate: T) -> Result<(T, bool), Error> {
         let x = &f.x;
         let y = Vector4::new(
             pose.q[0] - x[X],
@@ -625,32 +645,55 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         );
         let (p, h) = (self.config.camera_position_noise_m, self.config.camera_heading_noise_rad);
         let variance = Vector4::new(p * p, p * p, h * h, h * h);
-        let gate = if ungated {
-            T::max_value().unwrap_or(self.config.camera_gate_chi2)
-        } else {
-            self.config.camera_gate_chi2
-        };
         f.fuse([X, Y, THETA1, THETA0], &y, &variance, gate)
     }
 
     /// Predicts `f` to `target_s` through every event it has not processed up to then.
-    fn advance(&self, f: &mut Filter<T>, target_s: T) -> Result<(), Error> {
+    fn advance(&self, t: &mut Tracked<T>, target_s: T) -> Result<(), Error> {
+        self.advance_before(t, target_s, u64::MAX, true)
+    }
+
+    /// [`Estimator::advance`] through the events before sequence number `stop_seq` only. An
+    /// encoder reading whose squared Mahalanobis distance exceeds
+    /// [`EstimatorConfig::encoder_step_chi2`] is, when `step_tests`, fused once more from the
+    /// filter of the last fusion with the disturbance's variance raised by
+    /// [`EstimatorConfig::disturbance_step_nm`]² there: the wheels show a sudden torque within
+    /// one reading, and without the step the filter would read it as a velocity jump alone.
+    fn advance_before(
+        &self,
+        t: &mut Tracked<T>,
+        target_s: T,
+        stop_seq: u64,
+        step_tests: bool,
+    ) -> Result<(), Error> {
         let mut i = 0;
         while let Some(e) = self.events.get(i).copied() {
             i += 1;
+            let f = &mut t.filter;
             if e.seq < f.next_event {
                 continue;
             }
-            if e.t_s > target_s {
+            if e.t_s > target_s || e.seq >= stop_seq {
                 break;
             }
             f.predict(&self.model, &self.noise, e.t_s - f.t_s, self.config.max_substep_s)?;
             match e.kind {
                 EventKind::Torque(tau) => f.tau = tau,
-                EventKind::Encoders(counts) => self.fuse_encoders(f, counts)?,
+                EventKind::Encoders(counts) => {
+                    let (d2, _) = self.fuse_encoders(f, counts, T::max_value().unwrap_or(T::one()))?;
+                    if step_tests
+                        && d2 > self.config.encoder_step_chi2
+                        && let Ok(Some(stepped)) = self.encoder_step(&t.at_last_fusion, e.seq, e.t_s, counts)
+                    {
+                        t.filter = stepped;
+                    }
+                    t.at_last_fusion = t.filter;
+                    t.at_last_fusion.next_event = e.seq + 1;
+                }
             }
-            f.next_event = e.seq + 1;
+            t.filter.next_event = e.seq + 1;
         }
+        let f = &mut t.filter;
         f.predict(&self.model, &self.noise, target_s - f.t_s, self.config.max_substep_s)?;
         if self.config.encoder_counts_per_rev.is_none() {
             forget_wheel_angles(f);
@@ -658,12 +701,30 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         Ok(())
     }
 
-    /// An encoder reading: the true angle of count c lies in [c·Δ, (c + 1)·Δ), so the
+    /// The encoder reading `seq` at `t_s` fused from `from` (the filter of the last fusion) under
+    /// the disturbance-step hypothesis, if a fit passes [`EstimatorConfig::encoder_step_chi2`].
+    fn encoder_step(
+        &self,
+        from: &Filter<T>,
+        seq: u64,
+        t_s: T,
+        counts: [i64; 2],
+    ) -> Result<Option<Filter<T>>, Error> {
+        let reach = |t: &mut Tracked<T>| self.advance_before(t, t_s, seq, false);
+        let measure = |f: &mut Filter<T>, gate: T| self.fuse_encoders(f, counts, gate);
+        let fit =
+            self.fit_disturbance_step(&Tracked::new(*from), reach, measure, self.config.encoder_step_chi2)?;
+        Ok(fit.map(|(f, _)| f))
+    }
+
+    /// An encoder reading (the regular path fuses it without a gate: a count is never an outlier,
+    /// and a sudden disturbance shows first in the wheels, where a gate would refuse exactly the
+    /// readings that reveal it): the true angle of count c lies in [c·Δ, (c + 1)·Δ), so the
     /// measurement is (c + ½)·Δ with the variance Δ²/12 of a uniform quantisation error
     /// (relative to the counts of the previous reading, which keeps the states small).
-    fn fuse_encoders(&self, f: &mut Filter<T>, counts: [i64; 2]) -> Result<(), Error> {
+    fn fuse_encoders(&self, f: &mut Filter<T>, counts: [i64; 2], gate: T) -> Result<(T, bool), Error> {
         let Some(quantum) = self.config.encoder_quantum_rad() else {
-            return Ok(());
+            return Ok((T::zero(), true));
         };
         let half = quantum * lit(0.5);
         let variance = quantum * quantum / lit(12.0);
@@ -674,19 +735,20 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             f.p[(PHI_R, PHI_R)] = variance;
             f.p[(PHI_L, PHI_L)] = variance;
             f.encoder_base = Some(counts);
-            return Ok(());
+            return Ok((T::zero(), true));
         };
         let moved = [
             lit::<T>((counts[0].wrapping_sub(base[0])) as f64) * quantum,
             lit::<T>((counts[1].wrapping_sub(base[1])) as f64) * quantum,
         ];
         let y = Vector2::new(moved[0] + half - f.x[PHI_R], moved[1] + half - f.x[PHI_L]);
-        let (_, _fused) =
-            f.fuse([PHI_R, PHI_L], &y, &Vector2::new(variance, variance), self.config.encoder_gate_chi2)?;
-        f.x[PHI_R] -= moved[0];
-        f.x[PHI_L] -= moved[1];
-        f.encoder_base = Some(counts);
-        Ok(())
+        let (d2, fused) = f.fuse([PHI_R, PHI_L], &y, &Vector2::new(variance, variance), gate)?;
+        if fused {
+            f.x[PHI_R] -= moved[0];
+            f.x[PHI_L] -= moved[1];
+            f.encoder_base = Some(counts);
+        }
+        Ok((d2, fused))
     }
 
     /// Appends an event, making room first by predicting the delayed filter over the oldest.
@@ -702,7 +764,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
                     self.delayed = Some(f);
                     result?;
                     self.counts.history_overflows += 1;
-                    self.events.drop_before(f.next_event);
+                    self.events.drop_before(f.filter.next_event);
                 }
                 (None, Some(e)) => {
                     if let EventKind::Torque(tau) = e.kind {
