@@ -75,9 +75,10 @@ pub fn rate<T: Real>(model: &Model<T>, x: &StateVector<T>, tau: &Torque<T>) -> R
 }
 
 /// A = ∂f/∂x at (x, τ). f does not depend on x, y or φ: the columns of θ1, θ0, v0, ω0, δ_r,
-/// δ_l and d0 are central differences with step ε^(1/3) (the optimal step of a central difference in
-/// the float type; exact up to rounding for δ, in which f is linear), those of δ̇ the identity
-/// into δ, the others zero.
+/// δ_l and d0 are forward differences with step √ε·max(1, |x_j|) (the optimal step of a forward
+/// difference in the float type: a relative error of about 1e-8 in f64, 3e-4 in f32, far below
+/// what a covariance needs; exact up to rounding for δ, in which f is linear), those of δ̇ the
+/// identity into δ, the others zero. Seven evaluations of f besides f(x) itself.
 ///
 /// # Errors
 /// As [`rate`].
@@ -86,14 +87,16 @@ pub fn jacobian<T: Real>(
     x: &StateVector<T>,
     tau: &Torque<T>,
 ) -> Result<Covariance<T>, Error> {
-    let step = T::default_epsilon().cbrt();
+    let root_eps = T::default_epsilon().sqrt();
+    let base = rate(model, x, tau)?;
     let mut a = Covariance::zeros();
     for j in [THETA1, THETA0, V0, OMEGA0, DELTA_R, DELTA_L, HITCH_OFFSET] {
         let mut plus = *x;
-        let mut minus = *x;
+        let step = root_eps * x[j].abs().max(T::one());
         plus[j] += step;
-        minus[j] -= step;
-        let column = (rate(model, &plus, tau)? - rate(model, &minus, tau)?) / (step + step);
+        // The step actually taken (x + h rounds): dividing by it removes that error.
+        let taken = plus[j] - x[j];
+        let column = (rate(model, &plus, tau)? - base) / taken;
         a.set_column(j, &column);
     }
     a[(DELTA_R, DELTA_RATE_R)] = T::one();
@@ -130,9 +133,10 @@ pub struct ProcessNoise<T> {
 impl<T: Real> Filter<T> {
     /// Predicts over `dt_s` ≥ 0 with the torque in force, in substeps no longer than
     /// `max_substep_s`: the mean by the classical RK4 ([`rk4_step`]), the covariance by
-    /// P ← F·P·Fᵀ + Q_d with F = I + A·h + A²h²/2 (A at the Euler midpoint of the substep) and Q_d = Q_c·h + (A·Q_c + Q_c·Aᵀ)·h²/2 (the
-    /// second-order Van Loan expansion, so that a disturbance's uncertainty reaches ν and q within
-    /// one substep).
+    /// P ← F·P·Fᵀ + Q_d with F = I + A·h + A²h²/2 (A at the Euler midpoint of the substep) and
+    /// Q_d = G·Q_c·Gᵀ·h, G = I + A·h/2 (the second-order Van Loan expansion in a form that stays
+    /// positive semi-definite, so that a disturbance's uncertainty reaches ν and q within one
+    /// substep).
     ///
     /// # Errors
     /// As [`rate`].
@@ -150,7 +154,6 @@ impl<T: Real> Filter<T> {
         let h = dt_s / steps;
         let n = steps.to_subset().unwrap_or(1.0) as u32;
         let half_h2 = h * h * lit::<T>(0.5);
-        let qc = SMatrix::<T, STATES, STATES>::from_diagonal(&noise.density);
         let tau = self.tau;
         for _ in 0..n.max(1) {
             let k1 = rate(model, &self.x, &tau)?;
@@ -158,11 +161,18 @@ impl<T: Real> Filter<T> {
             // start, F would miss the rate of change of A along the motion, an O(h²) error).
             let a = jacobian(model, &(self.x + k1 * (h * lit::<T>(0.5))), &tau)?;
             let f = Covariance::<T>::identity() + a * h + (a * a) * half_h2;
-            let aq = a * qc;
-            let qd = qc * h + (aq + aq.transpose()) * half_h2;
+            // Q_d = G·Q_c·Gᵀ·h with G = I + A·h/2: Q_c·h + (A·Q_c + Q_c·Aᵀ)·h²/2 to second order,
+            // and positive semi-definite at any step (the plain expansion is not once A·h is
+            // large, as in a yaw channel of 700 rad/s² per N·m).
+            let g = Covariance::<T>::identity() + a * (h * lit::<T>(0.5));
+            let gq = SMatrix::<T, STATES, STATES>::from_fn(|i, j| g[(i, j)] * noise.density[j]);
+            let qd = gq * g.transpose() * h;
             self.x = rk4_step(&self.x, &k1, h, &StepTimes::new(T::zero(), h), |_, x| rate(model, x, &tau))?;
             self.p = f * self.p * f.transpose() + qd;
             self.p = (self.p + self.p.transpose()) * lit::<T>(0.5);
+        }
+        if !(self.x.iter().all(|v| v.is_finite()) && self.p.iter().all(|v| v.is_finite())) {
+            return Err(Error::NonFinite { what: "estimator prediction" });
         }
         self.t_s += dt_s;
         Ok(())

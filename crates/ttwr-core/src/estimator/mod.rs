@@ -111,7 +111,7 @@ impl<T: Real> EstimatorConfig<T> {
             hitch_offset_std_m: lit(0.02),
             hitch_offset_noise_m: lit(1e-4),
             hitch_offset_trusted_std_m: lit(1e-3),
-            max_substep_s: lit(0.005),
+            max_substep_s: lit(0.0167),
             disturbance_step_nm: lit(1.0),
             camera_gate_chi2: lit(18.47),
             camera_gate_lockout: 2,
