@@ -61,6 +61,14 @@ class SimResult:
         """The controller's name."""
         return str(self.metrics["controller"])
 
+    @property
+    def estimator(self) -> dict[str, Any] | None:
+        """For a run through sensors (a scenario with ``sensors``, docs/estimator.md): the state
+        estimator's RMS errors against the truth, its NEES and its counts; None on perfect
+        feedback."""
+        e = self.metrics.get("estimator")
+        return None if e is None else dict(e)
+
     def window(self, key: str = "0-50") -> dict[str, Any] | None:
         """The metrics of one window (``"0-50"``, ``"25-50"``, ``"40-50"``), or None."""
         w = self.metrics["windows"].get(key)

@@ -12,6 +12,8 @@
 //! - [`kinematic_law`]: the Lyapunov tracking law (12)–(20) and the exact ů_c.
 //! - [`dynamic_control`]: FLDC (52) and RAFLDC (57)–(58).
 //! - [`ntrailer`]: a tractor with N = 1…5 on-axle trailers (model, flatness map, cascade law).
+//! - [`estimator`]: the state estimator through an overhead camera and wheel encoders
+//!   (docs/estimator.md).
 //!
 //! Conventions: q = (x, y, θ1, θ0) with (x, y) the trailer axle midpoint P1, u = (u1, u2) with
 //! u1 the speed of P1 and u2 = θ̇0, τ = (τ_right, τ_left). Everything is generic over the float

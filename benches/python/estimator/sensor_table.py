@@ -2,7 +2,7 @@
 against the same controller on perfect feedback, for the paper's six scenarios, both modes and
 several camera latencies; RMS e_x and e_y over 40-50 s from each run's summary.
 
-    python benches/estimator/sensor_table.py [--ttwr-sim target/release/ttwr-sim]
+    python benches/python/estimator/sensor_table.py [--ttwr-sim target/release/ttwr-sim]
         [--latencies 0 0.010 0.033 0.066] [--encoders] [--modes continuous sampled]
         [--json out.json]
 
@@ -40,8 +40,14 @@ def run_one(args: tuple[str, str, str, float | None, bool, str, int, str]) -> di
     """One run: (ttwr-sim, scenario, mode, latency or None for perfect feedback, encoders, folder,
     seed)."""
     binary, scenario, mode, latency, encoders, folder, seed, estimator = args
-    text = subprocess.run([binary, "show", scenario], check=True, capture_output=True, text=True).stdout
-    tag = "perfect" if latency is None else f"lat{round(latency * 1000)}{'-enc' if encoders else ''}-s{seed}"
+    text = subprocess.run(
+        [binary, "show", scenario], check=True, capture_output=True, text=True
+    ).stdout
+    tag = (
+        "perfect"
+        if latency is None
+        else f"lat{round(latency * 1000)}{'-enc' if encoders else ''}-s{seed}"
+    )
     name = f"{scenario}-{tag}"
     text = text.replace(f'name = "{scenario}"', f'name = "{name}"', 1)
     if latency is not None:
@@ -58,23 +64,46 @@ def run_one(args: tuple[str, str, str, float | None, bool, str, int, str]) -> di
     log = own / "run.mcap"
     summary = own / "summary.json"
     subprocess.run(
-        [binary, "run", str(path), "--controller", "robust", "--mode", mode, "--out", str(log),
-         "--compression", "none", "--summary", str(summary)],
-        check=False, capture_output=True, text=True,
+        [
+            binary,
+            "run",
+            str(path),
+            "--controller",
+            "robust",
+            "--mode",
+            mode,
+            "--out",
+            str(log),
+            "--compression",
+            "none",
+            "--summary",
+            str(summary),
+        ],
+        check=False,
+        capture_output=True,
+        text=True,
     )  # a run that fails exits 1 and still writes its summary
     s = json.loads(summary.read_text())
     log.unlink(missing_ok=True)
     w = s["windows"].get("40-50") or {}
     return {
-        "scenario": scenario, "mode": mode, "latency_s": latency, "encoders": encoders, "seed": seed,
-        "survived": s["survived"], "failure": s["failure"],
-        "rms_ex_mm": 1000 * w.get("rms_ex", float("nan")), "rms_ey_mm": 1000 * w.get("rms_ey", float("nan")),
+        "scenario": scenario,
+        "mode": mode,
+        "latency_s": latency,
+        "encoders": encoders,
+        "seed": seed,
+        "survived": s["survived"],
+        "failure": s["failure"],
+        "rms_ex_mm": 1000 * w.get("rms_ex", float("nan")),
+        "rms_ey_mm": 1000 * w.get("rms_ey", float("nan")),
         "estimator": s.get("estimator"),
     }
 
 
 def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--ttwr-sim", default="target/release/ttwr-sim")
     p.add_argument("--latencies", type=float, nargs="+", default=[0.0, 0.010, 0.033, 0.066])
     p.add_argument("--modes", nargs="+", default=["continuous", "sampled"])
@@ -89,15 +118,26 @@ def main() -> int:
     global CAMERA_EXTRA
     CAMERA_EXTRA = a.camera.replace(";", "\n") + "\n" if a.camera else ""
     with tempfile.TemporaryDirectory() as folder:
-        jobs = [(a.ttwr_sim, s, m, None, False, folder, a.seed, "") for s in a.scenarios for m in a.modes]
-        jobs += [(a.ttwr_sim, s, m, lat, a.encoders, folder, a.seed, a.estimator)
-                 for s in a.scenarios for m in a.modes for lat in a.latencies]
+        jobs = [
+            (a.ttwr_sim, s, m, None, False, folder, a.seed, "")
+            for s in a.scenarios
+            for m in a.modes
+        ]
+        jobs += [
+            (a.ttwr_sim, s, m, lat, a.encoders, folder, a.seed, a.estimator)
+            for s in a.scenarios
+            for m in a.modes
+            for lat in a.latencies
+        ]
         with concurrent.futures.ThreadPoolExecutor(a.jobs) as pool:
             rows = list(pool.map(run_one, jobs))
     perfect = {(r["scenario"], r["mode"]): r for r in rows if r["latency_s"] is None}
     bound = (lambda s: 2.0) if a.encoders else (lambda s: CAMERA_BOUND_MM.get(s, 5.0))
-    print(f"| scenario | mode | perfect e_x / e_y [mm] | "
-          + " | ".join(f"{round(lat * 1000)} ms e_x / e_y [mm]" for lat in a.latencies) + " | bound [mm] | met |")
+    print(
+        "| scenario | mode | perfect e_x / e_y [mm] | "
+        + " | ".join(f"{round(lat * 1000)} ms e_x / e_y [mm]" for lat in a.latencies)
+        + " | bound [mm] | met |"
+    )
     print("|---|---|---|" + "---|" * len(a.latencies) + "---|---|")
     met_all = True
     for s in a.scenarios:
@@ -105,7 +145,11 @@ def main() -> int:
             base = perfect[(s, m)]
             cells, met = [], base["survived"]
             for lat in a.latencies:
-                r = next(x for x in rows if x["scenario"] == s and x["mode"] == m and x["latency_s"] == lat)
+                r = next(
+                    x
+                    for x in rows
+                    if x["scenario"] == s and x["mode"] == m and x["latency_s"] == lat
+                )
                 if not r["survived"]:
                     cells.append(f"fails ({r['failure']})")
                     met = False
@@ -114,8 +158,11 @@ def main() -> int:
                 met = met and max(dx, dy) <= bound(s)
                 cells.append(f"{r['rms_ex_mm']:.2f} / {r['rms_ey_mm']:.2f}")
             met_all = met_all and met
-            print(f"| {s} | {m} | {base['rms_ex_mm']:.2f} / {base['rms_ey_mm']:.2f} | " + " | ".join(cells)
-                  + f" | {bound(s):g} | {'yes' if met else 'no'} |")
+            print(
+                f"| {s} | {m} | {base['rms_ex_mm']:.2f} / {base['rms_ey_mm']:.2f} | "
+                + " | ".join(cells)
+                + f" | {bound(s):g} | {'yes' if met else 'no'} |"
+            )
     if a.json:
         Path(a.json).write_text(json.dumps(rows, indent=1))
     return 0 if met_all else 1
