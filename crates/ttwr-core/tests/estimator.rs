@@ -282,36 +282,112 @@ fn without_frames_the_covariance_grows_and_the_estimator_goes_blind() {
 
 #[test]
 fn headings_that_cross_pi_are_fused_continuously() {
-    // The robot turns on the spot through θ = π; the camera reports wrapped angles.
+    // The robot spins up on the spot from rest at θ = 3 rad and turns through θ = π; the camera
+    // reports wrapped angles, the estimate counts turns. Every pose after the first is fused as
+    // it is: no gate, no step fit, no re-acquisition.
     let plant = Disturbed { model: Model::paper(), d: Torque::zeros() };
-    let mut x =
-        PlantState { q: Configuration::new(0.0, 0.0, 3.0, 3.0), nu: nalgebra::Vector2::new(0.0, 0.5) };
+    let mut x = PlantState { q: Configuration::new(0.0, 0.0, 3.0, 3.0), nu: nalgebra::Vector2::zeros() };
     let config = EstimatorConfig::paper(5e-4, 2e-3);
     let mut est: Estimator<f64, 64> = Estimator::new(config).expect("config");
     let wrap = |a: f64| ttwr_core::math::wrap_angle(a);
-    let mut initial = true;
-    for k in 0..60 {
+    let tau = Torque::new(0.004, -0.004);
+    for k in 0..90 {
         let t = k as f64 * 0.033;
         let q = Configuration::new(x.q[0], x.q[1], wrap(x.q[2]), wrap(x.q[3]));
         let outcome = est.fuse_camera(&CameraPose { capture_s: t, q }).expect("fuse");
-        if initial {
-            // Start the filter with the true yaw rate (the robot is already turning).
-            initial = false;
-            assert_eq!(outcome, CameraOutcome::Initialized);
-        } else {
-            assert!(matches!(outcome, CameraOutcome::Fused(_)), "at {t}: {outcome:?}");
-        }
+        assert!(
+            matches!(outcome, CameraOutcome::Initialized | CameraOutcome::Fused(_)),
+            "at {t}: {outcome:?}"
+        );
         est.estimate_at(t).expect("estimate");
-        est.apply_torque(t, &Torque::zeros()).expect("torque");
+        est.apply_torque(t, &tau).expect("torque");
         for j in 0..33 {
             let s = t + j as f64 * DT;
-            x = hold_step(&plant, &plant.context(s), &StepTimes::new(s, DT), DT, &x, &Torque::zeros())
-                .expect("step");
+            x = hold_step(&plant, &plant.context(s), &StepTimes::new(s, DT), DT, &x, &tau).expect("step");
         }
     }
-    let e = est.estimate_at(60.0 * 0.033).expect("estimate").expect("some");
+    let c = est.counts();
+    assert_eq!((c.poses_gated, c.disturbance_steps, c.reacquisitions), (0, 0, 0), "{c:?}");
+    let e = est.estimate_at(90.0 * 0.033).expect("estimate").expect("some");
     assert!(x.q[3] > 3.5, "the robot must have turned past pi: {}", x.q[3]);
     assert!((e.q[3] - x.q[3]).abs() < 0.01, "theta0 {} vs {}", e.q[3], x.q[3]);
+}
+
+#[test]
+fn after_a_lockout_the_filter_restarts_at_the_pose() {
+    let config = EstimatorConfig::paper(5e-4, 2e-3);
+    let mut est: Estimator<f64, 64> = Estimator::new(config).expect("config");
+    est.fuse_camera(&CameraPose { capture_s: 0.0, q: Configuration::zeros() }).expect("fuse");
+    // Three poses 2 m away (no torque within the bound explains that in 0.1 s): two are gated,
+    // the third restarts the filter there.
+    let far = Configuration::new(2.0, 0.0, 0.0, 0.0);
+    for k in 1..=3 {
+        let t = k as f64 * 0.033;
+        est.apply_torque(t - 0.033, &Torque::zeros()).expect("torque");
+        let outcome = est.fuse_camera(&CameraPose { capture_s: t, q: far }).expect("fuse");
+        if k < 3 {
+            assert!(matches!(outcome, CameraOutcome::Gated(_)), "{k}: {outcome:?}");
+        } else {
+            assert!(matches!(outcome, CameraOutcome::Fused(_)), "{k}: {outcome:?}");
+        }
+    }
+    let c = est.counts();
+    assert_eq!((c.poses_gated, c.reacquisitions), (2, 1), "{c:?}");
+    let e = est.estimate_at(0.1).expect("estimate").expect("some");
+    assert!((e.q[0] - 2.0).abs() < 1e-6, "x {}", e.q[0]);
+    assert!(e.std[V0] > 0.1 && e.std[DELTA_R] > 0.5, "re-acquired spreads {:?}", e.std);
+}
+
+#[test]
+fn encoders_reveal_a_torque_step_before_the_next_frame() {
+    // A ±0.3 N·m step right after a frame; encoders read every millisecond, the next frame 33 ms
+    // later. With the encoders' step test the disturbance is estimated within 15 ms; without it
+    // (its threshold out of reach) the filter reads the counts as a velocity change and is far
+    // off.
+    let model = Model::paper();
+    let calm = Disturbed { model, d: Torque::zeros() };
+    let states = truth(&calm, 30, 33);
+    let stepped = Disturbed { model, d: Torque::new(0.3, -0.3) };
+    let quantum = std::f64::consts::TAU / 1024.0;
+    let mut errors = Vec::new();
+    for threshold in [13.82, 1e30] {
+        let mut config = EstimatorConfig::paper(5e-4, 2e-3);
+        config.encoder_counts_per_rev = Some(1024);
+        config.encoder_step_chi2 = threshold;
+        let mut est: Estimator<f64, 256> = Estimator::new(config).expect("config");
+        let mut wheel = [0.0f64; 2];
+        let mut x = states[0];
+        let mut t = 0.0;
+        let mut estimate = None;
+        for k in 0..(30 * 33 + 15) {
+            t = k as f64 * DT;
+            if k % 33 == 0 && k <= 30 * 33 {
+                est.fuse_camera(&CameraPose { capture_s: t, q: x.q }).expect("fuse");
+            }
+            est.read_encoders(t, wheel.map(|a| (a / quantum).floor() as i64)).expect("encoders");
+            estimate = est.estimate_at(t).expect("estimate");
+            let tau = torque_at((k / 33 * 33) as f64 * DT);
+            if k % 33 == 0 {
+                est.apply_torque(t, &tau).expect("torque");
+            }
+            let plant = if k >= 30 * 33 { &stepped } else { &calm };
+            let next =
+                hold_step(plant, &plant.context(t), &StepTimes::new(t, DT), DT, &x, &tau).expect("step");
+            let (a, b) = (
+                ttwr_core::kinematics::wheel_rates_from_nu(&model, &x.nu),
+                ttwr_core::kinematics::wheel_rates_from_nu(&model, &next.nu),
+            );
+            for w in 0..2 {
+                wheel[w] += 0.5 * DT * (a[w] + b[w]);
+            }
+            x = next;
+        }
+        let e = estimate.expect("some");
+        errors.push((e.disturbance_nm - Torque::new(0.3, -0.3)).norm());
+        let _ = t;
+    }
+    assert!(errors[0] < 0.1, "with the step test: {}", errors[0]);
+    assert!(errors[1] > 2.0 * errors[0], "the step test must matter: {errors:?}");
 }
 
 #[test]
@@ -399,12 +475,16 @@ fn a_full_history_predicts_the_delayed_filter_forward_and_old_frames_are_refused
         est.apply_torque(k as f64 * 0.01, &Torque::new(0.01, 0.01)).expect("torque");
     }
     assert_eq!(est.counts().history_overflows, 6);
-    // The delayed filter now stands at 0.06 s: a frame of 0.03 s is too old.
+    // The delayed filter predicted over the six events pushed out and stands at 0.05 s: a frame
+    // of 0.03 s is too old, one of 0.07 s is fused.
     let outcome = est.fuse_camera(&CameraPose { capture_s: 0.03, q: Configuration::zeros() }).expect("fuse");
     assert_eq!(outcome, CameraOutcome::TooOld);
     assert_eq!(est.counts().poses_too_old, 1);
+    let outcome = est.fuse_camera(&CameraPose { capture_s: 0.07, q: Configuration::zeros() }).expect("fuse");
+    assert!(matches!(outcome, CameraOutcome::Fused(_)), "{outcome:?}");
+    // Older than the last event pushed, even though the ring no longer holds it.
     assert_eq!(
-        est.apply_torque(0.05, &Torque::zeros()),
+        est.apply_torque(0.08, &Torque::zeros()),
         Err(Error::OutOfOrder { what: "estimator event time" })
     );
     assert_eq!(est.estimate_at(1.0).map(|e| e.is_some()), Ok(true));

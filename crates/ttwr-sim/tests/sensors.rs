@@ -146,7 +146,10 @@ fn the_log_holds_one_estimate_message_per_control_instant() {
         }
     }
     let e = summary.estimator.unwrap();
-    assert_eq!(estimates.len() as u64, e.samples);
+    // Every control instant (every 33 ms over 50 s: 1516) but the first, when the first frame
+    // (latency 33 ms) has not arrived yet.
+    assert_eq!(estimates.len(), 1515);
+    assert_eq!(e.samples, 1515);
     for v in &estimates {
         for name in ESTIMATE_FIELDS {
             assert!(v.get(name).is_some(), "{name} missing in {v}");

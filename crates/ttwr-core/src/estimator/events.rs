@@ -110,3 +110,39 @@ impl<T: Copy, const N: usize> Default for EventRing<T, N> {
         Self::new()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{EventKind, EventRing};
+    use crate::Torque;
+
+    #[test]
+    fn events_come_back_oldest_first_with_increasing_sequence_numbers() {
+        let mut ring: EventRing<f64, 3> = EventRing::new();
+        assert!(ring.is_empty() && ring.last().is_none() && ring.pop().is_none());
+        for k in 0..3 {
+            assert_eq!(ring.push(f64::from(k), EventKind::Encoders([k.into(), 0])), Some(u64::from(k as u8)));
+        }
+        assert!(ring.is_full());
+        assert_eq!(ring.push(9.0, EventKind::Torque(Torque::zeros())), None, "a full ring refuses");
+        assert_eq!(ring.pop().map(|e| e.seq), Some(0));
+        assert_eq!(ring.push(3.0, EventKind::Torque(Torque::zeros())), Some(3), "wraps around");
+        let seqs: Vec<u64> = (0..ring.len()).filter_map(|i| ring.get(i).map(|e| e.seq)).collect();
+        assert_eq!(seqs, [1, 2, 3]);
+        assert_eq!(ring.last().map(|e| e.t_s), Some(3.0));
+        assert!(ring.get(3).is_none());
+        ring.drop_before(3);
+        assert_eq!(ring.len(), 1);
+        assert_eq!(ring.get(0).map(|e| e.seq), Some(3));
+        ring.drop_before(100);
+        assert!(ring.is_empty());
+        assert_eq!(ring.next_seq(), 4);
+    }
+
+    #[test]
+    fn a_ring_of_no_capacity_holds_nothing() {
+        let mut ring: EventRing<f64, 0> = EventRing::new();
+        assert_eq!(ring.push(0.0, EventKind::Torque(Torque::zeros())), None);
+        assert!(ring.is_empty());
+    }
+}

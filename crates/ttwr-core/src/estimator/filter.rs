@@ -16,13 +16,13 @@ use crate::{Configuration, Torque};
 
 /// The number of estimated states: q (4), ν (2), δ (2), δ̇ (2), wheel angles φ (2), d0 (1).
 pub const STATES: usize = 13;
-/// Index of x [m] in the state vector.
+/// Index of x \[m\] in the state vector.
 pub const X: usize = 0;
-/// Index of y [m].
+/// Index of y \[m\].
 pub const Y: usize = 1;
-/// Index of θ1 [rad] (continuous: counts turns, never wrapped).
+/// Index of θ1 \[rad\] (continuous: counts turns, never wrapped).
 pub const THETA1: usize = 2;
-/// Index of θ0 [rad] (continuous).
+/// Index of θ0 \[rad\] (continuous).
 pub const THETA0: usize = 3;
 /// Index of v0 [m/s].
 pub const V0: usize = 4;
@@ -36,9 +36,9 @@ pub const DELTA_L: usize = 7;
 pub const DELTA_RATE_R: usize = 8;
 /// Index of δ̇_l [N·m/s].
 pub const DELTA_RATE_L: usize = 9;
-/// Index of the right wheel's angle φ_r [rad], relative to the last fused encoder count.
+/// Index of the right wheel's angle φ_r \[rad\], relative to the last fused encoder count.
 pub const PHI_R: usize = 10;
-/// Index of φ_l [rad].
+/// Index of φ_l \[rad\].
 pub const PHI_L: usize = 11;
 /// Index of the hitch offset d0 \[m\] (constant: a random walk of small density).
 pub const HITCH_OFFSET: usize = 12;
@@ -75,7 +75,8 @@ pub fn rate<T: Real>(model: &Model<T>, x: &StateVector<T>, tau: &Torque<T>) -> R
 }
 
 /// A = ∂f/∂x at (x, τ). f does not depend on x, y or φ: the columns of θ1, θ0, v0, ω0, δ_r,
-/// δ_l and d0 are forward differences with step √ε·max(1, |x_j|) (the optimal step of a forward
+/// δ_l and d0 are forward differences with step √ε·max(1, |x_j|) (√ε for the angles, in which f
+/// is periodic; the optimal step of a forward
 /// difference in the float type: a relative error of about 1e-8 in f64, 3e-4 in f32, far below
 /// what a covariance needs; exact up to rounding for δ, in which f is linear), those of δ̇ the
 /// identity into δ, the others zero. Seven evaluations of f besides f(x) itself.
@@ -92,7 +93,9 @@ pub fn jacobian<T: Real>(
     let mut a = Covariance::zeros();
     for j in [THETA1, THETA0, V0, OMEGA0, DELTA_R, DELTA_L, HITCH_OFFSET] {
         let mut plus = *x;
-        let step = root_eps * x[j].abs().max(T::one());
+        // Angles count turns but f is periodic in them: their step is not scaled by |θ|.
+        let scale = if j == THETA1 || j == THETA0 { T::one() } else { x[j].abs().max(T::one()) };
+        let step = root_eps * scale;
         plus[j] += step;
         // The step actually taken (x + h rounds): dividing by it removes that error.
         let taken = plus[j] - x[j];
@@ -103,6 +106,10 @@ pub fn jacobian<T: Real>(
     a[(DELTA_L, DELTA_RATE_L)] = T::one();
     Ok(a)
 }
+
+/// The most substeps one prediction may take (a longer one is an error, not a hang): 10⁶ s of
+/// blindness at 1/60 s, far beyond any history.
+pub const MAX_SUBSTEPS: u32 = 1 << 26;
 
 /// One filter: the estimate at `t_s`, its covariance, the torque applied from `t_s` on, and the
 /// sequence number of the first event it has not yet processed.
@@ -150,7 +157,13 @@ impl<T: Real> Filter<T> {
         if dt_s <= T::zero() {
             return Ok(());
         }
+        if !(dt_s.is_finite() && max_substep_s.is_finite() && max_substep_s > T::zero()) {
+            return Err(Error::NonFinite { what: "prediction interval or substep" });
+        }
         let steps = (dt_s / max_substep_s).ceil().max(T::one());
+        if steps > lit(MAX_SUBSTEPS as f64) {
+            return Err(Error::InvalidParameter { name: "max_substep_s" });
+        }
         let h = dt_s / steps;
         let n = steps.to_subset().unwrap_or(1.0) as u32;
         let half_h2 = h * h * lit::<T>(0.5);
@@ -193,6 +206,9 @@ impl<T: Real> Filter<T> {
         variance: &SVector<T, M>,
         gate: T,
     ) -> Result<(T, bool), Error> {
+        if idx.iter().any(|&i| i >= STATES) {
+            return Err(Error::InvalidParameter { name: "measured state index" });
+        }
         let ph: SMatrix<T, STATES, M> = SMatrix::from_fn(|i, j| self.p[(i, idx[j])]);
         let s: SMatrix<T, M, M> = SMatrix::from_fn(|i, j| ph[(idx[i], j)]) + SMatrix::from_diagonal(variance);
         let chol = s.cholesky().ok_or(Error::Singular { what: "innovation covariance S" })?;

@@ -167,7 +167,7 @@ impl<T: Real> EstimatorConfig<T> {
         Ok(())
     }
 
-    /// The angle of one encoder count 2π/counts [rad], if there are encoders.
+    /// The angle of one encoder count 2π/counts \[rad\], if there are encoders.
     pub fn encoder_quantum_rad(&self) -> Option<T> {
         self.encoder_counts_per_rev.map(|n| T::two_pi() / lit(f64::from(n)))
     }
@@ -266,20 +266,6 @@ pub struct EstimatorCounts {
     pub history_overflows: u64,
 }
 
-/// A filter and its state right after its last fusion (camera pose or encoder reading): a
-/// reading that a disturbance step explains better is fused again from there.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Tracked<T> {
-    filter: Filter<T>,
-    at_last_fusion: Filter<T>,
-}
-
-impl<T: Copy> Tracked<T> {
-    fn new(filter: Filter<T>) -> Self {
-        Self { filter, at_last_fusion: filter }
-    }
-}
-
 /// The estimator with a history of at most `N` events (torques and encoder readings since the
 /// last fused frame; `N` bounds the latency it can absorb: at least the latency plus a frame
 /// period, divided by the control period).
@@ -289,13 +275,15 @@ pub struct Estimator<T, const N: usize> {
     model: Model<T>,
     noise: ProcessNoise<T>,
     /// The filter at the last fused camera frame.
-    delayed: Option<Tracked<T>>,
+    delayed: Option<Filter<T>>,
     /// The filter at the present.
-    present: Option<Tracked<T>>,
+    present: Option<Filter<T>>,
     events: EventRing<T, N>,
     /// The torque in force before the oldest event held (while there is no filter yet).
     tau_before_events: Torque<T>,
     now_s: T,
+    /// The time of the newest event pushed (the ring may have dropped it already).
+    last_event_s: Option<T>,
     last_fused_capture_s: Option<T>,
     /// Poses rejected by the gate since the last fused one.
     gated_in_a_row: u32,
@@ -321,6 +309,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             events: EventRing::new(),
             tau_before_events: Torque::zeros(),
             now_s: T::zero(),
+            last_event_s: None,
             last_fused_capture_s: None,
             gated_in_a_row: 0,
             counts: EstimatorCounts::default(),
@@ -340,7 +329,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     /// The present covariance of (x, y, θ1, θ0, v0, ω0, δ_r, δ_l, δ̇_r, δ̇_l, φ_r, φ_l, d0), once there is an
     /// estimate.
     pub fn covariance(&self) -> Option<&Covariance<T>> {
-        self.present.as_ref().map(|f| &f.filter.p)
+        self.present.as_ref().map(|f| &f.p)
     }
 
     /// Records the torque applied from `t_s` on (what the controller commanded, after its own
@@ -382,12 +371,12 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         }
         let outcome = match self.delayed.take() {
             None => {
-                self.delayed = Some(Tracked::new(self.first_filter(pose)));
+                self.delayed = Some(self.first_filter(pose));
                 self.counts.poses_fused += 1;
                 self.last_fused_capture_s = Some(pose.capture_s);
                 CameraOutcome::Initialized
             }
-            Some(f) if pose.capture_s < f.filter.t_s => {
+            Some(f) if pose.capture_s < f.t_s => {
                 self.delayed = Some(f);
                 self.counts.poses_too_old += 1;
                 return Ok(CameraOutcome::TooOld);
@@ -396,14 +385,16 @@ impl<T: Real, const N: usize> Estimator<T, N> {
                 let lockout = self.config.camera_gate_lockout;
                 let reacquire = lockout > 0 && self.gated_in_a_row >= lockout;
                 let result = self.fuse_delayed(f, pose, reacquire);
-                let (f, d2, fused, stepped) = match result {
+                let (after, d2, fused, stepped) = match result {
                     Ok(r) => r,
                     Err(e) => {
                         self.delayed = Some(f);
                         return Err(e);
                     }
                 };
-                self.delayed = Some(f);
+                // A gated pose leaves the delayed filter at the last fused frame: the next pose's
+                // step hypothesis then starts where the evidence for a step began.
+                self.delayed = Some(if fused { after } else { f });
                 if fused {
                     self.counts.poses_fused += 1;
                     self.counts.disturbance_steps += u64::from(stepped);
@@ -419,7 +410,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
             }
         };
         if let Some(f) = &self.delayed {
-            self.events.drop_before(f.filter.next_event);
+            self.events.drop_before(f.next_event);
         }
         // The present again from the corrected past.
         let mut present = self.delayed;
@@ -451,7 +442,6 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let result = self.advance(&mut present, t_s);
         self.present = Some(present);
         result?;
-        let present = present.filter;
         let status = match self.last_fused_capture_s {
             Some(t) if t_s - t > self.config.blind_after_s => EstimatorStatus::Blind,
             _ => EstimatorStatus::Tracking,
@@ -524,21 +514,21 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     /// explains stays rejected. After a lockout the pose is fused without the gate.
     fn fuse_delayed(
         &self,
-        before: Tracked<T>,
+        before: Filter<T>,
         pose: &CameraPose<T>,
         reacquire: bool,
-    ) -> Result<(Tracked<T>, T, bool, bool), Error> {
+    ) -> Result<(Filter<T>, T, bool, bool), Error> {
         let mut f = before;
         self.advance(&mut f, pose.capture_s)?;
         if reacquire {
             // The filter lost the robot: start again from the pose (as from the first one),
             // the velocity and disturbance kept but as uncertain as a re-acquisition is.
-            let d2 = self.restart_at_pose(&mut f.filter, pose);
-            return Ok((Tracked::new(f.filter), d2, true, false));
+            let d2 = self.restart_at_pose(&mut f, pose);
+            return Ok((f, d2, true, false));
         }
-        let (d2, fused) = self.fuse_pose(&mut f.filter, pose, self.config.camera_gate_chi2)?;
+        let (d2, fused) = self.fuse_pose(&mut f, pose, self.config.camera_gate_chi2)?;
         if fused {
-            return Ok((Tracked::new(f.filter), d2, fused, false));
+            return Ok((f, d2, fused, false));
         }
         // The step's effect on the pose is far from linear (a 1 N·m yaw torque turns the tractor
         // by tenths of a radian in one frame), so the hypothesis is fitted by Gauss–Newton: the
@@ -546,46 +536,53 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         // spread kept, until the fit passes the gate or the iterations run out.
         // A fit that fails numerically (a step far beyond the bound spins the model) leaves the
         // pose gated.
-        let reach = |t: &mut Tracked<T>| self.advance(t, pose.capture_s);
+        let reach = |f: &mut Filter<T>| self.advance(f, pose.capture_s);
         let measure = |f: &mut Filter<T>, gate: T| self.fuse_pose(f, pose, gate);
         Ok(match self.fit_disturbance_step(&before, reach, measure, self.config.camera_gate_chi2) {
-            Ok(Some((stepped, d2_stepped))) => (Tracked::new(stepped), d2_stepped, true, true),
+            Ok(Some((stepped, d2_stepped))) => (stepped, d2_stepped, true, true),
             Ok(None) | Err(_) => (f, d2, false, false),
         })
     }
 
-    /// The filter with the pose fused under the disturbance-step hypothesis, if a fit passes
-    /// the gate (see [`Estimator::fuse_delayed`]). Each linearisation's step is kept within
-    /// 1.5 times [`EstimatorConfig::disturbance_step_nm`].
+    /// The filter with a measurement fused under the disturbance-step hypothesis, if a fit
+    /// passes `gate` (see [`Estimator::fuse_delayed`]): `reach` predicts a copy of `before` to the
+    /// measurement, `measure` fuses it with a gate. The fit is accepted when the measurement's
+    /// squared Mahalanobis distance plus the step's own cost Σ(Δδ_i/δ_step)² — the prior of the
+    /// hypothesis, which the inflated variance alone does not charge — stays within `gate`. Each
+    /// linearisation's step is kept within 1.5·δ_step of `before`'s δ.
     fn fit_disturbance_step(
         &self,
-        before: &Tracked<T>,
-        mut reach: impl FnMut(&mut Tracked<T>) -> Result<(), Error>,
+        before: &Filter<T>,
+        mut reach: impl FnMut(&mut Filter<T>) -> Result<(), Error>,
         mut measure: impl FnMut(&mut Filter<T>, T) -> Result<(T, bool), Error>,
         gate: T,
     ) -> Result<Option<(Filter<T>, T)>, Error> {
         let bound = self.config.disturbance_step_nm;
         let (step, limit) = (bound * bound, bound * lit(1.5));
         let ungated = T::max_value().unwrap_or(gate);
-        let mut guess = Torque::new(before.filter.x[DELTA_R], before.filter.x[DELTA_L]);
+        let base = Torque::new(before.x[DELTA_R], before.x[DELTA_L]);
+        let mut guess = base;
         for _ in 0..STEP_FIT_ITERATIONS {
-            let mut tracked = *before;
-            let f = &mut tracked.filter;
+            let mut f = *before;
             f.x[DELTA_R] = guess[0];
             f.x[DELTA_L] = guess[1];
             f.p[(DELTA_R, DELTA_R)] += step;
             f.p[(DELTA_L, DELTA_L)] += step;
-            tracked.at_last_fusion = tracked.filter;
-            reach(&mut tracked)?;
-            let mut stepped = tracked.filter;
-            let mut fitted = stepped;
-            let (d2, fused) = measure(&mut stepped, gate)?;
-            if fused {
-                return Ok(Some((stepped, d2)));
+            reach(&mut f)?;
+            let mut stepped = f;
+            let (d2, fused) = measure(&mut stepped, ungated)?;
+            if !fused {
+                return Ok(None);
+            }
+            let change = (Torque::new(stepped.x[DELTA_R], stepped.x[DELTA_L]) - base) / bound;
+            let cost = d2 + change.norm_squared();
+            if cost <= gate {
+                return Ok(Some((stepped, cost)));
             }
             // The fit the gate refused, as the next linearisation's step.
-            measure(&mut fitted, ungated)?;
-            guess = Torque::new(fitted.x[DELTA_R], fitted.x[DELTA_L]).map(|v| v.clamp(-limit, limit));
+            guess = (Torque::new(stepped.x[DELTA_R], stepped.x[DELTA_L]) - base)
+                .map(|v| v.clamp(-limit, limit))
+                + base;
             if !all_finite(guess.iter().copied()) {
                 return Ok(None);
             }
@@ -594,8 +591,8 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     }
 
     /// Restarts `f` at the pose after a lockout: q the measured pose (angles continued by the
-    /// wrapped difference, so that θ keeps counting turns), ν and δ kept with the spreads of a
-    /// re-acquisition ([`EstimatorConfig::reacquire_velocity_std`],
+    /// wrapped difference, so that θ keeps counting turns), δ̇ zero, ν and δ kept with the spreads
+    /// of a re-acquisition ([`EstimatorConfig::reacquire_velocity_std`],
     /// [`EstimatorConfig::disturbance_step_nm`]), every correlation with them dropped. Returns
     /// the pose's squared Mahalanobis distance before the restart.
     fn restart_at_pose(&self, f: &mut Filter<T>, pose: &CameraPose<T>) -> T {
@@ -613,6 +610,9 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         for (i, v) in [(X, y[0]), (Y, y[1]), (THETA1, y[2]), (THETA0, y[3])] {
             f.x[i] += v;
         }
+        // A rate of the disturbance learned before the track was lost would keep ramping δ̂.
+        f.x[DELTA_RATE_R] = T::zero();
+        f.x[DELTA_RATE_L] = T::zero();
         let spread = [
             (X, pn),
             (Y, pn),
@@ -649,19 +649,20 @@ impl<T: Real, const N: usize> Estimator<T, N> {
     }
 
     /// Predicts `f` to `target_s` through every event it has not processed up to then.
-    fn advance(&self, t: &mut Tracked<T>, target_s: T) -> Result<(), Error> {
-        self.advance_before(t, target_s, u64::MAX, true)
+    fn advance(&self, f: &mut Filter<T>, target_s: T) -> Result<(), Error> {
+        self.advance_before(f, target_s, u64::MAX, true)
     }
 
     /// [`Estimator::advance`] through the events before sequence number `stop_seq` only. An
     /// encoder reading whose squared Mahalanobis distance exceeds
-    /// [`EstimatorConfig::encoder_step_chi2`] is, when `step_tests`, fused once more from the
-    /// filter of the last fusion with the disturbance's variance raised by
-    /// [`EstimatorConfig::disturbance_step_nm`]² there: the wheels show a sudden torque within
-    /// one reading, and without the step the filter would read it as a velocity jump alone.
+    /// [`EstimatorConfig::encoder_step_chi2`] is, when `step_tests` and the delayed filter is
+    /// there to start from, fused again under the hypothesis that the disturbance stepped since
+    /// the last fused frame (the delayed filter, every reading since replayed): the wheels show
+    /// a sudden torque within milliseconds, long before the camera does, but one reading alone
+    /// cannot tell a torque from a velocity.
     fn advance_before(
         &self,
-        t: &mut Tracked<T>,
+        f: &mut Filter<T>,
         target_s: T,
         stop_seq: u64,
         step_tests: bool,
@@ -669,7 +670,6 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         let mut i = 0;
         while let Some(e) = self.events.get(i).copied() {
             i += 1;
-            let f = &mut t.filter;
             if e.seq < f.next_event {
                 continue;
             }
@@ -683,17 +683,15 @@ impl<T: Real, const N: usize> Estimator<T, N> {
                     let (d2, _) = self.fuse_encoders(f, counts, T::max_value().unwrap_or(T::one()))?;
                     if step_tests
                         && d2 > self.config.encoder_step_chi2
-                        && let Ok(Some(stepped)) = self.encoder_step(&t.at_last_fusion, e.seq, e.t_s, counts)
+                        && let Some(anchor) = self.delayed.as_ref().filter(|a| a.t_s < e.t_s)
+                        && let Ok(Some(stepped)) = self.encoder_step(anchor, e.seq, e.t_s, counts)
                     {
-                        t.filter = stepped;
+                        *f = stepped;
                     }
-                    t.at_last_fusion = t.filter;
-                    t.at_last_fusion.next_event = e.seq + 1;
                 }
             }
-            t.filter.next_event = e.seq + 1;
+            f.next_event = e.seq + 1;
         }
-        let f = &mut t.filter;
         f.predict(&self.model, &self.noise, target_s - f.t_s, self.config.max_substep_s)?;
         if self.config.encoder_counts_per_rev.is_none() {
             forget_wheel_angles(f);
@@ -701,20 +699,23 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         Ok(())
     }
 
-    /// The encoder reading `seq` at `t_s` fused from `from` (the filter of the last fusion) under
-    /// the disturbance-step hypothesis, if a fit passes [`EstimatorConfig::encoder_step_chi2`].
+    /// The encoder reading `seq` at `t_s` fused from `anchor` (the delayed filter, the history
+    /// since replayed) under the disturbance-step hypothesis, if a fit passes
+    /// [`EstimatorConfig::encoder_step_chi2`].
     fn encoder_step(
         &self,
-        from: &Filter<T>,
+        anchor: &Filter<T>,
         seq: u64,
         t_s: T,
         counts: [i64; 2],
     ) -> Result<Option<Filter<T>>, Error> {
-        let reach = |t: &mut Tracked<T>| self.advance_before(t, t_s, seq, false);
+        let reach = |f: &mut Filter<T>| self.advance_before(f, t_s, seq, false);
         let measure = |f: &mut Filter<T>, gate: T| self.fuse_encoders(f, counts, gate);
-        let fit =
-            self.fit_disturbance_step(&Tracked::new(*from), reach, measure, self.config.encoder_step_chi2)?;
-        Ok(fit.map(|(f, _)| f))
+        let fit = self.fit_disturbance_step(anchor, reach, measure, self.config.encoder_step_chi2)?;
+        Ok(fit.map(|(mut f, _)| {
+            f.next_event = seq + 1;
+            f
+        }))
     }
 
     /// An encoder reading (the regular path fuses it without a gate: a count is never an outlier,
@@ -753,9 +754,10 @@ impl<T: Real, const N: usize> Estimator<T, N> {
 
     /// Appends an event, making room first by predicting the delayed filter over the oldest.
     fn push(&mut self, t_s: T, kind: EventKind<T>) -> Result<(), Error> {
-        if self.events.last().is_some_and(|e| t_s < e.t_s) {
+        if self.last_event_s.is_some_and(|last| t_s < last) || t_s < self.now_s {
             return Err(Error::OutOfOrder { what: "estimator event time" });
         }
+        self.last_event_s = Some(t_s);
         if self.events.is_full() {
             let oldest = self.events.get(0).copied();
             match (self.delayed.take(), oldest) {
@@ -764,7 +766,7 @@ impl<T: Real, const N: usize> Estimator<T, N> {
                     self.delayed = Some(f);
                     result?;
                     self.counts.history_overflows += 1;
-                    self.events.drop_before(f.filter.next_event);
+                    self.events.drop_before(f.next_event);
                 }
                 (None, Some(e)) => {
                     if let EventKind::Torque(tau) = e.kind {

@@ -50,11 +50,10 @@ impl CameraModel {
         if t_s + 1e-9 < self.next_frame as f64 / self.spec.rate_hz {
             return;
         }
-        self.next_frame += 1;
-        // Later frames whose time also passed (a camera faster than the plant step) are skipped.
-        while (self.next_frame as f64) / self.spec.rate_hz <= t_s + 1e-9 {
-            self.next_frame += 1;
-        }
+        // Later frames whose time also passed (a camera faster than the plant step) are skipped:
+        // the next frame is the first one due after t.
+        let due_by_now = ((t_s + 1e-9) * self.spec.rate_hz).floor();
+        self.next_frame = (self.next_frame + 1).max(due_by_now as u64 + 1);
         self.exposed += 1;
         let c = &self.spec;
         let (p, h) = (c.position_noise_m, c.heading_noise_rad);

@@ -33,6 +33,8 @@ pub struct EstimatorSummary {
     pub nees_inside_95: f64,
     /// Mean NEES of (q, ν) from 1 s on (6 for a consistent filter).
     pub mean_nees: f64,
+    /// Samples from 1 s on whose covariance of (q, ν) was not positive definite (no NEES).
+    pub nees_undefined: u64,
     /// Camera frames exposed.
     pub frames_exposed: u64,
     /// Camera frames lost.
@@ -55,6 +57,7 @@ pub struct EstimatorMetrics {
     samples: u64,
     sum_sq: [f64; 5],
     nees_samples: u64,
+    nees_undefined: u64,
     nees_inside: u64,
     nees_sum: f64,
 }
@@ -92,7 +95,8 @@ impl EstimatorMetrics {
                     self.nees_inside += 1;
                 }
             } else {
-                self.nees_samples += 1;
+                // A covariance that is not positive definite has no NEES: counted apart.
+                self.nees_undefined += 1;
             }
         }
     }
@@ -111,6 +115,7 @@ impl EstimatorMetrics {
             rms_omega0_error_radps: rms(4),
             nees_inside_95: self.nees_inside as f64 / m,
             mean_nees: self.nees_sum / m,
+            nees_undefined: self.nees_undefined,
             frames_exposed: frames.0,
             frames_dropped: frames.1,
             poses_fused: counts.poses_fused,

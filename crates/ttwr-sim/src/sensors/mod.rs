@@ -14,5 +14,5 @@ pub use camera::CameraModel;
 pub use encoders::EncoderModel;
 pub use metrics::{EstimatorMetrics, EstimatorSummary};
 pub use rng::SplitMix64;
-pub use sensing::{HISTORY, SensorLoop, estimator_config};
+pub use sensing::{HISTORY, SensorLoop, check_reachable, estimator_config};
 pub use spec::{CameraSpec, EncodersSpec, MAX_LATENCY_S, SensorsSpec};

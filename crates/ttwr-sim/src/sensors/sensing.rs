@@ -15,9 +15,10 @@ use super::camera::CameraModel;
 use super::encoders::EncoderModel;
 use super::spec::SensorsSpec;
 
-/// Events the estimator keeps (torques and encoder readings since the last fused frame): with
-/// a controller at every 1 ms plant step it absorbs a latency plus frame period of about 2 s,
-/// at 33 ms about 67 s.
+/// Events the estimator keeps (torques and encoder readings since the last fused frame: one
+/// torque per control instant, one more event per instant with encoders): with a controller at
+/// every 1 ms plant step it absorbs a latency plus frame period of about 2 s (1 s with
+/// encoders), at 33 ms about 67 s; [`check_reachable`] refuses a scenario beyond it.
 pub const HISTORY: usize = 2048;
 
 /// The least camera noise the estimator assumes [m, rad]: a noise-free camera still quantises
@@ -25,7 +26,7 @@ pub const HISTORY: usize = 2048;
 const NOISE_FLOOR: (f64, f64) = (2e-5, 2e-4);
 
 /// The estimator's configuration for a scenario's sensors and the controller's nominal model:
-/// the recommended settings with the camera's noise (at least [`NOISE_FLOOR`]) and encoders.
+/// the recommended settings with the camera's noise (at least the floor of 0.02 mm and 0.2 mrad) and encoders.
 pub fn estimator_config(spec: &SensorsSpec, nominal: &Model<f64>) -> EstimatorConfig<f64> {
     let c = &spec.camera;
     let mut config =
@@ -41,6 +42,44 @@ pub fn estimator_config(spec: &SensorsSpec, nominal: &Model<f64>) -> EstimatorCo
         config.blind_after_s = e.blind_after_s.unwrap_or(config.blind_after_s);
     }
     config
+}
+
+/// Checks that the sensors of `spec` can keep an estimator alive at this control period, before
+/// anything runs: a frame (its period, latency and jitter) must arrive before the estimator's
+/// blind limit, and the history must hold the events (a torque per control instant, and an
+/// encoder reading per instant with encoders) of a latency plus a frame period.
+///
+/// # Errors
+/// [`crate::error::SimError::InvalidScenario`] naming `sensors.camera.latency_s`.
+pub fn check_reachable(
+    spec: &SensorsSpec,
+    nominal: &Model<f64>,
+    control_period_s: f64,
+) -> Result<(), crate::error::SimError> {
+    let c = &spec.camera;
+    let oldest_s = c.latency_s + c.latency_jitter_s + 1.0 / c.rate_hz + control_period_s;
+    let blind_s = estimator_config(spec, nominal).blind_after_s;
+    if oldest_s >= blind_s {
+        return Err(crate::error::SimError::invalid(
+            "sensors.camera.latency_s",
+            &format!(
+                "with latency_jitter_s, a frame period and a control period ({oldest_s:.3} s) must stay below \
+                 sensors.estimator.blind_after_s ({blind_s} s): every run would go blind"
+            ),
+        ));
+    }
+    let per_instant = if spec.encoders.is_some() { 2.0 } else { 1.0 };
+    let events = (oldest_s / control_period_s).ceil() * per_instant;
+    if events > HISTORY as f64 {
+        return Err(crate::error::SimError::invalid(
+            "sensors.camera.latency_s",
+            &format!(
+                "needs {events} events of history at a control period of {control_period_s} s, more than the \
+                 estimator's {HISTORY}: shorten the latency or sample the controller less often"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The sensors of one run and the estimator behind them.

@@ -48,7 +48,7 @@ pub struct EstimatorSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CameraSpec {
-    /// Frames per second [Hz] (default 30, the paper's camera).
+    /// Frames per second \[Hz\] (default 30, the paper's camera).
     pub rate_hz: f64,
     /// The least time from a frame's exposure to its pose reaching the controller \[s\]
     /// (default 0.033; several frame periods are allowed, up to 10 s).

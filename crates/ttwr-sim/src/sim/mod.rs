@@ -146,6 +146,10 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
                 "a trajectory with stops runs on perfect feedback only",
             ));
         }
+        if let Some(spec) = &scenario.sensors {
+            let control_period_s = per_sample.get() as f64 * scenario.dt_s;
+            crate::sensors::check_reachable(spec, controller.model(), control_period_s)?;
+        }
         Ok(Self {
             scenario: scenario.clone(),
             choice,
