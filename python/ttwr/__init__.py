@@ -29,11 +29,13 @@ from ttwr.params import ControllerSettings, Gains, VehicleParams
 from ttwr.result import SimResult
 from ttwr.scenario import Scenario, builtin_names
 from ttwr.spline import Spline
+from ttwr.state_estimator import Estimate, StateEstimator
 from ttwr.trajectories import Circle, FlatFunction, Lemniscate, Line, PaperPath
 
 __all__ = [
     "FIELDS",
     "Circle",
+    "Estimate",
     "ControlEvaluation",
     "Controller",
     "ControllerName",
@@ -49,6 +51,7 @@ __all__ = [
     "Scenario",
     "SimResult",
     "Spline",
+    "StateEstimator",
     "Stepper",
     "StepperControl",
     "TtwrError",

@@ -80,6 +80,7 @@ class _ReadStatusDict(TypedDict):
 __all__ = [
     "FIELDS",
     "__version__",
+    "StateEstimator",
     "Stepper",
     "TtwrError",
     "builtin_names",
@@ -238,8 +239,36 @@ class Stepper:
     @property
     def failure(self) -> str | None:
         """The failure reason, or None."""
-    def control(self, q: Sequence[float], u: Sequence[float]) -> _StepperControlDict:
+    def control(
+        self,
+        q: Sequence[float],
+        u: Sequence[float],
+        nu: Sequence[float] | None = None,
+        disturbance_nm: Sequence[float] | None = None,
+        hitch_offset_m: float | None = None,
+    ) -> _StepperControlDict:
         """Evaluates the controller on a measured state and latches its torque. Every key is always
-        there: on a refusal, `failure` is the reason and the controller's outputs are None."""
+        there: on a refusal, `failure` is the reason and the controller's outputs are None. With
+        `nu`, `disturbance_nm` and `hitch_offset_m` (a state estimator's), `robust` uses them
+        instead of its own observers."""
     def advance(self, duration_s: float) -> None:
         """Integrates the plant with the latched torque for `duration_s`."""
+
+@final
+class StateEstimator:
+    """The core's state estimator (docs/estimator.md) for a loop closed in Python: configured by a
+    scenario's `[sensors]` table (the default camera without one) on the controller's nominal
+    model."""
+
+    def __new__(cls, scenario_json: str) -> StateEstimator: ...
+    def fuse_camera(self, capture_s: float, q: Sequence[float]) -> str:
+        """Fuses a camera pose (x, y, θ1, θ0) exposed at `capture_s`; returns what became of it
+        (`initialized`, `fused`, `gated`, `too_old`)."""
+    def apply_torque(self, t_s: float, tau: Sequence[float]) -> None:
+        """Records the torque applied from `t_s` on."""
+    def read_encoders(self, t_s: float, counts: Sequence[int]) -> None:
+        """Records encoder counts (right, left) read at `t_s` (ignored without encoders)."""
+    def estimate(self, t_s: float) -> dict[str, Any] | None:
+        """The estimate at `t_s` as a dict (`q`, `u` = J(ψ̂)·ν̂, `nu`, `disturbance_nm`,
+        `hitch_offset_m`, `hitch_offset_in_use_m`, `std`, `status`), or None before the first
+        pose."""

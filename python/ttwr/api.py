@@ -16,10 +16,10 @@ from ttwr.control_step import ControlEvaluation, ReferenceState, StepperControl
 from ttwr.names import Controller, ControllerName, Mode, ModeName, controller_name, mode_name
 from ttwr.params import ControllerSettings, VehicleParams
 from ttwr.result import SimResult
-from ttwr.scenario import Scenario
+from ttwr.scenario import Scenario, ScenarioLike
+from ttwr.state_estimator import Estimate
 from ttwr.trajectories import FlatFunction, PaperPath, Trajectory
 
-ScenarioLike = str | os.PathLike[str] | Scenario
 """A built-in scenario's name, a TOML path or a :class:`Scenario`."""
 
 ControllerLike = Controller | ControllerName
@@ -458,6 +458,8 @@ class Stepper:
         self,
         q_meas: Sequence[float] | NDArray[np.float64],
         u_meas: Sequence[float] | NDArray[np.float64],
+        *,
+        estimate: Estimate | None = None,
     ) -> StepperControl:
         """Evaluates the controller on a measured state at the current time and latches its
         torque. Returns a frozen :class:`StepperControl`: ``tau`` (applied, after saturation),
@@ -465,10 +467,20 @@ class Stepper:
         this update used) and ``failure`` (None). When the controller refuses the state,
         ``failure`` is the reason, ``tau`` the torque still latched, every other field None, and
         the stepper stops. The adaptive estimates advance by the time elapsed since the previous
-        call (forward Euler)."""
+        call (forward Euler). With ``estimate`` (a :class:`ttwr.StateEstimator`'s), ``robust``
+        takes its ν̂, δ̂ and d̂0 instead of running its own observers (docs/estimator.md, §7)."""
         q = [float(v) for v in q_meas]
         u = [float(v) for v in u_meas]
-        return StepperControl.from_native(self._inner.control(q, u))
+        if estimate is None:
+            return StepperControl.from_native(self._inner.control(q, u))
+        native = self._inner.control(
+            q,
+            u,
+            nu=[float(v) for v in estimate.nu],
+            disturbance_nm=[float(v) for v in estimate.disturbance_nm],
+            hitch_offset_m=float(estimate.hitch_offset_in_use_m),
+        )
+        return StepperControl.from_native(native)
 
     def advance(self, duration_s: float) -> None:
         """Integrates the plant for ``duration_s`` (whole plant steps) with the latched torque."""

@@ -176,3 +176,7 @@ class Scenario:
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Scenario) and self._data == other._data
+
+
+ScenarioLike = str | os.PathLike[str] | Scenario
+"""A scenario as the API takes it: a built-in name, a TOML path or a :class:`Scenario`."""

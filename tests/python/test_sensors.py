@@ -1,16 +1,20 @@
 """Runs through the sensor models from Python (docs/estimator.md): the scenario's ``sensors``
 table, the estimator's summary, the log's estimate channel read back with the mcap package, a
-seed sweep's determinism and the errors for bad sensor fields."""
+seed's determinism, the errors for bad sensor fields, the state estimator on a stepped plant
+and the rendered camera loop through it."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from mcap.reader import make_reader
 
 import ttwr
+from ttwr.vision.errors import ConfigError
+from ttwr.vision.in_the_loop import LoopConfig, compare_feedback, default_stepper_factory
 
 
 def _camera(name: str, **camera: object) -> ttwr.Scenario:
@@ -78,3 +82,47 @@ def test_fldc_behind_sensors_runs_sampled_only() -> None:
         ttwr.simulate(_camera("paper-ideal"), controller="fldc", mode="continuous")
     res = ttwr.simulate(_camera("paper-ideal", latency_s=0.0), controller="fldc", mode="sampled")
     assert res.estimator is not None
+
+
+def test_the_state_estimator_from_python_follows_a_stepped_plant() -> None:
+    st = ttwr.Stepper("paper-ideal", controller="robust")
+    est = ttwr.StateEstimator("paper-ideal")
+    assert est.estimate(0.0) is None
+    for _ in range(60):
+        t = st.t
+        assert est.fuse_camera(t, st.q) in ("initialized", "fused")
+        e = est.estimate(t)
+        assert e is not None and e.status == "tracking"
+        out = st.control(e.q, e.u, estimate=e)
+        assert out.failure is None and out.tau_cmd is not None
+        est.apply_torque(t, out.tau_cmd)
+        st.advance(0.033)
+    e = est.estimate(st.t)
+    assert e is not None
+    assert np.abs(e.q[:2] - st.q[:2]).max() < 2e-3
+    assert e.std.shape == (13,) and abs(e.hitch_offset_in_use_m) < 1e-3
+    with pytest.raises(ttwr.TtwrError, match="out of order"):
+        est.estimate(0.5)
+
+
+@pytest.mark.parametrize("latency_s", [0.0, 0.066])
+def test_the_rendered_loop_runs_through_the_state_estimator(latency_s: float) -> None:
+    cfg = LoopConfig.for_duration(3.0, latency_s=latency_s, state_estimator=True)
+    cmp = compare_feedback(default_stepper_factory("paper-ideal", "robust"), cfg)
+    assert cmp.vision.failure is None and cmp.perfect.failure is None
+    a = cmp.vision.arrays()
+    # Frames of the first latency have not arrived: nothing is measured then.
+    assert cmp.vision.dropped_frames == round(latency_s / 0.033)
+    ok = np.isfinite(a["frame_q_est"]).all(axis=1)
+    err = np.linalg.norm(a["frame_q_est"][ok, :2] - a["frame_q_true"][ok, :2], axis=1)
+    assert err.max() < 5e-3, err.max()
+
+
+def test_the_state_estimator_replaces_the_other_latency_options() -> None:
+    with pytest.raises(ConfigError, match="state_estimator"):
+        LoopConfig(state_estimator=True, encoders=True)
+    with pytest.raises(ConfigError, match="10 s"):
+        LoopConfig(state_estimator=True, latency_s=11.0)
+    assert LoopConfig(state_estimator=True, latency_s=0.1).latency_s == 0.1
+    with pytest.raises(ConfigError):
+        LoopConfig(latency_s=0.1)  # without it, at most one period

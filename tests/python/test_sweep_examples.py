@@ -54,6 +54,15 @@ def test_monte_carlo_is_10000_draws_within_the_stated_uncertainty() -> None:
     assert all(r.scenario["controller"]["params"]["m0_kg"] == 0.9 for r in runs[:50])
 
 
+def test_camera_seeds_is_a_thousand_noise_seeds_through_the_camera() -> None:
+    runs = SweepSpec.from_toml(EXAMPLES / "camera_seeds.toml").runs()
+    assert len(runs) == 1000 and len({r.key for r in runs}) == 1000
+    seeds = sorted(r.scenario["sensors"]["camera"]["seed"] for r in runs)
+    assert seeds == list(range(1, 1001))
+    assert all(r.scenario["sensors"]["camera"]["latency_s"] == 0.033 for r in runs)
+    assert {(r.controller, r.mode) for r in runs} == {("robust", "sampled")}
+
+
 @pytest.mark.parametrize(
     ("name", "samples", "rows"), [("robustness_map", None, 196), ("monte_carlo", 6, 6)]
 )

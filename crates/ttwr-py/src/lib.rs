@@ -564,10 +564,28 @@ impl PyStepper {
     }
 
     /// Evaluates the controller on a measured state and latches its torque. Every key is always
-    /// there: on a refusal, `failure` is the reason and the controller's outputs are None.
-    fn control<'py>(&mut self, py: Python<'py>, q: [f64; 4], u: [f64; 2]) -> PyResult<Bound<'py, PyDict>> {
+    /// there: on a refusal, `failure` is the reason and the controller's outputs are None. With
+    /// `nu`, `disturbance_nm` and `hitch_offset_m` (a state estimator's), `robust` uses them
+    /// instead of its own observers.
+    #[pyo3(signature = (q, u, nu=None, disturbance_nm=None, hitch_offset_m=None))]
+    fn control<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: [f64; 4],
+        u: [f64; 2],
+        nu: Option<[f64; 2]>,
+        disturbance_nm: Option<[f64; 2]>,
+        hitch_offset_m: Option<f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        let result = self.inner.control(&Configuration::from(q), &Velocity::from(u));
+        let measurement = ttwr_core::closed_loop::Measurement {
+            q: Configuration::from(q),
+            u: Velocity::from(u),
+            nu: nu.map(Velocity::from),
+            disturbance_nm: disturbance_nm.map(Velocity::from),
+            hitch_offset_m,
+        };
+        let result = self.inner.control_measured(&measurement);
         let (_, applied) = self.inner.torques();
         d.set_item("tau", vec2(py, &applied))?;
         match result {
@@ -595,6 +613,82 @@ impl PyStepper {
     fn advance(&mut self, py: Python<'_>, duration_s: f64) -> PyResult<()> {
         let inner = &mut self.inner;
         py.detach(|| inner.advance(duration_s)).map_err(err)
+    }
+}
+
+/// The core's state estimator (docs/estimator.md) for a loop closed in Python: configured by a
+/// scenario's `[sensors]` table (the default camera without one) on the controller's nominal
+/// model.
+#[pyclass(name = "StateEstimator", module = "ttwr._ttwr")]
+struct PyStateEstimator {
+    inner: Box<ttwr_core::estimator::Estimator<f64, { ttwr_sim::sensors::HISTORY }>>,
+    nominal: ttwr_core::model::Model<f64>,
+}
+
+#[pymethods]
+impl PyStateEstimator {
+    #[new]
+    fn new(scenario_json: &str) -> PyResult<Self> {
+        let scenario = parse_scenario(scenario_json)?;
+        let spec = scenario.sensors.clone().unwrap_or_else(|| ttwr_sim::sensors::SensorsSpec {
+            camera: ttwr_sim::sensors::CameraSpec::default(),
+            encoders: None,
+            estimator: None,
+        });
+        let nominal = ttwr_core::model::Model::new(scenario.controller.params).map_err(err)?;
+        let config = ttwr_sim::sensors::estimator_config(&spec, &nominal);
+        let inner = ttwr_core::estimator::Estimator::new(config).map_err(err)?;
+        Ok(Self { inner: Box::new(inner), nominal })
+    }
+
+    /// Fuses a camera pose (x, y, θ1, θ0) exposed at `capture_s`; returns what became of it
+    /// (`initialized`, `fused`, `gated`, `too_old`).
+    fn fuse_camera(&mut self, capture_s: f64, q: [f64; 4]) -> PyResult<&'static str> {
+        let pose = ttwr_core::estimator::CameraPose { capture_s, q: Configuration::from(q) };
+        Ok(match self.inner.fuse_camera(&pose).map_err(err)? {
+            ttwr_core::estimator::CameraOutcome::Initialized => "initialized",
+            ttwr_core::estimator::CameraOutcome::Fused(_) => "fused",
+            ttwr_core::estimator::CameraOutcome::Gated(_) => "gated",
+            ttwr_core::estimator::CameraOutcome::TooOld => "too_old",
+        })
+    }
+
+    /// Records the torque applied from `t_s` on.
+    fn apply_torque(&mut self, t_s: f64, tau: [f64; 2]) -> PyResult<()> {
+        self.inner.apply_torque(t_s, &Velocity::from(tau)).map_err(err)
+    }
+
+    /// Records encoder counts (right, left) read at `t_s` (ignored without encoders).
+    fn read_encoders(&mut self, t_s: f64, counts: [i64; 2]) -> PyResult<()> {
+        self.inner.read_encoders(t_s, counts).map_err(err)
+    }
+
+    /// The estimate at `t_s` as a dict (`q`, `u` = J(ψ̂)·ν̂, `nu`, `disturbance_nm`,
+    /// `hitch_offset_m`, `hitch_offset_in_use_m`, `std`, `status`), or None before the first
+    /// pose.
+    fn estimate<'py>(&mut self, py: Python<'py>, t_s: f64) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(e) = self.inner.estimate_at(t_s).map_err(err)? else {
+            return Ok(None);
+        };
+        let u =
+            ttwr_core::kinematics::u_from_nu_matrix(&self.nominal, &ttwr_core::kinematics::Trig::new(&e.q))
+                * e.nu;
+        let d = PyDict::new(py);
+        d.set_item("t_s", e.t_s)?;
+        d.set_item("q", vec4(py, &e.q))?;
+        d.set_item("u", vec2(py, &u))?;
+        d.set_item("nu", vec2(py, &e.nu))?;
+        d.set_item("disturbance_nm", vec2(py, &e.disturbance_nm))?;
+        d.set_item("hitch_offset_m", e.hitch_offset_m)?;
+        d.set_item("hitch_offset_in_use_m", e.hitch_offset_in_use_m)?;
+        d.set_item("std", PyArray1::from_slice(py, e.std.as_slice()))?;
+        let status = match e.status {
+            ttwr_core::estimator::EstimatorStatus::Waiting => "waiting",
+            ttwr_core::estimator::EstimatorStatus::Tracking => "tracking",
+            ttwr_core::estimator::EstimatorStatus::Blind => "blind",
+        };
+        d.set_item("status", status)?;
+        Ok(Some(d))
     }
 }
 
@@ -633,5 +727,6 @@ fn _ttwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ntrailer::ntrailer_builtin_names, m)?)?;
     m.add_function(wrap_pyfunction!(ntrailer::run_ntrailer, m)?)?;
     m.add_class::<PyStepper>()?;
+    m.add_class::<PyStateEstimator>()?;
     Ok(())
 }

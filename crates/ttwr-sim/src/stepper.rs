@@ -142,17 +142,29 @@ impl Stepper {
         q: &Configuration<f64>,
         u: &Velocity<f64>,
     ) -> Result<ControlOutput<f64>, RunFailure<f64>> {
+        // robust measures ν; from the measured u with the controller's (on-axle) model.
+        self.control_measured(&Measurement {
+            q: *q,
+            u: *u,
+            nu: None,
+            disturbance_nm: None,
+            hitch_offset_m: None,
+        })
+    }
+
+    /// As [`Stepper::control`] on a whole measurement: a state estimator's q̂, u, ν̂ and, for
+    /// `robust`, its δ̂ and d̂0 (docs/estimator.md, §7).
+    ///
+    /// # Errors
+    /// As [`Stepper::control`].
+    pub fn control_measured(&mut self, m: &Measurement<f64>) -> Result<ControlOutput<f64>, RunFailure<f64>> {
         if let Some(f) = self.failure {
             return Err(f);
         }
         let t = self.t();
+        let (q, u) = (&m.q, &m.u);
         let result = match &mut self.robust {
-            // robust measures ν; from the measured u with the controller's (on-axle) model.
-            Some(r) => r.controller.update(
-                t,
-                &Measurement { q: *q, u: *u, nu: None, disturbance_nm: None, hitch_offset_m: None },
-                &mut r.state,
-            ),
+            Some(r) => r.controller.update(t, m, &mut r.state),
             None => {
                 let mut gamma = self.gamma_hat;
                 if let Some((t_prev, rate)) = self.last_update {

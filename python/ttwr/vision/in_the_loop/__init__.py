@@ -15,6 +15,7 @@ from __future__ import annotations
 from .camera_placement import auto_camera, frame_camera
 from .compare import LoopComparison, compare_feedback
 from .config import LoopConfig
+from .estimated import EstimatingPlant, run_loop_estimated
 from .loop import LoopTrace, odometry_step, run_loop
 from .loop_figures import comparison_figure
 from .loop_metrics import ErrorStats, LoopMetrics, error_stats
@@ -33,6 +34,7 @@ __all__ = [
     "DEFAULT_CONTROLLER",
     "ControlOutputLike",
     "ErrorStats",
+    "EstimatingPlant",
     "LatencyPredictor",
     "LoopComparison",
     "LoopConfig",
@@ -49,5 +51,6 @@ __all__ = [
     "frame_camera",
     "odometry_step",
     "run_loop",
+    "run_loop_estimated",
     "scenario_reference_fn",
 ]

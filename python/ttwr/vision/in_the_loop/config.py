@@ -32,6 +32,10 @@ class LoopConfig:
     camera's pose (``latency_s`` old) is carried forward to the control instant by odometry
     (:func:`odometry_step`, dead reckoning from the encoder velocities at the plant rate) —
     the camera corrects the absolute pose, the encoders bridge its latency.
+    ``state_estimator`` (off by default) closes the loop through the core's model-based state
+    estimator instead (:func:`~.estimated.run_loop_estimated`, docs/estimator.md): the camera
+    alone, any latency up to 10 s (several periods too), control at every frame instant; the
+    velocity filter, the predictor and ``encoders`` are then not used.
     """
 
     frames: int = 150
@@ -50,12 +54,20 @@ class LoopConfig:
     predict_latency: bool = False
     predict_disturbance_gain: float = 0.5
     encoders: bool = False
+    state_estimator: bool = False
 
     def __post_init__(self) -> None:
         if self.frames < 1:
             raise ConfigError("frames must be >= 1")
-        if not (0 <= self.latency_s <= self.period_s) or self.period_s <= 0:
-            raise ConfigError("need 0 <= latency_s <= period_s and period_s > 0")
+        longest = 10.0 if self.state_estimator else self.period_s
+        if not (0 <= self.latency_s <= longest) or not self.period_s > 0:
+            raise ConfigError(
+                "need period_s > 0 and 0 <= latency_s <= 10 s (through the state estimator)"
+                if self.state_estimator
+                else "need 0 <= latency_s <= period_s and period_s > 0"
+            )
+        if self.state_estimator and (self.encoders or self.predict_latency):
+            raise ConfigError("state_estimator replaces encoders and predict_latency: set one")
         if not (0.0 <= self.predict_disturbance_gain <= 1.0):
             raise ConfigError("predict_disturbance_gain must lie in [0, 1]")
         if self.margin_m < 0:

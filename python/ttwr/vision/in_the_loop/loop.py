@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -40,7 +41,7 @@ from .config import LoopConfig
 from .plant import ControlOutputLike, FloatArray, ReferenceFn, VisionPlant
 from .predictor import LatencyPredictor
 
-__all__ = ["LoopTrace", "odometry_step", "run_loop"]
+__all__ = ["LoopTrace", "odometry_step", "period_steps", "run_loop"]
 
 
 @dataclass
@@ -77,7 +78,9 @@ class LoopTrace:
         }
 
 
-def _steps(duration_s: float, dt_s: float, what: str) -> float:
+def period_steps(duration_s: float, dt_s: float, what: str) -> float:
+    """``duration_s`` as a whole number of plant steps ``dt_s`` (a :class:`ConfigError` if it is
+    not one)."""
     n = duration_s / dt_s
     if abs(n - round(n)) > 1e-6:
         raise ConfigError(f"{what} = {duration_s} s is not a multiple of the plant step {dt_s} s")
@@ -97,15 +100,21 @@ def run_loop(
 
     ``LoopTrace.q_ref`` is ``reference_fn`` (default: the plant's ``reference``) at each control
     instant. Stops early on a controller failure (``failure`` of the ``control()`` output) or a
-    plant failure (``plant.failure``); ``LoopTrace.failure`` says which.
+    plant failure (``plant.failure``); ``LoopTrace.failure`` says which. With
+    ``cfg.state_estimator`` the loop is :func:`~.estimated.run_loop_estimated`'s.
     """
     if mode not in ("vision", "perfect", "delayed"):
         raise ConfigError(f"mode must be 'vision', 'perfect' or 'delayed', got {mode!r}")
+    if cfg.state_estimator:
+        from .estimated import EstimatingPlant, run_loop_estimated
+
+        factory = cast(Callable[[], EstimatingPlant], make_stepper)
+        return run_loop_estimated(factory, cfg, mode, camera=camera, reference_fn=reference_fn)
     st = make_stepper()
     dt = float(st.dt_s)
     ref_fn = st.reference if reference_fn is None else reference_fn
-    period = _steps(cfg.period_s, dt, "period_s")
-    latency = _steps(cfg.latency_s, dt, "latency_s")
+    period = period_steps(cfg.period_s, dt, "period_s")
+    latency = period_steps(cfg.latency_s, dt, "latency_s")
     geom = VehicleGeometry.from_params(st.params)
     trace = LoopTrace(mode)
     if mode == "vision":

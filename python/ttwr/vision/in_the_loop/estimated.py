@@ -1,0 +1,129 @@
+"""The rendered camera loop through the core's state estimator (docs/estimator.md): the way the
+paper's robot was controlled, by the overhead camera alone.
+
+Control instants are ``t_k = k·T`` (``T = cfg.period_s``). At each one:
+
+1. a frame is rendered from the plant's true state and its pose estimated (the image of
+   ``t_k``), to arrive at ``t_k + L`` (``L = cfg.latency_s``, any value: several periods too);
+2. every pose that has arrived by ``t_k`` is fused at its exposure time
+   (:class:`ttwr.StateEstimator`, the same estimator as the simulator's sensor models);
+3. the estimate of ``t_k`` goes to the controller (``robust`` takes its ν̂, δ̂ and d̂0), whose
+   torque is latched and recorded as the estimator's input; the plant then runs ``T``.
+
+Before the first pose arrives nothing is measured and the latched torque (zero) holds. The
+``perfect`` mode is the same loop with the controller on the true state of ``t_k``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+
+from ..camera import Camera
+from ..errors import ConfigError
+from ..estimator import EstimatorConfig, PoseEstimator
+from ..geometry import VehicleGeometry
+from ..render import SceneRenderer
+from .config import LoopConfig
+from .loop import LoopTrace, period_steps
+from .plant import ControlOutputLike, FloatArray, ReferenceFn, VisionPlant
+
+if TYPE_CHECKING:
+    from ttwr.scenario import Scenario
+    from ttwr.state_estimator import Estimate
+
+__all__ = ["EstimatingPlant", "run_loop_estimated"]
+
+
+class EstimatingPlant(VisionPlant, Protocol):
+    """A :class:`VisionPlant` whose controller takes a state estimate (``ttwr.Stepper`` is one)
+    and that knows its scenario (the estimator's configuration)."""
+
+    @property
+    def scenario(self) -> Scenario: ...
+
+    def control(
+        self,
+        q_meas: Sequence[float] | FloatArray,
+        u_meas: Sequence[float] | FloatArray,
+        *,
+        estimate: Estimate | None = None,
+    ) -> ControlOutputLike: ...
+
+
+def run_loop_estimated(
+    make_stepper: Callable[[], EstimatingPlant],
+    cfg: LoopConfig,
+    mode: str = "vision",
+    camera: Camera | None = None,
+    reference_fn: ReferenceFn | None = None,
+) -> LoopTrace:
+    """Run one closed loop (``mode`` ``"vision"`` or ``"perfect"``) as the module says; the trace
+    as :func:`~.loop.run_loop`'s. Stops early on a controller or plant failure, or when the
+    estimator goes blind (no pose fused for its limit)."""
+    from ttwr.state_estimator import StateEstimator
+
+    if mode not in ("vision", "perfect"):
+        raise ConfigError(
+            f"mode must be 'vision' or 'perfect' through the state estimator, got {mode!r}"
+        )
+    st = make_stepper()
+    dt = float(st.dt_s)
+    period = period_steps(cfg.period_s, dt, "period_s")
+    ref_fn = st.reference if reference_fn is None else reference_fn
+    trace = LoopTrace(mode)
+    state_estimator = StateEstimator(st.scenario)
+    if mode == "vision":
+        cam = camera or cfg.camera
+        if cam is None:
+            raise ConfigError("vision mode needs a camera")
+        geom = VehicleGeometry.from_params(st.params)
+        est_cfg = cfg.estimator or EstimatorConfig(geometry=geom)
+        renderer = SceneRenderer(cam, est_cfg.geometry, cfg.render)
+        pose_estimator = PoseEstimator(cam, est_cfg)
+    in_flight: list[tuple[float, float, FloatArray]] = []  # (arrival, exposure, pose)
+    for _ in range(cfg.frames):
+        t = float(st.t)
+        q_true = np.array(st.q, dtype=np.float64)
+        trace.frame_t_s.append(t)
+        trace.frame_q_true.append(q_true)
+        trace.frame_u_true.append(np.array(st.u, dtype=np.float64))
+        out: ControlOutputLike | None = None
+        if mode == "perfect":
+            out = st.control(q_true, np.array(st.u, dtype=np.float64))
+        else:
+            res = pose_estimator.estimate(renderer.render(q_true), t)
+            pose = res.pose.as_array() if res.ok and res.pose is not None else None
+            if pose is not None:
+                in_flight.append((t + cfg.latency_s, t, pose))
+            arrived = sorted((f for f in in_flight if f[0] <= t + 1e-9), key=lambda f: f[1])
+            in_flight = [f for f in in_flight if f[0] > t + 1e-9]
+            for _, exposed, q in arrived:
+                state_estimator.fuse_camera(exposed, q)
+            estimate = state_estimator.estimate(t)
+            trace.frame_q_est.append(None if estimate is None else estimate.q)
+            trace.frame_u_est.append(None if estimate is None else estimate.u)
+            if estimate is not None and estimate.status == "blind":
+                trace.failure = f"t = {t:.3f} s: estimator blind: no camera pose fused for too long"
+                break
+            if estimate is None:
+                trace.dropped_frames += 1
+            else:
+                out = st.control(estimate.q, estimate.u, estimate=estimate)
+        trace.t_s.append(t)
+        trace.q_true.append(q_true)
+        trace.q_ref.append(np.asarray(ref_fn(t), dtype=np.float64).ravel()[:4])
+        if out is not None and out.failure:
+            trace.failure = str(out.failure)
+            break
+        if out is not None:
+            # What the controller commanded is the estimator's input (it knows no other).
+            commanded = getattr(out, "tau_cmd", None)
+            state_estimator.apply_torque(t, out.tau if commanded is None else commanded)
+        st.advance(period)
+        if st.failure:
+            break
+    trace.failure = trace.failure or (str(st.failure) if st.failure else None)
+    return trace
