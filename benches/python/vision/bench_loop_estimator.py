@@ -7,9 +7,10 @@ perfect feedback, and against the Rust sensor-model loop with the renderer's mea
 For each scenario and latency: ``robust`` sampled at 33 ms, (a) on perfect feedback, (b) through
 the rendered camera (640×480, the loop's default rendering) and the state estimator
 (``LoopConfig(state_estimator=True)``), (c) through the simulator's camera model with the same
-latency and the noise the pipeline measures (the ``[sensors.camera]`` defaults). Prints RMS e_x
-and e_y over the last 10 s (the reference frame's along-track and lateral errors) and the wall
-time of the rendered run.
+latency and the noise the pipeline measures (the ``[sensors.camera]`` defaults), exposing a frame
+at every control instant as the rendered loop does (a pose that arrives between two control
+instants waits for the next one in both). Prints RMS e_x and e_y over the last 10 s (the
+reference frame's along-track and lateral errors) and the wall time of the rendered run.
 """
 
 from __future__ import annotations
@@ -61,10 +62,10 @@ def main() -> None:
             wall = time.perf_counter() - began
             p = rms_last(cmp.perfect, start)
             v = rms_last(cmp.vision, start)
+            # The model's camera exposes at the control instants, as the rendered loop's does.
+            camera = {"latency_s": lat, "rate_hz": 1.0 / cfg.period_s}
             model = ttwr.simulate(
-                base.replace(sensors={"camera": {"latency_s": lat}}),
-                controller=a.controller,
-                mode="sampled",
+                base.replace(sensors={"camera": camera}), controller=a.controller, mode="sampled"
             )
             w = model.window(f"{start:g}-{a.duration:g}") or model.window("40-50")
             m = (math.nan, math.nan) if w is None else (float(w["rms_ex"]), float(w["rms_ey"]))

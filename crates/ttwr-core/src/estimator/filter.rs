@@ -239,4 +239,11 @@ impl<T: Real> Filter<T> {
         self.p = (p + p.transpose()) * lit::<T>(0.5);
         Ok((d2, true))
     }
+
+    /// Keeps the hitch offset inside ±`half_d1_m` (half the trailer length, where the model
+    /// stays meaningful): a fusion far from the linearisation can push the state beyond it, and
+    /// a prediction with such a d0 diverges.
+    pub fn bound_hitch_offset(&mut self, half_d1_m: T) {
+        self.x[HITCH_OFFSET] = self.x[HITCH_OFFSET].clamp(-half_d1_m, half_d1_m);
+    }
 }

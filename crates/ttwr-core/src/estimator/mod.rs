@@ -645,7 +645,9 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         );
         let (p, h) = (self.config.camera_position_noise_m, self.config.camera_heading_noise_rad);
         let variance = Vector4::new(p * p, p * p, h * h, h * h);
-        f.fuse([X, Y, THETA1, THETA0], &y, &variance, gate)
+        let result = f.fuse([X, Y, THETA1, THETA0], &y, &variance, gate)?;
+        f.bound_hitch_offset(self.config.params.d1_m * lit(0.5));
+        Ok(result)
     }
 
     /// Predicts `f` to `target_s` through every event it has not processed up to then.

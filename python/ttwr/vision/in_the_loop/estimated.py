@@ -61,8 +61,9 @@ def run_loop_estimated(
     reference_fn: ReferenceFn | None = None,
 ) -> LoopTrace:
     """Run one closed loop (``mode`` ``"vision"`` or ``"perfect"``) as the module says; the trace
-    as :func:`~.loop.run_loop`'s. Stops early on a controller or plant failure, or when the
-    estimator goes blind (no pose fused for its limit)."""
+    as :func:`~.loop.run_loop`'s. Stops early on a controller or plant failure, when the
+    estimator goes blind (no pose fused for its limit) or refuses its input."""
+    from ttwr import TtwrError
     from ttwr.state_estimator import StateEstimator
 
     if mode not in ("vision", "perfect"):
@@ -100,9 +101,17 @@ def run_loop_estimated(
                 in_flight.append((t + cfg.latency_s, t, pose))
             arrived = sorted((f for f in in_flight if f[0] <= t + 1e-9), key=lambda f: f[1])
             in_flight = [f for f in in_flight if f[0] > t + 1e-9]
-            for _, exposed, q in arrived:
-                state_estimator.fuse_camera(exposed, q)
-            estimate = state_estimator.estimate(t)
+            try:
+                for _, exposed, q in arrived:
+                    state_estimator.fuse_camera(exposed, q)
+                estimate = state_estimator.estimate(t)
+            except TtwrError as e:
+                # The estimator refused its input (a state the model cannot predict): the run
+                # ends as a recorded failure, as in the simulator.
+                trace.frame_q_est.append(None)
+                trace.frame_u_est.append(None)
+                trace.failure = f"t = {t:.3f} s: estimator: {e}"
+                break
             trace.frame_q_est.append(None if estimate is None else estimate.q)
             trace.frame_u_est.append(None if estimate is None else estimate.u)
             if estimate is not None and estimate.status == "blind":
@@ -121,7 +130,11 @@ def run_loop_estimated(
         if out is not None:
             # What the controller commanded is the estimator's input (it knows no other).
             commanded = getattr(out, "tau_cmd", None)
-            state_estimator.apply_torque(t, out.tau if commanded is None else commanded)
+            try:
+                state_estimator.apply_torque(t, out.tau if commanded is None else commanded)
+            except TtwrError as e:
+                trace.failure = f"t = {t:.3f} s: estimator: {e}"
+                break
         st.advance(period)
         if st.failure:
             break
