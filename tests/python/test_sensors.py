@@ -40,17 +40,18 @@ def test_the_log_holds_the_estimate_and_the_truth(tmp_path: Path) -> None:
     res = ttwr.simulate(
         _camera("paper-ideal", latency_s=0.066), controller="robust", mode="sampled", mcap=log
     )
-    rows = []
+    rows: dict[str, list[dict[str, float]]] = {"/ttwr/estimate": [], "/ttwr/camera": []}
     with log.open("rb") as f:
-        for _schema, channel, message in make_reader(f).iter_messages(topics=["/ttwr/estimate"]):
+        for _schema, channel, message in make_reader(f).iter_messages(topics=list(rows)):
             assert channel.message_encoding == "json"
-            rows.append(json.loads(message.data))
-    assert res.estimator is not None and len(rows) == res.estimator["samples"]
-    last = rows[-1]
+            rows[channel.topic].append(json.loads(message.data))
+    estimates, poses = rows["/ttwr/estimate"], rows["/ttwr/camera"]
+    assert res.estimator is not None and len(estimates) == res.estimator["samples"]
+    last = estimates[-1]
     assert abs(last["x_hat"] - last["x"]) < 5e-3 and last["status"] == 1.0
     # Frames arrive two periods after exposure: the pose delivered at t was captured at t - 66 ms.
-    delivered = [r for r in rows if r["camera_capture_t"] is not None]
-    assert delivered and all(r["t"] - r["camera_capture_t"] >= 0.066 - 1e-9 for r in delivered)
+    assert len(poses) == res.estimator["poses_fused"]
+    assert all(p["t"] - p["capture_t"] >= 0.066 - 1e-9 for p in poses)
 
 
 def test_the_same_seed_repeats_and_another_differs() -> None:

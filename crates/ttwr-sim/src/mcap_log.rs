@@ -19,7 +19,9 @@ mod record_queue;
 mod threaded;
 
 pub use compression::LogCompression;
-pub use estimate::{ESTIMATE_FIELDS, ESTIMATE_TOPIC, estimate_values};
+pub use estimate::{
+    CAMERA_FIELDS, CAMERA_TOPIC, ESTIMATE_FIELDS, ESTIMATE_TOPIC, RECORD_FIELDS, estimate_values,
+};
 pub use threaded::ThreadedMcapSink;
 
 use crate::atomic;
@@ -61,8 +63,8 @@ pub struct McapSink<W: Write> {
     control_encoder: control_message::Encoder,
     tf: u16,
     scene: u16,
-    /// The estimator's channel, for a run through sensors.
-    estimate: Option<u16>,
+    /// The estimator's and the camera's channels, for a run through sensors.
+    estimate: Option<(u16, u16)>,
     sequence: u32,
     dt_ns: u64,
     viz_every: u64,
@@ -339,10 +341,14 @@ impl<W: Write> McapSink<W> {
         let s = sim.scenario();
         let estimate = match &s.sensors {
             Some(_) => {
-                let schema = estimate::estimate_schema();
-                let id =
-                    writer.add_schema(estimate::ESTIMATE_SCHEMA_NAME, "jsonschema", schema.as_bytes())?;
-                Some(writer.add_channel(id, ESTIMATE_TOPIC, "json", &no_meta)?)
+                let mut channel = |name: &str, topic: &str, fields: &[&str]| -> Result<u16, SimError> {
+                    let schema = estimate::json_schema(name, fields);
+                    let id = writer.add_schema(name, "jsonschema", schema.as_bytes())?;
+                    Ok(writer.add_channel(id, topic, "json", &no_meta)?)
+                };
+                let est = channel(estimate::ESTIMATE_SCHEMA_NAME, ESTIMATE_TOPIC, &ESTIMATE_FIELDS)?;
+                let cam = channel(estimate::CAMERA_SCHEMA_NAME, CAMERA_TOPIC, &CAMERA_FIELDS)?;
+                Some((est, cam))
             }
             None => None,
         };
@@ -541,8 +547,9 @@ impl<W: Write> McapSink<W> {
         Ok(())
     }
 
-    /// Writes the estimator's message of `step` ([`estimate_values`]; nothing for a run without
-    /// sensors): the part of [`Sink::on_estimate`] the writer thread does.
+    /// Writes the estimator's message of `step` and the camera's, if a pose was delivered
+    /// ([`estimate_values`]; nothing for a run without sensors): the part of
+    /// [`Sink::on_estimate`] the writer thread does.
     ///
     /// # Errors
     /// MCAP and I/O errors.
@@ -550,15 +557,20 @@ impl<W: Write> McapSink<W> {
         &mut self,
         step: u64,
         t_s: f64,
-        values: &[f64; ESTIMATE_FIELDS.len()],
+        values: &[f64; RECORD_FIELDS.len()],
     ) -> Result<(), SimError> {
-        let Some(channel) = self.estimate else {
+        let Some((estimate_channel, camera_channel)) = self.estimate else {
             return Ok(());
         };
+        let t_ns = ns(step, self.dt_ns);
         let mut text = std::mem::take(&mut self.text);
         text.clear();
         estimate::write_estimate_json(&mut text, t_s, values);
-        let res = self.write(channel, ns(step, self.dt_ns), |out| out.extend_from_slice(text.as_bytes()));
+        let mut res = self.write(estimate_channel, t_ns, |out| out.extend_from_slice(text.as_bytes()));
+        text.clear();
+        if res.is_ok() && estimate::write_camera_json(&mut text, t_s, values) {
+            res = self.write(camera_channel, t_ns, |out| out.extend_from_slice(text.as_bytes()));
+        }
         self.text = text;
         res
     }

@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use ttwr_sim::builtins::builtin;
-use ttwr_sim::mcap_log::{ESTIMATE_FIELDS, ESTIMATE_TOPIC, McapSink};
+use ttwr_sim::mcap_log::{CAMERA_FIELDS, CAMERA_TOPIC, ESTIMATE_FIELDS, ESTIMATE_TOPIC, McapSink};
 use ttwr_sim::record::NullSink;
 use ttwr_sim::scenario::Scenario;
 use ttwr_sim::sensors::{CameraSpec, EncodersSpec, SensorsSpec};
@@ -136,14 +136,22 @@ fn the_log_holds_one_estimate_message_per_control_instant() {
         sim.run(&mut sink).unwrap()
     };
     let bytes = buf.into_inner();
-    let mut estimates = Vec::new();
+    let (mut estimates, mut poses) = (Vec::new(), Vec::new());
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
-        if m.channel.topic == ESTIMATE_TOPIC {
+        if m.channel.topic == ESTIMATE_TOPIC || m.channel.topic == CAMERA_TOPIC {
             assert_eq!(m.channel.message_encoding, "json");
             let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
-            estimates.push(v);
+            if m.channel.topic == ESTIMATE_TOPIC { estimates.push(v) } else { poses.push(v) }
         }
+    }
+    // A pose per frame delivered: every frame but those still in flight at the end.
+    assert_eq!(poses.len() as u64, summary.estimator.as_ref().unwrap().poses_fused);
+    for v in &poses {
+        for name in CAMERA_FIELDS {
+            assert!(v.get(name).and_then(serde_json::Value::as_f64).is_some(), "{name} in {v}");
+        }
+        assert!(v["t"].as_f64().unwrap() - v["capture_t"].as_f64().unwrap() >= 0.033 - 1e-9);
     }
     let e = summary.estimator.unwrap();
     // Every control instant (every 33 ms over 50 s: 1516) but the first, when the first frame

@@ -1,8 +1,8 @@
-//! The state estimator's channel of a run through sensors (docs/estimator.md, §7): at every
-//! control instant the estimate (q̂, ν̂, δ̂, d̂0 and their standard deviations, the status), the
-//! truth it estimates, and the camera pose delivered there, as one JSON message on
-//! [`ESTIMATE_TOPIC`] with the field names of [`ESTIMATE_FIELDS`] (Foxglove's plots read them
-//! as `/ttwr/estimate.x_hat`, …).
+//! The state estimator's channels of a run through sensors (docs/estimator.md, §8): at every
+//! control instant the estimate (q̂, ν̂, δ̂, d̂0 and their standard deviations, the status) with
+//! the truth it estimates on [`ESTIMATE_TOPIC`] ([`ESTIMATE_FIELDS`]), and the camera pose
+//! delivered there, if one was, on [`CAMERA_TOPIC`] ([`CAMERA_FIELDS`]); JSON, so that
+//! Foxglove's plots read them as `/ttwr/estimate.x_hat`, `/ttwr/camera.x`, ….
 
 use ttwr_core::estimator::EstimatorStatus;
 use ttwr_core::estimator::filter::{DELTA_L, DELTA_R, HITCH_OFFSET, OMEGA0, THETA0, THETA1, V0, X, Y};
@@ -16,9 +16,23 @@ pub const ESTIMATE_TOPIC: &str = "/ttwr/estimate";
 /// The schema's name.
 pub const ESTIMATE_SCHEMA_NAME: &str = "ttwr.Estimate";
 
-/// The numeric fields of an estimate message, in order: estimate, its standard deviation,
-/// truth, and the camera pose of this instant (NaN, written as null, when none arrived).
-pub const ESTIMATE_FIELDS: [&str; 34] = [
+/// The camera's topic: the pose delivered at a control instant (when one was).
+pub const CAMERA_TOPIC: &str = "/ttwr/camera";
+
+/// The camera schema's name.
+pub const CAMERA_SCHEMA_NAME: &str = "ttwr.CameraPose";
+
+/// The fields of a camera message: when the frame was exposed, and the measured pose.
+pub const CAMERA_FIELDS: [&str; 5] = ["capture_t", "x", "y", "th1", "th0"];
+
+/// Where the camera's values start in the values of [`estimate_values`].
+const CAMERA_AT: usize = 26;
+
+/// The numeric values of an estimate record, in order: the estimate, its standard deviation,
+/// the truth, the camera pose of this instant (NaN when none arrived), the position error and
+/// the status. The estimate message holds every field but the camera's
+/// ([`ESTIMATE_FIELDS`]), the camera message those ([`CAMERA_FIELDS`]).
+pub const RECORD_FIELDS: [&str; 34] = [
     "x_hat",
     "y_hat",
     "th1_hat",
@@ -55,9 +69,43 @@ pub const ESTIMATE_FIELDS: [&str; 34] = [
     "status",
 ];
 
-/// The values of one estimate message, in [`ESTIMATE_FIELDS`] order (the status as 1 tracking,
+/// The fields of an estimate message on [`ESTIMATE_TOPIC`]: [`RECORD_FIELDS`] without the
+/// camera's.
+pub const ESTIMATE_FIELDS: [&str; 29] = [
+    "x_hat",
+    "y_hat",
+    "th1_hat",
+    "th0_hat",
+    "v0_hat",
+    "omega0_hat",
+    "delta_r_hat",
+    "delta_l_hat",
+    "d0_hat",
+    "x_std",
+    "y_std",
+    "th1_std",
+    "th0_std",
+    "v0_std",
+    "omega0_std",
+    "delta_r_std",
+    "delta_l_std",
+    "d0_std",
+    "x",
+    "y",
+    "th1",
+    "th0",
+    "v0",
+    "omega0",
+    "disturbance_r",
+    "disturbance_l",
+    "x_err",
+    "y_err",
+    "status",
+];
+
+/// The values of one estimate record, in [`RECORD_FIELDS`] order (the status as 1 tracking,
 /// 2 blind).
-pub fn estimate_values(r: &EstimateRecord<'_>) -> [f64; ESTIMATE_FIELDS.len()] {
+pub fn estimate_values(r: &EstimateRecord<'_>) -> [f64; RECORD_FIELDS.len()] {
     let e = r.estimate;
     let x = r.truth;
     let pose = r.pose.map_or([f64::NAN; 5], |p| [p.capture_s, p.q[0], p.q[1], p.q[2], p.q[3]]);
@@ -105,11 +153,26 @@ pub fn estimate_values(r: &EstimateRecord<'_>) -> [f64; ESTIMATE_FIELDS.len()] {
     ]
 }
 
-/// The message as JSON, written into `out`: `{"t": …, "x_hat": …, …}`.
-pub fn write_estimate_json(out: &mut String, t_s: f64, values: &[f64; ESTIMATE_FIELDS.len()]) {
+/// The estimate message as JSON, written into `out`: `{"t": …, "x_hat": …, …}`.
+pub fn write_estimate_json(out: &mut String, t_s: f64, values: &[f64; RECORD_FIELDS.len()]) {
+    let own = RECORD_FIELDS.iter().zip(values).filter(|(name, _)| ESTIMATE_FIELDS.contains(name));
+    write_json(out, t_s, own);
+}
+
+/// The camera message as JSON, if a pose was delivered: `{"t": …, "capture_t": …, "x": …, …}`.
+pub fn write_camera_json(out: &mut String, t_s: f64, values: &[f64; RECORD_FIELDS.len()]) -> bool {
+    let camera = &values[CAMERA_AT..CAMERA_AT + CAMERA_FIELDS.len()];
+    if !camera[0].is_finite() {
+        return false;
+    }
+    write_json(out, t_s, CAMERA_FIELDS.iter().zip(camera));
+    true
+}
+
+fn write_json<'a>(out: &mut String, t_s: f64, fields: impl Iterator<Item = (&'a &'a str, &'a f64)>) {
     out.push_str("{\"t\":");
     write_number(out, t_s);
-    for (name, v) in ESTIMATE_FIELDS.iter().zip(values) {
+    for (name, v) in fields {
         out.push_str(",\"");
         out.push_str(name);
         out.push_str("\":");
@@ -118,11 +181,10 @@ pub fn write_estimate_json(out: &mut String, t_s: f64, values: &[f64; ESTIMATE_F
     out.push('}');
 }
 
-/// The JSON schema of the message.
-pub fn estimate_schema() -> String {
-    let mut s =
-        String::from(r#"{"title":"ttwr.Estimate","type":"object","properties":{"t":{"type":"number"}"#);
-    for name in ESTIMATE_FIELDS {
+/// The JSON schema of a message of `title` with these numeric fields (each a number or null).
+pub fn json_schema(title: &str, fields: &[&str]) -> String {
+    let mut s = format!(r#"{{"title":"{title}","type":"object","properties":{{"t":{{"type":"number"}}"#);
+    for name in fields {
         s.push_str(",\"");
         s.push_str(name);
         s.push_str("\":{\"type\":[\"number\",\"null\"]}");
