@@ -171,3 +171,16 @@ fn the_log_holds_one_estimate_message_per_control_instant() {
         .sum();
     assert!(((sq / n).sqrt() - e.rms_position_error_m).abs() < 1e-12);
 }
+
+#[test]
+fn the_estimator_is_never_overconfident_on_the_ideal_run() {
+    // NEES of (q, ν), 6 degrees of freedom, from 1 s on: a consistent filter has mean 6 and 95 %
+    // of its samples inside [1.24, 14.45]. This one is tuned for the disturbed scenarios too,
+    // so it is pessimistic on the ideal plant (measured: 86 % inside, mean 3.2 at latency 0);
+    // an overconfident filter (mean above 6, many samples above the upper bound) fails here.
+    let camera = CameraSpec { latency_s: 0.0, ..CameraSpec::default() };
+    let e = run(&with_camera("paper-ideal", camera, None), Mode::Sampled).estimator.unwrap();
+    assert!(e.nees_undefined == 0, "{e:?}");
+    assert!(e.mean_nees > 2.0 && e.mean_nees < 6.0, "mean NEES {}", e.mean_nees);
+    assert!(e.nees_inside_95 > 0.8, "inside the 95 % bounds: {}", e.nees_inside_95);
+}
