@@ -58,13 +58,18 @@ pub fn memory_bytes(s: &Scenario, record_every: u64) -> u64 {
     (s.steps() / record_every.max(1) + 1).saturating_mul(RECORD_ROW_BYTES)
 }
 
-/// A size for people: `1.9 GiB`, `700.0 MiB`.
+/// A size for people: `1.9 GiB`, `700.0 MiB`, `2.0 KiB`, `1000 bytes` (never `0.0 MiB` for a
+/// limit that is not zero).
 pub fn human(bytes: u64) -> String {
     let b = bytes as f64;
     if b >= GIB as f64 {
         format!("{:.1} GiB", b / GIB as f64)
-    } else {
+    } else if bytes >= 1 << 20 {
         format!("{:.1} MiB", b / (1 << 20) as f64)
+    } else if bytes >= 1 << 10 {
+        format!("{:.1} KiB", b / 1024.0)
+    } else {
+        format!("{bytes} bytes")
     }
 }
 
@@ -148,6 +153,18 @@ mod tests {
         for bad in ["", "-1", "2 parsecs", "NaN", "inf", "0"] {
             assert!(parse_size(bad, "--x").unwrap_err().to_string().contains("--x"), "{bad}");
         }
+    }
+
+    #[test]
+    fn small_sizes_are_said_in_their_own_unit() {
+        assert_eq!(human(1000), "1000 bytes");
+        assert_eq!(human(2048), "2.0 KiB");
+        assert_eq!(human(700 << 20), "700.0 MiB");
+        assert_eq!(human(2 * GIB), "2.0 GiB");
+        let s = Scenario { name: "small".into(), ..Scenario::default() };
+        let limits = Limits { max_memory_bytes: 1000, ..Limits::default() };
+        let e = check_memory(&s, 1, &limits, "max_memory_bytes").unwrap_err().to_string();
+        assert!(e.contains("1000 bytes") && !e.contains("0.0 MiB"), "{e}");
     }
 
     #[test]

@@ -224,7 +224,13 @@ def _cmd_synth(a: argparse.Namespace) -> int:
                 raise VisionError(f"{frame}: could not write the frame")
             finish(frame_tmp, frame, ok=True)
             w.writerow(
-                [k, repr(t[k]), *(repr(float(v)) for v in q[k]), *(repr(float(v)) for v in u[k])]
+                # float(): numpy 2 writes a numpy scalar's repr as `np.float64(0.0)`.
+                [
+                    k,
+                    repr(float(t[k])),
+                    *(repr(float(v)) for v in q[k]),
+                    *(repr(float(v)) for v in u[k]),
+                ]
             )
     finish(truth_tmp, truth, ok=True)
     print(f"{a.frames} frames -> {outdir}/frame_%05d.png, calib.json, truth.csv")

@@ -138,6 +138,8 @@ def test_cli_synth_estimate_mcap(tmp_path, capsys):
     ]
     assert max(err) < 2e-3
     assert got["t_s"] == pytest.approx([k / 30 for k in range(12)])
+    # Every number of truth.csv reads as a float (numpy 2 once wrote `np.float64(0.0)`).
+    assert [float(t["t_s"]) for t in truth] == pytest.approx([k / 30 for k in range(12)])
     msgs = read_mcap(mc)
     assert sum(m[0] == POSE_TOPIC for m in msgs) == 12
     assert sum(m[0] == IMAGE_TOPIC for m in msgs) == 12
