@@ -309,7 +309,8 @@ fn runs_over_the_size_limit_are_refused_before_they_start() {
     std::fs::write(&ten, "name = \"ten\"\nduration_s = 10.0\n").unwrap();
     let t = ten.to_str().unwrap();
     let (ok, _, err) = ttwr_sim(&["run", t, "--out", l, "--max-log-bytes", "1M"]);
-    assert!(!ok && err.contains("over the limit of 1.0 MiB"), "{err}");
+    // 1M is 10^6 bytes: under a MiB, said in KiB.
+    assert!(!ok && err.contains("over the limit of 976.6 KiB"), "{err}");
     let (ok, _, err) = ttwr_sim(&["run", t, "--out", l, "--max-log-bytes", "lots"]);
     assert!(!ok && err.contains("invalid --max-log-bytes: `lots` is not a size"), "{err}");
     let (ok, _, err) = ttwr_sim(&["run", t, "--out", l, "--max-log-bytes", "20MiB"]);
