@@ -20,7 +20,7 @@ mod threaded;
 
 pub use compression::LogCompression;
 pub use estimate::{
-    CAMERA_FIELDS, CAMERA_TOPIC, ESTIMATE_FIELDS, ESTIMATE_TOPIC, RECORD_FIELDS, estimate_values,
+    CAMERA_FIELDS, CAMERA_TOPIC, ESTIMATE_FIELDS, ESTIMATE_TOPIC, EstimateValues, estimate_values,
 };
 pub use threaded::ThreadedMcapSink;
 
@@ -553,22 +553,18 @@ impl<W: Write> McapSink<W> {
     ///
     /// # Errors
     /// MCAP and I/O errors.
-    pub fn write_estimate(
-        &mut self,
-        step: u64,
-        t_s: f64,
-        values: &[f64; RECORD_FIELDS.len()],
-    ) -> Result<(), SimError> {
+    pub fn write_estimate(&mut self, step: u64, t_s: f64, values: &EstimateValues) -> Result<(), SimError> {
         let Some((estimate_channel, camera_channel)) = self.estimate else {
             return Ok(());
         };
         let t_ns = ns(step, self.dt_ns);
         let mut text = std::mem::take(&mut self.text);
         text.clear();
-        estimate::write_estimate_json(&mut text, t_s, values);
+        estimate::write_message_json(&mut text, t_s, &ESTIMATE_FIELDS, &values.estimate);
         let mut res = self.write(estimate_channel, t_ns, |out| out.extend_from_slice(text.as_bytes()));
-        text.clear();
-        if res.is_ok() && estimate::write_camera_json(&mut text, t_s, values) {
+        if let (Ok(()), Some(camera)) = (&res, &values.camera) {
+            text.clear();
+            estimate::write_message_json(&mut text, t_s, &CAMERA_FIELDS, camera);
             res = self.write(camera_channel, t_ns, |out| out.extend_from_slice(text.as_bytes()));
         }
         self.text = text;

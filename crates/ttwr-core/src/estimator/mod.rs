@@ -321,6 +321,11 @@ impl<T: Real, const N: usize> Estimator<T, N> {
         &self.config
     }
 
+    /// The exposure time of the last camera pose fused, if any.
+    pub fn last_fused_capture_s(&self) -> Option<T> {
+        self.last_fused_capture_s
+    }
+
     /// What it counted so far.
     pub fn counts(&self) -> &EstimatorCounts {
         &self.counts

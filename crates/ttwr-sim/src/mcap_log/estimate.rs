@@ -25,52 +25,8 @@ pub const CAMERA_SCHEMA_NAME: &str = "ttwr.CameraPose";
 /// The fields of a camera message: when the frame was exposed, and the measured pose.
 pub const CAMERA_FIELDS: [&str; 5] = ["capture_t", "x", "y", "th1", "th0"];
 
-/// Where the camera's values start in the values of [`estimate_values`].
-const CAMERA_AT: usize = 26;
-
-/// The numeric values of an estimate record, in order: the estimate, its standard deviation,
-/// the truth, the camera pose of this instant (NaN when none arrived), the position error and
-/// the status. The estimate message holds every field but the camera's
-/// ([`ESTIMATE_FIELDS`]), the camera message those ([`CAMERA_FIELDS`]).
-pub const RECORD_FIELDS: [&str; 34] = [
-    "x_hat",
-    "y_hat",
-    "th1_hat",
-    "th0_hat",
-    "v0_hat",
-    "omega0_hat",
-    "delta_r_hat",
-    "delta_l_hat",
-    "d0_hat",
-    "x_std",
-    "y_std",
-    "th1_std",
-    "th0_std",
-    "v0_std",
-    "omega0_std",
-    "delta_r_std",
-    "delta_l_std",
-    "d0_std",
-    "x",
-    "y",
-    "th1",
-    "th0",
-    "v0",
-    "omega0",
-    "disturbance_r",
-    "disturbance_l",
-    "camera_capture_t",
-    "camera_x",
-    "camera_y",
-    "camera_th1",
-    "camera_th0",
-    "x_err",
-    "y_err",
-    "status",
-];
-
-/// The fields of an estimate message on [`ESTIMATE_TOPIC`]: [`RECORD_FIELDS`] without the
-/// camera's.
+/// The fields of an estimate message on [`ESTIMATE_TOPIC`], in order: the estimate, its standard
+/// deviations, the truth, the position error and the status.
 pub const ESTIMATE_FIELDS: [&str; 29] = [
     "x_hat",
     "y_hat",
@@ -103,19 +59,27 @@ pub const ESTIMATE_FIELDS: [&str; 29] = [
     "status",
 ];
 
-/// The values of one estimate record, in [`RECORD_FIELDS`] order (the status as 1 tracking,
-/// 2 blind).
-pub fn estimate_values(r: &EstimateRecord<'_>) -> [f64; RECORD_FIELDS.len()] {
+/// One estimate record's messages: the estimate's values in [`ESTIMATE_FIELDS`] order (the status
+/// as 1 tracking, 2 blind) and the camera pose delivered, if one was, in [`CAMERA_FIELDS`] order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimateValues {
+    /// The estimate message's values.
+    pub estimate: [f64; ESTIMATE_FIELDS.len()],
+    /// The camera message's values.
+    pub camera: Option<[f64; CAMERA_FIELDS.len()]>,
+}
+
+/// The messages of one estimate record.
+pub fn estimate_values(r: &EstimateRecord<'_>) -> EstimateValues {
     let e = r.estimate;
     let x = r.truth;
-    let pose = r.pose.map_or([f64::NAN; 5], |p| [p.capture_s, p.q[0], p.q[1], p.q[2], p.q[3]]);
     let status = match e.status {
         EstimatorStatus::Waiting => 0.0,
         EstimatorStatus::Tracking => 1.0,
         EstimatorStatus::Blind => 2.0,
     };
     let std = |i: usize| e.std[i];
-    [
+    let estimate = [
         e.q[0],
         e.q[1],
         e.q[2],
@@ -142,31 +106,17 @@ pub fn estimate_values(r: &EstimateRecord<'_>) -> [f64; RECORD_FIELDS.len()] {
         x.nu[1],
         r.disturbance_torque[0],
         r.disturbance_torque[1],
-        pose[0],
-        pose[1],
-        pose[2],
-        pose[3],
-        pose[4],
         e.q[0] - x.q[0],
         e.q[1] - x.q[1],
         status,
-    ]
+    ];
+    let camera = r.pose.map(|p| [p.capture_s, p.q[0], p.q[1], p.q[2], p.q[3]]);
+    EstimateValues { estimate, camera }
 }
 
-/// The estimate message as JSON, written into `out`: `{"t": …, "x_hat": …, …}`.
-pub fn write_estimate_json(out: &mut String, t_s: f64, values: &[f64; RECORD_FIELDS.len()]) {
-    let own = RECORD_FIELDS.iter().zip(values).filter(|(name, _)| ESTIMATE_FIELDS.contains(name));
-    write_json(out, t_s, own);
-}
-
-/// The camera message as JSON, if a pose was delivered: `{"t": …, "capture_t": …, "x": …, …}`.
-pub fn write_camera_json(out: &mut String, t_s: f64, values: &[f64; RECORD_FIELDS.len()]) -> bool {
-    let camera = &values[CAMERA_AT..CAMERA_AT + CAMERA_FIELDS.len()];
-    if !camera[0].is_finite() {
-        return false;
-    }
-    write_json(out, t_s, CAMERA_FIELDS.iter().zip(camera));
-    true
+/// A message of these fields and values as JSON, written into `out`: `{"t": …, "name": …, …}`.
+pub fn write_message_json(out: &mut String, t_s: f64, fields: &[&str], values: &[f64]) {
+    write_json(out, t_s, fields.iter().zip(values));
 }
 
 fn write_json<'a>(out: &mut String, t_s: f64, fields: impl Iterator<Item = (&'a &'a str, &'a f64)>) {

@@ -12,7 +12,7 @@ use nalgebra::Vector4;
 use ttwr_core::flat::FlatOutput;
 
 use super::record_queue::{self, Consumer, Producer};
-use super::{LogCompression, McapSink, RECORD_FIELDS, estimate_values};
+use super::{EstimateValues, LogCompression, McapSink, estimate_values};
 use crate::control_message::{self, FIELDS};
 use crate::error::SimError;
 use crate::record::{EstimateRecord, LoopRecord, SampleRecord, Sink};
@@ -35,7 +35,7 @@ enum Message {
     /// A plant sample that the sink draws.
     Sample(SampleRecord),
     /// The estimator at a control instant (a run through sensors).
-    Estimate { step: u64, t_s: f64, values: [f64; RECORD_FIELDS.len()] },
+    Estimate { step: u64, t_s: f64, values: EstimateValues },
     /// The time and γ̂ of the latest plant sample, not drawn: the sink's last state when the
     /// run stops before it draws another.
     Last { t_s: f64, gamma_hat: Vector4<f64> },

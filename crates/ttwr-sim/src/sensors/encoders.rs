@@ -42,9 +42,4 @@ impl EncoderModel {
     pub fn counts(&self) -> [i64; 2] {
         self.angle_rad.map(|a| (a / self.quantum_rad).floor() as i64)
     }
-
-    /// The true wheel angles \[rad\].
-    pub fn angles_rad(&self) -> [f64; 2] {
-        self.angle_rad
-    }
 }

@@ -5,9 +5,7 @@
 use crate::plant::PlantState;
 use ttwr_core::Torque;
 use ttwr_core::closed_loop::{Measurement, Sensed, Sensing, SensingFailure};
-use ttwr_core::estimator::{
-    CameraOutcome, CameraPose, Estimator, EstimatorConfig, EstimatorCounts, EstimatorStatus,
-};
+use ttwr_core::estimator::{CameraPose, Estimator, EstimatorConfig, EstimatorCounts, EstimatorStatus};
 use ttwr_core::kinematics::{Trig, u_from_nu_matrix};
 use ttwr_core::model::Model;
 
@@ -90,7 +88,6 @@ pub struct SensorLoop {
     /// The controller's nominal model (u = J(ψ̂)·ν̂).
     nominal: Model<f64>,
     arrived: Vec<CameraPose<f64>>,
-    last_fused_capture_s: Option<f64>,
 }
 
 impl SensorLoop {
@@ -105,7 +102,6 @@ impl SensorLoop {
             estimator: Box::new(Estimator::new(estimator_config(spec, nominal))?),
             nominal: *nominal,
             arrived: Vec::new(),
-            last_fused_capture_s: None,
         })
     }
 
@@ -117,11 +113,6 @@ impl SensorLoop {
     /// Frames exposed and lost.
     pub fn frames(&self) -> (u64, u64) {
         self.camera.frames()
-    }
-
-    /// The estimator's present covariance (once it has an estimate).
-    pub fn covariance(&self) -> Option<&ttwr_core::estimator::filter::Covariance<f64>> {
-        self.estimator.covariance()
     }
 }
 
@@ -144,12 +135,7 @@ impl Sensing<f64> for SensorLoop {
         self.camera.arrived(t_s, &mut self.arrived);
         self.arrived.sort_by(|a, b| a.capture_s.total_cmp(&b.capture_s));
         for pose in &self.arrived {
-            match est.fuse_camera(pose).map_err(SensingFailure::Estimator)? {
-                CameraOutcome::Initialized | CameraOutcome::Fused(_) => {
-                    self.last_fused_capture_s = Some(pose.capture_s)
-                }
-                CameraOutcome::Gated(_) | CameraOutcome::TooOld => {}
-            }
+            est.fuse_camera(pose).map_err(SensingFailure::Estimator)?;
         }
         if let Some(e) = &self.encoders {
             est.read_encoders(t_s, e.counts()).map_err(SensingFailure::Estimator)?;
@@ -160,7 +146,7 @@ impl Sensing<f64> for SensorLoop {
             return if t_s > limit { Err(SensingFailure::Blind(t_s, limit)) } else { Ok(Sensed::Waiting) };
         };
         if estimate.status == EstimatorStatus::Blind {
-            let since = t_s - self.last_fused_capture_s.unwrap_or(0.0);
+            let since = t_s - est.last_fused_capture_s().unwrap_or(0.0);
             return Err(SensingFailure::Blind(since, limit));
         }
         let u = u_from_nu_matrix(&self.nominal, &Trig::new(&estimate.q)) * estimate.nu;
