@@ -110,7 +110,8 @@ def test_a_write_interrupted_mid_file_leaves_no_temporary_file(
     assert len(list((out / "table").glob("part-*.parquet"))) == 1
     monkeypatch.setattr(pq, "write_table", real_write)
     again = sweep(SMALL, out=out, progress=False)
-    assert again.attrs == {"ran": 8 - 3, "reused": 3}
+    # The first part holds the first batch and the run measured before it (3 + 1).
+    assert again.attrs == {"ran": 8 - 4, "reused": 4}
 
 
 def test_a_folder_of_another_sweep_is_refused(tmp_path: Path) -> None:

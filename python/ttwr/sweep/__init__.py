@@ -18,7 +18,12 @@ if TYPE_CHECKING:
     from ttwr.sweep.axes import Axis as Axis
     from ttwr.sweep.cluster import SWEEP_DASK_CONFIG as SWEEP_DASK_CONFIG
     from ttwr.sweep.cluster import local_cluster as local_cluster
+    from ttwr.sweep.distributed import LostBatches as LostBatches
     from ttwr.sweep.folder import is_sweep_folder as is_sweep_folder
+    from ttwr.sweep.notice import SweepWarning as SweepWarning
+    from ttwr.sweep.plan import MAX_RUNS as MAX_RUNS
+    from ttwr.sweep.plan import SweepPlan as SweepPlan
+    from ttwr.sweep.runner import plan as plan
     from ttwr.sweep.runner import sweep as sweep
     from ttwr.sweep.spec import SweepRun as SweepRun
     from ttwr.sweep.spec import SweepSpec as SweepSpec
@@ -34,6 +39,11 @@ _HOMES = {
     "SweepSpec": "ttwr.sweep.spec",
     "run_key": "ttwr.sweep.spec",
     "sweep": "ttwr.sweep.runner",
+    "plan": "ttwr.sweep.runner",
+    "SweepPlan": "ttwr.sweep.plan",
+    "MAX_RUNS": "ttwr.sweep.plan",
+    "SweepWarning": "ttwr.sweep.notice",
+    "LostBatches": "ttwr.sweep.distributed",
     "is_sweep_folder": "ttwr.sweep.folder",
     "read_spec": "ttwr.sweep.store",
     "read_table": "ttwr.sweep.store",

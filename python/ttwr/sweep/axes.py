@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -18,6 +18,9 @@ GRID_KINDS = ("values", "linspace", "logspace")
 
 RANDOM_KINDS = ("uniform", "normal", "loguniform")
 """The keys of an axis table that give random draws (with ``samples``)."""
+
+DRAW_CHUNK = 65536
+"""Values of an axis generated at a time (:meth:`Axis.chunks`)."""
 
 AXIS_KEYS = frozenset({*GRID_KINDS, *RANDOM_KINDS, "path", "samples", "seed", "relative", "name"})
 """Every key an axis table may have."""
@@ -77,28 +80,49 @@ class Axis:
         """Whether the values are random draws."""
         return self.kind in RANDOM_KINDS
 
+    @property
+    def count(self) -> int:
+        """How many values the axis has, known without generating them."""
+        if self.kind == "values":
+            return len(self.args)
+        if self.kind in ("linspace", "logspace"):
+            return int(self.args[2])
+        return self.samples or 1
+
     def values(self, sweep_seed: int, position: int) -> list[Any]:
         """The axis's values; random draws come from a generator seeded by ``seed`` or by
         (``sweep_seed``, ``position``), so adding an axis does not change another's draws."""
+        return [v for chunk in self.chunks(sweep_seed, position) for v in chunk]
+
+    def chunks(self, sweep_seed: int, position: int, size: int = DRAW_CHUNK) -> Iterator[list[Any]]:
+        """The axis's values (:meth:`values`) in consecutive lists of at most ``size``: random
+        draws are made a chunk at a time from the one generator, which gives the same numbers as
+        drawing them all at once (a generator's stream does not depend on how it is cut), so an
+        axis of a billion samples costs memory for one chunk."""
         if self.kind == "values":
-            return list(self.args)
-        if self.kind == "linspace":
+            for start in range(0, len(self.args), size):
+                yield list(self.args[start : start + size])
+            return
+        if self.kind in ("linspace", "logspace"):
             start, stop, n = self.args
-            return [float(v) for v in np.linspace(start, stop, n)]
-        if self.kind == "logspace":
-            start, stop, n = self.args
-            return [float(v) for v in np.logspace(start, stop, n)]
+            for first in range(0, n, size):
+                idx = np.arange(first, min(first + size, n))
+                yield [float(v) for v in _grid_slice(self.kind, start, stop, n, idx)]
+            return
         seed = [self.seed] if self.seed is not None else [sweep_seed, position]
         rng = np.random.default_rng(seed)
-        n = self.samples or 1
         a, b = self.args
-        if self.kind == "uniform":
-            drawn = rng.uniform(a, b, n)
-        elif self.kind == "normal":
-            drawn = rng.normal(a, b, n)
-        else:
-            drawn = np.exp(rng.uniform(math.log(a), math.log(b), n))
-        return [float(v) for v in drawn]
+        left = self.samples or 1
+        while left > 0:
+            k = min(size, left)
+            left -= k
+            if self.kind == "uniform":
+                drawn = rng.uniform(a, b, k)
+            elif self.kind == "normal":
+                drawn = rng.normal(a, b, k)
+            else:
+                drawn = np.exp(rng.uniform(math.log(a), math.log(b), k))
+            yield [float(v) for v in drawn]
 
     @classmethod
     def from_dict(cls, table: Mapping[str, Any], index: int) -> Axis:
@@ -157,3 +181,16 @@ def _arguments(kind: str, raw: Any, where: str) -> tuple[Any, ...]:
     if kind == "loguniform" and a <= 0:
         raise _error(where, f"`loguniform` bounds must be positive, not {list(raw)}")
     return (a, b)
+
+
+def _grid_slice(kind: str, start: float, stop: float, n: int, idx: Any) -> Any:
+    """Elements ``idx`` of ``np.linspace(start, stop, n)`` (or ``np.logspace``) without the
+    whole array, by numpy's own formula (``start + i * step``, the last point exactly
+    ``stop``), so that a grid cut into chunks equals the grid (tested)."""
+    if n == 1:
+        lin = np.full(len(idx), float(start))
+    else:
+        step = (stop - start) / (n - 1)
+        lin = idx * step + start
+        lin[idx == n - 1] = stop
+    return lin if kind == "linspace" else np.power(10.0, lin)

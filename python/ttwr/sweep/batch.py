@@ -91,7 +91,7 @@ def row(run: BatchRun, summary: Mapping[str, Any]) -> dict[str, Any]:
         out[f"gamma_hat_{i}"] = _number(g)
     windows = summary.get("windows") or {}
     for w in run.job["scenario"].get("windows", []):
-        name = f"{_bound(w[0])}-{_bound(w[1])}"
+        name = window_name(w)
         metrics = windows.get(name) or {}
         for m in WINDOW_METRICS:
             out[f"{name}/{m}"] = _metric(m, metrics.get(m))
@@ -99,6 +99,11 @@ def row(run: BatchRun, summary: Mapping[str, Any]) -> dict[str, Any]:
         out[f"{name}/max_abs_tau_cmd_r"] = _number(tau[0])
         out[f"{name}/max_abs_tau_cmd_l"] = _number(tau[1])
     return out
+
+
+def window_name(window: Sequence[float]) -> str:
+    """A window ``[start_s, end_s]`` as ``summary.json`` names it (``0-50``, ``2.5-10``)."""
+    return f"{_bound(window[0])}-{_bound(window[1])}"
 
 
 def _bound(v: float) -> str:

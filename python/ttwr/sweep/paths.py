@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import difflib
+import functools
 import re
 from typing import Any
 
@@ -14,8 +15,10 @@ _PART = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)$")
 Step = str | int
 
 
-def _steps(path: str) -> list[Step]:
-    """The keys and indices of ``path``, or an error naming it."""
+@functools.lru_cache(maxsize=1024)
+def _steps(path: str) -> tuple[Step, ...]:
+    """The keys and indices of ``path``, or an error naming it (cached: a sweep resolves the
+    same few paths for every point)."""
     steps: list[Step] = []
     for part in path.split("."):
         m = _PART.match(part)
@@ -26,7 +29,7 @@ def _steps(path: str) -> list[Step]:
             )
         steps.append(m.group(1))
         steps.extend(int(i) for i in re.findall(r"\[(\d+)\]", m.group(2)))
-    return steps
+    return tuple(steps)
 
 
 def _unknown(path: str, here: Any, key: Step) -> _ttwr.TtwrError:
@@ -96,3 +99,34 @@ def set_path(data: dict[str, Any], path: str, value: Any) -> None:
             set_path(data, f"{path}.{k}", v)
     else:
         here[last] = value
+
+
+def with_path(data: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
+    """A copy of ``data`` with the field at ``path`` set as :func:`set_path` sets it, which
+    copies only the tables and lists on the path and shares the rest with ``data`` (a sweep
+    resolves millions of points from one base document: a deep copy each would cost more than
+    the rest of the resolution)."""
+    steps = _steps(path)
+    current = get_path(data, path) if has_path(data, path) else None
+    if isinstance(value, dict) and isinstance(current, dict):
+        out = data
+        for k, v in value.items():
+            out = with_path(out, f"{path}.{k}", v)
+        return out
+    replaced: dict[str, Any] = _replaced(data, steps, value, path)
+    return replaced
+
+
+def _replaced(here: Any, steps: tuple[Step, ...], value: Any, path: str) -> Any:
+    """``here`` copied with the element at ``steps`` replaced by ``value``."""
+    step, rest = steps[0], steps[1:]
+    if isinstance(step, int):
+        _child(here, step, path)
+        copy_list = list(here)
+        copy_list[step] = value if not rest else _replaced(here[step], rest, value, path)
+        return copy_list
+    if not isinstance(here, dict):
+        raise _unknown(path, here, step)
+    copy_dict = dict(here)
+    copy_dict[step] = value if not rest else _replaced(_child(here, step, path), rest, value, path)
+    return copy_dict

@@ -8,16 +8,17 @@ import dataclasses
 import hashlib
 import itertools
 import json
+import math
 import os
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 from ttwr import _ttwr
 from ttwr.names import controller_name, mode_name
-from ttwr.scenario import Scenario, _dumps
+from ttwr.scenario import Scenario, _dumps, _nonfinite
 from ttwr.sweep.axes import Axis
-from ttwr.sweep.paths import get_path, has_path, set_path, unknown_field
+from ttwr.sweep.paths import get_path, has_path, set_path, unknown_field, with_path
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -31,6 +32,9 @@ SPEC_KEYS = frozenset(
 
 LOG_CHOICES = ("none", "failed", "all")
 """Which runs write an MCAP log."""
+
+RESOLVE_CHUNK = 1024
+"""Points resolved at a time by :meth:`SweepSpec.iter_runs`."""
 
 COMBINE_CHOICES = ("product", "zip")
 """How the axes combine: every combination, or the i-th value of each axis together."""
@@ -190,48 +194,103 @@ class SweepSpec:
         for path, value in self.set.items():
             _check_field(data, path, value)
             set_path(data, path, value)
+        _dumps(data)  # a non-finite `set` value is an error naming its field, once
         return data
+
+    def point_count(self) -> int:
+        """How many points the axes give (product or zip), known without generating them; a
+        zip of axes of different lengths is an error naming each length."""
+        counts = [a.count for a in self.axes]
+        if self.combine == "zip" and counts:
+            if len(set(counts)) > 1:
+                sizes = {a.column: a.count for a in self.axes}
+                raise _error(f'`combine = "zip"` needs axes of one length, not {sizes}')
+            return counts[0]
+        return math.prod(counts)
+
+    def count(self) -> int:
+        """How many runs the sweep has (points × controllers × modes), known before any is
+        generated: a spec of 10⁹ runs is counted, not expanded."""
+        return self.point_count() * len(self.controllers) * len(self.modes)
 
     def points(self) -> list[dict[str, Any]]:
         """The swept values of every point, as {column: value} (product or zip of the axes)."""
+        return list(self.iter_points())
+
+    def iter_points(self) -> Iterator[dict[str, Any]]:
+        """The points of :meth:`points`, generated as they are asked for: a zip streams every
+        axis a chunk at a time, a product streams its first axis and holds the others (each
+        shorter than the sweep, since every axis has at least one value)."""
+        self.point_count()  # a zip of unequal axes fails here, before any value
         columns = [a.column for a in self.axes]
-        values = [a.values(self.seed, i) for i, a in enumerate(self.axes)]
+        streams = [a.chunks(self.seed, i) for i, a in enumerate(self.axes)]
+        if not streams:
+            yield {}
+            return
         if self.combine == "zip":
-            lengths = {len(v) for v in values}
-            if len(lengths) > 1:
-                sizes = {a.column: len(v) for a, v in zip(self.axes, values, strict=True)}
-                raise _error(f'`combine = "zip"` needs axes of one length, not {sizes}')
-            combos: Any = zip(*values, strict=True)
-        else:
-            combos = itertools.product(*values)
-        return [dict(zip(columns, c, strict=True)) for c in combos]
+            for chunk in zip(*streams, strict=True):
+                for combo in zip(*chunk, strict=True):
+                    yield dict(zip(columns, combo, strict=True))
+            return
+        inner = [[v for c in s for v in c] for s in streams[1:]]
+        for chunk in streams[0]:
+            for first in chunk:
+                for rest in itertools.product(*inner):
+                    yield dict(zip(columns, (first, *rest), strict=True))
 
     def runs(self) -> list[SweepRun]:
-        """Every run, each scenario resolved and validated by the core before anything runs:
-        an unknown path or a value outside a field's validation is an error naming the field
-        (and the swept values that produced it)."""
+        """Every run, in order (:meth:`iter_runs` as a list)."""
+        return sorted(self.iter_runs(), key=lambda r: r.index)
+
+    def iter_runs(self, chunk: int = RESOLVE_CHUNK) -> Iterator[SweepRun]:
+        """Every run, each scenario resolved and validated by the core as it is generated: an
+        unknown path or a value outside a field's validation is an error naming the field (and
+        the swept values that produced it). Points are resolved ``chunk`` at a time and each
+        once for all its controllers and modes, so runs come chunk by chunk (within a chunk,
+        by controller and mode): ``SweepRun.index`` is the run's position in :meth:`runs`."""
         base = self.base()
         self._check_base(base)
-        resolved: list[tuple[dict[str, Any], dict[str, Any]]] = []
-        cache: dict[str, dict[str, Any]] = {}
-        for point in self.points():
-            data = copy.deepcopy(base)
-            for axis in self.axes:
-                v = point[axis.column]
-                if axis.relative:  # the table holds the field's value, not the factor
-                    v = point[axis.column] = _scaled(get_path(base, axis.path), v, axis.path)
-                set_path(data, axis.path, v)
-            text = _dumps_for(data, point)
-            if text not in cache:
-                cache[text] = _normalized(text, point)
-            resolved.append((point, cache[text]))
-        out: list[SweepRun] = []
-        for c, m in itertools.product(self.controllers, self.modes):
-            c_name, m_name = controller_name(c).value, mode_name(m).value
-            for point, scenario in resolved:
-                key = run_key(scenario, c_name, m_name)
-                out.append(SweepRun(len(out), key, point, c_name, m_name, scenario))
-        return out
+        names = [
+            (controller_name(c).value, mode_name(m).value)
+            for c, m in itertools.product(self.controllers, self.modes)
+        ]
+        per_name = self.point_count()
+        points = self.iter_points()
+        first = 0
+        while True:
+            block = list(itertools.islice(points, chunk))
+            if not block:
+                return
+            cache: dict[str, dict[str, Any]] = {}
+            resolved = [self._resolve(base, point, cache) for point in block]
+            for j, (c_name, m_name) in enumerate(names):
+                for i, (point, scenario) in enumerate(zip(block, resolved, strict=True)):
+                    key = run_key(scenario, c_name, m_name)
+                    index = j * per_name + first + i
+                    yield SweepRun(index, key, point, c_name, m_name, scenario)
+            first += len(block)
+
+    def _resolve(
+        self, base: dict[str, Any], point: dict[str, Any], cache: dict[str, dict[str, Any]]
+    ) -> dict[str, Any]:
+        """The resolved scenario of one point (the point's relative values become the field's
+        value in place, as the table holds them)."""
+        data = base
+        for axis in self.axes:
+            v = point[axis.column]
+            if axis.relative:
+                v = point[axis.column] = _scaled(get_path(base, axis.path), v, axis.path)
+            bad = _nonfinite(v, axis.path)
+            if bad is not None:
+                raise _ttwr.TtwrError(
+                    f"sweep point {_describe(point)}: invalid scenario field `{bad}`: "
+                    "must be finite"
+                )
+            data = with_path(data, axis.path, v)
+        text = _dumps_for(data, point)
+        if text not in cache:
+            cache[text] = _normalized(text, point)
+        return cache[text]
 
     def _check_base(self, base: dict[str, Any]) -> None:
         """Every axis path exists in the base scenario (before any value is tried)."""
@@ -270,9 +329,11 @@ def _scaled(base: Any, factor: Any, path: str) -> Any:
 
 
 def _dumps_for(data: dict[str, Any], point: Mapping[str, Any]) -> str:
+    """A resolved point as JSON for the core (the base was checked whole by
+    :meth:`SweepSpec.base`, the swept values by ``_resolve``: no full scan per point)."""
     try:
-        return _dumps(data)
-    except (_ttwr.TtwrError, TypeError) as e:
+        return json.dumps(data, allow_nan=False)
+    except (TypeError, ValueError) as e:
         raise _ttwr.TtwrError(f"sweep point {_describe(point)}: {e}") from e
 
 
