@@ -18,7 +18,9 @@ import pandas as pd  # type: ignore[import-untyped,unused-ignore]
 import pyarrow.parquet as pq  # type: ignore[import-untyped,unused-ignore]
 import pytest
 
-from ttwr.sweep import read_table, sweep
+import ttwr
+import ttwr.sweep.distributed as sweep_dask
+from ttwr.sweep import LostBatches, SweepWarning, read_table, sweep
 
 distributed: Any = pytest.importorskip("distributed")
 
@@ -78,7 +80,8 @@ def test_a_worker_killed_mid_sweep_every_key_exactly_once(client: Any, tmp_path:
 
     killer = threading.Thread(target=kill_one_when_started)
     killer.start()
-    df = sweep(LONG, client=client, out=tmp_path, progress=False)
+    with pytest.warns(SweepWarning, match="left the cluster"):
+        df = sweep(LONG, client=client, out=tmp_path, progress=False)
     killer.join()
     assert killed and killed[0] < 24, "the worker was not killed mid-sweep"
     assert len(df) == 48 and df["key"].is_unique
@@ -188,3 +191,99 @@ def test_the_documented_dask_settings_are_the_ones_local_cluster_uses() -> None:
         assert node == value, key
         env = "DASK_" + "__".join(key.upper().replace("-", "_").split("."))
         assert f"{env}={value}" in doc, env
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def test_a_scheduler_killed_mid_sweep_is_said_and_a_resume_completes(tmp_path: Path) -> None:
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    scheduler = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "distributed.cli.dask_scheduler",
+            "--port",
+            str(port),
+            "--dashboard-address",
+            ":0",
+        ],
+        **quiet,
+    )
+    workers = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "distributed.cli.dask_worker",
+                address,
+                "--nthreads",
+                "1",
+                "--no-dashboard",
+            ],
+            **quiet,
+        )
+        for _ in range(2)
+    ]
+    out = tmp_path / "out"
+
+    def kill_scheduler_mid_sweep() -> None:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            if len(list((out / "table").glob("part-*.parquet"))) >= 2:
+                scheduler.kill()
+                return
+            time.sleep(0.005)
+
+    try:
+        c = distributed.Client(address, timeout=60)
+        c.wait_for_workers(2, timeout=60)
+        killer = threading.Thread(target=kill_scheduler_mid_sweep)
+        killer.start()
+        with pytest.raises(ttwr.TtwrError, match=f"lost the Dask scheduler at {address}"):
+            sweep(LONG, client=c, out=out, progress=False)
+        killer.join()
+        c.close(timeout=2)
+    finally:
+        for p in [scheduler, *workers]:
+            p.kill()
+            p.wait()
+    stored = read_table(out)
+    assert 0 < len(stored) < 48, "the scheduler was not killed mid-sweep"
+    df = sweep(LONG, out=out, progress=False)
+    assert df.attrs == {"ran": 48 - len(stored), "reused": len(stored)}
+    assert len(df) == 48 and df["key"].is_unique
+    assert len(pd.read_parquet(out / "table")) == 48
+
+
+def test_a_batch_that_fails_on_every_try_is_said_the_rest_stored_and_a_resume_runs_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    short = {**LONG, "set": {"duration_s": 1.0}}
+    doomed = sweep(short, progress=False)["key"].iloc[7]
+    real = sweep_dask.run_batch
+
+    def out_of_memory_on_one(batch: Any, logs: str, threads: Any = None) -> Any:
+        if any(r.key == doomed for r in batch):
+            raise MemoryError("worker ran out of memory")
+        return real(batch, logs, threads)
+
+    monkeypatch.setattr(sweep_dask, "run_batch", out_of_memory_on_one)
+    out = tmp_path / "out"
+    with distributed.Client(
+        processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None
+    ) as c:
+        with pytest.warns(SweepWarning, match=r"a batch of 2 runs .* failed 4 times .*MemoryError"):
+            with pytest.raises(LostBatches, match="2 runs could not run"):
+                sweep(short, client=c, out=out, progress=False)
+    monkeypatch.setattr(sweep_dask, "run_batch", real)
+    assert len(read_table(out)) == 46
+    df = sweep(short, out=out, progress=False)
+    assert df.attrs == {"ran": 2, "reused": 46} and df["key"].is_unique

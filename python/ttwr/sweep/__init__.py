@@ -21,10 +21,10 @@ if TYPE_CHECKING:
     from ttwr.sweep.distributed import LostBatches as LostBatches
     from ttwr.sweep.folder import is_sweep_folder as is_sweep_folder
     from ttwr.sweep.notice import SweepWarning as SweepWarning
-    from ttwr.sweep.plan import MAX_RUNS as MAX_RUNS
-    from ttwr.sweep.plan import SweepPlan as SweepPlan
     from ttwr.sweep.runner import plan as plan
     from ttwr.sweep.runner import sweep as sweep
+    from ttwr.sweep.sizing import MAX_RUNS as MAX_RUNS
+    from ttwr.sweep.sizing import SweepPlan as SweepPlan
     from ttwr.sweep.spec import SweepRun as SweepRun
     from ttwr.sweep.spec import SweepSpec as SweepSpec
     from ttwr.sweep.spec import run_key as run_key
@@ -40,8 +40,8 @@ _HOMES = {
     "run_key": "ttwr.sweep.spec",
     "sweep": "ttwr.sweep.runner",
     "plan": "ttwr.sweep.runner",
-    "SweepPlan": "ttwr.sweep.plan",
-    "MAX_RUNS": "ttwr.sweep.plan",
+    "SweepPlan": "ttwr.sweep.sizing",
+    "MAX_RUNS": "ttwr.sweep.sizing",
     "SweepWarning": "ttwr.sweep.notice",
     "LostBatches": "ttwr.sweep.distributed",
     "is_sweep_folder": "ttwr.sweep.folder",

@@ -54,8 +54,8 @@ def run_sweep(args: argparse.Namespace) -> int:
     What the sweep finds and deals with on the way (a damaged part moved aside, a worker
     lost) is one ``warning:`` line each on stderr."""
     from ttwr import TtwrError
-    from ttwr.sweep.plan import MAX_RUNS
     from ttwr.sweep.runner import plan, sweep
+    from ttwr.sweep.sizing import MAX_RUNS
 
     client: Any = None
     max_runs = MAX_RUNS if args.max_runs is None else args.max_runs

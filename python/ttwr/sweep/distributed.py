@@ -13,6 +13,7 @@ said (its batch is rescheduled by Dask on another worker), a batch that killed i
 from __future__ import annotations
 
 import hashlib
+import time
 from collections.abc import Iterable, Iterator, Sequence
 from typing import Any
 
@@ -88,14 +89,17 @@ def run_on_client(
                 finished, _ = wait(list(pending), timeout=WATCH_S, return_when="FIRST_COMPLETED")
             except TimeoutError:
                 finished = set()
-            except Exception:  # a lost scheduler cancels every future: wait raises
-                watch.look()
-                raise
+            except Exception as e:  # a lost scheduler cancels every future: wait raises
+                raise watch.lost(e) from e
             watch.look()
             for future in finished:
                 batch = pending.pop(future)
                 if future.status == "finished":
-                    yield future.result()
+                    try:
+                        rows = future.result()
+                    except Exception as e:  # the connection to the cluster broke meanwhile
+                        raise watch.lost(e) from e
+                    yield rows
                 elif future.status == "cancelled":
                     watch.look()  # a lost scheduler cancels every future: say that
                     raise _ttwr.TtwrError(f"sweep: a batch was cancelled on {watch.address}")
@@ -131,6 +135,25 @@ class _ClusterWatch:
             return set(self.client.scheduler_info().get("workers", {}))
         except Exception:
             return set()
+
+    def lost(self, error: BaseException) -> _ttwr.TtwrError:
+        """The error to end the sweep with after the client lost touch with the cluster
+        (``error``): the scheduler's loss if the client has seen it within a watch period."""
+        deadline = time.monotonic() + WATCH_S
+        while str(getattr(self.client, "status", "running")) == "running":
+            if time.monotonic() > deadline:
+                text = str(error).strip().splitlines()
+                return _ttwr.TtwrError(
+                    f"sweep: lost touch with the Dask cluster at {self.address} "
+                    f"({type(error).__name__}: {text[0] if text else ''}); finished batches are "
+                    "stored: rerun the same command to resume"
+                )
+            time.sleep(0.1)
+        try:
+            self.look()
+        except _ttwr.TtwrError as e:
+            return e
+        raise AssertionError("unreachable: look() raises once the client is not running")
 
     def look(self) -> None:
         """Says every worker that left since the last look; raises when the scheduler is gone."""

@@ -17,9 +17,9 @@ from typing import Any, TypeVar
 import pandas as pd  # type: ignore[import-untyped,unused-ignore]
 
 from ttwr.sweep.batch import BatchRun, run_batch
-from ttwr.sweep.plan import MAX_RUNS, SweepPlan, check_size
 from ttwr.sweep.progress import progress_bar
 from ttwr.sweep.schema import conform, table_schema
+from ttwr.sweep.sizing import MAX_RUNS, SweepPlan, check_size
 from ttwr.sweep.spec import SweepRun, SweepSpec, as_spec
 from ttwr.sweep.store import SweepStore, frame, read_table, stored_keys
 

@@ -295,7 +295,7 @@ class SweepSpec:
     def _check_base(self, base: dict[str, Any]) -> None:
         """Every axis path exists in the base scenario (before any value is tried)."""
         for i, axis in enumerate(self.axes):
-            first = axis.values(self.seed, i)[0]
+            first = next(axis.chunks(self.seed, i, size=1))[0]
             if axis.relative:  # the field must be there to scale it
                 first = _scaled(get_path(base, axis.path), first, axis.path)
             _check_field(base, axis.path, first)
