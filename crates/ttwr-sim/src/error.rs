@@ -88,17 +88,19 @@ fn interrupted_message(signal: i32, t_s: Option<f64>) -> String {
 
 impl SimError {
     /// A TOML error of `text` on one line: the message and where (line, column).
+    /// The key the error is at is named first (`sensors.camera.rate_hz: invalid type: ...`),
+    /// since the TOML parser's own message names only the type it expected.
     pub fn toml(text: &str, e: &toml::de::Error) -> Self {
         let message = e.message().trim().replace('\n', " ");
-        match e.span() {
-            Some(span) => {
-                let before = &text[..span.start.min(text.len())];
-                let line = before.matches('\n').count() + 1;
-                let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-                SimError::Toml(format!("{message} (line {line}, column {column})"))
-            }
-            None => SimError::Toml(message),
-        }
+        let Some(before) = e.span().and_then(|span| text.get(..span.start.min(text.len()))) else {
+            return SimError::Toml(message);
+        };
+        let line = before.matches('\n').count() + 1;
+        let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        let key = key_at(text, before.len())
+            .filter(|k| !message.contains(&format!("`{k}`")))
+            .map_or_else(String::new, |k| format!("`{k}`: "));
+        SimError::Toml(format!("{key}{message} (line {line}, column {column})"))
     }
 
     /// An I/O error on `path`.
@@ -121,4 +123,32 @@ impl SimError {
     pub(crate) fn invalid(field: &str, reason: &str) -> Self {
         SimError::InvalidScenario { field: field.to_owned(), reason: reason.to_owned() }
     }
+}
+
+/// The dotted key of the TOML line holding byte `offset` of `text` (`sensors.camera.rate_hz`:
+/// the key before `=` under the last table header), or the header's table when the offset is
+/// on a header; None when the line has neither.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let start = text.get(..offset)?.rfind('\n').map_or(0, |i| i + 1);
+    let end = text.get(offset..)?.find('\n').map_or(text.len(), |i| offset + i);
+    let line = text.get(start..end)?.trim();
+    if line.starts_with('[') {
+        return header_table(line);
+    }
+    let key = line.split('=').next()?.trim().trim_matches('"');
+    if key.is_empty() || key.len() == line.len() {
+        return None;
+    }
+    let table = text.get(..start)?.lines().rev().map(str::trim).find(|l| l.starts_with('['));
+    Some(match table.and_then(header_table) {
+        Some(t) => format!("{t}.{key}"),
+        None => key.to_owned(),
+    })
+}
+
+/// The table a header line names (`[sensors.camera]` → `sensors.camera`, `[[axes]]` → `axes`).
+fn header_table(line: &str) -> Option<String> {
+    let inner = line.trim_start_matches('[');
+    let name = inner.split(']').next()?.trim();
+    (!name.is_empty()).then(|| name.to_owned())
 }

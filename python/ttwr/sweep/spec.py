@@ -99,10 +99,15 @@ class SweepSpec:
         object.__setattr__(self, "axes", tuple(self.axes))
         if not self.controllers or not self.modes:
             raise _error("`controllers` and `modes` must each name at least one")
-        for c in self.controllers:
-            controller_name(c)
-        for m in self.modes:
-            mode_name(m)
+        for key, names, check in (
+            ("controllers", self.controllers, controller_name),
+            ("modes", self.modes, mode_name),
+        ):
+            for name in names:
+                try:
+                    check(name)
+                except (_ttwr.TtwrError, TypeError) as e:
+                    raise _error(f"`{key}`: {e}") from e
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise _error(f"`seed` must be a whole number of at least 0, not {self.seed!r}")
         if self.combine not in COMBINE_CHOICES:
@@ -190,11 +195,22 @@ class SweepSpec:
 
     def base(self) -> dict[str, Any]:
         """The base scenario document with ``set`` applied."""
-        data = Scenario.resolve(self.scenario).to_dict()
+        try:
+            data = Scenario.resolve(self.scenario).to_dict()
+        except (_ttwr.TtwrError, TypeError, OSError) as e:
+            raise _error(f"`scenario`: {_first_line(e)}") from e
         for path, value in self.set.items():
-            _check_field(data, path, value)
-            set_path(data, path, value)
-        _dumps(data)  # a non-finite `set` value is an error naming its field, once
+            try:
+                if not isinstance(path, str):
+                    raise _ttwr.TtwrError(f"a field path is a string, not {path!r}")
+                _check_field(data, path, value)
+                set_path(data, path, value)
+            except (_ttwr.TtwrError, TypeError) as e:
+                raise _error(f"`set`: {_first_line(e)}") from e
+        try:
+            _dumps(data)  # a non-finite `set` value is an error naming its field, once
+        except (_ttwr.TtwrError, TypeError) as e:
+            raise _error(f"`set`: {_first_line(e)}") from e
         return data
 
     def point_count(self) -> int:
@@ -295,10 +311,13 @@ class SweepSpec:
     def _check_base(self, base: dict[str, Any]) -> None:
         """Every axis path exists in the base scenario (before any value is tried)."""
         for i, axis in enumerate(self.axes):
-            first = next(axis.chunks(self.seed, i, size=1))[0]
-            if axis.relative:  # the field must be there to scale it
-                first = _scaled(get_path(base, axis.path), first, axis.path)
-            _check_field(base, axis.path, first)
+            try:
+                first = next(axis.chunks(self.seed, i, size=1))[0]
+                if axis.relative:  # the field must be there to scale it
+                    first = _scaled(get_path(base, axis.path), first, axis.path)
+                _check_field(base, axis.path, first)
+            except (_ttwr.TtwrError, TypeError) as e:
+                raise _error(f"axis `{axis.path}`: {_first_line(e)}") from e
 
 
 RESULT_COLUMNS = ("key", "run", "controller", "mode", "survived", "failure", "t_end")
@@ -342,6 +361,12 @@ def _normalized(text: str, point: Mapping[str, Any]) -> dict[str, Any]:
         return dict(json.loads(_ttwr.normalize_scenario(text)))
     except _ttwr.TtwrError as e:
         raise _ttwr.TtwrError(f"sweep point {_describe(point)}: {e}") from e
+
+
+def _first_line(e: BaseException) -> str:
+    """An error's message as one line (its first), without a repeated ``sweep:`` prefix."""
+    lines = str(e).strip().splitlines() or [type(e).__name__]
+    return lines[0].removeprefix("sweep: ")
 
 
 def _describe(point: Mapping[str, Any]) -> str:
