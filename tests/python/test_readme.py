@@ -14,3 +14,11 @@ def test_readme_python_example_runs() -> None:
     assert blocks, "README has no python example"
     namespace: dict[str, object] = {}
     exec(compile(blocks[0], "README.md", "exec"), namespace)  # noqa: S102
+
+
+def test_extras_are_installed_from_the_clone_not_the_package_index() -> None:
+    """ttwr is not on the package index: `pip install 'ttwr[sweep]'` would look there."""
+    for doc in (README, README.parent / "docs" / "sweeps.md"):
+        text = doc.read_text(encoding="utf-8")
+        found = re.findall(r"pip install ['\"]?ttwr\[", text)
+        assert not found, f"{doc.name}: {found}: write pip install '.[extra]' from a clone"
