@@ -15,7 +15,7 @@ import hashlib
 import json
 import os
 import shutil
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -224,13 +224,25 @@ def read_table(folder: str | os.PathLike[str], *, strict: bool = False) -> pd.Da
     return df
 
 
-def frame(parts: Iterable[Any]) -> pd.DataFrame:
-    """One DataFrame from Arrow tables, ordered by the run's position in the sweep."""
-    tables = [t.replace_schema_metadata(None) for t in parts if t.num_rows]
+def frame(parts: list[Any]) -> pd.DataFrame:
+    """One DataFrame from Arrow tables, ordered by the run's position in the sweep. The list
+    is emptied: each table's memory is handed to the DataFrame as it is converted, so a table
+    of a million rows is not held twice (sorted in Arrow only when the parts are not already
+    in order)."""
+    tables = sorted(
+        (t.replace_schema_metadata(None) for t in parts if t.num_rows),
+        key=lambda t: pc.min(t.column("run")).as_py(),
+    )
+    parts.clear()
     if not tables:
         return pd.DataFrame()
-    df = pa.concat_tables(tables, promote_options="default").to_pandas()
-    return df.sort_values("run", kind="stable").reset_index(drop=True)
+    table = pa.concat_tables(tables, promote_options="default")
+    del tables
+    runs = table.column("run")
+    if len(runs) > 1 and not pc.all(pc.less_equal(runs[:-1], runs[1:])).as_py():
+        table = table.take(pc.sort_indices(runs))
+    df = table.to_pandas(split_blocks=True, self_destruct=True)
+    return df.reset_index(drop=True)
 
 
 def read_spec(folder: str | os.PathLike[str]) -> dict[str, Any]:
