@@ -11,7 +11,7 @@ live in Rust (`ttwr._ttwr`); this package adapts them to numpy, matplotlib and p
 
 from typing import Any
 
-from ttwr import plot
+from ttwr import ntrailer, plot
 from ttwr._ttwr import FIELDS, TtwrError, __version__
 from ttwr.api import (
     Stepper,
@@ -59,6 +59,7 @@ __all__ = [
     "__version__",
     "builtin_names",
     "evaluate",
+    "ntrailer",
     "plot",
     "read_control_log",
     "read_mcap",

@@ -1,13 +1,16 @@
 """Vehicle parameters (Table I) and controller settings (Table II and the rest), as plain
 frozen dataclasses whose defaults come from the Rust core (``_ttwr.defaults()``).
 
-Configuration only: they carry no state. Validation happens once, in Rust, when they are used;
-an invalid value raises :class:`ttwr.TtwrError` naming the field. The field names are the
+Configuration only: they carry no state. A field that is not a finite number is refused at
+construction (a NaN would otherwise travel until a run fails far from its cause); whether a
+value is physical is judged once, in Rust, when it is used: an invalid value raises
+:class:`ttwr.TtwrError` naming the field. The field names are the
 Rust core's (``VehicleParams``, ``ControllerSpec``) everywhere in ttwr.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
@@ -57,6 +60,17 @@ class VehicleParams:
     """Tractor centre of mass ahead of its axle [m]."""
     a1_m: float = _PARAMS["a1_m"]
     """Trailer centre of mass ahead of its axle [m]."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+            if not ok or not math.isfinite(value):
+                from ttwr._ttwr import TtwrError
+
+                raise TtwrError(
+                    f"invalid vehicle parameter `{f.name}`: must be a finite number, not {value!r}"
+                )
 
     def to_dict(self) -> dict[str, float]:
         """The fields as a dict (the scenario format's ``[plant]`` table)."""

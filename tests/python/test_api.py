@@ -243,3 +243,18 @@ def test_read_mcap_round_trips_a_simulation(tmp_path) -> None:  # type: ignore[n
         ttwr.read_mcap(tmp_path / "corrupt.mcap")
     with pytest.raises(ttwr.TtwrError, match="No such file"):
         ttwr.read_mcap(tmp_path / "missing.mcap")
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), "0.5", None, True])
+def test_vehicle_params_refuse_what_is_not_a_finite_number_at_construction(bad: object) -> None:
+    with pytest.raises(ttwr.TtwrError, match="`m1_kg`: must be a finite number"):
+        ttwr.VehicleParams(m1_kg=bad)  # type: ignore[arg-type]
+
+
+def test_ntrailer_is_reachable_after_import_ttwr() -> None:
+    import subprocess
+    import sys
+
+    code = "import ttwr; print(ttwr.ntrailer.__name__)"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "ttwr.ntrailer"

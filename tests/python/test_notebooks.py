@@ -65,7 +65,7 @@ def _read(path: Path) -> Any:
 
 
 def test_every_expected_notebook_is_there() -> None:
-    """The three first-hour notebooks exist (the parametrized tests below see only what is)."""
+    """The four first-hour notebooks exist (the parametrized tests below see only what is)."""
     assert EXPECTED <= {p.name for p in NOTEBOOKS}, f"notebooks in {EXAMPLES}: {NOTEBOOKS}"
 
 
@@ -112,3 +112,11 @@ def test_notebook_is_committed_without_outputs(path: Path) -> None:
         f"{path.name}: cells {dirty} have outputs or execution counts; clear them before "
         "committing (JupyterLab: Edit > Clear Outputs of All Cells, then save)"
     )
+
+
+def test_the_readme_counts_the_notebooks_there_are() -> None:
+    words = {"two": 2, "three": 3, "four": 4, "five": 5, "six": 6}
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    said = re.search(r"`examples/` has (\w+) Jupyter notebooks", text)
+    assert said is not None, "README no longer says how many notebooks examples/ has"
+    assert words.get(said.group(1)) == len(NOTEBOOKS), (said.group(0), [p.name for p in NOTEBOOKS])
