@@ -1,13 +1,14 @@
 //! The typed view of a ttwr control log: the `/ttwr/control` columns by field name, the
 //! metadata records by name and how complete the file was. The bytes are read by
 //! [`crate::log_reader`] (itself on [`crate::mcap_read`]); this module only gives the result
-//! names, so that the bindings and the tests do not each restate them.
+//! names, so that the bindings and the tests do not each restate them. A read may keep some
+//! fields and one row in N ([`ReadOptions`]): the columns are what grows with the file.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use crate::control_message::FIELDS;
 use crate::log_reader::{self, LogData, Metadata, ReadStatus};
+pub use crate::read_options::ReadOptions;
 
 /// Name of the metadata record that holds the run's summary (one JSON value per field).
 pub const RESULT_METADATA: &str = "result";
@@ -22,34 +23,38 @@ pub struct ControlLog {
     pub metadata: Metadata,
     /// How complete the file was.
     pub status: ReadStatus,
-    /// One column per name of [`FIELDS`], in that order, each with one value per row.
+    /// The fields read, in [`crate::control_message::FIELDS`] order (all of them unless
+    /// [`ReadOptions`] chose some).
+    fields: Vec<&'static str>,
+    /// One column per name of `fields`, each with one value per row.
     columns: Vec<Vec<f64>>,
 }
 
 impl ControlLog {
     fn from_data(data: LogData) -> Self {
-        Self { metadata: data.metadata, status: data.status, columns: data.columns }
+        Self { metadata: data.metadata, status: data.status, fields: data.fields, columns: data.columns }
     }
 
-    /// The column of the field `name` (one of [`FIELDS`]), or `None` for another name.
+    /// The column of the field `name`, or `None` for a name that is not a field or was not read.
     pub fn column(&self, name: &str) -> Option<&[f64]> {
-        let i = FIELDS.iter().position(|f| *f == name)?;
+        let i = self.fields.iter().position(|f| *f == name)?;
         self.columns.get(i).map(Vec::as_slice)
     }
 
-    /// Every column with its field name, in [`FIELDS`] order.
+    /// Every column read with its field name, in `FIELDS` order.
     pub fn columns(&self) -> impl Iterator<Item = (&'static str, &[f64])> {
-        FIELDS.iter().copied().zip(self.columns.iter().map(Vec::as_slice))
+        self.fields.iter().copied().zip(self.columns.iter().map(Vec::as_slice))
     }
 
-    /// Moves the columns out, with their field names, in [`FIELDS`] order.
+    /// Moves the columns read out, with their field names, in `FIELDS` order.
     pub fn into_columns(self) -> impl Iterator<Item = (&'static str, Vec<f64>)> {
-        FIELDS.iter().copied().zip(self.columns)
+        self.fields.into_iter().zip(self.columns)
     }
 
-    /// Number of control loops read.
+    /// Number of rows: control loops kept (every one unless [`ReadOptions::with_record_every`]),
+    /// also when no column was asked for.
     pub fn rows(&self) -> usize {
-        self.columns.first().map_or(0, Vec::len)
+        usize::try_from(self.status.rows).unwrap_or(usize::MAX)
     }
 
     /// The first metadata record called `name`.
@@ -71,17 +76,28 @@ pub fn control_log_from_bytes(bytes: &[u8]) -> Result<ControlLog, String> {
     log_reader::read_log(bytes).map(ControlLog::from_data)
 }
 
-/// Reads the control log at `path`; errors name the file.
+/// Reads the control log at `path`, every field of every row; errors name the file.
 ///
 /// # Errors
 /// As [`control_log_from_bytes`], and I/O errors.
 pub fn read_control_log(path: &Path) -> Result<ControlLog, String> {
-    log_reader::read_log_file(path).map(ControlLog::from_data)
+    read_control_log_with(path, &ReadOptions::default())
+}
+
+/// Reads the control log at `path` chunk by chunk, keeping the fields and rows of `options`:
+/// the memory is one chunk plus the columns kept, whatever the file's size; errors name the
+/// file.
+///
+/// # Errors
+/// As [`control_log_from_bytes`], and I/O errors.
+pub fn read_control_log_with(path: &Path, options: &ReadOptions) -> Result<ControlLog, String> {
+    log_reader::read_log_file_with(path, options).map(ControlLog::from_data)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control_message::FIELDS;
 
     #[test]
     fn garbage_is_an_error_not_a_panic() {
@@ -92,10 +108,15 @@ mod tests {
 
     #[test]
     fn columns_are_found_by_field_name() {
-        let mut data = LogData { columns: vec![Vec::new(); FIELDS.len()], ..LogData::default() };
+        let mut data = LogData {
+            fields: FIELDS.to_vec(),
+            columns: vec![Vec::new(); FIELDS.len()],
+            ..LogData::default()
+        };
         for (i, c) in data.columns.iter_mut().enumerate() {
             c.push(i as f64);
         }
+        data.status.rows = 1;
         data.metadata
             .push((RESULT_METADATA.to_owned(), BTreeMap::from([("survived".into(), "true".into())])));
         let log = ControlLog::from_data(data);

@@ -1,13 +1,16 @@
 //! Reading a `ttwr-sim` log back: its metadata and the `/ttwr/control` columns, also from a
 //! file that a killed run left without footer (marked truncated), never panicking whatever
-//! the bytes.
+//! the bytes. A file is streamed chunk by chunk ([`crate::mcap_read::scan_reader`]): what a read
+//! holds is one chunk and the columns it keeps ([`ReadOptions`]), not the file.
 
 use std::collections::BTreeMap;
+use std::io::{Read, Seek};
 use std::path::Path;
 
-use crate::control_message::{self, FIELDS};
+use crate::control_message;
 use crate::mcap_log::CONTROL_TOPIC;
 use crate::mcap_read::{self, Event};
+pub use crate::read_options::ReadOptions;
 
 /// Metadata records in file order: (name, map).
 pub type Metadata = Vec<(String, BTreeMap<String, String>)>;
@@ -19,8 +22,10 @@ pub struct ReadStatus {
     pub complete: bool,
     /// Why the file is incomplete or damaged, `None` when it is neither.
     pub problem: Option<String>,
-    /// Rows of the control channel read.
+    /// Rows kept: the control loops read, one in `record_every` ([`ReadOptions`]).
     pub rows: u64,
+    /// Control loops read from the file (decoded), before `record_every` kept some of them.
+    pub rows_logged: u64,
     /// Messages on every channel read.
     pub messages: u64,
     /// Chunks read.
@@ -43,23 +48,40 @@ impl ReadStatus {
 pub struct LogData {
     /// Its metadata records (none in a truncated log: they are written last).
     pub metadata: Metadata,
-    /// One column per name of [`FIELDS`], one row per control loop.
+    /// The fields read (of [`crate::control_message::FIELDS`], in that order): every one by
+    /// default, those of [`ReadOptions::with_columns`] otherwise.
+    pub fields: Vec<&'static str>,
+    /// One column per name of `fields`, one row per control loop kept.
     pub columns: Vec<Vec<f64>>,
     /// Whether it was complete.
     pub status: ReadStatus,
 }
 
-/// Reads a log from its bytes.
+/// Reads a log from its bytes, every field of every row.
+///
+/// # Errors
+/// As [`read_log_from`].
+pub fn read_log(bytes: &[u8]) -> Result<LogData, String> {
+    read_log_from(std::io::Cursor::new(bytes), &ReadOptions::default())
+}
+
+/// Reads the log that `reader` reads (from its start), chunk by chunk, keeping the fields and
+/// rows of `options`: memory of one chunk plus the columns kept, whatever the file's size.
 ///
 /// # Errors
 /// Not an MCAP file, no `/ttwr/control` channel of the `ttwr.ControlLoop` schema (not a ttwr
-/// log, or a truncated one with nothing recoverable).
-pub fn read_log(bytes: &[u8]) -> Result<LogData, String> {
+/// log, or a truncated one with nothing recoverable), I/O errors of `reader`.
+pub fn read_log_from<R: Read + Seek>(reader: R, options: &ReadOptions) -> Result<LogData, String> {
     let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
     let mut control: Option<u16> = None;
-    let mut data = LogData { columns: vec![Vec::new(); FIELDS.len()], ..LogData::default() };
+    let keep = options.field_indexes();
+    let mut data = LogData {
+        fields: options.field_names(),
+        columns: vec![Vec::new(); keep.len()],
+        ..LogData::default()
+    };
     let mut first_bad: Option<String> = None;
-    let end = mcap_read::scan(bytes, &mut |e| match e {
+    let end = mcap_read::scan_reader(reader, &mut |e| match e {
         Event::Schema(s) => {
             schemas.insert(s.id, s.name);
         }
@@ -74,12 +96,17 @@ pub fn read_log(bytes: &[u8]) -> Result<LogData, String> {
             if Some(m.channel_id) != control {
                 return;
             }
+            // Every message is decoded, kept or not: an undecodable one is no row, so that the
+            // rows kept are those of a read of every row, one in `record_every`.
             match control_message::decode(m.data) {
                 Ok(v) => {
-                    for (c, x) in data.columns.iter_mut().zip(v) {
-                        c.push(x);
+                    if options.keeps_row(data.status.rows_logged) {
+                        for (c, &i) in data.columns.iter_mut().zip(keep) {
+                            c.push(v.get(i).copied().unwrap_or(f64::NAN));
+                        }
+                        data.status.rows += 1;
                     }
-                    data.status.rows += 1;
+                    data.status.rows_logged += 1;
                 }
                 Err(e) => {
                     data.status.bad_rows += 1;
@@ -113,11 +140,23 @@ pub fn read_log(bytes: &[u8]) -> Result<LogData, String> {
     Ok(data)
 }
 
-/// Reads the log at `path`; errors name the file.
+/// Reads the log at `path`, every field of every row; errors name the file.
 ///
 /// # Errors
-/// As [`read_log`], and I/O errors.
+/// As [`read_log_file_with`].
 pub fn read_log_file(path: &Path) -> Result<LogData, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    read_log(&bytes).map_err(|e| format!("{}: {e}", path.display()))
+    read_log_file_with(path, &ReadOptions::default())
+}
+
+/// Reads the log at `path` chunk by chunk, keeping the fields and rows of `options`; errors
+/// name the file.
+///
+/// # Errors
+/// As [`read_log_from`], and the file cannot be opened.
+pub fn read_log_file_with(path: &Path, options: &ReadOptions) -> Result<LogData, String> {
+    let named = |e: String| format!("{}: {e}", path.display());
+    let file = std::fs::File::open(path).map_err(|e| named(e.to_string()))?;
+    // The buffer serves the small reads of the records' framing; a chunk's bytes go through it
+    // to the decompressor (128 KiB: a few reads per 512 KiB chunk).
+    read_log_from(std::io::BufReader::with_capacity(128 << 10, file), options).map_err(named)
 }

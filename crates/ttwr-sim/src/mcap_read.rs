@@ -1,6 +1,8 @@
 //! A defensive MCAP reader: walks the records of a file from its start, checks every length
 //! against the bytes that remain before it takes (or allocates) anything, and recovers what a
-//! file without footer (a killed run) still holds, chunk by chunk.
+//! file without footer (a killed run) still holds, chunk by chunk. The file is read as it is
+//! walked ([`scan_reader`], on the private `mcap_source`), one record and one decompressed chunk
+//! at a time, so that its memory is bounded by the largest chunk, not by the file.
 //!
 //! Whatever the bytes, [`scan`] returns: an error for a file that is not MCAP at all, otherwise
 //! a [`ScanEnd`] that says whether the file was complete and, if not, why the walk stopped. A
@@ -8,14 +10,21 @@
 //! chunk whose framing is intact is skipped and counted, and the walk goes on after it.
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::io::Read;
+use std::io::{Read, Seek};
 
+use crate::mcap_chunk::chunk_header;
 pub use crate::mcap_format::MAGIC;
 use crate::mcap_format::{OP_CHANNEL, OP_CHUNK, OP_FOOTER, OP_HEADER, OP_MESSAGE, OP_METADATA, OP_SCHEMA};
+use crate::mcap_source::{Fail, Source};
 
 /// The largest decompressed chunk accepted \[bytes\]: far above the 512 KiB chunks of ttwr-sim,
-/// far below what could exhaust memory.
+/// far below what could exhaust memory. An uncompressed chunk is held to it too.
 pub const MAX_CHUNK_BYTES: u64 = 256 << 20;
+
+/// The largest record other than a chunk that is read (a schema, channel, message or metadata
+/// record outside chunks) \[bytes\]: a larger one is skipped as damaged, unread, so that a walk
+/// never holds more than this and a chunk, whatever the file claims.
+pub const MAX_RECORD_BYTES: u64 = MAX_CHUNK_BYTES;
 
 /// A schema record.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -176,7 +185,8 @@ enum Record<'a> {
     Schema(Schema),
     Channel(Channel),
     Message(Message<'a>),
-    Chunk { uncompressed_size: u64, crc: u32, compression: String, records: &'a [u8] },
+    /// A chunk inside a chunk (refused); the top level reads chunks itself ([`chunk_header`]).
+    Chunk,
     Metadata(String, BTreeMap<String, String>),
     Footer,
     Other,
@@ -205,75 +215,11 @@ fn parse_record(op: u8, body: &[u8]) -> Result<Record<'_>, Bad> {
             publish_time: c.u64("message publish time")?,
             data: c.rest(),
         }),
-        OP_CHUNK => {
-            let _start = c.u64("chunk start time")?;
-            let _end = c.u64("chunk end time")?;
-            let uncompressed_size = c.u64("chunk uncompressed size")?;
-            let crc = c.u32("chunk crc")?;
-            let compression = c.string("chunk compression")?;
-            let n = c.u64("chunk records")?;
-            let records = c.take(n, "chunk records")?;
-            Record::Chunk { uncompressed_size, crc, compression, records }
-        }
+        OP_CHUNK => Record::Chunk,
         OP_METADATA => Record::Metadata(c.string("metadata name")?, c.map("metadata")?),
         OP_FOOTER => Record::Footer,
         _ => Record::Other,
     })
-}
-
-/// The decompressed records of a chunk, never larger than its declared size, itself bounded by
-/// [`MAX_CHUNK_BYTES`] and, for LZ4, by what it can expand the compressed bytes to.
-fn decompress(compression: &str, data: &[u8], size: u64, crc: u32) -> Result<Vec<u8>, Bad> {
-    let out = match compression {
-        "" => {
-            if size != data.len() as u64 {
-                return Err(format!("uncompressed chunk of {} bytes declares {size}", data.len()));
-            }
-            data.to_vec()
-        }
-        "lz4" => {
-            // LZ4 expands at most ~255×; a larger declared size is a lie.
-            let capacity = declared_capacity(data, size, 256)?;
-            let decoder = lz4::Decoder::new(data).map_err(|e| format!("lz4: {e}"))?;
-            read_declared(decoder, "lz4", capacity, size)?
-        }
-        "zstd" => {
-            // A zstd block of 128 KiB can come from a 3-byte RLE block and a frame may repeat
-            // them, so the ratio bounds little: the declared size is held to MAX_CHUNK_BYTES.
-            let capacity = declared_capacity(data, size, u64::MAX)?;
-            let decoder = zstd::stream::read::Decoder::with_buffer(data).map_err(|e| format!("zstd: {e}"))?;
-            read_declared(decoder, "zstd", capacity, size)?
-        }
-        other => return Err(format!("unsupported chunk compression `{other}`")),
-    };
-    if crc != 0 && crc32fast::hash(&out) != crc {
-        return Err("chunk CRC mismatch".to_owned());
-    }
-    Ok(out)
-}
-
-/// The capacity to reserve for a chunk declaring `size` bytes from `data`, refused above
-/// `max_ratio` times the compressed size or [`MAX_CHUNK_BYTES`].
-fn declared_capacity(data: &[u8], size: u64, max_ratio: u64) -> Result<usize, Bad> {
-    let bound = (data.len() as u64).saturating_mul(max_ratio).saturating_add(1024).min(MAX_CHUNK_BYTES);
-    if size > bound {
-        return Err(format!(
-            "chunk declares {size} bytes from {} compressed (at most {bound} accepted)",
-            data.len()
-        ));
-    }
-    usize::try_from(size).map_err(|_| "chunk size overflows".to_owned())
-}
-
-/// Reads `decoder` (of the `codec`) to its end but never past one byte more than the declared
-/// `size`, and checks that it gave exactly `size` bytes.
-fn read_declared(decoder: impl Read, codec: &str, capacity: usize, size: u64) -> Result<Vec<u8>, Bad> {
-    let mut out = Vec::with_capacity(capacity);
-    decoder.take(size.saturating_add(1)).read_to_end(&mut out).map_err(|e| format!("{codec}: {e}"))?;
-    if out.len() as u64 != size {
-        return Err(format!("chunk decompresses to {} bytes, declares {size}", out.len()));
-    }
-    Ok(out)
 }
 
 /// The walk's state: what was delivered so far.
@@ -320,7 +266,7 @@ impl Walker<'_> {
                     (self.visit)(Event::Metadata(name, map));
                 }
             }
-            Record::Chunk { .. } => return Err("chunk inside a chunk".to_owned()),
+            Record::Chunk => return Err("chunk inside a chunk".to_owned()),
             Record::Footer => return Err("footer inside a chunk".to_owned()),
             Record::Other => {}
         }
@@ -351,79 +297,165 @@ struct Pending {
     channels: BTreeSet<u16>,
 }
 
+/// The damaged records of a walk: how many, and what was wrong with the first.
+#[derive(Default)]
+struct Damage {
+    count: u64,
+    first: Option<String>,
+}
+
+impl Damage {
+    /// Counts one more; `what` says what is wrong with it, made only for the first.
+    fn push_with(&mut self, what: impl FnOnce() -> String) {
+        self.count += 1;
+        if self.first.is_none() {
+            self.first = Some(what());
+        }
+    }
+}
+
 /// Walks `bytes` as an MCAP file, calling `visit` for every schema, channel, message and
-/// metadata record it can trust.
+/// metadata record it can trust; as [`scan_reader`] over the bytes.
 ///
 /// # Errors
 /// The file does not start with the MCAP magic.
 pub fn scan(bytes: &[u8], visit: &mut dyn FnMut(Event<'_>)) -> Result<ScanEnd, String> {
-    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
-        return Err("not an MCAP file (bad magic)".to_owned());
+    scan_reader(std::io::Cursor::new(bytes), visit)
+}
+
+/// Walks the MCAP file that `reader` reads (from its start), calling `visit` for every schema,
+/// channel, message and metadata record it can trust. The file is read record by record and a
+/// chunk is decompressed straight from it, so that the walk holds one chunk (at most
+/// [`MAX_CHUNK_BYTES`] decompressed) and one other record (at most [`MAX_RECORD_BYTES`]) at a
+/// time, whatever the file's size; records it does not deliver (indexes, statistics, the
+/// summary) are skipped unread.
+///
+/// # Errors
+/// The file does not start with the MCAP magic; `reader` failed (an I/O error, which says the
+/// byte it happened at).
+pub fn scan_reader<R: Read + Seek>(reader: R, visit: &mut dyn FnMut(Event<'_>)) -> Result<ScanEnd, String> {
+    let io = |at: u64, e: std::io::Error| format!("read error at byte {at}: {e}");
+    let mut src = Source::new(reader).map_err(|e| io(0, e))?;
+    let mut magic = Vec::new();
+    match src.read_into(MAGIC.len() as u64, "magic", &mut magic) {
+        Ok(()) if magic == MAGIC => {}
+        Ok(()) | Err(Fail::Bad(_)) => return Err("not an MCAP file (bad magic)".to_owned()),
+        Err(Fail::Io(e)) => return Err(io(0, e)),
     }
     let mut w =
         Walker { schemas: BTreeSet::new(), channels: BTreeSet::new(), visit, end: ScanEnd::default() };
-    let mut c = Cursor::new(&bytes[MAGIC.len()..]);
-    let mut damaged: Vec<String> = Vec::new();
+    // The first damage is said, the others counted: a file of many damaged records must not
+    // grow the walk's memory.
+    let mut damaged = Damage::default();
     let mut seen_header = false;
+    // Reused from record to record: the largest record and the largest chunk set the memory.
+    let mut body: Vec<u8> = Vec::new();
+    let mut chunk: Vec<u8> = Vec::new();
     let stop: Option<String> = loop {
-        let at = MAGIC.len() + c.pos;
-        w.end.bytes_read = at as u64;
-        if c.remaining() == 0 {
+        let at = src.position();
+        w.end.bytes_read = at;
+        if src.remaining() == 0 {
             break Some(format!("file ends at byte {at} without footer"));
         }
-        let framing = (|| -> Result<(u8, &[u8]), Bad> {
-            let op = c.u8("record opcode")?;
-            let len = c.u64("record length")?;
-            Ok((op, c.take(len, "record")?))
+        let framing = (|| -> Result<(u8, u64), Fail> {
+            let op = src.u8("record opcode")?;
+            let len = src.u64("record length")?;
+            src.begin_record(len, "record")?;
+            Ok((op, len))
         })();
-        let (op, body) = match framing {
+        let (op, len) = match framing {
             Ok(x) => x,
-            Err(e) => break Some(format!("unreadable record at byte {at}: {e}")),
+            Err(Fail::Bad(e)) => break Some(format!("unreadable record at byte {at}: {e}")),
+            Err(Fail::Io(e)) => return Err(io(at, e)),
         };
         if !seen_header {
             if op != OP_HEADER {
                 break Some(format!("record at byte {at} is not the header"));
             }
             seen_header = true;
-            continue;
-        }
-        let rec = match parse_record(op, body) {
-            Ok(r) => r,
-            Err(e) => {
-                damaged.push(format!("record at byte {at}: {e}"));
-                continue;
+        } else if op == OP_FOOTER {
+            src.end_record().map_err(|e| io(at, e))?;
+            w.end.bytes_read = src.position();
+            let rest = src.remaining();
+            let closed = rest == MAGIC.len() as u64
+                && match src.read_into(rest, "closing magic", &mut magic) {
+                    Ok(()) => magic == MAGIC,
+                    Err(Fail::Bad(_)) => false,
+                    Err(Fail::Io(e)) => return Err(io(at, e)),
+                };
+            if closed {
+                w.end.complete = true;
+                break None;
             }
-        };
-        match rec {
-            Record::Footer => {
-                w.end.bytes_read = (MAGIC.len() + c.pos) as u64;
-                if c.rest() == MAGIC {
-                    w.end.complete = true;
-                    break None;
-                }
-                break Some("footer without closing magic".to_owned());
-            }
-            Record::Chunk { uncompressed_size, crc, compression, records } => {
-                let r = decompress(&compression, records, uncompressed_size, crc).and_then(|d| w.chunk(&d));
-                match r {
-                    Ok(()) => w.end.chunks += 1,
-                    Err(e) => {
-                        w.end.damaged_chunks += 1;
-                        damaged.push(format!("chunk at byte {at}: {e}"));
+            break Some("footer without closing magic".to_owned());
+        } else if op == OP_CHUNK {
+            match chunk_header(&mut src) {
+                Ok(h) => {
+                    let r = src
+                        .stream(h.records_len, "chunk records")
+                        .and_then(|z| h.decompress(z, &mut chunk))
+                        .and_then(|()| w.chunk(&chunk).map_err(Fail::Bad));
+                    match r {
+                        Ok(()) => w.end.chunks += 1,
+                        Err(Fail::Bad(e)) => {
+                            w.end.damaged_chunks += 1;
+                            damaged.push_with(|| format!("chunk at byte {at}: {e}"));
+                        }
+                        Err(Fail::Io(e)) => return Err(io(at, e)),
                     }
                 }
+                Err(Fail::Bad(e)) => damaged.push_with(|| format!("record at byte {at}: {e}")),
+                Err(Fail::Io(e)) => return Err(io(at, e)),
             }
-            other => {
-                if let Err(e) = w.deliver(other, false, &mut Pending::default()) {
-                    damaged.push(format!("record at byte {at}: {e}"));
+        } else if [OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_METADATA].contains(&op) {
+            if len > MAX_RECORD_BYTES {
+                damaged.push_with(|| {
+                    format!("record at byte {at}: {len} bytes (at most {MAX_RECORD_BYTES} accepted)")
+                });
+            } else {
+                match src.read_into(len, "record", &mut body) {
+                    Ok(()) => {
+                        let r = parse_record(op, &body)
+                            .and_then(|rec| w.deliver(rec, false, &mut Pending::default()));
+                        if let Err(e) = r {
+                            damaged.push_with(|| format!("record at byte {at}: {e}"));
+                        }
+                    }
+                    Err(Fail::Bad(e)) => damaged.push_with(|| format!("record at byte {at}: {e}")),
+                    Err(Fail::Io(e)) => return Err(io(at, e)),
                 }
             }
         }
+        // Whatever of the record was not read (all of a skipped one) is sought past.
+        src.end_record().map_err(|e| io(at, e))?;
     };
     let mut problems: Vec<String> = stop.into_iter().collect();
-    if let Some(first) = damaged.first() {
-        problems.push(format!("{} damaged record(s) skipped, first: {first}", damaged.len()));
+    if let Some(first) = damaged.first {
+        problems.push(format!("{} damaged record(s) skipped, first: {first}", damaged.count));
     }
     w.end.problem = (!problems.is_empty()).then(|| problems.join("; "));
     Ok(w.end)
+}
+
+/// The compression of the first chunk of the MCAP file that `reader` reads (`""`: none), found
+/// by walking the records' framing from the start up to it, reading nothing else; `None` for a
+/// file without a readable chunk or not MCAP at all. What `ttwr-sim recover` keeps.
+pub fn first_chunk_compression<R: Read + Seek>(reader: R) -> Option<String> {
+    let mut src = Source::new(reader).ok()?;
+    let mut magic = Vec::new();
+    src.read_into(MAGIC.len() as u64, "magic", &mut magic).ok()?;
+    if magic != MAGIC {
+        return None;
+    }
+    while src.remaining() > 0 {
+        let op = src.u8("record opcode").ok()?;
+        let len = src.u64("record length").ok()?;
+        src.begin_record(len, "record").ok()?;
+        match op {
+            OP_CHUNK => return chunk_header(&mut src).ok().map(|h| h.compression),
+            OP_FOOTER => return None,
+            _ => src.end_record().ok()?,
+        }
+    }
+    None
 }
