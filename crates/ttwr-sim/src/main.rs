@@ -269,8 +269,14 @@ fn recover(file: &std::path::Path, out: Option<PathBuf>) -> Result<()> {
         None => "the source was complete".to_owned(),
         Some(p) => format!("the source was damaged: {p}"),
     };
+    // The chunks' compression is said: a recovery that changed it would otherwise go unseen.
+    let compression = if r.compression_kept {
+        format!("{} chunks, as the source's", r.compression.name())
+    } else {
+        format!("{} chunks: the source has no chunk ttwr reads", r.compression.name())
+    };
     say(&format!(
-        "{} messages from {} chunks ({} damaged chunks skipped) written to {}; {state}\n",
+        "{} messages from {} chunks ({} damaged chunks skipped) written to {} ({compression}); {state}\n",
         r.messages,
         r.chunks,
         r.damaged_chunks,

@@ -1,8 +1,11 @@
 //! Rewriting a log that a killed run left without footer (or with damaged chunks) as a valid,
-//! finished MCAP file holding every record that could be trusted.
+//! finished MCAP file holding every record that could be trusted. The source is streamed
+//! ([`mcap_read::scan_reader`]): each valid chunk is read, checked and written out before the
+//! next is read, so that a recovery holds a chunk at a time, whatever the file's size. The
+//! output's chunks are compressed as the source's first chunk was.
 
 use std::collections::BTreeMap;
-use std::io::Write;
+use std::io::{Read, Seek, Write};
 use std::path::Path;
 
 use crate::error::SimError;
@@ -23,23 +26,52 @@ pub struct Recovery {
     pub source_complete: bool,
     /// What was wrong with the source, if anything.
     pub problem: Option<String>,
+    /// The output's chunk compression: the source's (that of its first chunk), or the default
+    /// of ttwr's logs for a source without a readable chunk.
+    pub compression: LogCompression,
+    /// Whether `compression` is the source's (false: the source had no readable chunk, or one
+    /// compressed in a way ttwr does not write).
+    pub compression_kept: bool,
 }
 
 /// Name of the metadata record that a recovered file gains.
 pub const RECOVERY_METADATA: &str = "recovery";
 
 /// Rewrites the MCAP bytes `source` to `out` as a finished file, with a [`RECOVERY_METADATA`]
-/// record saying what was recovered.
+/// record saying what was recovered; as [`recover_from`].
 ///
 /// # Errors
 /// `source` is not MCAP at all; MCAP or I/O errors writing `out`.
 pub fn recover_into<W: Write>(source: &[u8], out: W) -> Result<Recovery, SimError> {
-    let mut writer = McapWriter::new(out, LogCompression::Lz4, LIBRARY)?;
+    recover_from(std::io::Cursor::new(source), out)
+}
+
+/// The compression of the chunks of a source whose first chunk is compressed as `name`
+/// (`None`: no readable chunk), and whether it is the source's own.
+fn kept_compression(name: Option<&str>) -> (LogCompression, bool) {
+    match name {
+        Some("") => (LogCompression::None, true),
+        Some("lz4") => (LogCompression::Lz4, true),
+        Some("zstd") => (LogCompression::Zstd, true),
+        _ => (LogCompression::default(), false),
+    }
+}
+
+/// Rewrites the MCAP file that `source` reads (from its start) to `out` as a finished file,
+/// streaming it chunk by chunk, with a [`RECOVERY_METADATA`] record saying what was recovered;
+/// the chunks are compressed as the source's first chunk ([`Recovery::compression`]).
+///
+/// # Errors
+/// `source` is not MCAP at all or cannot be read; MCAP or I/O errors writing `out`.
+pub fn recover_from<R: Read + Seek, W: Write>(mut source: R, out: W) -> Result<Recovery, SimError> {
+    let (compression, compression_kept) =
+        kept_compression(mcap_read::first_chunk_compression(&mut source).as_deref());
+    let mut writer = McapWriter::new(out, compression, LIBRARY)?;
     let mut schema_ids: BTreeMap<u16, u16> = BTreeMap::new();
     let mut channel_ids: BTreeMap<u16, u16> = BTreeMap::new();
     let mut failed: Option<std::io::Error> = None;
     let mut messages = 0;
-    let end = mcap_read::scan(source, &mut |e| {
+    let end = mcap_read::scan_reader(source, &mut |e| {
         if failed.is_some() {
             return;
         }
@@ -78,12 +110,15 @@ pub fn recover_into<W: Write>(source: &[u8], out: W) -> Result<Recovery, SimErro
         damaged_chunks: end.damaged_chunks,
         source_complete: end.complete,
         problem: end.problem,
+        compression,
+        compression_kept,
     };
     let mut md = BTreeMap::from([
         ("messages".to_owned(), recovery.messages.to_string()),
         ("chunks".to_owned(), recovery.chunks.to_string()),
         ("damaged_chunks".to_owned(), recovery.damaged_chunks.to_string()),
         ("source_complete".to_owned(), recovery.source_complete.to_string()),
+        ("compression".to_owned(), recovery.compression.name().to_owned()),
     ]);
     if let Some(p) = &recovery.problem {
         md.insert("problem".to_owned(), p.clone());
@@ -99,16 +134,16 @@ pub fn default_output(source: &Path) -> std::path::PathBuf {
     source.with_file_name(format!("{stem}.recovered.mcap"))
 }
 
-/// Recovers the log at `source` into the file `out` (which may be `source` itself: the source
-/// is read whole first), written under a temporary name and renamed into place.
+/// Recovers the log at `source` into the file `out`, streaming it: `out` is written under a
+/// temporary name and renamed into place once finished, so that it may be `source` itself.
 ///
 /// # Errors
-/// As [`recover_into`], naming the file.
+/// As [`recover_from`], naming the file.
 pub fn recover_file(source: &Path, out: &Path) -> Result<Recovery, SimError> {
-    let bytes = std::fs::read(source).map_err(|e| SimError::file(source, e))?;
+    let input = std::fs::File::open(source).map_err(|e| SimError::file(source, e))?;
     let (file, tmp) = crate::atomic::create_temp(out)?;
     let mut w = std::io::BufWriter::new(file);
-    let r = recover_into(&bytes, &mut w)
+    let r = recover_from(std::io::BufReader::with_capacity(128 << 10, input), &mut w)
         .map_err(|e| SimError::in_file(source, e))
         .and_then(|r| w.flush().map(|()| r).map_err(|e| SimError::file(&tmp, e)));
     drop(w);

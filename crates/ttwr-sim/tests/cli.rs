@@ -228,6 +228,8 @@ fn recover_rewrites_a_log_cut_short_as_a_valid_one() {
     let (ok, out, err) = ttwr_sim(&["recover", cut.to_str().unwrap()]);
     assert!(ok, "{err}");
     assert!(out.contains(&format!("{} messages", part.status.messages)), "{out}");
+    // `run` writes zstd chunks, and the recovery says it kept them (it once re-encoded as LZ4).
+    assert!(out.contains("(zstd chunks, as the source's)"), "{out}");
     let fixed = ttwr_sim::log_reader::read_log_file(&dir.path().join("cut.recovered.mcap")).unwrap();
     assert!(fixed.status.complete && fixed.status.rows == part.status.rows);
     let (ok, _, err) = ttwr_sim(&["recover", scenario.to_str().unwrap()]);
