@@ -73,6 +73,7 @@ class _ReadStatusDict(TypedDict):
     truncated: bool
     problem: str | None
     rows: int
+    rows_logged: int
     messages: int
     chunks: int
     damaged_chunks: int
@@ -184,12 +185,15 @@ def evaluate(
     """Every intermediate quantity of one control step (see the Python `ttwr.evaluate`)."""
 
 def read_control_log(
-    path: str,
+    path: str, columns: list[str] | None = None, record_every: int = 1
 ) -> tuple[dict[str, dict[str, str]], dict[str, _Array], _ReadStatusDict]:
-    """Reads a ttwr control log (`ttwr_sim::control_log`): (metadata {name: {key: value}},
-    columns {field: array}, status) of the `/ttwr/control` channel, one row per logged control
-    loop. A log without footer (a killed run) gives every complete chunk; `status` says so
-    (`complete`, `truncated`, `problem`, `rows`, `messages`, `chunks`, `damaged_chunks`)."""
+    """Reads a ttwr control log chunk by chunk (`ttwr_sim::control_log`): (metadata {name: {key:
+    value}}, columns {field: array}, status) of the `/ttwr/control` channel, one row per logged
+    control loop kept. `columns` (field names of `FIELDS`; default all) are the columns read, in
+    `FIELDS` order; `record_every` = N keeps one logged control loop in N (rows 0, N, 2N, ...).
+    A log without footer (a killed run) gives every complete chunk; `status` says so
+    (`complete`, `truncated`, `problem`, `rows`, `rows_logged`, `messages`, `chunks`,
+    `damaged_chunks`)."""
 
 def recover_mcap(source: str, out: str) -> int:
     """Rewrites the log at `source` as a finished, valid MCAP file at `out`; returns the number of

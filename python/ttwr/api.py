@@ -310,7 +310,12 @@ class _ProgressBar:
         self._bar.close()
 
 
-def read_control_log(path: str | os.PathLike[str]) -> SimResult:
+def read_control_log(
+    path: str | os.PathLike[str],
+    *,
+    columns: Iterable[str] | None = None,
+    record_every: int = 1,
+) -> SimResult:
     """Reads a control log written by ``ttwr-sim`` or :func:`simulate` back into a
     :class:`SimResult` (the reader is the Rust ``ttwr_sim::control_log``).
 
@@ -318,15 +323,43 @@ def read_control_log(path: str | os.PathLike[str]) -> SimResult:
     sampled mode). Every logged field is also in ``SimResult.extra`` by its name
     (``ttwr.FIELDS``); the MCAP metadata is in ``metrics["metadata"]``.
 
+    The file is read chunk by chunk, never whole: the memory is one chunk (512 KiB in a
+    ``ttwr-sim`` log) plus the arrays returned, 8 bytes per row and field read (552 bytes per
+    row with every field, before the arrays of the result are stacked from them). For a long
+    log, ask for less:
+
+    - ``columns``: the field names (of ``ttwr.FIELDS``) to read; ``t`` is always read (it
+      indexes the rows). ``extra`` then holds only those fields. An array of the result whose
+      fields were none of them read is NaN: a read-only view of one NaN (``np.broadcast_to``)
+      that takes no memory, of the usual shape; one partly read has NaN in its other columns.
+      An unknown name raises :class:`TtwrError` naming it and listing the fields.
+    - ``record_every``: keep one logged control loop in N (rows 0, N, 2N, ... of a read that
+      keeps every row), a whole number ≥ 1.
+
+    The defaults read every field of every row, as before. ``metrics["read_status"]["rows"]`` is
+    the rows kept, ``["rows_logged"]`` the control loops the file held.
+
     A log without footer (a killed run) is read chunk by chunk: every complete chunk comes
     back, ``metrics["truncated"]`` is then True and ``metrics["read_status"]`` says what was
     found (``complete``, ``problem``, ``rows``, ``messages``, ``chunks``, ``damaged_chunks``).
     Any other unreadable file raises :class:`TtwrError`.
     """
-    md, cols, status = _ttwr.read_control_log(os.fspath(path))
+    names = None if columns is None else ["t", *_field_names(columns)]
+    every = _count(record_every, "record_every")
+    md, cols, status = _ttwr.read_control_log(os.fspath(path), names, every)
+    rows = int(status["rows"])
 
     def stack(*names: str) -> NDArray[np.float64]:
-        return np.stack([cols[n] for n in names], axis=1)
+        if all(n in cols for n in names):
+            return np.stack([cols[n] for n in names], axis=1)
+        if not any(n in cols for n in names):
+            # Of the result's shape at no memory: what a read of some columns is for.
+            return np.broadcast_to(np.float64(np.nan), (rows, len(names)))
+        out = np.full((rows, len(names)), np.nan)
+        for i, n in enumerate(names):
+            if n in cols:
+                out[:, i] = cols[n]
+        return out
 
     result = md.get("result", {})
     metrics: dict[str, Any] = {k: json.loads(v) for k, v in result.items()}
@@ -360,6 +393,18 @@ def read_control_log(path: str | os.PathLike[str]) -> SimResult:
         metrics=metrics,
         extra=dict(cols),
     )
+
+
+def _field_names(columns: Iterable[str]) -> list[str]:
+    """The field names of ``columns``, refusing a lone string (its letters would be read as
+    names) and anything but strings."""
+    if isinstance(columns, (str, bytes)):
+        raise TypeError(f"columns must be a list of field names, not {type(columns).__name__}")
+    names = list(columns)
+    for n in names:
+        if not isinstance(n, str):
+            raise TypeError(f"columns must be field names (str), not {type(n).__name__}")
+    return names
 
 
 read_mcap = read_control_log

@@ -450,17 +450,29 @@ fn any_flat(
     })
 }
 
-/// Reads a ttwr control log (`ttwr_sim::control_log`): (metadata {name: {key: value}},
-/// columns {field: array}, status) of the `/ttwr/control` channel, one row per logged control
-/// loop. A log without footer (a killed run) gives every complete chunk; `status` says so
-/// (`complete`, `truncated`, `problem`, `rows`, `messages`, `chunks`, `damaged_chunks`).
+/// Reads a ttwr control log chunk by chunk (`ttwr_sim::control_log`): (metadata {name: {key:
+/// value}}, columns {field: array}, status) of the `/ttwr/control` channel, one row per logged
+/// control loop kept. `columns` (field names of `FIELDS`; default all) are the columns read, in
+/// `FIELDS` order; `record_every` = N keeps one logged control loop in N (rows 0, N, 2N, ...).
+/// A log without footer (a killed run) gives every complete chunk; `status` says so
+/// (`complete`, `truncated`, `problem`, `rows`, `rows_logged`, `messages`, `chunks`,
+/// `damaged_chunks`).
 #[pyfunction]
+#[pyo3(signature = (path, columns=None, record_every=1))]
 fn read_control_log<'py>(
     py: Python<'py>,
     path: &str,
+    columns: Option<Vec<String>>,
+    record_every: u64,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Bound<'py, PyDict>)> {
-    let log =
-        py.detach(|| ttwr_sim::control_log::read_control_log(std::path::Path::new(path))).map_err(err)?;
+    let mut options = ttwr_sim::control_log::ReadOptions::default();
+    if let Some(names) = &columns {
+        options = options.with_columns(names).map_err(err)?;
+    }
+    options = options.with_record_every(record_every).map_err(err)?;
+    let log = py
+        .detach(|| ttwr_sim::control_log::read_control_log_with(std::path::Path::new(path), &options))
+        .map_err(err)?;
     let md = PyDict::new(py);
     for (name, map) in &log.metadata {
         let inner = PyDict::new(py);
@@ -479,6 +491,7 @@ fn read_control_log<'py>(
     status.set_item("truncated", st.truncated())?;
     status.set_item("problem", st.problem.clone())?;
     status.set_item("rows", st.rows)?;
+    status.set_item("rows_logged", st.rows_logged)?;
     status.set_item("messages", st.messages)?;
     status.set_item("chunks", st.chunks)?;
     status.set_item("damaged_chunks", st.damaged_chunks)?;
