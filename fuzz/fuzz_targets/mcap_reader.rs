@@ -1,9 +1,10 @@
 //! The log reader and the recovery on arbitrary bytes: an error or a result, never a panic, an
-//! abort or an allocation beyond what the bytes allow; a recovered log reads back complete.
+//! abort or an allocation beyond what the bytes allow; a recovered log reads back complete; a
+//! read of one column, one row in N, is that slice of the full read.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use ttwr_sim::log_reader::read_log;
+use ttwr_sim::log_reader::{ReadOptions, read_log, read_log_from};
 use ttwr_sim::mcap_read::MAGIC;
 
 fuzz_target!(|data: &[u8]| {
@@ -16,6 +17,14 @@ fuzz_target!(|data: &[u8]| {
         bytes.extend_from_slice(data);
     }
     let read = read_log(&bytes);
+    let every = u64::from(data.last().copied().unwrap_or(0) % 7) + 1;
+    let options = ReadOptions::default().with_columns(&["x"]).and_then(|o| o.with_record_every(every));
+    if let (Ok(full), Ok(options)) = (&read, options) {
+        let some =
+            read_log_from(std::io::Cursor::new(&bytes), &options).expect("a subset of a log that reads");
+        let x: Vec<u64> = full.columns[1].iter().step_by(every as usize).map(|v| v.to_bits()).collect();
+        assert_eq!(some.columns[0].iter().map(|v| v.to_bits()).collect::<Vec<_>>(), x);
+    }
     let mut out = std::io::Cursor::new(Vec::new());
     if let Ok(r) = ttwr_sim::recover::recover_into(&bytes, &mut out) {
         let fixed = read_log(out.get_ref());
