@@ -118,43 +118,47 @@ def main() -> None:
     p.add_argument("--keep", action="store_true", help="keep the log")
     p.add_argument("--log", type=Path, default=None, help="read this log instead (kept)")
     a = p.parse_args()
+    if a.log is not None:
+        measure(a, a.log, 0.0)
+        return
     folder = Path(tempfile.mkdtemp(prefix="ttwr-big-log-", dir=a.dir))
-    if a.log is None:
-        path, write_s = make_log(folder, a.gib)
-    else:
-        path, write_s, a.keep = a.log, 0.0, True
-    size = path.stat().st_size
+    path = folder / "big.mcap"
     try:
-        cols = a.columns
-        streamed = read(path, cols, a.record_every, 1, cols)
-        if a.no_full:
-            reference = read(path, cols, 1, a.record_every, cols)
-            reference_kind = "streaming read of every row of those columns, sliced"
-        else:
-            reference = read(path, "*", 1, a.record_every, cols)
-            reference_kind = "full read (every field of every row), sliced"
-        equal = streamed["digests"] == reference["digests"]
-        report = {
-            "machine": f"{platform.node()} {platform.machine()}, {os.cpu_count()} cores",
-            "log_bytes": size,
-            "log_gib": round(size / 2**30, 3),
-            "write_s": round(write_s, 1),
-            "streaming": {"columns": cols, "record_every": a.record_every, **streamed},
-            "reference": {"kind": reference_kind, **reference},
-            "rows_equal": equal,
-        }
-        for r in (report["streaming"], report["reference"]):
-            r.pop("digests")
-        print(json.dumps(report, indent=2))
-        if not equal:
-            sys.exit("the streaming read's rows differ from the reference read's")
+        path, write_s = make_log(folder, a.gib)
+        measure(a, path, write_s)
     finally:
         if not a.keep:
-            path.unlink(missing_ok=True)
-        if a.log is not None or not a.keep:
             for f in folder.iterdir():
                 f.unlink()
             folder.rmdir()
+
+
+def measure(a: argparse.Namespace, path: Path, write_s: float) -> None:
+    """The two reads of the log at ``path``, printed; exits non-zero if their rows differ."""
+    size = path.stat().st_size
+    cols = a.columns
+    streamed = read(path, cols, a.record_every, 1, cols)
+    if a.no_full:
+        reference = read(path, cols, 1, a.record_every, cols)
+        reference_kind = "streaming read of every row of those columns, sliced"
+    else:
+        reference = read(path, "*", 1, a.record_every, cols)
+        reference_kind = "full read (every field of every row), sliced"
+    equal = streamed["digests"] == reference["digests"]
+    report = {
+        "machine": f"{platform.node()} {platform.machine()}, {os.cpu_count()} cores",
+        "log_bytes": size,
+        "log_gib": round(size / 2**30, 3),
+        "write_s": round(write_s, 1),
+        "streaming": {"columns": cols, "record_every": a.record_every, **streamed},
+        "reference": {"kind": reference_kind, **reference},
+        "rows_equal": equal,
+    }
+    for r in (report["streaming"], report["reference"]):
+        r.pop("digests")
+    print(json.dumps(report, indent=2))
+    if not equal:
+        sys.exit("the streaming read's rows differ from the reference read's")
 
 
 if __name__ == "__main__":
