@@ -215,6 +215,12 @@ impl<T: Real, F: FlatOutput<T>> Controller<T, F> {
         self.reference.direction
     }
 
+    /// How the reference is generated from the flat output (trailer length, minimum speed,
+    /// direction): with the flat output, all that a reference depends on.
+    pub fn reference_config(&self) -> &ReferenceConfig<T> {
+        &self.reference
+    }
+
     /// Validates `config` and builds the controller.
     ///
     /// # Errors

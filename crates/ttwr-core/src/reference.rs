@@ -230,6 +230,11 @@ impl<T: Real> Reference<T> {
         cfg: &ReferenceConfig<T>,
         with_angles: bool,
     ) -> Result<Self, Error> {
+        // A flat output that carries the map already evaluated (a sweep's shared table) gives
+        // the same bits without the sample and the divisions below.
+        if let Some(r) = flat.tabulated_reference(t_s, cfg, with_angles) {
+            return Ok(r);
+        }
         let (f, base) = Base::at(flat, t_s, cfg, with_angles)?;
         let [_, x1, x2, x3, x4] = f.x;
         let [_, y1, y2, y3, y4] = f.y;
@@ -289,6 +294,10 @@ impl<T: Real> Reference<T> {
         t_s: T,
         cfg: &ReferenceConfig<T>,
     ) -> Result<ReferencePose<T>, Error> {
+        // The pose of a tabulated full reference is the pose evaluated here, to the bit.
+        if let Some(r) = flat.tabulated_reference(t_s, cfg, true) {
+            return Ok(r.pose());
+        }
         Base::at(flat, t_s, cfg, true).map(|(_, base)| base.pose)
     }
 

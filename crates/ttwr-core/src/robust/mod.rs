@@ -291,6 +291,12 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         &self.flat
     }
 
+    /// How the reference is generated from the flat output (trailer length, minimum speed,
+    /// direction).
+    pub fn reference_config(&self) -> &ReferenceConfig<T> {
+        &self.reference
+    }
+
     /// A fresh state for this controller.
     pub fn initial_state(&self) -> RobustState<T> {
         RobustState::new(&self.config)
