@@ -35,6 +35,7 @@ pub mod recover;
 pub mod runner;
 pub mod scenario;
 pub mod sensors;
+pub mod shared_reference;
 pub mod sim;
 pub mod stepper;
 pub mod summary;

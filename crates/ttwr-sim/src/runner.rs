@@ -13,8 +13,10 @@ use crate::limits::{self, Limits};
 use crate::mcap_log::{LogCompression, ThreadedMcapSink};
 use crate::recorder::Recorder;
 use crate::scenario::Scenario;
+use crate::shared_reference::{SharedReference, share_references};
 use crate::sim::Simulation;
 use crate::summary::{Summary, WindowMetrics};
+use crate::trajectory::ScenarioFlat;
 
 /// One run to do: a scenario, a controller, a mode, and where its log goes (none: no log).
 #[derive(Debug, Clone)]
@@ -60,10 +62,36 @@ pub const MEMORY_LIMIT_OPTION: &str = "max_memory_bytes=";
 /// # Errors
 /// Invalid scenario, I/O and MCAP errors (a run's own failure is in the summary).
 pub fn run_job(job: &Job) -> Result<Summary, SimError> {
+    run_job_sharing(job, None)
+}
+
+/// Runs one job of a batch, reading its reference from the batch's shared table where it has a
+/// share ([`share_references`]), and then says it is done (the last job of a table releases
+/// it). The summary is the same, to the bit, with or without the share; without one this is
+/// [`run_job`].
+///
+/// # Errors
+/// As [`run_job`].
+pub fn run_job_sharing(job: &Job, shared: Option<&SharedReference>) -> Result<Summary, SimError> {
+    // Done however the job ends, an early error included.
+    struct Done<'a>(Option<&'a SharedReference>);
+    impl Drop for Done<'_> {
+        fn drop(&mut self) {
+            if let Some(s) = self.0 {
+                s.done();
+            }
+        }
+    }
+    let _done = Done(shared);
     if let Some(signal) = crate::interrupt::requested() {
         return Err(SimError::Interrupted { signal, t_s: None });
     }
-    let sim = Simulation::new(&job.scenario, job.controller, job.mode)?;
+    let sim = match shared.and_then(|s| s.table_for(&job.scenario)) {
+        Some(table) => {
+            Simulation::with_flat(&job.scenario, job.controller, job.mode, ScenarioFlat::Tabulated(table))?
+        }
+        None => Simulation::new(&job.scenario, job.controller, job.mode)?,
+    };
     match &job.mcap {
         Some(path) => {
             limits::check_log(&job.scenario, job.mode, &job.limits, LOG_LIMIT_OPTION)?;
@@ -75,13 +103,16 @@ pub fn run_job(job: &Job) -> Result<Summary, SimError> {
 }
 
 /// Runs `jobs` on `workers` threads (all cores when `None`), calling `progress` after each;
-/// results come back in the order of `jobs`.
+/// results come back in the order of `jobs`. Jobs that track the same reference share it
+/// ([`share_references`]).
 pub fn run_jobs(
     jobs: &[Job],
     workers: Option<usize>,
     progress: &(dyn Fn() + Sync),
 ) -> Vec<Result<Summary, SimError>> {
-    parallel_map(jobs, workers, run_job, progress)
+    let shares = share_references(jobs.iter().map(Some));
+    let items: Vec<(&Job, Option<SharedReference>)> = jobs.iter().zip(shares).collect();
+    parallel_map(&items, workers, |(job, share)| run_job_sharing(job, share.as_ref()), progress)
 }
 
 /// Runs one job, also recording every plant sample in memory.

@@ -7,13 +7,14 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 use ttwr_core::flat::{Circle, FlatOutput, FlatSample, Lemniscate, Line, PaperPath, Trajectory};
 use ttwr_core::forward_reverse::{ForwardReverse, StopWindow};
-use ttwr_core::reference::{Direction, ReferenceConfig};
+use ttwr_core::reference::{Direction, Reference, ReferenceConfig};
 use ttwr_core::s_curve::SCurve;
 use ttwr_core::spline::{Piece, SpeedProfile, Spline, SplineError, Waypoint};
 use ttwr_core::stop_and_go::Stop;
 
 use crate::error::SimError;
 use crate::scenario::ControllerSpec;
+use crate::shared_reference::ReferenceTable;
 
 /// The `[trajectory]` table of a scenario: a table tagged by `kind` — `paper` (with `r`,
 /// `period_s`, `scale_m`, each defaulting to Sec. VII.B), `circle`, `line`, `lemniscate`,
@@ -263,13 +264,18 @@ fn spline_field(e: &ttwr_core::spline::SplineError) -> &'static str {
 }
 
 /// The flat output of a run: a built-in trajectory, or a built spline shared by reference
-/// count (cloning a controller does not copy the pieces).
+/// count (cloning a controller does not copy the pieces), or either with its reference already
+/// evaluated on the run's time grid (shared by the runs of a batch).
 #[derive(Debug, Clone)]
 pub enum ScenarioFlat {
     /// A core trajectory.
     Builtin(Trajectory<f64>),
     /// A spline.
     Spline(Arc<VecSpline>),
+    /// A scenario's flat output ([`ReferenceTable::flat`]) with its reference tabulated: the
+    /// flatness map reads the table where it holds the instant, and samples the flat output
+    /// elsewhere, with the same bits either way (docs/sweep-reference-cache.md).
+    Tabulated(Arc<ReferenceTable>),
 }
 
 impl FlatOutput<f64> for ScenarioFlat {
@@ -278,6 +284,20 @@ impl FlatOutput<f64> for ScenarioFlat {
         match self {
             ScenarioFlat::Builtin(t) => t.sample(t_s),
             ScenarioFlat::Spline(s) => s.sample(t_s),
+            ScenarioFlat::Tabulated(r) => r.sample(t_s),
+        }
+    }
+
+    #[inline(always)]
+    fn tabulated_reference(
+        &self,
+        t_s: f64,
+        cfg: &ReferenceConfig<f64>,
+        with_angles: bool,
+    ) -> Option<Reference<f64>> {
+        match self {
+            ScenarioFlat::Tabulated(r) => r.lookup(t_s, cfg, with_angles),
+            ScenarioFlat::Builtin(_) | ScenarioFlat::Spline(_) => None,
         }
     }
 }
