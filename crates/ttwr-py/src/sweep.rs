@@ -4,7 +4,8 @@
 
 use pyo3::prelude::*;
 use serde_json::{Value, json};
-use ttwr_sim::runner::{Job, parallel_map_polled, run_job, unfinished_summary};
+use ttwr_sim::runner::{Job, parallel_map_polled, run_job_sharing, unfinished_summary};
+use ttwr_sim::shared_reference::{SharedReference, share_references};
 
 use super::{err, interruptible, job, message};
 
@@ -52,13 +53,17 @@ pub fn run_summaries(
     let specs: Vec<Value> = serde_json::from_str(jobs_json)
         .map_err(|e| err(format!("jobs_json must be a JSON list of jobs: {e}")))?;
     let jobs: Vec<Result<Job, String>> = specs.iter().map(|v| batch_job(py, v)).collect();
+    // The runs of a sweep mostly share their trajectory: each distinct one's reference is
+    // evaluated once for the batch (docs/sweep-reference-cache.md).
+    let shares = share_references(jobs.iter().map(|j| j.as_ref().ok()));
+    let items: Vec<(&Result<Job, String>, Option<SharedReference>)> = jobs.iter().zip(shares).collect();
     let tick = || crate::progress_tick(progress.as_ref());
-    let one = |j: &Result<Job, String>| match j {
-        Ok(j) => Ok(run_job(j).unwrap_or_else(|e| unfinished_summary(j, &e))),
+    let one = |(j, share): &(&Result<Job, String>, Option<SharedReference>)| match j {
+        Ok(j) => Ok(run_job_sharing(j, share.as_ref()).unwrap_or_else(|e| unfinished_summary(j, &e))),
         Err(e) => Err(e.clone()),
     };
     let (results, interrupted) =
-        interruptible(py, |poll| parallel_map_polled(&jobs, workers, one, &tick, poll));
+        interruptible(py, |poll| parallel_map_polled(&items, workers, one, &tick, poll));
     if let Some(e) = interrupted {
         return Err(e);
     }
