@@ -15,7 +15,7 @@ from ttwr import _ttwr
 from ttwr.control_step import ControlEvaluation, ReferenceState, StepperControl
 from ttwr.names import Controller, ControllerName, Mode, ModeName, controller_name, mode_name
 from ttwr.params import ControllerSettings, VehicleParams
-from ttwr.result import SimResult
+from ttwr.result import FIELD_GROUPS, SimResult
 from ttwr.scenario import Scenario, ScenarioLike
 from ttwr.state_estimator import Estimate
 from ttwr.trajectories import FlatFunction, PaperPath, Trajectory
@@ -324,15 +324,22 @@ def read_control_log(
     (``ttwr.FIELDS``); the MCAP metadata is in ``metrics["metadata"]``.
 
     The file is read chunk by chunk, never whole: the memory is one chunk (512 KiB in a
-    ``ttwr-sim`` log) plus the arrays returned, 8 bytes per row and field read (552 bytes per
-    row with every field, before the arrays of the result are stacked from them). For a long
-    log, ask for less:
+    ``ttwr-sim`` log) plus the arrays returned, each value held once. The result's grouped
+    arrays (``q``, ``q_ref``, ``e``, ``u``, ``u_c``, ``tau_cmd``, ``tau``, ``gamma_hat``) are
+    built from the columns read, each column moved into its group and freed at once, and
+    ``extra[name]`` of a grouped field is that column of its group (a view: writing one writes
+    the other); a grouped array is (n, k) in Fortran order, each column contiguous (its values
+    are those of a row-major stack; ``np.ascontiguousarray`` for row-major memory). So a read
+    takes 8 bytes per row for ``t``, for each field read outside the groups, and for each column
+    of a grouped array at least one of whose fields was read: 552 bytes per row with every
+    field. For a long log, ask for less:
 
     - ``columns``: the field names (of ``ttwr.FIELDS``) to read; ``t`` is always read (it
       indexes the rows). ``extra`` then holds only those fields. An array of the result whose
       fields were none of them read is NaN: a read-only view of one NaN (``np.broadcast_to``)
-      that takes no memory, of the usual shape; one partly read has NaN in its other columns.
-      An unknown name raises :class:`TtwrError` naming it and listing the fields.
+      that takes no memory, of the usual shape; one partly read has NaN in its other columns,
+      which take memory like the columns read (``x`` and ``y`` alone cost the four columns of
+      ``q``). An unknown name raises :class:`TtwrError` naming it and listing the fields.
     - ``record_every``: keep one logged control loop in N (rows 0, N, 2N, ... of a read that
       keeps every row), a whole number ≥ 1.
 
@@ -348,19 +355,7 @@ def read_control_log(
     every = _count(record_every, "record_every")
     md, cols, status = _ttwr.read_control_log(os.fspath(path), names, every)
     rows = int(status["rows"])
-
-    def stack(*names: str) -> NDArray[np.float64]:
-        if all(n in cols for n in names):
-            return np.stack([cols[n] for n in names], axis=1)
-        if not any(n in cols for n in names):
-            # Of the result's shape at no memory: what a read of some columns is for.
-            return np.broadcast_to(np.float64(np.nan), (rows, len(names)))
-        out = np.full((rows, len(names)), np.nan)
-        for i, n in enumerate(names):
-            if n in cols:
-                out[:, i] = cols[n]
-        return out
-
+    groups, extra = _grouped(cols, rows)
     result = md.get("result", {})
     metrics: dict[str, Any] = {k: json.loads(v) for k, v in result.items()}
     if not metrics:
@@ -381,18 +376,50 @@ def read_control_log(
     metrics["truncated"] = bool(status["truncated"])
     metrics["read_status"] = dict(status)
     return SimResult(
-        t=cols["t"],
-        q=stack("x", "y", "th1", "th0"),
-        q_ref=stack("xr", "yr", "th1r", "th0r"),
-        u=stack("u1", "u2"),
-        u_c=stack("u1c", "u2c"),
-        tau_cmd=stack("tau_cmd_r", "tau_cmd_l"),
-        tau=stack("tau_r", "tau_l"),
-        gamma_hat=stack("gamma0", "gamma1", "gamma2", "gamma3"),
-        e=stack("ex", "ey", "eth1", "eth0"),
+        t=extra["t"],
+        q=groups["q"],
+        q_ref=groups["q_ref"],
+        u=groups["u"],
+        u_c=groups["u_c"],
+        tau_cmd=groups["tau_cmd"],
+        tau=groups["tau"],
+        gamma_hat=groups["gamma_hat"],
+        e=groups["e"],
         metrics=metrics,
-        extra=dict(cols),
+        extra=extra,
     )
+
+
+def _grouped(
+    cols: dict[str, NDArray[np.float64]], rows: int
+) -> tuple[dict[str, NDArray[np.float64]], dict[str, NDArray[np.float64]]]:
+    """The grouped arrays of a read's :class:`SimResult` (``FIELD_GROUPS``) and its ``extra``,
+    from the columns ``cols`` read (emptied of the grouped ones), every value held once.
+
+    A group of which some field was read is one (k, n) block, returned transposed (an (n, k)
+    array in Fortran order): each column read is copied into its row of the block and freed at
+    once (``cols.pop``: the native columns are Rust's buffers handed to numpy without a copy, and
+    this is their last reference), so that the memory never exceeds the result's by more than
+    the one column being copied; its fields not read are NaN. ``extra[name]`` of a grouped field
+    is its row of the block. A group none of whose fields was read is a read-only NaN broadcast
+    (no memory). The other fields stay the arrays read.
+    """
+    order = list(cols)
+    views: dict[str, NDArray[np.float64]] = {}
+    groups: dict[str, NDArray[np.float64]] = {}
+    for attr, fields in FIELD_GROUPS.items():
+        if not any(f in cols for f in fields):
+            groups[attr] = np.broadcast_to(np.float64(np.nan), (rows, len(fields)))
+            continue
+        block = np.empty((len(fields), rows))
+        for i, f in enumerate(fields):
+            if f in cols:
+                block[i] = cols.pop(f)  # the column's last reference: freed here
+                views[f] = block[i]
+            else:
+                block[i] = np.nan
+        groups[attr] = block.T
+    return groups, {n: views[n] if n in views else cols[n] for n in order}
 
 
 def _field_names(columns: Iterable[str]) -> list[str]:

@@ -8,6 +8,19 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+FIELD_GROUPS: dict[str, tuple[str, ...]] = {
+    "q": ("x", "y", "th1", "th0"),
+    "q_ref": ("xr", "yr", "th1r", "th0r"),
+    "e": ("ex", "ey", "eth1", "eth0"),
+    "u": ("u1", "u2"),
+    "u_c": ("u1c", "u2c"),
+    "tau_cmd": ("tau_cmd_r", "tau_cmd_l"),
+    "tau": ("tau_r", "tau_l"),
+    "gamma_hat": ("gamma0", "gamma1", "gamma2", "gamma3"),
+}
+"""The arrays of a :class:`SimResult` that group logged fields (``ttwr.FIELDS``): each array's
+name and the fields of its columns, in order."""
+
 
 @dataclass
 class SimResult:
@@ -81,17 +94,7 @@ class SimResult:
         pd: Any = importlib.import_module("pandas")  # optional: the ``test`` extra has it
 
         cols: dict[str, NDArray[np.float64]] = {}
-        names = {
-            "q": ("x", "y", "th1", "th0"),
-            "q_ref": ("xr", "yr", "th1r", "th0r"),
-            "e": ("ex", "ey", "eth1", "eth0"),
-            "u": ("u1", "u2"),
-            "u_c": ("u1c", "u2c"),
-            "tau_cmd": ("tau_cmd_r", "tau_cmd_l"),
-            "tau": ("tau_r", "tau_l"),
-            "gamma_hat": ("gamma0", "gamma1", "gamma2", "gamma3"),
-        }
-        for attr, labels in names.items():
+        for attr, labels in FIELD_GROUPS.items():
             arr = getattr(self, attr)
             for i, label in enumerate(labels):
                 cols[label] = arr[:, i]

@@ -1,7 +1,8 @@
 """The streaming log reader: a read of some columns and one row in N is a slice of the full read
-(complete and cut logs), the result keeps its shape (NaN where nothing was read), bad arguments
-are one-line errors, damaged bytes still raise TtwrError, and the memory of a read does not
-grow with the file (peak RSS of a child process against the file's size)."""
+(complete and cut logs), the result keeps its shape (NaN where nothing was read), each value is
+held once (``extra`` views the grouped arrays; the default read is the native columns bit for
+bit), bad arguments are one-line errors, damaged bytes still raise TtwrError, and the memory of a
+read does not grow with the file, nor hold its columns twice (peak RSS of a child process)."""
 
 from __future__ import annotations
 
@@ -92,6 +93,64 @@ def test_only_t_is_read_when_no_column_is_asked_for(logs: tuple[Path, Path]) -> 
     assert r.q.shape == (len(r), 4) and np.isnan(r.q).all()
 
 
+def _owners(r: ttwr.SimResult) -> dict[int, np.ndarray]:
+    """The buffers that hold the result's values: each array's last numpy base, by id (the
+    native columns own theirs through a Rust container, not an array), NaN broadcasts left out.
+    """
+    owners: dict[int, np.ndarray] = {}
+    for a in [r.t, *(getattr(r, g) for g in GROUPS), *r.extra.values()]:
+        if a.size and not any(a.strides):
+            continue
+        while isinstance(a.base, np.ndarray):
+            a = a.base
+        owners[id(a)] = a
+    return owners
+
+
+@pytest.mark.parametrize(
+    ("columns", "held"),
+    [
+        # t + the 4 columns of q + tau's 2 + gamma_hat's 4 (q and gamma_hat partly read).
+        (["y", "tau_l", "gamma2"], 1 + 4 + 2 + 4),
+        (["t", "x", "y"], 1 + 4),
+        (["rho", "eps1"], 3),
+        (None, len(ttwr.FIELDS)),
+    ],
+)
+def test_each_value_is_held_once_and_extra_views_its_group(
+    logs: tuple[Path, Path], columns: list[str] | None, held: int
+) -> None:
+    path, _ = logs
+    r = ttwr.read_control_log(path, columns=columns)
+    for attr, fields in GROUPS.items():
+        group = getattr(r, attr)
+        for i, f in enumerate(fields):
+            if f in r.extra:
+                assert np.shares_memory(r.extra[f], group), f
+                assert r.extra[f].flags.c_contiguous, f
+                np.testing.assert_array_equal(r.extra[f], group[:, i])
+    # No value twice: the buffers behind the result add up to 8 bytes per row and column held
+    # (the fields read, and the unread columns of a partly read group).
+    assert sum(a.nbytes for a in _owners(r).values()) == 8 * len(r) * held
+    if "y" in r.extra:  # writing a field writes its group (they are one array)
+        r.extra["y"][0] = 123.0
+        assert r.q[0, 1] == 123.0
+
+
+def test_the_default_read_is_the_native_columns_bit_for_bit(logs: tuple[Path, Path]) -> None:
+    for path in logs:
+        _, cols, _ = ttwr._ttwr.read_control_log(str(path), None, 1)
+        full = ttwr.read_control_log(path)
+        assert list(full.extra) == list(cols) == list(ttwr.FIELDS)
+        for name, col in cols.items():
+            assert full.extra[name].tobytes() == col.tobytes(), name
+        for attr, fields in GROUPS.items():
+            stacked = np.stack([cols[f] for f in fields], axis=1)
+            a = getattr(full, attr)
+            assert a.shape == stacked.shape and a.dtype == stacked.dtype, attr
+            assert np.ascontiguousarray(a).tobytes() == stacked.tobytes(), attr
+
+
 @pytest.mark.parametrize(
     ("kwargs", "error", "text"),
     [
@@ -147,30 +206,76 @@ def test_damaged_bytes_still_raise_ttwr_error_with_columns(
 
 _CHILD = textwrap.dedent(
     """
-    import json, resource, sys
+    import json, os, resource, sys
     import ttwr
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    r = ttwr.read_control_log(sys.argv[1], columns=["x", "y"], record_every=1000)
-    after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+    def kib(field):
+        # /proc's VmRSS (now) and VmHWM (peak) are this process's own; ru_maxrss also counts
+        # the parent that spawned it (kept across exec), so it is the fallback without /proc.
+        if not os.path.exists("/proc/self/status"):
+            return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        with open("/proc/self/status") as f:
+            return next(int(line.split()[1]) for line in f if line.startswith(field + ":"))
+
+    columns, every = sys.argv[2].split(","), int(sys.argv[3])
+    before = kib("VmRSS")
+    r = ttwr.read_control_log(sys.argv[1], columns=columns, record_every=every)
+    after = kib("VmHWM")
     print(json.dumps({"before_kib": before, "after_kib": after, "rows": len(r)}))
     """
 )
 
 
-def test_reading_a_long_log_holds_a_small_part_of_it(tmp_path: Path) -> None:
-    # 300 s of paper-ideal: a log of about 140 MB, 300,001 rows. A reader that held the file
-    # (as before the streaming one) would raise the child's peak RSS by about its size.
-    path = tmp_path / "long.mcap"
-    s = ttwr.Scenario.builtin("paper-ideal").replace(duration_s=300.0)
+@pytest.fixture(scope="module")
+def long_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """600 s of paper-ideal: a log of about 280 MB, 600,001 rows."""
+    path = tmp_path_factory.mktemp("long") / "long.mcap"
+    s = ttwr.Scenario.builtin("paper-ideal").replace(duration_s=600.0)
     ttwr.simulate(s, controller="fldc", mcap=path)
-    size = path.stat().st_size
-    assert size > 100e6
+    return path
+
+
+def _grown(path: Path, columns: str, every: int) -> tuple[int, int]:
+    """How much a child's peak RSS grew reading ``path`` [bytes], over its RSS before the read
+    (its peak before, without ``/proc``), and the rows it read."""
     done = subprocess.run(
-        [sys.executable, "-c", _CHILD, str(path)], capture_output=True, text=True, check=True
+        [sys.executable, "-c", _CHILD, str(path), columns, str(every)],
+        capture_output=True,
+        text=True,
+        check=True,
     )
     m = json.loads(done.stdout)
-    assert m["rows"] == 301
-    grown = (m["after_kib"] - m["before_kib"]) * 1024
+    return (m["after_kib"] - m["before_kib"]) * 1024, int(m["rows"])
+
+
+def test_reading_a_long_log_holds_a_small_part_of_it(long_log: Path) -> None:
+    # A reader that held the file (as before the streaming one) would raise the child's peak
+    # RSS by about its size.
+    size = long_log.stat().st_size
+    assert size > 200e6
+    grown, rows = _grown(long_log, "x,y", 1000)
+    assert rows == 601
     # ru_maxrss is a peak (monotonic): the growth bounds what the read added. A few chunks
     # (512 KiB each) and the decoder are a few MB; a tenth of the file is far above that.
     assert grown < size / 10, f"peak RSS grew by {grown / 1e6:.1f} MB reading {size / 1e6:.0f} MB"
+
+
+@pytest.mark.parametrize(
+    ("columns", "bound"),
+    [
+        # The result is t and the 4 columns of q (5 columns of 4.8 MB); holding x, y besides
+        # q (as before) would be at least 7.
+        ("t,x,y", 7.0),
+        # 5 columns, and the last one moved into q held twice while it is copied: 6; holding
+        # the 4 besides q would be at least 9.
+        ("x,y,th1,th0", 8.0),
+    ],
+)
+def test_a_read_of_every_row_holds_its_columns_once(
+    long_log: Path, columns: str, bound: float
+) -> None:
+    # The decoder and a few chunks are about 2.5 MB, half a column.
+    grown, rows = _grown(long_log, columns, 1)
+    assert rows == 600_001
+    column = 8 * rows
+    assert grown < bound * column, f"peak RSS grew by {grown / column:.2f} columns of {column} B"

@@ -483,6 +483,9 @@ fn read_control_log<'py>(
     }
     let st = log.status.clone();
     let d = PyDict::new(py);
+    // Each column's buffer is moved into its numpy array, not copied (`from_vec` wraps the
+    // `Vec`, which numpy frees with the array): the columns are held once, and
+    // `ttwr.read_control_log` frees each grouped one as it moves it into its group.
     for (name, col) in log.into_columns() {
         d.set_item(name, PyArray1::from_vec(py, col))?;
     }
