@@ -31,7 +31,8 @@ class SimResult:
     ``u``, ``u_c``: (n, 2) [m/s, rad/s]; ``tau_cmd``, ``tau``: (n, 2) commanded and applied wheel
     torques (right, left) [N·m]; ``gamma_hat``: (n, 4). ``metrics`` holds the fields of
     ``summary.json`` (``scenario``, ``controller``, ``mode``, ``survived``, ``t_end``,
-    ``failure``, ``gamma_hat``, ``windows``).
+    ``failure``, ``gamma_hat``, ``windows``). ``extra``: of a log read back, each field read by
+    its name; a field of a grouped array above is that array's column (a view, one memory).
     """
 
     t: NDArray[np.float64]

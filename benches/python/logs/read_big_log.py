@@ -11,7 +11,7 @@ fresh child process, so that each peak RSS is the read's own:
 1. ``ttwr.read_control_log(path, columns=..., record_every=...)``: the streaming read of a few
    columns, one row in N (goal: a 4 GiB log read with a peak RSS of at most 512 MiB);
 2. ``ttwr.read_control_log(path)``: the full read, every field of every row (skipped with
-   ``--no-full``: it needs about 760 bytes of memory per row, some 7 GB for 4 GiB);
+   ``--no-full``: it needs 552 bytes of memory per row, some 5 GB for 4 GiB);
 
 and checks that the columns of (1) are those of (2) sliced ``[::N]``, by a SHA-256 of their
 bytes (with ``--no-full``, of (1) against a second streaming read of every row of those
