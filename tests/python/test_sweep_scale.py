@@ -7,7 +7,6 @@ import copy
 import itertools
 import json
 import os
-import resource
 import subprocess
 import sys
 import tracemalloc
@@ -48,15 +47,31 @@ def test_a_billion_runs_are_counted_not_generated() -> None:
     assert peak < 64 * 2**20, peak
 
 
+_PEAK_OF_CLI = """
+import runpy, sys
+sys.argv = ["ttwr", *sys.argv[1:]]
+try:
+    runpy.run_module("ttwr", run_name="__main__")
+except SystemExit as e:
+    code = e.code
+else:
+    code = 0
+with open("/proc/self/status") as f:
+    peak = next(line for line in f if line.startswith("VmHWM:"))
+print(peak.split()[1], file=sys.stdout)
+sys.exit(code)
+"""
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads its peak from /proc")
 def test_a_billion_runs_are_refused_in_one_line_with_little_memory(tmp_path: Path) -> None:
     spec = tmp_path / "big.toml"
     spec.write_text(BILLION)
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     done = subprocess.run(
         [
             sys.executable,
-            "-m",
-            "ttwr",
+            "-c",
+            _PEAK_OF_CLI,
             "sweep",
             os.fspath(spec),
             "--out",
@@ -66,14 +81,15 @@ def test_a_billion_runs_are_refused_in_one_line_with_little_memory(tmp_path: Pat
         text=True,
         timeout=120,
     )
-    peak_kib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "8,000,000,000 runs is over the limit of 1,000,000" in lines[0]
     assert "--max-runs" in lines[0]
     assert not (tmp_path / "o").exists()
-    # ru_maxrss of the children is the largest child so far: this one, if over the others.
-    assert max(peak_kib, before) <= 200 * 1024, peak_kib
+    # The child's own peak (VmHWM of its address space; ru_maxrss of a child would carry the
+    # parent's peak across exec).
+    peak_kib = int(done.stdout.strip().splitlines()[-1])
+    assert peak_kib <= 200 * 1024, peak_kib
 
 
 def test_the_limit_is_an_option_and_bad_limits_are_named() -> None:

@@ -58,21 +58,30 @@ samples = {runs}
 """
 
 
+_CHILD = """
+import json, runpy, sys, time
+sys.argv = ["ttwr", "sweep", *sys.argv[1:]]
+start = time.perf_counter()
+try:
+    runpy.run_module("ttwr", run_name="__main__")
+    code = 0
+except SystemExit as e:
+    code = e.code
+wall = time.perf_counter() - start
+with open("/proc/self/status") as f:
+    peak = next(line for line in f if line.startswith("VmHWM:"))
+mib = round(int(peak.split()[1]) / 1024, 1)
+print(json.dumps({"rc": code, "wall_s": round(wall, 2), "peak_rss_mib": mib}))
+"""
+
+
 def child(args: list[str]) -> dict[str, Any]:
-    """Runs ``python -m ttwr sweep ARGS`` alone in a child: exit status, wall time, peak RSS."""
-    code = (
-        "import resource, subprocess, sys, time, json\n"
-        "t = time.perf_counter()\n"
-        "p = subprocess.run([sys.executable, '-m', 'ttwr', 'sweep', *sys.argv[1:]],"
-        " capture_output=True, text=True)\n"
-        "wall = time.perf_counter() - t\n"
-        "rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss\n"
-        "print(json.dumps({'rc': p.returncode, 'wall_s': round(wall, 2),"
-        " 'peak_rss_mib': round(rss / 1024, 1), 'stdout': p.stdout.strip()[-300:],"
-        " 'stderr': p.stderr.strip()[-300:]}))\n"
-    )
-    done = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True)
-    return dict(json.loads(done.stdout))
+    """Runs ``python -m ttwr sweep ARGS`` in a child: exit status, wall time and the child's own
+    peak RSS (VmHWM: ``ru_maxrss`` of a child would carry the parent's peak across exec)."""
+    done = subprocess.run([sys.executable, "-c", _CHILD, *args], capture_output=True, text=True)
+    report = dict(json.loads(done.stdout.strip().splitlines()[-1]))
+    report["stderr"] = done.stderr.strip()[-300:]
+    return report
 
 
 def main() -> int:
