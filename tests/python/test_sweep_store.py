@@ -244,48 +244,19 @@ def test_a_killed_holder_leaves_the_folder_free(tmp_path: Path) -> None:
         pass
 
 
-def test_the_command_line_says_damage_in_one_line_each(
-    pristine: tuple[Path, pd.DataFrame], tmp_path: Path
-) -> None:
-    out = _copy(pristine, tmp_path)
+def test_the_command_line_says_damage_in_one_line_each(tmp_path: Path) -> None:
     spec = tmp_path / "spec.toml"
     spec.write_text(_toml(SPEC))
-    first = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "ttwr",
-            "sweep",
-            os.fspath(spec),
-            "--out",
-            os.fspath(tmp_path / "cli"),
-            "--quiet",
-        ],
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    victim = _parts(tmp_path / "cli")[0]
+    out = tmp_path / "cli"
+    command = [sys.executable, "-m", "ttwr", "sweep", os.fspath(spec), "--out", os.fspath(out)]
+    first = subprocess.run([*command, "--quiet"], capture_output=True, text=True, check=True)
+    victim = _parts(out)[0]
     _truncate(victim)
-    again = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "ttwr",
-            "sweep",
-            os.fspath(spec),
-            "--out",
-            os.fspath(tmp_path / "cli"),
-            "--quiet",
-        ],
-        capture_output=True,
-        text=True,
-    )
+    again = subprocess.run([*command, "--quiet"], capture_output=True, text=True)
     assert again.returncode == 0, again.stderr
     lines = again.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("warning: sweep: ") and victim.name in lines[0]
     assert "12 runs" in first.stdout and "12 runs" in again.stdout
-    del out
 
 
 def _toml(spec: dict[str, Any]) -> str:
