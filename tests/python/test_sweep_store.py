@@ -274,3 +274,16 @@ def _toml(spec: dict[str, Any]) -> str:
         for k, v in axis.items():
             lines.append(f'{k} = "{v}"' if isinstance(v, str) else f"{k} = {v}")
     return "\n".join(lines) + "\n"
+
+
+def test_a_table_is_read_by_columns_and_an_unknown_column_is_named(
+    pristine: tuple[Path, pd.DataFrame],
+) -> None:
+    out, df = pristine
+    some = read_table(out, columns=["survived", "0-50/rms_ey"])
+    assert list(some.columns) == ["key", "run", "survived", "0-50/rms_ey"]
+    pd.testing.assert_frame_equal(some, df[list(some.columns)])
+    with pytest.raises(ttwr.TtwrError, match=r"no columns \['0-50/rms_yy'\]"):
+        read_table(out, columns=["0-50/rms_yy"])
+    again = sweep(SPEC, out=out, progress=False, columns=["t_end"])
+    assert list(again.columns) == ["key", "run", "t_end"] and again.attrs["reused"] == 12

@@ -86,6 +86,7 @@ def run_sweep(args: argparse.Namespace) -> int:
                 progress=not args.quiet,
                 workers=args.workers,
                 max_runs=max_runs,
+                columns=["survived"],  # all the line below needs: the folder has the rest
             )
         except (TtwrError, ValueError, OSError) as e:
             print(f"error: {e}", file=sys.stderr)

@@ -15,7 +15,7 @@ import dataclasses
 import hashlib
 import os
 import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -51,18 +51,28 @@ class PartCheck:
     legacy: bool = False
 
 
-def check_part(path: Path, sweep_id: str | None) -> PartCheck:
-    """Checks one file of a table folder (``sweep_id``: the folder's, or None not to compare)."""
+def check_part(path: Path, sweep_id: str | None, columns: Sequence[str] | None = None) -> PartCheck:
+    """Checks one file of a table folder (``sweep_id``: the folder's, or None not to compare).
+    ``columns``: read only these (and ``key`` and ``run``, which the checks need; a column the
+    part lacks is left out); every page read is checked against its checksum."""
     if not PART_NAME.match(path.name):
         return PartCheck(path, problem="not a part of this table (unexpected name)")
     if not path.is_file():
         return PartCheck(path, problem="not a regular file")
     try:
-        table = pq.read_table(path, page_checksum_verification=True)
+        if columns is None:
+            table = pq.read_table(path, page_checksum_verification=True)
+        else:
+            present = set(pq.read_schema(path).names)
+            wanted = [c for c in dict.fromkeys(["key", "run", *columns]) if c in present]
+            table = pq.read_table(path, columns=wanted, page_checksum_verification=True)
     except (OSError, pa.ArrowException, ValueError, IndexError) as e:
         return PartCheck(path, problem=f"unreadable Parquet: {_first_line(e)}")
     for column, kind in _KEY_COLUMNS.items():
-        if column not in table.schema.names or table.schema.field(column).type != kind:
+        missing = column not in table.schema.names
+        if missing and columns is not None and column not in ("key", "run"):
+            continue  # not asked for
+        if missing or table.schema.field(column).type != kind:
             return PartCheck(path, problem=f"no `{column}` column of type {kind}")
     keys = table.column("key").to_pylist()
     if None in keys or len(set(keys)) != len(keys):

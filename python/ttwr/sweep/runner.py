@@ -11,7 +11,7 @@ import math
 import os
 import sys
 import time
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from typing import Any, TypeVar
 
 import pandas as pd  # type: ignore[import-untyped,unused-ignore]
@@ -67,6 +67,7 @@ def sweep(
     progress: bool = True,
     workers: int | None = None,
     max_runs: int = MAX_RUNS,
+    columns: Sequence[str] | None = None,
 ) -> pd.DataFrame:
     """Runs a sweep and returns its table, one row per run ordered by ``run`` (the run's
     position in the spec): ``key``, ``run``, ``controller``, ``mode``, one column per axis,
@@ -135,7 +136,12 @@ def sweep(
                     keep(rows)
                     bar.update(len(rows))
             keep([])  # the measured run's row, when no batch was left to carry it
-        df = read_table(store.folder) if store is not None else frame(collected)
+        if store is not None:
+            df = read_table(store.folder, columns=columns)
+        else:
+            df = frame(collected)
+            if columns is not None and len(df):
+                df = df[list(dict.fromkeys(["key", "run", *columns]))]
     # The folder was repaired when it was opened: nothing skipped, nothing repeated.
     df.attrs = {"ran": to_run, "reused": plan.stored}
     return df

@@ -177,12 +177,24 @@ def sweep_id(record: Mapping[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def read_table(folder: str | os.PathLike[str], *, strict: bool = False) -> pd.DataFrame:
+def read_table(
+    folder: str | os.PathLike[str],
+    *,
+    columns: Sequence[str] | None = None,
+    strict: bool = False,
+) -> pd.DataFrame:
     """Every intact row of a sweep folder, ordered by run, as a DataFrame; nothing in the folder
-    is changed. A damaged or foreign file is skipped and named (a :class:`SweepWarning`), a
-    row whose key an earlier part holds is dropped and counted; ``df.attrs["skipped"]`` lists
-    the skipped files and ``df.attrs["duplicates"]`` counts the dropped rows. ``strict``:
-    raise :class:`ttwr.TtwrError` on the first of either instead."""
+    is changed. ``columns``: only these columns (``key`` and ``run`` always come first; an
+    unknown name is an error naming it): what a table of millions of runs needs in memory (a
+    whole row is about 550 bytes as Arrow, as much again while it becomes a DataFrame). A
+    damaged or foreign file is skipped and named (a :class:`SweepWarning`), a row whose key an
+    earlier part holds is dropped and counted; ``df.attrs["skipped"]`` lists the skipped files
+    and ``df.attrs["duplicates"]`` counts the dropped rows. ``strict``: raise
+    :class:`ttwr.TtwrError` on the first of either instead."""
+    if columns is not None and (
+        isinstance(columns, str) or not all(isinstance(c, str) for c in columns)
+    ):
+        raise TypeError(f"columns must be a list of column names, not {columns!r}")
     root = Path(folder)
     if not is_sweep_folder(root):
         raise _ttwr.TtwrError(f"{root}: not a sweep folder (no {SPEC_FILE})")
@@ -200,7 +212,7 @@ def read_table(folder: str | os.PathLike[str], *, strict: bool = False) -> pd.Da
     for entry in entries:
         if entry.name.endswith(TMP_SUFFIX):
             continue  # a part being written by the sweep that holds the folder
-        check = check_part(entry, folder_id)
+        check = check_part(entry, folder_id, columns)
         if check.problem is not None:
             if strict:
                 raise _ttwr.TtwrError(f"sweep: {entry}: {check.problem}")
@@ -218,7 +230,16 @@ def read_table(folder: str | os.PathLike[str], *, strict: bool = False) -> pd.Da
             table = table.filter(pc.invert(repeated))
         seen.update(table.column("key").to_pylist())
         tables.append(table)
+    known = {name for t in tables for name in t.schema.names}
     df = frame(tables)
+    if columns is not None:
+        unknown = [c for c in columns if c not in known] if known else []
+        if unknown:
+            raise _ttwr.TtwrError(
+                f"sweep: {root}: no columns {unknown} in its table (it has: {sorted(known)})"
+            )
+        if len(df):
+            df = df[list(dict.fromkeys(["key", "run", *columns]))]
     df.attrs["skipped"] = skipped
     df.attrs["duplicates"] = duplicates
     return df
