@@ -149,6 +149,8 @@ fn paper_writes_every_run_and_a_documented_summary() {
         runs.iter().find(|r| r["scenario"] == "paper-ideal" && r["controller"] == "fldc").unwrap();
     assert_eq!(ideal_fldc["survived"], true);
     assert!(ideal_fldc["failure"].is_null());
+    // A finished run leaves no lock file behind (issue 27: a 0-byte one stayed in every folder).
+    assert!(!dir.path().join(ttwr_sim::folder_lock::LOCK_FILE).exists());
     a_second_run_is_refused_and_a_killed_one_damages_nothing(dir.path());
 }
 
