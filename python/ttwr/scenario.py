@@ -141,8 +141,14 @@ class Scenario:
                 return cls._from_json(_ttwr.scenario_from_toml(f.read()))
         if scenario.endswith(".toml"):
             raise _ttwr.TtwrError(f"scenario file not found: {scenario}")
+        chains = list(_ttwr.ntrailer_builtin_names())
+        if scenario in chains:
+            raise _ttwr.TtwrError(
+                f"`{scenario}` is an N-trailer scenario: run it with ttwr.ntrailer.run"
+            )
         raise _ttwr.TtwrError(
-            f"unknown scenario `{scenario}` (built-ins: {', '.join(builtin_names())})"
+            f"unknown scenario `{scenario}` (built-ins: {', '.join(builtin_names())}; "
+            f"N-trailer built-ins, for ttwr.ntrailer.run: {', '.join(chains)})"
         )
 
     def replace(self, **changes: Any) -> Scenario:

@@ -258,3 +258,13 @@ def test_ntrailer_is_reachable_after_import_ttwr() -> None:
     code = "import ttwr; print(ttwr.ntrailer.__name__)"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "ttwr.ntrailer"
+
+
+def test_an_unknown_scenario_lists_every_built_in_and_an_ntrailer_one_says_where_it_runs() -> None:
+    with pytest.raises(ttwr.TtwrError) as e:
+        ttwr.Scenario.resolve("paper-case9")
+    for name in [*ttwr.builtin_names(), *ttwr.ntrailer.builtin_names()]:
+        assert name in str(e.value)
+    chain = ttwr.ntrailer.builtin_names()[0]
+    with pytest.raises(ttwr.TtwrError, match="N-trailer scenario: run it with ttwr.ntrailer.run"):
+        ttwr.simulate(chain)
