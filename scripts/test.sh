@@ -8,6 +8,14 @@ step() { printf '\n==> %s\n' "$*"; }
 
 # A fresh run writes about 3.5 GB (Rust build folders 2.1 GB, the venv 0.9 GB, rustup targets):
 # say so up front, since a full disk otherwise shows up minutes later as a failed compile.
+# What the tracked files are before the run: the run must leave them so (checked at the end).
+tracked_state() { git diff HEAD 2>/dev/null | sha256sum; git status --porcelain --untracked-files=no 2>/dev/null; }
+in_git=false
+if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then
+  in_git=true
+  tracked_before=$(tracked_state)
+fi
+
 step "Disk space"
 free_kb=$(df -Pk . | awk 'NR == 2 {print $4}')
 echo "free here: $((free_kb / 1024)) MiB (a run from a fresh clone writes about 3.5 GB)"
@@ -71,3 +79,15 @@ python -m pytest tests/python
 
 step "Disk used by this run's build folders"
 du -sh target tests/embedded/target fuzz/target .venv 2>/dev/null || true
+
+step "The run changed no tracked file"
+if $in_git; then
+  if [ "$(tracked_state)" != "$tracked_before" ]; then
+    echo "error: the test command changed tracked files (a stale lock file or a generated file?):" >&2
+    git status --porcelain --untracked-files=no >&2
+    exit 1
+  fi
+  echo "none changed"
+else
+  echo "not a git checkout: nothing to compare"
+fi
