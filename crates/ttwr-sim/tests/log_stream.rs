@@ -5,31 +5,14 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::path::{Path, PathBuf};
-
-use ttwr_sim::builtins::builtin;
 use ttwr_sim::control_message::{self, FIELDS};
 use ttwr_sim::log_reader::{LogData, ReadOptions, read_log, read_log_file, read_log_file_with};
-use ttwr_sim::mcap_log::{CONTROL_TOPIC, LogCompression, McapSink};
-use ttwr_sim::{ControllerChoice, Mode, Simulation};
+use ttwr_sim::mcap_log::{CONTROL_TOPIC, LogCompression};
+
+mod common;
+use common::real_log_file;
 
 const COMPRESSIONS: [LogCompression; 3] = [LogCompression::Zstd, LogCompression::Lz4, LogCompression::None];
-
-/// A real log of `duration_s` of paper-ideal (a 512 KiB chunk about every 0.9 s), written to
-/// `dir`; its path and bytes.
-fn real_log(dir: &Path, duration_s: f64, compression: LogCompression) -> (PathBuf, Vec<u8>) {
-    let mut s = builtin("paper-ideal").unwrap();
-    s.duration_s = duration_s;
-    let sim = Simulation::new(&s, ControllerChoice::RafldcSat, Mode::Continuous).unwrap();
-    let mut buf = std::io::Cursor::new(Vec::new());
-    {
-        let mut sink = McapSink::with_compression(&mut buf, &sim, compression).unwrap();
-        sim.run(&mut sink).unwrap();
-    }
-    let path = dir.join(format!("{}.mcap", compression.name()));
-    std::fs::write(&path, buf.get_ref()).unwrap();
-    (path, buf.into_inner())
-}
 
 /// The control rows of a complete log as the `mcap` crate reads them, field by field.
 fn independent_rows(bytes: &[u8]) -> Vec<[f64; FIELDS.len()]> {
@@ -55,7 +38,7 @@ fn same_columns(a: &LogData, b: &LogData) -> bool {
 fn a_log_streamed_from_its_file_has_the_rows_of_whole_file_readers() {
     let dir = tempfile::tempdir().unwrap();
     for compression in COMPRESSIONS {
-        let (path, bytes) = real_log(dir.path(), 6.0, compression);
+        let (path, bytes) = real_log_file(dir.path(), 6.0, compression);
         let streamed = read_log_file(&path).unwrap();
         assert!(streamed.status.complete && !streamed.status.truncated(), "{:?}", streamed.status);
         assert!(streamed.status.chunks >= 2, "the test needs several chunks: {:?}", streamed.status);
@@ -82,7 +65,7 @@ fn a_log_streamed_from_its_file_has_the_rows_of_whole_file_readers() {
 fn a_cut_log_streamed_from_its_file_reads_as_its_bytes_do() {
     let dir = tempfile::tempdir().unwrap();
     for compression in COMPRESSIONS {
-        let (_, bytes) = real_log(dir.path(), 6.0, compression);
+        let (_, bytes) = real_log_file(dir.path(), 6.0, compression);
         let full = read_log(&bytes).unwrap();
         let cut_path = dir.path().join("cut.mcap");
         let mut recovered = 0;
@@ -112,7 +95,7 @@ fn a_cut_log_streamed_from_its_file_reads_as_its_bytes_do() {
 #[test]
 fn columns_and_record_every_are_slices_of_the_full_read() {
     let dir = tempfile::tempdir().unwrap();
-    let (path, bytes) = real_log(dir.path(), 6.0, LogCompression::Zstd);
+    let (path, bytes) = real_log_file(dir.path(), 6.0, LogCompression::Zstd);
     let full = read_log_file(&path).unwrap();
     let column = |d: &LogData, name: &str| {
         let i = d.fields.iter().position(|f| *f == name).unwrap();

@@ -4,25 +4,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use ttwr_sim::builtins::builtin;
 use ttwr_sim::log_reader::{LogData, read_log};
-use ttwr_sim::mcap_log::{LogCompression, McapSink};
+use ttwr_sim::mcap_log::LogCompression;
 use ttwr_sim::mcap_read::MAGIC;
 use ttwr_sim::recover::{RECOVERY_METADATA, recover_into};
-use ttwr_sim::{ControllerChoice, Mode, Simulation};
 
-/// A real log of `duration_s` of paper-ideal (a 512 KiB chunk about every 0.9 s).
-fn real_log(duration_s: f64, compression: LogCompression) -> Vec<u8> {
-    let mut s = builtin("paper-ideal").unwrap();
-    s.duration_s = duration_s;
-    let sim = Simulation::new(&s, ControllerChoice::RafldcSat, Mode::Continuous).unwrap();
-    let mut buf = std::io::Cursor::new(Vec::new());
-    {
-        let mut sink = McapSink::with_compression(&mut buf, &sim, compression).unwrap();
-        sim.run(&mut sink).unwrap();
-    }
-    buf.into_inner()
-}
+mod common;
+use common::real_log_bytes;
 
 /// A tiny deterministic generator (xorshift64*), so that failures reproduce.
 struct Rng(u64);
@@ -50,7 +38,7 @@ fn assert_prefix(part: &LogData, full: &LogData) {
 #[test]
 fn a_log_cut_anywhere_reads_back_its_complete_chunks_marked_truncated() {
     for compression in [LogCompression::Lz4, LogCompression::None, LogCompression::Zstd] {
-        let bytes = real_log(12.0, compression);
+        let bytes = real_log_bytes(12.0, compression);
         let full = read_log(&bytes).unwrap();
         assert!(full.status.complete && !full.status.truncated(), "{:?}", full.status);
         assert_eq!(full.status.rows, 12_001);
@@ -93,7 +81,7 @@ fn a_log_cut_anywhere_reads_back_its_complete_chunks_marked_truncated() {
 
 #[test]
 fn random_byte_flips_never_panic_and_never_invent_rows() {
-    let bytes = real_log(8.0, LogCompression::Lz4);
+    let bytes = real_log_bytes(8.0, LogCompression::Lz4);
     let full = read_log(&bytes).unwrap();
     let mut rng = Rng(0x5EED_1234_ABCD_0001);
     let (mut ok, mut err, mut flagged) = (0, 0, 0);
@@ -154,7 +142,7 @@ fn garbage_and_lying_lengths_are_errors_not_aborts() {
     let e = read_log(&b).unwrap_err();
     assert!(e.contains("no complete chunk") && e.contains("declares"), "{e}");
     // A real log's header followed by garbage.
-    let real = real_log(0.2, LogCompression::Lz4);
+    let real = real_log_bytes(0.2, LogCompression::Lz4);
     let mut b = real[..40].to_vec();
     b.extend((0..10_000).map(|_| rng.next() as u8));
     assert!(read_log(&b).is_err());
@@ -162,7 +150,7 @@ fn garbage_and_lying_lengths_are_errors_not_aborts() {
 
 #[test]
 fn recover_rewrites_a_cut_log_as_a_valid_one() {
-    let bytes = real_log(12.0, LogCompression::Lz4);
+    let bytes = real_log_bytes(12.0, LogCompression::Lz4);
     let full = read_log(&bytes).unwrap();
     let cut = &bytes[..bytes.len() * 3 / 4];
     let part = read_log(cut).unwrap();

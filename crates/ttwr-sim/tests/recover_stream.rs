@@ -4,28 +4,12 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::{Path, PathBuf};
-
-use ttwr_sim::builtins::builtin;
 use ttwr_sim::log_reader::{LogData, read_log, read_log_file};
-use ttwr_sim::mcap_log::{LogCompression, McapSink};
+use ttwr_sim::mcap_log::LogCompression;
 use ttwr_sim::recover::recover_file;
-use ttwr_sim::{ControllerChoice, Mode, Simulation};
 
-/// A real log of `duration_s` of paper-ideal, written to `dir`; its path and bytes.
-fn real_log(dir: &Path, duration_s: f64, compression: LogCompression) -> (PathBuf, Vec<u8>) {
-    let mut s = builtin("paper-ideal").unwrap();
-    s.duration_s = duration_s;
-    let sim = Simulation::new(&s, ControllerChoice::RafldcSat, Mode::Continuous).unwrap();
-    let mut buf = std::io::Cursor::new(Vec::new());
-    {
-        let mut sink = McapSink::with_compression(&mut buf, &sim, compression).unwrap();
-        sim.run(&mut sink).unwrap();
-    }
-    let path = dir.join(format!("{}.mcap", compression.name()));
-    std::fs::write(&path, buf.get_ref()).unwrap();
-    (path, buf.into_inner())
-}
+mod common;
+use common::real_log_file;
 
 /// Whether two reads hold the same columns, bit for bit.
 fn same_columns(a: &LogData, b: &LogData) -> bool {
@@ -40,7 +24,7 @@ fn same_columns(a: &LogData, b: &LogData) -> bool {
 fn recover_streams_a_cut_log_and_keeps_its_compression() {
     let dir = tempfile::tempdir().unwrap();
     for compression in [LogCompression::Zstd, LogCompression::Lz4, LogCompression::None] {
-        let (path, bytes) = real_log(dir.path(), 6.0, compression);
+        let (path, bytes) = real_log_file(dir.path(), 6.0, compression);
         let cut = dir.path().join("cut.mcap");
         std::fs::write(&cut, &bytes[..bytes.len() * 3 / 4]).unwrap();
         let part = read_log_file(&cut).unwrap();
