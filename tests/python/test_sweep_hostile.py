@@ -6,11 +6,10 @@ from __future__ import annotations
 
 import copy
 import itertools
-import json
 import math
 from typing import Any
 
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import ttwr
@@ -144,10 +143,18 @@ def test_any_toml_text_is_a_spec_or_one_line(text: str) -> None:
     key=st.sampled_from(["seed", "batch_size", "samples", "logs", "combine"]),
     value=st.one_of(st.floats(), st.integers(), st.text(max_size=5)),
 )
+@example(key="seed", value="\x7f")  # DEL, which a TOML string may not hold raw
+@example(key="logs", value='a"\\b')
 def test_toml_values_of_the_wrong_type_are_named(key: str, value: Any) -> None:
     def lit(v: Any) -> str:
-        if isinstance(v, str):  # JSON's string escapes are TOML's basic-string escapes
-            return json.dumps(v, ensure_ascii=False)
+        if isinstance(v, str):  # a TOML basic string: control characters and DEL escaped
+            body = "".join(
+                f"\\u{ord(c):04x}"
+                if ord(c) < 0x20 or ord(c) == 0x7F
+                else {'"': '\\"', "\\": "\\\\"}.get(c, c)
+                for c in v
+            )
+            return f'"{body}"'
         if isinstance(v, float) and math.isnan(v):
             return "nan"
         if isinstance(v, float) and math.isinf(v):

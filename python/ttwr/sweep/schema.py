@@ -71,10 +71,11 @@ def _axis_type(spec: SweepSpec, position: int, base: dict[str, Any]) -> Any:
         return pa.float64()
     try:
         kind = pa.array(list(axis.args)).type
-    except (pa.ArrowInvalid, pa.ArrowTypeError):  # a column holds one type
+    except (pa.ArrowException, OverflowError, TypeError, ValueError):  # one type a column
         raise _ttwr.TtwrError(
-            f"sweep axis `{axis.path}`: `values` must be of one kind (numbers, strings, "
-            f"booleans or lists of numbers), not {list(axis.args)!r}"
+            f"sweep axis `{axis.path}`: `values` must be of one kind that fits a table column "
+            f"(numbers within 64 bits, strings, booleans or lists of numbers), not "
+            f"{list(axis.args)!r}"
         ) from None
     if pa.types.is_list(kind) and pa.types.is_integer(kind.value_type):
         return pa.list_(pa.float64())
