@@ -100,22 +100,10 @@ def sweep(
             if s.logs != "none":
                 store.prepare_logs()
         done: set[str] = set() if store is None else store.done
-        to_run, pilot = _survey(s, done)
+        plan, pilot, first_rows = _plan(s, done, threads, schema, store)
         collected: list[Any] = []  # Arrow tables of the batches, without a store
-        measured = None
-        if pilot is not None:
-            measured = _measure(_batch_run(pilot, store), s.logs)
-        plan = SweepPlan(
-            s.count(),
-            s.count() - to_run,
-            to_run,
-            threads,
-            None if measured is None else measured[0],
-            None if measured is None else conform(measured[1], schema).nbytes,
-        )
         if progress:
             print(plan.describe(), file=sys.stderr, flush=True)
-        first_rows = [] if measured is None else measured[1]
         keep = _Keeper(store, schema, collected, first_rows)
         todo = (
             _batch_run(r, store)
@@ -125,13 +113,13 @@ def sweep(
         with progress_bar(plan.runs, plan.stored, enabled=progress) as bar:
             bar.update(len(first_rows))
             if client is None:
-                size = s.batch_size or local_batch_size_for(max(to_run - 1, 0), threads)
+                size = s.batch_size or local_batch_size_for(max(plan.to_run - 1, 0), threads)
                 for batch in batches(todo, size):
                     keep(run_batch(batch, s.logs, workers, lambda: bar.update(1)))
             else:
                 from ttwr.sweep.distributed import run_on_client
 
-                size = s.batch_size or batch_size_for(max(to_run - 1, 0), threads)
+                size = s.batch_size or batch_size_for(max(plan.to_run - 1, 0), threads)
                 for rows in run_on_client(client, batches(todo, size), s.logs, threads):
                     keep(rows)
                     bar.update(len(rows))
@@ -143,7 +131,7 @@ def sweep(
             if columns is not None and len(df):
                 df = df[list(dict.fromkeys(["key", "run", *columns]))]
     # The folder was repaired when it was opened: nothing skipped, nothing repeated.
-    df.attrs = {"ran": to_run, "reused": plan.stored}
+    df.attrs = {"ran": plan.to_run, "reused": plan.stored}
     return df
 
 
@@ -162,16 +150,22 @@ def plan(
     check_size(s.count(), max_runs)
     schema = table_schema(s)
     done = set() if out is None else stored_keys(out)
-    to_run, pilot = _survey(s, done)
-    measured = None if pilot is None else _measure(_batch_run(pilot, None), "none")
-    return SweepPlan(
-        s.count(),
-        s.count() - to_run,
-        to_run,
-        _threads(client, workers),
-        None if measured is None else measured[0],
-        None if measured is None else conform(measured[1], schema).nbytes,
-    )
+    return _plan(s, done, _threads(client, workers), schema, None)[0]
+
+
+def _plan(
+    spec: SweepSpec, done: set[str], threads: int, schema: Any, store: SweepStore | None
+) -> tuple[SweepPlan, SweepRun | None, list[dict[str, Any]]]:
+    """Validates every run, measures the first not in ``done`` (with its log when ``store``
+    asks for one) and returns the plan, that run and its rows (empty when nothing is to run)."""
+    to_run, pilot = _survey(spec, done)
+    if pilot is None:
+        return SweepPlan(spec.count(), spec.count(), 0, threads), None, []
+    logs = spec.logs if store is not None else "none"
+    run_s, rows = _measure(_batch_run(pilot, store), logs)
+    row_bytes = conform(rows, schema).nbytes
+    plan = SweepPlan(spec.count(), spec.count() - to_run, to_run, threads, run_s, row_bytes)
+    return plan, pilot, rows
 
 
 def _survey(spec: SweepSpec, done: set[str]) -> tuple[int, SweepRun | None]:
