@@ -4,16 +4,30 @@
 //! tractor towing a passive trailer, after *Robust Adaptive Controller for a Tractor–Trailer
 //! Mobile Robot* (with the paper's known errata corrected; README, "Deviations").
 //!
-//! - [`params`]: vehicle parameters (Table I), validated once into a [`model::Model`].
-//! - [`kinematics`]: constraints A(q) (1), S(q) (4), Ṡ, wheel-rate maps (3), off-axle (71) and the
-//!   regular tractor-velocity form ν = (v0, ω0).
-//! - [`dynamics`]: M, C, B (26), the reduced model (27)–(31), forward and inverse dynamics.
-//! - [`flat`] and [`reference`](mod@reference): flat outputs and the flatness map (7)–(10).
-//! - [`kinematic_law`]: the Lyapunov tracking law (12)–(20) and the exact ů_c.
-//! - [`dynamic_control`]: FLDC (52) and RAFLDC (57)–(58).
-//! - [`ntrailer`]: a tractor with N = 1…5 on-axle trailers (model, flatness map, cascade law).
-//! - [`estimator`]: the state estimator through an overhead camera and wheel encoders
-//!   (docs/estimator.md).
+//! Every module, grouped by what it is:
+//!
+//! - Foundations: [`error`] (the one error type, [`Error`]), [`math`] (wraps, norms, trig helpers),
+//!   [`params`] (vehicle parameters, Table I), validated once into a [`model::Model`] (the
+//!   constant groups of (26)), and [`case_studies`] (the initial conditions (69)–(70)).
+//! - Model: [`kinematics`] (constraints A(q) (1), S(q) (4), Ṡ, wheel-rate maps (3), off-axle (71)
+//!   and the regular tractor-velocity form ν = (v0, ω0)); [`dynamics`] (M, C, B (26), the reduced
+//!   model (27)–(31), forward and inverse dynamics).
+//! - References: [`flat`] (flat outputs) and [`reference`](mod@reference) (the flatness map
+//!   (7)–(10)); the flat outputs beyond the paper: [`spline`] (C⁴ through waypoints),
+//!   [`s_curve`] (a lane change) and [`forward_reverse`] (a cusp).
+//! - Laws: [`kinematic_law`] (the Lyapunov tracking law (12)–(20) and the exact u̇_c);
+//!   [`dynamic_control`] (FLDC (52) and RAFLDC (57)–(58), and the sampled controller of the
+//!   firmware); [`robust`] (ours: the paper's kinematic law with a disturbance observer,
+//!   yaw-priority torque allocation and a recovery supervisor, docs/robust.md); [`jackknife`]
+//!   (a hitch-angle governor for reversing) and [`stop_and_go`] (a reference in segments
+//!   joined at stops).
+//! - Closing the loop: [`plant`] (the plant the loops integrate, in ν, regular at every hitch
+//!   angle), [`integrate`] (the one RK4 step) and [`closed_loop`] (continuous and sampled
+//!   loops on any plant and controller, the engine of the simulator and of the firmware).
+//! - Estimation: [`estimator`] (the state estimator through an overhead camera and wheel
+//!   encoders, docs/estimator.md).
+//! - Beyond one trailer: [`ntrailer`] (a tractor with N = 1…5 on-axle trailers: model,
+//!   flatness map, cascade law).
 //!
 //! Conventions: q = (x, y, θ1, θ0) with (x, y) the trailer axle midpoint P1, u = (u1, u2) with
 //! u1 the speed of P1 and u2 = θ̇0, τ = (τ_right, τ_left). Everything is generic over the float
