@@ -1,9 +1,38 @@
 //! The constants of the paper's case studies (Sec. VII) that belong to no model or law: the
-//! initial conditions. Every layer (the simulator's scenarios, the firmware's loops, Python)
-//! takes them from here.
+//! initial conditions (69)–(70) and the effects of case 1 (Sec. VII.B.1: the disturbance, the
+//! mass jump, the saturation). Every layer (the simulator's scenarios, the firmware's loops,
+//! Python) takes them from here.
 
 use crate::Configuration;
 use crate::math::{Real, lit};
+use crate::params::VehicleParams;
+use crate::plant::schedule::{DisturbanceLevel, SineDisturbance};
+
+/// Case 1's disturbance as printed: D(t) = 0.65·[sin(t/5), sin(t/15)] N·m at torque level, from
+/// 25 s (Sec. VII.B.1).
+pub fn case1_disturbance<T: Real>() -> SineDisturbance<T> {
+    SineDisturbance {
+        amplitude: lit(0.65),
+        rates_radps: [lit(0.2), lit(1.0 / 15.0)],
+        onset_s: lit(25.0),
+        level: DisturbanceLevel::Torque,
+    }
+}
+
+/// When case 1's masses jump \[s\] (Sec. VII.B.1: from 40 s).
+pub const CASE1_MASS_JUMP_S: f64 = 40.0;
+
+/// The factor on m0 and m1 at case 1's mass jump (inertias unchanged).
+pub const CASE1_MASS_FACTOR: f64 = 1.5;
+
+/// Case 1's actuator limit |τ| ≤ 1 N·m per wheel.
+pub const CASE1_TAU_MAX_NM: f64 = 1.0;
+
+/// `params` with case 1's mass jump applied: m0 and m1 × [`CASE1_MASS_FACTOR`], the rest as is.
+pub fn case1_jumped_params<T: Real>(params: &VehicleParams<T>) -> VehicleParams<T> {
+    let factor: T = lit(CASE1_MASS_FACTOR);
+    VehicleParams { m0_kg: params.m0_kg * factor, m1_kg: params.m1_kg * factor, ..*params }
+}
 
 /// The initial condition (69) of cases 1 and 3 and of the ideal run:
 /// q(0) = (0.35 m, −0.58 m, 0.4π, 0.4π), the robot at rest off the reference's start.

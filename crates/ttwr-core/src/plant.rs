@@ -1,7 +1,10 @@
 //! The plant as the closed loops integrate it: the reduced dynamics in tractor velocities
 //! ν = (v0, ω0), regular at every hitch angle (docs/architecture.md; the u-form (27)–(31) is
 //! singular at |ψ| = π/2), its state, its rates, the [`Plant`] interface a simulator implements
-//! (parameter phases, disturbances, saturation) and the limits beyond which a run has diverged.
+//! (parameter phases, disturbances, saturation; the case studies' one is [`schedule`]) and the
+//! limits beyond which a run has diverged.
+
+pub mod schedule;
 
 use core::fmt;
 use core::ops::{Add, Mul};

@@ -15,6 +15,7 @@ use nalgebra::Vector4;
 use std::hint::black_box;
 use std::io::Cursor;
 use ttwr_core::Velocity;
+use ttwr_core::plant::Plant as _;
 use ttwr_sim::builtins::builtin;
 use ttwr_sim::control_message::{self, FIELDS};
 use ttwr_sim::mcap_log::{LogCompression, McapSink, ThreadedMcapSink};

@@ -1,6 +1,8 @@
 //! The built-in scenarios: the paper's case studies (Sec. VII.B) as printed, and named variants.
 
-use ttwr_core::case_studies::initial_configuration_70;
+use ttwr_core::case_studies::{
+    CASE1_MASS_FACTOR, CASE1_MASS_JUMP_S, CASE1_TAU_MAX_NM, initial_configuration_70,
+};
 
 use crate::error::SimError;
 use crate::scenario::{DisturbanceLevel, DisturbanceSpec, Initial, ParameterJump, Scenario};
@@ -19,9 +21,13 @@ pub const NAMES: [&str; 6] = [
 /// from 40 s (inertias unchanged), ±1 N·m saturation.
 fn with_case1_effects(mut s: Scenario) -> Scenario {
     s.disturbance = Some(DisturbanceSpec::default());
-    s.parameter_jumps =
-        vec![ParameterJump { t_s: 40.0, m0_factor: 1.5, m1_factor: 1.5, ..ParameterJump::default() }];
-    s.tau_max_nm = Some(1.0);
+    s.parameter_jumps = vec![ParameterJump {
+        t_s: CASE1_MASS_JUMP_S,
+        m0_factor: CASE1_MASS_FACTOR,
+        m1_factor: CASE1_MASS_FACTOR,
+        ..ParameterJump::default()
+    }];
+    s.tau_max_nm = Some(CASE1_TAU_MAX_NM);
     s
 }
 

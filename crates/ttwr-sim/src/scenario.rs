@@ -264,10 +264,12 @@ pub struct DisturbanceSpec {
 
 impl Default for DisturbanceSpec {
     fn default() -> Self {
+        // Case 1's disturbance (Sec. VII.B.1), as the core has it.
+        let d = ttwr_core::case_studies::case1_disturbance::<f64>();
         Self {
-            amplitude: 0.65,
-            rates_radps: [0.2, 1.0 / 15.0],
-            onset_s: 25.0,
+            amplitude: d.amplitude,
+            rates_radps: d.rates_radps,
+            onset_s: d.onset_s,
             level: DisturbanceLevel::Torque,
         }
     }
@@ -291,7 +293,13 @@ pub struct ParameterJump {
 
 impl Default for ParameterJump {
     fn default() -> Self {
-        Self { t_s: 40.0, m0_factor: 1.0, m1_factor: 1.0, i0_factor: 1.0, i1_factor: 1.0 }
+        Self {
+            t_s: ttwr_core::case_studies::CASE1_MASS_JUMP_S,
+            m0_factor: 1.0,
+            m1_factor: 1.0,
+            i0_factor: 1.0,
+            i1_factor: 1.0,
+        }
     }
 }
 

@@ -4,7 +4,8 @@
 use nalgebra::Vector4;
 use ttwr_core::closed_loop::{FailureCause, Measurement, RunFailure, SampledControl};
 use ttwr_core::dynamic_control::{ControlOutput, Controller, euler_estimates};
-use ttwr_core::plant::DivergenceLimits;
+use ttwr_core::kinematics::Trig;
+use ttwr_core::plant::{DivergenceLimits, Plant as _};
 use ttwr_core::robust::{RobustController, RobustState};
 use ttwr_core::{Configuration, Torque, Velocity};
 
@@ -109,7 +110,7 @@ impl Stepper {
     /// The true u = (speed of P1, tractor yaw rate).
     pub fn u(&self) -> Velocity<f64> {
         let ctx = self.sim.plant().context(self.t());
-        self.sim.plant().measured_u(&ctx, &self.state)
+        self.sim.plant().measured_u(&ctx, &self.state, &Trig::new(&self.state.q))
     }
 
     /// The scenario.

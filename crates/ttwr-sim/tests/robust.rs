@@ -7,6 +7,7 @@
 
 use nalgebra::{Matrix4, Vector2};
 use ttwr_core::flat::Trajectory;
+use ttwr_core::plant::Plant as _;
 use ttwr_core::robust::supervisor::SupervisorMode;
 use ttwr_core::robust::{RobustConfig, RobustController};
 use ttwr_core::{Configuration, Torque};

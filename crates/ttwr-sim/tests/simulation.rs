@@ -8,12 +8,13 @@ use ttwr_core::Configuration;
 use ttwr_core::dynamics::Reduced;
 use ttwr_core::kinematics::{Trig, u_from_nu_matrix};
 use ttwr_core::model::Model;
+use ttwr_core::plant::Plant as _;
 use ttwr_sim::builtins::{NAMES, builtin, resolve};
 use ttwr_sim::control_log::control_log_from_bytes;
 use ttwr_sim::control_message;
 use ttwr_sim::mcap_log::{CONTROL_TOPIC, McapSink, SCENE_TOPIC, TF_TOPIC};
 use ttwr_sim::mcap_read::{self, Event};
-use ttwr_sim::plant::{Plant, PlantState};
+use ttwr_sim::plant::{PlantState, plant_of};
 use ttwr_sim::record::NullSink;
 use ttwr_sim::recorder::Recorder;
 use ttwr_sim::scenario::Scenario;
@@ -32,7 +33,7 @@ fn plant_agrees_with_the_u_coordinate_dynamics_to_round_off() {
     for d0 in [0.0, 0.04] {
         let mut s = Scenario::default();
         s.plant.d0_m = d0;
-        let plant = Plant::new(&s).unwrap();
+        let plant = plant_of(&s).unwrap();
         let ctx = plant.context(0.0);
         let model = Model::new(s.plant).unwrap();
         let tau = |t: f64| Vector2::new(0.02 * (1.3 * t).sin(), 0.015 * (0.7 * t).cos());
@@ -47,7 +48,7 @@ fn plant_agrees_with_the_u_coordinate_dynamics_to_round_off() {
         let mut worst: f64 = 0.0;
         for k in 0..3000 {
             let t = k as f64 * dt;
-            let r = |t: f64, st: &PlantState| plant.rates(&ctx, t, st, &tau(t)).unwrap();
+            let r = |t: f64, st: &PlantState| plant.rates(&ctx, t, st, &Trig::new(&st.q), &tau(t)).unwrap();
             let a = |st: &PlantState, r: &ttwr_sim::plant::PlantRates, h: f64| PlantState {
                 q: st.q + r.q_dot * h,
                 nu: st.nu + r.nu_dot * h,
@@ -75,7 +76,7 @@ fn plant_agrees_with_the_u_coordinate_dynamics_to_round_off() {
 #[test]
 fn switches_take_effect_from_the_first_step_starting_at_their_time() {
     let s = builtin("paper-case1").unwrap();
-    let plant = Plant::new(&s).unwrap();
+    let plant = plant_of(&s).unwrap();
     let dt = s.dt_s;
     let before = plant.context(24_999.0 * dt);
     let at = plant.context(25_000.0 * dt);
@@ -272,20 +273,20 @@ fn disturbances_reach_the_plant_at_their_level() {
     use ttwr_core::dynamics::{ReducedNu, u_dot_from_nu};
     for name in ["paper-case1", "paper-case1-accel"] {
         let s = builtin(name).unwrap();
-        let plant = Plant::new(&s).unwrap();
+        let plant = plant_of(&s).unwrap();
         let on = plant.context(30.0);
         let mut quiet = s.clone();
         quiet.disturbance = None;
-        let calm = Plant::new(&quiet).unwrap();
+        let calm = plant_of(&quiet).unwrap();
         let off = calm.context(30.0);
         let state = PlantState { q: Configuration::new(0.1, 0.3, 1.0, 1.4), nu: Vector2::new(0.06, 0.3) };
         let tau = Vector2::new(0.2, -0.1);
         let t = 30.0;
-        let with = plant.rates(&on, t, &state, &tau).unwrap();
-        let without = calm.rates(&off, t, &state, &tau).unwrap();
+        let trig = Trig::new(&state.q);
+        let with = plant.rates(&on, t, &state, &trig, &tau).unwrap();
+        let without = calm.rates(&off, t, &state, &trig, &tau).unwrap();
         let d = plant.disturbance(&on, t);
         assert!(d.norm() > 0.1);
-        let trig = Trig::new(&state.q);
         let u_dot = |r: &ttwr_sim::plant::PlantRates| u_dot_from_nu(on.model, &trig, &state.nu, &r.nu_dot);
         if name.ends_with("accel") {
             let shift = u_dot(&with) - u_dot(&without);

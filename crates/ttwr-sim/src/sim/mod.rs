@@ -26,7 +26,7 @@ use ttwr_core::{Configuration, Torque};
 
 use crate::choice::{ControllerChoice, Mode};
 use crate::error::SimError;
-use crate::plant::{Plant, PlantState, StepContext};
+use crate::plant::{Plant, PlantState, StepContext, plant_of};
 use crate::record::Sink;
 use crate::scenario::Scenario;
 use crate::sensors::{EstimatorMetrics, SensorLoop};
@@ -95,7 +95,7 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
                 "a controller behind sensors is sampled: run robust (either mode) or --mode sampled",
             ));
         }
-        let plant = Plant::new(scenario)?;
+        let plant = plant_of(scenario)?;
         // A sampled-data controller by construction, `robust` samples at every plant step in
         // continuous mode.
         let (period_s, steps) = match (choice, mode) {

@@ -2,16 +2,15 @@
 //! "paper-case1", sampled at the camera's Ts = 33 ms, as ttwr-sim runs it
 //! (`ttwr-sim run paper-case1 --controller robust --mode sampled`).
 //!
-//! - **Plant.** The ν-form of the reduced dynamics ([`ReducedNu`]), integrated by classical RK4
-//!   at 1 ms, 33 steps per sample, with the controller's torque held, clamped per wheel to
-//!   |τ| ≤ 1 N·m, and the torque-level disturbance D(t) = 0.65·[sin(t/5), sin(t/15)] N·m from
-//!   25 s: ν̇ = M̄1ν⁻¹(B̄ν(τ − D) − M̄2ν·ν − C̄ν) ([`ReducedNu::nu_dot_disturbed`]). The masses
-//!   m0 and m1 are multiplied by 1.5 from 40 s (inertias unchanged). The controller's model
-//!   stays the nominal one (Table I).
-//! - **Switches** follow ttwr-sim's rule (`crates/ttwr-sim/src/plant.rs`): a switch takes effect
-//!   from the first 1 ms step that starts at or after its time, so the right-hand side is smooth
-//!   inside each RK4 step. The scenario holds the switches as step indices (25,000 and 40,000),
-//!   so that f32 and f64 switch at the same step; [`first_step_at_or_after`] is the rule.
+//! - **Plant.** The core's [`ScheduledPlant`] (the plant ttwr-sim builds for paper-case1): the
+//!   ν-form of the reduced dynamics integrated by classical RK4 at 1 ms, 33 steps per sample,
+//!   with the controller's torque held and clamped per wheel to |τ| ≤ 1 N·m, case 1's
+//!   torque-level disturbance D(t) = 0.65·[sin(t/5), sin(t/15)] N·m from 25 s and the masses m0,
+//!   m1 × 1.5 from 40 s (inertias unchanged), all taken from [`ttwr_core::case_studies`]. The
+//!   controller's model stays the nominal one (Table I).
+//! - **Switches** follow the core's rule ([`ttwr_core::plant::schedule`]): a switch takes effect
+//!   from the first 1 ms step that starts at or after its time. With the step times j·dt, 25 s and
+//!   40 s land on the steps 25,000 and 40,000 in f32 and in f64 alike (tested below).
 //! - **Time.** The plant step j starts at t = j·dt (a product, as in ttwr-sim, so no rounding
 //!   accumulates); RK4 evaluates D at t, t + dt/2 and t + dt. The controller samples at
 //!   j = 33·k, with the measured q and ν (wheel encoders give ν).
@@ -27,16 +26,18 @@
 
 use core::fmt;
 use nalgebra::Vector2;
-use ttwr_core::case_studies::initial_configuration_69;
+use ttwr_core::case_studies::{
+    CASE1_MASS_JUMP_S, CASE1_TAU_MAX_NM, case1_disturbance, case1_jumped_params, initial_configuration_69,
+};
 use ttwr_core::closed_loop::hold_step;
 use ttwr_core::flat::{PaperPath, Trajectory};
 use ttwr_core::integrate::StepTimes;
 use ttwr_core::kinematic_law::tracking_error;
-use ttwr_core::kinematics::Trig;
 use ttwr_core::math::lit;
 use ttwr_core::model::Model;
 use ttwr_core::params::VehicleParams;
-use ttwr_core::plant::{Plant, PlantRates, PlantState, rates_nu};
+use ttwr_core::plant::schedule::{Phase, ScheduledPlant, SineDisturbance};
+use ttwr_core::plant::{Plant, PlantState};
 use ttwr_core::reference::Reference;
 use ttwr_core::robust::{RobustConfig, RobustController, RobustOutput, RobustState};
 use ttwr_core::{Configuration, Error, Torque};
@@ -44,27 +45,13 @@ use ttwr_core::{Configuration, Error, Torque};
 use crate::ReportReal;
 use crate::sampled::{LoopScenario, Measurement, SampledLoop, position_error_m};
 
-/// The torque-level disturbance D(t) = amplitude·[sin(ω_a·t), sin(ω_b·t)] [N·m per wheel],
-/// on from the plant step `onset_step`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Disturbance<T> {
-    /// Amplitude [N·m] (0.65).
-    pub amplitude_nm: T,
-    /// (ω_a, ω_b) [rad/s] (1/5, 1/15).
-    pub rates_radps: [T; 2],
-    /// The first plant step that feels it (25,000: the step starting at 25 s).
-    pub onset_step: u32,
-}
-
-/// A jump of the plant's masses: m0 → factor·m0, m1 → factor·m1 from the plant step `step`.
+/// A jump of the plant's masses: m0, m1 → factor·m0, factor·m1 from `start_s`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MassJump<T> {
-    /// The first plant step with the new masses (40,000: the step starting at 40 s).
-    pub step: u32,
-    /// Factor on m0 (1.5).
-    pub m0_factor: T,
-    /// Factor on m1 (1.5).
-    pub m1_factor: T,
+    /// When the masses jump \[s\] (the core's switching rule).
+    pub start_s: T,
+    /// The plant's parameters after the jump.
+    pub params: VehicleParams<T>,
 }
 
 /// The robust loop's scenario.
@@ -81,53 +68,29 @@ pub struct RobustScenario<T> {
     /// Number of controller samples to run.
     pub control_steps: u32,
     /// The disturbance (none if `None`).
-    pub disturbance: Option<Disturbance<T>>,
+    pub disturbance: Option<SineDisturbance<T>>,
     /// The plant's mass jump (none if `None`).
     pub mass_jump: Option<MassJump<T>>,
     /// The plant's per-wheel saturation |τ| ≤ τ_max [N·m].
     pub tau_max_nm: T,
 }
 
-/// The smallest plant step j ≥ 0 whose start j·dt is at or after `t_s`, with ttwr-sim's
-/// tolerance of a nanosecond (`Plant::context`: a switch at t is in force for a step starting
-/// at t_step if t ≤ t_step + 10⁻⁹).
-pub fn first_step_at_or_after(t_s: f64, dt_s: f64) -> u32 {
-    let mut j = 0_u32;
-    // Two hops: a coarse one to the neighbourhood, then the exact rule (no float ceil needed).
-    if t_s > 0.0 && dt_s > 0.0 {
-        let estimate = t_s / dt_s;
-        if estimate < f64::from(u32::MAX - 2) {
-            j = (estimate as u32).saturating_sub(1);
-        }
-    }
-    while t_s > f64::from(j) * dt_s + 1e-9 {
-        j += 1;
-    }
-    j
-}
-
 impl<T: ReportReal> RobustScenario<T> {
     /// paper-case1 (Sec. VII.B.1 as ttwr-sim builds it) sampled at Ts = 33 ms for 1,515
     /// samples (49.995 s).
     pub fn paper_case1() -> Self {
-        let dt = 0.001;
         Self {
             q0: initial_configuration_69(),
             nu0: Vector2::zeros(),
-            plant_step_s: lit(dt),
+            plant_step_s: lit(0.001),
             substeps: 33,
             control_steps: 1515,
-            disturbance: Some(Disturbance {
-                amplitude_nm: lit(0.65),
-                rates_radps: [lit(0.2), lit(1.0 / 15.0)],
-                onset_step: first_step_at_or_after(25.0, dt),
-            }),
+            disturbance: Some(case1_disturbance()),
             mass_jump: Some(MassJump {
-                step: first_step_at_or_after(40.0, dt),
-                m0_factor: lit(1.5),
-                m1_factor: lit(1.5),
+                start_s: lit(CASE1_MASS_JUMP_S),
+                params: case1_jumped_params(&VehicleParams::paper()),
             }),
-            tau_max_nm: lit(1.0),
+            tau_max_nm: lit(CASE1_TAU_MAX_NM),
         }
     }
 
@@ -149,8 +112,7 @@ pub type RobustLoopController<T> = RobustController<T, Trajectory<T>>;
 pub struct RobustLoop<T: ReportReal> {
     controller: RobustLoopController<T>,
     state: RobustState<T>,
-    nominal: Model<T>,
-    jumped: Model<T>,
+    plant: CaseOnePlant<T>,
     scenario: RobustScenario<T>,
     q: Configuration<T>,
     nu: Vector2<T>,
@@ -163,52 +125,8 @@ pub struct RobustLoop<T: ReportReal> {
     recovering: u32,
 }
 
-/// The plant of paper-case1 during one plant step: the model in force at that step (the
-/// masses jump at a step index, so that f32 and f64 switch at the same step) and the
-/// disturbance from its onset step.
-struct CaseOneStep<'a, T> {
-    model: &'a Model<T>,
-    step: u32,
-    disturbance: Option<Disturbance<T>>,
-}
-
-impl<T: ReportReal> Plant<T> for CaseOneStep<'_, T> {
-    type Context<'b>
-        = &'b Model<T>
-    where
-        Self: 'b;
-
-    fn context(&self, _t_s: T) -> &Model<T> {
-        self.model
-    }
-
-    fn model<'c>(&self, ctx: &'c &Model<T>) -> &'c Model<T> {
-        ctx
-    }
-
-    fn saturate(&self, tau_cmd: &Torque<T>) -> (Torque<T>, [bool; 2]) {
-        (*tau_cmd, [false, false])
-    }
-
-    fn rates(
-        &self,
-        ctx: &&Model<T>,
-        t_s: T,
-        state: &PlantState<T>,
-        trig: &Trig<T>,
-        tau_applied: &Torque<T>,
-    ) -> Result<PlantRates<T>, Error> {
-        let d = match self.disturbance {
-            Some(d) if self.step >= d.onset_step => {
-                let a = (d.rates_radps[0] * t_s).sin_cos_fast().0;
-                let b = (d.rates_radps[1] * t_s).sin_cos_fast().0;
-                Torque::new(a, b) * d.amplitude_nm
-            }
-            _ => Torque::zeros(),
-        };
-        rates_nu(ctx, trig, state, tau_applied, &d)
-    }
-}
+/// The loop's plant: the nominal model, then (with a mass jump) the jumped one.
+type CaseOnePlant<T> = ScheduledPlant<T, [Phase<T>; 1]>;
 
 impl<T: ReportReal> RobustLoop<T> {
     /// Builds the loop for `scenario`.
@@ -229,20 +147,17 @@ impl<T: ReportReal> RobustLoop<T> {
         let config = RobustConfig::<T>::paper(scenario.period_s());
         let controller = RobustController::new(config, Trajectory::Paper(PaperPath::default()))?;
         let state = controller.initial_state();
-        let nominal_params = VehicleParams::<T>::paper();
-        let jumped_params = match scenario.mass_jump {
-            Some(j) => VehicleParams {
-                m0_kg: nominal_params.m0_kg * j.m0_factor,
-                m1_kg: nominal_params.m1_kg * j.m1_factor,
-                ..nominal_params
-            },
-            None => nominal_params,
+        let nominal = Model::new(VehicleParams::<T>::paper())?;
+        // Without a jump the one phase is the nominal model again: the same plant throughout.
+        let phase = match scenario.mass_jump {
+            Some(j) => Phase { start_s: j.start_s, model: Model::new(j.params)? },
+            None => Phase { start_s: T::zero(), model: nominal },
         };
+        let plant = ScheduledPlant::new(nominal, [phase], scenario.disturbance, Some(scenario.tau_max_nm))?;
         Ok(Self {
             controller,
             state,
-            nominal: Model::new(nominal_params)?,
-            jumped: Model::new(jumped_params)?,
+            plant,
             scenario: *scenario,
             q: scenario.q0,
             nu: scenario.nu0,
@@ -298,25 +213,20 @@ impl<T: ReportReal> SampledLoop for RobustLoop<T> {
     /// Clamps the torque per wheel to the plant's |τ| ≤ τ_max (the robust controller's torque
     /// already fits) and counts the update's allocation and mode.
     fn hold(&mut self, out: &RobustOutput<T>) {
-        let max = self.scenario.tau_max_nm;
-        self.tau = out.tau.map(|v| v.clamp(-max, max));
+        self.tau = self.plant.saturate(&out.tau).0;
         self.limited += u32::from(out.limited);
         self.recovering += u32::from(out.mode.code() != 0);
     }
 
-    /// The scenario's RK4 steps, each with the model and disturbance in force at its step.
+    /// The scenario's RK4 steps, each with the model and disturbance in force at its step (the
+    /// plant's context).
     fn advance(&mut self) -> Result<(), Error> {
         let dt = self.scenario.plant_step_s;
         let mut x = PlantState { q: self.q, nu: self.nu };
         for _ in 0..self.scenario.substeps {
-            let j = self.plant_step;
-            let model = match self.scenario.mass_jump {
-                Some(jump) if j >= jump.step => &self.jumped,
-                _ => &self.nominal,
-            };
-            let plant = CaseOneStep { model, step: j, disturbance: self.scenario.disturbance };
-            let t = self.plant_time(j);
-            x = hold_step(&plant, &model, &StepTimes::new(t, dt), dt, &x, &self.tau)?;
+            let t = self.plant_time(self.plant_step);
+            let ctx = self.plant.context(t);
+            x = hold_step(&self.plant, &ctx, &StepTimes::new(t, dt), dt, &x, &self.tau)?;
             self.plant_step += 1;
         }
         (self.q, self.nu) = (x.q, x.nu);
@@ -536,17 +446,25 @@ mod tests {
         assert!(quiet.position_error_m < 0.02, "{}", quiet.position_error_m);
     }
 
+    /// The first plant step whose context has the disturbance on, and the first with the jumped
+    /// masses.
+    fn switch_steps<T: ReportReal>() -> (u32, u32) {
+        let closed = RobustLoop::new(&RobustScenario::<T>::paper_case1()).unwrap();
+        let heavy = VehicleParams::<T>::paper().m0_kg * lit(1.5);
+        let (mut onset, mut jump) = (None, None);
+        for j in 24_990..40_010_u32 {
+            let ctx = closed.plant.context(closed.plant_time(j));
+            onset = onset.or(ctx.disturbance_on.then_some(j));
+            jump = jump.or((ctx.model.params().m0_kg == heavy).then_some(j));
+        }
+        (onset.unwrap(), jump.unwrap())
+    }
+
     #[test]
-    fn switches_follow_the_simulators_rule() {
-        // First 1 ms step starting at or after the switch (ttwr-sim's 1 ns tolerance).
-        assert_eq!(first_step_at_or_after(25.0, 0.001), 25_000);
-        assert_eq!(first_step_at_or_after(40.0, 0.001), 40_000);
-        assert_eq!(first_step_at_or_after(0.0, 0.001), 0);
-        assert_eq!(first_step_at_or_after(0.0105, 0.001), 11);
-        assert_eq!(first_step_at_or_after(0.010_000_000_5, 0.001), 10);
-        let s = RobustScenario::<f32>::paper_case1();
-        assert_eq!(s.disturbance.map(|d| d.onset_step), Some(25_000));
-        assert_eq!(s.mass_jump.map(|j| j.step), Some(40_000));
+    fn switches_land_on_the_same_steps_in_f32_and_f64() {
+        // The simulator's rule: the first 1 ms step starting at or after the switch.
+        assert_eq!(switch_steps::<f64>(), (25_000, 40_000));
+        assert_eq!(switch_steps::<f32>(), (25_000, 40_000));
     }
 
     #[test]
