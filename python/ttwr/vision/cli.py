@@ -28,6 +28,7 @@ from .camera import Camera, CameraIntrinsics, look_at
 from .errors import VisionError
 from .estimator import EstimatorConfig, PoseEstimator
 from .geometry import VehicleGeometry
+from .in_the_loop.live_options import DEFAULT_LIVE_ADDRESS
 from .io import PoseCsvWriter, VideoSource, pose_row, save_poses_npz
 from .overlay import draw_detections
 from .velocity import VelocityFilter
@@ -238,8 +239,20 @@ def _cmd_synth(a: argparse.Namespace) -> int:
 
 
 def _cmd_loop(a: argparse.Namespace) -> int:
-    from .in_the_loop import LoopConfig, compare_feedback, default_stepper_factory
+    from .in_the_loop import LiveOptions, LoopConfig, compare_feedback, default_stepper_factory
     from .render import RenderConfig
+
+    # Checked first: a bad --live-* value is one line before anything runs.
+    live = (
+        None
+        if a.live is None
+        else LiveOptions(
+            address=a.live,
+            speed=a.live_speed,
+            wait_for_client_s=a.live_wait,
+            image_format=a.live_format,
+        )
+    )
 
     render = RenderConfig(
         noise_std_dn=a.noise, blur_sigma_px=a.blur, gain_jitter=a.gain_jitter, seed=a.seed
@@ -251,7 +264,7 @@ def _cmd_loop(a: argparse.Namespace) -> int:
         cfg = LoopConfig.for_duration(a.duration, **timing)
     else:
         cfg = LoopConfig(frames=a.frames, **timing)
-    cmp = compare_feedback(default_stepper_factory(a.scenario, a.controller), cfg)
+    cmp = compare_feedback(default_stepper_factory(a.scenario, a.controller), cfg, live=live)
     md = f"controller {a.controller}, scenario {a.scenario}\n\n" + cmp.markdown()
     print(md)
     if a.markdown:
@@ -366,6 +379,28 @@ def build_parser() -> argparse.ArgumentParser:
     lo.add_argument("--seed", type=int, default=0)
     lo.add_argument("--figure", help="PNG to write (needs matplotlib)")
     lo.add_argument("--markdown", help="write the table to this file")
+    lo.add_argument(
+        "--live",
+        nargs="?",
+        const=DEFAULT_LIVE_ADDRESS,
+        metavar="HOST:PORT",
+        help=f"serve the vision run to Foxglove while it runs (default {DEFAULT_LIVE_ADDRESS}; "
+        "needs pip install '.[live]')",
+    )
+    lo.add_argument(
+        "--live-speed",
+        type=float,
+        default=1.0,
+        help="simulated s per wall-clock s with --live (1: real time, inf: unpaced)",
+    )
+    lo.add_argument(
+        "--live-wait",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="with --live, wait up to S s for a Foxglove client before the vision run (0: no)",
+    )
+    lo.add_argument("--live-format", choices=("jpeg", "png"), default="jpeg")
     lo.set_defaults(func=_cmd_loop)
     return p
 

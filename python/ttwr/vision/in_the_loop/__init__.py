@@ -3,7 +3,8 @@
 The loop (:mod:`.loop`), its plant protocol (:mod:`.plant`), settings (:mod:`.config`),
 latency compensation (:mod:`.predictor`), camera placement (:mod:`.camera_placement`), metrics
 (:mod:`.loop_metrics`), the comparison with perfect feedback (:mod:`.compare`) and its figure
-(:mod:`.loop_figures`). Every public name is importable from here.
+(:mod:`.loop_figures`), and its live view in Foxglove (:mod:`.live`, :mod:`.live_options`,
+:mod:`.live_messages`). Every public name is importable from here.
 
 The default controller is ``fldc``: with the paper's gains, ``rafldc``/``rafldc-sat`` *sampled*
 at 33 ms diverge within ~0.1 s even with perfect state feedback (ERRATA), while FLDC sampled at
@@ -16,6 +17,8 @@ from .camera_placement import auto_camera, frame_camera
 from .compare import LoopComparison, compare_feedback
 from .config import LoopConfig
 from .estimated import EstimatingPlant, run_loop_estimated
+from .live import LoopLive
+from .live_options import DEFAULT_LIVE_ADDRESS, LiveOptions
 from .loop import LoopTrace, odometry_step, run_loop
 from .loop_figures import comparison_figure
 from .loop_metrics import ErrorStats, LoopMetrics, error_stats
@@ -32,12 +35,15 @@ from .predictor import LatencyPredictor
 
 __all__ = [
     "DEFAULT_CONTROLLER",
+    "DEFAULT_LIVE_ADDRESS",
     "ControlOutputLike",
     "ErrorStats",
     "EstimatingPlant",
     "LatencyPredictor",
+    "LiveOptions",
     "LoopComparison",
     "LoopConfig",
+    "LoopLive",
     "LoopMetrics",
     "LoopTrace",
     "ReferenceFn",

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -18,6 +18,10 @@ from .loop import LoopTrace, run_loop
 from .loop_figures import comparison_figure
 from .loop_metrics import LoopMetrics, error_stats, tracking_reference
 from .plant import FloatArray, ReferenceFn, VisionPlant
+
+if TYPE_CHECKING:
+    from .live import LoopLive
+    from .live_options import LiveOptions
 
 __all__ = ["LoopComparison", "compare_feedback"]
 
@@ -71,20 +75,40 @@ def compare_feedback(
     make_stepper: Callable[[], VisionPlant],
     cfg: LoopConfig | None = None,
     reference_fn: ReferenceFn | None = None,
+    live: bool | str | LiveOptions | LoopLive | None = None,
 ) -> LoopComparison:
     """Run perfect feedback, then vision feedback, and tabulate tracking and estimation errors.
 
     The tracking errors are against ``reference_fn``, by default the plant's ``reference``.
     Without ``cfg.camera`` a straight-down camera is placed to see the initial state, the
     reference over the run and the perfect-feedback trajectory.
+
+    ``live`` (as :func:`~.loop.run_loop`'s) serves the vision run, the camera loop; the server
+    is bound before the perfect-feedback run, so an address in use fails before any run.
     """
+    from .live import open_live
+
     cfg = cfg or LoopConfig()
+    server, owned = open_live(live)
+    try:
+        return _compare(make_stepper, cfg, reference_fn, server)
+    finally:
+        if owned and server is not None:
+            server.close()
+
+
+def _compare(
+    make_stepper: Callable[[], VisionPlant],
+    cfg: LoopConfig,
+    reference_fn: ReferenceFn | None,
+    live: LoopLive | None,
+) -> LoopComparison:
     st0 = make_stepper()
     reference = "the given reference" if reference_fn is not None else "the plant's reference"
     ref_fn = st0.reference if reference_fn is None else reference_fn
     perfect = run_loop(make_stepper, cfg, "perfect", reference_fn=ref_fn)
     cam = cfg.camera or frame_camera(cfg, st0, perfect, ref_fn)
-    vision = run_loop(make_stepper, cfg, "vision", camera=cam, reference_fn=ref_fn)
+    vision = run_loop(make_stepper, cfg, "vision", camera=cam, reference_fn=ref_fn, live=live)
     pa, va = perfect.arrays(), vision.arrays()
     settle = cfg.settle_start_s
     p_ref = tracking_reference(perfect, ref_fn)

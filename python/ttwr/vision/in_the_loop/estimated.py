@@ -34,6 +34,9 @@ if TYPE_CHECKING:
     from ttwr.scenario import Scenario
     from ttwr.state_estimator import Estimate
 
+    from .live import LoopLive
+    from .live_options import LiveOptions
+
 __all__ = ["EstimatingPlant", "run_loop_estimated"]
 
 
@@ -59,33 +62,55 @@ def run_loop_estimated(
     mode: str = "vision",
     camera: Camera | None = None,
     reference_fn: ReferenceFn | None = None,
+    live: bool | str | LiveOptions | LoopLive | None = None,
 ) -> LoopTrace:
     """Run one closed loop (``mode`` ``"vision"`` or ``"perfect"``) as the module says; the trace
-    as :func:`~.loop.run_loop`'s. Stops early on a controller or plant failure, when the
-    estimator goes blind (no pose fused for its limit) or refuses its input."""
-    from ttwr import TtwrError
-    from ttwr.state_estimator import StateEstimator
+    as :func:`~.loop.run_loop`'s, ``live`` too. Stops early on a controller or plant failure,
+    when the estimator goes blind (no pose fused for its limit) or refuses its input."""
+    from .live import open_live
 
     if mode not in ("vision", "perfect"):
         raise ConfigError(
             f"mode must be 'vision' or 'perfect' through the state estimator, got {mode!r}"
         )
+    server, owned = open_live(live)
+    try:
+        return _run_loop_estimated(make_stepper, cfg, mode, camera, reference_fn, server)
+    finally:
+        if owned and server is not None:
+            server.close()
+
+
+def _run_loop_estimated(
+    make_stepper: Callable[[], EstimatingPlant],
+    cfg: LoopConfig,
+    mode: str,
+    camera: Camera | None,
+    reference_fn: ReferenceFn | None,
+    live: LoopLive | None,
+) -> LoopTrace:
+    from ttwr import TtwrError
+    from ttwr.state_estimator import StateEstimator
+
     st = make_stepper()
     dt = float(st.dt_s)
     period = period_steps(cfg.period_s, dt, "period_s")
     ref_fn = st.reference if reference_fn is None else reference_fn
     trace = LoopTrace(mode)
     state_estimator = StateEstimator(st.scenario)
+    geom = VehicleGeometry.from_params(st.params)
     if mode == "vision":
         cam = camera or cfg.camera
         if cam is None:
             raise ConfigError("vision mode needs a camera")
-        geom = VehicleGeometry.from_params(st.params)
         est_cfg = cfg.estimator or EstimatorConfig(geometry=geom)
         renderer = SceneRenderer(cam, est_cfg.geometry, cfg.render)
         pose_estimator = PoseEstimator(cam, est_cfg)
     in_flight: list[tuple[float, float, FloatArray]] = []  # (arrival, exposure, pose)
-    for _ in range(cfg.frames):
+    tau_latched = np.zeros(2)
+    if live is not None:
+        live.begin(geom)
+    for k in range(cfg.frames):
         t = float(st.t)
         q_true = np.array(st.q, dtype=np.float64)
         trace.frame_t_s.append(t)
@@ -93,9 +118,12 @@ def run_loop_estimated(
         trace.frame_u_true.append(np.array(st.u, dtype=np.float64))
         out: ControlOutputLike | None = None
         if mode == "perfect":
+            if live is not None:
+                live.frame(k, t, q_true, trace.frame_u_true[-1])
             out = st.control(q_true, np.array(st.u, dtype=np.float64))
         else:
-            res = pose_estimator.estimate(renderer.render(q_true), t)
+            image = renderer.render(q_true)
+            res = pose_estimator.estimate(image, t)
             pose = res.pose.as_array() if res.ok and res.pose is not None else None
             if pose is not None:
                 in_flight.append((t + cfg.latency_s, t, pose))
@@ -110,10 +138,15 @@ def run_loop_estimated(
                 # ends as a recorded failure, as in the simulator.
                 trace.frame_q_est.append(None)
                 trace.frame_u_est.append(None)
+                if live is not None:
+                    live.frame(k, t, q_true, trace.frame_u_true[-1], (None, None), image)
                 trace.failure = f"t = {t:.3f} s: estimator: {e}"
                 break
             trace.frame_q_est.append(None if estimate is None else estimate.q)
             trace.frame_u_est.append(None if estimate is None else estimate.u)
+            if live is not None:
+                measured = (trace.frame_q_est[-1], trace.frame_u_est[-1])
+                live.frame(k, t, q_true, trace.frame_u_true[-1], measured, image)
             if estimate is not None and estimate.status == "blind":
                 trace.failure = f"t = {t:.3f} s: estimator blind: no camera pose fused for too long"
                 break
@@ -124,6 +157,11 @@ def run_loop_estimated(
         trace.t_s.append(t)
         trace.q_true.append(q_true)
         trace.q_ref.append(np.asarray(ref_fn(t), dtype=np.float64).ravel()[:4])
+        if out is not None:
+            tau_latched = np.array(out.tau, dtype=np.float64)
+        trace.tau_nm.append(tau_latched)
+        if live is not None:
+            live.control(t, q_true, trace.q_ref[-1], tau_latched, out is not None)
         if out is not None and out.failure:
             trace.failure = str(out.failure)
             break

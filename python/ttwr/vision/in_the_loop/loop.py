@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import cast
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -41,12 +41,19 @@ from .config import LoopConfig
 from .plant import ControlOutputLike, FloatArray, ReferenceFn, VisionPlant
 from .predictor import LatencyPredictor
 
+if TYPE_CHECKING:
+    from .live import LoopLive
+    from .live_options import LiveOptions
+
 __all__ = ["LoopTrace", "odometry_step", "period_steps", "run_loop"]
 
 
 @dataclass
 class LoopTrace:
-    """Samples of one run at the control instants (and the frame instants for estimates)."""
+    """Samples of one run at the control instants (and the frame instants for estimates).
+
+    ``tau_nm`` is the torque latched at each control instant (the previous one, zero at first,
+    where the controller did not run)."""
 
     mode: str
     t_s: list[float] = field(default_factory=list)
@@ -57,6 +64,7 @@ class LoopTrace:
     frame_u_true: list[FloatArray] = field(default_factory=list)
     frame_q_est: list[FloatArray | None] = field(default_factory=list)
     frame_u_est: list[FloatArray | None] = field(default_factory=list)
+    tau_nm: list[FloatArray] = field(default_factory=list)
     dropped_frames: int = 0
     failure: str | None = None
 
@@ -75,6 +83,7 @@ class LoopTrace:
             "frame_u_true": stack(self.frame_u_true, 2),
             "frame_q_est": stack(self.frame_q_est, 4),
             "frame_u_est": stack(self.frame_u_est, 2),
+            "tau_nm": stack(self.tau_nm, 2),
         }
 
 
@@ -93,6 +102,7 @@ def run_loop(
     mode: str = "vision",
     camera: Camera | None = None,
     reference_fn: ReferenceFn | None = None,
+    live: bool | str | LiveOptions | LoopLive | None = None,
 ) -> LoopTrace:
     """Run one closed loop; ``mode`` is ``"vision"``, ``"perfect"`` (state feedback at the
     control instant) or ``"delayed"`` (the true state of the frame instant, i.e. perfect
@@ -102,6 +112,11 @@ def run_loop(
     instant. Stops early on a controller failure (``failure`` of the ``control()`` output) or a
     plant failure (``plant.failure``); ``LoopTrace.failure`` says which. With
     ``cfg.state_estimator`` the loop is :func:`~.estimated.run_loop_estimated`'s.
+
+    ``live`` serves the run to Foxglove while it runs (docs/vision.md, "The camera loop live";
+    needs the ``live`` extra): ``True`` on 127.0.0.1:8765 in real time, an address
+    ``"HOST:PORT"``, :class:`~.live_options.LiveOptions` (pacing, waiting for a viewer) or an
+    open :class:`~.live.LoopLive` (left open). The trace is the same with or without it.
     """
     if mode not in ("vision", "perfect", "delayed"):
         raise ConfigError(f"mode must be 'vision', 'perfect' or 'delayed', got {mode!r}")
@@ -109,7 +124,27 @@ def run_loop(
         from .estimated import EstimatingPlant, run_loop_estimated
 
         factory = cast(Callable[[], EstimatingPlant], make_stepper)
-        return run_loop_estimated(factory, cfg, mode, camera=camera, reference_fn=reference_fn)
+        return run_loop_estimated(
+            factory, cfg, mode, camera=camera, reference_fn=reference_fn, live=live
+        )
+    from .live import open_live
+
+    server, owned = open_live(live)
+    try:
+        return _run_loop(make_stepper, cfg, mode, camera, reference_fn, server)
+    finally:
+        if owned and server is not None:
+            server.close()
+
+
+def _run_loop(
+    make_stepper: Callable[[], VisionPlant],
+    cfg: LoopConfig,
+    mode: str,
+    camera: Camera | None,
+    reference_fn: ReferenceFn | None,
+    live: LoopLive | None,
+) -> LoopTrace:
     st = make_stepper()
     dt = float(st.dt_s)
     ref_fn = st.reference if reference_fn is None else reference_fn
@@ -126,7 +161,10 @@ def run_loop(
         estimator = PoseEstimator(cam, est_cfg)
         vfilter = VelocityFilter(cfg.velocity)
     predictor = LatencyPredictor(st, cfg) if cfg.predict_latency and mode != "perfect" else None
-    for _ in range(cfg.frames):
+    tau_latched = np.zeros(2)
+    if live is not None:
+        live.begin(geom)
+    for k in range(cfg.frames):
         t_frame = float(st.t)
         q_true = np.array(st.q, dtype=np.float64)
         trace.frame_t_s.append(t_frame)
@@ -136,13 +174,18 @@ def run_loop(
         u_meas: FloatArray | None = None
         if mode == "delayed":
             q_meas, u_meas = q_true.copy(), trace.frame_u_true[-1].copy()
-        elif mode == "vision":
-            res = estimator.estimate(renderer.render(q_true), t_frame)
+        image = None
+        if mode == "vision":
+            image = renderer.render(q_true)
+            res = estimator.estimate(image, t_frame)
             q_meas = res.pose.as_array() if res.ok and res.pose is not None else None
             vel = vfilter.update(t_frame, q_meas)
             u_meas = vel.u if vel.valid else np.zeros(2)
             trace.frame_q_est.append(q_meas)
             trace.frame_u_est.append(u_meas if q_meas is not None else None)
+        if live is not None:
+            measured = (trace.frame_q_est[-1], trace.frame_u_est[-1]) if mode == "vision" else None
+            live.frame(k, t_frame, q_true, trace.frame_u_true[-1], measured, image)
         if cfg.encoders and mode != "perfect":
             # Odometry from the encoders bridges the camera's latency, one plant step at a time.
             for _ in range(int(round(latency / dt))):
@@ -174,6 +217,11 @@ def run_loop(
         trace.t_s.append(t_c)
         trace.q_true.append(np.array(st.q, dtype=np.float64))
         trace.q_ref.append(np.asarray(ref_fn(t_c), dtype=np.float64).ravel()[:4])
+        if out is not None:
+            tau_latched = np.array(out.tau, dtype=np.float64)
+        trace.tau_nm.append(tau_latched)
+        if live is not None:
+            live.control(t_c, trace.q_true[-1], trace.q_ref[-1], tau_latched, out is not None)
         if out is not None and out.failure:
             trace.failure = str(out.failure)
             break
