@@ -23,13 +23,10 @@ import cv2
 import numpy as np
 import pytest
 
-pytest.importorskip("foxglove", reason="the live view needs the live extra (foxglove-sdk)")
-pytest.importorskip("websockets")
-
-from foxglove_ws_client import FoxgloveClient  # noqa: E402
-from ttwr.vision import CameraIntrinsics, ConfigError, SceneRenderer, VehicleGeometry  # noqa: E402
-from ttwr.vision.cli import main  # noqa: E402
-from ttwr.vision.in_the_loop import (  # noqa: E402
+from foxglove_ws_client import FoxgloveClient
+from ttwr.vision import CameraIntrinsics, ConfigError, SceneRenderer, VehicleGeometry
+from ttwr.vision.cli import main
+from ttwr.vision.in_the_loop import (
     LiveOptions,
     LoopConfig,
     LoopLive,
@@ -38,7 +35,7 @@ from ttwr.vision.in_the_loop import (  # noqa: E402
     default_stepper_factory,
     run_loop,
 )
-from ttwr.vision.in_the_loop.live_messages import (  # noqa: E402
+from ttwr.vision.in_the_loop.live_messages import (
     CONTROL_TOPIC,
     IMAGE_TOPIC,
     MEASURED_TOPIC,
