@@ -12,10 +12,12 @@ from __future__ import annotations
 import asyncio
 import base64
 import json
+import socket
 import struct
 import threading
 from collections.abc import Iterable
 from typing import Any
+from urllib.parse import urlsplit
 
 import websockets
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
@@ -30,7 +32,9 @@ class FoxgloveClient:
     is advertised) and collects ``(log_time_ns, payload)`` per topic.
 
     ``disconnect_after``: drop the connection (no close handshake) after that many messages.
-    ``stall``: after subscribing, stop reading the socket at all (a client that never reads).
+    ``stall``: after subscribing, stop reading the socket at all (a client that never reads),
+    on a socket with a 4 kB receive buffer (set before connecting, so that the TCP window
+    stays that small): what the server writes then piles up on its side.
     """
 
     def __init__(
@@ -86,8 +90,14 @@ class FoxgloveClient:
             self.error = e
 
     async def _run(self) -> None:
+        sock = None
+        if self.stall:
+            where = urlsplit(self.url)
+            sock = socket.socket()
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+            sock.connect((where.hostname, where.port))
         async with websockets.connect(
-            self.url, subprotocols=[websockets.Subprotocol(SUBPROTOCOL)], max_size=None
+            self.url, subprotocols=[websockets.Subprotocol(SUBPROTOCOL)], max_size=None, sock=sock
         ) as ws:
             assert ws.subprotocol == SUBPROTOCOL, ws.subprotocol
             by_sub: dict[int, str] = {}

@@ -205,8 +205,9 @@ def test_a_client_that_leaves_mid_run_changes_nothing(plain: LoopTrace) -> None:
 
 
 def test_a_client_that_never_reads_does_not_hold_the_run(plain: LoopTrace) -> None:
-    # PNG frames of 320x240 noise are ~150 kB: the run writes far more than the socket buffers
-    # hold, so the server's queue for this client fills and must drop, not wait.
+    # 60 PNG frames of 320x240 noise are ~7 MB, more than the socket buffers hold (the client's
+    # receive window is 4 kB): the rest waits in the server's queue for this client (which drops
+    # its oldest past 1024 messages); the run must not wait for it.
     opts = LiveOptions(**FAST, wait_for_client_s=10.0, image_format="png")
     cfg = LoopConfig(frames=60)
     reference = run_loop(MAKE, cfg, "vision", camera=CAM)
