@@ -51,8 +51,9 @@ def test_the_issue_sweep_runs_one_row_per_run_with_the_summary_metrics() -> None
             assert pd.isna(row["failure"])
         else:
             assert row["failure"] == m["failure"]
-        assert row["0-50/rms_ey"] == m["windows"]["0-50"]["rms_ey"]
-        assert row["0-50/max_abs_tau_cmd_l"] == m["windows"]["0-50"]["max_abs_tau_cmd"][1]
+        # The 30 s runs' windows are paper-case1's 0-50, 25-50, 40-50 fitted to 30 s.
+        assert row["0-30/rms_ey"] == m["windows"]["0-30"]["rms_ey"]
+        assert row["0-30/max_abs_tau_cmd_l"] == m["windows"]["0-30"]["max_abs_tau_cmd"][1]
         assert row["gamma_hat_0"] == m["gamma_hat"][0]
     # The undisturbed runs survive their 30 s.
     calm = df[df["disturbance.amplitude"] == 0.0]
@@ -206,6 +207,7 @@ def test_command_line_runs_resumes_and_plots(
     assert sorted(Path(w).name for w in written) == [
         "hist_rms_ey.png",
         "map_rms_ey.png",
+        "map_rms_ey_latest.png",  # 2 s runs: the widest window 0-2 s, the latest 1.6-2 s
         "map_survived.png",
     ]
     assert all(Path(w).stat().st_size > 5000 for w in written)

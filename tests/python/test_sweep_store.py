@@ -178,7 +178,8 @@ def test_every_part_has_the_one_schema_any_parquet_reader_reads_it(
     assert any(nulls) and not all(nulls)  # some batches have no failure at all
     (schema,) = schemas
     assert schema.field("failure").type == pa.string()
-    assert schema.field("0-50/complete").type == pa.bool_()
+    # 2 s runs: paper-case1's 0-50 window fitted to 0-2.
+    assert schema.field("0-2/complete").type == pa.bool_()
     by_pandas = pd.read_parquet(out / "table")
     assert len(by_pandas) == 12 and set(by_pandas["key"]) == set(df["key"])
     by_dataset = ds.dataset(out / "table", format="parquet").to_table()
@@ -280,10 +281,10 @@ def test_a_table_is_read_by_columns_and_an_unknown_column_is_named(
     pristine: tuple[Path, pd.DataFrame],
 ) -> None:
     out, df = pristine
-    some = read_table(out, columns=["survived", "0-50/rms_ey"])
-    assert list(some.columns) == ["key", "run", "survived", "0-50/rms_ey"]
+    some = read_table(out, columns=["survived", "0-2/rms_ey"])
+    assert list(some.columns) == ["key", "run", "survived", "0-2/rms_ey"]
     pd.testing.assert_frame_equal(some, df[list(some.columns)])
-    with pytest.raises(ttwr.TtwrError, match=r"no columns \['0-50/rms_yy'\]"):
-        read_table(out, columns=["0-50/rms_yy"])
+    with pytest.raises(ttwr.TtwrError, match=r"no columns \['0-2/rms_yy'\]"):
+        read_table(out, columns=["0-2/rms_yy"])
     again = sweep(SPEC, out=out, progress=False, columns=["t_end"])
     assert list(again.columns) == ["key", "run", "t_end"] and again.attrs["reused"] == 12

@@ -19,6 +19,7 @@ from ttwr.names import controller_name, mode_name
 from ttwr.scenario import Scenario, _dumps, _nonfinite
 from ttwr.sweep.axes import Axis
 from ttwr.sweep.paths import get_path, has_path, set_path, unknown_field, with_path
+from ttwr.sweep.windows import fitted_windows
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -211,7 +212,33 @@ class SweepSpec:
             _dumps(data)  # a non-finite `set` value is an error naming its field, once
         except (_ttwr.TtwrError, TypeError) as e:
             raise _error(f"`set`: {_first_line(e)}") from e
+        if not self._sets_windows() and isinstance(data.get("windows"), list):
+            data["windows"] = fitted_windows(data["windows"], self.shortest_duration_s(data))
         return data
+
+    def _sets_windows(self) -> bool:
+        """Whether ``set`` or an axis gives the runs' windows (then they are the user's, kept
+        as written)."""
+        paths = [*(p for p in self.set if isinstance(p, str)), *(a.path for a in self.axes)]
+        return any(_root(p) == "windows" for p in paths)
+
+    def shortest_duration_s(self, base: Mapping[str, Any]) -> float:
+        """The shortest ``duration_s`` of the sweep's runs: the base's (``set`` applied), or the
+        least value of an axis that sweeps it. Every run's windows are fitted to it
+        (:func:`ttwr.sweep.windows.fitted_windows`), so that the runs of a sweep share their
+        windows and every run reaches every window."""
+        given: Any = base.get("duration_s")
+        base_s = float(given) if _is_real(given) else math.inf
+        shortest = base_s
+        for i, axis in enumerate(self.axes):
+            if axis.path != "duration_s":
+                continue
+            # A value that is not a number is left to the run's validation, which names it.
+            values = [float(v) for v in axis.values(self.seed, i) if _is_real(v)]
+            if axis.relative:
+                values = [v * base_s for v in values]
+            shortest = min([shortest, *values])
+        return shortest
 
     def point_count(self) -> int:
         """How many points the axes give (product or zip), known without generating them; a
@@ -361,6 +388,16 @@ def _normalized(text: str, point: Mapping[str, Any]) -> dict[str, Any]:
         return dict(json.loads(_ttwr.normalize_scenario(text)))
     except _ttwr.TtwrError as e:
         raise _ttwr.TtwrError(f"sweep point {_describe(point)}: {e}") from e
+
+
+def _is_real(v: Any) -> bool:
+    """Whether ``v`` is a finite number (not a bool)."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _root(path: str) -> str:
+    """The top-level field of a dotted path (``windows[0][1]`` → ``windows``)."""
+    return path.split(".")[0].split("[")[0]
 
 
 def _first_line(e: BaseException) -> str:
