@@ -182,7 +182,7 @@ def sweep_hist(
 def reached_windows(df: Any, metric: str = "rms_ey") -> list[str]:
     """The windows of the table's ``<window>/<metric>`` columns that some surviving run has a
     value of (a window no run reached, all NaN, gets no figure), in column order."""
-    kept = df.loc[~_failed(df)] if "survived" in df.columns else df
+    kept = df.loc[~_failed(df)]
     names = []
     for c in df.columns:
         window, sep, m = c.rpartition("/")
