@@ -71,6 +71,7 @@ def test_histogram_counts_finite_values_per_group() -> None:
     labels = [t.get_text() for t in legend.get_texts()]
     n_fldc = int(df[df.controller == "fldc"]["0-50/rms_ey"].notna().sum())
     n_rsat = int(df[df.controller == "rafldc-sat"]["0-50/rms_ey"].notna().sum())
+    assert all(float(t).is_integer() for t in ax.get_yticks())  # a count of runs
     assert labels == [
         f"fldc ({n_fldc} runs, 8 failed left out)",
         f"rafldc-sat ({n_rsat} runs, 4 failed left out)",

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from ttwr.plot.sweep_labels import column_quantity
 
@@ -174,6 +175,7 @@ def sweep_hist(
         )
     ax.set_xlabel(q.label)
     ax.set_ylabel("runs")
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # a count: no 0.25 of a run
     ax.set_title(failure_count(df), fontsize="medium")
     ax.legend()
     return fig
