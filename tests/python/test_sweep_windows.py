@@ -30,6 +30,7 @@ def test_windows_past_the_end_are_scaled_onto_the_duration() -> None:
     assert fitted_windows(PAPER, 7.0) == [[0.0, 7.0], [3.5, 7.0], [5.6, 7.0]]
     assert fitted_windows([[0.0, 3.0], [1.0, 3.0]], 1.0) == [[0.0, 1.0], [0.333, 1.0]]
     assert fitted_windows([], 30.0) == []
+    assert fitted_windows(PAPER, 0.0) == PAPER and fitted_windows(PAPER, -1.0) == PAPER
 
 
 def test_a_30_s_sweep_has_windows_of_30_s_and_every_window_column_has_values() -> None:
@@ -80,7 +81,7 @@ def test_the_reported_windows_are_the_widest_and_the_latest_as_ttwr_sim_picks_th
     assert window_label("oops") == "oops"
 
 
-@pytest.mark.parametrize("duration_s", [math.inf, math.nan])
+@pytest.mark.parametrize("duration_s", [math.inf, math.nan, 0.0, -30.0])
 def test_a_duration_that_is_not_a_number_is_left_to_the_core_to_name(duration_s: float) -> None:
     with pytest.raises(Exception, match="duration_s"):
-        SweepSpec(set={"duration_s": duration_s}).base()
+        next(SweepSpec(set={"duration_s": duration_s}).iter_runs())

@@ -22,12 +22,15 @@ def fitted_windows(windows: Sequence[Sequence[float]], duration_s: float) -> lis
     every window ends within the run, else every bound scaled by ``duration_s`` / (the latest
     end), so that the latest window ends with the run and each keeps its place in it (0–50,
     25–50, 40–50 for 30 s: 0–30, 15–30, 24–30: the whole run, its second half, its last fifth).
-    Windows that become equal are kept once (the core refuses a window listed twice)."""
+    Windows that become equal are kept once (the core refuses a window listed twice). A
+    ``duration_s`` that is not positive (or NaN) leaves them as they are."""
     pairs = [[float(w[0]), float(w[1])] for w in windows]
     if not pairs:
         return pairs
     end = max(w[1] for w in pairs)
-    if end <= duration_s or end <= 0.0:
+    # A duration that is not positive is left to the core's validation, which names it
+    # (scaled windows would draw the error onto `windows` instead).
+    if end <= duration_s or end <= 0.0 or not duration_s > 0.0:
         return pairs
     out: list[list[float]] = []
     for start, stop in pairs:
