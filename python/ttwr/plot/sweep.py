@@ -55,7 +55,7 @@ def _failed(df: Any) -> Any:
     """Per row, whether the run did not survive (no ``survived`` column: none is known to)."""
     if "survived" not in df.columns:
         return np.zeros(len(df), dtype=bool)
-    return ~df["survived"].fillna(False).astype(bool).to_numpy()
+    return ~df["survived"].eq(True).to_numpy(dtype=bool)  # a missing value is not a survivor
 
 
 def failure_count(df: Any) -> str:

@@ -391,8 +391,13 @@ def _normalized(text: str, point: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _is_real(v: Any) -> bool:
-    """Whether ``v`` is a finite number (not a bool)."""
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    """Whether ``v`` is a finite number (not a bool; an int too large for a float is not)."""
+    if not isinstance(v, (int, float)) or isinstance(v, bool):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:
+        return False
 
 
 def _root(path: str) -> str:
