@@ -296,18 +296,19 @@ def _failed_result(scenario: str | None, controller: str, mode: str, error: str)
 
 
 class _ProgressBar:
-    """A tqdm progress bar on stderr over the runs, with runs/s and the ETA."""
+    """The progress of :func:`simulate_many` over its runs (:class:`ttwr._progress.Progress`),
+    as the callback the bindings call after each run."""
 
     def __init__(self, total: int):
-        from ttwr.sweep.progress import run_bar
+        from ttwr._progress import Progress
 
-        self._bar = run_bar(total)
+        self._progress = Progress(total, "runs", unit="run")
 
     def __call__(self) -> None:
-        self._bar.update(1)
+        self._progress.step()
 
     def close(self) -> None:
-        self._bar.close()
+        self._progress.close()
 
 
 def read_control_log(

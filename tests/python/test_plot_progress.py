@@ -1,4 +1,5 @@
-"""``plot`` reports each file: a tqdm bar on a terminal, one plain line per file elsewhere."""
+"""ttwr's one progress report: for ``plot``, a tqdm bar on a terminal and one plain line per file
+elsewhere; for runs (sweeps, ``simulate_many``), spaced lines with the rate and a last line."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import sys
 
 import pytest
 
-from ttwr.plot._progress import Progress
+from ttwr._progress import Progress
 
 
 class _Terminal(io.StringIO):
@@ -49,7 +50,7 @@ def test_a_pseudo_terminal_that_reports_no_size_still_shows_the_bar() -> None:
     # would then hide its bar as if it were off-screen
     master, slave = pty.openpty()
     code = (
-        "from ttwr.plot._progress import Progress\n"
+        "from ttwr._progress import Progress\n"
         "with Progress(2, 'drawing') as p:\n"
         "    p.step('/some/folder/one.png')\n"
         "    p.step('/some/folder/two.png')\n"
@@ -80,3 +81,38 @@ def test_a_terminal_without_tqdm_still_gets_plain_lines(monkeypatch: pytest.Monk
         assert not p.is_bar
         p.step("x.mcap")
     assert out.getvalue() == "reading 1/1 x.mcap\n"
+
+
+def test_runs_off_a_terminal_get_spaced_lines_and_a_last_one(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    clock = iter([0.0, 1.0, 6.0, 7.0, 8.0])
+    monkeypatch.setattr("ttwr._progress.time.monotonic", lambda: next(clock))
+    out = io.StringIO()
+    with Progress(10, "sweep", unit="run", initial=2, stream=out, line_every_s=5.0) as p:
+        p.update(2)  # t = 1 s: too soon for a line
+        p.update(2)  # t = 6 s: a line, 4 runs in 6 s
+        p.update(4)  # t = 7 s: too soon
+    lines = out.getvalue().splitlines()
+    assert lines == [
+        "sweep 6/10 (60 %), 0.667 run/s, ETA 6 s",
+        "sweep 10/10 (100 %), 1 run/s",
+    ]
+
+
+def test_disabled_progress_writes_nothing() -> None:
+    out = _Terminal()
+    with Progress(3, "sweep", unit="run", stream=out, enabled=False) as p:
+        assert not p.is_bar
+        p.update(3)
+        p.step("x.png")
+    assert out.getvalue() == ""
+
+
+def test_a_resumed_sweep_starts_its_bar_at_the_runs_done() -> None:
+    out = _Terminal()
+    with Progress(8, "sweep", unit="run", initial=5, stream=out) as p:
+        assert p.is_bar
+        p.update(3)
+    text = out.getvalue()
+    assert "8/8" in text and "run/s" in text

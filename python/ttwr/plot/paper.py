@@ -10,8 +10,8 @@ from typing import Any
 
 from matplotlib.figure import Figure
 
+from ttwr._progress import Progress
 from ttwr.plot import figures
-from ttwr.plot._progress import Progress
 from ttwr.plot._run import view
 from ttwr.plot._style import rank
 from ttwr.result import SimResult
@@ -48,7 +48,7 @@ def load_runs(
 
     logs = [(p, m) for p in sorted(Path(folder).glob("*.mcap")) if (m := _NAME.match(p.name))]
     groups: dict[str, list[SimResult]] = {}
-    with _progress(progress, len(logs), "reading") as step:
+    with Progress(len(logs), "reading", enabled=progress) as bar:
         for p, m in logs:
             key = m["scenario"] if m["mode"] == "continuous" else f"{m['scenario']}__{m['mode']}"
             try:
@@ -57,10 +57,10 @@ def load_runs(
                 if unreadable is None:
                     raise
                 unreadable.append((p, str(e)))
-                step(f"{p.name} (unreadable)")
+                bar.step(f"{p.name} (unreadable)")
                 continue
             groups.setdefault(key, []).append(run)
-            step(p.name)
+            bar.step(p.name)
     for runs in groups.values():
         runs.sort(key=lambda r: rank(view(r).controller))
     return groups
@@ -104,32 +104,13 @@ def paper_figures(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
-    with _progress(progress, len(groups) * len(KINDS), "drawing") as step:
+    with Progress(len(groups) * len(KINDS), "drawing", enabled=progress) as bar:
         for scenario, runs in sorted(groups.items()):
             for kind, make in scenario_figures(scenario, runs).items():
                 p = save(make(), out / f"{scenario}__{kind}.png", dpi=dpi)
                 written.append(p)
-                step(str(p))
+                bar.step(str(p))
     return written
-
-
-class _Steps:
-    """A context manager giving a ``step(item)`` callable: a :class:`Progress`, or nothing."""
-
-    def __init__(self, progress: Progress | None) -> None:
-        self._progress = progress
-
-    def __enter__(self) -> Callable[[str], None]:
-        p = self._progress
-        return p.step if p is not None else (lambda item: None)
-
-    def __exit__(self, *exc: object) -> None:
-        if self._progress is not None:
-            self._progress.close()
-
-
-def _progress(enabled: bool, total: int, what: str) -> _Steps:
-    return _Steps(Progress(total, what) if enabled else None)
 
 
 def save(fig: Any, path: str | os.PathLike[str], dpi: int = 110) -> Path:

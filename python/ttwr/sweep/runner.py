@@ -16,8 +16,8 @@ from typing import Any, TypeVar
 
 import pandas as pd  # type: ignore[import-untyped,unused-ignore]
 
+from ttwr._progress import Progress
 from ttwr.sweep.batch import BatchRun, run_batch
-from ttwr.sweep.progress import progress_bar
 from ttwr.sweep.schema import conform, table_schema
 from ttwr.sweep.sizing import MAX_RUNS, SweepPlan, check_size
 from ttwr.sweep.spec import SweepRun, SweepSpec, as_spec
@@ -110,7 +110,7 @@ def sweep(
             for r in s.iter_runs()
             if r.key not in done and (pilot is None or r.key != pilot.key)
         )
-        with progress_bar(plan.runs, plan.stored, enabled=progress) as bar:
+        with Progress(plan.runs, "sweep", unit="run", initial=plan.stored, enabled=progress) as bar:
             bar.update(len(first_rows))
             if client is None:
                 size = s.batch_size or local_batch_size_for(max(plan.to_run - 1, 0), threads)
