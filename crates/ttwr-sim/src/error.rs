@@ -54,6 +54,16 @@ pub enum SimError {
         /// Why.
         reason: String,
     },
+    /// The live view cannot serve on its address (in use, not this machine's).
+    #[error("{option} {addr}: {reason}")]
+    Live {
+        /// The option, `--live` or `live=`.
+        option: String,
+        /// The address asked for.
+        addr: String,
+        /// Why.
+        reason: String,
+    },
     /// Another run holds the output folder's lock.
     #[error(
         "output folder {} is in use by another ttwr-sim run (its lock file .ttwr-sim.lock is held); wait for that run or choose another --out",

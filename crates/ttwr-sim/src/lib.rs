@@ -18,6 +18,7 @@ pub mod error;
 pub mod folder_lock;
 pub mod interrupt;
 pub mod limits;
+pub mod live;
 pub mod log_reader;
 mod mcap_chunk;
 pub mod mcap_format;

@@ -13,6 +13,7 @@ use ttwr_sim::builtins_reverse::REVERSE_NAMES;
 use ttwr_sim::folder_lock::FolderLock;
 use ttwr_sim::interrupt;
 use ttwr_sim::limits::{self, Limits};
+use ttwr_sim::live::LiveOptions;
 use ttwr_sim::mcap_log::LogCompression;
 use ttwr_sim::runner::{Job, is_unfinished, mcap_path, run_jobs, table, unfinished_summary};
 use ttwr_sim::{ControllerChoice, Mode, SimError};
@@ -69,6 +70,17 @@ enum Command {
         /// Where the run's summary goes (default: next to the log, <log>.summary.json).
         #[arg(long)]
         summary: Option<PathBuf>,
+        /// Serve the run live to the Foxglove app while it goes, on IP:PORT (default
+        /// 127.0.0.1:8765; port 0: any free port, said on stderr). docs/foxglove.md.
+        #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = ttwr_sim::live::DEFAULT_ADDR)]
+        live: Option<String>,
+        /// With --live: times real time (1: real time, 10: ten times faster), or max (unpaced).
+        #[arg(long, value_name = "X", requires = "live")]
+        speed: Option<String>,
+        /// With --live: wait up to this many seconds for a client to subscribe to /ttwr/control
+        /// before the run starts (default 0: start at once).
+        #[arg(long, value_name = "SECONDS", requires = "live", allow_negative_numbers = true)]
+        live_wait: Option<f64>,
     },
     /// Rewrites a log that a killed run left without footer (or with damaged chunks) as a
     /// valid one, keeping every complete chunk.
@@ -171,6 +183,27 @@ fn paper(
     Ok(ExitCode::SUCCESS)
 }
 
+/// The live view's flags of `run`.
+struct LiveFlags {
+    live: Option<String>,
+    speed: Option<String>,
+    live_wait: Option<f64>,
+}
+
+impl LiveFlags {
+    /// The checked options, none without `--live`.
+    fn options(&self) -> Result<Option<LiveOptions>> {
+        let Some(addr) = self.live.as_deref() else { return Ok(None) };
+        let speed = self.speed.as_deref().unwrap_or("1");
+        Ok(Some(LiveOptions::parse(
+            ("--live", addr),
+            ("--speed", speed),
+            ("--live-wait", self.live_wait.unwrap_or(0.0)),
+        )?))
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
 fn run(
     scenario: &str,
     controller: &str,
@@ -179,7 +212,9 @@ fn run(
     compression: &str,
     max_log_bytes: &str,
     summary_path: Option<PathBuf>,
+    live: &LiveFlags,
 ) -> Result<ExitCode> {
+    let live = live.options()?;
     let s = builtins::resolve(scenario)?;
     let controller: ControllerChoice = controller.parse()?;
     let mode: Mode = mode.parse()?;
@@ -189,7 +224,7 @@ fn run(
     let path = out.unwrap_or_else(|| mcap_path(&PathBuf::from("out"), &s.name, controller, mode));
     let folder = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
     let _lock = FolderLock::acquire(folder)?;
-    let job = Job { compression, limits, ..Job::new(s, controller, mode, Some(path.clone())) };
+    let job = Job { compression, limits, live, ..Job::new(s, controller, mode, Some(path.clone())) };
     let bar = progress_bar(1);
     let results = run_jobs(std::slice::from_ref(&job), Some(1), &|| bar.inc(1));
     bar.finish_and_clear();
@@ -327,12 +362,30 @@ fn main() -> ExitCode {
         Command::Paper { out, mode, workers, compression, max_log_bytes } => {
             paper(out, &mode, workers, &compression, &max_log_bytes)
         }
-        Command::Run { scenario, controller, mode, out, compression, max_log_bytes, summary } => {
+        Command::Run {
+            scenario,
+            controller,
+            mode,
+            out,
+            compression,
+            max_log_bytes,
+            summary,
+            live,
+            speed,
+            live_wait,
+        } => {
+            let live = LiveFlags { live, speed, live_wait };
             if builtins_ntrailer::NAMES.contains(&scenario.as_str()) {
-                run_chain(&scenario, controller.as_deref(), &mode, out, &compression, summary)
+                if live.live.is_some() {
+                    Err(anyhow::anyhow!(
+                        "invalid --live: {scenario} is an N-trailer scenario, which has no live view yet"
+                    ))
+                } else {
+                    run_chain(&scenario, controller.as_deref(), &mode, out, &compression, summary)
+                }
             } else {
                 let controller = controller.as_deref().unwrap_or("rafldc-sat");
-                run(&scenario, controller, &mode, out, &compression, &max_log_bytes, summary)
+                run(&scenario, controller, &mode, out, &compression, &max_log_bytes, summary, &live)
             }
         }
         Command::Recover { file, out } => done(recover(&file, out)),

@@ -27,7 +27,7 @@ pub use threaded::ThreadedMcapSink;
 use crate::atomic;
 use crate::control_message::{self, FIELDS};
 use crate::error::SimError;
-use crate::mcap_write::McapWriter;
+use crate::mcap_write::{McapWriter, MessageTee};
 use crate::record::{EstimateRecord, LoopRecord, SampleRecord, Sink};
 use crate::sim::Simulation;
 use crate::summary::Summary;
@@ -276,7 +276,21 @@ impl McapSink<LogFile> {
         sim: &Simulation<F>,
         compression: LogCompression,
     ) -> Result<Self, SimError> {
-        let (mut sink, placement) = create_log(path, |w| Self::with_compression(w, sim, compression))?;
+        Self::create_with_tee(path, sim, compression, None)
+    }
+
+    /// As [`McapSink::create`], every channel and message also handed to `tee`
+    /// ([`McapSink::with_tee`]).
+    ///
+    /// # Errors
+    /// I/O and MCAP errors.
+    pub fn create_with_tee<F: FlatOutput<f64> + Clone>(
+        path: &Path,
+        sim: &Simulation<F>,
+        compression: LogCompression,
+        tee: Option<Box<dyn MessageTee>>,
+    ) -> Result<Self, SimError> {
+        let (mut sink, placement) = create_log(path, |w| Self::with_tee(w, sim, compression, tee))?;
         sink.placement = Some(placement);
         Ok(sink)
     }
@@ -321,7 +335,24 @@ impl<W: Write> McapSink<W> {
         sim: &Simulation<F>,
         compression: LogCompression,
     ) -> Result<Self, SimError> {
+        Self::with_tee(w, sim, compression, None)
+    }
+
+    /// As [`McapSink::with_compression`], the writer also handing every channel and message to
+    /// `tee` ([`McapWriter::set_tee`]; the live view): the same bytes either way.
+    ///
+    /// # Errors
+    /// MCAP and JSON errors.
+    pub fn with_tee<F: FlatOutput<f64> + Clone>(
+        w: W,
+        sim: &Simulation<F>,
+        compression: LogCompression,
+        tee: Option<Box<dyn MessageTee>>,
+    ) -> Result<Self, SimError> {
         let mut writer = McapWriter::new(w, compression, LIBRARY)?;
+        if let Some(tee) = tee {
+            writer.set_tee(tee);
+        }
         let control_schema = writer.add_schema(
             control_message::SCHEMA_NAME,
             "protobuf",

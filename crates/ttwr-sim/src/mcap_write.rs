@@ -38,6 +38,30 @@ const MESSAGE_PREFIX: usize = 1 + 8 + 2 + 4 + 8 + 8;
 /// The chunk size at which a chunk is finished: its uncompressed records \[bytes\].
 pub const CHUNK_BYTES: usize = 512 << 10;
 
+/// Where a writer also hands every channel and message it writes, as written: the one way a
+/// second consumer (the live view, [`crate::live`]) sees the log's very schemas and bytes,
+/// without encoding anything again. Calls come in the file's order, on the writer's thread; a
+/// tee cannot fail the log (it has no error to return), so whatever it does, the file is the
+/// same with or without it.
+pub trait MessageTee: Send {
+    /// A channel was added: its id in the log, topic, message encoding, and its schema (name,
+    /// encoding, data) unless it has none.
+    fn channel(&mut self, id: u16, topic: &str, message_encoding: &str, schema: Option<TeeSchema<'_>>);
+    /// A message of channel `channel` was written with this log time \[ns\] and these bytes.
+    fn message(&mut self, channel: u16, log_time_ns: u64, data: &[u8]);
+}
+
+/// A channel's schema as a [`MessageTee`] is given it.
+#[derive(Debug, Clone, Copy)]
+pub struct TeeSchema<'a> {
+    /// The schema's name, e.g. `ttwr.ControlLoop`.
+    pub name: &'a str,
+    /// Its encoding, e.g. `protobuf` or `jsonschema`.
+    pub encoding: &'a str,
+    /// Its data (a descriptor set, a JSON schema).
+    pub data: &'a [u8],
+}
+
 /// A schema as the summary repeats it.
 struct Schema {
     name: String,
@@ -102,6 +126,8 @@ pub struct McapWriter<W: Write> {
     /// An output or codec error happened: the bytes written and the state no longer agree, so
     /// every later call is refused rather than finishing a file that would misstate its content.
     failed: bool,
+    /// Also given every channel and message ([`McapWriter::set_tee`]); none for a plain log.
+    tee: Option<Box<dyn MessageTee>>,
 }
 
 fn put_u16(b: &mut Vec<u8>, v: u16) {
@@ -171,6 +197,7 @@ impl<W: Write> McapWriter<W> {
             metadata_count: 0,
             body: Vec::new(),
             failed: false,
+            tee: None,
         };
         w.emit(MAGIC)?;
         let mut body = std::mem::take(&mut w.body);
@@ -242,6 +269,12 @@ impl<W: Write> McapWriter<W> {
         written
     }
 
+    /// Hands every channel added and every message written from now on to `tee` too. Set it
+    /// before the first channel: a tee set later does not hear of the channels before it.
+    pub fn set_tee(&mut self, tee: Box<dyn MessageTee>) {
+        self.tee = Some(tee);
+    }
+
     /// Adds a schema and writes its record; its id (1, 2, …).
     ///
     /// # Errors
@@ -285,6 +318,11 @@ impl<W: Write> McapWriter<W> {
             index: Vec::new(),
         };
         self.write_data_record(OP_CHANNEL, |b| channel_body(b, id, &channel))?;
+        if let Some(tee) = self.tee.as_mut() {
+            let schema = usize::from(schema_id).checked_sub(1).and_then(|i| self.schemas.get(i));
+            let schema = schema.map(|s| TeeSchema { name: &s.name, encoding: &s.encoding, data: &s.data });
+            tee.channel(id, topic, message_encoding, schema);
+        }
         self.channels.push(channel);
         Ok(id)
     }
@@ -341,6 +379,11 @@ impl<W: Write> McapWriter<W> {
         let len = len as u64;
         if let Some(slot) = self.chunk.get_mut(start + 1..start + 9) {
             slot.copy_from_slice(&len.to_le_bytes());
+        }
+        if let Some(tee) = self.tee.as_mut()
+            && let Some(data) = self.chunk.get(start + MESSAGE_PREFIX..)
+        {
+            tee.message(channel, log_time, data);
         }
         ch.messages += 1;
         ch.index.push((log_time, start as u64));

@@ -10,6 +10,7 @@ use crate::error::SimError;
 use ttwr_core::flat::FlatOutput;
 
 use crate::limits::{self, Limits};
+use crate::live::{LiveOptions, LiveRun};
 use crate::mcap_log::{LogCompression, ThreadedMcapSink};
 use crate::recorder::Recorder;
 use crate::scenario::Scenario;
@@ -35,6 +36,8 @@ pub struct Job {
     pub limits: Limits,
     /// Keep every `record_every`-th plant sample in memory ([`run_job_recorded`]; 1: all).
     pub record_every: u64,
+    /// Serve the run live while it goes ([`crate::live`]); none: no live view.
+    pub live: Option<LiveOptions>,
 }
 
 impl Job {
@@ -48,6 +51,7 @@ impl Job {
             compression: LogCompression::default(),
             limits: Limits::default(),
             record_every: 1,
+            live: None,
         }
     }
 }
@@ -92,13 +96,21 @@ pub fn run_job_sharing(job: &Job, shared: Option<&SharedReference>) -> Result<Su
         }
         None => Simulation::new(&job.scenario, job.controller, job.mode)?,
     };
-    match &job.mcap {
-        Some(path) => {
-            limits::check_log(&job.scenario, job.mode, &job.limits, LOG_LIMIT_OPTION)?;
+    if job.mcap.is_some() {
+        limits::check_log(&job.scenario, job.mode, &job.limits, LOG_LIMIT_OPTION)?;
+    }
+    match (&job.mcap, &job.live) {
+        (mcap, Some(live)) => {
+            let mut run = LiveRun::start(&sim, mcap.as_deref(), job.compression, live)?;
+            let summary = sim.run(&mut run.sink);
+            run.close();
+            summary.map_err(|e| in_log(mcap.as_deref(), e))
+        }
+        (Some(path), None) => {
             let mut sink = ThreadedMcapSink::create(path, &sim, job.compression)?;
             sim.run(&mut sink).map_err(|e| SimError::in_file(path, e))
         }
-        None => sim.run(&mut crate::record::NullSink),
+        (None, None) => sim.run(&mut crate::record::NullSink),
     }
 }
 
@@ -121,7 +133,27 @@ pub fn run_jobs(
 /// As [`run_job`].
 pub fn run_job_recorded(job: &Job) -> Result<(Summary, Recorder), SimError> {
     let sim = Simulation::new(&job.scenario, job.controller, job.mode)?;
-    run_recorded_with(&sim, job.mcap.as_deref(), job.compression, &job.limits, job.record_every)
+    let log = Log { mcap: job.mcap.as_deref(), compression: job.compression, live: job.live.as_ref() };
+    run_recorded_logged(&sim, log, &job.limits, job.record_every)
+}
+
+/// An error of a run that writes `mcap`, naming the file.
+fn in_log(mcap: Option<&Path>, e: SimError) -> SimError {
+    match mcap {
+        Some(path) => SimError::in_file(path, e),
+        None => e,
+    }
+}
+
+/// Where a recorded run's messages go ([`run_recorded_logged`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Log<'a> {
+    /// The MCAP file to write (none: no file).
+    pub mcap: Option<&'a Path>,
+    /// Its chunk compression.
+    pub compression: LogCompression,
+    /// Serve the run live too ([`crate::live`]).
+    pub live: Option<&'a LiveOptions>,
 }
 
 /// Runs `sim` (with any flat output), recording every plant sample in memory and, if `mcap` is
@@ -149,6 +181,20 @@ pub fn run_recorded_with<F: FlatOutput<f64> + Clone>(
     limits: &Limits,
     record_every: u64,
 ) -> Result<(Summary, Recorder), SimError> {
+    run_recorded_logged(sim, Log { mcap, compression, live: None }, limits, record_every)
+}
+
+/// As [`run_recorded_with`], the messages going where `log` says: a file, a live view, both.
+///
+/// # Errors
+/// As [`run_recorded_with`]; [`SimError::Live`] when the live view cannot serve.
+pub fn run_recorded_logged<F: FlatOutput<f64> + Clone>(
+    sim: &Simulation<F>,
+    log: Log<'_>,
+    limits: &Limits,
+    record_every: u64,
+) -> Result<(Summary, Recorder), SimError> {
+    let Log { mcap, compression, live } = log;
     if let Some(signal) = crate::interrupt::requested() {
         return Err(SimError::Interrupted { signal, t_s: None });
     }
@@ -167,12 +213,18 @@ pub fn run_recorded_with<F: FlatOutput<f64> + Clone>(
     // run that fails early must not have reserved gigabytes).
     let rows = usize::try_from(s.steps() / record_every).unwrap_or(0).saturating_add(1).min(1 << 20);
     let mut recorder = Recorder::with_stride(rows, record_every);
-    let summary = match mcap {
-        Some(path) => {
+    let summary = match (mcap, live) {
+        (mcap, Some(live)) => {
+            let mut run = LiveRun::start(sim, mcap, compression, live)?;
+            let summary = sim.run(&mut (&mut run.sink, &mut recorder));
+            run.close();
+            summary.map_err(|e| in_log(mcap, e))?
+        }
+        (Some(path), None) => {
             let mut sink = (ThreadedMcapSink::create(path, sim, compression)?, &mut recorder);
             sim.run(&mut sink).map_err(|e| SimError::in_file(path, e))?
         }
-        None => crate::prefault::run_with_prefault(&mut recorder, |r| sim.run(r))?,
+        (None, None) => crate::prefault::run_with_prefault(&mut recorder, |r| sim.run(r))?,
     };
     Ok((summary, recorder))
 }

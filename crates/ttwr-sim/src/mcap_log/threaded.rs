@@ -78,7 +78,21 @@ impl ThreadedMcapSink {
         sim: &Simulation<F>,
         compression: LogCompression,
     ) -> Result<Self, SimError> {
-        let sink: McapSink<super::LogFile> = McapSink::create(path, sim, compression)?;
+        Self::create_with_tee(path, sim, compression, None)
+    }
+
+    /// As [`ThreadedMcapSink::create`], every channel and message also handed to `tee` (on the
+    /// writer thread; [`McapSink::create_with_tee`]).
+    ///
+    /// # Errors
+    /// I/O and MCAP errors, naming the file.
+    pub fn create_with_tee<F: FlatOutput<f64> + Clone>(
+        path: &Path,
+        sim: &Simulation<F>,
+        compression: LogCompression,
+        tee: Option<Box<dyn crate::mcap_write::MessageTee>>,
+    ) -> Result<Self, SimError> {
+        let sink: McapSink<super::LogFile> = McapSink::create_with_tee(path, sim, compression, tee)?;
         Self::spawn(sink).map_err(|e| SimError::in_file(path, e))
     }
 
