@@ -80,6 +80,7 @@ class _ReadStatusDict(TypedDict):
 
 __all__ = [
     "FIELDS",
+    "LIVE_DEFAULT_ADDR",
     "__version__",
     "StateEstimator",
     "Stepper",
@@ -104,6 +105,8 @@ __all__ = [
 
 FIELDS: list[str]
 """Field names of the ``/ttwr/control`` log message ``ttwr.ControlLoop``, in field-number order."""
+LIVE_DEFAULT_ADDR: str
+"""Where the live view serves with ``live=True``: ``127.0.0.1:8765``."""
 
 __version__: str
 
@@ -146,12 +149,18 @@ def simulate(
     record_every: int = 1,
     max_log_bytes: int | None = None,
     max_memory_bytes: int | None = None,
+    live: str | None = None,
+    speed: str | None = None,
+    live_wait_s: float = 0.0,
 ) -> tuple[str, dict[str, _Array]]:
     """Runs one simulation with the GIL released; returns (summary JSON, columns). With `flat`, a
     Python callable `f(t) -> (x[5], y[5])`, the run tracks it instead of the scenario's
     trajectory (the GIL is taken back for each of its calls). Every `record_every`-th plant
     sample is kept; a run whose log or record would exceed `max_log_bytes` (default 2 GiB) or
-    `max_memory_bytes` (default 1 GiB) is refused before it starts."""
+    `max_memory_bytes` (default 1 GiB) is refused before it starts. With `live` (`IP:PORT`) the
+    run is also served live to Foxglove (docs/foxglove.md) at `speed` times real time (a number
+    as text, default 1; `max`: unpaced), after waiting up to `live_wait_s` for a client to
+    subscribe to `/ttwr/control`."""
 
 def simulate_many(
     runs: Sequence[tuple[str, str, str, str | None]],

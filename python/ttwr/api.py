@@ -112,6 +112,9 @@ def simulate(
     record_every: int = 1,
     max_log_bytes: int | None = None,
     max_memory_bytes: int | None = None,
+    live: str | bool | None = None,
+    speed: float | str = 1.0,
+    live_wait_s: float = 0.0,
 ) -> SimResult:
     """Runs one simulation (GIL released) and returns its :class:`SimResult`.
 
@@ -127,6 +130,13 @@ def simulate(
     log, if any, has every loop). A run whose log or in-memory result would exceed
     ``max_log_bytes`` (default 2 GiB) or ``max_memory_bytes`` (default 1 GiB) is refused before it
     starts, with the estimate.
+
+    ``live``: also serve the run live to Foxglove while it goes (docs/foxglove.md, "Watch a run
+    live"), on ``"IP:PORT"`` (``True``: ``127.0.0.1:8765``; port 0: any free port, said on
+    stderr), through the same Rust code as ``ttwr-sim run --live``: the log's channels, schemas
+    and bytes. ``speed``: times real time (default 1), or ``"max"`` unpaced; ``live_wait_s``:
+    wait up to that long for a client to subscribe to ``/ttwr/control`` before the run starts.
+    The result and the log are the same as without ``live``.
     """
     c, m = controller_name(controller).value, mode_name(mode).value
     s = Scenario.resolve(scenario)
@@ -138,11 +148,31 @@ def simulate(
             None if max_memory_bytes is None else _count(max_memory_bytes, "max_memory_bytes")
         ),
     }
+    kw.update(_live_kw(live, speed, live_wait_s))
     if isinstance(trajectory, FlatFunction):
         return _result(*_ttwr.simulate(s.to_json(), c, m, path, flat=trajectory, **kw))
     if trajectory is not None:
         s = s.replace(trajectory=trajectory.spec())
     return _result(*_ttwr.simulate(s.to_json(), c, m, path, **kw))
+
+
+def _live_kw(live: str | bool | None, speed: float | str, live_wait_s: float) -> dict[str, Any]:
+    """The live view's keywords of ``_ttwr.simulate`` (none without ``live``); the values are
+    checked in Rust, which names the keyword of a bad one."""
+    if live is None or live is False:
+        return {}
+    if live is True:
+        addr = str(_ttwr.LIVE_DEFAULT_ADDR)
+    elif isinstance(live, str):
+        addr = live
+    else:
+        raise TypeError(f"live must be an address 'IP:PORT' or True, not {type(live).__name__}")
+    if isinstance(speed, bool) or not isinstance(speed, (int, float, str)):
+        raise TypeError(f"speed must be a number or 'max', not {type(speed).__name__}")
+    if isinstance(live_wait_s, bool) or not isinstance(live_wait_s, (int, float)):
+        kind = type(live_wait_s).__name__
+        raise TypeError(f"live_wait_s must be a number of seconds, not {kind}")
+    return {"live": addr, "speed": str(speed), "live_wait_s": float(live_wait_s)}
 
 
 def _count(v: Any, name: str) -> int:

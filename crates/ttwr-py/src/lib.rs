@@ -17,6 +17,7 @@ use ttwr_core::{Configuration, Velocity};
 use ttwr_sim::builtins;
 use ttwr_sim::control_message::FIELDS;
 use ttwr_sim::limits::Limits;
+use ttwr_sim::live::LiveOptions;
 use ttwr_sim::recorder::Recorder;
 use ttwr_sim::runner::{Job, parallel_map_polled, run_job_recorded};
 use ttwr_sim::scenario::{ControllerSpec, Scenario, TrajectorySpec};
@@ -137,9 +138,12 @@ fn limits(max_log_bytes: Option<u64>, max_memory_bytes: Option<u64>) -> Limits {
 /// Python callable `f(t) -> (x[5], y[5])`, the run tracks it instead of the scenario's
 /// trajectory (the GIL is taken back for each of its calls). Every `record_every`-th plant
 /// sample is kept; a run whose log or record would exceed `max_log_bytes` (default 2 GiB) or
-/// `max_memory_bytes` (default 1 GiB) is refused before it starts.
+/// `max_memory_bytes` (default 1 GiB) is refused before it starts. With `live` (`IP:PORT`) the
+/// run is also served live to Foxglove while it goes (`ttwr_sim::live`): at `speed` times real
+/// time (default 1; `max`: unpaced), after waiting up to `live_wait_s` for a client to
+/// subscribe to `/ttwr/control`.
 #[pyfunction]
-#[pyo3(signature = (scenario_json, controller, mode, mcap=None, flat=None, record_every=1, max_log_bytes=None, max_memory_bytes=None))]
+#[pyo3(signature = (scenario_json, controller, mode, mcap=None, flat=None, record_every=1, max_log_bytes=None, max_memory_bytes=None, live=None, speed=None, live_wait_s=0.0))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -151,10 +155,25 @@ fn simulate<'py>(
     record_every: u64,
     max_log_bytes: Option<u64>,
     max_memory_bytes: Option<u64>,
+    live: Option<String>,
+    speed: Option<String>,
+    live_wait_s: f64,
 ) -> PyResult<(String, Bound<'py, PyDict>)> {
+    let live = match live {
+        Some(addr) => Some(
+            LiveOptions::parse(
+                ("live=", &addr),
+                ("speed=", speed.as_deref().unwrap_or("1")),
+                ("live_wait_s=", live_wait_s),
+            )
+            .map_err(err)?,
+        ),
+        None => None,
+    };
     let job = Job {
         record_every,
         limits: limits(max_log_bytes, max_memory_bytes),
+        live,
         ..job(scenario_json, controller, mode, mcap)?
     };
     let (summary, recorder) = match flat {
@@ -171,15 +190,13 @@ fn simulate<'py>(
             let flat = PyFlat { f, error: Mutex::new(None) };
             let sim = ttwr_sim::Simulation::with_flat(&job.scenario, job.controller, job.mode, &flat)
                 .map_err(err)?;
-            let r = py.detach(|| {
-                ttwr_sim::runner::run_recorded_with(
-                    &sim,
-                    job.mcap.as_deref(),
-                    job.compression,
-                    &job.limits,
-                    job.record_every,
-                )
-            });
+            let log = ttwr_sim::runner::Log {
+                mcap: job.mcap.as_deref(),
+                compression: job.compression,
+                live: job.live.as_ref(),
+            };
+            let r =
+                py.detach(|| ttwr_sim::runner::run_recorded_logged(&sim, log, &job.limits, job.record_every));
             if let Some(e) = flat.take_error() {
                 return Err(e);
             }
@@ -725,6 +742,7 @@ pub(crate) fn progress_tick(progress: Option<&Py<PyAny>>) {
 fn _ttwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("TtwrError", m.py().get_type::<TtwrError>())?;
     m.add("FIELDS", FIELDS.to_vec())?;
+    m.add("LIVE_DEFAULT_ADDR", ttwr_sim::live::DEFAULT_ADDR)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(builtin_names, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_scenario, m)?)?;
