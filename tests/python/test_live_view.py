@@ -21,6 +21,7 @@ from mcap.reader import make_reader
 import ttwr
 
 websockets_sync = pytest.importorskip("websockets.sync.client")
+websockets_exceptions = pytest.importorskip("websockets.exceptions")
 
 
 def _free_port() -> int:
@@ -91,7 +92,7 @@ def test_a_subscribed_client_gets_every_control_message(tmp_path: Path) -> None:
                     sub_id, log_time = struct.unpack_from("<IQ", frame, 1)
                     assert sub_id == 7
                     received.append((log_time, frame[13:]))
-        except websockets_sync.ConnectionClosed:
+        except websockets_exceptions.ConnectionClosed:
             pass
     runner.join(timeout=60)
     assert not runner.is_alive()

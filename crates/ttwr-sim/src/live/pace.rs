@@ -52,7 +52,9 @@ impl Pacer {
     /// A pacer at `speed`.
     pub(crate) fn new(speed: Speed) -> Self {
         let wall_s_per_ns = match speed {
-            Speed::Times(x) => Some(1e-9 / x),
+            Speed::Times(x) if x.is_finite() && x > 0.0 => Some(1e-9 / x),
+            // Made in code past the parser's check: no pace rather than a wait without end.
+            Speed::Times(_) => None,
             Speed::Max => None,
         };
         Self { wall_s_per_ns, start: None }

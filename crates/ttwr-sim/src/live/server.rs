@@ -156,7 +156,8 @@ impl LiveTee {
             return;
         }
         eprintln!("live: waiting up to {} s for a client to subscribe to {CONTROL_TOPIC}", self.wait_s);
-        let deadline = Instant::now() + Duration::from_secs_f64(self.wait_s);
+        // Options made in code skip the parser's check: a wait that is no duration is none.
+        let deadline = Instant::now() + Duration::try_from_secs_f64(self.wait_s).unwrap_or_default();
         let mut subscribed = lock(&self.shared.control_subscribed);
         while !*subscribed && crate::interrupt::requested().is_none() {
             let left = deadline.saturating_duration_since(Instant::now());
