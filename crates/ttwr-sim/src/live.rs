@@ -19,7 +19,9 @@ use std::path::Path;
 use ttwr_core::flat::FlatOutput;
 
 use crate::error::SimError;
-use crate::mcap_log::{LogCompression, McapSink, ThreadedMcapSink};
+#[cfg(feature = "live")]
+use crate::mcap_log::McapSink;
+use crate::mcap_log::{LogCompression, ThreadedMcapSink};
 use crate::sim::Simulation;
 
 mod pace;

@@ -37,6 +37,7 @@ impl Speed {
 /// Holds messages back until their simulated time, scaled by the speed, has passed since the
 /// first one.
 #[derive(Debug)]
+#[cfg_attr(not(feature = "live"), allow(dead_code))] // only the server paces
 pub(crate) struct Pacer {
     /// Wall-clock seconds per simulated nanosecond; none: unpaced.
     wall_s_per_ns: Option<f64>,
@@ -48,6 +49,7 @@ pub(crate) struct Pacer {
 /// system call each at thousands of messages a second, for no visible difference.
 const MIN_SLEEP: Duration = Duration::from_millis(2);
 
+#[cfg_attr(not(feature = "live"), allow(dead_code))]
 impl Pacer {
     /// A pacer at `speed`.
     pub(crate) fn new(speed: Speed) -> Self {

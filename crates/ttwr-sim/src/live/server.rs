@@ -22,6 +22,9 @@ const CLIENT_BACKLOG: usize = 8192;
 /// before the server closes: the SDK drops a client's queue when it stops.
 const DRAIN: Duration = Duration::from_secs(1);
 
+/// A message kept to be sent again: its channel, bytes and log time \[ns\].
+type Kept = (Arc<RawChannel>, Vec<u8>, u64);
+
 /// What the server's listener and the tee share.
 #[derive(Default)]
 struct Shared {
@@ -30,7 +33,7 @@ struct Shared {
     subscribed: Condvar,
     /// The scene's channel and its message (with log time), sent again to each client that
     /// subscribes after it went out: the scene is written once, at the start of the log.
-    scene: Mutex<Option<(Arc<RawChannel>, Vec<u8>, u64)>>,
+    scene: Mutex<Option<Kept>>,
 }
 
 /// A lock, whether or not another thread panicked holding it (the data are plain values).
