@@ -101,7 +101,7 @@ impl LiveServer {
         })
     }
 
-    /// Stops the server: clients still connected first get [`DRAIN`] to receive what is queued
+    /// Stops the server: clients still connected first get 1 s to receive what is queued
     /// for them; with none connected it stops at once.
     pub fn close(mut self) {
         self.stop();
