@@ -207,6 +207,40 @@ fn a_client_leaving_mid_run_changes_nothing() {
     assert_same_run(dir.path(), "plain", "live");
 }
 
+/// A client that subscribes to everything and then reads nothing, at `--speed max`: the SDK
+/// drops what it cannot take, the run ends in seconds (not when the client goes), and the log
+/// and summary are the ones of a run without `--live`.
+#[test]
+fn a_client_that_stops_reading_does_not_hold_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let (mut child, addr, stderr) = start_live(
+        dir.path(),
+        "live.mcap",
+        &["--live", "127.0.0.1:0", "--speed", "max", "--live-wait", "60"],
+    );
+    let addr = addr.recv_timeout(Duration::from_secs(60)).expect("the server says its address");
+    let mut ws = connect(&addr);
+    let topics = ["/scene", "/tf", "/ttwr/control"];
+    let ids = advertised(&mut ws, &topics);
+    subscribe(&mut ws, &ids, &topics);
+    let started = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed() > Duration::from_secs(30) {
+            child.kill().unwrap();
+            panic!("the run waited for a client that reads nothing");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(status.success(), "{}", stderr.join().unwrap());
+    drop(ws);
+    let (plain, _, plain_err) = start_live(dir.path(), "plain.mcap", &[]);
+    assert!(wait_ok(plain), "{}", plain_err.join().unwrap());
+    assert_same_run(dir.path(), "plain", "live");
+}
+
 /// An address already in use: one error line naming `--live` and the address, a failing exit
 /// code, and neither log nor summary written.
 #[test]

@@ -22,6 +22,10 @@ const CLIENT_BACKLOG: usize = 8192;
 /// before the server closes: the SDK drops a client's queue when it stops.
 const DRAIN: Duration = Duration::from_secs(1);
 
+/// How long the run waits for the server to close its connections: a client that stops
+/// reading would otherwise hold the run until it goes away.
+const CLOSE: Duration = Duration::from_secs(2);
+
 /// A message kept to be sent again: its channel, bytes and log time \[ns\].
 type Kept = (Arc<RawChannel>, Vec<u8>, u64);
 
@@ -112,7 +116,21 @@ impl LiveServer {
         if handle.client_count() > 0 {
             std::thread::sleep(DRAIN);
         }
-        handle.stop().wait_blocking();
+        // The SDK's stop sends each client a close frame and waits for it to go out, which never
+        // happens for a client that stopped reading (its socket is full): the wait is on a
+        // thread of its own, and the run waits for it at most CLOSE.
+        let shutdown = handle.stop();
+        let (done, stopped) = std::sync::mpsc::channel();
+        let waiter = std::thread::Builder::new().name("ttwr-live-close".to_owned()).spawn(move || {
+            shutdown.wait_blocking();
+            let _ = done.send(());
+        });
+        if waiter.is_ok() && stopped.recv_timeout(CLOSE).is_err() {
+            eprintln!(
+                "live: a client did not take the server's close within {} s; left to the system",
+                CLOSE.as_secs()
+            );
+        }
     }
 }
 
