@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every cargo-fuzz target of fuzz/ for SECONDS each (default 60) on the nightly toolchain,
 # growing the committed corpus fuzz/corpus/<target>, and prints each target's number of runs.
-# Needs `cargo install cargo-fuzz` and a nightly toolchain; scripts/test.sh does not run it.
+# Needs `cargo install --locked cargo-fuzz` and a nightly toolchain; scripts/test.sh does not
+# run it.
 # Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
 set -euo pipefail
 cd "$(dirname "$0")/../fuzz"

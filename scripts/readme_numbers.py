@@ -16,9 +16,9 @@ Each regenerated block sits in the README between ``<!-- readme_numbers: NAME --
 - ``log-size``: the size of the paper-ideal FLDC continuous log with zstd, LZ4 and none.
 
 The binary is ``--sim``, else ``target/release/ttwr-sim`` (``cargo build --release -p
-ttwr-sim``) if it exists, else ``ttwr-sim`` on PATH (``cargo install --path crates/ttwr-sim``).
-Numbers that take minutes (benchmarks, the margin sweep, the camera) are not here: the README
-names the command that regenerates each.
+ttwr-sim``) if it exists, else ``ttwr-sim`` on PATH (``cargo install --locked --path
+crates/ttwr-sim``). Numbers that take minutes (benchmarks, the margin sweep, the camera) are not
+here: the README names the command that regenerates each.
 """
 
 from __future__ import annotations
@@ -116,7 +116,8 @@ def regenerate(sim: Path) -> dict[str, str]:
     """Every README block, by name, from fresh runs of `sim` in a scratch folder."""
     if not sim.is_file():
         raise FileNotFoundError(
-            f"{sim}: no ttwr-sim binary (cargo install --path crates/ttwr-sim, or --sim PATH)"
+            f"{sim}: no ttwr-sim binary "
+            "(cargo install --locked --path crates/ttwr-sim, or --sim PATH)"
         )
     with tempfile.TemporaryDirectory(prefix="readme-numbers-") as tmp:
         scratch = Path(tmp)
