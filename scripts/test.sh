@@ -8,12 +8,14 @@ step() { printf '\n==> %s\n' "$*"; }
 
 # A fresh run writes about 3.5 GB (Rust build folders 2.1 GB, the venv 0.9 GB, rustup targets):
 # say so up front, since a full disk otherwise shows up minutes later as a failed compile.
-# What the tracked files are before the run: the run must leave them so (checked at the end).
-tracked_state() { git diff HEAD 2>/dev/null | sha256sum; git status --porcelain --untracked-files=no 2>/dev/null; }
+# What the checkout is before the run (tracked files' contents, and every untracked file that
+# .gitignore does not cover): the run must leave it so (checked at the end), so that a fresh
+# clone stays clean and every output the run writes is ignored.
+repo_state() { git diff HEAD 2>/dev/null | sha256sum; git status --porcelain --untracked-files=all 2>/dev/null; }
 in_git=false
 if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then
   in_git=true
-  tracked_before=$(tracked_state)
+  state_before=$(repo_state)
 fi
 
 step "Disk space"
@@ -74,17 +76,21 @@ ruff format --check python tests/python benches/python benches/peers examples
 step "mypy --strict (the Python package)"
 python -m mypy --strict python/ttwr
 
+step "Wheel (abi3) and sdist into dist/; the wheel in a fresh venv without Rust runs the README example"
+scripts/wheel_check.sh
+
 step "pytest (API, parity with the binary, MCAP read back, figures, stub, README, vision)"
 python -m pytest tests/python
 
 step "Disk used by this run's build folders"
 du -sh target tests/embedded/target fuzz/target .venv 2>/dev/null || true
 
-step "The run changed no tracked file"
+step "The run changed no tracked file and left no file that .gitignore does not cover"
 if $in_git; then
-  if [ "$(tracked_state)" != "$tracked_before" ]; then
-    echo "error: the test command changed tracked files (a stale lock file or a generated file?):" >&2
-    git status --porcelain --untracked-files=no >&2
+  state_after=$(repo_state)
+  if [ "$state_after" != "$state_before" ]; then
+    echo "error: the test command changed tracked files or left unignored ones (a stale lock file, a generated file?):" >&2
+    diff <(printf '%s\n' "$state_before") <(printf '%s\n' "$state_after") | grep '^[<>]' >&2 || true
     exit 1
   fi
   echo "none changed"
