@@ -76,6 +76,9 @@ ruff format --check python tests/python benches/python benches/peers examples
 step "mypy --strict (the Python package)"
 python -m mypy --strict python/ttwr
 
+step "Python API reference (pdoc into target/api; a pdoc warning fails)"
+python scripts/api_docs.py
+
 step "Wheel (abi3) and sdist into dist/; the wheel in a fresh venv without Rust runs the README example"
 scripts/wheel_check.sh
 

@@ -11,8 +11,8 @@ live in Rust (`ttwr._ttwr`); this package adapts them to numpy, matplotlib and p
 
 from typing import Any
 
-from ttwr import ntrailer, plot
-from ttwr._ttwr import FIELDS, TtwrError, __version__
+from ttwr import _ttwr, ntrailer, plot
+from ttwr._ttwr import TtwrError
 from ttwr.api import (
     Stepper,
     evaluate,
@@ -31,6 +31,16 @@ from ttwr.scenario import Scenario, builtin_names
 from ttwr.spline import Spline
 from ttwr.state_estimator import Estimate, StateEstimator
 from ttwr.trajectories import Circle, FlatFunction, Lemniscate, Line, PaperPath
+
+# Assigned here rather than imported so that each has a docstring in the API reference
+# (scripts/api_docs.py): pdoc reads a variable's docstring from the module that assigns it.
+FIELDS: list[str] = _ttwr.FIELDS
+"""Field names of the ``/ttwr/control`` log message ``ttwr.ControlLoop``, in field-number order:
+the names that ``read_control_log(path, columns=...)`` takes and a log read back has in
+``SimResult.extra``."""
+
+__version__: str = _ttwr.__version__
+"""The version of ttwr (the package and the Rust core it was built with)."""
 
 __all__ = [
     "FIELDS",
