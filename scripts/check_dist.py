@@ -91,10 +91,15 @@ def main(argv: list[str]) -> int:
     problems: list[str] = []
     wheel = one(dist, "ttwr-*.whl", problems)
     sdist = one(dist, "ttwr-*.tar.gz", problems)
+    try:
+        modules, sources = package_modules(), source_files()
+    except (OSError, subprocess.CalledProcessError) as e:
+        print(f"error: check_dist.py needs a git checkout (git ls-files): {e}", file=sys.stderr)
+        return 1
     if wheel is not None:
-        problems += wheel_problems(wheel, package_modules())
+        problems += wheel_problems(wheel, modules)
     if sdist is not None:
-        problems += sdist_problems(sdist, source_files())
+        problems += sdist_problems(sdist, sources)
     for p in problems:
         print(f"error: {p}", file=sys.stderr)
     if problems:

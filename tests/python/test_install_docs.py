@@ -12,8 +12,9 @@ import re
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-# One command: from `cargo install` up to the end of its line, code span or shell statement.
-CARGO_INSTALL = re.compile(r"cargo\s+install\b[^\n`;|&)\"']*")
+# One command: from `cargo install` up to the end of its line, code span, shell statement or
+# comment (a `--locked` in the comment after a command does not count).
+CARGO_INSTALL = re.compile(r"cargo\s+install\b[^\n`;|&)\"'#]*")
 DOC_GLOBS = ("README.md", "docs/**/*.md", "scripts/*", "examples/**/*", "CONTRIBUTING.md")
 
 
@@ -33,10 +34,12 @@ def test_the_parser_tells_locked_from_unlocked_installs() -> None:
     text = (
         "run `cargo install --path crates/ttwr-sim` first\n"
         "cargo install --locked --path crates/ttwr-sim   # into ~/.cargo/bin\n"
+        "cargo install --path crates/ttwr-sim   # not --locked\n"
         "needs `cargo install cargo-fuzz`; then cargo install --path x --locked\n"
         '"cargo install foo" && cargo  install  bar\n'
     )
     assert unlocked(text) == [
+        "cargo install --path crates/ttwr-sim",
         "cargo install --path crates/ttwr-sim",
         "cargo install cargo-fuzz",
         "cargo install foo",
