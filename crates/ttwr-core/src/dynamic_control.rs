@@ -127,10 +127,10 @@ impl<T: Real> ControllerConfig<T> {
                     return Err(Error::InvalidParameter { name });
                 }
             }
-            if let RobustTerm::BoundaryLayer { phi } = robust {
-                if !positive(phi) {
-                    return Err(Error::InvalidParameter { name: "phi" });
-                }
+            if let RobustTerm::BoundaryLayer { phi } = robust
+                && !positive(phi)
+            {
+                return Err(Error::InvalidParameter { name: "phi" });
             }
         }
         Ok(())
