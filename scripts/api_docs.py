@@ -27,6 +27,7 @@ PUBLIC = (
     "ttwr.plot",
     "ttwr.sweep",
     "ttwr.vision",
+    "ttwr.vision.calibration",
     "ttwr.vision.in_the_loop",
 )
 

@@ -35,6 +35,8 @@ class FoxgloveClient:
     ``stall``: after subscribing, stop reading the socket at all (a client that never reads),
     on a socket with a 4 kB receive buffer (set before connecting, so that the TCP window
     stays that small): what the server writes then piles up on its side.
+    ``connect_timeout_s``: keep trying to connect for that long (a server that starts inside
+    the run being watched is not listening yet).
     """
 
     def __init__(
@@ -43,8 +45,10 @@ class FoxgloveClient:
         topics: Iterable[str],
         disconnect_after: int | None = None,
         stall: bool = False,
+        connect_timeout_s: float = 0.0,
     ) -> None:
         self.url = url
+        self.connect_timeout_s = connect_timeout_s
         self.topics = set(topics)
         self.disconnect_after = disconnect_after
         self.stall = stall
@@ -65,6 +69,12 @@ class FoxgloveClient:
         """Close the connection and wait for the thread."""
         self._stop.set()
         self._thread.join(timeout_s)
+
+    def wait(self, timeout_s: float) -> bool:
+        """Wait for the server to end the connection (the run it serves ended); whether it
+        did within ``timeout_s``."""
+        self._thread.join(timeout_s)
+        return not self._thread.is_alive()
 
     def count(self) -> int:
         """Messages received so far, over every topic."""
@@ -89,6 +99,23 @@ class FoxgloveClient:
         except BaseException as e:  # noqa: BLE001 - reported to the test through .error
             self.error = e
 
+    async def _connect(self, sock: socket.socket | None) -> Any:
+        """The connection, retried on a refused connect until ``connect_timeout_s`` is over."""
+        loop = asyncio.get_running_loop()
+        end = loop.time() + self.connect_timeout_s
+        while True:
+            try:
+                return await websockets.connect(
+                    self.url,
+                    subprotocols=[websockets.Subprotocol(SUBPROTOCOL)],
+                    max_size=None,
+                    sock=sock,
+                )
+            except OSError:
+                if sock is not None or loop.time() > end:
+                    raise
+                await asyncio.sleep(0.05)
+
     async def _run(self) -> None:
         sock = None
         if self.stall:
@@ -96,9 +123,7 @@ class FoxgloveClient:
             sock = socket.socket()
             sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
             sock.connect((where.hostname, where.port))
-        async with websockets.connect(
-            self.url, subprotocols=[websockets.Subprotocol(SUBPROTOCOL)], max_size=None, sock=sock
-        ) as ws:
+        async with await self._connect(sock) as ws:
             assert ws.subprotocol == SUBPROTOCOL, ws.subprotocol
             by_sub: dict[int, str] = {}
             while not self._stop.is_set():

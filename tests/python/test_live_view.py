@@ -6,11 +6,8 @@ log read back with the independent ``mcap`` reader); the result is the same as w
 
 from __future__ import annotations
 
-import json
 import socket
-import struct
 import threading
-import time
 from pathlib import Path
 from typing import Any
 
@@ -19,9 +16,7 @@ import pytest
 from mcap.reader import make_reader
 
 import ttwr
-
-websockets_sync = pytest.importorskip("websockets.sync.client")
-websockets_exceptions = pytest.importorskip("websockets.exceptions")
+from foxglove_ws_client import FoxgloveClient
 
 
 def _free_port() -> int:
@@ -29,20 +24,6 @@ def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return int(s.getsockname()[1])
-
-
-def _connect(uri: str, deadline_s: float) -> Any:
-    """A Foxglove client of ``uri``, retried until the server listens (it starts in the run)."""
-    end = time.monotonic() + deadline_s
-    while True:
-        try:
-            return websockets_sync.connect(
-                uri, subprotocols=["foxglove.sdk.v1"], open_timeout=5, max_size=None
-            )
-        except OSError:
-            if time.monotonic() > end:
-                raise
-            time.sleep(0.05)
 
 
 def _log_messages(path: Path, topic: str) -> list[tuple[int, bytes]]:
@@ -71,29 +52,15 @@ def test_a_subscribed_client_gets_every_control_message(tmp_path: Path) -> None:
 
     runner = threading.Thread(target=run)
     runner.start()
-    received: list[tuple[int, bytes]] = []
-    with _connect(f"ws://127.0.0.1:{port}", 60) as ws:
-        assert ws.subprotocol == "foxglove.sdk.v1"
-        control = None
-        while control is None:
-            msg = json.loads(ws.recv(timeout=30))
-            if msg.get("op") == "advertise":
-                for c in msg["channels"]:
-                    if c["topic"] == "/ttwr/control":
-                        control = c
-        assert control["encoding"] == "protobuf"
-        assert control["schemaName"] == "ttwr.ControlLoop"
-        sub = {"op": "subscribe", "subscriptions": [{"id": 7, "channelId": control["id"]}]}
-        ws.send(json.dumps(sub))
-        try:
-            while True:
-                frame = ws.recv(timeout=30)
-                if isinstance(frame, bytes) and frame[:1] == b"\x01":
-                    sub_id, log_time = struct.unpack_from("<IQ", frame, 1)
-                    assert sub_id == 7
-                    received.append((log_time, frame[13:]))
-        except websockets_exceptions.ConnectionClosed:
-            pass
+    client = FoxgloveClient(
+        f"ws://127.0.0.1:{port}", ["/ttwr/control"], connect_timeout_s=60
+    ).start()
+    assert client.wait(120), "the server did not end the connection after the run"
+    assert client.error is None, client.error
+    control = client.channels["/ttwr/control"]
+    assert control["encoding"] == "protobuf"
+    assert control["schemaName"] == "ttwr.ControlLoop"
+    received = client.messages["/ttwr/control"]
     runner.join(timeout=60)
     assert not runner.is_alive()
     if "error" in out:
