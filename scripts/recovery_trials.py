@@ -91,14 +91,15 @@ def trial(kind: str, sig: str, rng: random.Random) -> Counter[str]:
                 except ttwr.TtwrError:
                     bad = True
                 c["earlier log damaged" if bad else "earlier log replaced by a complete one"] += 1
-            if f.name == "summary.json" or f.suffix not in (".mcap", ".incomplete"):
+            if f.suffix != ".mcap":
                 continue
+            left_by_kill = f.name.endswith(".incomplete.mcap")
             try:
                 r = ttwr.read_mcap(f)
             except ttwr.TtwrError:
-                c["unreadable .incomplete" if f.suffix == ".incomplete" else "unreadable"] += 1
+                c["unreadable .incomplete" if left_by_kill else "unreadable"] += 1
                 continue
-            if f.suffix == ".incomplete":
+            if left_by_kill:
                 c[".incomplete logs"] += 1
                 c["rows recovered from .incomplete"] += len(r)
             elif r.metrics.get("interrupted"):

@@ -1,8 +1,9 @@
 """Outputs that are either complete or absent: every file is written under a temporary name in
-its own folder and renamed into place once complete (``os.replace`` is atomic on one file
-system), so an interrupted or failing run never replaces an earlier complete output with a
-partial one. A stream that ends in an error is kept as ``<stem>.partial<suffix>`` beside the
-earlier output, for inspection, instead of being renamed over it."""
+its own folder (``<stem>.incomplete<suffix>``, the spelling of ``ttwr-sim`` too) and renamed
+into place once complete (``os.replace`` is atomic on one file system), so an interrupted or
+failing run never replaces an earlier complete output with a partial one. A stream that ends in
+an error is kept as ``<stem>.partial<suffix>`` beside the earlier output, for inspection,
+instead of being renamed over it."""
 
 from __future__ import annotations
 

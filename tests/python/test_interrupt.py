@@ -43,7 +43,7 @@ def _start(tmp_path: Path, kind: str) -> subprocess.Popen[str]:
     )
     assert p.stdout is not None and p.stdout.readline().strip() == "start"
     t0 = time.monotonic()
-    while not list(tmp_path.glob("*.incomplete")):
+    while not list(tmp_path.glob("*.incomplete.mcap")):
         assert time.monotonic() - t0 < 30, "no log started"
         time.sleep(0.01)
     time.sleep(0.5)
@@ -73,7 +73,7 @@ def test_sigkill_leaves_recoverable_logs(tmp_path: Path) -> None:
     p = _start(tmp_path, "many")
     p.kill()
     p.communicate(timeout=30)
-    partial = sorted(tmp_path.glob("*.incomplete"))
+    partial = sorted(tmp_path.glob("*.incomplete.mcap"))
     assert len(partial) == 2
     rows = 0
     for q in partial:

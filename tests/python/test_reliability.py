@@ -29,7 +29,7 @@ def test_unsafe_scenario_names_are_refused(name: str, expected: str) -> None:
 
 def test_simulate_many_returns_a_result_per_run_and_keeps_the_good_ones(tmp_path) -> None:  # type: ignore[no-untyped-def]
     s = ttwr.Scenario.builtin("paper-ideal").replace(duration_s=0.5)
-    blocked = tmp_path / "blocked.mcap.incomplete"
+    blocked = tmp_path / "blocked.incomplete.mcap"
     blocked.mkdir()
     runs: list[Any] = [
         (s, "fldc"),
@@ -43,12 +43,12 @@ def test_simulate_many_returns_a_result_per_run_and_keeps_the_good_ones(tmp_path
     assert [r.error is None for r in results] == [True, False, False, False, True]
     assert "unknown scenario" in (results[1].error or "")
     assert "unknown controller `pid`" in (results[2].error or "")
-    assert "blocked.mcap" in (results[3].error or "")
+    assert "blocked.incomplete.mcap: Is a directory" in (results[3].error or "")
     assert results[0].survived and len(results[0]) == 501 and len(results[3]) == 0
     assert not results[2].survived and results[2].failure is not None
     with pytest.raises(ttwr.TtwrError, match="run 1: .*unknown scenario"):
         ttwr.simulate_many(runs, raise_on_error=True)
-    with pytest.raises(ttwr.TtwrError, match="run 0: .*blocked.mcap"):
+    with pytest.raises(ttwr.TtwrError, match="run 0: .*blocked.incomplete.mcap"):
         ttwr.simulate_many(
             [{"scenario": s, "mcap": tmp_path / "blocked.mcap"}], raise_on_error=True
         )

@@ -1,6 +1,8 @@
 //! Outputs that appear whole or not at all: a file is written under a temporary name in its
-//! own folder (`<name>.incomplete`) and renamed into place once complete, so that an
-//! interrupted re-run never replaces an earlier complete output with a partial one.
+//! own folder (`<stem>.incomplete.<ext>`, the Python package's spelling too) and renamed into
+//! place once complete, so that an interrupted re-run never replaces an earlier complete output
+//! with a partial one. The extension stays last so that a tool that opens files by it (Foxglove
+//! for a killed run's `.mcap`) still does.
 
 use std::fs::File;
 use std::io::Write;
@@ -8,14 +10,20 @@ use std::path::{Path, PathBuf};
 
 use crate::error::SimError;
 
-/// Suffix of a file being written.
-pub const INCOMPLETE_SUFFIX: &str = ".incomplete";
+/// The tag of a file being written ([`temp_path`]).
+pub const INCOMPLETE_TAG: &str = "incomplete";
 
-/// The temporary name of `dest` while it is written: `<dest>.incomplete`, same folder.
+/// The temporary name of `dest` while it is written: `<stem>.incomplete.<ext>` (`run.mcap` →
+/// `run.incomplete.mcap`), same folder.
 pub fn temp_path(dest: &Path) -> PathBuf {
-    let mut name = dest.file_name().map(std::ffi::OsStr::to_os_string).unwrap_or_default();
-    name.push(INCOMPLETE_SUFFIX);
-    dest.with_file_name(name)
+    tagged_path(dest, INCOMPLETE_TAG)
+}
+
+/// Whether a file name is a file being written (or left by a killed run): [`temp_path`]'s
+/// spelling, `<stem>.incomplete.<ext>` or `<stem>.incomplete`.
+pub fn is_temp_name(name: &str) -> bool {
+    let tag = format!(".{INCOMPLETE_TAG}");
+    name.ends_with(&tag) || name.contains(&format!("{tag}."))
 }
 
 /// `dest` with `tag` before its extension: `run.mcap` → `run.<tag>.mcap`.
@@ -115,7 +123,12 @@ mod tests {
 
     #[test]
     fn names_and_replacement() {
-        assert_eq!(temp_path(Path::new("o/a.mcap")), Path::new("o/a.mcap.incomplete"));
+        assert_eq!(temp_path(Path::new("o/a.mcap")), Path::new("o/a.incomplete.mcap"));
+        assert_eq!(temp_path(Path::new("o/summary.json")), Path::new("o/summary.incomplete.json"));
+        assert!(is_temp_name("a.incomplete.mcap") && is_temp_name("a.incomplete"));
+        assert!(
+            !is_temp_name("a.mcap") && !is_temp_name("incomplete.mcap") && !is_temp_name("a.partial.mcap")
+        );
         assert_eq!(tagged_path(Path::new("o/a.mcap"), "partial"), Path::new("o/a.partial.mcap"));
         assert_eq!(tagged_path(Path::new("o/a"), "partial"), Path::new("o/a.partial"));
         let dir = std::env::temp_dir().join(format!("ttwr-atomic-{}", std::process::id()));

@@ -52,7 +52,7 @@ pub(crate) const SCENE_UPDATE_SCHEMA: &str = r#"{"title":"foxglove.SceneUpdate",
 
 /// Writes one run to an MCAP file. The writer is finished in [`Sink::end`], and also when the
 /// sink is dropped early, so that a file is always finished and readable. A file made by
-/// [`McapSink::create`] is written as `<path>.incomplete` and renamed to `path` when the run
+/// [`McapSink::create`] is written as `<stem>.incomplete.mcap` and renamed to `path` when the run
 /// ends, or to `<stem>.partial.mcap` when it stops early (an error or a signal), so that a
 /// complete log already at `path` is never replaced by a partial one; a killed process leaves
 /// the `.incomplete` file, which `ttwr-sim recover` rewrites as a valid log.

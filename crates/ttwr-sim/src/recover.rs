@@ -128,9 +128,12 @@ pub fn recover_from<R: Read + Seek, W: Write>(mut source: R, out: W) -> Result<R
     Ok(recovery)
 }
 
-/// Where a recovery of `source` goes by default: `<stem>.recovered.mcap` beside it.
+/// Where a recovery of `source` goes by default: `<stem>.recovered.mcap` beside it, without the
+/// `.incomplete` tag of a killed run's log (`run.incomplete.mcap` → `run.recovered.mcap`).
 pub fn default_output(source: &Path) -> std::path::PathBuf {
     let stem = source.file_stem().map_or_else(|| "log".into(), |s| s.to_string_lossy().into_owned());
+    let tag = format!(".{}", crate::atomic::INCOMPLETE_TAG);
+    let stem = stem.strip_suffix(tag.as_str()).unwrap_or(&stem);
     source.with_file_name(format!("{stem}.recovered.mcap"))
 }
 
@@ -153,5 +156,17 @@ pub fn recover_file(source: &Path, out: &Path) -> Result<Recovery, SimError> {
             let _ = std::fs::remove_file(&tmp);
             Err(e)
         }
+    }
+}
+
+#[cfg(test)]
+mod default_output_tests {
+    use super::default_output;
+    use std::path::Path;
+
+    #[test]
+    fn a_killed_runs_log_recovers_beside_it_without_its_tag() {
+        assert_eq!(default_output(Path::new("o/run.incomplete.mcap")), Path::new("o/run.recovered.mcap"));
+        assert_eq!(default_output(Path::new("o/cut.mcap")), Path::new("o/cut.recovered.mcap"));
     }
 }

@@ -161,7 +161,7 @@ fn snapshot(dir: &std::path::Path) -> std::collections::BTreeMap<String, u32> {
         .map(|e| e.unwrap().path())
         .filter(|p| p.is_file())
         .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), p))
-        .filter(|(n, _)| !n.ends_with(".incomplete") && n != ttwr_sim::folder_lock::LOCK_FILE)
+        .filter(|(n, _)| !ttwr_sim::atomic::is_temp_name(n) && n != ttwr_sim::folder_lock::LOCK_FILE)
         .map(|(n, p)| (n, crc32fast::hash(&std::fs::read(p).unwrap())))
         .collect()
 }
@@ -181,7 +181,7 @@ fn a_second_run_is_refused_and_a_killed_one_damages_nothing(dir: &std::path::Pat
     let incomplete = || {
         std::fs::read_dir(dir)
             .unwrap()
-            .filter(|e| e.as_ref().unwrap().path().to_string_lossy().ends_with(".incomplete"))
+            .filter(|e| ttwr_sim::atomic::is_temp_name(&e.as_ref().unwrap().file_name().to_string_lossy()))
             .count()
     };
     let t0 = std::time::Instant::now();
@@ -201,7 +201,7 @@ fn a_second_run_is_refused_and_a_killed_one_damages_nothing(dir: &std::path::Pat
     let mut recovered = 0;
     for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();
-        if !p.to_string_lossy().ends_with(".incomplete") {
+        if !p.file_name().is_some_and(|n| ttwr_sim::atomic::is_temp_name(&n.to_string_lossy())) {
             continue;
         }
         if let Ok(log) = ttwr_sim::log_reader::read_log_file(&p) {
@@ -279,7 +279,7 @@ fn unsafe_scenario_names_are_refused_and_nothing_is_written_outside_out() {
 fn paper_with_one_blocked_log_writes_every_summary_and_names_the_failed_run() {
     let dir = tempfile::tempdir().unwrap();
     // A folder where one run's temporary log must go: that run cannot write its log.
-    std::fs::create_dir(dir.path().join("paper-ideal__fldc__continuous.mcap.incomplete")).unwrap();
+    std::fs::create_dir(dir.path().join("paper-ideal__fldc__continuous.incomplete.mcap")).unwrap();
     let (ok, out, err) = ttwr_sim(&["paper", "--out", dir.path().to_str().unwrap()]);
     assert!(!ok);
     assert!(err.contains("1 of 24 runs failed") && err.contains("paper-ideal with fldc ("), "{err}");
@@ -293,9 +293,10 @@ fn paper_with_one_blocked_log_writes_every_summary_and_names_the_failed_run() {
     assert_eq!((unfinished[0].scenario.as_str(), unfinished[0].controller.as_str()), ("paper-ideal", "fldc"));
     let logs = std::fs::read_dir(dir.path())
         .unwrap()
-        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "mcap"))
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".mcap") && !ttwr_sim::atomic::is_temp_name(n))
         .count();
-    assert_eq!(logs, 23);
+    assert_eq!(logs, 23, "every log but the blocked one");
 }
 
 #[test]

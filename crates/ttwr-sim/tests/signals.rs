@@ -91,7 +91,7 @@ fn sigint_and_sigterm_finish_the_log_of_run_and_mark_it_interrupted() {
         let log = dir.path().join("long.mcap");
         let child = spawn_long_run(&scenario, &log);
         // After the first chunks (512 KiB uncompressed each) have reached the file.
-        wait_for(dir.path(), ".incomplete", 2_000_000);
+        wait_for(dir.path(), ".incomplete.mcap", 2_000_000);
         signal(&child, sig);
         let (status, err) = finish(child);
         assert_eq!(status, code, "{err}");
@@ -110,7 +110,7 @@ fn sigint_and_sigterm_finish_the_log_of_run_and_mark_it_interrupted() {
         let leftovers: Vec<_> = std::fs::read_dir(dir.path())
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .filter(|n| n.ends_with(".incomplete"))
+            .filter(|n| ttwr_sim::atomic::is_temp_name(n))
             .collect();
         assert!(leftovers.is_empty(), "{leftovers:?}");
     }
@@ -123,7 +123,7 @@ fn sigint_during_paper_writes_the_summary_of_the_runs_so_far() {
     let child = spawn(&["paper", "--out", out, "--workers", "1"]);
     // Once the first log is complete, and the second one is being written.
     wait_for(dir.path(), "__continuous.mcap", 1);
-    wait_for(dir.path(), ".incomplete", 1);
+    wait_for(dir.path(), ".incomplete.mcap", 1);
     signal(&child, "INT");
     let (status, err) = finish(child);
     assert_eq!(status, 130, "{err}");
@@ -145,7 +145,7 @@ fn sigint_during_paper_writes_the_summary_of_the_runs_so_far() {
     for e in std::fs::read_dir(dir.path()).unwrap() {
         let p = e.unwrap().path();
         let name = p.file_name().unwrap().to_string_lossy().into_owned();
-        assert!(!name.ends_with(".incomplete"), "{name} left behind");
+        assert!(!ttwr_sim::atomic::is_temp_name(&name), "{name} left behind");
         if name.ends_with(".mcap") {
             let back = read_log_file(&p).unwrap();
             assert!(back.status.complete, "{name}");
@@ -170,7 +170,7 @@ fn a_second_signal_exits_at_once() {
     let scenario = long_scenario(dir.path());
     let log = dir.path().join("long.mcap");
     let child = spawn_long_run(&scenario, &log);
-    wait_for(dir.path(), ".incomplete", 1);
+    wait_for(dir.path(), ".incomplete.mcap", 1);
     // Stopped, the process receives both signals together when it continues: the second one
     // exits before the log can be finished.
     signal(&child, "STOP");
@@ -179,7 +179,7 @@ fn a_second_signal_exits_at_once() {
     signal(&child, "CONT");
     let (status, err) = finish(child);
     assert!(status == 130 || status == 143, "{status}: {err}");
-    assert!(dir.path().join("long.mcap.incomplete").exists(), "the process left at once");
+    assert!(dir.path().join("long.incomplete.mcap").exists(), "the process left at once");
     assert!(!dir.path().join("long.interrupted.mcap").exists());
 }
 
@@ -223,7 +223,7 @@ fn signals_at_random_times_never_damage_the_earlier_log() {
                 panic!("SIG{sig} after {delay:?} changed the earlier log: {how}");
             }
             let interrupted = dir.path().join("long.interrupted.mcap");
-            let incomplete = dir.path().join("long.mcap.incomplete");
+            let incomplete = dir.path().join("long.incomplete.mcap");
             if *sig == "KILL" {
                 assert_eq!(status, -1, "killed");
                 match read_log_file(&incomplete) {

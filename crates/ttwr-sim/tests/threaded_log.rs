@@ -143,7 +143,7 @@ fn the_cli_writes_zstd_logs_that_read_back() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let back = read_log_file(&log).unwrap();
     assert!(back.status.complete && back.status.rows == 50_001, "{:?}", back.status);
-    assert!(!dir.path().join("ideal.mcap.incomplete").exists());
+    assert!(!dir.path().join("ideal.incomplete.mcap").exists());
 }
 
 /// Stops the run with an error at a sample the 3D view does not draw.

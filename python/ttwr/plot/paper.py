@@ -10,6 +10,7 @@ from typing import Any
 
 from matplotlib.figure import Figure
 
+from ttwr._atomic import incomplete_path
 from ttwr._progress import Progress
 from ttwr.plot import figures
 from ttwr.plot._run import view
@@ -114,11 +115,11 @@ def paper_figures(
 
 
 def save(fig: Any, path: str | os.PathLike[str], dpi: int = 110) -> Path:
-    """Writes ``fig`` to ``path`` through ``<path>.incomplete`` in the same folder, renamed into
-    place once complete: an interrupted run never leaves a partial figure in place of a whole
-    one. The format follows the extension (PNG when there is none)."""
+    """Writes ``fig`` to ``path`` through ``<stem>.incomplete<suffix>`` in the same folder,
+    renamed into place once complete: an interrupted run never leaves a partial figure in place
+    of a whole one. The format follows the extension (PNG when there is none)."""
     p = Path(path)
-    tmp = p.with_name(p.name + ".incomplete")
+    tmp = incomplete_path(p)
     try:
         fig.savefig(tmp, dpi=dpi, format=p.suffix.lstrip(".") or "png")
         os.replace(tmp, p)

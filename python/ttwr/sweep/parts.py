@@ -28,7 +28,9 @@ PART_NAME = re.compile(r"^part-[0-9a-f]{16}\.parquet$")
 """The file name of a part."""
 
 TMP_SUFFIX = ".tmp"
-"""The suffix of a part being written (renamed to its name when whole)."""
+"""The suffix of a part being written (renamed to its name when whole). Not the package's
+``<stem>.incomplete<suffix>`` (``ttwr._atomic``) on purpose: a table folder is read by globbing
+``*.parquet`` (pyarrow.dataset, DuckDB), which must not pick up a part half-written."""
 
 _KEY_COLUMNS = {"key": pa.string(), "run": pa.int64(), "survived": pa.bool_()}
 
