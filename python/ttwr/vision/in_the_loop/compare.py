@@ -86,15 +86,11 @@ def compare_feedback(
     ``live`` (as :func:`~.loop.run_loop`'s) serves the vision run, the camera loop; the server
     is bound before the perfect-feedback run, so an address in use fails before any run.
     """
-    from .live import open_live
+    from .live import serving
 
     cfg = cfg or LoopConfig()
-    server, owned = open_live(live)
-    try:
+    with serving(live) as server:
         return _compare(make_stepper, cfg, reference_fn, server)
-    finally:
-        if owned and server is not None:
-            server.close()
 
 
 def _compare(

@@ -67,18 +67,14 @@ def run_loop_estimated(
     """Run one closed loop (``mode`` ``"vision"`` or ``"perfect"``) as the module says; the trace
     as :func:`~.loop.run_loop`'s, ``live`` too. Stops early on a controller or plant failure,
     when the estimator goes blind (no pose fused for its limit) or refuses its input."""
-    from .live import open_live
+    from .live import serving
 
     if mode not in ("vision", "perfect"):
         raise ConfigError(
             f"mode must be 'vision' or 'perfect' through the state estimator, got {mode!r}"
         )
-    server, owned = open_live(live)
-    try:
+    with serving(live) as server:
         return _run_loop_estimated(make_stepper, cfg, mode, camera, reference_fn, server)
-    finally:
-        if owned and server is not None:
-            server.close()
 
 
 def _run_loop_estimated(

@@ -11,9 +11,11 @@ trace is the same with or without a viewer.
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
@@ -42,7 +44,7 @@ from .plant import FloatArray
 if TYPE_CHECKING:
     import foxglove
 
-__all__ = ["LoopLive", "open_live"]
+__all__ = ["LoopLive", "open_live", "serving"]
 
 _INSTALL = "live= needs foxglove-sdk: pip install '.[live]' (or pip install 'ttwr[live]')"
 
@@ -231,3 +233,16 @@ def open_live(live: bool | str | LiveOptions | LoopLive | None) -> tuple[LoopLiv
         return live, False
     options = live_options(live)
     return (None, False) if options is None else (LoopLive(options), True)
+
+
+@contextlib.contextmanager
+def serving(live: bool | str | LiveOptions | LoopLive | None) -> Iterator[LoopLive | None]:
+    """The server of ``live=`` (:func:`open_live`) for the duration of a ``with`` block, closed
+    at its end when the block opened it (an open :class:`LoopLive` given by the caller stays
+    open)."""
+    server, owned = open_live(live)
+    try:
+        yield server
+    finally:
+        if owned and server is not None:
+            server.close()

@@ -127,14 +127,10 @@ def run_loop(
         return run_loop_estimated(
             factory, cfg, mode, camera=camera, reference_fn=reference_fn, live=live
         )
-    from .live import open_live
+    from .live import serving
 
-    server, owned = open_live(live)
-    try:
+    with serving(live) as server:
         return _run_loop(make_stepper, cfg, mode, camera, reference_fn, server)
-    finally:
-        if owned and server is not None:
-            server.close()
 
 
 def _run_loop(
