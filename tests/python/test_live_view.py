@@ -96,3 +96,44 @@ def test_an_address_in_use_is_one_clear_error() -> None:
         addr = f"127.0.0.1:{taken.getsockname()[1]}"
         with pytest.raises(ttwr.TtwrError, match=f"live= {addr}: address in use"):
             ttwr.simulate("paper-ideal", live=addr)
+
+
+def test_a_run_with_sensors_serves_the_estimator_channels_as_logged(tmp_path: Path) -> None:
+    # The live view serves every channel of the log: with [sensors] also the estimate and the
+    # camera poses, byte for byte as the log has them.
+    port = _free_port()
+    scenario = (
+        ttwr.Scenario.resolve("paper-ideal")
+        .replace(duration_s=2.0)
+        .replace(sensors={"camera": {"latency_s": 0.033}})
+    )
+    log = tmp_path / "sensed.mcap"
+    topics = ["/ttwr/control", "/ttwr/estimate", "/ttwr/camera"]
+    out: dict[str, Any] = {}
+
+    def run() -> None:
+        try:
+            out["result"] = ttwr.simulate(
+                scenario,
+                controller="robust",
+                mode="sampled",
+                mcap=log,
+                live=f"127.0.0.1:{port}",
+                speed=4,
+                live_wait_s=60,
+            )
+        except BaseException as e:  # re-raised by the test
+            out["error"] = e
+
+    runner = threading.Thread(target=run)
+    runner.start()
+    client = FoxgloveClient(f"ws://127.0.0.1:{port}", topics, connect_timeout_s=60).start()
+    assert client.wait(120), "the server did not end the connection after the run"
+    runner.join(timeout=60)
+    assert client.error is None, client.error
+    if "error" in out:
+        raise out["error"]
+    for topic in topics:
+        want = _log_messages(log, topic)
+        assert want, f"the log has no {topic}"
+        assert client.messages[topic] == want, topic
