@@ -51,11 +51,11 @@ pub fn create_temp(dest: &Path) -> Result<(File, PathBuf), SimError> {
 /// Moves the finished temporary file `tmp` to `dest`: its data reach the disk first, so that
 /// `dest` is always either the old file or the new one, whole.
 ///
-/// An earlier file at `dest` is released after the rename, off the caller's thread (Linux): the
-/// rename that replaced a 24 MB log took 12 ms of the writer thread (`strace -T`, the 2-core
-/// machine's ext4), the kernel freeing the old file's pages and blocks, while one onto a new
-/// name took 0.04 ms. Held open across the rename, the old file is freed when a short-lived
-/// thread closes it; the rename itself stays the one atomic step.
+/// An earlier file at `dest` is released after the rename, off the caller's thread (Linux): a
+/// rename over a file makes the kernel free the old file's pages and blocks inside the rename,
+/// which for a log of tens of MB costs the writer thread milliseconds (docs/performance.md,
+/// "Why the log writer is as it is"). Held open across the rename, the old file is freed when a
+/// short-lived thread closes it; the rename itself stays the one atomic step.
 ///
 /// # Errors
 /// I/O errors, naming the file.

@@ -99,7 +99,7 @@ pub(crate) fn stamp(t_ns: u64) -> serde_json::Value {
 
 /// A number as JSON: the shortest decimal that reads back as `v` (zmij, the formatter serde_json
 /// itself uses; `1e-7` where Rust's `Display` writes `0.0000001`, both JSON numbers): with
-/// `Display` the log writer alone took 22 ms instead of 19.5 ms on the 50 s paper-ideal log.
+/// `Display` the log writer is about an eighth slower.
 /// Non-finite values, which JSON cannot hold, become null.
 pub(crate) fn write_number(out: &mut String, v: f64) {
     if v.is_finite() {
@@ -232,8 +232,8 @@ fn path_entity() -> serde_json::Value {
 /// The static scene (`foxglove.SceneUpdate` JSON): the reference path through `path` (world
 /// frame), then `others`. The path's points are written by hand into the serialized scene, as
 /// serde_json writes them (`{"x":…,"y":…,"z":0.0}`, shortest round-trip numbers): as a
-/// `serde_json::Value` each point allocated a map and three keys, and building the scene took
-/// ~2 ms of the simulation thread before a logged 25 ms run could start.
+/// `serde_json::Value` each point allocated a map and three keys, and building the scene held
+/// the simulation thread back before a logged run could start.
 ///
 /// # Errors
 /// JSON errors.
@@ -306,8 +306,7 @@ pub(crate) fn create_log<S>(
     let (file, tmp) = atomic::create_temp(path)?;
     // The buffer gathers the small records; a chunk (hundreds of KiB) is larger and goes to the
     // file without being copied into it: a 1 MiB buffer took each chunk in and copied it out
-    // again (`ttwr-sim run paper-ideal --controller fldc`, 8 runs of each alternated: median
-    // 66.9 ms against 62.9 ms with this one, the same file).
+    // again, a few per cent of a logged run (docs/performance.md).
     match start(BufWriter::with_capacity(64 << 10, WritebackFile::new(file))) {
         Ok(sink) => Ok((sink, Placement { tmp, dest: path.to_owned() })),
         Err(e) => {

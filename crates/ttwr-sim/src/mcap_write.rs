@@ -8,13 +8,10 @@
 //! (a CRC writer, a streaming compressor, a second CRC writer, the chunk sink), each call a few
 //! bytes long, and feeds zstd in pieces, which then compresses from its window buffer. Here a
 //! message is written straight into the chunk (its encoder appends to the chunk's buffer), and
-//! a chunk's bytes are compressed, checksummed and written once each. On the 50 s paper-ideal
-//! FLDC log (50,001 control messages) the writer's work alone went from 26 / 74 / 45 ms to
-//! 22 / 60 / 38 ms uncompressed / LZ4 / zstd, and a logged run on a writer thread from 36 / 98
-//! / 60 ms to 34 / 73 / 49 ms (the `sim` benchmark, both builds alternated three times on the
-//! 2-core dev machine, before the faster number formatting of the 3D view;
-//! `docs/performance.md`). Chunks of 512 KiB, not the 4 MiB of before: with the simulation on
-//! the other core, a build with 4 MiB chunks took 45 / 77 / 57 ms logged.
+//! a chunk's bytes are compressed, checksummed and written once each, which takes a sixth to a
+//! fifth off the writer's work. Chunks are 512 KiB: larger ones made a logged run slower with
+//! the simulation on the other core (the measurements: docs/performance.md, "Why the log
+//! writer is as it is").
 //!
 //! The layout follows the MCAP specification (<https://mcap.dev/spec>): magic, header, schema
 //! and channel records in the data section before the first message that uses them, chunks each

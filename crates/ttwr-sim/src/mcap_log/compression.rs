@@ -4,15 +4,12 @@
 use crate::error::SimError;
 
 /// Chunk compression of a log. zstd at [`LogCompression::ZSTD_LEVEL`] (with
-/// [`LogCompression::ZSTD_HASH_LOG`]) is the default: on the 50 s paper-ideal FLDC log (50,001
-/// control messages, 29.2 MB uncompressed) it gives 24.0 MB against LZ4's 21.5 MB, and a run
-/// logged with it to a new file takes 1.27–1.36× the unlogged run against LZ4's 2.23–2.36×
-/// (`logging_ratio` benchmark, min over the rounds, seven runs (five for LZ4), 2-core dev
-/// machine, 2026-12-15; the writer's work alone, `writer_only_*` of the `sim` benchmark, none / LZ4 /
-/// zstd 13.5–15.9 / 51.2–53.5 / 26.3–27.9 ms). Each chunk goes to the codec in one call, so
-/// what remains is the codec's own speed on the data: zstd at −14 with its smaller table is
-/// about three times as fast as LZ4 at its default level (the codecs alone on those bytes:
-/// 12.4 ms, `zstd_codec_50s/hash_log_11`, against 35 ms, `lz4 -b1`). LZ4 decompresses faster, for a reader that cares.
+/// [`LogCompression::ZSTD_HASH_LOG`]) is the default because it is the fastest to write: each
+/// chunk goes to the codec in one call, so what a logged run pays is the codec's own speed on
+/// the data, and zstd at −14 with its smaller table is about three times as fast as LZ4 on these
+/// messages, for a log about 12 % larger than LZ4's. LZ4 decompresses faster, for a reader that
+/// cares. The measurements behind the choice: docs/performance.md, "Why the log writer is as it
+/// is".
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LogCompression {
     /// Uncompressed chunks.
@@ -26,27 +23,18 @@ pub enum LogCompression {
 }
 
 impl LogCompression {
-    /// The zstd level: −14, one of zstd's negative "fast" levels, chosen for the writer's speed.
-    /// Measured on that log (the writer alone / a logged run on a writer thread / size): with
-    /// the streaming writer of the mcap crate, before this writer, against a 30.8 ms unlogged
-    /// run: −3 60.4 / 71.5 ms / 20.4 MB, −7 47.5 / 59.7 ms / 22.7 MB, −10 38.6 / 49.7 ms /
-    /// 23.9 MB, −14 37.4 / 47.8 ms / 23.8 MB, −20 36.5 / 46.4 ms / 24.2 MB, level 1 87.6 /
-    /// 98.4 ms / 19.1 MB. With this writer (a build per level), against a 24.3 ms unlogged run: −14 35.5 / 47.1 ms
-    /// / 23.8 MB, −30 32.2 / 43.2 ms / 25.3 MB, −100 28.1 / 44.0 ms / 28.0 MB: past −14 the
-    /// logged run barely moves and the log grows.
+    /// The zstd level: −14, one of zstd's negative "fast" levels, chosen for the writer's speed:
+    /// faster levels barely speed a logged run up and grow the log (the levels measured:
+    /// docs/performance.md, "Why the log writer is as it is").
     pub const ZSTD_LEVEL: i32 = -14;
 
     /// The zstd hash table's size, log2 of its entries: 11 (8 KiB), where the level's own is 13
     /// (32 KiB). The match finder looks the table up as it steps through the chunk (every 15
     /// bytes or more at −14), and a smaller table is likely to stay in the L1 cache beside the
     /// chunk streaming through (a reason not measured; the times are); these messages have few
-    /// long matches to lose. Measured on the same 29.2 MB as [`LogCompression::ZSTD_LEVEL`] (the
-    /// uncompressed log cut into 512 KiB pieces, so with the indexes a chunk does not hold) at
-    /// −14, the codec alone (`zstd_codec_50s/*` of the `sim` benchmark, medians, 2-core dev
-    /// machine, 2026-12-15):
-    /// hash log 13 15.8 ms / 23.76 MB, 12 13.7 ms / 23.84 MB, 11 12.4 ms / 23.98 MB, 10 12.3 ms
-    /// / 24.21 MB, 9 11.9 ms / 24.51 MB. 11 takes a fifth off the codec's time for a file 0.9 %
-    /// larger; smaller tables gain little more and cost more size.
+    /// long matches to lose. 11 takes a fifth off the codec's time for a file 0.9 % larger;
+    /// smaller tables gain little more and cost more size (`zstd_codec_50s/*` of the `sim`
+    /// benchmark; the table per size: docs/performance.md, "Why the log writer is as it is").
     pub const ZSTD_HASH_LOG: u32 = 11;
 
     /// A zstd compressor as the log's chunks are compressed with: [`LogCompression::ZSTD_LEVEL`]
