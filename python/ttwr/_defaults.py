@@ -13,7 +13,7 @@ from ttwr import _ttwr
 @cache
 def rust_defaults() -> dict[str, Any]:
     """``_ttwr.defaults()`` parsed: ``vehicle_params``, ``scenario``, ``controllers``,
-    ``modes``. Callers must not mutate it (it is shared)."""
+    ``modes``, ``window_metrics``. Callers must not mutate it (it is shared)."""
     parsed: dict[str, Any] = json.loads(_ttwr.defaults())
     return parsed
 
@@ -31,3 +31,8 @@ def controller_settings() -> dict[str, Any]:
 def paper_trajectory() -> dict[str, Any]:
     """The ``[trajectory]`` table of the ``paper-ideal`` scenario (the paper's path)."""
     return dict(rust_defaults()["scenario"]["trajectory"])
+
+
+def window_metrics() -> tuple[str, ...]:
+    """The metrics of each window of ``summary.json`` (``WindowMetrics::FIELDS``), in order."""
+    return tuple(str(m) for m in rust_defaults()["window_metrics"])

@@ -531,6 +531,7 @@ fn defaults() -> PyResult<String> {
         "scenario": scenario,
         "controllers": controllers,
         "modes": modes,
+        "window_metrics": ttwr_sim::summary::WindowMetrics::FIELDS,
     });
     serde_json::to_string(&doc).map_err(err)
 }

@@ -34,6 +34,25 @@ pub struct WindowMetrics {
     pub complete: bool,
 }
 
+impl WindowMetrics {
+    /// The names of the metrics as `summary.json` writes them, in the struct's order: the one
+    /// list of them (the Python package reads it through `ttwr._ttwr.defaults()`).
+    pub const FIELDS: [&'static str; 12] = [
+        "rms_ex",
+        "max_ex",
+        "rms_ey",
+        "max_ey",
+        "rms_eth1",
+        "max_eth1",
+        "rms_eth0",
+        "max_eth0",
+        "max_abs_tau_cmd",
+        "frac_saturated",
+        "samples",
+        "complete",
+    ];
+}
+
 /// One `summary.json` entry.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
@@ -152,6 +171,33 @@ impl MetricsAccumulator {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_field_list_names_every_serialized_metric_in_order() {
+        let m = super::WindowMetrics {
+            rms_ex: 1.0,
+            max_ex: 2.0,
+            rms_ey: 3.0,
+            max_ey: 4.0,
+            rms_eth1: 5.0,
+            max_eth1: 6.0,
+            rms_eth0: 7.0,
+            max_eth0: 8.0,
+            max_abs_tau_cmd: [9.0, 10.0],
+            frac_saturated: 0.5,
+            samples: 11,
+            complete: true,
+        };
+        let json = serde_json::to_string(&m).unwrap();
+        // serde writes the fields in declaration order: each name appears, after the one before.
+        let mut from = 0;
+        for name in super::WindowMetrics::FIELDS {
+            let at = json[from..].find(&format!("\"{name}\":")).map(|i| i + from);
+            from = at.unwrap_or_else(|| panic!("{name} missing or out of order in {json}"));
+        }
+        let value: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert_eq!(value.as_object().unwrap().len(), super::WindowMetrics::FIELDS.len());
+    }
+
     use super::larger;
 
     #[test]

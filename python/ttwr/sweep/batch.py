@@ -12,22 +12,11 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any, NamedTuple
 
 from ttwr import _ttwr
+from ttwr._defaults import window_metrics
 
-WINDOW_METRICS = (
-    "rms_ex",
-    "max_ex",
-    "rms_ey",
-    "max_ey",
-    "rms_eth1",
-    "max_eth1",
-    "rms_eth0",
-    "max_eth0",
-    "frac_saturated",
-    "samples",
-    "complete",
-)
-"""The scalar metrics of each window of ``summary.json`` (``max_abs_tau_cmd`` adds two
-columns, ``_r`` and ``_l``)."""
+WINDOW_METRICS = tuple(m for m in window_metrics() if m != "max_abs_tau_cmd")
+"""The scalar metrics of each window of ``summary.json``, from the Rust side's one list
+(``max_abs_tau_cmd``, a pair, adds two columns, ``_r`` and ``_l``)."""
 
 
 class BatchRun(NamedTuple):
