@@ -79,15 +79,11 @@ fn recorder_dict<'py>(py: Python<'py>, r: Recorder) -> PyResult<Bound<'py, PyDic
     Ok(d)
 }
 
-/// Names of the built-in scenarios: the paper's case studies, then the reverse-motion ones.
+/// Names of the built-in scenarios: the paper's case studies, the splines, then the
+/// reverse-motion ones (`ttwr_sim::builtins::names`).
 #[pyfunction]
 fn builtin_names() -> Vec<&'static str> {
-    builtins::NAMES
-        .iter()
-        .chain(&ttwr_sim::builtins_spline::SPLINE_NAMES)
-        .chain(ttwr_sim::builtins_reverse::REVERSE_NAMES.iter())
-        .copied()
-        .collect()
+    builtins::names().collect()
 }
 
 /// A built-in scenario as JSON.

@@ -99,15 +99,23 @@ pub fn builtin(name: &str) -> Result<Scenario, SimError> {
     Ok(s)
 }
 
+/// Every built-in single-trailer scenario, in the order `ttwr-sim scenarios` lists them: the
+/// paper's ([`NAMES`]), then the splines, then reverse motion (the N-trailer ones are
+/// [`crate::builtins_ntrailer::NAMES`]). The one registry every list of built-ins reads.
+pub fn names() -> impl Iterator<Item = &'static str> + Clone {
+    NAMES
+        .iter()
+        .chain(&crate::builtins_spline::SPLINE_NAMES)
+        .chain(&crate::builtins_reverse::REVERSE_NAMES)
+        .copied()
+}
+
 /// A built-in name or a path to a TOML file.
 ///
 /// # Errors
 /// [`SimError::UnknownScenario`] for a name that is neither; the TOML and validation errors.
 pub fn resolve(name_or_path: &str) -> Result<Scenario, SimError> {
-    if NAMES.contains(&name_or_path)
-        || crate::builtins_spline::SPLINE_NAMES.contains(&name_or_path)
-        || crate::builtins_reverse::REVERSE_NAMES.contains(&name_or_path)
-    {
+    if names().any(|n| n == name_or_path) {
         return builtin(name_or_path);
     }
     let path = std::path::Path::new(name_or_path);

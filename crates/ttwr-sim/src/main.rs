@@ -9,7 +9,6 @@ use indicatif::{ProgressBar, ProgressStyle};
 use ttwr_sim::atomic;
 use ttwr_sim::builtins::{self, NAMES};
 use ttwr_sim::builtins_ntrailer;
-use ttwr_sim::builtins_reverse::REVERSE_NAMES;
 use ttwr_sim::folder_lock::FolderLock;
 use ttwr_sim::interrupt;
 use ttwr_sim::limits::{self, Limits};
@@ -390,10 +389,7 @@ fn main() -> ExitCode {
         }
         Command::Recover { file, out } => done(recover(&file, out)),
         Command::Scenarios => done(
-            NAMES
-                .iter()
-                .chain(&ttwr_sim::builtins_spline::SPLINE_NAMES)
-                .chain(REVERSE_NAMES.iter())
+            builtins::names()
                 .try_for_each(|name| {
                     let d = builtins::builtin(name).map(|s| s.description).unwrap_or_default();
                     say(&format!("{name:<26} {d}\n"))
