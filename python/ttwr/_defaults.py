@@ -13,7 +13,8 @@ from ttwr import _ttwr
 @cache
 def rust_defaults() -> dict[str, Any]:
     """``_ttwr.defaults()`` parsed: ``vehicle_params``, ``scenario``, ``controllers``,
-    ``modes``, ``window_metrics``. Callers must not mutate it (it is shared)."""
+    ``modes``, ``window_metrics``, ``default_controller``. Callers must not mutate it (it is
+    shared)."""
     parsed: dict[str, Any] = json.loads(_ttwr.defaults())
     return parsed
 
@@ -36,3 +37,8 @@ def paper_trajectory() -> dict[str, Any]:
 def window_metrics() -> tuple[str, ...]:
     """The metrics of each window of ``summary.json`` (``WindowMetrics::FIELDS``), in order."""
     return tuple(str(m) for m in rust_defaults()["window_metrics"])
+
+
+def default_controller() -> str:
+    """The name of the controller of a run that names none (``ControllerChoice::DEFAULT``)."""
+    return str(rust_defaults()["default_controller"])

@@ -233,7 +233,7 @@ def sample_trajectory(
 class Stepper:
     """A plant stepped by hand with a sampled controller fed by your own measurements."""
 
-    def __new__(cls, scenario_json: str, controller: str = "rafldc-sat") -> Stepper: ...
+    def __new__(cls, scenario_json: str, controller: str | None = None) -> Stepper: ...
     @property
     def t(self) -> float:
         """Plant time [s]."""

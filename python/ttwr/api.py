@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ttwr import _ttwr
+from ttwr._defaults import default_controller
 from ttwr.control_step import ControlEvaluation, ReferenceState, StepperControl
 from ttwr.names import Controller, ControllerName, Mode, ModeName, controller_name, mode_name
 from ttwr.params import ControllerSettings, VehicleParams
@@ -28,8 +29,9 @@ ControllerLike = Controller | ControllerName
 ModeLike = Mode | ModeName
 """A control mode: a :class:`Mode` or its name."""
 
-DEFAULT_CONTROLLER = Controller.RAFLDC_SAT
-"""The controller of a run that names none."""
+DEFAULT_CONTROLLER = Controller(default_controller())
+"""The controller of a run that names none (``robust``: the Rust side's
+``ControllerChoice::DEFAULT``, read through ``ttwr._ttwr.defaults()``)."""
 
 DEFAULT_MODE = Mode.CONTINUOUS
 """The mode of a run that names none."""
@@ -499,8 +501,14 @@ class Stepper:
         controller: ControllerLike = DEFAULT_CONTROLLER,
     ):
         c = controller_name(controller).value
+        self._controller = c
         self._scenario = Scenario.resolve(scenario)
         self._inner = _ttwr.Stepper(self._scenario.to_json(), c)
+
+    @property
+    def controller(self) -> str:
+        """The name of the controller that steps the plant (``robust`` unless one was named)."""
+        return self._controller
 
     @property
     def t(self) -> float:

@@ -268,3 +268,14 @@ def test_an_unknown_scenario_lists_every_built_in_and_an_ntrailer_one_says_where
     chain = ttwr.ntrailer.builtin_names()[0]
     with pytest.raises(ttwr.TtwrError, match="N-trailer scenario: run it with ttwr.ntrailer.run"):
         ttwr.simulate(chain)
+
+
+def test_the_default_controller_is_robust_everywhere_and_case1_survives() -> None:
+    from ttwr._defaults import default_controller
+    from ttwr.sweep import SweepSpec
+
+    assert default_controller() == "robust"
+    result = ttwr.simulate("paper-case1")
+    assert result.controller == "robust" and result.survived
+    assert ttwr.Stepper("paper-ideal").controller == "robust"
+    assert SweepSpec(scenario="paper-ideal").controllers == ("robust",)

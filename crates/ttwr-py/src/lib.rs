@@ -528,6 +528,7 @@ fn defaults() -> PyResult<String> {
         "controllers": controllers,
         "modes": modes,
         "window_metrics": ttwr_sim::summary::WindowMetrics::FIELDS,
+        "default_controller": ControllerChoice::DEFAULT.name(),
     });
     serde_json::to_string(&doc).map_err(err)
 }
@@ -550,10 +551,11 @@ struct PyStepper {
 #[pymethods]
 impl PyStepper {
     #[new]
-    #[pyo3(signature = (scenario_json, controller="rafldc-sat"))]
-    fn new(scenario_json: &str, controller: &str) -> PyResult<Self> {
+    #[pyo3(signature = (scenario_json, controller=None))]
+    fn new(scenario_json: &str, controller: Option<&str>) -> PyResult<Self> {
         let scenario = parse_scenario(scenario_json)?;
-        let choice: ControllerChoice = controller.parse().map_err(err)?;
+        let choice: ControllerChoice =
+            controller.map_or(Ok(ControllerChoice::DEFAULT), str::parse).map_err(err)?;
         Ok(Self { inner: ttwr_sim::stepper::Stepper::new(&scenario, choice).map_err(err)? })
     }
 

@@ -30,6 +30,11 @@ impl ControllerChoice {
         ControllerChoice::Robust,
     ];
 
+    /// The controller of a run that names none, on the command line and in Python: `robust`,
+    /// the one that tracks every case study without jackknifing (docs/robust.md). The printed
+    /// controllers are one flag away (`--controller fldc`, ...).
+    pub const DEFAULT: ControllerChoice = ControllerChoice::Robust;
+
     /// The name used on the command line and in logs.
     pub fn name(&self) -> &'static str {
         match self {

@@ -50,7 +50,7 @@ enum Command {
     Run {
         /// Built-in name or path to a TOML scenario.
         scenario: String,
-        /// fldc, rafldc, rafldc-sat or robust (docs/robust.md); default rafldc-sat. An N-trailer
+        /// fldc, rafldc, rafldc-sat or robust (docs/robust.md); default robust. An N-trailer
         /// scenario (ntrailer-*) has one controller, chain-cascade (docs/ntrailer.md).
         #[arg(long)]
         controller: Option<String>,
@@ -383,7 +383,7 @@ fn main() -> ExitCode {
                     run_chain(&scenario, controller.as_deref(), &mode, out, &compression, summary)
                 }
             } else {
-                let controller = controller.as_deref().unwrap_or("rafldc-sat");
+                let controller = controller.as_deref().unwrap_or(ControllerChoice::DEFAULT.name());
                 run(&scenario, controller, &mode, out, &compression, &max_log_bytes, summary, &live)
             }
         }

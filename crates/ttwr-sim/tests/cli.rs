@@ -77,7 +77,8 @@ fn run_a_toml_file_and_reject_bad_input() {
     assert!(!ok && err.contains("unknown mode"), "{err}");
     // a run that fails still writes its log and exits non-zero with the reason
     let failing = dir.path().join("case2.mcap");
-    let (ok, _, err) = ttwr_sim(&["run", "paper-case2", "--out", failing.to_str().unwrap()]);
+    let (ok, _, err) =
+        ttwr_sim(&["run", "paper-case2", "--controller", "rafldc-sat", "--out", failing.to_str().unwrap()]);
     assert!(!ok && err.contains("e_theta1"), "{err}");
     assert!(failing.exists());
     // … and its summary next to it, the same object as an entry of `paper`'s summary.json.
@@ -427,4 +428,21 @@ fn the_default_compression_is_the_libraries_and_every_name_is_used() {
     for (name, in_file) in [("none", ""), ("lz4", "lz4"), ("zstd", "zstd")] {
         assert_eq!(chunk_compressions(&["--compression", name]), [in_file.to_owned()].into(), "{name}");
     }
+}
+
+/// With no `--controller`, `run` uses the default controller, `robust`, which tracks the literal
+/// case 1 to the end where the printed controllers jackknife at the disturbance onset.
+#[test]
+fn run_without_a_controller_flag_runs_robust_and_case1_survives() {
+    assert_eq!(ttwr_sim::ControllerChoice::DEFAULT, ttwr_sim::ControllerChoice::Robust);
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("case1.mcap");
+    let (ok, out, err) = ttwr_sim(&["run", "paper-case1", "--out", log.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(out.lines().any(|l| l.starts_with("paper-case1") && l.contains(" robust ")), "{out}");
+    let summary: ttwr_sim::Summary =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("case1.summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary.controller, "robust");
+    assert!(summary.survived && (summary.t_end - 50.0).abs() < 1e-9, "{summary:?}");
 }

@@ -15,6 +15,7 @@ from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 from ttwr import _ttwr
+from ttwr._defaults import default_controller
 from ttwr.names import controller_name, mode_name
 from ttwr.scenario import Scenario, _dumps, _nonfinite
 from ttwr.sweep.axes import Axis
@@ -85,7 +86,7 @@ class SweepSpec:
     runs per batch (``batch_size``, default: chosen from the sweep's size)."""
 
     scenario: str | Scenario = "paper-case1"
-    controllers: tuple[str, ...] = ("rafldc-sat",)
+    controllers: tuple[str, ...] = (default_controller(),)
     modes: tuple[str, ...] = ("continuous",)
     seed: int = 0
     set: Mapping[str, Any] = dataclasses.field(default_factory=dict)

@@ -20,6 +20,9 @@ metrics is a ``reference_fn(t) -> q_ref`` if given, else the plant's ``reference
 The default controller is ``fldc``: with the paper's gains, ``rafldc``/``rafldc-sat`` *sampled*
 at 33 ms diverge within ~0.1 s even with perfect state feedback (ERRATA), while FLDC sampled at
 33 ms tracks the paper's path (docs/vision.md).
+The package's default elsewhere, ``robust``, is not the default here: it needs the velocity of
+the control instant, which poses differentiated from the camera do not give (it loses the path
+within 2 s); choose it with ``encoders=True`` or ``state_estimator=True``.
 """
 
 from __future__ import annotations
