@@ -123,20 +123,10 @@ fn paper_writes_every_run_and_a_documented_summary() {
         let windows = run["windows"].as_object().unwrap();
         assert_eq!(windows.keys().collect::<Vec<_>>(), ["0-50", "25-50", "40-50"]);
         if let Some(w) = windows["0-50"].as_object() {
-            for key in [
-                "rms_ex",
-                "max_ex",
-                "rms_ey",
-                "max_ey",
-                "rms_eth1",
-                "max_eth1",
-                "rms_eth0",
-                "max_eth0",
-                "max_abs_tau_cmd",
-                "frac_saturated",
-            ] {
+            for key in ttwr_sim::summary::WindowMetrics::FIELDS {
                 assert!(w.contains_key(key), "{key}");
             }
+            assert_eq!(w.len(), ttwr_sim::summary::WindowMetrics::FIELDS.len(), "{w:?}");
         }
         let name = format!(
             "{}__{}__{}.mcap",
