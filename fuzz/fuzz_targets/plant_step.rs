@@ -5,6 +5,8 @@
 use libfuzzer_sys::fuzz_target;
 use nalgebra::Vector2;
 use ttwr_core::Configuration;
+use ttwr_core::kinematics::Trig;
+use ttwr_core::plant::Plant as _;
 use ttwr_sim::builtins::{NAMES, builtin};
 use ttwr_sim::plant::PlantState;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
@@ -26,7 +28,7 @@ fuzz_target!(|data: &[u8]| {
     };
     let (tau, _) = sim.plant().saturate(&Vector2::new(next(), next()));
     let ctx = sim.plant().context(t);
-    let _ = sim.plant().measured_u(&ctx, &state);
+    let _ = sim.plant().measured_u(&ctx, &state, &Trig::new(&state.q));
     if let Ok(s) = sim.hold_step(&ctx, t, &state, &tau) {
         let _ = s.q.norm() + s.nu.norm();
     }
