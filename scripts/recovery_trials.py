@@ -86,7 +86,7 @@ def trial(kind: str, sig: str, rng: random.Random) -> Counter[str]:
             if f.name in before and digest(f) != before[f.name]:
                 # A finished run replaces an earlier log with a complete one of its own.
                 try:
-                    r = ttwr.read_mcap(f)
+                    r = ttwr.read_control_log(f)
                     bad = r.metrics["truncated"] or r.metrics.get("interrupted")
                 except ttwr.TtwrError:
                     bad = True
@@ -95,7 +95,7 @@ def trial(kind: str, sig: str, rng: random.Random) -> Counter[str]:
                 continue
             left_by_kill = f.name.endswith(".incomplete.mcap")
             try:
-                r = ttwr.read_mcap(f)
+                r = ttwr.read_control_log(f)
             except ttwr.TtwrError:
                 c["unreadable .incomplete" if left_by_kill else "unreadable"] += 1
                 continue

@@ -17,7 +17,6 @@ from ttwr.api import (
     Stepper,
     evaluate,
     read_control_log,
-    read_mcap,
     recover_mcap,
     reference,
     simulate,
@@ -25,7 +24,7 @@ from ttwr.api import (
 )
 from ttwr.control_step import ControlEvaluation, ReferenceState, StepperControl
 from ttwr.names import Controller, ControllerName, Mode, ModeName
-from ttwr.params import ControllerSettings, Gains, VehicleParams
+from ttwr.params import ControllerSettings, VehicleParams
 from ttwr.result import SimResult
 from ttwr.scenario import Scenario, builtin_names
 from ttwr.spline import Spline
@@ -51,7 +50,6 @@ __all__ = [
     "ControllerName",
     "ControllerSettings",
     "FlatFunction",
-    "Gains",
     "Lemniscate",
     "Line",
     "Mode",
@@ -72,7 +70,6 @@ __all__ = [
     "ntrailer",
     "plot",
     "read_control_log",
-    "read_mcap",
     "recover_mcap",
     "reference",
     "simulate",

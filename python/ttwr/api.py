@@ -467,11 +467,6 @@ def _field_names(columns: Iterable[str]) -> list[str]:
     return names
 
 
-read_mcap = read_control_log
-"""Deprecated alias of :func:`read_control_log` (``ttwr.vision`` reads its own logs with
-``read_vision_log``)."""
-
-
 def recover_mcap(path: str | os.PathLike[str], out: str | os.PathLike[str] | None = None) -> int:
     """Rewrites a log that a killed run left without footer as a finished, valid MCAP file at
     ``out`` (default: ``<name>.recovered.mcap`` beside it), keeping every complete chunk, and

@@ -122,7 +122,3 @@ class ControllerSettings:
         d["params"] = (params or VehicleParams()).to_dict()
         d.update(self.extra)
         return d
-
-
-Gains = ControllerSettings
-"""Deprecated alias of :class:`ControllerSettings` (it never held only gains)."""

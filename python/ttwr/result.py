@@ -25,7 +25,7 @@ name and the fields of its columns, in order."""
 @dataclass
 class SimResult:
     """One run. Arrays have one row per plant sample (1 ms) for :func:`ttwr.simulate`, and one
-    per logged control loop for :func:`ttwr.read_mcap` (the same in continuous mode).
+    per logged control loop for :func:`ttwr.read_control_log` (the same in continuous mode).
 
     ``q``, ``q_ref``, ``e``: (n, 4) as (x, y, θ1, θ0) [m, m, rad, rad], e angles wrapped;
     ``u``, ``u_c``: (n, 2) [m/s, rad/s]; ``tau_cmd``, ``tau``: (n, 2) commanded and applied wheel

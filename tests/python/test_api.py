@@ -187,7 +187,7 @@ def test_scenarios_round_trip(tmp_path) -> None:  # type: ignore[no-untyped-def]
         duration_s=10.0,
         trajectory=ttwr.Lemniscate(),
         plant=ttwr.VehicleParams(m1_kg=0.5),
-        gains=ttwr.Gains(phi=0.1),
+        gains=ttwr.ControllerSettings(phi=0.1),
         initial={"q": [0.0, 0.0, 0.6, 0.6]},
     )
     assert mine["trajectory"]["kind"] == "lemniscate" and mine["controller"]["phi"] == 0.1
@@ -228,11 +228,11 @@ def test_stepper_refuses_a_bad_duration_and_stops_at_the_divergence_limits() -> 
     assert st.t < 0.5
 
 
-def test_read_mcap_round_trips_a_simulation(tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_read_control_log_round_trips_a_simulation(tmp_path) -> None:  # type: ignore[no-untyped-def]
     s = ttwr.Scenario.builtin("paper-case1").replace(duration_s=2.0)
     path = tmp_path / "run.mcap"
     r = ttwr.simulate(s, controller="rafldc-sat", mcap=path)
-    back = ttwr.read_mcap(path)
+    back = ttwr.read_control_log(path)
     assert len(back) == len(r) and back.metrics["survived"] == r.survived
     np.testing.assert_array_equal(back.q, r.q)
     np.testing.assert_array_equal(back.tau_cmd, r.tau_cmd)
@@ -240,9 +240,9 @@ def test_read_mcap_round_trips_a_simulation(tmp_path) -> None:  # type: ignore[n
     assert set(ttwr.FIELDS) <= set(back.extra)
     (tmp_path / "corrupt.mcap").write_bytes(b"\x89MCAP0\r\n" + b"garbage" * 10)
     with pytest.raises(ttwr.TtwrError, match="corrupt.mcap"):
-        ttwr.read_mcap(tmp_path / "corrupt.mcap")
+        ttwr.read_control_log(tmp_path / "corrupt.mcap")
     with pytest.raises(ttwr.TtwrError, match="No such file"):
-        ttwr.read_mcap(tmp_path / "missing.mcap")
+        ttwr.read_control_log(tmp_path / "missing.mcap")
 
 
 @pytest.mark.parametrize("bad", [float("nan"), float("inf"), "0.5", None, True])

@@ -103,9 +103,9 @@ def test_simulate_and_simulate_many_on_random_arguments(x: Any) -> None:
     max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 @given(st.binary(max_size=3000))
-def test_read_mcap_on_random_bytes(tmp_path: Path, data: bytes) -> None:
+def test_read_control_log_on_random_bytes(tmp_path: Path, data: bytes) -> None:
     p = tmp_path / "random.mcap"
     for prefix in (b"", b"\x89MCAP0\r\n"):
         p.write_bytes(prefix + data)
-        r = _ok_or_allowed(ttwr.read_mcap, p)
+        r = _ok_or_allowed(ttwr.read_control_log, p)
         assert r is None or isinstance(r.t, np.ndarray)

@@ -63,7 +63,7 @@ def test_ctrl_c_raises_keyboard_interrupt_and_finishes_the_logs(tmp_path: Path, 
     assert all(n.endswith(".interrupted.mcap") for n in names), names
     assert len(names) == (2 if kind == "many" else 1), names
     for q in logs:
-        r = ttwr.read_mcap(q)
+        r = ttwr.read_control_log(q)
         assert r.metrics["truncated"] is False and r.metrics["interrupted"] is True
         assert 0 < r.metrics["t_end"] < 1500 and len(r) > 0
         assert r.window("0-1500") is None and len(r.metrics["gamma_hat"]) == 4
@@ -77,7 +77,7 @@ def test_sigkill_leaves_recoverable_logs(tmp_path: Path) -> None:
     assert len(partial) == 2
     rows = 0
     for q in partial:
-        r = ttwr.read_mcap(q)
+        r = ttwr.read_control_log(q)
         assert r.metrics["truncated"] is True
         rows += len(r)
     assert rows > 0

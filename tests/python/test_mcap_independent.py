@@ -72,7 +72,7 @@ def test_control_messages_decode_with_google_protobuf(
     assert first.t == 0.0 and last.t == pytest.approx(50.0)
     assert first.x == pytest.approx(0.35) and first.y == pytest.approx(-0.58)
     assert [f.name for f in type(first).DESCRIPTOR.fields] == ttwr.FIELDS
-    back = ttwr.read_mcap(out)
+    back = ttwr.read_control_log(out)
     assert back.q[-1, 0] == last.x and back.tau_cmd[-1, 1] == last.tau_cmd_l
     assert metadata["ttwr"]["controller"] == "fldc"
 

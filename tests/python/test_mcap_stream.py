@@ -78,7 +78,7 @@ def test_columns_and_record_every_are_slices_of_the_full_read(
 def test_the_defaults_read_every_field_of_every_row(logs: tuple[Path, Path]) -> None:
     path, _ = logs
     full = ttwr.read_control_log(path)
-    again = ttwr.read_mcap(path, columns=list(ttwr.FIELDS), record_every=1)
+    again = ttwr.read_control_log(path, columns=list(ttwr.FIELDS), record_every=1)
     assert list(full.extra) == list(ttwr.FIELDS) == list(again.extra)
     for attr in ("t", *GROUPS):
         np.testing.assert_array_equal(getattr(again, attr), getattr(full, attr))

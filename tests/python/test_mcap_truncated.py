@@ -17,7 +17,7 @@ def long_log(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, ttwr.SimRe
     path = tmp_path_factory.mktemp("logs") / "run.mcap"
     s = ttwr.Scenario.builtin("paper-ideal").replace(duration_s=12.0)
     ttwr.simulate(s, controller="fldc", mcap=path)
-    return path, ttwr.read_mcap(path)
+    return path, ttwr.read_control_log(path)
 
 
 def test_a_cut_log_gives_its_complete_chunks_marked_truncated(
@@ -29,13 +29,13 @@ def test_a_cut_log_gives_its_complete_chunks_marked_truncated(
     data = path.read_bytes()
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(data[: len(data) * 3 // 4])
-    part = ttwr.read_mcap(cut)
+    part = ttwr.read_control_log(cut)
     assert part.metrics["truncated"] is True
     assert 0 < len(part) < len(full)
     assert "truncated" in part.metrics["failure"]
     np.testing.assert_array_equal(part.q, full.q[: len(part)])
     n = ttwr.recover_mcap(cut)
-    fixed = ttwr.read_mcap(tmp_path / "cut.recovered.mcap")
+    fixed = ttwr.read_control_log(tmp_path / "cut.recovered.mcap")
     assert fixed.metrics["truncated"] is False and len(fixed) == len(part)
     assert n == part.metrics["read_status"]["messages"]
     assert fixed.metrics["metadata"]["recovery"]["source_complete"] == "false"
@@ -61,7 +61,7 @@ def test_hostile_bytes_raise_ttwr_error_or_read_truncated(
             b = b"\x89MCAP0\r\n" + rng.randbytes(rng.randrange(10_000))
         target.write_bytes(b)
         try:
-            r = ttwr.read_mcap(target)
+            r = ttwr.read_control_log(target)
         except ttwr.TtwrError as e:
             assert "hostile.mcap" in str(e)
             outcomes["error"] += 1

@@ -16,10 +16,10 @@ def test_simulate_matches_the_binary(paper_out: Path) -> None:
         assert r.metrics == b, f"{b['scenario']} / {b['controller']}"
 
 
-def test_read_mcap_matches_the_binary_summary(paper_out: Path) -> None:
+def test_read_control_log_matches_the_binary_summary(paper_out: Path) -> None:
     binary = json.loads((paper_out / "summary.json").read_text())
     b = next(
         x for x in binary if x["scenario"] == "paper-case1" and x["controller"] == "rafldc-sat"
     )
-    back = ttwr.read_mcap(paper_out / "paper-case1__rafldc-sat__continuous.mcap")
+    back = ttwr.read_control_log(paper_out / "paper-case1__rafldc-sat__continuous.mcap")
     assert back.metrics["windows"] == b["windows"] and back.metrics["failure"] == b["failure"]

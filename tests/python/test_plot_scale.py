@@ -46,7 +46,7 @@ def test_flat_estimates_keep_a_linear_axis() -> None:
 def test_rho_hat_from_a_log_is_drawn_and_scaled(tmp_path: Path) -> None:
     log = tmp_path / "case1.mcap"
     ttwr.simulate("paper-case1", controller="rafldc-sat", mcap=log)
-    run = ttwr.read_mcap(log)
+    run = ttwr.read_control_log(log)
     fig = plot.estimates([run])
     (rho_ax,) = [ax for ax in fig.axes if ax.get_ylabel() == "ρ̂ [-]"]
     (line,) = [ln for ln in rho_ax.get_lines() if ln.get_gid() is None]

@@ -104,7 +104,7 @@ def test_runs_that_stopped_at_t0_say_so_on_otherwise_empty_axes() -> None:
 def test_a_log_of_a_run_stopped_at_t0_is_annotated_from_its_own_metadata(tmp_path: Path) -> None:
     log = tmp_path / "case2.mcap"
     ttwr.simulate("paper-case2", controller="fldc", mcap=log)
-    back = ttwr.read_mcap(log)
+    back = ttwr.read_control_log(log)
     assert len(back) == 0
     fig = plot.errors([back])
     (note,) = _notes(fig)

@@ -164,6 +164,15 @@ def test_no_default_is_restated_in_python() -> None:
     assert vehicle.count("_TABLE_I[") == 6 and _literals(vehicle, _TABLE_I) == []
 
 
-def test_gains_is_the_old_name_of_controller_settings() -> None:
-    assert ttwr.Gains is ttwr.ControllerSettings
-    assert ttwr.read_mcap is ttwr.read_control_log
+def test_no_alias_gives_one_thing_a_second_name() -> None:
+    # Removed aliases (CHANGELOG, migration): each thing has one name.
+    import ttwr.vision.in_the_loop as loop
+    import ttwr.vision.mcap_log as vision_log
+
+    for module, name in [
+        (ttwr, "Gains"),
+        (ttwr, "read_mcap"),
+        (vision_log, "read_mcap"),
+        (loop, "StepperLike"),
+    ]:
+        assert not hasattr(module, name), f"{module.__name__}.{name} is back"

@@ -5,7 +5,8 @@
 //! unusual robots.
 
 use crate::error::SimError;
-use crate::scenario::{ParamsSpec, Scenario};
+use crate::scenario::Scenario;
+use ttwr_core::params::VehicleParams;
 
 /// Longest and shortest lengths relative to the trailer length d1: |d0|, |a0|, |a1|, r, b
 /// must be at most this many d1, and r, b at least d1 divided by it.
@@ -37,7 +38,7 @@ fn within(v: f64, range: [f64; 2]) -> bool {
 ///
 /// # Errors
 /// [`SimError::InvalidScenario`] naming the field, its value and the bound.
-pub fn check_params(prefix: &str, p: &ParamsSpec) -> Result<(), SimError> {
+pub fn check_params(prefix: &str, p: &VehicleParams<f64>) -> Result<(), SimError> {
     let d1 = p.d1_m;
     if !within(d1, D1_RANGE_M) {
         return Err(refuse(

@@ -38,7 +38,7 @@ pub struct Scenario {
     #[serde(skip_serializing_if = "is_forward")]
     pub direction: Direction,
     /// The true vehicle parameters of the plant (Table I by default; `d0_m` off-axle).
-    pub plant: ParamsSpec,
+    pub plant: VehicleParams<f64>,
     /// Controller settings (nominal model, gains, sampling).
     pub controller: ControllerSpec,
     /// External disturbance D(t) of (33), if any.
@@ -80,16 +80,12 @@ impl Default for Initial {
 
 pub use crate::trajectory::TrajectorySpec;
 
-/// Vehicle parameters as written in a scenario: the fields of [`VehicleParams`] (SI units,
-/// Table I defaults, e.g. `m0_kg = 0.9`, `d0_m = 0.04` for the off-axle hitch).
-pub type ParamsSpec = VehicleParams<f64>;
-
 /// Controller settings: the nominal model it believes in and its gains (Table II defaults).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ControllerSpec {
     /// The controller's nominal parameters (Table I; must be on-axle, d0 = 0).
-    pub params: ParamsSpec,
+    pub params: VehicleParams<f64>,
     /// Kinematic gains (k1, k2, k3) of (18) (10, 35, 15), written as an array.
     pub k_kinematic: KinematicGains<f64>,
     /// Diagonal of K in (52) (20, 20).
@@ -121,7 +117,7 @@ impl Default for ControllerSpec {
     fn default() -> Self {
         let paper = ControllerConfig::<f64>::paper(ControllerKind::Fldc);
         Self {
-            params: ParamsSpec::default(),
+            params: VehicleParams::<f64>::default(),
             k_kinematic: paper.kinematic_gains,
             k_dynamic: paper.k_dynamic,
             beta: ControllerKind::paper_beta(),
@@ -326,7 +322,7 @@ impl Default for Scenario {
             initial: Initial::default(),
             trajectory: TrajectorySpec::default(),
             direction: Direction::Forward,
-            plant: ParamsSpec::default(),
+            plant: VehicleParams::<f64>::default(),
             controller: ControllerSpec::default(),
             disturbance: None,
             parameter_jumps: Vec::new(),

@@ -29,7 +29,6 @@ __all__ = [
     "POSE_SCHEMA",
     "POSE_TOPIC",
     "McapLogger",
-    "read_mcap",
     "read_vision_log",
 ]
 
@@ -183,7 +182,3 @@ def read_vision_log(path: str | os.PathLike[str]) -> list[tuple[str, int, dict[s
                 raise VisionError(f"{path}: channel {channel.topic} is not JSON-encoded")
             out.append((channel.topic, int(message.log_time), json.loads(message.data)))
     return out
-
-
-read_mcap = read_vision_log
-"""Former name of :func:`read_vision_log`."""

@@ -36,7 +36,7 @@ from ttwr.vision.io import (
     read_poses_csv,
     save_poses_npz,
 )
-from ttwr.vision.mcap_log import IMAGE_TOPIC, POSE_TOPIC, McapLogger, read_mcap
+from ttwr.vision.mcap_log import IMAGE_TOPIC, POSE_TOPIC, McapLogger, read_vision_log
 
 
 @pytest.fixture
@@ -75,7 +75,7 @@ def test_mcap_round_trip(tmp_path, results):
         for k, (img, res, vel) in enumerate(results):
             log.log_pose(pose_row(k, res, vel))
             log.log_image(res.t_s, img)
-    msgs = read_mcap(tmp_path / "log.mcap")
+    msgs = read_vision_log(tmp_path / "log.mcap")
     poses = [m for m in msgs if m[0] == POSE_TOPIC]
     images = [m for m in msgs if m[0] == IMAGE_TOPIC]
     assert len(poses) == len(images) == 5
@@ -140,7 +140,7 @@ def test_cli_synth_estimate_mcap(tmp_path, capsys):
     assert got["t_s"] == pytest.approx([k / 30 for k in range(12)])
     # Every number of truth.csv reads as a float (numpy 2 once wrote `np.float64(0.0)`).
     assert [float(t["t_s"]) for t in truth] == pytest.approx([k / 30 for k in range(12)])
-    msgs = read_mcap(mc)
+    msgs = read_vision_log(mc)
     assert sum(m[0] == POSE_TOPIC for m in msgs) == 12
     assert sum(m[0] == IMAGE_TOPIC for m in msgs) == 12
 
@@ -301,7 +301,7 @@ def test_an_interrupted_stream_never_replaces_a_complete_output(tmp_path, result
             raise _Stop
     assert (csv_path.read_bytes(), mcap_path.read_bytes()) == before
     assert len(read_poses_csv(tmp_path / "p.partial.csv")["frame"]) == 1
-    assert [m[0] for m in read_mcap(tmp_path / "log.partial.mcap")] == [POSE_TOPIC]
+    assert [m[0] for m in read_vision_log(tmp_path / "log.partial.mcap")] == [POSE_TOPIC]
     assert not list(tmp_path.glob("*.incomplete*"))
     save_poses_npz(tmp_path / "p.npz", rows)
     assert (tmp_path / "p.npz").exists() and not list(tmp_path.glob("*.incomplete*"))

@@ -20,7 +20,6 @@ __all__ = [
     "DEFAULT_CONTROLLER",
     "ControlOutputLike",
     "ReferenceFn",
-    "StepperLike",
     "VisionPlant",
     "default_stepper_factory",
     "scenario_reference_fn",
@@ -77,10 +76,6 @@ class VisionPlant(Protocol):
     ) -> ControlOutputLike: ...
 
     def advance(self, duration_s: float) -> None: ...
-
-
-StepperLike = VisionPlant
-"""Former name of :class:`VisionPlant`."""
 
 
 def scenario_reference_fn(stepper: VisionPlant) -> ReferenceFn:
