@@ -161,9 +161,7 @@ fn a_subscribed_client_gets_every_message_of_the_log() {
         assert!(w.as_slice() == g, "{topic}: the messages received differ from the log's");
     }
     assert_eq!(want["/ttwr/control"].len(), 50_001);
-    let (plain, _, plain_err) = start_live(dir.path(), "plain.mcap", &[]);
-    assert!(wait_ok(plain), "{}", plain_err.join().unwrap());
-    assert_same_run(dir.path(), "plain", "live");
+    assert_live_log_is_a_plain_runs(dir.path());
 }
 
 /// Whether the child exited with success.
@@ -172,6 +170,14 @@ fn wait_ok(mut child: Child) -> bool {
 }
 
 /// The two runs' logs and summaries are byte for byte the same.
+/// Runs the same scenario without `--live` into `plain.mcap` and checks that the live run's
+/// `live.mcap` and summary are byte for byte the same.
+fn assert_live_log_is_a_plain_runs(dir: &Path) {
+    let (plain, _, plain_err) = start_live(dir, "plain.mcap", &[]);
+    assert!(wait_ok(plain), "{}", plain_err.join().unwrap());
+    assert_same_run(dir, "plain", "live");
+}
+
 fn assert_same_run(dir: &Path, a: &str, b: &str) {
     for ext in ["mcap", "summary.json"] {
         let (pa, pb) = (dir.join(format!("{a}.{ext}")), dir.join(format!("{b}.{ext}")));
@@ -202,9 +208,7 @@ fn a_client_leaving_mid_run_changes_nothing() {
     // Gone without a goodbye: the socket is dropped mid-stream.
     drop(ws);
     assert!(wait_ok(child), "{}", stderr.join().unwrap());
-    let (plain, _, plain_err) = start_live(dir.path(), "plain.mcap", &[]);
-    assert!(wait_ok(plain), "{}", plain_err.join().unwrap());
-    assert_same_run(dir.path(), "plain", "live");
+    assert_live_log_is_a_plain_runs(dir.path());
 }
 
 /// A client that subscribes to everything and then reads nothing, at `--speed max`: the SDK
@@ -236,9 +240,7 @@ fn a_client_that_stops_reading_does_not_hold_the_run() {
     };
     assert!(status.success(), "{}", stderr.join().unwrap());
     drop(ws);
-    let (plain, _, plain_err) = start_live(dir.path(), "plain.mcap", &[]);
-    assert!(wait_ok(plain), "{}", plain_err.join().unwrap());
-    assert_same_run(dir.path(), "plain", "live");
+    assert_live_log_is_a_plain_runs(dir.path());
 }
 
 /// An address already in use: one error line naming `--live` and the address, a failing exit

@@ -36,6 +36,11 @@ POSE_TOPIC = "/ttwr/vision/pose"
 IMAGE_TOPIC = "/ttwr/vision/image"
 
 _NUM = {"type": ["number", "null"]}
+#: JSON-schema properties of a measured or true state (q, u) in SI units, null where unknown:
+#: the pose log's and the camera loop's live view's.
+STATE_PROPERTIES: dict[str, Any] = {
+    name: _NUM for name in ("x_m", "y_m", "theta1_rad", "theta0_rad", "u1_mps", "u2_radps")
+}
 #: JSON schema of the pose channel.
 POSE_SCHEMA: dict[str, Any] = {
     "title": "ttwr.vision.Pose",
@@ -48,12 +53,7 @@ POSE_SCHEMA: dict[str, Any] = {
             "type": "integer",
             "description": "0 ok, 1 missing, 2 duplicate, 3 implausible",
         },
-        "x_m": _NUM,
-        "y_m": _NUM,
-        "theta1_rad": _NUM,
-        "theta0_rad": _NUM,
-        "u1_mps": _NUM,
-        "u2_radps": _NUM,
+        **STATE_PROPERTIES,
         "message": {"type": "string"},
     },
 }

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import VisionError
 from ..geometry import VehicleGeometry, wrap_angle
+from ..mcap_log import STATE_PROPERTIES
 from .plant import FloatArray
 
 __all__ = [
@@ -52,14 +53,7 @@ TF_TOPIC = "/tf"
 TOPICS = (IMAGE_TOPIC, TRUE_TOPIC, MEASURED_TOPIC, CONTROL_TOPIC, TF_TOPIC)
 
 _NUM: dict[str, Any] = {"type": ["number", "null"]}
-_STATE = {
-    "x_m": _NUM,
-    "y_m": _NUM,
-    "theta1_rad": _NUM,
-    "theta0_rad": _NUM,
-    "u1_mps": _NUM,
-    "u2_radps": _NUM,
-}
+_STATE = STATE_PROPERTIES
 _FRAME = {"frame": {"type": "integer"}, "t_s": {"type": "number"}}
 #: JSON schema of :data:`TRUE_TOPIC`.
 TRUE_SCHEMA: dict[str, Any] = {
