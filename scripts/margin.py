@@ -526,10 +526,27 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         fig_rel = os.path.relpath(args.figure, Path(args.markdown).parent) if args.figure else None
         doc = _document(sections, args, cmd.strip(), timing, fig_rel)
+        if Path(args.markdown).exists():
+            doc += kept_sections(Path(args.markdown).read_text(encoding="utf-8"), doc)
         Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
         Path(args.markdown).write_text(doc, encoding="utf-8")
         print(f"markdown: {args.markdown}")
     return 0
+
+
+def kept_sections(existing: str, generated: str) -> str:
+    """The `## ` sections of an existing report that this script does not write (written by
+    other scripts or by hand: the camera margins, the Monte Carlo over plants), in their order,
+    so that regenerating the disturbance margin does not delete them."""
+    own = {line for line in generated.splitlines() if line.startswith("## ")}
+    kept: list[str] = []
+    keep = False
+    for line in existing.splitlines():
+        if line.startswith("## "):
+            keep = line not in own
+        if keep:
+            kept.append(line)
+    return ("\n" + "\n".join(kept) + "\n") if kept else ""
 
 
 def _document(

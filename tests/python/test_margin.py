@@ -82,3 +82,16 @@ def test_short_failure(margin):
     msg = "t = 25.056 s (inside the RK4 step): controller: hitch angle ... (jackknife)"
     assert margin.short_failure(msg).startswith("t = 25.06 s: jackknife")
     assert margin.short_failure(None) == "–"
+
+
+def test_regenerating_keeps_the_sections_other_scripts_wrote(margin):
+    generated = "# Disturbance margin of case 1\n\n## Survival: the run reaches 50 s\n\nnew table\n"
+    existing = (
+        "# Disturbance margin of case 1\n\n## Survival: the run reaches 50 s\n\nold table\n\n"
+        "## Through the camera\n\ncamera text\n\n## Plants\n\nplants text\n"
+    )
+    kept = margin.kept_sections(existing, generated)
+    assert "old table" not in kept
+    assert kept.index("## Through the camera") < kept.index("camera text") < kept.index("## Plants")
+    assert "plants text" in kept
+    assert margin.kept_sections(generated, generated) == ""

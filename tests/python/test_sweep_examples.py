@@ -85,3 +85,32 @@ def test_the_script_runs_a_shortened_example_to_a_table_and_figures(
     df = read_table(tmp_path)
     assert len(df) == rows and (df["t_end"] <= 0.5).all()
     assert (tmp_path / "figures" / "hist_rms_ey.png").is_file()
+
+
+def test_plants_is_a_thousand_plants_drawn_together_in_both_modes() -> None:
+    runs = SweepSpec.from_toml(EXAMPLES / "plants.toml").runs()
+    assert len(runs) == 2000 and {r.mode for r in runs} == {"continuous", "sampled"}
+    assert {r.controller for r in runs} == {"robust"}
+    cont = [r for r in runs if r.mode == "continuous"]
+    nominal = {
+        "m0_kg": (0.9, 0.5),
+        "m1_kg": (0.33, 0.5),
+        "i0_kgm2": (0.0035, 0.5),
+        "i1_kgm2": (0.00078, 0.5),
+        "r_m": (0.026, 0.03),
+        "b_m": (0.0595, 0.03),
+    }
+    for k, (v, spread) in nominal.items():
+        ratio = np.array([r.scenario["plant"][k] for r in cont]) / v
+        assert ratio.min() >= 1 - spread - 1e-12 and ratio.max() <= 1 + spread + 1e-12, k
+        assert np.ptp(ratio) > 1.9 * spread, k
+    d0 = np.array([r.scenario["plant"]["d0_m"] for r in cont])
+    amp = np.array([r.scenario["disturbance"]["amplitude"] for r in cont])
+    assert d0.min() >= 0 and d0.max() <= 0.04 and amp.min() >= 0 and amp.max() <= 0.65
+    # The controller keeps the nominal model.
+    assert all(r.scenario["controller"]["params"]["m0_kg"] == 0.9 for r in runs)
+    # Both modes see the same 1,000 plants.
+    samp = [r for r in runs if r.mode == "sampled"]
+    assert sorted(r.scenario["plant"]["m0_kg"] for r in cont) == sorted(
+        r.scenario["plant"]["m0_kg"] for r in samp
+    )

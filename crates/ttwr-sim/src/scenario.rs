@@ -179,7 +179,8 @@ fn scenario_path(core_name: &str) -> String {
         | "disturbance_max_nm"
         | "tau_max_nm"
         | "hitch_offset_m"
-        | "hitch_forgetting_s" => {
+        | "hitch_forgetting_s"
+        | "inertia_uncertainty" => {
             return format!("robust.{core_name}");
         }
         name if name.starts_with("supervisor.") => return format!("robust.{name}"),
@@ -205,6 +206,7 @@ fn requirement(core_name: &str) -> &'static str {
             "must be positive and below the matching enter threshold"
         }
         "hitch_offset_m" => "must be finite, at most half the trailer length d1_m in size",
+        "inertia_uncertainty" => "must lie in [0, 1)",
         "phase_rad" | "cx_m" | "cy_m" | "x0_m" | "y0_m" | "vx_mps" | "vy_mps" | "rate_radps" => {
             "must be finite"
         }

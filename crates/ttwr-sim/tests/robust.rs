@@ -240,3 +240,52 @@ fn hitch_offset_is_learned_on_the_off_axle_plant_and_ignored_on_axle() {
         }
     }
 }
+
+/// `paper-case1` with every mass and inertia of the plant scaled by `factor` and no disturbance,
+/// `robust` with the given inertia uncertainty: (survived, RMS e_y over 40–50 s).
+fn light_plant_run(factor: f64, inertia_uncertainty: f64, mode: Mode) -> (bool, f64) {
+    let mut scenario = builtin("paper-case1").unwrap();
+    scenario.disturbance = None;
+    let p = &mut scenario.plant;
+    p.m0_kg *= factor;
+    p.m1_kg *= factor;
+    p.i0_kgm2 *= factor;
+    p.i1_kgm2 *= factor;
+    scenario.controller.robust.inertia_uncertainty = inertia_uncertainty;
+    let summary =
+        Simulation::new(&scenario, ControllerChoice::Robust, mode).unwrap().run(&mut NullSink).unwrap();
+    let ey = summary.windows.get("40-50").unwrap().as_ref().map_or(f64::INFINITY, |w| w.rms_ey);
+    (summary.survived, ey)
+}
+
+#[test]
+fn an_observer_designed_for_the_inertia_error_holds_a_light_plant_at_33_ms() {
+    // docs/robust.md §3.1: at 33 ms the inner loop with ω_o = 50 rad/s is unstable for a plant
+    // more than 27 % lighter than the model; designed for ±50 % it tracks.
+    let (_, ey_default) = light_plant_run(0.65, 0.0, Mode::Sampled);
+    let (survived, ey_designed) = light_plant_run(0.65, 0.5, Mode::Sampled);
+    assert!(ey_default > 0.1, "the default observer should lose this plant: {ey_default}");
+    assert!(survived && ey_designed < 0.005, "{ey_designed}");
+    let config = robust_config(&builtin("paper-case1").unwrap().controller, 0.033);
+    let mut designed = config;
+    designed.settings.inertia_uncertainty = 0.5;
+    assert!((designed.observer_bandwidth_radps() - 11.4).abs() < 0.3);
+    assert_eq!(config.observer_bandwidth_radps(), config.settings.observer_bandwidth_radps);
+}
+
+#[test]
+fn the_inertia_uncertainty_leaves_continuous_runs_bit_for_bit() {
+    // At 1 ms the design keeps ω_o exactly, so the whole run is the same.
+    let mut scenario = builtin("paper-case1").unwrap();
+    let run = |s: &Scenario| {
+        let summary = Simulation::new(s, ControllerChoice::Robust, Mode::Continuous)
+            .unwrap()
+            .run(&mut NullSink)
+            .unwrap();
+        assert!(summary.survived);
+        format!("{:?}", summary.windows)
+    };
+    let before = run(&scenario);
+    scenario.controller.robust.inertia_uncertainty = 0.5;
+    assert_eq!(run(&scenario), before);
+}

@@ -25,6 +25,7 @@
 pub mod allocation;
 pub mod hitch_estimator;
 pub mod observer;
+pub mod observer_design;
 pub mod offaxle;
 pub mod supervisor;
 
@@ -71,6 +72,12 @@ pub struct RobustSettings<T> {
     pub estimate_hitch_offset: bool,
     /// Forgetting time constant T_f of the d0 estimator \[s\] (default 5).
     pub hitch_forgetting_s: T,
+    /// The relative inertia error u the observer is designed for (docs/robust.md, §3.1): with
+    /// u > 0 the observer runs at the bandwidth in (0, ω_o] that maximises the inner loop's
+    /// worst-case decay rate over plants whose G = B̄ν⁻¹M̄1ν lies within ±u of the model's, at
+    /// the configured period ([`observer_design`]). Default 0: ω_o as configured, as before.
+    /// Must lie in [0, 1).
+    pub inertia_uncertainty: T,
 }
 
 impl<T: Real> Default for RobustSettings<T> {
@@ -85,6 +92,7 @@ impl<T: Real> Default for RobustSettings<T> {
             hitch_offset_m: T::zero(),
             estimate_hitch_offset: true,
             hitch_forgetting_s: lit(5.0),
+            inertia_uncertainty: T::zero(),
         }
     }
 }
@@ -132,6 +140,19 @@ impl<T: Real> RobustConfig<T> {
             .map(|k| (T::one() - (-k * h).exp()) / h)
     }
 
+    /// The bandwidth the disturbance observer runs at [rad/s]: ω_o, or with
+    /// `inertia_uncertainty` > 0 the one [`observer_design::bandwidth_for_inertia_uncertainty`]
+    /// designs for it at `period_s` (ω_o itself wherever ω_o is already the best, as at 1 ms).
+    pub fn observer_bandwidth_radps(&self) -> T {
+        let kd = self.velocity_gain();
+        observer_design::bandwidth_for_inertia_uncertainty(
+            self.settings.observer_bandwidth_radps,
+            [kd[0], kd[1]],
+            self.period_s,
+            self.settings.inertia_uncertainty,
+        )
+    }
+
     /// Checks every field.
     ///
     /// # Errors
@@ -155,6 +176,10 @@ impl<T: Real> RobustConfig<T> {
         if let Some((name, _)) = checks.iter().find(|(_, v)| !positive(*v)) {
             return Err(Error::InvalidParameter { name });
         }
+        let u = o.inertia_uncertainty;
+        if !(u.is_finite() && u >= T::zero() && u < T::one()) {
+            return Err(Error::InvalidParameter { name: "inertia_uncertainty" });
+        }
         let half_d1 = self.params.d1_m * lit(0.5);
         if !(o.hitch_offset_m.is_finite() && o.hitch_offset_m.abs() <= half_d1) {
             return Err(Error::InvalidParameter { name: "hitch_offset_m" });
@@ -177,7 +202,7 @@ impl<T: Real> RobustState<T> {
     pub fn new(config: &RobustConfig<T>) -> Self {
         Self {
             observer: DisturbanceObserver::new(
-                config.settings.observer_bandwidth_radps,
+                config.observer_bandwidth_radps(),
                 config.settings.disturbance_max_nm,
             ),
             hitch: HitchEstimator::new(

@@ -17,6 +17,9 @@ use crate::error::Error;
 use crate::math::{Real, lit};
 use crate::reference::Reference;
 
+/// The largest a·h of one RK4 step of the skew dynamics (see [`skew_by_stable_inversion`]).
+pub const MAX_STEP_RATE: f64 = 0.5;
+
 /// a(t) = v0r/d0 and u2r at one reference sample: the coefficients of the skew dynamics
 /// χ̇ = a·tan χ − u2r.
 fn skew_coefficients<T: Real>(r: &Reference<T>, d0_m: T) -> (T, T) {
@@ -34,6 +37,13 @@ fn skew_coefficients<T: Real>(r: &Reference<T>, d0_m: T) -> (T, T) {
 /// (stable that way): classical RK4 in `steps` steps over the reference's next `horizon_s`,
 /// started from the quasi-static value tan χ = u2r/a at the end (its error decays as e^(−a·H)).
 ///
+/// The horizon is shortened to H = steps·[`MAX_STEP_RATE`]/a(t) where that is less than
+/// `horizon_s`: the backward equation is stiff with rate a = v0r/d0, and RK4 is stable only for
+/// a·h < 2.78 (a few millimetres of offset at the paper path's speed made the 0.2 s steps
+/// explode). With a·h ≤ 0.5 each step is accurate to ≈ (a·h)⁵/120 and the start value's error is
+/// still damped by e^(−a·H) ≤ e^(−10); a small offset's skew is then the quasi-static one, and
+/// it goes to 0 continuously with d0.
+///
 /// # Errors
 /// The reference's errors over [t, t + horizon].
 pub fn skew_by_stable_inversion<T: Real>(
@@ -44,7 +54,11 @@ pub fn skew_by_stable_inversion<T: Real>(
     steps: u32,
 ) -> Result<(T, T), Error> {
     let f = |coefficients: (T, T), chi: T| coefficients.0 * chi.tan() - coefficients.1;
-    let h = horizon_s / nalgebra::convert::<f64, T>(f64::from(steps.max(1)));
+    let steps_real = nalgebra::convert::<f64, T>(f64::from(steps.max(1)));
+    let rate_now = skew_coefficients(now, d0_m).0.abs();
+    let resolved_s = steps_real * lit::<T>(MAX_STEP_RATE) / rate_now;
+    let horizon_s = if resolved_s < horizon_s { resolved_s } else { horizon_s };
+    let h = horizon_s / steps_real;
     let half: T = lit(0.5);
     let t0 = now.t_s;
     let at = |k: u32| t0 + h * nalgebra::convert::<f64, T>(f64::from(k));
@@ -96,6 +110,34 @@ mod tests {
             let (_, rate) = skew(t);
             let fd = (skew(t + 1e-3).0 - skew(t - 1e-3).0) / 2e-3;
             assert!((rate - fd).abs() < 2e-3 * (1.0 + fd.abs()), "t = {t}: {rate} vs {fd}");
+        }
+    }
+
+    #[test]
+    fn a_small_offset_gives_the_finely_resolved_skew_not_an_exploding_one() {
+        // At the paper path's speed a = v0r/d0 is 12–50 s⁻¹ for d0 = 1–4 mm: 0.2 s steps
+        // (a·h up to 10) blew up before the horizon was bounded. The reference solution takes
+        // 1 ms steps over the full 4 s (a·h ≤ 0.05).
+        let path = PaperPath::default();
+        let cfg = ReferenceConfig::new(0.17);
+        let r = |t: f64| Reference::at(&path, t, &cfg);
+        for d0 in [1e-4, 1e-3, 2.5e-3, 3.5e-3, 8e-3, 0.04] {
+            for t in [3.0, 12.3, 26.0, 41.7] {
+                let now = r(t).unwrap();
+                let (chi, chi_dot) = skew_by_stable_inversion(r, &now, d0, 4.0, 20).unwrap();
+                let (fine, fine_dot) = skew_by_stable_inversion(r, &now, d0, 4.0, 4000).unwrap();
+                assert!(chi.is_finite() && chi_dot.is_finite(), "d0 = {d0}, t = {t}");
+                assert!(
+                    (chi - fine).abs() < 1e-5 * (1.0 + fine.abs()),
+                    "d0 = {d0}, t = {t}: {chi} vs {fine}"
+                );
+                assert!((chi_dot - fine_dot).abs() < 1e-3 * (1.0 + fine_dot.abs()), "d0 = {d0}, t = {t}");
+                let (a, u2r) = skew_coefficients(&now, d0);
+                if d0 <= 1e-3 {
+                    // Stiff: the skew is the quasi-static one to first order in 1/a.
+                    assert!((chi - (u2r / a).atan()).abs() < 0.05 * (u2r / a).abs() + 1e-9, "d0 = {d0}");
+                }
+            }
         }
     }
 }
