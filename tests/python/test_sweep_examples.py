@@ -114,3 +114,13 @@ def test_plants_is_a_thousand_plants_drawn_together_in_both_modes() -> None:
     assert sorted(r.scenario["plant"]["m0_kg"] for r in cont) == sorted(
         r.scenario["plant"]["m0_kg"] for r in samp
     )
+
+
+def test_plants_adaptive_is_the_same_plants_learning_the_inertia() -> None:
+    plain = SweepSpec.from_toml(EXAMPLES / "plants.toml").runs()
+    adaptive = SweepSpec.from_toml(EXAMPLES / "plants_adaptive.toml").runs()
+    assert len(adaptive) == len(plain) == 2000
+    for a, b in zip(plain[:200], adaptive[:200], strict=True):
+        assert a.values == b.values and a.mode == b.mode
+        assert b.scenario["controller"]["robust"]["inertia_adaptation_s"] == 0.5
+        assert a.scenario["controller"]["robust"]["inertia_adaptation_s"] == 0.0

@@ -180,7 +180,8 @@ fn scenario_path(core_name: &str) -> String {
         | "tau_max_nm"
         | "hitch_offset_m"
         | "hitch_forgetting_s"
-        | "inertia_uncertainty" => {
+        | "inertia_uncertainty"
+        | "inertia_adaptation_s" => {
             return format!("robust.{core_name}");
         }
         name if name.starts_with("supervisor.") => return format!("robust.{name}"),
@@ -207,6 +208,7 @@ fn requirement(core_name: &str) -> &'static str {
         }
         "hitch_offset_m" => "must be finite, at most half the trailer length d1_m in size",
         "inertia_uncertainty" => "must lie in [0, 1)",
+        "inertia_adaptation_s" => "must be finite and non-negative (0: off)",
         "phase_rad" | "cx_m" | "cy_m" | "x0_m" | "y0_m" | "vx_mps" | "vy_mps" | "rate_radps" => {
             "must be finite"
         }

@@ -116,6 +116,11 @@ fn the_core_validation_names_the_field_as_the_file_writes_it() {
             "controller.robust.inertia_uncertainty",
             "[0, 1)",
         ),
+        (
+            "[controller.robust]\ninertia_adaptation_s = -1.0\n",
+            "controller.robust.inertia_adaptation_s",
+            "non-negative",
+        ),
         ("[controller]\nsample_period_s = 0.0335\n", "controller.sample_period_s", "multiple"),
         (
             "[trajectory]\nkind = \"line\"\nx0_m = nan\ny0_m = 0.0\nvx_mps = 0.1\nvy_mps = 0.0\n",

@@ -188,11 +188,29 @@ fn inner_loop_error_dynamics_are_stable_at_33_ms() {
 
 #[test]
 fn f32_and_f64_controllers_close_the_same_loop() {
-    // Two closed loops on the same f64 plant, one with the controller in f32: the loop is
-    // contracting, so round-off must not move the robot by more than a millimetre.
-    let scenario = builtin("paper-case1").unwrap();
+    f32_and_f64_close_the_same_loop(1.0, 0.0);
+}
+
+#[test]
+fn f32_and_f64_controllers_learning_the_inertia_close_the_same_loop() {
+    // A plant at 0.7 of the model, where the adapter has something to learn.
+    f32_and_f64_close_the_same_loop(0.7, 0.5);
+}
+
+/// Two closed loops on the same f64 plant (masses and inertias × `factor`), one with the
+/// controller in f32: the loop is contracting, so round-off must not move the robot by more
+/// than a millimetre.
+fn f32_and_f64_close_the_same_loop(factor: f64, inertia_adaptation_s: f64) {
+    let mut scenario = builtin("paper-case1").unwrap();
+    scenario.plant.m0_kg *= factor;
+    scenario.plant.m1_kg *= factor;
+    scenario.plant.i0_kgm2 *= factor;
+    scenario.plant.i1_kgm2 *= factor;
+    scenario.controller.robust.inertia_adaptation_s = inertia_adaptation_s;
+    let mut config32 = RobustConfig::paper(0.033_f32);
+    config32.settings.inertia_adaptation_s = inertia_adaptation_s as f32;
     let c32 = RobustController::<f32, Trajectory<f32>>::new(
-        RobustConfig::paper(0.033_f32),
+        config32,
         Trajectory::Paper(ttwr_core::flat::PaperPath::default()),
     )
     .unwrap();
@@ -244,14 +262,26 @@ fn hitch_offset_is_learned_on_the_off_axle_plant_and_ignored_on_axle() {
 /// `paper-case1` with every mass and inertia of the plant scaled by `factor` and no disturbance,
 /// `robust` with the given inertia uncertainty: (survived, RMS e_y over 40–50 s).
 fn light_plant_run(factor: f64, inertia_uncertainty: f64, mode: Mode) -> (bool, f64) {
+    scaled_plant_run(factor, 0.0, |robust| robust.inertia_uncertainty = inertia_uncertainty, mode)
+}
+
+/// `paper-case1` with every mass and inertia of the plant scaled by `factor`, disturbance
+/// amplitude `amplitude_nm`, the robust settings changed by `settings`: (survived, RMS e_y over
+/// 40–50 s).
+fn scaled_plant_run(
+    factor: f64,
+    amplitude_nm: f64,
+    settings: impl FnOnce(&mut ttwr_core::robust::RobustSettings<f64>),
+    mode: Mode,
+) -> (bool, f64) {
     let mut scenario = builtin("paper-case1").unwrap();
-    scenario.disturbance = None;
+    scenario.disturbance.as_mut().unwrap().amplitude = amplitude_nm;
     let p = &mut scenario.plant;
     p.m0_kg *= factor;
     p.m1_kg *= factor;
     p.i0_kgm2 *= factor;
     p.i1_kgm2 *= factor;
-    scenario.controller.robust.inertia_uncertainty = inertia_uncertainty;
+    settings(&mut scenario.controller.robust);
     let summary =
         Simulation::new(&scenario, ControllerChoice::Robust, mode).unwrap().run(&mut NullSink).unwrap();
     let ey = summary.windows.get("40-50").unwrap().as_ref().map_or(f64::INFINITY, |w| w.rms_ey);
@@ -288,4 +318,46 @@ fn the_inertia_uncertainty_leaves_continuous_runs_bit_for_bit() {
     let before = run(&scenario);
     scenario.controller.robust.inertia_uncertainty = 0.5;
     assert_eq!(run(&scenario), before);
+}
+
+#[test]
+fn learning_the_inertia_holds_light_and_heavy_plants_at_33_ms() {
+    // docs/robust.md §3.2: with T_a = 0.5 s a plant at 0.6 of the model, which the nominal
+    // inner loop loses at 33 ms, tracks; a heavy plant under the case-1 step is not taught a
+    // wrong inertia by the step (the regressor is Φ's surprise, not Φ).
+    let adapt = |r: &mut ttwr_core::robust::RobustSettings<f64>| r.inertia_adaptation_s = 0.5;
+    for (factor, amplitude) in [(0.6, 0.0), (0.6, 0.65), (0.75, 0.65), (1.4, 0.65), (1.0, 0.65)] {
+        let (survived, ey) = scaled_plant_run(factor, amplitude, adapt, Mode::Sampled);
+        assert!(survived && ey < 0.008, "x{factor}, A = {amplitude}: {ey}");
+    }
+    let (_, ey_nominal_model) = scaled_plant_run(0.6, 0.0, |_| (), Mode::Sampled);
+    assert!(ey_nominal_model > 0.1, "{ey_nominal_model}");
+    // The estimate itself: the tractor's mass of the 0.6 plant, learnt within 5 s.
+    let mut scenario = builtin("paper-case1").unwrap();
+    scenario.plant.m0_kg *= 0.6;
+    scenario.plant.m1_kg *= 0.6;
+    scenario.plant.i0_kgm2 *= 0.6;
+    scenario.plant.i1_kgm2 *= 0.6;
+    scenario.controller.robust.inertia_adaptation_s = 0.5;
+    scenario.duration_s = 5.0;
+    let mut theta = [0.0; 4];
+    closed_loop(&scenario, 0.033, |_, _, _, state| theta = *state.inertia().relative_error());
+    assert!((theta[0] + 0.4).abs() < 0.05 && theta[2] < -0.15 && theta[2] > -0.5, "{theta:?}");
+}
+
+#[test]
+fn learning_the_inertia_keeps_every_paper_scenario_in_both_modes() {
+    for mode in [Mode::Continuous, Mode::Sampled] {
+        for name in NAMES {
+            let mut scenario = builtin(name).unwrap();
+            scenario.controller.robust.inertia_adaptation_s = 0.5;
+            let summary = Simulation::new(&scenario, ControllerChoice::Robust, mode)
+                .unwrap()
+                .run(&mut NullSink)
+                .unwrap();
+            assert!(summary.survived, "{name} {mode}");
+            let w = summary.windows.get("40-50").unwrap().as_ref().unwrap();
+            assert!(w.rms_ex < 0.025 && w.rms_ey < 0.025, "{name} {mode}: {} {}", w.rms_ex, w.rms_ey);
+        }
+    }
 }

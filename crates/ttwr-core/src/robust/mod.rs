@@ -24,6 +24,7 @@
 
 pub mod allocation;
 pub mod hitch_estimator;
+pub mod inertia_adapter;
 pub mod observer;
 pub mod observer_design;
 pub mod offaxle;
@@ -44,6 +45,7 @@ use crate::{Configuration, Torque};
 
 use allocation::allocate_yaw_priority;
 use hitch_estimator::HitchEstimator;
+use inertia_adapter::InertiaAdapter;
 use observer::DisturbanceObserver;
 use supervisor::{SupervisorConfig, SupervisorMode};
 
@@ -78,6 +80,11 @@ pub struct RobustSettings<T> {
     /// the configured period ([`observer_design`]). Default 0: ω_o as configured, as before.
     /// Must lie in [0, 1).
     pub inertia_uncertainty: T,
+    /// Time constant T_a of the online estimate of m0, m1, I0, I1 \[s\] ([`inertia_adapter`],
+    /// docs/robust.md §3.2): with T_a > 0 the inner loop uses the model with the estimated
+    /// masses and inertias, learnt from the observer's innovation. Default 0: the nominal model,
+    /// as before. Only with the controller's own observer (not through `step_estimated`).
+    pub inertia_adaptation_s: T,
 }
 
 impl<T: Real> Default for RobustSettings<T> {
@@ -93,6 +100,7 @@ impl<T: Real> Default for RobustSettings<T> {
             estimate_hitch_offset: true,
             hitch_forgetting_s: lit(5.0),
             inertia_uncertainty: T::zero(),
+            inertia_adaptation_s: T::zero(),
         }
     }
 }
@@ -180,6 +188,10 @@ impl<T: Real> RobustConfig<T> {
         if !(u.is_finite() && u >= T::zero() && u < T::one()) {
             return Err(Error::InvalidParameter { name: "inertia_uncertainty" });
         }
+        let t_a = o.inertia_adaptation_s;
+        if !(t_a.is_finite() && t_a >= T::zero()) {
+            return Err(Error::InvalidParameter { name: "inertia_adaptation_s" });
+        }
         let half_d1 = self.params.d1_m * lit(0.5);
         if !(o.hitch_offset_m.is_finite() && o.hitch_offset_m.abs() <= half_d1) {
             return Err(Error::InvalidParameter { name: "hitch_offset_m" });
@@ -193,6 +205,7 @@ impl<T: Real> RobustConfig<T> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RobustState<T> {
     observer: DisturbanceObserver<T>,
+    inertia: InertiaAdapter<T>,
     hitch: HitchEstimator<T>,
     mode: SupervisorMode,
 }
@@ -205,6 +218,7 @@ impl<T: Real> RobustState<T> {
                 config.observer_bandwidth_radps(),
                 config.settings.disturbance_max_nm,
             ),
+            inertia: InertiaAdapter::new(config.settings.inertia_adaptation_s),
             hitch: HitchEstimator::new(
                 config.settings.hitch_offset_m,
                 config.settings.hitch_forgetting_s,
@@ -217,6 +231,11 @@ impl<T: Real> RobustState<T> {
     /// The disturbance observer (estimate δ̂, its rate, the compensation).
     pub fn observer(&self) -> &DisturbanceObserver<T> {
         &self.observer
+    }
+
+    /// The online estimate of the masses and inertias (θ̂ = 0 unless `inertia_adaptation_s`).
+    pub fn inertia(&self) -> &InertiaAdapter<T> {
+        &self.inertia
     }
 
     /// The hitch-offset estimator.
@@ -232,6 +251,7 @@ impl<T: Real> RobustState<T> {
     /// Forgets the last sample: the next step does not update δ̂ (after a measurement gap).
     pub fn forget_sample(&mut self) {
         self.observer.forget_sample();
+        self.inertia.forget_sample();
     }
 }
 
@@ -404,10 +424,18 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         }
         let reference = self.reference(t_s)?;
         let mut next = *state;
+        let adapting = disturbance_nm.is_none() && self.config.settings.inertia_adaptation_s > T::zero();
+        let prediction = if adapting { next.observer.prediction_nm(t_s) } else { None };
         let disturbance_measured_nm = match disturbance_nm {
             None => next.observer.correct(t_s, nu),
             Some(_) => None,
         };
+        if let (Some(measured), Some(predicted), Some(h)) =
+            (disturbance_measured_nm, prediction, next.observer.last_period_s())
+        {
+            let gains = next.observer.gains_for_period(h);
+            next.inertia.learn(t_s, nu, &(measured - predicted), gains);
+        }
         let trig = Trig::new(q);
         let e = tracking_error(&reference, q);
         let psi = wrap_angle(q[3] - q[2]);
@@ -468,8 +496,13 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         };
         let reduced = ReducedNu::from_trig(&self.model, &trig, nu);
         let b_inv = inverse2(&reduced.bbar, "Bnu")?;
-        let gain = b_inv * reduced.m1bar;
-        let bias = b_inv * (reduced.m2bar * nu + reduced.cbar);
+        let mut gain = b_inv * reduced.m1bar;
+        let mut bias = b_inv * (reduced.m2bar * nu + reduced.cbar);
+        if adapting {
+            let s = inertia_adapter::sensitivities(&self.config.params, &trig, nu, &gain, &bias)?;
+            (gain, bias) = next.inertia.adjusted(&gain, &bias, &s);
+            next.inertia.record(t_s, nu, &s);
+        }
         let eps = nu_c - nu;
         let tau_feedforward = gain * nu_c_dot + bias;
         let tau_feedback = gain * self.k_discrete.component_mul(&eps);

@@ -83,11 +83,22 @@ impl<T: Real> DisturbanceObserver<T> {
         (self.estimate_nm + self.rate_nmps * self.last_period_s).map(|v| v.clamp(-max, max))
     }
 
+    /// The period of the last correction [s] (`None` before the first).
+    pub fn last_period_s(&self) -> Option<T> {
+        (self.last_period_s > T::zero()).then_some(self.last_period_s)
+    }
+
     /// The gains (α, β) of the α–β filter for a period `h_s`: both error poles at e^(−ω_o·h).
     pub fn gains_for_period(&self, h_s: T) -> (T, T) {
         let p = (-self.bandwidth_radps * h_s).exp();
         let one = T::one();
         (one - p * p, (one - p) * (one - p))
+    }
+
+    /// The estimate's prediction δ̂ + (t − t_k)·δ̂̇ for the period that ends at `t_s`, against
+    /// which [`DisturbanceObserver::correct`] will form its innovation (`None` without a sample).
+    pub fn prediction_nm(&self, t_s: T) -> Option<Torque<T>> {
+        self.pending.as_ref().map(|p| self.estimate_nm + self.rate_nmps * (t_s - p.t_s))
     }
 
     /// Processes the measurement ν at `t_s` against the last recorded sample and updates δ̂.
