@@ -124,3 +124,15 @@ def test_plants_adaptive_is_the_same_plants_learning_the_inertia() -> None:
         assert a.values == b.values and a.mode == b.mode
         assert b.scenario["controller"]["robust"]["inertia_adaptation_s"] == 0.5
         assert a.scenario["controller"]["robust"]["inertia_adaptation_s"] == 0.0
+        assert b.scenario["controller"]["robust"]["supervisor"]["exit_abs_psi_rad"] == 1.1
+        assert a.scenario["controller"]["robust"]["supervisor"]["exit_abs_psi_rad"] == 0.5
+
+
+def test_plants_camera_is_the_same_plants_through_the_camera() -> None:
+    plain = SweepSpec.from_toml(EXAMPLES / "plants.toml").runs()
+    camera = SweepSpec.from_toml(EXAMPLES / "plants_camera.toml").runs()
+    assert len(camera) == 2000
+    for a, b in zip(plain[:200], camera[:200], strict=True):
+        assert a.values == b.values and a.mode == b.mode
+        assert b.scenario["sensors"]["camera"]["latency_s"] == 0.033
+        assert "sensors" not in a.scenario or not a.scenario["sensors"]

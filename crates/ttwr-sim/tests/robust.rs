@@ -361,3 +361,24 @@ fn learning_the_inertia_keeps_every_paper_scenario_in_both_modes() {
         }
     }
 }
+
+#[test]
+fn handing_back_at_1_1_rad_shortens_the_step_excursion_at_33_ms() {
+    // docs/robust.md §5: sampled at 33 ms the case-1 torque step pushes |ψ| past the entry
+    // threshold for a few samples; handing back at |ψ| < 1.1 instead of 0.5 rad spares the
+    // manoeuvre that steered the hitch far from where the path needs it.
+    let rms_ey = |name: &str, exit_psi: f64| {
+        let mut scenario = builtin(name).unwrap();
+        scenario.controller.robust.supervisor.exit_abs_psi_rad = exit_psi;
+        let summary = Simulation::new(&scenario, ControllerChoice::Robust, Mode::Sampled)
+            .unwrap()
+            .run(&mut NullSink)
+            .unwrap();
+        assert!(summary.survived, "{name}");
+        summary.windows.get("40-50").unwrap().as_ref().unwrap().rms_ey
+    };
+    assert!(rms_ey("paper-case3", 0.5) > 0.015);
+    assert!(rms_ey("paper-case3", 1.1) < 0.008);
+    assert!(rms_ey("paper-case1", 1.1) < 0.002);
+    assert!(rms_ey("paper-case2", 1.1) < 0.004);
+}
