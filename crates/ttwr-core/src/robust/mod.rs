@@ -32,7 +32,7 @@ pub mod supervisor;
 
 use nalgebra::{Matrix2, Vector2};
 
-use crate::dynamics::{ReducedNu, inverse2};
+use crate::dynamics::inverse2;
 use crate::error::Error;
 use crate::flat::FlatOutput;
 use crate::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw, KinematicOutput, tracking_error};
@@ -494,10 +494,7 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
                 (kinematic, nu_c, Vector2::zeros())
             }
         };
-        let reduced = ReducedNu::from_trig(&self.model, &trig, nu);
-        let b_inv = inverse2(&reduced.bbar, "Bnu")?;
-        let mut gain = b_inv * reduced.m1bar;
-        let mut bias = b_inv * (reduced.m2bar * nu + reduced.cbar);
+        let (mut gain, mut bias) = inertia_adapter::gain_and_bias(&self.model, &trig, nu)?;
         if adapting {
             let s = inertia_adapter::sensitivities(&self.config.params, &trig, nu, &gain, &bias)?;
             (gain, bias) = next.inertia.adjusted(&gain, &bias, &s);
