@@ -47,9 +47,9 @@ pub const REGULARISATION_NM2: f64 = 1e-4;
 /// ∂G/∂θ_j and ∂b/∂θ_j at one sample, G = B̄ν⁻¹M̄1ν and b = B̄ν⁻¹(M̄2ν·ν + C̄ν).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sensitivities<T> {
-    /// ∂G/∂θ_j [kg·m per rad/s² … the units of G].
+    /// ∂G/∂θ_j (in the units of G, N·m per rad/s² or per m/s²).
     pub gain: [Matrix2<T>; PARAMETERS],
-    /// ∂b/∂θ_j [N·m].
+    /// ∂b/∂θ_j \[N·m\].
     pub bias: [Vector2<T>; PARAMETERS],
 }
 

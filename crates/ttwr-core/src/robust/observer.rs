@@ -83,7 +83,7 @@ impl<T: Real> DisturbanceObserver<T> {
         (self.estimate_nm + self.rate_nmps * self.last_period_s).map(|v| v.clamp(-max, max))
     }
 
-    /// The period of the last correction [s] (`None` before the first).
+    /// The period of the last correction \[s\] (`None` before the first).
     pub fn last_period_s(&self) -> Option<T> {
         (self.last_period_s > T::zero()).then_some(self.last_period_s)
     }
