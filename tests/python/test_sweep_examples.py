@@ -124,7 +124,8 @@ def test_plants_adaptive_is_the_same_plants_learning_the_inertia() -> None:
         assert a.values == b.values and a.mode == b.mode
         assert b.scenario["controller"]["robust"]["inertia_adaptation_s"] == 0.5
         assert a.scenario["controller"]["robust"]["inertia_adaptation_s"] == 0.0
-        assert b.scenario["controller"]["robust"]["supervisor"]["exit_abs_psi_rad"] == 1.1
+        assert b.scenario["controller"]["robust"]["supervisor"]["exit_abs_psi_rad"] == 1.35
+        assert b.scenario["controller"]["robust"]["supervisor"]["enter_abs_psi_rad"] == 1.45
         assert a.scenario["controller"]["robust"]["supervisor"]["exit_abs_psi_rad"] == 0.5
 
 

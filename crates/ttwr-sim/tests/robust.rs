@@ -363,22 +363,30 @@ fn learning_the_inertia_keeps_every_paper_scenario_in_both_modes() {
 }
 
 #[test]
-fn handing_back_at_1_1_rad_shortens_the_step_excursion_at_33_ms() {
-    // docs/robust.md §5: sampled at 33 ms the case-1 torque step pushes |ψ| past the entry
-    // threshold for a few samples; handing back at |ψ| < 1.1 instead of 0.5 rad spares the
-    // manoeuvre that steered the hitch far from where the path needs it.
-    let rms_ey = |name: &str, exit_psi: f64| {
+fn a_supervisor_that_takes_over_only_near_the_laws_limit_spares_the_step_at_33_ms() {
+    // docs/robust.md §5: sampled at 33 ms the case-1 torque step pushes |ψ| past 1.2 rad for a
+    // few samples; the manoeuvre that steered the hitch to 0.5 rad cost more than the excursion.
+    // Taking over above 1.45 rad and handing back below 1.35 keeps the law in charge.
+    let rms = |name: &str, enter_exit: Option<(f64, f64)>, mode: Mode| {
         let mut scenario = builtin(name).unwrap();
-        scenario.controller.robust.supervisor.exit_abs_psi_rad = exit_psi;
-        let summary = Simulation::new(&scenario, ControllerChoice::Robust, Mode::Sampled)
-            .unwrap()
-            .run(&mut NullSink)
-            .unwrap();
-        assert!(summary.survived, "{name}");
-        summary.windows.get("40-50").unwrap().as_ref().unwrap().rms_ey
+        if let Some((enter, exit)) = enter_exit {
+            scenario.controller.robust.supervisor.enter_abs_psi_rad = enter;
+            scenario.controller.robust.supervisor.exit_abs_psi_rad = exit;
+        }
+        let summary =
+            Simulation::new(&scenario, ControllerChoice::Robust, mode).unwrap().run(&mut NullSink).unwrap();
+        assert!(summary.survived, "{name} {mode}");
+        let w = summary.windows.get("40-50").unwrap().as_ref().unwrap();
+        (w.rms_ex, w.rms_ey)
     };
-    assert!(rms_ey("paper-case3", 0.5) > 0.015);
-    assert!(rms_ey("paper-case3", 1.1) < 0.008);
-    assert!(rms_ey("paper-case1", 1.1) < 0.002);
-    assert!(rms_ey("paper-case2", 1.1) < 0.004);
+    let late = Some((1.45, 1.35));
+    assert!(rms("paper-case3", None, Mode::Sampled).1 > 0.015);
+    for (name, bound) in [("paper-case1", 0.0025), ("paper-case2", 0.004), ("paper-case3", 0.006)] {
+        let (ex, ey) = rms(name, late, Mode::Sampled);
+        assert!(ex < bound && ey < bound, "{name}: {ex} {ey}");
+    }
+    // Continuous control catches the step within a millisecond: nothing changes there.
+    for name in ["paper-case1", "paper-case3"] {
+        assert_eq!(rms(name, late, Mode::Continuous), rms(name, None, Mode::Continuous), "{name}");
+    }
 }
