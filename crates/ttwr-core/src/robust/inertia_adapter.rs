@@ -25,6 +25,7 @@
 
 use nalgebra::{Matrix2, Vector2};
 
+use crate::Configuration;
 use crate::dynamics::{ReducedNu, inverse2};
 use crate::error::Error;
 use crate::kinematics::Trig;
@@ -70,6 +71,7 @@ fn doubled<T: Real>(p: &VehicleParams<T>, j: usize) -> VehicleParams<T> {
 ///
 /// # Errors
 /// [`Error::Singular`] on a singular B̄ν (non-finite input only).
+#[inline(always)]
 pub fn gain_and_bias<T: Real>(
     model: &Model<T>,
     trig: &Trig<T>,
@@ -100,12 +102,14 @@ pub fn sensitivities<T: Real>(
     Ok(s)
 }
 
-/// What the adapter keeps of sample k to learn at sample k + 1.
+/// What the adapter keeps of sample k to learn at sample k + 1 (the sensitivities there are
+/// recomputed from q and ν when learning: a smaller state for every controller, the cost only
+/// for one that adapts).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Pending<T> {
     t_s: T,
+    q: Configuration<T>,
     nu: Vector2<T>,
-    sensitivities: Sensitivities<T>,
 }
 
 /// The adapter's state: θ̂ and the last sample.
@@ -163,16 +167,29 @@ impl<T: Real> InertiaAdapter<T> {
     /// α–β filter. So the regressor of the step is ψ = Φ − Φ̂⁻, the surprise of Φ, not Φ: a
     /// slowly varying Φ·θ̃ is cancelled by the observer anyway, and correlating it with the
     /// innovation would attribute every disturbance step to the parameters.
-    pub fn learn(&mut self, t_s: T, nu: &Vector2<T>, innovation_nm: &Vector2<T>, gains: (T, T)) {
-        let Some(p) = self.pending.take() else { return };
+    ///
+    /// # Errors
+    /// As [`sensitivities`] at the recorded sample (non-finite input only).
+    pub fn learn(
+        &mut self,
+        t_s: T,
+        nu: &Vector2<T>,
+        innovation_nm: &Vector2<T>,
+        gains: (T, T),
+        params: &VehicleParams<T>,
+    ) -> Result<(), Error> {
+        let Some(p) = self.pending.take() else { return Ok(()) };
         let h = t_s - p.t_s;
         if !(h.is_finite() && h > T::zero()) {
-            return;
+            return Ok(());
         }
+        let trig = Trig::new(&p.q);
+        let (gain, bias) = gain_and_bias(&Model::new(*params)?, &trig, &p.nu)?;
+        let sensitivities = sensitivities(params, &trig, &p.nu, &gain, &bias)?;
         let a = (nu - p.nu) / h;
         let (alpha, beta) = gains;
         let psi: [Vector2<T>; PARAMETERS] = core::array::from_fn(|j| {
-            let phi = p.sensitivities.gain[j] * a + p.sensitivities.bias[j];
+            let phi = sensitivities.gain[j] * a + sensitivities.bias[j];
             let predicted = self.regressor_estimate[j] + self.regressor_rate[j] * h;
             let surprise = phi - predicted;
             self.regressor_estimate[j] = predicted + surprise * alpha;
@@ -188,11 +205,41 @@ impl<T: Real> InertiaAdapter<T> {
                 *theta = (*theta + step).clamp(low, high);
             }
         }
+        Ok(())
     }
 
-    /// Records sample k: its time, ν and the sensitivities there.
-    pub fn record(&mut self, t_s: T, nu: &Vector2<T>, sensitivities: &Sensitivities<T>) {
-        self.pending = Some(Pending { t_s, nu: *nu, sensitivities: *sensitivities });
+    /// One controller update's use of the adapter (kept out of line: a controller that does not
+    /// adapt pays nothing for it): learns from the period that ends now (`surprise`: the
+    /// observer's innovation and gains, if it had one), returns G and b of the model in use at
+    /// (trig, ν) from the nominal ones, and records this sample.
+    ///
+    /// # Errors
+    /// As [`InertiaAdapter::learn`] and [`sensitivities`].
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    pub fn step(
+        &mut self,
+        t_s: T,
+        q: &Configuration<T>,
+        trig: &Trig<T>,
+        nu: &Vector2<T>,
+        surprise: Option<&(Vector2<T>, (T, T))>,
+        params: &VehicleParams<T>,
+        gain: &Matrix2<T>,
+        bias: &Vector2<T>,
+    ) -> Result<(Matrix2<T>, Vector2<T>), Error> {
+        if let Some((innovation_nm, gains)) = surprise {
+            self.learn(t_s, nu, innovation_nm, *gains, params)?;
+        }
+        let s = sensitivities(params, trig, nu, gain, bias)?;
+        let adjusted = self.adjusted(gain, bias, &s);
+        self.record(t_s, q, nu);
+        Ok(adjusted)
+    }
+
+    /// Records sample k: its time, q and ν.
+    pub fn record(&mut self, t_s: T, q: &Configuration<T>, nu: &Vector2<T>) {
+        self.pending = Some(Pending { t_s, q: *q, nu: *nu });
     }
 
     /// Forgets the last sample (after a measurement gap).
@@ -204,7 +251,6 @@ impl<T: Real> InertiaAdapter<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Configuration;
 
     #[test]
     fn gain_and_bias_are_linear_in_the_inertial_parameters() {
@@ -272,7 +318,7 @@ mod tests {
             let trig = Trig::new(&q);
             let (g, b) = gain_and_bias(&Model::new(params).unwrap(), &trig, &nu).unwrap();
             let s = sensitivities(&params, &trig, &nu, &g, &b).unwrap();
-            adapter.record(t, &nu, &s);
+            adapter.record(t, &q, &nu);
             let a = (nu_next - nu) / h;
             let error: [f64; 4] = core::array::from_fn(|j| theta[j] - adapter.relative_error[j]);
             let y = (0..4).fold(Vector2::zeros(), |acc, j| acc + (s.gain[j] * a + s.bias[j]) * error[j]);
@@ -285,7 +331,7 @@ mod tests {
             } else if k >= samples - 100 {
                 last += y.norm_squared() / 100.0;
             }
-            adapter.learn(t + h, &nu_next, &innovation, gains);
+            adapter.learn(t + h, &nu_next, &innovation, gains, &params).unwrap();
             assert!(adapter.relative_error.iter().all(|v| (-0.75..=3.0).contains(v)));
         }
         (adapter.relative_error, first, last)
@@ -317,11 +363,11 @@ mod tests {
     #[test]
     fn no_previous_sample_or_a_zero_period_learns_nothing() {
         let mut adapter = InertiaAdapter::<f64>::new(1.0);
-        adapter.learn(1.0, &Vector2::new(1.0, 1.0), &Vector2::new(5.0, 5.0), (0.5, 0.5));
+        let params = VehicleParams::paper();
+        adapter.learn(1.0, &Vector2::new(1.0, 1.0), &Vector2::new(5.0, 5.0), (0.5, 0.5), &params).unwrap();
         assert_eq!(adapter.relative_error, [0.0; 4]);
-        let s = Sensitivities { gain: [Matrix2::identity(); 4], bias: [Vector2::zeros(); 4] };
-        adapter.record(1.0, &Vector2::zeros(), &s);
-        adapter.learn(1.0, &Vector2::new(1.0, 1.0), &Vector2::new(5.0, 5.0), (0.5, 0.5));
+        adapter.record(1.0, &Configuration::new(0.0, 0.0, 0.0, 0.2), &Vector2::zeros());
+        adapter.learn(1.0, &Vector2::new(1.0, 1.0), &Vector2::new(5.0, 5.0), (0.5, 0.5), &params).unwrap();
         assert_eq!(adapter.relative_error, [0.0; 4]);
     }
 }

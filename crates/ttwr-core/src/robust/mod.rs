@@ -200,12 +200,19 @@ impl<T: Real> RobustConfig<T> {
     }
 }
 
-/// The robust controller's state: the disturbance observer, the hitch-offset estimator and the
-/// supervisor's mode.
+/// The robust controller's state: the disturbance observer, the hitch-offset estimator, the
+/// supervisor's mode and the online estimate of the masses and inertias.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RobustState<T> {
-    observer: DisturbanceObserver<T>,
+    core: CoreState<T>,
     inertia: InertiaAdapter<T>,
+}
+
+/// What every update changes: kept apart from the inertia estimate, so that an update copies
+/// (for its all-or-nothing change of the state) only what it uses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct CoreState<T> {
+    observer: DisturbanceObserver<T>,
     hitch: HitchEstimator<T>,
     mode: SupervisorMode,
 }
@@ -214,23 +221,25 @@ impl<T: Real> RobustState<T> {
     /// The state before the first sample: δ̂ = 0, tracking.
     pub fn new(config: &RobustConfig<T>) -> Self {
         Self {
-            observer: DisturbanceObserver::new(
-                config.observer_bandwidth_radps(),
-                config.settings.disturbance_max_nm,
-            ),
+            core: CoreState {
+                observer: DisturbanceObserver::new(
+                    config.observer_bandwidth_radps(),
+                    config.settings.disturbance_max_nm,
+                ),
+                hitch: HitchEstimator::new(
+                    config.settings.hitch_offset_m,
+                    config.settings.hitch_forgetting_s,
+                    config.params.d1_m,
+                ),
+                mode: SupervisorMode::Tracking,
+            },
             inertia: InertiaAdapter::new(config.settings.inertia_adaptation_s),
-            hitch: HitchEstimator::new(
-                config.settings.hitch_offset_m,
-                config.settings.hitch_forgetting_s,
-                config.params.d1_m,
-            ),
-            mode: SupervisorMode::Tracking,
         }
     }
 
     /// The disturbance observer (estimate δ̂, its rate, the compensation).
     pub fn observer(&self) -> &DisturbanceObserver<T> {
-        &self.observer
+        &self.core.observer
     }
 
     /// The online estimate of the masses and inertias (θ̂ = 0 unless `inertia_adaptation_s`).
@@ -240,17 +249,17 @@ impl<T: Real> RobustState<T> {
 
     /// The hitch-offset estimator.
     pub fn hitch(&self) -> &HitchEstimator<T> {
-        &self.hitch
+        &self.core.hitch
     }
 
     /// Which law is in charge.
     pub fn mode(&self) -> SupervisorMode {
-        self.mode
+        self.core.mode
     }
 
     /// Forgets the last sample: the next step does not update δ̂ (after a measurement gap).
     pub fn forget_sample(&mut self) {
-        self.observer.forget_sample();
+        self.core.observer.forget_sample();
         self.inertia.forget_sample();
     }
 }
@@ -423,23 +432,24 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
             return Err(Error::NonFinite { what: "time or tractor velocities nu" });
         }
         let reference = self.reference(t_s)?;
-        let mut next = *state;
+        let mut next = state.core;
         let adapting = disturbance_nm.is_none() && self.config.settings.inertia_adaptation_s > T::zero();
         let prediction = if adapting { next.observer.prediction_nm(t_s) } else { None };
         let disturbance_measured_nm = match disturbance_nm {
             None => next.observer.correct(t_s, nu),
             Some(_) => None,
         };
-        if let (Some(measured), Some(predicted), Some(h)) =
-            (disturbance_measured_nm, prediction, next.observer.last_period_s())
-        {
-            let gains = next.observer.gains_for_period(h);
-            next.inertia.learn(t_s, nu, &(measured - predicted), gains);
-        }
+        // The observer's innovation and gains of this period, for the inertia estimate.
+        let surprise = match (disturbance_measured_nm, prediction, next.observer.last_period_s()) {
+            (Some(measured), Some(predicted), Some(h)) => {
+                Some((measured - predicted, next.observer.gains_for_period(h)))
+            }
+            _ => None,
+        };
         let trig = Trig::new(q);
         let e = tracking_error(&reference, q);
         let psi = wrap_angle(q[3] - q[2]);
-        let mut mode = self.config.settings.supervisor.next_mode(state.mode, e[2], psi);
+        let mut mode = self.config.settings.supervisor.next_mode(state.core.mode, e[2], psi);
         let d0 = if let Some((_, d0)) = estimated {
             d0
         } else if self.config.settings.estimate_hitch_offset {
@@ -495,10 +505,13 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
             }
         };
         let (mut gain, mut bias) = inertia_adapter::gain_and_bias(&self.model, &trig, nu)?;
+        // The inertia estimate is copied (and written back) only where it is in use.
+        let mut inertia = None;
         if adapting {
-            let s = inertia_adapter::sensitivities(&self.config.params, &trig, nu, &gain, &bias)?;
-            (gain, bias) = next.inertia.adjusted(&gain, &bias, &s);
-            next.inertia.record(t_s, nu, &s);
+            let mut adapter = state.inertia;
+            (gain, bias) =
+                adapter.step(t_s, q, &trig, nu, surprise.as_ref(), &self.config.params, &gain, &bias)?;
+            inertia = Some(adapter);
         }
         let eps = nu_c - nu;
         let tau_feedforward = gain * nu_c_dot + bias;
@@ -517,7 +530,10 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
             next.observer.record(t_s, nu, &allocation.tau, &gain, &bias);
         }
         next.mode = mode;
-        *state = next;
+        state.core = next;
+        if let Some(adapter) = inertia {
+            state.inertia = adapter;
+        }
         Ok(RobustOutput {
             reference,
             kinematic,
