@@ -32,6 +32,7 @@ use crate::kinematics::Trig;
 use crate::math::{Real, lit};
 use crate::model::Model;
 use crate::params::VehicleParams;
+use crate::robust::observer::Correction;
 
 /// The number of parameters learnt: m0, m1, I0, I1.
 pub const PARAMETERS: usize = 4;
@@ -176,7 +177,7 @@ impl<T: Real> InertiaAdapter<T> {
         nu: &Vector2<T>,
         innovation_nm: &Vector2<T>,
         gains: (T, T),
-        params: &VehicleParams<T>,
+        model: &Model<T>,
     ) -> Result<(), Error> {
         let Some(p) = self.pending.take() else { return Ok(()) };
         let h = t_s - p.t_s;
@@ -184,8 +185,8 @@ impl<T: Real> InertiaAdapter<T> {
             return Ok(());
         }
         let trig = Trig::new(&p.q);
-        let (gain, bias) = gain_and_bias(&Model::new(*params)?, &trig, &p.nu)?;
-        let sensitivities = sensitivities(params, &trig, &p.nu, &gain, &bias)?;
+        let (gain, bias) = gain_and_bias(model, &trig, &p.nu)?;
+        let sensitivities = sensitivities(model.params(), &trig, &p.nu, &gain, &bias)?;
         let a = (nu - p.nu) / h;
         let (alpha, beta) = gains;
         let psi: [Vector2<T>; PARAMETERS] = core::array::from_fn(|j| {
@@ -209,9 +210,9 @@ impl<T: Real> InertiaAdapter<T> {
     }
 
     /// One controller update's use of the adapter (kept out of line: a controller that does not
-    /// adapt pays nothing for it): learns from the period that ends now (`surprise`: the
-    /// observer's innovation and gains, if it had one), returns G and b of the model in use at
-    /// (trig, ν) from the nominal ones, and records this sample.
+    /// adapt pays nothing for it): learns from the period that ends now (the observer's
+    /// `correction`, if it made one), returns G and b of the model in use at (trig, ν) from the
+    /// nominal `model`'s, and records this sample.
     ///
     /// # Errors
     /// As [`InertiaAdapter::learn`] and [`sensitivities`].
@@ -223,15 +224,15 @@ impl<T: Real> InertiaAdapter<T> {
         q: &Configuration<T>,
         trig: &Trig<T>,
         nu: &Vector2<T>,
-        surprise: Option<&(Vector2<T>, (T, T))>,
-        params: &VehicleParams<T>,
+        correction: Option<&Correction<T>>,
+        model: &Model<T>,
         gain: &Matrix2<T>,
         bias: &Vector2<T>,
     ) -> Result<(Matrix2<T>, Vector2<T>), Error> {
-        if let Some((innovation_nm, gains)) = surprise {
-            self.learn(t_s, nu, innovation_nm, *gains, params)?;
+        if let Some(c) = correction {
+            self.learn(t_s, nu, &c.innovation_nm, c.gains, model)?;
         }
-        let s = sensitivities(params, trig, nu, gain, bias)?;
+        let s = sensitivities(model.params(), trig, nu, gain, bias)?;
         let adjusted = self.adjusted(gain, bias, &s);
         self.record(t_s, q, nu);
         Ok(adjusted)
@@ -331,7 +332,7 @@ mod tests {
             } else if k >= samples - 100 {
                 last += y.norm_squared() / 100.0;
             }
-            adapter.learn(t + h, &nu_next, &innovation, gains, &params).unwrap();
+            adapter.learn(t + h, &nu_next, &innovation, gains, &Model::new(params).unwrap()).unwrap();
             assert!(adapter.relative_error.iter().all(|v| (-0.75..=3.0).contains(v)));
         }
         (adapter.relative_error, first, last)
@@ -363,11 +364,11 @@ mod tests {
     #[test]
     fn no_previous_sample_or_a_zero_period_learns_nothing() {
         let mut adapter = InertiaAdapter::<f64>::new(1.0);
-        let params = VehicleParams::paper();
-        adapter.learn(1.0, &Vector2::new(1.0, 1.0), &Vector2::new(5.0, 5.0), (0.5, 0.5), &params).unwrap();
+        let model = Model::new(VehicleParams::paper()).unwrap();
+        adapter.learn(1.0, &Vector2::new(1.0, 1.0), &Vector2::new(5.0, 5.0), (0.5, 0.5), &model).unwrap();
         assert_eq!(adapter.relative_error, [0.0; 4]);
         adapter.record(1.0, &Configuration::new(0.0, 0.0, 0.0, 0.2), &Vector2::zeros());
-        adapter.learn(1.0, &Vector2::new(1.0, 1.0), &Vector2::new(5.0, 5.0), (0.5, 0.5), &params).unwrap();
+        adapter.learn(1.0, &Vector2::new(1.0, 1.0), &Vector2::new(5.0, 5.0), (0.5, 0.5), &model).unwrap();
         assert_eq!(adapter.relative_error, [0.0; 4]);
     }
 }

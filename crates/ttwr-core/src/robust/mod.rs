@@ -434,18 +434,11 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         let reference = self.reference(t_s)?;
         let mut next = state.core;
         let adapting = disturbance_nm.is_none() && self.config.settings.inertia_adaptation_s > T::zero();
-        let prediction = if adapting { next.observer.prediction_nm(t_s) } else { None };
-        let disturbance_measured_nm = match disturbance_nm {
-            None => next.observer.correct(t_s, nu),
+        let correction = match disturbance_nm {
+            None => next.observer.correct_detailed(t_s, nu),
             Some(_) => None,
         };
-        // The observer's innovation and gains of this period, for the inertia estimate.
-        let surprise = match (disturbance_measured_nm, prediction, next.observer.last_period_s()) {
-            (Some(measured), Some(predicted), Some(h)) => {
-                Some((measured - predicted, next.observer.gains_for_period(h)))
-            }
-            _ => None,
-        };
+        let disturbance_measured_nm = correction.map(|c| c.measured_nm);
         let trig = Trig::new(q);
         let e = tracking_error(&reference, q);
         let psi = wrap_angle(q[3] - q[2]);
@@ -509,8 +502,7 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         let mut inertia = None;
         if adapting {
             let mut adapter = state.inertia;
-            (gain, bias) =
-                adapter.step(t_s, q, &trig, nu, surprise.as_ref(), &self.config.params, &gain, &bias)?;
+            (gain, bias) = adapter.step(t_s, q, &trig, nu, correction.as_ref(), &self.model, &gain, &bias)?;
             inertia = Some(adapter);
         }
         let eps = nu_c - nu;

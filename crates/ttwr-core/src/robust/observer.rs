@@ -29,6 +29,18 @@ use nalgebra::{Matrix2, Vector2};
 use crate::Torque;
 use crate::math::Real;
 
+/// One correction of the observer: the raw measurement δ_k, its innovation δ_k − (δ̂ + h·δ̂̇)
+/// and the gains (α, β) used for the period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Correction<T> {
+    /// The raw one-period measurement δ_k [N·m].
+    pub measured_nm: Torque<T>,
+    /// The innovation against the prediction [N·m].
+    pub innovation_nm: Torque<T>,
+    /// (α, β) of the period.
+    pub gains: (T, T),
+}
+
 /// What the observer keeps of sample k to process sample k + 1.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Pending<T> {
@@ -83,11 +95,6 @@ impl<T: Real> DisturbanceObserver<T> {
         (self.estimate_nm + self.rate_nmps * self.last_period_s).map(|v| v.clamp(-max, max))
     }
 
-    /// The period of the last correction \[s\] (`None` before the first).
-    pub fn last_period_s(&self) -> Option<T> {
-        (self.last_period_s > T::zero()).then_some(self.last_period_s)
-    }
-
     /// The gains (α, β) of the α–β filter for a period `h_s`: both error poles at e^(−ω_o·h).
     pub fn gains_for_period(&self, h_s: T) -> (T, T) {
         let p = (-self.bandwidth_radps * h_s).exp();
@@ -95,15 +102,15 @@ impl<T: Real> DisturbanceObserver<T> {
         (one - p * p, (one - p) * (one - p))
     }
 
-    /// The estimate's prediction δ̂ + (t − t_k)·δ̂̇ for the period that ends at `t_s`, against
-    /// which [`DisturbanceObserver::correct`] will form its innovation (`None` without a sample).
-    pub fn prediction_nm(&self, t_s: T) -> Option<Torque<T>> {
-        self.pending.as_ref().map(|p| self.estimate_nm + self.rate_nmps * (t_s - p.t_s))
-    }
-
     /// Processes the measurement ν at `t_s` against the last recorded sample and updates δ̂.
     /// Returns the raw one-period measurement δ_k, if there was a previous sample.
     pub fn correct(&mut self, t_s: T, nu: &Vector2<T>) -> Option<Torque<T>> {
+        self.correct_detailed(t_s, nu).map(|c| c.measured_nm)
+    }
+
+    /// [`DisturbanceObserver::correct`], returning also the innovation and the gains of the
+    /// period (what the inertia estimate learns from, `inertia_adapter`).
+    pub fn correct_detailed(&mut self, t_s: T, nu: &Vector2<T>) -> Option<Correction<T>> {
         let p = self.pending.take()?;
         let h = t_s - p.t_s;
         if !h.is_finite() || h <= T::zero() {
@@ -124,7 +131,7 @@ impl<T: Real> DisturbanceObserver<T> {
         let max_rate = max / h;
         self.rate_nmps = (self.rate_nmps + residual * (beta / h)).map(|v| v.clamp(-max_rate, max_rate));
         self.last_period_s = h;
-        Some(measured)
+        Some(Correction { measured_nm: measured, innovation_nm: residual, gains: (alpha, beta) })
     }
 
     /// Records sample k: the measured ν, the torque applied from now on, and the model terms
