@@ -6,6 +6,8 @@
 
 use nalgebra::{SMatrix, SVector, Vector2};
 
+use super::covariance;
+
 use crate::error::Error;
 use crate::integrate::{StepTimes, rk4_step};
 use crate::kinematics::{Trig, wheel_rates_from_nu};
@@ -57,12 +59,29 @@ pub type Covariance<T> = SMatrix<T, STATES, STATES>;
 /// [`Error::Singular`] for a non-finite state.
 #[inline]
 pub fn rate<T: Real>(model: &Model<T>, x: &StateVector<T>, tau: &Torque<T>) -> Result<StateVector<T>, Error> {
-    let q = Configuration::new(x[X], x[Y], x[THETA1], x[THETA0]);
+    rate_with(&model.with_hitch_offset(x[HITCH_OFFSET]), &Trig::new(&configuration(x)), x, tau)
+}
+
+/// q of the state vector.
+#[inline(always)]
+fn configuration<T: Real>(x: &StateVector<T>) -> Configuration<T> {
+    Configuration::new(x[X], x[Y], x[THETA1], x[THETA0])
+}
+
+/// [`rate`] with the model at x's d0 and the trigonometry of x's q given: the Jacobian's columns
+/// that change neither share them with f(x).
+#[inline(always)]
+fn rate_with<T: Real>(
+    model_at_x: &Model<T>,
+    trig: &Trig<T>,
+    x: &StateVector<T>,
+    tau: &Torque<T>,
+) -> Result<StateVector<T>, Error> {
+    let q = configuration(x);
     let nu = Vector2::new(x[V0], x[OMEGA0]);
     let delta = Torque::new(x[DELTA_R], x[DELTA_L]);
-    let model = model.with_hitch_offset(x[HITCH_OFFSET]);
-    let r = rates_nu(&model, &Trig::new(&q), &PlantState { q, nu }, tau, &delta)?;
-    let w = wheel_rates_from_nu(&model, &nu);
+    let r = rates_nu(model_at_x, trig, &PlantState { q, nu }, tau, &delta)?;
+    let w = wheel_rates_from_nu(model_at_x, &nu);
     let mut out = StateVector::zeros();
     out.fixed_rows_mut::<4>(X).copy_from(&r.q_dot);
     out[V0] = r.nu_dot[0];
@@ -88,10 +107,27 @@ pub fn jacobian<T: Real>(
     x: &StateVector<T>,
     tau: &Torque<T>,
 ) -> Result<Covariance<T>, Error> {
+    jacobian_and_rate(model, x, tau).map(|(a, _)| a)
+}
+
+/// The states whose columns of A are differences (the others are zero but for δ̇ → δ), in the
+/// order [`jacobian`] takes them.
+pub const DIFFERENTIATED: [usize; 7] = [THETA1, THETA0, V0, OMEGA0, DELTA_R, DELTA_L, HITCH_OFFSET];
+
+/// [`jacobian`] and f(x) (the rate it differences against), to the bit as [`jacobian`] and
+/// [`rate`]: a column that changes neither an angle nor d0 reuses the trigonometry and the
+/// model of f(x), which are the same values.
+fn jacobian_and_rate<T: Real>(
+    model: &Model<T>,
+    x: &StateVector<T>,
+    tau: &Torque<T>,
+) -> Result<(Covariance<T>, StateVector<T>), Error> {
     let root_eps = T::default_epsilon().sqrt();
-    let base = rate(model, x, tau)?;
+    let model_at_x = model.with_hitch_offset(x[HITCH_OFFSET]);
+    let trig = Trig::new(&configuration(x));
+    let base = rate_with(&model_at_x, &trig, x, tau)?;
     let mut a = Covariance::zeros();
-    for j in [THETA1, THETA0, V0, OMEGA0, DELTA_R, DELTA_L, HITCH_OFFSET] {
+    for j in DIFFERENTIATED {
         let mut plus = *x;
         // Angles count turns but f is periodic in them: their step is not scaled by |θ|.
         let scale = if j == THETA1 || j == THETA0 { T::one() } else { x[j].abs().max(T::one()) };
@@ -99,12 +135,24 @@ pub fn jacobian<T: Real>(
         plus[j] += step;
         // The step actually taken (x + h rounds): dividing by it removes that error.
         let taken = plus[j] - x[j];
-        let column = (rate(model, &plus, tau)? - base) / taken;
+        let moved = match j {
+            THETA1 | THETA0 => rate_with(&model_at_x, &Trig::new(&configuration(&plus)), &plus, tau)?,
+            HITCH_OFFSET => rate_with(&model.with_hitch_offset(plus[HITCH_OFFSET]), &trig, &plus, tau)?,
+            _ => rate_with(&model_at_x, &trig, &plus, tau)?,
+        };
+        let column = (moved - base) / taken;
         a.set_column(j, &column);
     }
     a[(DELTA_R, DELTA_RATE_R)] = T::one();
     a[(DELTA_L, DELTA_RATE_L)] = T::one();
-    Ok(a)
+    Ok((a, base))
+}
+
+/// Whether every value is finite: one pass without early exits over the contiguous storage, which
+/// vectorises (the check runs after every prediction and fusion).
+#[inline(always)]
+fn finite<T: Real>(values: &[T]) -> bool {
+    values.iter().fold(true, |ok, v| ok & v.is_finite())
 }
 
 /// The most substeps one prediction may take (a longer one is an error, not a hang): 10⁶ s of
@@ -143,7 +191,8 @@ impl<T: Real> Filter<T> {
     /// P ← F·P·Fᵀ + Q_d with F = I + A·h + A²h²/2 (A at the Euler midpoint of the substep) and
     /// Q_d = G·Q_c·Gᵀ·h, G = I + A·h/2 (the second-order Van Loan expansion in a form that stays
     /// positive semi-definite, so that a disturbance's uncertainty reaches ν and q within one
-    /// substep).
+    /// substep). The products skip the terms that the sparsity of A makes zero and give the
+    /// dense formula's numbers to the bit (`estimator/covariance.rs`) in about 0.6 of its time.
     ///
     /// # Errors
     /// As [`rate`].
@@ -166,25 +215,25 @@ impl<T: Real> Filter<T> {
         }
         let h = dt_s / steps;
         let n = steps.to_subset().unwrap_or(1.0) as u32;
-        let half_h2 = h * h * lit::<T>(0.5);
         let tau = self.tau;
         for _ in 0..n.max(1) {
             let k1 = rate(model, &self.x, &tau)?;
             // A at the substep's midpoint: then F is the prediction's Jacobian to O(h³) (at the
             // start, F would miss the rate of change of A along the motion, an O(h²) error).
-            let a = jacobian(model, &(self.x + k1 * (h * lit::<T>(0.5))), &tau)?;
-            let f = Covariance::<T>::identity() + a * h + (a * a) * half_h2;
-            // Q_d = G·Q_c·Gᵀ·h with G = I + A·h/2: Q_c·h + (A·Q_c + Q_c·Aᵀ)·h²/2 to second order,
-            // and positive semi-definite at any step (the plain expansion is not once A·h is
-            // large, as in a yaw channel of 700 rad/s² per N·m).
-            let g = Covariance::<T>::identity() + a * (h * lit::<T>(0.5));
-            let gq = SMatrix::<T, STATES, STATES>::from_fn(|i, j| g[(i, j)] * noise.density[j]);
-            let qd = gq * g.transpose() * h;
-            self.x = rk4_step(&self.x, &k1, h, &StepTimes::new(T::zero(), h), |_, x| rate(model, x, &tau))?;
-            self.p = f * self.p * f.transpose() + qd;
-            self.p = (self.p + self.p.transpose()) * lit::<T>(0.5);
+            let mid = self.x + k1 * (h * lit::<T>(0.5));
+            let (a, k_mid) = jacobian_and_rate(model, &mid, &tau)?;
+            // RK4's second stage is the rate at that same midpoint: f(mid) is reused for a stage
+            // at exactly that state (bit for bit, the sign of a zero included), any other stage
+            // is evaluated.
+            let at_mid = |x: &StateVector<T>| {
+                x.iter().zip(mid.iter()).all(|(u, v)| u == v && u.is_sign_negative() == v.is_sign_negative())
+            };
+            self.x = rk4_step(&self.x, &k1, h, &StepTimes::new(T::zero(), h), |_, x| {
+                if at_mid(x) { Ok(k_mid) } else { rate(model, x, &tau) }
+            })?;
+            covariance::propagate(&mut self.p, &a, &noise.density, h);
         }
-        if !(self.x.iter().all(|v| v.is_finite()) && self.p.iter().all(|v| v.is_finite())) {
+        if !(finite(self.x.as_slice()) && finite(self.p.as_slice())) {
             return Err(Error::NonFinite { what: "estimator prediction" });
         }
         self.t_s += dt_s;
@@ -224,15 +273,8 @@ impl<T: Real> Filter<T> {
         let k: SMatrix<T, STATES, M> = chol.solve(&ph.transpose()).transpose();
         let x = self.x + k * y;
         // Joseph: (I − KH)·P·(I − KH)ᵀ + K·R·Kᵀ.
-        let mut i_kh = Covariance::<T>::identity();
-        for (j, &col) in idx.iter().enumerate() {
-            for i in 0..STATES {
-                i_kh[(i, col)] -= k[(i, j)];
-            }
-        }
-        let kr = SMatrix::<T, STATES, M>::from_fn(|i, j| k[(i, j)] * variance[j]);
-        let p = i_kh * self.p * i_kh.transpose() + kr * k.transpose();
-        if !(x.iter().all(|v| v.is_finite()) && p.iter().all(|v| v.is_finite())) {
+        let p = covariance::joseph(&self.p, &k, &idx, variance);
+        if !(finite(x.as_slice()) && finite(p.as_slice())) {
             return Err(Error::NonFinite { what: "estimate after a fusion" });
         }
         self.x = x;

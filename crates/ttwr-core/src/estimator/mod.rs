@@ -18,6 +18,7 @@
 //!
 //! `no_std`, f32 and f64, no allocation: the history is a ring of `N` events (const generic).
 
+mod covariance;
 pub mod events;
 pub mod filter;
 
