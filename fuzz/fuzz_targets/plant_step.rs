@@ -7,7 +7,7 @@ use nalgebra::Vector2;
 use ttwr_core::Configuration;
 use ttwr_core::kinematics::Trig;
 use ttwr_core::plant::Plant as _;
-use ttwr_sim::builtins::{NAMES, builtin};
+use ttwr_sim::scenario::builtins::{NAMES, builtin};
 use ttwr_sim::plant::PlantState;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
 

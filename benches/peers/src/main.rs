@@ -11,7 +11,7 @@
 use std::process::ExitCode;
 use std::time::Instant;
 
-use ttwr_sim::builtins::builtin;
+use ttwr_sim::scenario::builtins::builtin;
 use ttwr_sim::record::{LoopRecord, NullSink, Sink};
 use ttwr_sim::{ControllerChoice, Mode, SimError, Simulation};
 

@@ -14,12 +14,12 @@ use ttwr_core::dynamic_control::{ControlOutput, Controller};
 use ttwr_core::dynamics::Reduced;
 use ttwr_core::flat::{FlatOutput, FlatSample};
 use ttwr_core::{Configuration, Velocity};
-use ttwr_sim::builtins;
-use ttwr_sim::control_message::FIELDS;
-use ttwr_sim::limits::Limits;
 use ttwr_sim::live::LiveOptions;
-use ttwr_sim::recorder::Recorder;
-use ttwr_sim::runner::{Job, parallel_map_polled, run_job_recorded};
+use ttwr_sim::log::control_message::FIELDS;
+use ttwr_sim::record::recorder::Recorder;
+use ttwr_sim::run::limits::Limits;
+use ttwr_sim::run::{Job, parallel_map_polled, run_job_recorded};
+use ttwr_sim::scenario::builtins;
 use ttwr_sim::scenario::{ControllerSpec, Scenario, TrajectorySpec};
 use ttwr_sim::{ControllerChoice, Mode};
 
@@ -80,7 +80,7 @@ fn recorder_dict<'py>(py: Python<'py>, r: Recorder) -> PyResult<Bound<'py, PyDic
 }
 
 /// Names of the built-in scenarios: the paper's case studies, the splines, then the
-/// reverse-motion ones (`ttwr_sim::builtins::names`).
+/// reverse-motion ones (`ttwr_sim::scenario::builtins::names`).
 #[pyfunction]
 fn builtin_names() -> Vec<&'static str> {
     builtins::names().collect()
@@ -186,13 +186,13 @@ fn simulate<'py>(
             let flat = PyFlat { f, error: Mutex::new(None) };
             let sim = ttwr_sim::Simulation::with_flat(&job.scenario, job.controller, job.mode, &flat)
                 .map_err(err)?;
-            let log = ttwr_sim::runner::Log {
+            let log = ttwr_sim::run::Log {
                 mcap: job.mcap.as_deref(),
                 compression: job.compression,
                 live: job.live.as_ref(),
             };
             let r =
-                py.detach(|| ttwr_sim::runner::run_recorded_logged(&sim, log, &job.limits, job.record_every));
+                py.detach(|| ttwr_sim::run::run_recorded_logged(&sim, log, &job.limits, job.record_every));
             if let Some(e) = flat.take_error() {
                 return Err(e);
             }
@@ -304,7 +304,7 @@ impl FlatOutput<f64> for PyFlat {
 
 /// Either a built-in trajectory or a Python callable.
 enum AnyFlat {
-    Builtin(ttwr_sim::trajectory::ScenarioFlat),
+    Builtin(ttwr_sim::scenario::flat_output::ScenarioFlat),
     Python(PyFlat),
 }
 
@@ -335,7 +335,8 @@ fn update(
     u: &Velocity<f64>,
     g: &Vector4<f64>,
 ) -> PyResult<ControlOutput<f64>> {
-    let c = Controller::new(ttwr_sim::sim::controller_config(spec, choice), flat).map_err(err)?;
+    let c = Controller::new(ttwr_sim::scenario::controller::controller_config(spec, choice), flat)
+        .map_err(err)?;
     let out = c.update(t, q, u, g);
     if let Some(e) = flat.take_error() {
         return Err(e);
@@ -463,7 +464,7 @@ fn any_flat(
     })
 }
 
-/// Reads a ttwr control log chunk by chunk (`ttwr_sim::control_log`): (metadata {name: {key:
+/// Reads a ttwr control log chunk by chunk (`ttwr_sim::log::control_log`): (metadata {name: {key:
 /// value}}, columns {field: array}, status) of the `/ttwr/control` channel, one row per logged
 /// control loop kept. `columns` (field names of `FIELDS`; default all) are the columns read, in
 /// `FIELDS` order; `record_every` = N keeps one logged control loop in N (rows 0, N, 2N, ...).
@@ -478,13 +479,13 @@ fn read_control_log<'py>(
     columns: Option<Vec<String>>,
     record_every: u64,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Bound<'py, PyDict>)> {
-    let mut options = ttwr_sim::control_log::ReadOptions::default();
+    let mut options = ttwr_sim::log::control_log::ReadOptions::default();
     if let Some(names) = &columns {
         options = options.with_columns(names).map_err(err)?;
     }
     options = options.with_record_every(record_every).map_err(err)?;
     let log = py
-        .detach(|| ttwr_sim::control_log::read_control_log_with(std::path::Path::new(path), &options))
+        .detach(|| ttwr_sim::log::control_log::read_control_log_with(std::path::Path::new(path), &options))
         .map_err(err)?;
     let md = PyDict::new(py);
     for (name, map) in &log.metadata {
@@ -527,7 +528,7 @@ fn defaults() -> PyResult<String> {
         "scenario": scenario,
         "controllers": controllers,
         "modes": modes,
-        "window_metrics": ttwr_sim::summary::WindowMetrics::FIELDS,
+        "window_metrics": ttwr_sim::record::summary::WindowMetrics::FIELDS,
         "default_controller": ControllerChoice::DEFAULT.name(),
     });
     serde_json::to_string(&doc).map_err(err)
@@ -537,15 +538,16 @@ fn defaults() -> PyResult<String> {
 /// messages kept.
 #[pyfunction]
 fn recover_mcap(py: Python<'_>, source: &str, out: &str) -> PyResult<u64> {
-    let r = py
-        .detach(|| ttwr_sim::recover::recover_file(std::path::Path::new(source), std::path::Path::new(out)));
+    let r = py.detach(|| {
+        ttwr_sim::log::recover::recover_file(std::path::Path::new(source), std::path::Path::new(out))
+    });
     Ok(r.map_err(err)?.messages)
 }
 
 /// A plant stepped by hand with a sampled controller fed by your own measurements.
 #[pyclass(name = "Stepper", module = "ttwr._ttwr")]
 struct PyStepper {
-    inner: ttwr_sim::stepper::Stepper,
+    inner: ttwr_sim::sim::stepper::Stepper,
 }
 
 #[pymethods]
@@ -556,7 +558,7 @@ impl PyStepper {
         let scenario = parse_scenario(scenario_json)?;
         let choice: ControllerChoice =
             controller.map_or(Ok(ControllerChoice::DEFAULT), str::parse).map_err(err)?;
-        Ok(Self { inner: ttwr_sim::stepper::Stepper::new(&scenario, choice).map_err(err)? })
+        Ok(Self { inner: ttwr_sim::sim::stepper::Stepper::new(&scenario, choice).map_err(err)? })
     }
 
     /// Plant time [s].
@@ -662,8 +664,8 @@ impl PyStateEstimator {
     #[new]
     fn new(scenario_json: &str) -> PyResult<Self> {
         let scenario = parse_scenario(scenario_json)?;
-        let spec = scenario.sensors.clone().unwrap_or_else(|| ttwr_sim::sensors::SensorsSpec {
-            camera: ttwr_sim::sensors::CameraSpec::default(),
+        let spec = scenario.sensors.clone().unwrap_or_else(|| ttwr_sim::scenario::sensors::SensorsSpec {
+            camera: ttwr_sim::scenario::sensors::CameraSpec::default(),
             encoders: None,
             estimator: None,
         });

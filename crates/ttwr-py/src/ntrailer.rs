@@ -1,19 +1,19 @@
 //! N-trailer runs from Python (`ttwr.ntrailer`): the built-in names and one run with an optional
-//! MCAP log, its summary back as JSON. The runs themselves are `ttwr_sim::ntrailer_run`.
+//! MCAP log, its summary back as JSON. The runs themselves are `ttwr_sim::ntrailer::run`.
 
 use pyo3::prelude::*;
 use ttwr_sim::Mode;
-use ttwr_sim::builtins_ntrailer;
-use ttwr_sim::mcap_log::LogCompression;
-use ttwr_sim::ntrailer_log::ChainMcapSink;
-use ttwr_sim::ntrailer_run::{NullChainSink, run_chain};
+use ttwr_sim::log::compression::LogCompression;
+use ttwr_sim::ntrailer::log::ChainMcapSink;
+use ttwr_sim::ntrailer::run::{NullChainSink, run_chain};
+use ttwr_sim::scenario::builtins::ntrailer;
 
 use super::err;
 
 /// Names of the built-in N-trailer scenarios (see `ttwr.ntrailer`).
 #[pyfunction]
 pub(crate) fn ntrailer_builtin_names() -> Vec<&'static str> {
-    builtins_ntrailer::NAMES.to_vec()
+    ntrailer::NAMES.to_vec()
 }
 
 /// Runs a built-in N-trailer scenario (`mode`: continuous or sampled), writing its MCAP log to
@@ -21,7 +21,7 @@ pub(crate) fn ntrailer_builtin_names() -> Vec<&'static str> {
 #[pyfunction]
 #[pyo3(signature = (name, mode = "continuous", mcap = None))]
 pub(crate) fn run_ntrailer(py: Python<'_>, name: &str, mode: &str, mcap: Option<String>) -> PyResult<String> {
-    let scenario = builtins_ntrailer::builtin(name).map_err(err)?;
+    let scenario = ntrailer::builtin(name).map_err(err)?;
     let mode: Mode = mode.parse().map_err(err)?;
     let summary = py
         .detach(|| match &mcap {

@@ -15,9 +15,10 @@
 use std::io::{Cursor, Seek, SeekFrom, Write};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
-use ttwr_sim::builtins::builtin;
-use ttwr_sim::mcap_log::{LogCompression, McapSink, ThreadedMcapSink};
+use ttwr_sim::log::compression::LogCompression;
+use ttwr_sim::log::sink::{McapSink, ThreadedMcapSink};
 use ttwr_sim::record::NullSink;
+use ttwr_sim::scenario::builtins::builtin;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
 
 /// This thread's CPU time in ms (Linux), to tell its own work from its waiting.

@@ -13,8 +13,8 @@ use std::hint::black_box;
 use ttwr_core::kinematics::Trig;
 use ttwr_core::plant::Plant as CorePlant;
 use ttwr_core::plant::PlantState;
-use ttwr_sim::builtins::builtin;
 use ttwr_sim::record::{SampleRecord, Sink};
+use ttwr_sim::scenario::builtins::builtin;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
 
 /// Every 100th plant state of the run, with its time.

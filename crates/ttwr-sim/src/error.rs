@@ -88,8 +88,18 @@ pub enum SimError {
     },
 }
 
+/// The name of a signal number ("SIGINT", "SIGTERM", else "signal N"): the error messages of an
+/// interrupted run name it (here, below the run room that catches the signals).
+pub fn signal_name(signal: i32) -> String {
+    match signal {
+        s if s == signal_hook::consts::SIGINT => "SIGINT".to_owned(),
+        s if s == signal_hook::consts::SIGTERM => "SIGTERM".to_owned(),
+        s => format!("signal {s}"),
+    }
+}
+
 fn interrupted_message(signal: i32, t_s: Option<f64>) -> String {
-    let name = crate::interrupt::signal_name(signal);
+    let name = signal_name(signal);
     match t_s {
         Some(t) => format!("interrupted by {name} at t = {t:.3} s"),
         None => format!("not run: interrupted by {name} before it started"),

@@ -37,15 +37,6 @@ pub fn clear() {
     received().store(0, Ordering::SeqCst);
 }
 
-/// The name of a signal number.
-pub fn signal_name(signal: i32) -> String {
-    match signal {
-        SIGINT => "SIGINT".to_owned(),
-        SIGTERM => "SIGTERM".to_owned(),
-        s => format!("signal {s}"),
-    }
-}
-
 /// The exit code of a process stopped by `signal`: 128 + its number (130, 143).
 pub fn exit_code(signal: i32) -> u8 {
     u8::try_from(128 + signal).unwrap_or(1)
@@ -96,6 +87,7 @@ pub fn install() -> Result<(), SimError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::signal_name;
 
     #[test]
     fn names_and_codes() {

@@ -5,49 +5,38 @@
 //! `ttwr-core` in continuous or sampled mode, disturbances, parameter jumps, torque saturation
 //! and an off-axle hitch; the paper's case studies as built-in [`scenario::Scenario`]s; and an
 //! MCAP log of every control loop.
+//!
+//! The rooms, from the bottom up:
+//!
+//! | module | what it holds |
+//! |---|---|
+//! | [`error`] | [`SimError`], the one error type of the crate |
+//! | [`scenario`] | configuration: the TOML scenario, its built-ins, the controller and mode choice, the reference it defines |
+//! | [`plant`] | the true plant a scenario builds (the core's scheduled plant in f64) |
+//! | [`sensors`] | camera and encoder models, and the core's state estimator behind them |
+//! | [`record`] | what a run reports while it runs (sinks of records) and its [`Summary`] |
+//! | [`sim`] | one closed-loop run ([`Simulation`]) and the step-by-step [`sim::stepper`] |
+//! | [`log`] | the MCAP log stack: format, writer, reader, recovery, the control message, the file plumbing |
+//! | [`run`] | running scenarios to files: jobs in parallel, limits, locks, interrupts |
+//! | [`ntrailer`] | the N-trailer vehicle's runs and logs |
+//! | [`live`] | the live view: the log's messages served to Foxglove while the run goes on |
+//!
+//! The command-line program (`src/main.rs`) is a client of this library and of nothing else.
 
-pub mod atomic;
-pub mod builtins;
-pub mod builtins_ntrailer;
-pub mod builtins_reverse;
-pub mod builtins_spline;
-pub mod choice;
-pub mod control_log;
-pub mod control_message;
 pub mod error;
-pub mod folder_lock;
 pub mod interrupt;
-pub mod limits;
 pub mod live;
-pub mod log_reader;
-mod mcap_chunk;
-pub mod mcap_format;
-pub mod mcap_log;
-pub mod mcap_read;
-mod mcap_source;
-pub mod mcap_write;
-pub mod name;
-pub mod ntrailer_log;
-pub mod ntrailer_run;
+pub mod log;
+pub mod ntrailer;
 pub mod plant;
-pub mod plausibility;
-pub mod prefault;
-pub mod read_options;
 pub mod record;
-pub mod recorder;
-pub mod recover;
-pub mod runner;
+pub mod run;
 pub mod scenario;
 pub mod sensors;
-pub mod shared_reference;
 pub mod sim;
-pub mod stepper;
-pub mod summary;
-pub mod trajectory;
-pub mod writeback;
 
-pub use choice::{ControllerChoice, Mode};
 pub use error::SimError;
+pub use record::summary::Summary;
 pub use scenario::Scenario;
+pub use scenario::choice::{ControllerChoice, Mode};
 pub use sim::Simulation;
-pub use summary::Summary;

@@ -6,15 +6,15 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use ttwr_sim::atomic;
-use ttwr_sim::builtins::{self, NAMES};
-use ttwr_sim::builtins_ntrailer;
-use ttwr_sim::folder_lock::FolderLock;
 use ttwr_sim::interrupt;
-use ttwr_sim::limits::{self, Limits};
 use ttwr_sim::live::LiveOptions;
-use ttwr_sim::mcap_log::LogCompression;
-use ttwr_sim::runner::{Job, is_unfinished, mcap_path, run_jobs, table, unfinished_summary};
+use ttwr_sim::log::atomic;
+use ttwr_sim::log::compression::LogCompression;
+use ttwr_sim::run::folder_lock::FolderLock;
+use ttwr_sim::run::limits::{self, Limits};
+use ttwr_sim::run::{Job, is_unfinished, mcap_path, run_jobs, table, unfinished_summary};
+use ttwr_sim::scenario::builtins::ntrailer;
+use ttwr_sim::scenario::builtins::{self, NAMES};
 use ttwr_sim::{ControllerChoice, Mode, SimError};
 
 /// Tractor–trailer robot simulator: the paper's FLDC and RAFLDC on an RK4 plant.
@@ -169,7 +169,7 @@ fn paper(
         let done = summaries.iter().filter(|s| !is_unfinished(s)).count();
         eprintln!(
             "error: interrupted by {}: {done} of {} runs complete; summary.json lists them and the unfinished ones; logs of the interrupted runs are <name>.interrupted.mcap in {}",
-            interrupt::signal_name(signal),
+            ttwr_sim::error::signal_name(signal),
             summaries.len(),
             out.display()
         );
@@ -230,7 +230,10 @@ fn run(
     let summary = match results.into_iter().next().context("no result")? {
         Ok(s) => s,
         Err(e @ SimError::Interrupted { signal, .. }) => {
-            eprintln!("error: {e}; log: {}", ttwr_sim::atomic::tagged_path(&path, "interrupted").display());
+            eprintln!(
+                "error: {e}; log: {}",
+                ttwr_sim::log::atomic::tagged_path(&path, "interrupted").display()
+            );
             return Ok(ExitCode::from(interrupt::exit_code(signal)));
         }
         Err(e) => return Err(e.into()),
@@ -268,26 +271,26 @@ fn run_chain(
     compression: &str,
     summary_path: Option<PathBuf>,
 ) -> Result<ExitCode> {
-    use ttwr_sim::ntrailer_run::{CHAIN_CONTROLLER, run_chain};
+    use ttwr_sim::ntrailer::run::{CHAIN_CONTROLLER, run_chain};
     if let Some(c) = controller.filter(|c| *c != CHAIN_CONTROLLER) {
         bail!(
             "invalid --controller `{c}`: {scenario} is an N-trailer scenario, whose one controller is {CHAIN_CONTROLLER}"
         );
     }
-    let s = builtins_ntrailer::builtin(scenario)?;
+    let s = ntrailer::builtin(scenario)?;
     let mode: Mode = mode.parse()?;
     let compression: LogCompression = compression.parse()?;
     let path = out
         .unwrap_or_else(|| PathBuf::from("out").join(format!("{}__{CHAIN_CONTROLLER}__{mode}.mcap", s.name)));
     let folder = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
     let _lock = FolderLock::acquire(folder)?;
-    let mut sink = ttwr_sim::ntrailer_log::ChainMcapSink::create(&path, &s, compression)?;
+    let mut sink = ttwr_sim::ntrailer::log::ChainMcapSink::create(&path, &s, compression)?;
     let summary = match run_chain(&s, mode, &mut sink) {
         Ok(summary) => summary,
         Err(e @ SimError::Interrupted { signal, .. }) => {
             drop(sink);
-            let tag = ttwr_sim::mcap_log::incomplete_tag();
-            eprintln!("error: {e}; log: {}", ttwr_sim::atomic::tagged_path(&path, tag).display());
+            let tag = ttwr_sim::log::sink::incomplete_tag();
+            eprintln!("error: {e}; log: {}", ttwr_sim::log::atomic::tagged_path(&path, tag).display());
             return Ok(ExitCode::from(interrupt::exit_code(signal)));
         }
         Err(e) => return Err(e.into()),
@@ -297,8 +300,8 @@ fn run_chain(
 }
 
 fn recover(file: &std::path::Path, out: Option<PathBuf>) -> Result<()> {
-    let out = out.unwrap_or_else(|| ttwr_sim::recover::default_output(file));
-    let r = ttwr_sim::recover::recover_file(file, &out)?;
+    let out = out.unwrap_or_else(|| ttwr_sim::log::recover::default_output(file));
+    let r = ttwr_sim::log::recover::recover_file(file, &out)?;
     let state = match &r.problem {
         None => "the source was complete".to_owned(),
         Some(p) => format!("the source was damaged: {p}"),
@@ -374,7 +377,7 @@ fn main() -> ExitCode {
             live_wait,
         } => {
             let live = LiveFlags { live, speed, live_wait };
-            if builtins_ntrailer::NAMES.contains(&scenario.as_str()) {
+            if ntrailer::NAMES.contains(&scenario.as_str()) {
                 if live.live.is_some() {
                     Err(anyhow::anyhow!(
                         "invalid --live: {scenario} is an N-trailer scenario, which has no live view yet"
@@ -395,8 +398,8 @@ fn main() -> ExitCode {
                     say(&format!("{name:<26} {d}\n"))
                 })
                 .and_then(|()| {
-                    builtins_ntrailer::NAMES.iter().try_for_each(|name| {
-                        let d = builtins_ntrailer::builtin(name).map(|s| s.description).unwrap_or_default();
+                    ntrailer::NAMES.iter().try_for_each(|name| {
+                        let d = ntrailer::builtin(name).map(|s| s.description).unwrap_or_default();
                         say(&format!("{name:<26} {d}\n"))
                     })
                 }),

@@ -28,7 +28,7 @@ fn controllers_are_listed_with_their_equations() {
 fn scenarios_and_show() {
     let (ok, out, _) = ttwr_sim(&["scenarios"]);
     assert!(ok);
-    for name in ttwr_sim::builtins::NAMES {
+    for name in ttwr_sim::scenario::builtins::NAMES {
         assert!(out.contains(name), "{name} missing from `scenarios`");
     }
     let (ok, toml, _) = ttwr_sim(&["show", "paper-case3"]);
@@ -123,10 +123,10 @@ fn paper_writes_every_run_and_a_documented_summary() {
         let windows = run["windows"].as_object().unwrap();
         assert_eq!(windows.keys().collect::<Vec<_>>(), ["0-50", "25-50", "40-50"]);
         if let Some(w) = windows["0-50"].as_object() {
-            for key in ttwr_sim::summary::WindowMetrics::FIELDS {
+            for key in ttwr_sim::record::summary::WindowMetrics::FIELDS {
                 assert!(w.contains_key(key), "{key}");
             }
-            assert_eq!(w.len(), ttwr_sim::summary::WindowMetrics::FIELDS.len(), "{w:?}");
+            assert_eq!(w.len(), ttwr_sim::record::summary::WindowMetrics::FIELDS.len(), "{w:?}");
         }
         let name = format!(
             "{}__{}__{}.mcap",
@@ -141,7 +141,7 @@ fn paper_writes_every_run_and_a_documented_summary() {
     assert_eq!(ideal_fldc["survived"], true);
     assert!(ideal_fldc["failure"].is_null());
     // A finished run leaves no lock file behind (issue 27: a 0-byte one stayed in every folder).
-    assert!(!dir.path().join(ttwr_sim::folder_lock::LOCK_FILE).exists());
+    assert!(!dir.path().join(ttwr_sim::run::folder_lock::LOCK_FILE).exists());
     a_second_run_is_refused_and_a_killed_one_damages_nothing(dir.path());
 }
 
@@ -152,7 +152,9 @@ fn snapshot(dir: &std::path::Path) -> std::collections::BTreeMap<String, u32> {
         .map(|e| e.unwrap().path())
         .filter(|p| p.is_file())
         .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), p))
-        .filter(|(n, _)| !ttwr_sim::atomic::is_temp_name(n) && n != ttwr_sim::folder_lock::LOCK_FILE)
+        .filter(|(n, _)| {
+            !ttwr_sim::log::atomic::is_temp_name(n) && n != ttwr_sim::run::folder_lock::LOCK_FILE
+        })
         .map(|(n, p)| (n, crc32fast::hash(&std::fs::read(p).unwrap())))
         .collect()
 }
@@ -172,7 +174,9 @@ fn a_second_run_is_refused_and_a_killed_one_damages_nothing(dir: &std::path::Pat
     let incomplete = || {
         std::fs::read_dir(dir)
             .unwrap()
-            .filter(|e| ttwr_sim::atomic::is_temp_name(&e.as_ref().unwrap().file_name().to_string_lossy()))
+            .filter(|e| {
+                ttwr_sim::log::atomic::is_temp_name(&e.as_ref().unwrap().file_name().to_string_lossy())
+            })
             .count()
     };
     let t0 = std::time::Instant::now();
@@ -192,17 +196,17 @@ fn a_second_run_is_refused_and_a_killed_one_damages_nothing(dir: &std::path::Pat
     let mut recovered = 0;
     for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();
-        if !p.file_name().is_some_and(|n| ttwr_sim::atomic::is_temp_name(&n.to_string_lossy())) {
+        if !p.file_name().is_some_and(|n| ttwr_sim::log::atomic::is_temp_name(&n.to_string_lossy())) {
             continue;
         }
-        if let Ok(log) = ttwr_sim::log_reader::read_log_file(&p) {
+        if let Ok(log) = ttwr_sim::log::reader::read_log_file(&p) {
             assert!(log.status.rows > 0 || log.status.truncated());
             recovered += log.status.rows;
         }
     }
     eprintln!("killed re-run: {} .incomplete logs, {recovered} rows recoverable", incomplete());
     // Once the re-run is gone, the folder is free again.
-    drop(ttwr_sim::folder_lock::FolderLock::acquire(dir).unwrap());
+    drop(ttwr_sim::run::folder_lock::FolderLock::acquire(dir).unwrap());
 }
 
 #[test]
@@ -216,14 +220,14 @@ fn recover_rewrites_a_log_cut_short_as_a_valid_one() {
     let bytes = std::fs::read(&log).unwrap();
     let cut = dir.path().join("cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
-    let part = ttwr_sim::log_reader::read_log_file(&cut).unwrap();
+    let part = ttwr_sim::log::reader::read_log_file(&cut).unwrap();
     assert!(part.status.truncated() && part.status.rows > 0);
     let (ok, out, err) = ttwr_sim(&["recover", cut.to_str().unwrap()]);
     assert!(ok, "{err}");
     assert!(out.contains(&format!("{} messages", part.status.messages)), "{out}");
     // `run` writes zstd chunks, and the recovery says it kept them (it once re-encoded as LZ4).
     assert!(out.contains("(zstd chunks, as the source's)"), "{out}");
-    let fixed = ttwr_sim::log_reader::read_log_file(&dir.path().join("cut.recovered.mcap")).unwrap();
+    let fixed = ttwr_sim::log::reader::read_log_file(&dir.path().join("cut.recovered.mcap")).unwrap();
     assert!(fixed.status.complete && fixed.status.rows == part.status.rows);
     let (ok, _, err) = ttwr_sim(&["recover", scenario.to_str().unwrap()]);
     assert!(!ok && err.contains("ten.toml") && err.contains("not an MCAP file"), "{err}");
@@ -258,9 +262,9 @@ fn unsafe_scenario_names_are_refused_and_nothing_is_written_outside_out() {
     assert_eq!(std::fs::read_dir(&inner).unwrap().count(), 1, "only s.toml");
     assert!(!std::path::Path::new("/tmp/ttwr-absolute__rafldc-sat__continuous.mcap").exists());
     // Every output path of a valid name stays inside the folder.
-    for name in ttwr_sim::builtins::NAMES.iter().copied().chain(["x", "a.b-c_d"]) {
+    for name in ttwr_sim::scenario::builtins::NAMES.iter().copied().chain(["x", "a.b-c_d"]) {
         for c in ttwr_sim::ControllerChoice::ALL {
-            let p = ttwr_sim::runner::mcap_path(dir.path(), name, c, ttwr_sim::Mode::Sampled);
+            let p = ttwr_sim::run::mcap_path(dir.path(), name, c, ttwr_sim::Mode::Sampled);
             assert_eq!(p.parent(), Some(dir.path()));
         }
     }
@@ -279,13 +283,13 @@ fn paper_with_one_blocked_log_writes_every_summary_and_names_the_failed_run() {
     let summary: Vec<ttwr_sim::Summary> =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary.len(), 24);
-    let unfinished: Vec<_> = summary.iter().filter(|s| ttwr_sim::runner::is_unfinished(s)).collect();
+    let unfinished: Vec<_> = summary.iter().filter(|s| ttwr_sim::run::is_unfinished(s)).collect();
     assert_eq!(unfinished.len(), 1);
     assert_eq!((unfinished[0].scenario.as_str(), unfinished[0].controller.as_str()), ("paper-ideal", "fldc"));
     let logs = std::fs::read_dir(dir.path())
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".mcap") && !ttwr_sim::atomic::is_temp_name(n))
+        .filter(|n| n.ends_with(".mcap") && !ttwr_sim::log::atomic::is_temp_name(n))
         .count();
     assert_eq!(logs, 23, "every log but the blocked one");
 }
@@ -412,7 +416,7 @@ fn the_default_compression_is_the_libraries_and_every_name_is_used() {
             summary.chunk_indexes.iter().map(|c| c.compression.clone()).collect();
         names
     };
-    let default = ttwr_sim::mcap_log::LogCompression::default().name();
+    let default = ttwr_sim::log::compression::LogCompression::default().name();
     assert_eq!(default, "zstd");
     assert_eq!(chunk_compressions(&[]), [default.to_owned()].into());
     for (name, in_file) in [("none", ""), ("lz4", "lz4"), ("zstd", "zstd")] {

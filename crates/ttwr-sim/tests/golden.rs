@@ -10,8 +10,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use serde_json::Value;
-use ttwr_sim::builtins::{self, NAMES};
-use ttwr_sim::runner::{Job, run_jobs};
+use ttwr_sim::run::{Job, run_jobs};
+use ttwr_sim::scenario::builtins::{self, NAMES};
 use ttwr_sim::{ControllerChoice, Mode};
 
 /// The largest relative change of any figure that a change of the arithmetic's last bits may make.

@@ -5,9 +5,10 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use ttwr_sim::control_message::{self, FIELDS};
-use ttwr_sim::log_reader::{LogData, ReadOptions, read_log, read_log_file, read_log_file_with};
-use ttwr_sim::mcap_log::{CONTROL_TOPIC, LogCompression};
+use ttwr_sim::log::compression::LogCompression;
+use ttwr_sim::log::control_message::{self, FIELDS};
+use ttwr_sim::log::reader::{LogData, ReadOptions, read_log, read_log_file, read_log_file_with};
+use ttwr_sim::log::sink::CONTROL_TOPIC;
 
 mod common;
 use common::real_log_file;

@@ -8,9 +8,10 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use ttwr_sim::builtins::builtin;
-use ttwr_sim::log_reader::{ReadOptions, read_log_file_with};
-use ttwr_sim::mcap_log::{LogCompression, McapSink};
+use ttwr_sim::log::compression::LogCompression;
+use ttwr_sim::log::reader::{ReadOptions, read_log_file_with};
+use ttwr_sim::log::sink::McapSink;
+use ttwr_sim::scenario::builtins::builtin;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
 
 struct Counting;

@@ -2,9 +2,9 @@
 //! inside the reserved, unwritten capacity; the advice keeps contents; a run with it records
 //! exactly what a run without it records.
 
-use ttwr_sim::builtins::builtin;
-use ttwr_sim::prefault::{MIN_BYTES, populate, run_with_prefault, spare_ranges};
-use ttwr_sim::recorder::Recorder;
+use ttwr_sim::record::recorder::Recorder;
+use ttwr_sim::run::prefault::{MIN_BYTES, populate, run_with_prefault, spare_ranges};
+use ttwr_sim::scenario::builtins::builtin;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
 
 #[test]
@@ -108,7 +108,7 @@ impl Drop for Mapping {
 #[cfg(target_os = "linux")]
 #[test]
 fn only_the_pages_not_in_memory_yet_are_missing_and_populating_maps_them() {
-    use ttwr_sim::prefault::missing_pages;
+    use ttwr_sim::run::prefault::missing_pages;
     let m = Mapping::new(64);
     let page = |k: usize| m.start + k * 4096;
     assert_eq!(missing_pages(&[(m.start, m.len)]), vec![(m.start, m.len)], "a fresh mapping");

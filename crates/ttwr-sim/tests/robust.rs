@@ -11,11 +11,11 @@ use ttwr_core::plant::Plant as _;
 use ttwr_core::robust::supervisor::SupervisorMode;
 use ttwr_core::robust::{RobustConfig, RobustController};
 use ttwr_core::{Configuration, Torque};
-use ttwr_sim::builtins::{NAMES, builtin};
 use ttwr_sim::plant::PlantState;
 use ttwr_sim::record::NullSink;
 use ttwr_sim::scenario::Scenario;
-use ttwr_sim::sim::robust_config;
+use ttwr_sim::scenario::builtins::{NAMES, builtin};
+use ttwr_sim::scenario::controller::robust_config;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
 
 /// RMS (e_x, e_y) over 40–50 s [m], or `None` if the run did not survive.

@@ -5,8 +5,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use proptest::prelude::*;
-use ttwr_sim::builtins::builtin;
 use ttwr_sim::scenario::Scenario;
+use ttwr_sim::scenario::builtins::builtin;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
 
 /// Every field of the three tables, with the table it lives in.

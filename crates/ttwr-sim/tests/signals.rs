@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use ttwr_sim::log_reader::read_log_file;
+use ttwr_sim::log::reader::read_log_file;
 
 fn spawn(args: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_ttwr-sim"))
@@ -110,7 +110,7 @@ fn sigint_and_sigterm_finish_the_log_of_run_and_mark_it_interrupted() {
         let leftovers: Vec<_> = std::fs::read_dir(dir.path())
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .filter(|n| ttwr_sim::atomic::is_temp_name(n))
+            .filter(|n| ttwr_sim::log::atomic::is_temp_name(n))
             .collect();
         assert!(leftovers.is_empty(), "{leftovers:?}");
     }
@@ -130,9 +130,9 @@ fn sigint_during_paper_writes_the_summary_of_the_runs_so_far() {
     assert!(err.contains("interrupted by SIGINT") && err.contains("runs complete"), "{err}");
     let summary: Vec<ttwr_sim::Summary> =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
-    let runs = ttwr_sim::builtins::NAMES.len() * ttwr_sim::ControllerChoice::ALL.len();
+    let runs = ttwr_sim::scenario::builtins::NAMES.len() * ttwr_sim::ControllerChoice::ALL.len();
     assert_eq!(summary.len(), runs);
-    let done = summary.iter().filter(|s| !ttwr_sim::runner::is_unfinished(s)).count();
+    let done = summary.iter().filter(|s| !ttwr_sim::run::is_unfinished(s)).count();
     assert!((1..runs).contains(&done), "{done}");
     let interrupted: Vec<_> = summary
         .iter()
@@ -145,7 +145,7 @@ fn sigint_during_paper_writes_the_summary_of_the_runs_so_far() {
     for e in std::fs::read_dir(dir.path()).unwrap() {
         let p = e.unwrap().path();
         let name = p.file_name().unwrap().to_string_lossy().into_owned();
-        assert!(!ttwr_sim::atomic::is_temp_name(&name), "{name} left behind");
+        assert!(!ttwr_sim::log::atomic::is_temp_name(&name), "{name} left behind");
         if name.ends_with(".mcap") {
             let back = read_log_file(&p).unwrap();
             assert!(back.status.complete, "{name}");

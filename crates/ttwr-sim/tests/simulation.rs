@@ -9,15 +9,15 @@ use ttwr_core::dynamics::Reduced;
 use ttwr_core::kinematics::{Trig, u_from_nu_matrix};
 use ttwr_core::model::Model;
 use ttwr_core::plant::Plant as _;
-use ttwr_sim::builtins::{NAMES, builtin, resolve};
-use ttwr_sim::control_log::control_log_from_bytes;
-use ttwr_sim::control_message;
-use ttwr_sim::mcap_log::{CONTROL_TOPIC, McapSink, SCENE_TOPIC, TF_TOPIC};
-use ttwr_sim::mcap_read::{self, Event};
+use ttwr_sim::log::control_log::control_log_from_bytes;
+use ttwr_sim::log::control_message;
+use ttwr_sim::log::read::{self, Event};
+use ttwr_sim::log::sink::{CONTROL_TOPIC, McapSink, SCENE_TOPIC, TF_TOPIC};
 use ttwr_sim::plant::{PlantState, plant_of};
 use ttwr_sim::record::NullSink;
-use ttwr_sim::recorder::Recorder;
+use ttwr_sim::record::recorder::Recorder;
 use ttwr_sim::scenario::Scenario;
+use ttwr_sim::scenario::builtins::{NAMES, builtin, resolve};
 use ttwr_sim::{ControllerChoice, Mode, SimError, Simulation};
 
 fn short(name: &str, duration_s: f64) -> Scenario {
@@ -196,7 +196,7 @@ type Messages = Vec<(String, u64, Vec<u8>)>;
 fn messages(bytes: &[u8]) -> Messages {
     let mut topics = std::collections::BTreeMap::new();
     let mut msgs = Vec::new();
-    let end = mcap_read::scan(bytes, &mut |e| match e {
+    let end = read::scan(bytes, &mut |e| match e {
         Event::Channel(c) => {
             topics.insert(c.id, c.topic);
         }
@@ -321,7 +321,7 @@ fn the_stepper_matches_the_sampled_mode_and_adapts_over_the_elapsed_time() {
     let sim = Simulation::new(&scenario, ControllerChoice::RafldcSat, Mode::Sampled).unwrap();
     let mut rec = Recorder::default();
     sim.run(&mut rec).unwrap();
-    let mut st = ttwr_sim::stepper::Stepper::new(&scenario, ControllerChoice::RafldcSat).unwrap();
+    let mut st = ttwr_sim::sim::stepper::Stepper::new(&scenario, ControllerChoice::RafldcSat).unwrap();
     for _ in 0..30 {
         let (q, u) = (st.state().q, st.u());
         st.control(&q, &u).unwrap();

@@ -5,9 +5,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::io::{Cursor, Seek, SeekFrom, Write};
-use ttwr_sim::builtins::builtin;
-use ttwr_sim::log_reader::read_log_file;
-use ttwr_sim::mcap_log::{LogCompression, McapSink, ThreadedMcapSink};
+use ttwr_sim::log::compression::LogCompression;
+use ttwr_sim::log::reader::read_log_file;
+use ttwr_sim::log::sink::{McapSink, ThreadedMcapSink};
+use ttwr_sim::scenario::builtins::builtin;
 use ttwr_sim::{ControllerChoice, Mode, SimError, Simulation};
 
 /// `duration_s` of paper-ideal under RAFLDC-sat (every message field in use).

@@ -11,8 +11,8 @@ use foxglove::{Context, PartialMetadata, RawChannel, Schema, WebSocketServer, We
 use super::LiveOptions;
 use super::pace::Pacer;
 use crate::error::SimError;
-use crate::mcap_log::{CONTROL_TOPIC, SCENE_TOPIC};
-use crate::mcap_write::{MessageTee, TeeSchema};
+use crate::log::sink::{CONTROL_TOPIC, SCENE_TOPIC};
+use crate::log::write::{MessageTee, TeeSchema};
 
 /// Messages queued per client before the SDK drops the oldest: ~8 s of a 1 kHz run at real
 /// time, so that only a client that really falls behind loses any.

@@ -9,7 +9,7 @@ use ttwr_core::estimator::CameraPose;
 use ttwr_core::math::wrap_angle;
 
 use super::rng::SplitMix64;
-use super::spec::CameraSpec;
+use crate::scenario::sensors::CameraSpec;
 
 /// A frame on its way to the controller.
 #[derive(Debug, Clone, Copy)]

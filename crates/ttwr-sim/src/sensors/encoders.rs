@@ -6,7 +6,7 @@ use nalgebra::Vector2;
 use ttwr_core::kinematics::wheel_rates_from_nu;
 use ttwr_core::model::Model;
 
-use super::spec::EncodersSpec;
+use crate::scenario::sensors::EncodersSpec;
 
 /// The encoders of one run.
 #[derive(Debug, Clone)]

@@ -11,7 +11,7 @@ use ttwr_core::model::Model;
 
 use super::camera::CameraModel;
 use super::encoders::EncoderModel;
-use super::spec::SensorsSpec;
+use crate::scenario::sensors::SensorsSpec;
 
 /// Events the estimator keeps (torques and encoder readings since the last fused frame: one
 /// torque per control instant, one more event per instant with encoders): with a controller at

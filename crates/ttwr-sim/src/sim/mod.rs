@@ -3,10 +3,11 @@
 //! controller at every RK4 stage) or sampled (held over a sample period), reported to a
 //! [`Sink`] and summarised.
 
-mod config;
+pub mod stepper;
+
 mod observer;
 
-pub use config::{controller_config, robust_config};
+use crate::scenario::controller::{controller_config, robust_config};
 
 use std::num::NonZeroU64;
 
@@ -24,14 +25,15 @@ use ttwr_core::robust::RobustController;
 use ttwr_core::stop_and_go::{Stop, StopAndGo};
 use ttwr_core::{Configuration, Torque};
 
-use crate::choice::{ControllerChoice, Mode};
 use crate::error::SimError;
 use crate::plant::{Plant, PlantState, StepContext, plant_of};
 use crate::record::Sink;
+use crate::record::summary::{MetricsAccumulator, Summary};
 use crate::scenario::Scenario;
+use crate::scenario::choice::{ControllerChoice, Mode};
+use crate::scenario::flat_output::ScenarioFlat;
+use crate::scenario::trajectory::{MAX_STOPS, TrajectorySpec};
 use crate::sensors::{EstimatorMetrics, SensorLoop};
-use crate::summary::{MetricsAccumulator, Summary};
-use crate::trajectory::{MAX_STOPS, ScenarioFlat, TrajectorySpec};
 use observer::RunObserver;
 
 /// A run: scenario, controller and mode, validated and ready. Running it does not change it,

@@ -4,9 +4,9 @@
 use ttwr_core::closed_loop::LoopObserver;
 
 use crate::error::SimError;
+use crate::record::summary::MetricsAccumulator;
 use crate::record::{EstimateRecord, LoopRecord, SampleRecord, Sink};
 use crate::sensors::EstimatorMetrics;
-use crate::summary::MetricsAccumulator;
 
 /// A sink and the metrics of one run, as a [`LoopObserver`].
 pub(crate) struct RunObserver<'a, S> {

@@ -4,8 +4,9 @@
 
 use std::path::{Path, PathBuf};
 
-use ttwr_sim::builtins::builtin;
-use ttwr_sim::mcap_log::{LogCompression, McapSink};
+use ttwr_sim::log::compression::LogCompression;
+use ttwr_sim::log::sink::McapSink;
+use ttwr_sim::scenario::builtins::builtin;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
 
 /// The bytes of a real log of `duration_s` of paper-ideal under RAFLDC-sat (a 512 KiB chunk

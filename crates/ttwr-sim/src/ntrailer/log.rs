@@ -1,0 +1,201 @@
+//! The MCAP log of an N-trailer run: every body in Foxglove's 3D panel (`/tf` and `/scene`, the
+//! schemas and entity shapes of [`crate::log::sink`]: a `tractor` frame and `trailer1` …
+//! `trailerN`, plus the last trailer's reference) and the chain's state on `/ttwr/chain`
+//! (JSON), every `viz_period_s`. The scenario and the summary are MCAP metadata. The file is
+//! written beside its destination and moved there when the run ends (`<stem>.partial.mcap`
+//! when it stops early), as the single-trailer logs are.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::Path;
+
+use ttwr_core::flat::FlatOutput;
+
+use crate::error::SimError;
+use crate::log::compression::LogCompression;
+use crate::log::sink::{
+    FRAME_TRANSFORMS_SCHEMA, LIBRARY, LogFile, Placement, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, TF_TOPIC,
+    create_log, finish_log, json_map, reference_entity, sampled_path, scene_json, tractor_entity,
+    trailer_entity, write_number, write_transform,
+};
+use crate::log::write::McapWriter;
+use crate::ntrailer::run::{CHAIN_CONTROLLER, ChainRecord, ChainSink, ChainSummary};
+use crate::scenario::chain::ChainScenario;
+
+/// Topic of the chain's state.
+pub const CHAIN_TOPIC: &str = "/ttwr/chain";
+
+const CHAIN_SCHEMA: &str = r#"{"title":"ttwr.ChainState","type":"object","properties":{"t":{"type":"number"},"lateral_error_m":{"type":"number"},"hitch_rad":{"type":"array","items":{"type":"number"}},"tractor_error":{"type":"array","items":{"type":"number"}},"nu":{"type":"array","items":{"type":"number"}},"nu_c":{"type":"array","items":{"type":"number"}},"tau":{"type":"array","items":{"type":"number"}}}}"#;
+
+/// The frame of body `body` (0 the tractor).
+fn frame(body: usize) -> String {
+    if body == 0 { "tractor".to_owned() } else { format!("trailer{body}") }
+}
+
+/// Writes one chain run to MCAP.
+pub struct ChainMcapSink<W: Write> {
+    writer: Option<McapWriter<W>>,
+    tf: u16,
+    chain: u16,
+    sequence: u32,
+    dt_ns: u64,
+    frames: Vec<String>,
+    text: String,
+    metadata: BTreeMap<String, BTreeMap<String, String>>,
+    placement: Option<Placement>,
+}
+
+impl ChainMcapSink<LogFile> {
+    /// Creates the log at `path` (written as a temporary file until the run ends).
+    ///
+    /// # Errors
+    /// I/O and MCAP errors, naming the file.
+    pub fn create(path: &Path, s: &ChainScenario, compression: LogCompression) -> Result<Self, SimError> {
+        let (mut sink, placement) = create_log(path, |w| Self::new(w, s, compression))?;
+        sink.placement = Some(placement);
+        Ok(sink)
+    }
+}
+
+impl<W: Write> ChainMcapSink<W> {
+    /// Starts the stream on `w`: schemas, channels, metadata and the static scene.
+    ///
+    /// # Errors
+    /// MCAP and JSON errors.
+    pub fn new(w: W, s: &ChainScenario, compression: LogCompression) -> Result<Self, SimError> {
+        let mut writer = McapWriter::new(w, compression, LIBRARY)?;
+        let tf_schema = writer.add_schema(
+            "foxglove.FrameTransforms",
+            "jsonschema",
+            FRAME_TRANSFORMS_SCHEMA.as_bytes(),
+        )?;
+        let scene_schema =
+            writer.add_schema("foxglove.SceneUpdate", "jsonschema", SCENE_UPDATE_SCHEMA.as_bytes())?;
+        let chain_schema = writer.add_schema("ttwr.ChainState", "jsonschema", CHAIN_SCHEMA.as_bytes())?;
+        let no_meta = BTreeMap::new();
+        let tf = writer.add_channel(tf_schema, TF_TOPIC, "json", &no_meta)?;
+        let scene = writer.add_channel(scene_schema, SCENE_TOPIC, "json", &no_meta)?;
+        let chain = writer.add_channel(chain_schema, CHAIN_TOPIC, "json", &no_meta)?;
+        let mut metadata = BTreeMap::new();
+        metadata.insert(
+            "ttwr".to_owned(),
+            BTreeMap::from([
+                ("software".to_owned(), format!("ttwr-sim {}", env!("CARGO_PKG_VERSION"))),
+                ("scenario".to_owned(), s.name.clone()),
+                ("controller".to_owned(), CHAIN_CONTROLLER.to_owned()),
+                ("trailers".to_owned(), s.trailers.to_string()),
+                ("dt_s".to_owned(), s.dt_s.to_string()),
+            ]),
+        );
+        metadata.insert("scenario".to_owned(), json_map(&serde_json::to_value(s)?));
+        let mut sink = Self {
+            writer: Some(writer),
+            tf,
+            chain,
+            sequence: 0,
+            dt_ns: (s.dt_s * 1e9).round() as u64,
+            frames: (0..=s.trailers).map(frame).collect(),
+            text: String::with_capacity(2048),
+            metadata,
+            placement: None,
+        };
+        sink.write_scene(scene, s)?;
+        Ok(sink)
+    }
+
+    fn write(&mut self, channel: u16, log_time: u64, data: &[u8]) -> Result<(), SimError> {
+        self.sequence = self.sequence.wrapping_add(1);
+        if let Some(w) = self.writer.as_mut() {
+            w.message(channel, self.sequence, log_time, data)?;
+        }
+        Ok(())
+    }
+
+    fn write_scene(&mut self, channel: u16, s: &ChainScenario) -> Result<(), SimError> {
+        let params = ttwr_core::ntrailer::NTrailerParams::<f64, 1>::paper_chain();
+        let (b, length) = (params.tractor.b_m, params.trailers[0].length_m);
+        let trajectory = s.trajectory;
+        let points = sampled_path(s.duration_s, |t| {
+            let f = trajectory.sample(t);
+            (f.x[0], f.y[0])
+        });
+        let mut others = vec![tractor_entity(b, 0.0)];
+        others.extend((1..=s.trailers).map(|i| trailer_entity(&frame(i), length)));
+        others.push(reference_entity());
+        let bytes = scene_json(&points, others)?;
+        self.write(channel, 0, &bytes)
+    }
+
+    /// Finishes the file; a created one goes to its place (`complete`) or beside it.
+    fn close(&mut self, complete: bool) -> Result<(), SimError> {
+        let Some(w) = self.writer.take() else { return Ok(()) };
+        finish_log(w, std::mem::take(&mut self.metadata), self.placement.take(), complete)
+    }
+}
+
+fn push_array(out: &mut String, values: &[f64]) {
+    out.push('[');
+    for (i, v) in values.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        write_number(out, *v);
+    }
+    out.push(']');
+}
+
+impl<W: Write> ChainSink for ChainMcapSink<W> {
+    fn on_record(&mut self, r: &ChainRecord) -> Result<(), SimError> {
+        if let Some(signal) = crate::interrupt::requested() {
+            return Err(SimError::Interrupted { signal, t_s: Some(r.t_s) });
+        }
+        let t_ns = r.step * self.dt_ns;
+        let mut text = std::mem::take(&mut self.text);
+        text.clear();
+        text.push_str("{\"transforms\":[");
+        for body in 0..r.bodies {
+            let [x, y, yaw] = r.poses[body];
+            write_transform(&mut text, t_ns, &self.frames[body], x, y, yaw);
+            text.push(',');
+        }
+        let [xr, yr, thr] = r.reference_poses[r.bodies - 1];
+        write_transform(&mut text, t_ns, "reference", xr, yr, thr);
+        text.push_str("]}");
+        let tf = self.tf;
+        let written = self.write(tf, t_ns, text.as_bytes());
+        text.clear();
+        text.push_str("{\"t\":");
+        write_number(&mut text, r.t_s);
+        text.push_str(",\"lateral_error_m\":");
+        write_number(&mut text, r.lateral_error_m);
+        text.push_str(",\"hitch_rad\":");
+        push_array(&mut text, &r.hitch_rad[..r.bodies - 1]);
+        for (key, values) in [
+            ("tractor_error", &r.tractor_error[..]),
+            ("nu", &r.nu[..]),
+            ("nu_c", &r.nu_c[..]),
+            ("tau", &r.tau[..]),
+        ] {
+            let _ = write!(text, ",\"{key}\":");
+            push_array(&mut text, values);
+        }
+        text.push('}');
+        let chain = self.chain;
+        let res = written.and_then(|()| self.write(chain, t_ns, text.as_bytes()));
+        self.text = text;
+        res
+    }
+
+    fn end(&mut self, summary: &ChainSummary) -> Result<(), SimError> {
+        self.metadata.insert("result".to_owned(), json_map(&serde_json::to_value(summary)?));
+        self.close(true)
+    }
+}
+
+impl<W: Write> Drop for ChainMcapSink<W> {
+    fn drop(&mut self) {
+        // An early exit still leaves a readable file; errors here have nowhere to go.
+        let _ = self.close(false);
+    }
+}

@@ -1,0 +1,253 @@
+//! Runs of a tractor with N trailers (`ttwr_core::ntrailer`): a scenario, the closed loop of the
+//! core (`ChainLoop`: RK4, cascade law, computed torque), the records a sink receives and the
+//! run's summary. N is a const generic in the core; [`run_chain`] picks the instance.
+
+use serde::Serialize;
+use ttwr_core::closed_loop::Timing;
+use ttwr_core::ntrailer::kinematics::ChainTrig;
+use ttwr_core::ntrailer::law::{ChainController, ChainControllerConfig};
+use ttwr_core::ntrailer::simulate::{ChainLoop, ChainMode, ChainSample, ChainState};
+use ttwr_core::ntrailer::{MAX_TRAILERS, NTrailerModel};
+
+use crate::error::SimError;
+use crate::scenario::chain::ChainScenario;
+use crate::scenario::choice::Mode;
+
+/// The one controller of the N-trailer runs (docs/ntrailer.md): flatness map to the tractor,
+/// Lyapunov tractor law, computed torque.
+pub const CHAIN_CONTROLLER: &str = "chain-cascade";
+
+/// One logged instant of a chain run, every body included (tractor first).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainRecord {
+    /// Step index k (t = k·dt).
+    pub step: u64,
+    /// t \[s\].
+    pub t_s: f64,
+    /// The number of bodies N + 1.
+    pub bodies: usize,
+    /// Each body's axle midpoint and heading (x, y, θ), body 0 (the tractor) first.
+    pub poses: [[f64; 3]; MAX_TRAILERS + 1],
+    /// The same for the reference chain.
+    pub reference_poses: [[f64; 3]; MAX_TRAILERS + 1],
+    /// Hitch angles ψ_i = θ_{i−1} − θ_i, trailer 1 first \[rad\].
+    pub hitch_rad: [f64; MAX_TRAILERS],
+    /// The last trailer's lateral error in its reference frame \[m\].
+    pub lateral_error_m: f64,
+    /// The tractor's error (e_x, e_y, e_θ).
+    pub tractor_error: [f64; 3],
+    /// ν = (v0, ω0).
+    pub nu: [f64; 2],
+    /// ν_c.
+    pub nu_c: [f64; 2],
+    /// The torque applied (after saturation) [N·m].
+    pub tau: [f64; 2],
+}
+
+/// What receives a chain run.
+pub trait ChainSink {
+    /// Every `viz_period_s` of simulated time.
+    ///
+    /// # Errors
+    /// The sink's own failure (I/O) stops the run.
+    fn on_record(&mut self, r: &ChainRecord) -> Result<(), SimError>;
+    /// Once at the end with the summary.
+    ///
+    /// # Errors
+    /// As [`ChainSink::on_record`].
+    fn end(&mut self, _summary: &ChainSummary) -> Result<(), SimError> {
+        Ok(())
+    }
+}
+
+/// A sink that keeps nothing (benchmarks, tests of the summary).
+pub struct NullChainSink;
+
+impl ChainSink for NullChainSink {
+    fn on_record(&mut self, _r: &ChainRecord) -> Result<(), SimError> {
+        Ok(())
+    }
+}
+
+/// The result of a chain run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChainSummary {
+    /// Scenario name.
+    pub scenario: String,
+    /// N.
+    pub trailers: usize,
+    /// Always [`CHAIN_CONTROLLER`].
+    pub controller: &'static str,
+    /// `continuous` or `sampled`.
+    pub mode: &'static str,
+    /// Whether it ran to the end.
+    pub survived: bool,
+    /// Why it stopped early.
+    pub failure: Option<String>,
+    /// The time of the last sample \[s\].
+    pub t_end: f64,
+    /// RMS lateral error of the last trailer over the run's second half \[m\].
+    pub rms_lateral_last_half_m: f64,
+    /// Largest |lateral error| of the last trailer over the second half \[m\].
+    pub max_abs_lateral_last_half_m: f64,
+    /// Largest |ψ_i| over the run \[rad\].
+    pub max_abs_hitch_rad: f64,
+    /// Largest |τ| applied [N·m].
+    pub max_abs_tau_nm: f64,
+    /// RK4 steps integrated.
+    pub steps: u64,
+}
+
+impl ChainSummary {
+    /// One line for the terminal.
+    pub fn line(&self) -> String {
+        format!(
+            "{} (N = {}, {}, {}): {}; RMS lateral error of the last trailer over the second half {:.3e} m \
+             (max {:.3e} m), max |psi| {:.3} rad, max |tau| {:.3} N.m",
+            self.scenario,
+            self.trailers,
+            self.controller,
+            self.mode,
+            if self.survived {
+                "ran to the end".to_owned()
+            } else {
+                self.failure.clone().unwrap_or_default()
+            },
+            self.rms_lateral_last_half_m,
+            self.max_abs_lateral_last_half_m,
+            self.max_abs_hitch_rad,
+            self.max_abs_tau_nm,
+        )
+    }
+}
+
+/// Runs `s` in `mode`, handing records to `sink`.
+///
+/// # Errors
+/// [`SimError::InvalidScenario`] for an invalid scenario, the core's configuration errors, the
+/// sink's errors. A run that the controller or plant stops early is a summary with
+/// `survived: false`, not an error.
+pub fn run_chain(s: &ChainScenario, mode: Mode, sink: &mut dyn ChainSink) -> Result<ChainSummary, SimError> {
+    s.validate()?;
+    match s.trailers {
+        1 => run_n::<1, 4>(s, mode, sink),
+        2 => run_n::<2, 5>(s, mode, sink),
+        3 => run_n::<3, 6>(s, mode, sink),
+        4 => run_n::<4, 7>(s, mode, sink),
+        _ => run_n::<5, 8>(s, mode, sink),
+    }
+}
+
+/// Running maxima and the second half's RMS.
+#[derive(Default)]
+struct Stats {
+    sum_sq: f64,
+    count: u64,
+    max_lateral: f64,
+    max_hitch: f64,
+    max_tau: f64,
+    t_end: f64,
+}
+
+fn run_n<const N: usize, const D: usize>(
+    s: &ChainScenario,
+    mode: Mode,
+    sink: &mut dyn ChainSink,
+) -> Result<ChainSummary, SimError> {
+    let config = ChainControllerConfig::<f64, N>::paper_chain();
+    let controller = ChainController::<f64, N, D, _>::new(config, s.trajectory)?;
+    let mut plant_params = config.params;
+    plant_params.tractor.m_kg *= s.plant_mass_factor;
+    for t in plant_params.trailers.iter_mut() {
+        t.m_kg *= s.plant_mass_factor;
+    }
+    let plant = NTrailerModel::<f64, N, D>::new(plant_params)?;
+    let reference0 = controller.reference(0.0)?;
+    let mut q = reference0.q;
+    let [dx, dy, dth0, dth_n] = s.initial_offset;
+    q[0] += dx;
+    q[1] += dy;
+    q[D - 1] += dth0;
+    q[2] += dth_n;
+    let chain_mode = match mode {
+        Mode::Continuous => ChainMode::Continuous,
+        Mode::Sampled => ChainMode::Sampled { period_s: s.sample_period_s },
+    };
+    let lp = ChainLoop { plant: &plant, controller: &controller, mode: chain_mode, tau_max_nm: s.tau_max_nm };
+    let timing = Timing { dt_s: s.dt_s, steps: s.steps() };
+    let viz_every = (s.viz_period_s / s.dt_s).round().max(1.0) as u64;
+    let half_s = 0.5 * s.duration_s;
+    let mut stats = Stats::default();
+    let mut step = 0u64;
+    let end = lp.run(ChainState { q, nu: nalgebra::Vector2::zeros() }, timing, |smp| {
+        let lateral = smp.control.lateral_error_m;
+        let t = ChainTrig::new(&smp.state.q);
+        let mut hitch = [0.0; MAX_TRAILERS];
+        for (i, h) in hitch.iter_mut().enumerate().take(N) {
+            let k = D - 2 - i;
+            *h = t.sp[k].atan2(t.cp[k]);
+            stats.max_hitch = stats.max_hitch.max(h.abs());
+        }
+        if smp.t_s >= half_s {
+            stats.sum_sq += lateral * lateral;
+            stats.count += 1;
+            stats.max_lateral = stats.max_lateral.max(lateral.abs());
+        }
+        stats.max_tau = stats.max_tau.max(smp.tau_applied.abs().max());
+        stats.t_end = smp.t_s;
+        let this = step;
+        step += 1;
+        if this.is_multiple_of(viz_every) {
+            sink.on_record(&record::<N, D>(&plant, this, smp, hitch))?;
+        }
+        Ok::<(), SimError>(())
+    })?;
+    let summary = ChainSummary {
+        scenario: s.name.clone(),
+        trailers: N,
+        controller: CHAIN_CONTROLLER,
+        mode: mode.name(),
+        survived: end.failure.is_none(),
+        failure: end.failure.map(|(t, e)| format!("t = {t:.3} s: {e}")),
+        t_end: stats.t_end,
+        rms_lateral_last_half_m: if stats.count > 0 {
+            (stats.sum_sq / stats.count as f64).sqrt()
+        } else {
+            f64::NAN
+        },
+        max_abs_lateral_last_half_m: stats.max_lateral,
+        max_abs_hitch_rad: stats.max_hitch,
+        max_abs_tau_nm: stats.max_tau,
+        steps: end.steps_done,
+    };
+    sink.end(&summary)?;
+    Ok(summary)
+}
+
+fn record<const N: usize, const D: usize>(
+    plant: &NTrailerModel<f64, N, D>,
+    step: u64,
+    smp: &ChainSample<f64, D>,
+    hitch_rad: [f64; MAX_TRAILERS],
+) -> ChainRecord {
+    let mut poses = [[0.0; 3]; MAX_TRAILERS + 1];
+    let mut reference_poses = [[0.0; 3]; MAX_TRAILERS + 1];
+    for body in 0..=N {
+        poses[body] = plant.body_pose(&smp.state.q, body).unwrap_or_default();
+        reference_poses[body] = plant.body_pose(&smp.control.reference.q, body).unwrap_or_default();
+    }
+    let c = &smp.control;
+    ChainRecord {
+        step,
+        t_s: smp.t_s,
+        bodies: N + 1,
+        poses,
+        reference_poses,
+        hitch_rad,
+        lateral_error_m: c.lateral_error_m,
+        tractor_error: [c.e[0], c.e[1], c.e[2]],
+        nu: [smp.state.nu[0], smp.state.nu[1]],
+        nu_c: [c.nu_c[0], c.nu_c[1]],
+        tau: [smp.tau_applied[0], smp.tau_applied[1]],
+    }
+}
