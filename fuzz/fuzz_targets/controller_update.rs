@@ -53,7 +53,7 @@ fuzz_target!(|data: &[u8]| {
         if d0.is_finite() {
             spec.robust.hitch_offset_m = d0;
         }
-        let config = ttwr_sim::sim::robust_config(&spec, period_s);
+        let config = ttwr_sim::scenario::robust_config(&spec, period_s);
         if let Ok(c) = ttwr_core::robust::RobustController::new(config, &flat) {
             let mut state = c.initial_state();
             let nu = u;
@@ -68,7 +68,7 @@ fuzz_target!(|data: &[u8]| {
         }
         return;
     }
-    if let Ok(c) = Controller::new(ttwr_sim::sim::controller_config(&spec, choice), &flat) {
+    if let Ok(c) = Controller::new(ttwr_sim::scenario::controller_config(&spec, choice), &flat) {
         let _ = c.update(t, &q, &u, &g);
     }
 });

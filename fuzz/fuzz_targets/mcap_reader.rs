@@ -4,8 +4,8 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use ttwr_sim::log::reader::{ReadOptions, read_log, read_log_from};
-use ttwr_sim::log::read::MAGIC;
+use ttwr_sim::log::{ReadOptions, read_log, read_log_from};
+use ttwr_sim::log::MAGIC;
 
 fuzz_target!(|data: &[u8]| {
     // Half the inputs get the magic, so that the walk goes past the first check.
@@ -26,7 +26,7 @@ fuzz_target!(|data: &[u8]| {
         assert_eq!(some.columns[0].iter().map(|v| v.to_bits()).collect::<Vec<_>>(), x);
     }
     let mut out = std::io::Cursor::new(Vec::new());
-    if let Ok(r) = ttwr_sim::log::recover::recover_into(&bytes, &mut out) {
+    if let Ok(r) = ttwr_sim::log::recover_into(&bytes, &mut out) {
         let fixed = read_log(out.get_ref());
         if let Ok(orig) = read {
             let fixed = fixed.expect("a recovered ttwr log reads back");

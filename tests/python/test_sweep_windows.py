@@ -72,7 +72,7 @@ def test_windows_the_spec_gives_are_kept_as_written() -> None:
 
 
 def test_the_reported_windows_are_the_widest_and_the_latest_as_ttwr_sim_picks_them() -> None:
-    # crates/ttwr-sim/src/runner.rs: reported_windows (reverse-circle: 0-60 s / 50-60 s).
+    # crates/ttwr-sim/src/run/mod.rs: reported_windows (reverse-circle: 0-60 s / 50-60 s).
     assert reported_windows(["0-60", "50-60"]) == ("0-60", "50-60")
     assert reported_windows(["25-50", "0-50", "40-50"]) == ("0-50", "40-50")
     assert reported_windows(["0-10", "0-50", "40-45", "40-50"]) == ("0-50", "40-50")

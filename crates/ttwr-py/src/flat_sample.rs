@@ -31,11 +31,12 @@ pub fn sample_trajectory(
     let flat = spec.flat(&controller).map_err(err)?;
     // `flat()` builds a trajectory's own flat output, never a tabulated one.
     let knots = match &flat {
-        ttwr_sim::scenario::flat_output::ScenarioFlat::Spline(s) => {
+        ttwr_sim::scenario::ScenarioFlat::Spline(s) => {
             (0..=s.pieces().len()).filter_map(|i| s.knot_time_s(i)).collect()
         }
-        ttwr_sim::scenario::flat_output::ScenarioFlat::Builtin(_)
-        | ttwr_sim::scenario::flat_output::ScenarioFlat::Tabulated(_) => Vec::new(),
+        ttwr_sim::scenario::ScenarioFlat::Builtin(_) | ttwr_sim::scenario::ScenarioFlat::Tabulated(_) => {
+            Vec::new()
+        }
     };
     let (xs, ys) = t_s.iter().map(|&t| flat.sample(t)).map(|s| (s.x, s.y)).unzip();
     Ok((xs, ys, knots))

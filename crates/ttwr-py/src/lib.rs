@@ -15,9 +15,9 @@ use ttwr_core::dynamics::Reduced;
 use ttwr_core::flat::{FlatOutput, FlatSample};
 use ttwr_core::{Configuration, Velocity};
 use ttwr_sim::live::LiveOptions;
-use ttwr_sim::log::control_message::FIELDS;
-use ttwr_sim::record::recorder::Recorder;
-use ttwr_sim::run::limits::Limits;
+use ttwr_sim::log::CONTROL_FIELDS;
+use ttwr_sim::record::Recorder;
+use ttwr_sim::run::Limits;
 use ttwr_sim::run::{Job, parallel_map_polled, run_job_recorded};
 use ttwr_sim::scenario::builtins;
 use ttwr_sim::scenario::{ControllerSpec, Scenario, TrajectorySpec};
@@ -304,7 +304,7 @@ impl FlatOutput<f64> for PyFlat {
 
 /// Either a built-in trajectory or a Python callable.
 enum AnyFlat {
-    Builtin(ttwr_sim::scenario::flat_output::ScenarioFlat),
+    Builtin(ttwr_sim::scenario::ScenarioFlat),
     Python(PyFlat),
 }
 
@@ -335,8 +335,7 @@ fn update(
     u: &Velocity<f64>,
     g: &Vector4<f64>,
 ) -> PyResult<ControlOutput<f64>> {
-    let c = Controller::new(ttwr_sim::scenario::controller::controller_config(spec, choice), flat)
-        .map_err(err)?;
+    let c = Controller::new(ttwr_sim::scenario::controller_config(spec, choice), flat).map_err(err)?;
     let out = c.update(t, q, u, g);
     if let Some(e) = flat.take_error() {
         return Err(e);
@@ -479,13 +478,13 @@ fn read_control_log<'py>(
     columns: Option<Vec<String>>,
     record_every: u64,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Bound<'py, PyDict>)> {
-    let mut options = ttwr_sim::log::control_log::ReadOptions::default();
+    let mut options = ttwr_sim::log::ReadOptions::default();
     if let Some(names) = &columns {
         options = options.with_columns(names).map_err(err)?;
     }
     options = options.with_record_every(record_every).map_err(err)?;
     let log = py
-        .detach(|| ttwr_sim::log::control_log::read_control_log_with(std::path::Path::new(path), &options))
+        .detach(|| ttwr_sim::log::read_control_log_with(std::path::Path::new(path), &options))
         .map_err(err)?;
     let md = PyDict::new(py);
     for (name, map) in &log.metadata {
@@ -528,7 +527,7 @@ fn defaults() -> PyResult<String> {
         "scenario": scenario,
         "controllers": controllers,
         "modes": modes,
-        "window_metrics": ttwr_sim::record::summary::WindowMetrics::FIELDS,
+        "window_metrics": ttwr_sim::record::WindowMetrics::FIELDS,
         "default_controller": ControllerChoice::DEFAULT.name(),
     });
     serde_json::to_string(&doc).map_err(err)
@@ -538,16 +537,15 @@ fn defaults() -> PyResult<String> {
 /// messages kept.
 #[pyfunction]
 fn recover_mcap(py: Python<'_>, source: &str, out: &str) -> PyResult<u64> {
-    let r = py.detach(|| {
-        ttwr_sim::log::recover::recover_file(std::path::Path::new(source), std::path::Path::new(out))
-    });
+    let r =
+        py.detach(|| ttwr_sim::log::recover_file(std::path::Path::new(source), std::path::Path::new(out)));
     Ok(r.map_err(err)?.messages)
 }
 
 /// A plant stepped by hand with a sampled controller fed by your own measurements.
 #[pyclass(name = "Stepper", module = "ttwr._ttwr")]
 struct PyStepper {
-    inner: ttwr_sim::sim::stepper::Stepper,
+    inner: ttwr_sim::sim::Stepper,
 }
 
 #[pymethods]
@@ -558,7 +556,7 @@ impl PyStepper {
         let scenario = parse_scenario(scenario_json)?;
         let choice: ControllerChoice =
             controller.map_or(Ok(ControllerChoice::DEFAULT), str::parse).map_err(err)?;
-        Ok(Self { inner: ttwr_sim::sim::stepper::Stepper::new(&scenario, choice).map_err(err)? })
+        Ok(Self { inner: ttwr_sim::sim::Stepper::new(&scenario, choice).map_err(err)? })
     }
 
     /// Plant time [s].
@@ -664,8 +662,8 @@ impl PyStateEstimator {
     #[new]
     fn new(scenario_json: &str) -> PyResult<Self> {
         let scenario = parse_scenario(scenario_json)?;
-        let spec = scenario.sensors.clone().unwrap_or_else(|| ttwr_sim::scenario::sensors::SensorsSpec {
-            camera: ttwr_sim::scenario::sensors::CameraSpec::default(),
+        let spec = scenario.sensors.clone().unwrap_or_else(|| ttwr_sim::scenario::SensorsSpec {
+            camera: ttwr_sim::scenario::CameraSpec::default(),
             encoders: None,
             estimator: None,
         });
@@ -742,7 +740,7 @@ pub(crate) fn progress_tick(progress: Option<&Py<PyAny>>) {
 #[pymodule]
 fn _ttwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("TtwrError", m.py().get_type::<TtwrError>())?;
-    m.add("FIELDS", FIELDS.to_vec())?;
+    m.add("FIELDS", CONTROL_FIELDS.to_vec())?;
     m.add("LIVE_DEFAULT_ADDR", ttwr_sim::live::DEFAULT_ADDR)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(builtin_names, m)?)?;

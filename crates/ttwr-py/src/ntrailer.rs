@@ -3,17 +3,17 @@
 
 use pyo3::prelude::*;
 use ttwr_sim::Mode;
-use ttwr_sim::log::compression::LogCompression;
-use ttwr_sim::ntrailer::log::ChainMcapSink;
-use ttwr_sim::ntrailer::run::{NullChainSink, run_chain};
-use ttwr_sim::scenario::builtins::ntrailer;
+use ttwr_sim::log::LogCompression;
+use ttwr_sim::ntrailer::ChainMcapSink;
+use ttwr_sim::ntrailer::{NullChainSink, run_chain};
+use ttwr_sim::scenario::builtins;
 
 use super::err;
 
 /// Names of the built-in N-trailer scenarios (see `ttwr.ntrailer`).
 #[pyfunction]
 pub(crate) fn ntrailer_builtin_names() -> Vec<&'static str> {
-    ntrailer::NAMES.to_vec()
+    builtins::NTRAILER_NAMES.to_vec()
 }
 
 /// Runs a built-in N-trailer scenario (`mode`: continuous or sampled), writing its MCAP log to
@@ -21,7 +21,7 @@ pub(crate) fn ntrailer_builtin_names() -> Vec<&'static str> {
 #[pyfunction]
 #[pyo3(signature = (name, mode = "continuous", mcap = None))]
 pub(crate) fn run_ntrailer(py: Python<'_>, name: &str, mode: &str, mcap: Option<String>) -> PyResult<String> {
-    let scenario = ntrailer::builtin(name).map_err(err)?;
+    let scenario = builtins::ntrailer_builtin(name).map_err(err)?;
     let mode: Mode = mode.parse().map_err(err)?;
     let summary = py
         .detach(|| match &mcap {

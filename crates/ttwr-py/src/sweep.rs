@@ -4,8 +4,8 @@
 
 use pyo3::prelude::*;
 use serde_json::{Value, json};
-use ttwr_sim::run::shared_reference::{SharedReference, share_references};
 use ttwr_sim::run::{Job, parallel_map_polled, run_job_sharing, unfinished_summary};
+use ttwr_sim::run::{SharedReference, share_references};
 
 use super::{err, interruptible, job, message};
 

@@ -15,8 +15,8 @@
 use std::io::{Cursor, Seek, SeekFrom, Write};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
-use ttwr_sim::log::compression::LogCompression;
-use ttwr_sim::log::sink::{McapSink, ThreadedMcapSink};
+use ttwr_sim::log::LogCompression;
+use ttwr_sim::log::{McapSink, ThreadedMcapSink};
 use ttwr_sim::record::NullSink;
 use ttwr_sim::scenario::builtins::builtin;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};

@@ -9,8 +9,8 @@ use std::time::Instant;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use ttwr_sim::Mode;
-use ttwr_sim::ntrailer::run::{NullChainSink, run_chain};
-use ttwr_sim::scenario::builtins::ntrailer::lemniscate_scenario;
+use ttwr_sim::ntrailer::{NullChainSink, run_chain};
+use ttwr_sim::scenario::builtins::lemniscate_scenario;
 
 const DURATION_S: f64 = 10.0;
 

@@ -16,9 +16,9 @@ use std::hint::black_box;
 use std::io::Cursor;
 use ttwr_core::Velocity;
 use ttwr_core::plant::Plant as _;
-use ttwr_sim::log::compression::LogCompression;
-use ttwr_sim::log::control_message::{self, FIELDS};
-use ttwr_sim::log::sink::{McapSink, ThreadedMcapSink};
+use ttwr_sim::log::LogCompression;
+use ttwr_sim::log::{CONTROL_FIELDS, control_values};
+use ttwr_sim::log::{McapSink, ThreadedMcapSink};
 use ttwr_sim::plant::PlantState;
 use ttwr_sim::record::{LoopRecord, NullSink, SampleRecord, Sink};
 use ttwr_sim::scenario::builtins::builtin;
@@ -94,7 +94,7 @@ fn benches(c: &mut Criterion) {
 /// One record of a run as the writer thread receives it.
 #[allow(clippy::large_enum_variant)]
 enum Captured {
-    Loop(u64, [f64; FIELDS.len()]),
+    Loop(u64, [f64; CONTROL_FIELDS.len()]),
     Sample(SampleRecord),
 }
 
@@ -104,7 +104,7 @@ struct Capture(Vec<Captured>);
 
 impl Sink for Capture {
     fn on_loop(&mut self, r: &LoopRecord<'_>) -> Result<(), ttwr_sim::SimError> {
-        self.0.push(Captured::Loop(r.step, control_message::values(r)));
+        self.0.push(Captured::Loop(r.step, control_values(r)));
         Ok(())
     }
     fn on_sample(&mut self, r: &SampleRecord) -> Result<(), ttwr_sim::SimError> {
@@ -165,14 +165,14 @@ fn zstd_codec<F: ttwr_core::flat::FlatOutput<f64> + Clone>(c: &mut Criterion, si
     let mut log = Cursor::new(Vec::new());
     sim.run(&mut McapSink::with_compression(&mut log, sim, LogCompression::None).unwrap()).unwrap();
     let log = log.into_inner();
-    let chunks: Vec<&[u8]> = log.chunks(ttwr_sim::log::write::CHUNK_BYTES).collect();
+    let chunks: Vec<&[u8]> = log.chunks(ttwr_sim::log::CHUNK_BYTES).collect();
     let mut group = c.benchmark_group("zstd_codec_50s");
     group.sample_size(20);
     for hash_log in [13, 12, 11, 10, 9] {
         // The log's own context, its table then resized.
         let mut compressor = LogCompression::zstd_compressor().unwrap();
         compressor.set_parameter(zstd::stream::raw::CParameter::HashLog(hash_log)).unwrap();
-        let mut out = Vec::with_capacity(zstd::zstd_safe::compress_bound(ttwr_sim::log::write::CHUNK_BYTES));
+        let mut out = Vec::with_capacity(zstd::zstd_safe::compress_bound(ttwr_sim::log::CHUNK_BYTES));
         let mut compress_all = |compressor: &mut zstd::bulk::Compressor<'_>| {
             let mut size = 0;
             for chunk in &chunks {

@@ -15,7 +15,7 @@
 //! | [`plant`] | the true plant a scenario builds (the core's scheduled plant in f64) |
 //! | [`sensors`] | camera and encoder models, and the core's state estimator behind them |
 //! | [`record`] | what a run reports while it runs (sinks of records) and its [`Summary`] |
-//! | [`sim`] | one closed-loop run ([`Simulation`]) and the step-by-step [`sim::stepper`] |
+//! | [`sim`] | one closed-loop run ([`Simulation`]) and the step-by-step [`sim::Stepper`] |
 //! | [`log`] | the MCAP log stack: format, writer, reader, recovery, the control message, the file plumbing |
 //! | [`run`] | running scenarios to files: jobs in parallel, limits, locks, interrupts |
 //! | [`ntrailer`] | the N-trailer vehicle's runs and logs |

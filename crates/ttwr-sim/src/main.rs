@@ -8,12 +8,12 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use ttwr_sim::interrupt;
 use ttwr_sim::live::LiveOptions;
-use ttwr_sim::log::atomic;
-use ttwr_sim::log::compression::LogCompression;
-use ttwr_sim::run::folder_lock::FolderLock;
-use ttwr_sim::run::limits::{self, Limits};
-use ttwr_sim::run::{Job, is_unfinished, mcap_path, run_jobs, table, unfinished_summary};
-use ttwr_sim::scenario::builtins::ntrailer;
+use ttwr_sim::log;
+use ttwr_sim::log::LogCompression;
+use ttwr_sim::run::FolderLock;
+use ttwr_sim::run::{
+    Job, Limits, check_log, is_unfinished, mcap_path, parse_size, run_jobs, table, unfinished_summary,
+};
 use ttwr_sim::scenario::builtins::{self, NAMES};
 use ttwr_sim::{ControllerChoice, Mode, SimError};
 
@@ -110,7 +110,7 @@ fn progress_bar(n: usize) -> ProgressBar {
 }
 
 fn limits(max_log_bytes: &str) -> Result<Limits> {
-    let max_log_bytes = limits::parse_size(max_log_bytes, "--max-log-bytes")?;
+    let max_log_bytes = parse_size(max_log_bytes, "--max-log-bytes")?;
     Ok(Limits { max_log_bytes, ..Limits::default() })
 }
 
@@ -155,7 +155,7 @@ fn paper(
         }
     }
     let path = out.join("summary.json");
-    atomic::write(&path, serde_json::to_string_pretty(&summaries)?.as_bytes())?;
+    log::write_atomically(&path, serde_json::to_string_pretty(&summaries)?.as_bytes())?;
     say(&table(&summaries))?;
     if !failed.is_empty() {
         eprintln!(
@@ -219,7 +219,7 @@ fn run(
     let mode: Mode = mode.parse()?;
     let compression: LogCompression = compression.parse()?;
     let limits = limits(max_log_bytes)?;
-    limits::check_log(&s, mode, &limits, "--max-log-bytes")?;
+    check_log(&s, mode, &limits, "--max-log-bytes")?;
     let path = out.unwrap_or_else(|| mcap_path(&PathBuf::from("out"), &s.name, controller, mode));
     let folder = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
     let _lock = FolderLock::acquire(folder)?;
@@ -230,10 +230,7 @@ fn run(
     let summary = match results.into_iter().next().context("no result")? {
         Ok(s) => s,
         Err(e @ SimError::Interrupted { signal, .. }) => {
-            eprintln!(
-                "error: {e}; log: {}",
-                ttwr_sim::log::atomic::tagged_path(&path, "interrupted").display()
-            );
+            eprintln!("error: {e}; log: {}", ttwr_sim::log::tagged_path(&path, "interrupted").display());
             return Ok(ExitCode::from(interrupt::exit_code(signal)));
         }
         Err(e) => return Err(e.into()),
@@ -253,7 +250,7 @@ fn finish_run<S: serde::Serialize>(
     failure: Option<&str>,
 ) -> Result<ExitCode> {
     let summary_path = summary_path.unwrap_or_else(|| log.with_extension("summary.json"));
-    atomic::write(&summary_path, serde_json::to_string_pretty(summary)?.as_bytes())
+    log::write_atomically(&summary_path, serde_json::to_string_pretty(summary)?.as_bytes())
         .with_context(|| format!("{}: cannot write the summary", summary_path.display()))?;
     say(&format!("log: {}\nsummary: {}\n", log.display(), summary_path.display()))?;
     if !survived {
@@ -271,26 +268,26 @@ fn run_chain(
     compression: &str,
     summary_path: Option<PathBuf>,
 ) -> Result<ExitCode> {
-    use ttwr_sim::ntrailer::run::{CHAIN_CONTROLLER, run_chain};
+    use ttwr_sim::ntrailer::{CHAIN_CONTROLLER, run_chain};
     if let Some(c) = controller.filter(|c| *c != CHAIN_CONTROLLER) {
         bail!(
             "invalid --controller `{c}`: {scenario} is an N-trailer scenario, whose one controller is {CHAIN_CONTROLLER}"
         );
     }
-    let s = ntrailer::builtin(scenario)?;
+    let s = builtins::ntrailer_builtin(scenario)?;
     let mode: Mode = mode.parse()?;
     let compression: LogCompression = compression.parse()?;
     let path = out
         .unwrap_or_else(|| PathBuf::from("out").join(format!("{}__{CHAIN_CONTROLLER}__{mode}.mcap", s.name)));
     let folder = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
     let _lock = FolderLock::acquire(folder)?;
-    let mut sink = ttwr_sim::ntrailer::log::ChainMcapSink::create(&path, &s, compression)?;
+    let mut sink = ttwr_sim::ntrailer::ChainMcapSink::create(&path, &s, compression)?;
     let summary = match run_chain(&s, mode, &mut sink) {
         Ok(summary) => summary,
         Err(e @ SimError::Interrupted { signal, .. }) => {
             drop(sink);
-            let tag = ttwr_sim::log::sink::incomplete_tag();
-            eprintln!("error: {e}; log: {}", ttwr_sim::log::atomic::tagged_path(&path, tag).display());
+            let tag = ttwr_sim::log::incomplete_tag();
+            eprintln!("error: {e}; log: {}", ttwr_sim::log::tagged_path(&path, tag).display());
             return Ok(ExitCode::from(interrupt::exit_code(signal)));
         }
         Err(e) => return Err(e.into()),
@@ -300,8 +297,8 @@ fn run_chain(
 }
 
 fn recover(file: &std::path::Path, out: Option<PathBuf>) -> Result<()> {
-    let out = out.unwrap_or_else(|| ttwr_sim::log::recover::default_output(file));
-    let r = ttwr_sim::log::recover::recover_file(file, &out)?;
+    let out = out.unwrap_or_else(|| ttwr_sim::log::default_output(file));
+    let r = ttwr_sim::log::recover_file(file, &out)?;
     let state = match &r.problem {
         None => "the source was complete".to_owned(),
         Some(p) => format!("the source was damaged: {p}"),
@@ -377,7 +374,7 @@ fn main() -> ExitCode {
             live_wait,
         } => {
             let live = LiveFlags { live, speed, live_wait };
-            if ntrailer::NAMES.contains(&scenario.as_str()) {
+            if builtins::NTRAILER_NAMES.contains(&scenario.as_str()) {
                 if live.live.is_some() {
                     Err(anyhow::anyhow!(
                         "invalid --live: {scenario} is an N-trailer scenario, which has no live view yet"
@@ -398,8 +395,8 @@ fn main() -> ExitCode {
                     say(&format!("{name:<26} {d}\n"))
                 })
                 .and_then(|()| {
-                    ntrailer::NAMES.iter().try_for_each(|name| {
-                        let d = ntrailer::builtin(name).map(|s| s.description).unwrap_or_default();
+                    builtins::NTRAILER_NAMES.iter().try_for_each(|name| {
+                        let d = builtins::ntrailer_builtin(name).map(|s| s.description).unwrap_or_default();
                         say(&format!("{name:<26} {d}\n"))
                     })
                 }),

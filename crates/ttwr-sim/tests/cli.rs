@@ -123,10 +123,10 @@ fn paper_writes_every_run_and_a_documented_summary() {
         let windows = run["windows"].as_object().unwrap();
         assert_eq!(windows.keys().collect::<Vec<_>>(), ["0-50", "25-50", "40-50"]);
         if let Some(w) = windows["0-50"].as_object() {
-            for key in ttwr_sim::record::summary::WindowMetrics::FIELDS {
+            for key in ttwr_sim::record::WindowMetrics::FIELDS {
                 assert!(w.contains_key(key), "{key}");
             }
-            assert_eq!(w.len(), ttwr_sim::record::summary::WindowMetrics::FIELDS.len(), "{w:?}");
+            assert_eq!(w.len(), ttwr_sim::record::WindowMetrics::FIELDS.len(), "{w:?}");
         }
         let name = format!(
             "{}__{}__{}.mcap",
@@ -141,7 +141,7 @@ fn paper_writes_every_run_and_a_documented_summary() {
     assert_eq!(ideal_fldc["survived"], true);
     assert!(ideal_fldc["failure"].is_null());
     // A finished run leaves no lock file behind (issue 27: a 0-byte one stayed in every folder).
-    assert!(!dir.path().join(ttwr_sim::run::folder_lock::LOCK_FILE).exists());
+    assert!(!dir.path().join(ttwr_sim::run::LOCK_FILE).exists());
     a_second_run_is_refused_and_a_killed_one_damages_nothing(dir.path());
 }
 
@@ -152,9 +152,7 @@ fn snapshot(dir: &std::path::Path) -> std::collections::BTreeMap<String, u32> {
         .map(|e| e.unwrap().path())
         .filter(|p| p.is_file())
         .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), p))
-        .filter(|(n, _)| {
-            !ttwr_sim::log::atomic::is_temp_name(n) && n != ttwr_sim::run::folder_lock::LOCK_FILE
-        })
+        .filter(|(n, _)| !ttwr_sim::log::is_temp_name(n) && n != ttwr_sim::run::LOCK_FILE)
         .map(|(n, p)| (n, crc32fast::hash(&std::fs::read(p).unwrap())))
         .collect()
 }
@@ -174,9 +172,7 @@ fn a_second_run_is_refused_and_a_killed_one_damages_nothing(dir: &std::path::Pat
     let incomplete = || {
         std::fs::read_dir(dir)
             .unwrap()
-            .filter(|e| {
-                ttwr_sim::log::atomic::is_temp_name(&e.as_ref().unwrap().file_name().to_string_lossy())
-            })
+            .filter(|e| ttwr_sim::log::is_temp_name(&e.as_ref().unwrap().file_name().to_string_lossy()))
             .count()
     };
     let t0 = std::time::Instant::now();
@@ -196,17 +192,17 @@ fn a_second_run_is_refused_and_a_killed_one_damages_nothing(dir: &std::path::Pat
     let mut recovered = 0;
     for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();
-        if !p.file_name().is_some_and(|n| ttwr_sim::log::atomic::is_temp_name(&n.to_string_lossy())) {
+        if !p.file_name().is_some_and(|n| ttwr_sim::log::is_temp_name(&n.to_string_lossy())) {
             continue;
         }
-        if let Ok(log) = ttwr_sim::log::reader::read_log_file(&p) {
+        if let Ok(log) = ttwr_sim::log::read_log_file(&p) {
             assert!(log.status.rows > 0 || log.status.truncated());
             recovered += log.status.rows;
         }
     }
     eprintln!("killed re-run: {} .incomplete logs, {recovered} rows recoverable", incomplete());
     // Once the re-run is gone, the folder is free again.
-    drop(ttwr_sim::run::folder_lock::FolderLock::acquire(dir).unwrap());
+    drop(ttwr_sim::run::FolderLock::acquire(dir).unwrap());
 }
 
 #[test]
@@ -220,14 +216,14 @@ fn recover_rewrites_a_log_cut_short_as_a_valid_one() {
     let bytes = std::fs::read(&log).unwrap();
     let cut = dir.path().join("cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
-    let part = ttwr_sim::log::reader::read_log_file(&cut).unwrap();
+    let part = ttwr_sim::log::read_log_file(&cut).unwrap();
     assert!(part.status.truncated() && part.status.rows > 0);
     let (ok, out, err) = ttwr_sim(&["recover", cut.to_str().unwrap()]);
     assert!(ok, "{err}");
     assert!(out.contains(&format!("{} messages", part.status.messages)), "{out}");
     // `run` writes zstd chunks, and the recovery says it kept them (it once re-encoded as LZ4).
     assert!(out.contains("(zstd chunks, as the source's)"), "{out}");
-    let fixed = ttwr_sim::log::reader::read_log_file(&dir.path().join("cut.recovered.mcap")).unwrap();
+    let fixed = ttwr_sim::log::read_log_file(&dir.path().join("cut.recovered.mcap")).unwrap();
     assert!(fixed.status.complete && fixed.status.rows == part.status.rows);
     let (ok, _, err) = ttwr_sim(&["recover", scenario.to_str().unwrap()]);
     assert!(!ok && err.contains("ten.toml") && err.contains("not an MCAP file"), "{err}");
@@ -289,7 +285,7 @@ fn paper_with_one_blocked_log_writes_every_summary_and_names_the_failed_run() {
     let logs = std::fs::read_dir(dir.path())
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".mcap") && !ttwr_sim::log::atomic::is_temp_name(n))
+        .filter(|n| n.ends_with(".mcap") && !ttwr_sim::log::is_temp_name(n))
         .count();
     assert_eq!(logs, 23, "every log but the blocked one");
 }
@@ -416,7 +412,7 @@ fn the_default_compression_is_the_libraries_and_every_name_is_used() {
             summary.chunk_indexes.iter().map(|c| c.compression.clone()).collect();
         names
     };
-    let default = ttwr_sim::log::compression::LogCompression::default().name();
+    let default = ttwr_sim::log::LogCompression::default().name();
     assert_eq!(default, "zstd");
     assert_eq!(chunk_compressions(&[]), [default.to_owned()].into());
     for (name, in_file) in [("none", ""), ("lz4", "lz4"), ("zstd", "zstd")] {

@@ -5,10 +5,10 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use ttwr_sim::log::compression::LogCompression;
-use ttwr_sim::log::control_message::{self, FIELDS};
-use ttwr_sim::log::reader::{LogData, ReadOptions, read_log, read_log_file, read_log_file_with};
-use ttwr_sim::log::sink::CONTROL_TOPIC;
+use ttwr_sim::log::CONTROL_TOPIC;
+use ttwr_sim::log::LogCompression;
+use ttwr_sim::log::{CONTROL_FIELDS, decode_control_message};
+use ttwr_sim::log::{LogData, ReadOptions, read_log, read_log_file, read_log_file_with};
 
 mod common;
 use common::real_log_file;
@@ -16,12 +16,12 @@ use common::real_log_file;
 const COMPRESSIONS: [LogCompression; 3] = [LogCompression::Zstd, LogCompression::Lz4, LogCompression::None];
 
 /// The control rows of a complete log as the `mcap` crate reads them, field by field.
-fn independent_rows(bytes: &[u8]) -> Vec<[f64; FIELDS.len()]> {
+fn independent_rows(bytes: &[u8]) -> Vec<[f64; CONTROL_FIELDS.len()]> {
     mcap::MessageStream::new(bytes)
         .unwrap()
         .map(Result::unwrap)
         .filter(|m| m.channel.topic == CONTROL_TOPIC)
-        .map(|m| control_message::decode(&m.data).unwrap())
+        .map(|m| decode_control_message(&m.data).unwrap())
         .collect()
 }
 
@@ -43,7 +43,7 @@ fn a_log_streamed_from_its_file_has_the_rows_of_whole_file_readers() {
         let streamed = read_log_file(&path).unwrap();
         assert!(streamed.status.complete && !streamed.status.truncated(), "{:?}", streamed.status);
         assert!(streamed.status.chunks >= 2, "the test needs several chunks: {:?}", streamed.status);
-        assert_eq!(streamed.fields, FIELDS);
+        assert_eq!(streamed.fields, CONTROL_FIELDS);
         let rows = independent_rows(&bytes);
         assert_eq!(rows.len(), 6_001);
         assert_eq!(streamed.status.rows, rows.len() as u64);
@@ -52,7 +52,7 @@ fn a_log_streamed_from_its_file_has_the_rows_of_whole_file_readers() {
             assert!(
                 column.iter().zip(&rows).all(|(x, row)| x.to_bits() == row[i].to_bits()),
                 "{compression:?}: column {} differs from the mcap crate's",
-                FIELDS[i]
+                CONTROL_FIELDS[i]
             );
         }
         let in_memory = read_log(&bytes).unwrap();

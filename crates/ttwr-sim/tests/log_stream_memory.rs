@@ -8,9 +8,9 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use ttwr_sim::log::compression::LogCompression;
-use ttwr_sim::log::reader::{ReadOptions, read_log_file_with};
-use ttwr_sim::log::sink::McapSink;
+use ttwr_sim::log::LogCompression;
+use ttwr_sim::log::McapSink;
+use ttwr_sim::log::{ReadOptions, read_log_file_with};
 use ttwr_sim::scenario::builtins::builtin;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
 

@@ -4,10 +4,10 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use ttwr_sim::log::compression::LogCompression;
-use ttwr_sim::log::read::MAGIC;
-use ttwr_sim::log::reader::{LogData, read_log};
-use ttwr_sim::log::recover::{RECOVERY_METADATA, recover_into};
+use ttwr_sim::log::LogCompression;
+use ttwr_sim::log::MAGIC;
+use ttwr_sim::log::{LogData, read_log};
+use ttwr_sim::log::{RECOVERY_METADATA, recover_into};
 
 mod common;
 use common::real_log_bytes;

@@ -8,9 +8,9 @@
 use std::collections::BTreeMap;
 use std::io::Write;
 
-use ttwr_sim::log::compression::LogCompression;
-use ttwr_sim::log::read::{self, Event};
-use ttwr_sim::log::write::{CHUNK_BYTES, McapWriter};
+use ttwr_sim::log::LogCompression;
+use ttwr_sim::log::{self, Event};
+use ttwr_sim::log::{CHUNK_BYTES, McapWriter};
 
 /// One message as written: channel, sequence, log time, publish time, data.
 type Written = (u16, u32, u64, u64, Vec<u8>);
@@ -176,7 +176,7 @@ fn ttwrs_own_reader_reads_the_file_as_complete() {
         let (bytes, written) = sample_file(compression);
         let mut messages = Vec::new();
         let mut metadata = Vec::new();
-        let end = read::scan(&bytes, &mut |e| match e {
+        let end = log::scan(&bytes, &mut |e| match e {
             Event::Message(m) => {
                 messages.push((m.channel_id, m.sequence, m.log_time, m.publish_time, m.data.to_vec()))
             }

@@ -7,7 +7,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use ttwr_sim::record::summary::Summary;
+use ttwr_sim::record::Summary;
 use ttwr_sim::record::{LoopRecord, SampleRecord, Sink};
 use ttwr_sim::scenario::builtins::builtin;
 use ttwr_sim::{ControllerChoice, Mode, SimError, Simulation};

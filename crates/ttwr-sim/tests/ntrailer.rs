@@ -9,16 +9,16 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::io::Cursor;
 use std::process::Command;
 
-use ttwr_sim::log::compression::LogCompression;
-use ttwr_sim::ntrailer::log::{CHAIN_TOPIC, ChainMcapSink};
-use ttwr_sim::ntrailer::run::{NullChainSink, run_chain};
-use ttwr_sim::scenario::builtins::ntrailer::{self, lemniscate_scenario};
+use ttwr_sim::log::LogCompression;
+use ttwr_sim::ntrailer::{CHAIN_TOPIC, ChainMcapSink};
+use ttwr_sim::ntrailer::{NullChainSink, run_chain};
+use ttwr_sim::scenario::builtins::{self, lemniscate_scenario};
 use ttwr_sim::{Mode, SimError};
 
 #[test]
 fn two_and_three_trailer_lemniscates_meet_the_goal() {
     for name in ["ntrailer-2-lemniscate", "ntrailer-3-lemniscate"] {
-        let s = ntrailer::builtin(name).unwrap();
+        let s = builtins::ntrailer_builtin(name).unwrap();
         for mode in [Mode::Continuous, Mode::Sampled] {
             let summary = run_chain(&s, mode, &mut NullChainSink).unwrap();
             println!("{}", summary.line());
@@ -109,12 +109,12 @@ fn invalid_chain_scenarios_name_the_field() {
 
 #[test]
 fn chain_names_are_not_paper_case_studies() {
-    for name in ntrailer::NAMES {
+    for name in builtins::NTRAILER_NAMES {
         assert!(!ttwr_sim::scenario::builtins::NAMES.contains(&name));
         assert!(ttwr_sim::scenario::builtins::builtin(name).is_err());
-        assert_eq!(ntrailer::builtin(name).unwrap().name, name);
+        assert_eq!(builtins::ntrailer_builtin(name).unwrap().name, name);
     }
-    assert!(ntrailer::builtin("ntrailer-6-lemniscate").is_err());
+    assert!(builtins::ntrailer_builtin("ntrailer-6-lemniscate").is_err());
 }
 
 #[test]
@@ -144,5 +144,5 @@ fn the_cli_runs_a_chain_and_refuses_another_controller() {
     assert!(!ok && err.contains("invalid --controller `rafldc`") && err.lines().count() == 1, "{err}");
     let out = Command::new(env!("CARGO_BIN_EXE_ttwr-sim")).arg("scenarios").output().unwrap();
     let listing = String::from_utf8_lossy(&out.stdout);
-    assert!(ntrailer::NAMES.iter().all(|n| listing.contains(n)));
+    assert!(builtins::NTRAILER_NAMES.iter().all(|n| listing.contains(n)));
 }

@@ -2,8 +2,8 @@
 //! inside the reserved, unwritten capacity; the advice keeps contents; a run with it records
 //! exactly what a run without it records.
 
-use ttwr_sim::record::recorder::Recorder;
-use ttwr_sim::run::prefault::{MIN_BYTES, populate, run_with_prefault, spare_ranges};
+use ttwr_sim::record::Recorder;
+use ttwr_sim::run::{PREFAULT_MIN_BYTES, populate, run_with_prefault, spare_ranges};
 use ttwr_sim::scenario::builtins::builtin;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
 
@@ -26,7 +26,7 @@ fn spare_ranges_are_whole_pages_inside_the_unwritten_capacity() {
     }
     assert!(ranges[0].0 >= t_written_end, "the written rows are not advised");
     let bytes: usize = ranges.iter().map(|&(_, len)| len).sum();
-    assert!((MIN_BYTES..=25 * 50_001 * 8).contains(&bytes));
+    assert!((PREFAULT_MIN_BYTES..=25 * 50_001 * 8).contains(&bytes));
 }
 
 #[test]
@@ -108,7 +108,7 @@ impl Drop for Mapping {
 #[cfg(target_os = "linux")]
 #[test]
 fn only_the_pages_not_in_memory_yet_are_missing_and_populating_maps_them() {
-    use ttwr_sim::run::prefault::missing_pages;
+    use ttwr_sim::run::missing_pages;
     let m = Mapping::new(64);
     let page = |k: usize| m.start + k * 4096;
     assert_eq!(missing_pages(&[(m.start, m.len)]), vec![(m.start, m.len)], "a fresh mapping");

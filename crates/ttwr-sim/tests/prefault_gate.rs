@@ -5,8 +5,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use ttwr_sim::record::recorder::Recorder;
-use ttwr_sim::run::prefault::{core_is_free, run_with_prefault, runs_in_progress};
+use ttwr_sim::record::Recorder;
+use ttwr_sim::run::{core_is_free, run_with_prefault, runs_in_progress};
 
 #[test]
 fn a_core_is_free_only_while_fewer_runs_than_cores_are_in_progress() {

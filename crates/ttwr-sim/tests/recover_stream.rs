@@ -4,9 +4,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use ttwr_sim::log::compression::LogCompression;
-use ttwr_sim::log::reader::{LogData, read_log, read_log_file};
-use ttwr_sim::log::recover::recover_file;
+use ttwr_sim::log::LogCompression;
+use ttwr_sim::log::recover_file;
+use ttwr_sim::log::{LogData, read_log, read_log_file};
 
 mod common;
 use common::real_log_file;

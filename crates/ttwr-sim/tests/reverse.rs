@@ -9,8 +9,8 @@ use ttwr_core::math::wrap_angle;
 use ttwr_core::reference::Direction;
 use ttwr_sim::record::{SampleRecord, Sink};
 use ttwr_sim::scenario::TrajectorySpec;
-use ttwr_sim::scenario::builtins::reverse::{REVERSE_NAMES, reverse_park_bay};
 use ttwr_sim::scenario::builtins::{NAMES, builtin, resolve};
+use ttwr_sim::scenario::builtins::{REVERSE_NAMES, reverse_park_bay};
 use ttwr_sim::{ControllerChoice, Mode, SimError, Simulation};
 
 /// Keeps (t, q, e) of every plant sample.

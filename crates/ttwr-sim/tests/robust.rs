@@ -15,7 +15,7 @@ use ttwr_sim::plant::PlantState;
 use ttwr_sim::record::NullSink;
 use ttwr_sim::scenario::Scenario;
 use ttwr_sim::scenario::builtins::{NAMES, builtin};
-use ttwr_sim::scenario::controller::robust_config;
+use ttwr_sim::scenario::robust_config;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
 
 /// RMS (e_x, e_y) over 40–50 s [m], or `None` if the run did not survive.

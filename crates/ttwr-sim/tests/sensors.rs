@@ -4,12 +4,12 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use ttwr_sim::log::sink::{CAMERA_FIELDS, CAMERA_TOPIC, ESTIMATE_FIELDS, ESTIMATE_TOPIC, McapSink};
+use ttwr_sim::log::{CAMERA_FIELDS, CAMERA_TOPIC, ESTIMATE_FIELDS, ESTIMATE_TOPIC, McapSink};
 use ttwr_sim::record::NullSink;
-use ttwr_sim::record::summary::Summary;
+use ttwr_sim::record::Summary;
 use ttwr_sim::scenario::Scenario;
 use ttwr_sim::scenario::builtins::builtin;
-use ttwr_sim::scenario::sensors::{CameraSpec, EncodersSpec, SensorsSpec};
+use ttwr_sim::scenario::{CameraSpec, EncodersSpec, SensorsSpec};
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
 
 fn with_camera(name: &str, camera: CameraSpec, encoders: Option<EncodersSpec>) -> Scenario {

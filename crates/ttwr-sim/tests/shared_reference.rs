@@ -10,14 +10,14 @@ use ttwr_core::closed_loop::Timing;
 use ttwr_core::flat::{Circle, PaperPath, Trajectory};
 use ttwr_core::reference::{Direction, Reference};
 use ttwr_core::robust::RobustController;
-use ttwr_sim::run::shared_reference::share_references;
+use ttwr_sim::run::share_references;
 use ttwr_sim::run::{Job, run_job, run_jobs};
 use ttwr_sim::scenario::TrajectorySpec;
 use ttwr_sim::scenario::builtins::builtin;
-use ttwr_sim::scenario::builtins::reverse::builtin_reverse;
-use ttwr_sim::scenario::builtins::spline;
-use ttwr_sim::scenario::controller::robust_config;
-use ttwr_sim::scenario::flat_output::{ReferenceKey, ReferenceTable};
+use ttwr_sim::scenario::builtins::builtin_reverse;
+use ttwr_sim::scenario::builtins::spline_builtin;
+use ttwr_sim::scenario::robust_config;
+use ttwr_sim::scenario::{ReferenceKey, ReferenceTable};
 use ttwr_sim::{ControllerChoice, Mode, Scenario, Simulation};
 
 /// Every field of a reference as bits (its angles are NaN at the midpoints, where `==` fails).
@@ -59,8 +59,8 @@ fn trajectories(duration_s: f64) -> Vec<Scenario> {
         builtin("paper-case1").unwrap(),
         builtin_reverse("reverse-circle").unwrap(),
         builtin_reverse("forward-reverse").unwrap(),
-        spline::builtin("spline-stop-and-go").unwrap(),
-        spline::builtin("spline-paper").unwrap(),
+        spline_builtin("spline-stop-and-go").unwrap(),
+        spline_builtin("spline-paper").unwrap(),
     ];
     for s in &mut out {
         s.duration_s = s.duration_s.min(duration_s);
@@ -176,7 +176,7 @@ fn every_input_of_the_reference_is_in_the_key() {
             s.trajectory =
                 TrajectorySpec::Builtin(Trajectory::Paper(PaperPath { r: 21.0, ..PaperPath::default() }))
         },
-        |s| s.trajectory = spline::builtin("spline-paper").unwrap().trajectory,
+        |s| s.trajectory = spline_builtin("spline-paper").unwrap().trajectory,
         |s| s.trajectory = builtin_reverse("reverse-circle").unwrap().trajectory,
     ];
     for (i, change) in changes.iter().enumerate() {

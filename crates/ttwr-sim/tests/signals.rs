@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use ttwr_sim::log::reader::read_log_file;
+use ttwr_sim::log::read_log_file;
 
 fn spawn(args: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_ttwr-sim"))
@@ -110,7 +110,7 @@ fn sigint_and_sigterm_finish_the_log_of_run_and_mark_it_interrupted() {
         let leftovers: Vec<_> = std::fs::read_dir(dir.path())
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .filter(|n| ttwr_sim::log::atomic::is_temp_name(n))
+            .filter(|n| ttwr_sim::log::is_temp_name(n))
             .collect();
         assert!(leftovers.is_empty(), "{leftovers:?}");
     }
@@ -145,7 +145,7 @@ fn sigint_during_paper_writes_the_summary_of_the_runs_so_far() {
     for e in std::fs::read_dir(dir.path()).unwrap() {
         let p = e.unwrap().path();
         let name = p.file_name().unwrap().to_string_lossy().into_owned();
-        assert!(!ttwr_sim::log::atomic::is_temp_name(&name), "{name} left behind");
+        assert!(!ttwr_sim::log::is_temp_name(&name), "{name} left behind");
         if name.ends_with(".mcap") {
             let back = read_log_file(&p).unwrap();
             assert!(back.status.complete, "{name}");

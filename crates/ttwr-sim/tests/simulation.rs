@@ -9,13 +9,13 @@ use ttwr_core::dynamics::Reduced;
 use ttwr_core::kinematics::{Trig, u_from_nu_matrix};
 use ttwr_core::model::Model;
 use ttwr_core::plant::Plant as _;
-use ttwr_sim::log::control_log::control_log_from_bytes;
-use ttwr_sim::log::control_message;
-use ttwr_sim::log::read::{self, Event};
-use ttwr_sim::log::sink::{CONTROL_TOPIC, McapSink, SCENE_TOPIC, TF_TOPIC};
+use ttwr_sim::log::{control_log_from_bytes, decode_control_message};
+
+use ttwr_sim::log::{self, Event};
+use ttwr_sim::log::{CONTROL_TOPIC, McapSink, SCENE_TOPIC, TF_TOPIC};
 use ttwr_sim::plant::{PlantState, plant_of};
 use ttwr_sim::record::NullSink;
-use ttwr_sim::record::recorder::Recorder;
+use ttwr_sim::record::Recorder;
 use ttwr_sim::scenario::Scenario;
 use ttwr_sim::scenario::builtins::{NAMES, builtin, resolve};
 use ttwr_sim::{ControllerChoice, Mode, SimError, Simulation};
@@ -196,7 +196,7 @@ type Messages = Vec<(String, u64, Vec<u8>)>;
 fn messages(bytes: &[u8]) -> Messages {
     let mut topics = std::collections::BTreeMap::new();
     let mut msgs = Vec::new();
-    let end = read::scan(bytes, &mut |e| match e {
+    let end = log::scan(bytes, &mut |e| match e {
         Event::Channel(c) => {
             topics.insert(c.id, c.topic);
         }
@@ -245,7 +245,7 @@ fn mcap_logs_every_loop_and_is_complete_after_a_failure() {
     for (k, m) in control.iter().enumerate() {
         assert_eq!(m.1, k as u64 * 1_000_000, "integer-nanosecond times from the step counter");
     }
-    let last = control_message::decode(&control.last().unwrap().2).unwrap();
+    let last = decode_control_message(&control.last().unwrap().2).unwrap();
     assert_eq!(last[0], 1.0);
     assert_eq!(log.column("t").unwrap().last(), Some(&1.0));
     assert!(log.column("tau_cmd_r").unwrap().last().unwrap().is_finite());
@@ -321,7 +321,7 @@ fn the_stepper_matches_the_sampled_mode_and_adapts_over_the_elapsed_time() {
     let sim = Simulation::new(&scenario, ControllerChoice::RafldcSat, Mode::Sampled).unwrap();
     let mut rec = Recorder::default();
     sim.run(&mut rec).unwrap();
-    let mut st = ttwr_sim::sim::stepper::Stepper::new(&scenario, ControllerChoice::RafldcSat).unwrap();
+    let mut st = ttwr_sim::sim::Stepper::new(&scenario, ControllerChoice::RafldcSat).unwrap();
     for _ in 0..30 {
         let (q, u) = (st.state().q, st.u());
         st.control(&q, &u).unwrap();

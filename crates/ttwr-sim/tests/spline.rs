@@ -90,7 +90,7 @@ fn a_spline_table_parses_round_trips_and_runs() {
     assert_eq!(json, s);
     track(&s);
     // The built-ins round-trip too.
-    for name in ttwr_sim::scenario::builtins::spline::SPLINE_NAMES {
+    for name in ttwr_sim::scenario::builtins::SPLINE_NAMES {
         let b = builtin(name).unwrap();
         assert_eq!(Scenario::from_toml(&b.to_toml().unwrap()).unwrap(), b, "{name}");
         assert!(!ttwr_sim::scenario::builtins::NAMES.contains(&name));
@@ -133,7 +133,7 @@ fn the_cli_lists_and_shows_the_spline_scenarios() {
         String::from_utf8(out.stdout).unwrap()
     };
     let listing = run(&["scenarios"]);
-    for name in ttwr_sim::scenario::builtins::spline::SPLINE_NAMES {
+    for name in ttwr_sim::scenario::builtins::SPLINE_NAMES {
         assert!(listing.contains(name), "{name} missing from `scenarios`");
         let shown = run(&["show", name]);
         assert!(shown.contains("kind = \"spline\""), "{shown}");

@@ -26,7 +26,7 @@ fn scenario() -> Scenario {
     builtin("spline-stop-and-go").unwrap()
 }
 
-fn spec(s: &Scenario) -> &ttwr_sim::scenario::trajectory::SplineSpec {
+fn spec(s: &Scenario) -> &ttwr_sim::scenario::SplineSpec {
     match &s.trajectory {
         TrajectorySpec::Spline(spec) => spec,
         TrajectorySpec::Builtin(_) => panic!("not a spline"),
@@ -88,7 +88,7 @@ fn robust_and_the_stepper_refuse_a_spline_with_stops_naming_the_field() {
     let s = scenario();
     let e = Simulation::new(&s, ControllerChoice::Robust, Mode::Sampled).unwrap_err();
     assert!(e.to_string().contains("trajectory.stops"), "{e}");
-    let e = ttwr_sim::sim::stepper::Stepper::new(&s, ControllerChoice::Fldc).unwrap_err();
+    let e = ttwr_sim::sim::Stepper::new(&s, ControllerChoice::Fldc).unwrap_err();
     assert!(e.to_string().contains("trajectory.stops"), "{e}");
 }
 

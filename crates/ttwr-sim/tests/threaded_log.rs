@@ -5,9 +5,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::io::{Cursor, Seek, SeekFrom, Write};
-use ttwr_sim::log::compression::LogCompression;
-use ttwr_sim::log::reader::read_log_file;
-use ttwr_sim::log::sink::{McapSink, ThreadedMcapSink};
+use ttwr_sim::log::LogCompression;
+use ttwr_sim::log::read_log_file;
+use ttwr_sim::log::{McapSink, ThreadedMcapSink};
 use ttwr_sim::scenario::builtins::builtin;
 use ttwr_sim::{ControllerChoice, Mode, SimError, Simulation};
 

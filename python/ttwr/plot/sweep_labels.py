@@ -3,7 +3,7 @@ from the stored value to the shown one.
 
 The units come from where the project states them: a scenario field's unit is the SI suffix of
 its name (``m0_kg``, ``sample_period_s``, ``i0_kgm2``: docs/sweeps.md, the scenario format), a
-metric's is documented on ``WindowMetrics`` in ``crates/ttwr-sim/src/summary.rs`` (metres,
+metric's is documented on ``WindowMetrics`` in ``crates/ttwr-sim/src/record/summary.rs`` (metres,
 radians, N·m, a fraction), and a metric is shown as ``ttwr-sim``'s summary table shows it
 (``runner.rs``: e_y in mm, e_θ in °, saturation in %). The words are the symbols of the Rust
 docs (``e_y``, ``e_θ0``, ``τ_cmd``, Table I's m0 … a1). A column this module does not know is

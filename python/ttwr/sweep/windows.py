@@ -1,6 +1,6 @@
 """The metric windows of a sweep's runs: fitted to the runs' duration, and the two a figure or
 a table reports (the rule of ``ttwr-sim``'s summary table, ``reported_windows`` in
-``crates/ttwr-sim/src/runner.rs``).
+``crates/ttwr-sim/src/run/mod.rs``).
 
 A scenario's windows are written for its duration (``paper-case1``: 0–50, 25–50 and 40–50 s of
 a 50 s run). A sweep that shortens the runs (``set.duration_s = 30``) would keep windows the

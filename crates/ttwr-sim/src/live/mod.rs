@@ -5,7 +5,7 @@
 //!
 //! One mechanism carries the messages: the log's writer hands every channel and message it
 //! writes to a [`crate::log::write::MessageTee`], which publishes the very schemas and bytes
-//! on the SDK's raw channels ([`server`]). Nothing is encoded twice. A run without a log file
+//! on the SDK's raw channels (`live::server`). Nothing is encoded twice. A run without a log file
 //! (`ttwr.simulate` without `mcap=`) still encodes its log, into [`Discard`], so that the live
 //! view has one code path.
 //!
@@ -27,7 +27,7 @@ use crate::sim::Simulation;
 
 mod pace;
 #[cfg(feature = "live")]
-pub mod server;
+pub(crate) mod server;
 
 pub use pace::Speed;
 
@@ -141,7 +141,7 @@ impl LiveRun {
     }
 
     /// Closes the server once the run is over: clients still connected get a moment to receive
-    /// what is queued for them ([`server::LiveServer::close`]).
+    /// what is queued for them (`LiveServer::close`).
     pub fn close(self) {
         // The log first: its writer thread still holds the tee until it is finished.
         #[cfg(feature = "live")]

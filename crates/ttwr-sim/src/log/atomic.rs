@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::SimError;
 
-/// The tag of a file being written ([`temp_path`]).
+/// The tag of a file being written (`temp_path`).
 pub const INCOMPLETE_TAG: &str = "incomplete";
 
 /// The temporary name of `dest` while it is written: `<stem>.incomplete.<ext>` (`run.mcap` →
@@ -19,7 +19,7 @@ pub fn temp_path(dest: &Path) -> PathBuf {
     tagged_path(dest, INCOMPLETE_TAG)
 }
 
-/// Whether a file name is a file being written (or left by a killed run): [`temp_path`]'s
+/// Whether a file name is a file being written (or left by a killed run): `temp_path`'s
 /// spelling, `<stem>.incomplete.<ext>` or `<stem>.incomplete`.
 pub fn is_temp_name(name: &str) -> bool {
     let tag = format!(".{INCOMPLETE_TAG}");
@@ -105,7 +105,7 @@ fn release(replaced: Option<File>) {
 ///
 /// # Errors
 /// I/O errors, naming the file; the temporary file is then removed.
-pub fn write(dest: &Path, bytes: &[u8]) -> Result<(), SimError> {
+pub fn write_atomically(dest: &Path, bytes: &[u8]) -> Result<(), SimError> {
     let (mut f, tmp) = create_temp(dest)?;
     let r = f.write_all(bytes).map_err(|e| SimError::file(&tmp, e));
     drop(f);
@@ -133,8 +133,8 @@ mod tests {
         assert_eq!(tagged_path(Path::new("o/a"), "partial"), Path::new("o/a.partial"));
         let dir = std::env::temp_dir().join(format!("ttwr-atomic-{}", std::process::id()));
         let dest = dir.join("s.json");
-        write(&dest, b"one").unwrap();
-        write(&dest, b"two").unwrap();
+        write_atomically(&dest, b"one").unwrap();
+        write_atomically(&dest, b"two").unwrap();
         assert_eq!(std::fs::read(&dest).unwrap(), b"two");
         assert!(!temp_path(&dest).exists());
         std::fs::remove_dir_all(&dir).unwrap();
@@ -151,7 +151,7 @@ mod tests {
         for k in 0..20u8 {
             // Sizes on both sides of RELEASE_APART_BYTES: freed by the rename, and apart.
             let bytes = vec![k; 200_000 + 600_000 * usize::from(k % 5)];
-            write(&dest, &bytes).unwrap();
+            write_atomically(&dest, &bytes).unwrap();
             assert_eq!(std::fs::read(&dest).unwrap(), bytes, "replacement {k}");
             if let Some((mut old, want)) = reader.take() {
                 let mut got = Vec::new();
@@ -167,7 +167,7 @@ mod tests {
         {
             let link = dir.path().join("link.mcap");
             std::os::unix::fs::symlink(&target, &link).unwrap();
-            write(&link, b"new").unwrap();
+            write_atomically(&link, b"new").unwrap();
             assert_eq!(std::fs::read(&link).unwrap(), b"new");
             assert!(!std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
             assert_eq!(std::fs::read(&target).unwrap(), b"kept");
@@ -185,7 +185,7 @@ mod tests {
             let (tx, rx) = std::sync::mpsc::channel();
             let path = fifo.clone();
             std::thread::spawn(move || {
-                let _ = tx.send(write(&path, b"log").map_err(|e| e.to_string()));
+                let _ = tx.send(write_atomically(&path, b"log").map_err(|e| e.to_string()));
             });
             let placed = rx.recv_timeout(std::time::Duration::from_secs(10));
             assert_eq!(placed, Ok(Ok(())), "placing over a pipe must not wait");
@@ -193,7 +193,7 @@ mod tests {
         }
         let folder = dir.path().join("taken");
         std::fs::create_dir(&folder).unwrap();
-        let e = write(&folder, b"x").unwrap_err().to_string();
+        let e = write_atomically(&folder, b"x").unwrap_err().to_string();
         assert!(e.contains("taken"), "{e}");
         assert!(folder.is_dir());
     }

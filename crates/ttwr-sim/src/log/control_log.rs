@@ -23,7 +23,7 @@ pub struct ControlLog {
     pub metadata: Metadata,
     /// How complete the file was.
     pub status: ReadStatus,
-    /// The fields read, in [`crate::log::control_message::FIELDS`] order (all of them unless
+    /// The fields read, in [`crate::log::control_message::CONTROL_FIELDS`] order (all of them unless
     /// [`ReadOptions`] chose some).
     fields: Vec<&'static str>,
     /// One column per name of `fields`, each with one value per row.
@@ -41,12 +41,12 @@ impl ControlLog {
         self.columns.get(i).map(Vec::as_slice)
     }
 
-    /// Every column read with its field name, in `FIELDS` order.
+    /// Every column read with its field name, in `CONTROL_FIELDS` order.
     pub fn columns(&self) -> impl Iterator<Item = (&'static str, &[f64])> {
         self.fields.iter().copied().zip(self.columns.iter().map(Vec::as_slice))
     }
 
-    /// Moves the columns read out, with their field names, in `FIELDS` order.
+    /// Moves the columns read out, with their field names, in `CONTROL_FIELDS` order.
     pub fn into_columns(self) -> impl Iterator<Item = (&'static str, Vec<f64>)> {
         self.fields.into_iter().zip(self.columns)
     }
@@ -97,7 +97,7 @@ pub fn read_control_log_with(path: &Path, options: &ReadOptions) -> Result<Contr
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::log::control_message::FIELDS;
+    use crate::log::control_message::CONTROL_FIELDS;
 
     #[test]
     fn garbage_is_an_error_not_a_panic() {
@@ -109,8 +109,8 @@ mod tests {
     #[test]
     fn columns_are_found_by_field_name() {
         let mut data = LogData {
-            fields: FIELDS.to_vec(),
-            columns: vec![Vec::new(); FIELDS.len()],
+            fields: CONTROL_FIELDS.to_vec(),
+            columns: vec![Vec::new(); CONTROL_FIELDS.len()],
             ..LogData::default()
         };
         for (i, c) in data.columns.iter_mut().enumerate() {
@@ -121,9 +121,9 @@ mod tests {
             .push((RESULT_METADATA.to_owned(), BTreeMap::from([("survived".into(), "true".into())])));
         let log = ControlLog::from_data(data);
         assert_eq!(log.rows(), 1);
-        assert_eq!(log.column(FIELDS[3]), Some(&[3.0][..]));
+        assert_eq!(log.column(CONTROL_FIELDS[3]), Some(&[3.0][..]));
         assert_eq!(log.column("no such field"), None);
         assert_eq!(log.result().map(|r| r["survived"].as_str()), Some("true"));
-        assert_eq!(log.columns().count(), FIELDS.len());
+        assert_eq!(log.columns().count(), CONTROL_FIELDS.len());
     }
 }

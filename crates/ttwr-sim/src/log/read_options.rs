@@ -3,12 +3,12 @@
 //! with the file (the reader itself holds one chunk at a time, [`crate::log::read`]), so these
 //! two choices are what bounds the memory of reading a long log.
 
-use crate::log::control_message::FIELDS;
+use crate::log::control_message::CONTROL_FIELDS;
 
 /// The fields and rows a read keeps; [`ReadOptions::default`] keeps every field of every row.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ReadOptions {
-    /// Indexes into [`FIELDS`] of the fields kept, ascending, each once.
+    /// Indexes into [`CONTROL_FIELDS`] of the fields kept, ascending, each once.
     fields: Vec<usize>,
     /// Every how many logged control loops one row is kept (≥ 1).
     record_every: u64,
@@ -16,27 +16,26 @@ pub struct ReadOptions {
 
 impl Default for ReadOptions {
     fn default() -> Self {
-        Self { fields: (0..FIELDS.len()).collect(), record_every: 1 }
+        Self { fields: (0..CONTROL_FIELDS.len()).collect(), record_every: 1 }
     }
 }
 
 impl ReadOptions {
-    /// Keeps only the fields `names` (each one of [`FIELDS`]), in [`FIELDS`] order whatever the
+    /// Keeps only the fields `names` (each one of [`CONTROL_FIELDS`]), in [`CONTROL_FIELDS`] order whatever the
     /// order given; a name given twice is kept once.
     ///
     /// # Errors
     /// A name that is not a field: a one-line message naming it and listing the fields.
     pub fn with_columns<S: AsRef<str>>(mut self, names: &[S]) -> Result<Self, String> {
-        let mut keep = [false; FIELDS.len()];
+        let mut keep = [false; CONTROL_FIELDS.len()];
         for name in names {
             let name = name.as_ref();
-            let i = FIELDS
-                .iter()
-                .position(|f| *f == name)
-                .ok_or_else(|| format!("unknown column `{name}`: the fields are {}", FIELDS.join(", ")))?;
+            let i = CONTROL_FIELDS.iter().position(|f| *f == name).ok_or_else(|| {
+                format!("unknown column `{name}`: the fields are {}", CONTROL_FIELDS.join(", "))
+            })?;
             keep[i] = true;
         }
-        self.fields = (0..FIELDS.len()).filter(|&i| keep[i]).collect();
+        self.fields = (0..CONTROL_FIELDS.len()).filter(|&i| keep[i]).collect();
         Ok(self)
     }
 
@@ -53,12 +52,12 @@ impl ReadOptions {
         Ok(self)
     }
 
-    /// The names of the fields kept, in [`FIELDS`] order.
+    /// The names of the fields kept, in [`CONTROL_FIELDS`] order.
     pub fn field_names(&self) -> Vec<&'static str> {
-        self.fields.iter().filter_map(|&i| FIELDS.get(i).copied()).collect()
+        self.fields.iter().filter_map(|&i| CONTROL_FIELDS.get(i).copied()).collect()
     }
 
-    /// The indexes into [`FIELDS`] of the fields kept, ascending.
+    /// The indexes into [`CONTROL_FIELDS`] of the fields kept, ascending.
     pub fn field_indexes(&self) -> &[usize] {
         &self.fields
     }
@@ -81,7 +80,7 @@ mod tests {
     #[test]
     fn the_default_keeps_every_field_of_every_row() {
         let o = ReadOptions::default();
-        assert_eq!(o.field_names(), FIELDS);
+        assert_eq!(o.field_names(), CONTROL_FIELDS);
         assert!((0..5).all(|i| o.keeps_row(i)));
     }
 

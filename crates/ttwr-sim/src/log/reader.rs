@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::io::{Read, Seek};
 use std::path::Path;
 
-use crate::log::control_message;
+use crate::log::control_message::{self, decode_control_message};
 use crate::log::read::{self, Event};
 pub use crate::log::read_options::ReadOptions;
 use crate::log::sink::CONTROL_TOPIC;
@@ -48,7 +48,7 @@ impl ReadStatus {
 pub struct LogData {
     /// Its metadata records (none in a truncated log: they are written last).
     pub metadata: Metadata,
-    /// The fields read (of [`crate::log::control_message::FIELDS`], in that order): every one by
+    /// The fields read (of [`crate::log::control_message::CONTROL_FIELDS`], in that order): every one by
     /// default, those of [`ReadOptions::with_columns`] otherwise.
     pub fields: Vec<&'static str>,
     /// One column per name of `fields`, one row per control loop kept.
@@ -98,7 +98,7 @@ pub fn read_log_from<R: Read + Seek>(reader: R, options: &ReadOptions) -> Result
             }
             // Every message is decoded, kept or not: an undecodable one is no row, so that the
             // rows kept are those of a read of every row, one in `record_every`.
-            match control_message::decode(m.data) {
+            match decode_control_message(m.data) {
                 Ok(v) => {
                     if options.keeps_row(data.status.rows_logged) {
                         for (c, &i) in data.columns.iter_mut().zip(keep) {

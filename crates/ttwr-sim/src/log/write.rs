@@ -2,7 +2,7 @@
 //! recover`): records go into an in-memory chunk, which is compressed in one call and written
 //! whole with its message indexes when it reaches its target size; the summary section (schemas,
 //! channels, statistics, chunk and metadata indexes, summary offsets) and the footer close the
-//! file. The counterpart of [`crate::log::read`].
+//! file. The counterpart of [`crate::log::scan`].
 //!
 //! Why not the `mcap` crate's writer: it passes every message through four layered writers
 //! (a CRC writer, a streaming compressor, a second CRC writer, the chunk sink), each call a few
@@ -88,7 +88,7 @@ enum Codec {
 
 /// An MCAP file being written to `W`. Every record is written in order; nothing is sought back,
 /// so `W` needs only [`Write`]. [`McapWriter::finish`] ends the file; a writer dropped without
-/// it leaves a file without summary and footer, which [`crate::log::read`] reads as far as its
+/// it leaves a file without summary and footer, which [`crate::log::scan`] reads as far as its
 /// last whole chunk (and `ttwr-sim recover` rewrites). After an error of the output or the codec
 /// every call is refused: the bytes written and the writer's counts may no longer agree, and a
 /// file finished from there would misstate what it holds. An id or a field that is refused

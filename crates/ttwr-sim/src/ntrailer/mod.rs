@@ -1,5 +1,8 @@
 //! The N-trailer vehicle's runs: the closed loop of the cascade law on a chain of trailers
-//! ([`run`]) and its log ([`log`]).
+//! ([`run_chain`]) and its log ([`ChainMcapSink`]).
 
-pub mod log;
-pub mod run;
+pub(crate) mod log;
+pub(crate) mod run;
+
+pub use log::{CHAIN_TOPIC, ChainMcapSink};
+pub use run::{CHAIN_CONTROLLER, ChainRecord, ChainSink, ChainSummary, NullChainSink, run_chain};

@@ -1,11 +1,13 @@
 //! What a run reports while it runs: one record per control loop and one per plant sample,
 //! delivered to a [`Sink`] (an MCAP log, an in-memory recorder, or nothing).
 
-pub mod recorder;
-pub mod summary;
+pub(crate) mod recorder;
+pub(crate) mod summary;
+
+pub use recorder::Recorder;
+pub use summary::{MetricsAccumulator, Summary, WindowMetrics};
 
 use crate::error::SimError;
-use crate::record::summary::Summary;
 
 /// One controller evaluation with the plant state it saw (the core's record, in f64).
 pub type LoopRecord<'a> = ttwr_core::closed_loop::LoopRecord<'a, f64>;

@@ -1,10 +1,18 @@
 //! Running scenarios to files: one MCAP log per run, many runs in parallel, and the table and
 //! `summary.json` of the `paper` command.
 
-pub mod folder_lock;
-pub mod limits;
-pub mod prefault;
-pub mod shared_reference;
+pub(crate) mod folder_lock;
+pub(crate) mod limits;
+pub(crate) mod prefault;
+pub(crate) mod shared_reference;
+
+pub use folder_lock::{FolderLock, LOCK_FILE};
+pub use limits::{Limits, check_log, check_memory, parse_size};
+pub use prefault::{
+    PREFAULT_MIN_BYTES, core_is_free, missing_pages, populate, run_with_prefault, runs_in_progress,
+    spare_ranges,
+};
+pub use shared_reference::{SHARED_REFERENCE_BUDGET_BYTES, SharedReference, share_references};
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -19,8 +27,6 @@ use crate::log::compression::LogCompression;
 use crate::log::sink::ThreadedMcapSink;
 use crate::record::recorder::Recorder;
 use crate::record::summary::{Summary, WindowMetrics};
-use crate::run::limits::Limits;
-use crate::run::shared_reference::{SharedReference, share_references};
 use crate::scenario::Scenario;
 use crate::scenario::flat_output::ScenarioFlat;
 use crate::sim::Simulation;

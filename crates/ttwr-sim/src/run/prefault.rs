@@ -48,7 +48,7 @@ pub fn core_is_free(runs_in_progress: usize, cores: usize) -> bool {
 }
 
 /// Below this many reserved bytes a helper thread costs more than the faults it saves.
-pub const MIN_BYTES: usize = 1 << 20;
+pub const PREFAULT_MIN_BYTES: usize = 1 << 20;
 
 /// The page-aligned address ranges (start, length) of a recorder's unused capacity: the memory
 /// its run will write. Plain numbers, not references: the ranges are only handed to the kernel.
@@ -172,7 +172,7 @@ pub fn run_with_prefault<R>(recorder: &mut Recorder, run: impl FnOnce(&mut Recor
     let ranges = missing_pages(&spare_ranges(recorder));
     let bytes: usize = ranges.iter().map(|&(_, len)| len).sum();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    if bytes < MIN_BYTES || !core_is_free(runs, cores) {
+    if bytes < PREFAULT_MIN_BYTES || !core_is_free(runs, cores) {
         return run(recorder);
     }
     // Scoped: the helper has finished before the recorder is handed on or dropped. Should the

@@ -4,14 +4,22 @@
 //! simulator then trusts it.
 
 pub mod builtins;
-pub mod chain;
-pub mod choice;
-pub mod controller;
-pub mod flat_output;
-pub mod name;
-pub mod plausibility;
-pub mod sensors;
-pub mod trajectory;
+pub(crate) mod chain;
+pub(crate) mod choice;
+pub(crate) mod controller;
+pub(crate) mod flat_output;
+pub(crate) mod name;
+pub(crate) mod plausibility;
+pub(crate) mod sensors;
+pub(crate) mod trajectory;
+
+pub use chain::ChainScenario;
+pub use choice::{ControllerChoice, Mode};
+pub use controller::{controller_config, robust_config};
+pub use flat_output::{ReferenceKey, ReferenceTable, ScenarioFlat, VecSpline};
+pub use name::{MAX_NAME_LEN, validate_name};
+pub use sensors::{CameraSpec, EncodersSpec, EstimatorSpec, MAX_LATENCY_S, SensorsSpec};
+pub use trajectory::{DEFAULT_HOLD_SPEED_MPS, MAX_STOPS, SplineSpec};
 
 use serde::{Deserialize, Serialize};
 use ttwr_core::dynamic_control::{BOUNDARY_LAYER_PHI, ControllerConfig, ControllerKind};
@@ -23,8 +31,6 @@ use ttwr_core::reference::Direction;
 use ttwr_core::robust::RobustSettings;
 
 use crate::error::SimError;
-use crate::scenario::choice::ControllerChoice;
-use crate::scenario::controller::{controller_config, robust_config};
 
 /// A complete simulation scenario. Every field has a default (the paper's nominal case without
 /// uncertainty), so a TOML file only names what it changes.
@@ -61,7 +67,7 @@ pub struct Scenario {
     pub windows: Vec<[f64; 2]>,
     /// Period of the 3D-view messages (transforms and scene) in the MCAP log \[s\] (default 0.02).
     pub viz_period_s: f64,
-    /// Runs parameters far outside a tractor–trailer's envelope (see [`crate::scenario::plausibility`])
+    /// Runs parameters far outside a tractor–trailer's envelope (see `scenario::plausibility`)
     /// instead of refusing them (default false; written out only when true).
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub allow_implausible: bool,
@@ -88,7 +94,7 @@ impl Default for Initial {
     }
 }
 
-pub use crate::scenario::trajectory::TrajectorySpec;
+pub use trajectory::TrajectorySpec;
 
 /// Controller settings: the nominal model it believes in and its gains (Table II defaults).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,6 +1,6 @@
 //! Sensor models of the simulator (docs/estimator.md, §7): an overhead camera (rate, latency
 //! and its jitter, noise, lost frames) and wheel encoders (whole counts), configured by the
-//! scenario's `[sensors]` table ([`crate::scenario::sensors`]); through them the controller sees only what the core's state
+//! scenario's `[sensors]` table ([`crate::scenario::SensorsSpec`]); through them the controller sees only what the core's state
 //! estimator makes of the measurements.
 
 mod camera;

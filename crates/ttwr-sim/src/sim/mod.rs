@@ -3,9 +3,11 @@
 //! controller at every RK4 stage) or sampled (held over a sample period), reported to a
 //! [`Sink`] and summarised.
 
-pub mod stepper;
+pub(crate) mod stepper;
 
 mod observer;
+
+pub use stepper::Stepper;
 
 use crate::scenario::controller::{controller_config, robust_config};
 

@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use ttwr_sim::log::compression::LogCompression;
-use ttwr_sim::log::sink::McapSink;
+use ttwr_sim::log::LogCompression;
+use ttwr_sim::log::McapSink;
 use ttwr_sim::scenario::builtins::builtin;
 use ttwr_sim::{ControllerChoice, Mode, Simulation};
 

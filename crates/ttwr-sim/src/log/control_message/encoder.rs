@@ -2,13 +2,13 @@
 //! that is not +0.0, in field-number order, with the layout of the last message kept, because
 //! a run's messages leave out the same fields loop after loop.
 
-use super::FIELDS;
+use super::CONTROL_FIELDS;
 
 /// Fields 1–15 have a one-byte tag (a varint of number·8 + 1 < 128), the others two.
 const SHORT_TAGS: usize = 15;
 
 /// The longest encoding of a message: every field present.
-pub const MAX_ENCODED_LEN: usize = SHORT_TAGS * 9 + (FIELDS.len() - SHORT_TAGS) * 10;
+pub const MAX_ENCODED_LEN: usize = SHORT_TAGS * 9 + (CONTROL_FIELDS.len() - SHORT_TAGS) * 10;
 
 /// Where a left-out field's value is written (and then cut off): 8 bytes past the longest
 /// message, so that every field is written, present or not, without a branch.
@@ -19,10 +19,10 @@ const ROOM: usize = SCRATCH + 8;
 
 /// Each field's tag (varint of number·8 + 1, wire type 64-bit) and its length in bytes: built at
 /// compile time, so that the encoder does no varint arithmetic.
-const TAGS: [([u8; 2], usize); FIELDS.len()] = {
-    let mut tags = [([0u8; 2], 0); FIELDS.len()];
+const TAGS: [([u8; 2], usize); CONTROL_FIELDS.len()] = {
+    let mut tags = [([0u8; 2], 0); CONTROL_FIELDS.len()];
     let mut i = 0;
-    while i < FIELDS.len() {
+    while i < CONTROL_FIELDS.len() {
         let tag = ((i as u32 + 1) << 3) | 1;
         tags[i] =
             if tag < 0x80 { ([tag as u8, 0], 1) } else { ([(tag as u8 & 0x7f) | 0x80, (tag >> 7) as u8], 2) };
@@ -47,20 +47,20 @@ pub struct Encoder {
     len: usize,
     /// Where field i's value goes in it: after its tag if it was present (not +0.0), else
     /// [`SCRATCH`].
-    value_at: [usize; FIELDS.len()],
+    value_at: [usize; CONTROL_FIELDS.len()],
 }
 
 impl Default for Encoder {
     /// The layout of a message with every field +0.0: empty.
     fn default() -> Self {
-        Self { layout: [0; ROOM], len: 0, value_at: [SCRATCH; FIELDS.len()] }
+        Self { layout: [0; ROOM], len: 0, value_at: [SCRATCH; CONTROL_FIELDS.len()] }
     }
 }
 
 impl Encoder {
     /// Appends the protobuf encoding of `values` to `out`, as [`encode`] writes it: what the
     /// log writer calls to encode a message straight into its open chunk.
-    pub fn encode_into(&mut self, values: &[f64; FIELDS.len()], out: &mut Vec<u8>) {
+    pub fn encode_into(&mut self, values: &[f64; CONTROL_FIELDS.len()], out: &mut Vec<u8>) {
         // The writer thread's hot loop: a run's messages nearly always leave out the fields the
         // last one did (a controller's unused terms stay +0.0), so the layout is checked while
         // the values are written into it, and rebuilt only when it does not fit.
@@ -78,7 +78,7 @@ impl Encoder {
 
     /// Writes every value at its place in the room at the end of `out` and tells whether the
     /// layout fits: each field present exactly when it is not +0.0.
-    fn fill(&self, values: &[f64; FIELDS.len()], out: &mut [u8]) -> bool {
+    fn fill(&self, values: &[f64; CONTROL_FIELDS.len()], out: &mut [u8]) -> bool {
         let at_room = out.len() - ROOM;
         let Some(room) = out.get_mut(at_room..).and_then(|r| <&mut [u8; ROOM]>::try_from(r).ok()) else {
             return false;
@@ -98,7 +98,7 @@ impl Encoder {
 
     /// Makes the layout that of `values`: tags of the present fields in field order, the other
     /// fields' values sent to the scratch.
-    fn relayout(&mut self, values: &[f64; FIELDS.len()]) {
+    fn relayout(&mut self, values: &[f64; CONTROL_FIELDS.len()]) {
         let mut end = 0;
         for ((v, &(tag, tag_len)), value_at) in values.iter().zip(&TAGS).zip(&mut self.value_at) {
             *value_at = SCRATCH;
@@ -119,8 +119,10 @@ impl Encoder {
 /// not +0.0 a tag (varint of number·8 + 1, wire type 64-bit) and the little-endian double.
 /// +0.0 is left out, as proto3 does (every reader decodes an absent double as +0.0; a quarter
 /// of the fields of an FLDC run are zero: γ̂, γ̂̇, the robust torque, the disturbance, d0, the
-/// saturation flags); −0.0, NaN and ±∞ are written, so every value reads back bit for bit.
-pub fn encode(values: &[f64; FIELDS.len()], buf: &mut Vec<u8>) {
+/// saturation flags); −0.0, NaN and ±∞ are written, so every value reads back bit for bit. The
+/// tests' one-shot form of [`Encoder::encode_into`].
+#[cfg(test)]
+pub fn encode(values: &[f64; CONTROL_FIELDS.len()], buf: &mut Vec<u8>) {
     buf.clear();
     Encoder::default().encode_into(values, buf);
 }
@@ -133,7 +135,7 @@ mod tests {
     /// proto3's encoding of the message as the specification words it, written out plainly (a
     /// varint tag, then the double, for each field not +0.0): an oracle that shares nothing with
     /// the encoder.
-    fn plain(values: &[f64; FIELDS.len()]) -> Vec<u8> {
+    fn plain(values: &[f64; CONTROL_FIELDS.len()]) -> Vec<u8> {
         let mut out = Vec::new();
         for (number, v) in (1u64..).zip(values) {
             if v.to_bits() == 0 {
@@ -153,7 +155,7 @@ mod tests {
     /// The values of a message: a field is +0.0 where `zero` says so, else −0.0 (one in five)
     /// or a bit pattern drawn from `seed` (any exponent and mantissa, NaNs among them), never
     /// +0.0.
-    fn message(seed: u64, zero: &[bool]) -> [f64; FIELDS.len()] {
+    fn message(seed: u64, zero: &[bool]) -> [f64; CONTROL_FIELDS.len()] {
         let mut state = seed | 1;
         std::array::from_fn(|i| {
             // xorshift64*
@@ -175,8 +177,8 @@ mod tests {
         /// buffer exactly the concatenation of each message's plain proto3 encoding.
         #[test]
         fn a_reused_encoder_writes_what_proto3_specifies(
-            mut zero in prop::collection::vec(any::<bool>(), FIELDS.len()),
-            steps in prop::collection::vec((any::<u64>(), prop::collection::vec(0..FIELDS.len(), 0..3)), 1..24),
+            mut zero in prop::collection::vec(any::<bool>(), CONTROL_FIELDS.len()),
+            steps in prop::collection::vec((any::<u64>(), prop::collection::vec(0..CONTROL_FIELDS.len(), 0..3)), 1..24),
         ) {
             let mut encoder = Encoder::default();
             let (mut got, mut want) = (Vec::new(), Vec::new());
@@ -203,7 +205,7 @@ mod tests {
         let mut gap = full;
         gap[20] = 0.0;
         let mut buf = Vec::new();
-        for v in [full, gap, gap, full, [0.0; FIELDS.len()], full] {
+        for v in [full, gap, gap, full, [0.0; CONTROL_FIELDS.len()], full] {
             buf.clear();
             encoder.encode_into(&v, &mut buf);
             assert_eq!(buf, plain(&v));

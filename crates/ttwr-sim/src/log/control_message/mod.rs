@@ -9,13 +9,13 @@ use prost_types::{DescriptorProto, FieldDescriptorProto, FileDescriptorProto, Fi
 use crate::record::LoopRecord;
 
 mod encoder;
-pub use encoder::{Encoder, MAX_ENCODED_LEN, encode};
+pub use encoder::Encoder;
 
 /// Protobuf message name (the MCAP schema name).
 pub const SCHEMA_NAME: &str = "ttwr.ControlLoop";
 
 /// Field names in field-number order (number = index + 1). Units: SI, angles in rad.
-pub const FIELDS: [&str; 69] = [
+pub const CONTROL_FIELDS: [&str; 69] = [
     "t",
     "x",
     "y",
@@ -89,7 +89,7 @@ pub const FIELDS: [&str; 69] = [
 
 /// The serialized `FileDescriptorSet` of `ttwr.ControlLoop` (MCAP schema encoding `protobuf`).
 pub fn descriptor_set() -> Vec<u8> {
-    let field = FIELDS
+    let field = CONTROL_FIELDS
         .iter()
         .enumerate()
         .map(|(i, name)| FieldDescriptorProto {
@@ -111,17 +111,17 @@ pub fn descriptor_set() -> Vec<u8> {
     FileDescriptorSet { file: vec![file] }.encode_to_vec()
 }
 
-/// The field values of one loop, in [`FIELDS`] order.
-pub fn values(r: &LoopRecord<'_>) -> [f64; FIELDS.len()] {
-    let mut v = [0.0; FIELDS.len()];
+/// The field values of one loop, in [`CONTROL_FIELDS`] order.
+pub fn control_values(r: &LoopRecord<'_>) -> [f64; CONTROL_FIELDS.len()] {
+    let mut v = [0.0; CONTROL_FIELDS.len()];
     write_values(r, &mut v);
     v
 }
 
-/// Writes the field values of one loop, in [`FIELDS`] order, into `out`: what the threaded log
+/// Writes the field values of one loop, in [`CONTROL_FIELDS`] order, into `out`: what the threaded log
 /// calls to fill its queue's slot in place, without building the array elsewhere and copying it.
 #[inline]
-pub fn write_values(r: &LoopRecord<'_>, out: &mut [f64; FIELDS.len()]) {
+pub fn write_values(r: &LoopRecord<'_>, out: &mut [f64; CONTROL_FIELDS.len()]) {
     let o = r.out;
     let k = &o.kinematic;
     let rf = &o.reference;
@@ -200,13 +200,13 @@ pub fn write_values(r: &LoopRecord<'_>, out: &mut [f64; FIELDS.len()]) {
     ];
 }
 
-/// Decodes a message written by [`encode`] (or any protobuf encoder of the same schema): fields
+/// Decodes a message written by `Encoder` (or any protobuf encoder of the same schema): fields
 /// absent from the message read as 0, as proto3 specifies.
 ///
 /// # Errors
 /// A description of the first malformed byte.
-pub fn decode(bytes: &[u8]) -> Result<[f64; FIELDS.len()], String> {
-    let mut out = [0.0; FIELDS.len()];
+pub fn decode_control_message(bytes: &[u8]) -> Result<[f64; CONTROL_FIELDS.len()], String> {
+    let mut out = [0.0; CONTROL_FIELDS.len()];
     let mut i = 0;
     while i < bytes.len() {
         let mut tag: u64 = 0;
@@ -224,7 +224,7 @@ pub fn decode(bytes: &[u8]) -> Result<[f64; FIELDS.len()], String> {
             }
         }
         let (number, wire) = ((tag >> 3) as usize, tag & 7);
-        if wire != 1 || number == 0 || number > FIELDS.len() {
+        if wire != 1 || number == 0 || number > CONTROL_FIELDS.len() {
             return Err(format!("unexpected field {number} with wire type {wire}"));
         }
         let Some(chunk) = bytes.get(i..i + 8) else { return Err("truncated double".into()) };
@@ -238,30 +238,31 @@ pub fn decode(bytes: &[u8]) -> Result<[f64; FIELDS.len()], String> {
 
 #[cfg(test)]
 mod tests {
+    use super::encoder::{MAX_ENCODED_LEN, encode};
     use super::*;
 
     #[test]
     fn round_trip_and_descriptor() {
-        let mut v = [0.0; FIELDS.len()];
+        let mut v = [0.0; CONTROL_FIELDS.len()];
         for (i, x) in v.iter_mut().enumerate() {
             *x = i as f64 * 1.5 - 7.25;
         }
         let mut buf = Vec::new();
         encode(&v, &mut buf);
-        assert_eq!(buf.len(), 15 * 9 + (FIELDS.len() - 15) * 10);
-        assert_eq!(decode(&buf).unwrap(), v);
+        assert_eq!(buf.len(), 15 * 9 + (CONTROL_FIELDS.len() - 15) * 10);
+        assert_eq!(decode_control_message(&buf).unwrap(), v);
         v[3] = 0.0;
         v[40] = 0.0;
         encode(&v, &mut buf);
-        assert_eq!(buf.len(), 14 * 9 + (FIELDS.len() - 16) * 10, "zeros are left out");
-        assert_eq!(decode(&buf).unwrap(), v);
-        assert!(decode(&buf[..buf.len() - 1]).is_err());
+        assert_eq!(buf.len(), 14 * 9 + (CONTROL_FIELDS.len() - 16) * 10, "zeros are left out");
+        assert_eq!(decode_control_message(&buf).unwrap(), v);
+        assert!(decode_control_message(&buf[..buf.len() - 1]).is_err());
         let set = FileDescriptorSet::decode(descriptor_set().as_slice()).unwrap();
-        assert_eq!(set.file[0].message_type[0].field.len(), FIELDS.len());
-        let mut names = FIELDS.to_vec();
+        assert_eq!(set.file[0].message_type[0].field.len(), CONTROL_FIELDS.len());
+        let mut names = CONTROL_FIELDS.to_vec();
         names.sort_unstable();
         names.dedup();
-        assert_eq!(names.len(), FIELDS.len(), "field names must be unique");
+        assert_eq!(names.len(), CONTROL_FIELDS.len(), "field names must be unique");
     }
 
     /// Fields 1 (`t`), 2 (`x`), 15 (`u2r`, the last one-byte tag), 16 (`omega1r`, the first
@@ -290,7 +291,7 @@ mod tests {
         let mut buf = Vec::new();
         for (k, special) in specials.into_iter().enumerate() {
             // Every field +0.0 except a rotating subset holding the special value.
-            let mut v = [0.0; FIELDS.len()];
+            let mut v = [0.0; CONTROL_FIELDS.len()];
             for (i, x) in v.iter_mut().enumerate() {
                 if (i + k) % 3 == 0 || [0, 1, 14, 15, 68].contains(&i) {
                     *x = special;
@@ -300,16 +301,16 @@ mod tests {
             let present = v.iter().enumerate().filter(|(_, x)| x.to_bits() != 0);
             let len: usize = present.map(|(i, _)| if i < 15 { 9 } else { 10 }).sum();
             assert_eq!(buf.len(), len, "only the +0.0 fields are left out ({special})");
-            let back = decode(&buf).unwrap();
+            let back = decode_control_message(&buf).unwrap();
             assert_eq!(back.map(f64::to_bits), v.map(f64::to_bits), "{special}");
             let p = Some5::decode(buf.as_slice()).unwrap();
             for (got, want) in [(p.t, v[0]), (p.x, v[1]), (p.u2r, v[14]), (p.omega1r, v[15]), (p.b, v[68])] {
                 assert_eq!(got.to_bits(), want.to_bits(), "prost reads {special} back");
             }
         }
-        encode(&[0.0; FIELDS.len()], &mut buf);
+        encode(&[0.0; CONTROL_FIELDS.len()], &mut buf);
         assert!(buf.is_empty(), "an all-zero message is empty");
-        assert_eq!(decode(&buf).unwrap().map(f64::to_bits), [0; FIELDS.len()]);
+        assert_eq!(decode_control_message(&buf).unwrap().map(f64::to_bits), [0; CONTROL_FIELDS.len()]);
         assert_eq!(Some5::decode(buf.as_slice()).unwrap(), Some5::default(), "absent reads as 0.0");
     }
 
@@ -317,7 +318,7 @@ mod tests {
     /// out), field for field, for a message with every field present.
     #[test]
     fn a_full_message_is_what_a_protobuf_encoder_writes() {
-        let v: [f64; FIELDS.len()] = std::array::from_fn(|i| (i as f64 - 30.5) * 0.37);
+        let v: [f64; CONTROL_FIELDS.len()] = std::array::from_fn(|i| (i as f64 - 30.5) * 0.37);
         let mut buf = Vec::new();
         encode(&v, &mut buf);
         assert_eq!(buf.len(), MAX_ENCODED_LEN);

@@ -25,7 +25,7 @@ pub use threaded::ThreadedMcapSink;
 
 use crate::error::SimError;
 use crate::log::atomic;
-use crate::log::control_message::{self, FIELDS};
+use crate::log::control_message::{self, CONTROL_FIELDS, control_values};
 use crate::log::write::{McapWriter, MessageTee};
 use crate::log::writeback::WritebackFile;
 use crate::record::summary::Summary;
@@ -33,7 +33,7 @@ use crate::record::{EstimateRecord, LoopRecord, SampleRecord, Sink};
 use crate::sim::Simulation;
 
 /// What a log file is written through: a buffer for the small records, and a file that starts
-/// the write-back of its data as they come ([`WritebackFile`]).
+/// the write-back of its data as they come (`WritebackFile`).
 pub type LogFile = BufWriter<WritebackFile>;
 
 /// The library named in every ttwr log's MCAP header.
@@ -392,7 +392,7 @@ impl<W: Write> McapSink<W> {
                 ("controller".to_owned(), sim.choice().name().to_owned()),
                 ("mode".to_owned(), sim.mode().name().to_owned()),
                 ("dt_s".to_owned(), s.dt_s.to_string()),
-                ("fields".to_owned(), FIELDS.join(",")),
+                ("fields".to_owned(), CONTROL_FIELDS.join(",")),
             ]),
         );
         metadata.insert("scenario_toml".to_owned(), BTreeMap::from([("toml".to_owned(), s.to_toml()?)]));
@@ -548,13 +548,13 @@ pub(crate) fn json_map(v: &serde_json::Value) -> BTreeMap<String, String> {
 
 impl<W: Write> McapSink<W> {
     /// Writes the control message of the loop at `step` with these field values
-    /// ([`control_message::values`]): the part of [`Sink::on_loop`] after the signal check, what
+    /// ([`control_values`]): the part of [`Sink::on_loop`] after the signal check, what
     /// the writer thread does with a loop record (public so that a benchmark can time the
     /// writer alone).
     ///
     /// # Errors
     /// MCAP and I/O errors.
-    pub fn write_loop(&mut self, step: u64, values: &[f64; FIELDS.len()]) -> Result<(), SimError> {
+    pub fn write_loop(&mut self, step: u64, values: &[f64; CONTROL_FIELDS.len()]) -> Result<(), SimError> {
         let (channel, log_time, encoder) = (self.control, ns(step, self.dt_ns), &mut self.control_encoder);
         // Encoded straight into the writer's open chunk, the encoder borrowed beside the writer.
         put_message(&mut self.writer, &mut self.sequence, channel, log_time, |out| {
@@ -577,7 +577,7 @@ impl<W: Write> McapSink<W> {
     }
 
     /// Writes the estimator's message of `step` and the camera's, if a pose was delivered
-    /// ([`estimate_values`]; nothing for a run without sensors): the part of
+    /// (`estimate_values`; nothing for a run without sensors): the part of
     /// [`Sink::on_estimate`] the writer thread does.
     ///
     /// # Errors
@@ -627,7 +627,7 @@ impl<W: Write> Sink for McapSink<W> {
         if let Some(signal) = crate::interrupt::requested() {
             return Err(self.mark_interrupted(signal, r.t_s, &r.gamma_hat));
         }
-        self.write_loop(r.step, &control_message::values(r))
+        self.write_loop(r.step, &control_values(r))
     }
 
     // The 3D view follows the plant at its own rate, whatever the controller's.

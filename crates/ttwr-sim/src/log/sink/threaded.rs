@@ -14,7 +14,7 @@ use ttwr_core::flat::FlatOutput;
 use super::record_queue::{self, Consumer, Producer};
 use super::{EstimateValues, LogCompression, McapSink, estimate_values};
 use crate::error::SimError;
-use crate::log::control_message::{self, FIELDS};
+use crate::log::control_message::{self, CONTROL_FIELDS, control_values};
 use crate::record::summary::Summary;
 use crate::record::{EstimateRecord, LoopRecord, SampleRecord, Sink};
 use crate::sim::Simulation;
@@ -31,7 +31,7 @@ const QUEUE_SLOTS: usize = 4;
 #[allow(clippy::large_enum_variant)]
 enum Message {
     /// A control loop: its step and its message's field values.
-    Loop { step: u64, values: [f64; FIELDS.len()] },
+    Loop { step: u64, values: [f64; CONTROL_FIELDS.len()] },
     /// A plant sample that the sink draws.
     Sample(SampleRecord),
     /// The estimator at a control instant (a run through sensors).
@@ -48,7 +48,7 @@ enum Message {
 /// What a queue slot holds before its first use: a loop, the record that fills it in place.
 impl Default for Message {
     fn default() -> Self {
-        Self::Loop { step: 0, values: [0.0; FIELDS.len()] }
+        Self::Loop { step: 0, values: [0.0; CONTROL_FIELDS.len()] }
     }
 }
 
@@ -219,7 +219,7 @@ impl Sink for ThreadedMcapSink {
                 *step = r.step;
                 control_message::write_values(r, values);
             }
-            other => *other = Message::Loop { step: r.step, values: control_message::values(r) },
+            other => *other = Message::Loop { step: r.step, values: control_values(r) },
         })
     }
 

@@ -1,8 +1,15 @@
 //! The built-in scenarios: the paper's case studies (Sec. VII.B) as printed, and named variants.
 
-pub mod ntrailer;
-pub mod reverse;
-pub mod spline;
+pub(crate) mod ntrailer;
+pub(crate) mod reverse;
+pub(crate) mod spline;
+
+pub use ntrailer::{NTRAILER_NAMES, goal_lemniscate, lemniscate_scenario, ntrailer_builtin};
+pub use reverse::{
+    FORWARD_REVERSE_DURATION_S, REVERSE_NAMES, REVERSE_PARK_DURATION_S, builtin_reverse,
+    forward_reverse_path, require_reverse, reverse_park_bay, reverse_park_path,
+};
+pub use spline::{SPLINE_NAMES, STOP_AND_GO_M, STOP_AND_GO_STOPS, paper_path_samples, spline_builtin};
 
 use ttwr_core::case_studies::{
     CASE1_MASS_FACTOR, CASE1_MASS_JUMP_S, CASE1_TAU_MAX_NM, initial_configuration_70,
@@ -94,7 +101,7 @@ pub fn builtin(name: &str) -> Result<Scenario, SimError> {
             s
         }
         _ => {
-            if let Some(s) = crate::scenario::builtins::spline::builtin(name) {
+            if let Some(s) = crate::scenario::builtins::spline::spline_builtin(name) {
                 return Ok(s);
             }
             return crate::scenario::builtins::reverse::require_reverse(name);
@@ -105,7 +112,7 @@ pub fn builtin(name: &str) -> Result<Scenario, SimError> {
 
 /// Every built-in single-trailer scenario, in the order `ttwr-sim scenarios` lists them: the
 /// paper's ([`NAMES`]), then the splines, then reverse motion (the N-trailer ones are
-/// [`crate::scenario::builtins::ntrailer::NAMES`]). The one registry every list of built-ins reads.
+/// [`NTRAILER_NAMES`]). The one registry every list of built-ins reads.
 pub fn names() -> impl Iterator<Item = &'static str> + Clone {
     NAMES
         .iter()

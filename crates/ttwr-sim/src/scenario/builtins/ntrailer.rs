@@ -1,6 +1,6 @@
 //! The built-in N-trailer scenarios (`ttwr_core::ntrailer`), kept apart from the paper's
-//! case studies ([`crate::scenario::builtins::NAMES`]): the last trailer of a chain of N = 1…5 copies of the
-//! paper's trailer tracks a lemniscate forward.
+//! case studies ([`crate::scenario::builtins::NTRAILER_NAMES`]): the last trailer of a chain of
+//! N = 1…5 copies of the paper's trailer tracks a lemniscate forward.
 
 use ttwr_core::flat::Lemniscate;
 use ttwr_core::ntrailer::flat::ChainPath;
@@ -9,7 +9,7 @@ use crate::error::SimError;
 use crate::scenario::chain::ChainScenario;
 
 /// Every built-in N-trailer scenario, in report order.
-pub const NAMES: [&str; 5] = [
+pub const NTRAILER_NAMES: [&str; 5] = [
     "ntrailer-1-lemniscate",
     "ntrailer-2-lemniscate",
     "ntrailer-3-lemniscate",
@@ -53,8 +53,8 @@ pub fn lemniscate_scenario(trailers: usize, duration_s: f64) -> ChainScenario {
 ///
 /// # Errors
 /// [`SimError::UnknownScenario`].
-pub fn builtin(name: &str) -> Result<ChainScenario, SimError> {
-    match NAMES.iter().position(|n| *n == name) {
+pub fn ntrailer_builtin(name: &str) -> Result<ChainScenario, SimError> {
+    match NTRAILER_NAMES.iter().position(|n| *n == name) {
         Some(i) => Ok(lemniscate_scenario(i + 1, 120.0)),
         None => Err(SimError::UnknownScenario(name.to_owned())),
     }

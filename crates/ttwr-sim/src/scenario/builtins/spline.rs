@@ -84,7 +84,7 @@ pub const STOP_AND_GO_M: [&[f64]; 15] = [
 pub const STOP_AND_GO_STOPS: [usize; 2] = [3, 6];
 
 /// A spline built-in scenario by name, `None` for another name.
-pub fn builtin(name: &str) -> Option<Scenario> {
+pub fn spline_builtin(name: &str) -> Option<Scenario> {
     let base = Scenario { name: name.to_owned(), ..Scenario::default() };
     match name {
         "spline-paper" => Some(Scenario {
