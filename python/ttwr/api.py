@@ -350,7 +350,7 @@ def read_control_log(
     record_every: int = 1,
 ) -> SimResult:
     """Reads a control log written by ``ttwr-sim`` or :func:`simulate` back into a
-    :class:`SimResult` (the reader is the Rust ``ttwr_sim::log::control_log``).
+    :class:`SimResult` (the reader is the Rust ``ttwr_sim::log::read_control_log_with``).
 
     Rows are the logged control loops (every plant step in continuous mode, every sample in
     sampled mode). Every logged field is also in ``SimResult.extra`` by its name
