@@ -22,7 +22,7 @@ from .config import LoopConfig
 from .estimated import EstimatingPlant, run_loop_estimated
 from .live import LoopLive
 from .live_options import DEFAULT_LIVE_ADDRESS, LiveOptions
-from .loop import LoopTrace, odometry_step, run_loop
+from .loop import odometry_step, run_loop
 from .loop_figures import comparison_figure
 from .loop_metrics import ErrorStats, LoopMetrics, error_stats
 from .plant import (
@@ -34,6 +34,7 @@ from .plant import (
     scenario_reference_fn,
 )
 from .predictor import LatencyPredictor
+from .trace import LoopTrace
 
 __all__ = [
     "DEFAULT_CONTROLLER",

@@ -9,8 +9,8 @@ from ..camera import Camera, CameraIntrinsics, look_at
 from ..errors import ConfigError
 from ..geometry import VehicleGeometry, label_positions
 from .config import LoopConfig
-from .loop import LoopTrace
 from .plant import FloatArray, ReferenceFn, VisionPlant
+from .trace import LoopTrace
 
 __all__ = ["auto_camera", "frame_camera"]
 

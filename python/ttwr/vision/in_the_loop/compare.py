@@ -14,10 +14,11 @@ from ..camera import Camera
 from ..geometry import wrap_angle
 from .camera_placement import frame_camera
 from .config import LoopConfig
-from .loop import LoopTrace, run_loop
+from .loop import run_loop
 from .loop_figures import comparison_figure
 from .loop_metrics import LoopMetrics, error_stats, tracking_reference
 from .plant import FloatArray, ReferenceFn, VisionPlant
+from .trace import LoopTrace
 
 if TYPE_CHECKING:
     from .live import LoopLive

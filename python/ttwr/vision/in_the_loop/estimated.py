@@ -27,8 +27,8 @@ from ..estimator import EstimatorConfig, PoseEstimator
 from ..geometry import VehicleGeometry
 from ..render import SceneRenderer
 from .config import LoopConfig
-from .loop import LoopTrace, period_steps
 from .plant import ControlOutputLike, FloatArray, ReferenceFn, VisionPlant
+from .trace import LoopTrace, period_steps
 
 if TYPE_CHECKING:
     from ttwr.scenario import Scenario

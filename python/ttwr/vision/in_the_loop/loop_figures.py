@@ -3,22 +3,39 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
 import numpy as np
 
 from ..errors import ConfigError
 from ..geometry import wrap_angle
+from .config import LoopConfig
 from .loop_metrics import tracking_reference
+from .plant import ReferenceFn
+from .trace import LoopTrace
 
-if TYPE_CHECKING:
-    from .compare import LoopComparison
 
-__all__ = ["comparison_figure"]
+class ComparisonLike(Protocol):
+    """What the figure reads of a comparison (:class:`~.compare.LoopComparison` is one): the
+    two runs, the settings, the reference and the table rows (for the labels)."""
+
+    @property
+    def perfect(self) -> LoopTrace: ...
+    @property
+    def vision(self) -> LoopTrace: ...
+    @property
+    def config(self) -> LoopConfig: ...
+    @property
+    def reference_fn(self) -> ReferenceFn: ...
+    @property
+    def rows(self) -> list[dict[str, Any]]: ...
+
+
+__all__ = ["ComparisonLike", "comparison_figure"]
 
 
 def comparison_figure(
-    comparisons: Sequence[LoopComparison],
+    comparisons: Sequence[ComparisonLike],
     path: str,
     labels: Sequence[str] | None = None,
     title: str | None = None,

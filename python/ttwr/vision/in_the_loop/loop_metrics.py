@@ -12,8 +12,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry import wrap_angle
-from .loop import LoopTrace
 from .plant import FloatArray, ReferenceFn
+from .trace import LoopTrace
 
 __all__ = ["ErrorStats", "LoopMetrics", "error_stats", "tracking_reference"]
 
