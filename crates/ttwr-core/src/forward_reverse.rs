@@ -8,7 +8,7 @@
 //! stop-and-go controller ([`crate::stop_and_go`]) tracks the stop's pose at rest instead.
 
 use crate::error::Error;
-use crate::flat::{FlatOutput, FlatSample};
+use crate::flat::output::{FlatOutput, FlatSample};
 use crate::math::{Real, lit};
 use crate::reference::Direction;
 use crate::s_curve::smoothstep9;

@@ -69,6 +69,7 @@ pub mod dynamics;
 pub mod error;
 pub mod estimator;
 pub mod flat;
+mod flatness;
 pub mod forward_reverse;
 pub mod integrate;
 pub mod jackknife;

@@ -3,7 +3,7 @@
 //! both ends), then a straight lead-out. The backing manoeuvre of `reverse-park` tracks it with
 //! `direction = "reverse"` (docs/reverse.md, §4).
 
-use crate::flat::{FlatOutput, FlatSample};
+use crate::flat::output::{FlatOutput, FlatSample};
 use crate::math::{Real, lit};
 
 /// Coefficients of the degree-9 smoothstep S(p) = 126p⁵ − 420p⁶ + 540p⁷ − 315p⁸ + 70p⁹: S(0) = 0,
