@@ -14,11 +14,12 @@ use ttwr_core::flat::FlatOutput;
 
 use crate::error::SimError;
 use crate::log::compression::LogCompression;
-use crate::log::sink::{
-    FRAME_TRANSFORMS_SCHEMA, LIBRARY, LogFile, Placement, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, TF_TOPIC,
-    create_log, finish_log, json_map, reference_entity, sampled_path, scene_json, tractor_entity,
+use crate::log::sink::file::{LogFile, Placement, create_log, finish_log, json_map};
+use crate::log::sink::scene::{
+    FRAME_TRANSFORMS_SCHEMA, SCENE_UPDATE_SCHEMA, reference_entity, sampled_path, scene_json, tractor_entity,
     trailer_entity, write_number, write_transform,
 };
+use crate::log::sink::{LIBRARY, SCENE_TOPIC, TF_TOPIC};
 use crate::log::write::McapWriter;
 use crate::ntrailer::run::{CHAIN_CONTROLLER, ChainRecord, ChainSink, ChainSummary};
 use crate::scenario::chain::ChainScenario;

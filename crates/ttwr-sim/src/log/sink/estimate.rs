@@ -7,7 +7,7 @@
 use ttwr_core::estimator::EstimatorStatus;
 use ttwr_core::estimator::filter::{DELTA_L, DELTA_R, HITCH_OFFSET, OMEGA0, THETA0, THETA1, V0, X, Y};
 
-use super::write_number;
+use super::scene::write_number;
 use crate::record::EstimateRecord;
 
 /// The estimator's topic.
