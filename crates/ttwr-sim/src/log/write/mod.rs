@@ -24,9 +24,14 @@ use std::io::{self, Write};
 
 use crate::log::compression::LogCompression;
 use crate::log::format::{
-    MAGIC, OP_CHANNEL, OP_CHUNK, OP_CHUNK_INDEX, OP_DATA_END, OP_FOOTER, OP_HEADER, OP_MESSAGE,
-    OP_MESSAGE_INDEX, OP_METADATA, OP_METADATA_INDEX, OP_SCHEMA, OP_STATISTICS, OP_SUMMARY_OFFSET,
+    MAGIC, OP_CHANNEL, OP_HEADER, OP_MESSAGE, OP_METADATA, OP_METADATA_INDEX, OP_SCHEMA,
 };
+
+mod bytes;
+mod chunk;
+mod summary;
+
+use bytes::{channel_body, put_record, put_str, put_string_map, put_u64, schema_body, widen};
 
 /// Bytes of a message record before its data: opcode, length, channel, sequence, log and
 /// publish time.
@@ -125,44 +130,6 @@ pub struct McapWriter<W: Write> {
     failed: bool,
     /// Also given every channel and message ([`McapWriter::set_tee`]); none for a plain log.
     tee: Option<Box<dyn MessageTee>>,
-}
-
-fn put_u16(b: &mut Vec<u8>, v: u16) {
-    b.extend_from_slice(&v.to_le_bytes());
-}
-fn put_u32(b: &mut Vec<u8>, v: u32) {
-    b.extend_from_slice(&v.to_le_bytes());
-}
-fn put_u64(b: &mut Vec<u8>, v: u64) {
-    b.extend_from_slice(&v.to_le_bytes());
-}
-
-/// A length as MCAP's u32 prefix; a longer field is an error, not a wrapped length.
-fn len_u32(len: usize, what: &str) -> io::Result<u32> {
-    u32::try_from(len).map_err(|_| {
-        io::Error::new(io::ErrorKind::InvalidInput, format!("MCAP {what} of {len} bytes exceeds 4 GiB"))
-    })
-}
-
-fn put_str(b: &mut Vec<u8>, s: &str) -> io::Result<()> {
-    put_u32(b, len_u32(s.len(), "string")?);
-    b.extend_from_slice(s.as_bytes());
-    Ok(())
-}
-
-/// A `map<string, string>`: its byte length, then key and value of each entry in key order.
-fn put_string_map(b: &mut Vec<u8>, map: &BTreeMap<String, String>) -> io::Result<()> {
-    let bytes: usize = map.iter().map(|(k, v)| 8 + k.len() + v.len()).sum();
-    put_u32(b, len_u32(bytes, "map")?);
-    for (k, v) in map {
-        put_str(b, k)?;
-        put_str(b, v)?;
-    }
-    Ok(())
-}
-
-fn widen((first, last): (u64, u64), t: u64) -> (u64, u64) {
-    (first.min(t), last.max(t))
 }
 
 impl<W: Write> McapWriter<W> {
@@ -389,109 +356,6 @@ impl<W: Write> McapWriter<W> {
         if self.chunk.len() >= CHUNK_BYTES { self.guarded(Self::finish_chunk) } else { Ok(()) }
     }
 
-    /// Compresses and writes the open chunk (if any) and its message indexes, and notes its
-    /// chunk index for the summary. The chunk's buffers are kept for the next chunk, emptied.
-    fn finish_chunk(&mut self) -> io::Result<()> {
-        let Some((start_time, end_time)) = self.chunk_times.take() else { return Ok(()) };
-        let chunk = std::mem::take(&mut self.chunk);
-        let mut compressed = std::mem::take(&mut self.compressed);
-        let mut body = std::mem::take(&mut self.body);
-        let written = self.write_chunk(&chunk, (start_time, end_time), &mut compressed, &mut body);
-        self.chunk = chunk;
-        self.chunk.clear();
-        self.compressed = compressed;
-        self.body = body;
-        for ch in &mut self.channels {
-            ch.index.clear();
-        }
-        written
-    }
-
-    /// Writes `chunk` (records spanning `times`) as a chunk record, compressed through
-    /// `compressed`, then its message indexes, and notes its chunk index.
-    fn write_chunk(
-        &mut self,
-        chunk: &[u8],
-        (start_time, end_time): (u64, u64),
-        compressed: &mut Vec<u8>,
-        body: &mut Vec<u8>,
-    ) -> io::Result<()> {
-        let uncompressed_crc = crc32fast::hash(chunk);
-        compressed.clear();
-        match &mut self.codec {
-            Codec::None => {}
-            Codec::Lz4 => {
-                // No block or content checksum: the chunk's CRC covers its records.
-                let mut encoder = lz4::EncoderBuilder::new()
-                    .block_checksum(lz4::liblz4::BlockChecksum::NoBlockChecksum)
-                    .checksum(lz4::ContentChecksum::NoChecksum)
-                    .block_mode(lz4::BlockMode::Independent)
-                    .block_size(lz4::BlockSize::Max1MB)
-                    .build(std::mem::take(compressed))?;
-                encoder.write_all(chunk)?;
-                let (out, finished) = encoder.finish();
-                finished?;
-                *compressed = out;
-            }
-            Codec::Zstd(zstd) => {
-                compressed.reserve(zstd::zstd_safe::compress_bound(chunk.len()));
-                zstd.compress_to_buffer(chunk, compressed)?;
-            }
-        }
-        let records: &[u8] = if matches!(self.codec, Codec::None) { chunk } else { compressed };
-        let chunk_start = self.position;
-        body.clear();
-        put_u64(body, start_time);
-        put_u64(body, end_time);
-        put_u64(body, chunk.len() as u64);
-        put_u32(body, uncompressed_crc);
-        put_str(body, self.compression_name)?;
-        put_u64(body, records.len() as u64);
-        let mut head = [0u8; 9];
-        head[0] = OP_CHUNK;
-        head[1..].copy_from_slice(&((body.len() + records.len()) as u64).to_le_bytes());
-        self.emit(&head)?;
-        self.emit(body)?;
-        self.emit(records)?;
-        let chunk_length = self.position - chunk_start;
-        // The message indexes, one record per channel with messages here, in channel order.
-        let index_start = self.position;
-        let mut offsets: Vec<(u16, u64)> = Vec::new();
-        body.clear();
-        for (id, ch) in self.channels.iter().enumerate().filter(|(_, c)| !c.index.is_empty()) {
-            offsets.push((id as u16, index_start + body.len() as u64));
-            put_record(body, OP_MESSAGE_INDEX, |b| {
-                put_u16(b, id as u16);
-                put_u32(b, len_u32(ch.index.len() * 16, "message index")?);
-                for &(t, offset) in &ch.index {
-                    put_u64(b, t);
-                    put_u64(b, offset);
-                }
-                Ok(())
-            })?;
-        }
-        self.emit(body)?;
-        let index_length = self.position - index_start;
-        put_record(&mut self.chunk_indexes, OP_CHUNK_INDEX, |ix| {
-            put_u64(ix, start_time);
-            put_u64(ix, end_time);
-            put_u64(ix, chunk_start);
-            put_u64(ix, chunk_length);
-            put_u32(ix, len_u32(offsets.len() * 10, "chunk index")?);
-            for &(id, offset) in &offsets {
-                put_u16(ix, id);
-                put_u64(ix, offset);
-            }
-            put_u64(ix, index_length);
-            put_str(ix, self.compression_name)?;
-            put_u64(ix, records.len() as u64);
-            put_u64(ix, chunk.len() as u64);
-            Ok(())
-        })?;
-        self.chunk_count += 1;
-        Ok(())
-    }
-
     /// Writes a metadata record (after the open chunk, which it finishes).
     ///
     /// # Errors
@@ -510,126 +374,4 @@ impl<W: Write> McapWriter<W> {
         self.metadata_count += 1;
         Ok(())
     }
-
-    /// Finishes the file: the open chunk, the data end record, the summary, the footer and the
-    /// closing magic; flushes `W` and hands it back.
-    ///
-    /// # Errors
-    /// I/O errors.
-    pub fn finish(mut self) -> io::Result<W> {
-        self.usable()?;
-        self.finish_chunk()?;
-        let data_crc = std::mem::take(&mut self.data_crc).finalize();
-        self.emit_record(OP_DATA_END, &data_crc.to_le_bytes())?;
-        let summary_start = self.position;
-        let mut summary = Vec::new();
-        let mut groups: Vec<(u8, u64, u64)> = Vec::new();
-        let mut group = |summary: &mut Vec<u8>, op: u8, from: usize| {
-            if summary.len() > from {
-                groups.push((op, summary_start + from as u64, (summary.len() - from) as u64));
-            }
-        };
-        let from = summary.len();
-        for (i, schema) in self.schemas.iter().enumerate() {
-            put_record(&mut summary, OP_SCHEMA, |b| schema_body(b, i as u16 + 1, schema))?;
-        }
-        group(&mut summary, OP_SCHEMA, from);
-        let from = summary.len();
-        for (i, channel) in self.channels.iter().enumerate() {
-            put_record(&mut summary, OP_CHANNEL, |b| channel_body(b, i as u16, channel))?;
-        }
-        group(&mut summary, OP_CHANNEL, from);
-        let from = summary.len();
-        let (first, last) = self.times.unwrap_or((0, 0));
-        let counted: Vec<(u16, u64)> = self
-            .channels
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| c.messages > 0)
-            .map(|(i, c)| (i as u16, c.messages))
-            .collect();
-        put_record(&mut summary, OP_STATISTICS, |b| {
-            put_u64(b, self.channels.iter().map(|c| c.messages).sum());
-            put_u16(b, self.schemas.len() as u16);
-            put_u32(b, self.channels.len() as u32);
-            put_u32(b, 0); // attachments
-            put_u32(b, self.metadata_count);
-            put_u32(b, self.chunk_count);
-            put_u64(b, first);
-            put_u64(b, last);
-            put_u32(b, len_u32(counted.len() * 10, "statistics")?);
-            for &(id, n) in &counted {
-                put_u16(b, id);
-                put_u64(b, n);
-            }
-            Ok(())
-        })?;
-        group(&mut summary, OP_STATISTICS, from);
-        let from = summary.len();
-        summary.extend_from_slice(&self.chunk_indexes);
-        group(&mut summary, OP_CHUNK_INDEX, from);
-        let from = summary.len();
-        summary.extend_from_slice(&self.metadata_indexes);
-        group(&mut summary, OP_METADATA_INDEX, from);
-        let summary_offset_start = summary_start + summary.len() as u64;
-        for (op, start, length) in groups {
-            put_record(&mut summary, OP_SUMMARY_OFFSET, |b| {
-                b.push(op);
-                put_u64(b, start);
-                put_u64(b, length);
-                Ok(())
-            })?;
-        }
-        summary.push(OP_FOOTER);
-        put_u64(&mut summary, 20);
-        put_u64(&mut summary, summary_start);
-        put_u64(&mut summary, summary_offset_start);
-        // The summary's CRC covers it up to the footer's own CRC field.
-        let summary_crc = crc32fast::hash(&summary);
-        put_u32(&mut summary, summary_crc);
-        summary.extend_from_slice(MAGIC);
-        self.out.write_all(&summary)?;
-        self.out.flush()?;
-        Ok(self.out)
-    }
-}
-
-/// Appends a record to `out`: its opcode, its length, and the body that `fill` appends. A
-/// body that `fill` refuses leaves `out` as it was.
-fn put_record(
-    out: &mut Vec<u8>,
-    op: u8,
-    fill: impl FnOnce(&mut Vec<u8>) -> io::Result<()>,
-) -> io::Result<()> {
-    let at = out.len();
-    out.push(op);
-    put_u64(out, 0);
-    if let Err(e) = fill(out) {
-        out.truncate(at);
-        return Err(e);
-    }
-    let len = (out.len() - at - 9) as u64;
-    if let Some(slot) = out.get_mut(at + 1..at + 9) {
-        slot.copy_from_slice(&len.to_le_bytes());
-    }
-    Ok(())
-}
-
-/// Appends a schema record's body.
-fn schema_body(body: &mut Vec<u8>, id: u16, s: &Schema) -> io::Result<()> {
-    put_u16(body, id);
-    put_str(body, &s.name)?;
-    put_str(body, &s.encoding)?;
-    put_u32(body, len_u32(s.data.len(), "schema")?);
-    body.extend_from_slice(&s.data);
-    Ok(())
-}
-
-/// Appends a channel record's body.
-fn channel_body(body: &mut Vec<u8>, id: u16, c: &Channel) -> io::Result<()> {
-    put_u16(body, id);
-    put_u16(body, c.schema_id);
-    put_str(body, &c.topic)?;
-    put_str(body, &c.message_encoding)?;
-    put_string_map(body, &c.metadata)
 }
