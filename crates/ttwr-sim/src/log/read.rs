@@ -434,26 +434,3 @@ pub fn scan_reader<R: Read + Seek>(reader: R, visit: &mut dyn FnMut(Event<'_>)) 
     w.end.problem = (!problems.is_empty()).then(|| problems.join("; "));
     Ok(w.end)
 }
-
-/// The compression of the first chunk of the MCAP file that `reader` reads (`""`: none), found
-/// by walking the records' framing from the start up to it, reading nothing else; `None` for a
-/// file without a readable chunk or not MCAP at all. What `ttwr-sim recover` keeps.
-pub fn first_chunk_compression<R: Read + Seek>(reader: R) -> Option<String> {
-    let mut src = Source::new(reader).ok()?;
-    let mut magic = Vec::new();
-    src.read_into(MAGIC.len() as u64, "magic", &mut magic).ok()?;
-    if magic != MAGIC {
-        return None;
-    }
-    while src.remaining() > 0 {
-        let op = src.u8("record opcode").ok()?;
-        let len = src.u64("record length").ok()?;
-        src.begin_record(len, "record").ok()?;
-        match op {
-            OP_CHUNK => return chunk_header(&mut src).ok().map(|h| h.compression),
-            OP_FOOTER => return None,
-            _ => src.end_record().ok()?,
-        }
-    }
-    None
-}

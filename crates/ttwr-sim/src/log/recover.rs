@@ -4,6 +4,9 @@
 //! next is read, so that a recovery holds a chunk at a time, whatever the file's size. The
 //! output's chunks are compressed as the source's first chunk was.
 
+use crate::log::chunk::chunk_header;
+use crate::log::format::{MAGIC, OP_CHUNK, OP_FOOTER};
+use crate::log::source::Source;
 use std::collections::BTreeMap;
 use std::io::{Read, Seek, Write};
 use std::path::Path;
@@ -65,8 +68,7 @@ fn kept_compression(name: Option<&str>) -> (LogCompression, bool) {
 /// # Errors
 /// `source` is not MCAP at all or cannot be read; MCAP or I/O errors writing `out`.
 pub fn recover_from<R: Read + Seek, W: Write>(mut source: R, out: W) -> Result<Recovery, SimError> {
-    let (compression, compression_kept) =
-        kept_compression(read::first_chunk_compression(&mut source).as_deref());
+    let (compression, compression_kept) = kept_compression(first_chunk_compression(&mut source).as_deref());
     let mut writer = McapWriter::new(out, compression, LIBRARY)?;
     let mut schema_ids: BTreeMap<u16, u16> = BTreeMap::new();
     let mut channel_ids: BTreeMap<u16, u16> = BTreeMap::new();
@@ -158,6 +160,29 @@ pub fn recover_file(source: &Path, out: &Path) -> Result<Recovery, SimError> {
             Err(e)
         }
     }
+}
+
+/// The compression of the first chunk of the MCAP file that `reader` reads (`""`: none), found
+/// by walking the records' framing from the start up to it, reading nothing else; `None` for a
+/// file without a readable chunk or not MCAP at all. What `ttwr-sim recover` keeps.
+fn first_chunk_compression<R: Read + Seek>(reader: R) -> Option<String> {
+    let mut src = Source::new(reader).ok()?;
+    let mut magic = Vec::new();
+    src.read_into(MAGIC.len() as u64, "magic", &mut magic).ok()?;
+    if magic != MAGIC {
+        return None;
+    }
+    while src.remaining() > 0 {
+        let op = src.u8("record opcode").ok()?;
+        let len = src.u64("record length").ok()?;
+        src.begin_record(len, "record").ok()?;
+        match op {
+            OP_CHUNK => return chunk_header(&mut src).ok().map(|h| h.compression),
+            OP_FOOTER => return None,
+            _ => src.end_record().ok()?,
+        }
+    }
+    None
 }
 
 #[cfg(test)]
