@@ -5,7 +5,7 @@ use pyo3::prelude::*;
 use ttwr_core::flat::FlatOutput;
 use ttwr_sim::scenario::{ControllerSpec, TrajectorySpec};
 
-use super::err;
+use crate::convert::err;
 
 /// (x, y, knot times) of the `[trajectory]` table `trajectory_json` at the times `t_s`: `x[i]`
 /// and `y[i]` hold the value and the first four derivatives at `t_s[i]`; the knot times are a

@@ -8,7 +8,7 @@ use ttwr_sim::ntrailer::ChainMcapSink;
 use ttwr_sim::ntrailer::{NullChainSink, run_chain};
 use ttwr_sim::scenario::builtins;
 
-use super::err;
+use crate::convert::err;
 
 /// Names of the built-in N-trailer scenarios (see `ttwr.ntrailer`).
 #[pyfunction]

@@ -7,7 +7,8 @@ use serde_json::{Value, json};
 use ttwr_sim::run::{Job, parallel_map_polled, run_job_sharing, unfinished_summary};
 use ttwr_sim::run::{SharedReference, share_references};
 
-use super::{err, interruptible, job, message};
+use crate::convert::err;
+use crate::runs::{interruptible, job, message};
 
 /// One job of a batch: `{"scenario": {...}, "controller": "...", "mode": "...", "mcap": path?}`.
 fn batch_job(py: Python<'_>, v: &Value) -> Result<Job, String> {
@@ -57,7 +58,7 @@ pub fn run_summaries(
     // evaluated once for the batch (docs/sweep-reference-cache.md).
     let shares = share_references(jobs.iter().map(|j| j.as_ref().ok()));
     let items: Vec<(&Result<Job, String>, Option<SharedReference>)> = jobs.iter().zip(shares).collect();
-    let tick = || crate::progress_tick(progress.as_ref());
+    let tick = || crate::runs::progress_tick(progress.as_ref());
     let one = |(j, share): &(&Result<Job, String>, Option<SharedReference>)| match j {
         Ok(j) => Ok(run_job_sharing(j, share.as_ref()).unwrap_or_else(|e| unfinished_summary(j, &e))),
         Err(e) => Err(e.clone()),
