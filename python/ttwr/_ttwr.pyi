@@ -30,16 +30,16 @@ class _EvaluateDict(TypedDict):
     """Every intermediate quantity of one control step (``ttwr.ControlEvaluation``)."""
 
     ref: _ReferenceDict
-    S: _Array
-    Sdot: _Array
-    Sdot_norm: float
-    M1bar: _Array
-    M2bar: _Array
-    Cbar: _Array
-    Bbar: _Array
-    M1dag: _Array
-    M2dag: _Array
-    Cdag: _Array
+    s: _Array
+    s_dot: _Array
+    s_dot_norm: float
+    m1bar: _Array
+    m2bar: _Array
+    cbar: _Array
+    bbar: _Array
+    m1dag: _Array
+    m2dag: _Array
+    cdag: _Array
     e: _Array
     z: _Array
     w: _Array

@@ -49,8 +49,8 @@ def evaluate(
     phi: float | None = None,
 ) -> ControlEvaluation:
     """Every intermediate quantity of one control step at time ``t`` for state ``q``, ``u``, as
-    a frozen :class:`ControlEvaluation`: ``ref`` (a :class:`ReferenceState`), ``S``, ``Sdot``,
-    ``Sdot_norm``, ``M1bar``, ``M2bar``, ``Cbar``, ``Bbar``, ``M1dag``, ``M2dag``, ``Cdag``,
+    a frozen :class:`ControlEvaluation`: ``ref`` (a :class:`ReferenceState`), ``s``, ``s_dot``,
+    ``s_dot_norm``, ``m1bar``, ``m2bar``, ``cbar``, ``bbar``, ``m1dag``, ``m2dag``, ``cdag``,
     ``e``, ``z``, ``w``, ``u_c``, ``du_c`` (along q̇ = S(q)·u), ``eps``, ``tau_fldc``,
     ``tau_rafldc`` (sgn), ``tau_rafldc_sat``, ``gamma_dot``, ``rho``, ``V1``. Defaults: nominal
     parameters (d0 = 0), the paper's path, the Rust core's controller settings (Table II);

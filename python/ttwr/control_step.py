@@ -60,23 +60,23 @@ class ReferenceState:
 @dataclass(frozen=True)
 class ControlEvaluation:
     """Every intermediate quantity of one control step (see :func:`ttwr.evaluate`): the
-    reference ``ref``; the reduced dynamics ``S``, ``Sdot``, ``Sdot_norm``, ``M1bar``,
-    ``M2bar``, ``Cbar``, ``Bbar`` and their torque form ``M1dag``, ``M2dag``, ``Cdag``; the
+    reference ``ref``; the reduced dynamics ``s``, ``s_dot``, ``s_dot_norm``, ``m1bar``,
+    ``m2bar``, ``cbar``, ``bbar`` and their torque form ``m1dag``, ``m2dag``, ``cdag``; the
     kinematic law's ``e``, ``z``, ``w``, ``u_c``, ``du_c`` (along q̇ = S(q)·u) and ``V1``; the
     velocity error ``eps``; the torques ``tau_fldc``, ``tau_rafldc`` (sgn), ``tau_rafldc_sat``;
     the adaptation ``gamma_dot`` and bound ``rho``."""
 
     ref: ReferenceState
-    S: FloatArray
-    Sdot: FloatArray
-    Sdot_norm: float
-    M1bar: FloatArray
-    M2bar: FloatArray
-    Cbar: FloatArray
-    Bbar: FloatArray
-    M1dag: FloatArray
-    M2dag: FloatArray
-    Cdag: FloatArray
+    s: FloatArray
+    s_dot: FloatArray
+    s_dot_norm: float
+    m1bar: FloatArray
+    m2bar: FloatArray
+    cbar: FloatArray
+    bbar: FloatArray
+    m1dag: FloatArray
+    m2dag: FloatArray
+    cdag: FloatArray
     e: FloatArray
     z: FloatArray
     w: FloatArray
@@ -95,7 +95,7 @@ class ControlEvaluation:
         """From the mapping of ``_ttwr.evaluate``."""
         d = dict(values)
         d["ref"] = ReferenceState.from_native(d["ref"]) if "ref" in d else None
-        for k in ("Sdot_norm", "rho", "V1"):
+        for k in ("s_dot_norm", "rho", "V1"):
             if k in d:
                 d[k] = float(d[k])
         return _build(cls, d)

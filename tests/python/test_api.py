@@ -14,8 +14,8 @@ import ttwr
 def test_evaluate_returns_every_documented_key() -> None:
     d = ttwr.evaluate(3.0, [0.38, 0.2, 2.0, 2.1], [0.05, 0.2], [0.1, 0.2, 0.3, 0.4])
     expected = {
-        "ref", "S", "Sdot", "Sdot_norm", "M1bar", "M2bar", "Cbar", "Bbar", "M1dag", "M2dag",
-        "Cdag", "e", "z", "w", "u_c", "du_c", "eps", "tau_fldc", "tau_rafldc", "tau_rafldc_sat",
+        "ref", "s", "s_dot", "s_dot_norm", "m1bar", "m2bar", "cbar", "bbar", "m1dag", "m2dag",
+        "cdag", "e", "z", "w", "u_c", "du_c", "eps", "tau_fldc", "tau_rafldc", "tau_rafldc_sat",
         "gamma_dot", "rho", "V1",
     }  # fmt: skip
     assert {f.name for f in dataclasses.fields(d)} == expected
@@ -31,7 +31,7 @@ def test_evaluate_returns_every_documented_key() -> None:
         "domega1r",
         "du2r",
     }
-    assert d.S.shape == (4, 2) and d.M1bar.shape == (2, 2) and d.e.shape == (4,)
+    assert d.s.shape == (4, 2) and d.m1bar.shape == (2, 2) and d.e.shape == (4,)
     assert isinstance(d.rho, float) and isinstance(d.V1, float)
 
 
@@ -39,17 +39,17 @@ def test_evaluate_terms_are_consistent() -> None:
     q, u, g = np.array([0.38, 0.2, 2.0, 2.1]), np.array([0.05, 0.2]), np.array([0.1, 0.2, 0.3, 0.4])
     d = ttwr.evaluate(3.0, q, u, g)
     k = np.array([20.0, 20.0])
-    fldc = d.M1dag @ (d.du_c + k * d.eps) + d.M2dag @ u + d.Cdag
+    fldc = d.m1dag @ (d.du_c + k * d.eps) + d.m2dag @ u + d.cdag
     np.testing.assert_allclose(d.tau_fldc, fldc, rtol=1e-12, atol=1e-15)
     sat = np.clip(d.eps / 0.05, -1, 1)
-    np.testing.assert_allclose(d.tau_rafldc_sat - d.tau_fldc, d.M1dag @ sat * d.rho, atol=1e-12)
+    np.testing.assert_allclose(d.tau_rafldc_sat - d.tau_fldc, d.m1dag @ sat * d.rho, atol=1e-12)
     np.testing.assert_allclose(
-        d.tau_rafldc - d.tau_fldc, d.M1dag @ np.sign(d.eps) * d.rho, atol=1e-12
+        d.tau_rafldc - d.tau_fldc, d.m1dag @ np.sign(d.eps) * d.rho, atol=1e-12
     )
-    np.testing.assert_allclose(d.M1dag, np.linalg.solve(d.Bbar, d.M1bar), rtol=1e-12)
+    np.testing.assert_allclose(d.m1dag, np.linalg.solve(d.bbar, d.m1bar), rtol=1e-12)
     z = d.z
     assert d.V1 == pytest.approx(0.5 * (z[0] ** 2 + z[1] ** 2 + z[2] ** 2 + z[3] ** 2 / 35.0))
-    assert d.Sdot_norm == pytest.approx(np.linalg.norm(d.Sdot, 2))
+    assert d.s_dot_norm == pytest.approx(np.linalg.norm(d.s_dot, 2))
 
 
 def test_evaluate_with_a_python_flat_output_matches_the_builtin() -> None:

@@ -21,7 +21,7 @@ import ttwr
 
 REPO = Path(__file__).resolve().parents[2]
 EQUATION_DOCS = ("docs/model.md", "docs/reference.md", "docs/control.md", "docs/errata.md")
-PATH_SPAN = re.compile(r"`(crates/[\w./-]+\.rs)`:(.*?)(?=`crates/|;|\.\s|\.$|\n\n|\Z)", re.S)
+PATH_SPAN = re.compile(r"`(crates/[\w./-]+\.rs)`:(.*?)(?=`crates/|;|\.\s|\.$|\n\n|\Z)", re.s)
 NAME = re.compile(r"`([A-Za-z_]\w*(?:::[A-Za-z_]\w*)?)`")
 ANY_CRATES_PATH = re.compile(r"`(crates/[\w./-]+)`")
 # Built from pieces so that this file does not match itself.

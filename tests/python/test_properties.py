@@ -36,8 +36,8 @@ def test_natural_orthogonal_complement_and_reduced_inertia(s) -> None:  # type: 
         [[np.sin(th0), -np.cos(th0), -0.17 * np.cos(th0 - th1), 0.0],
          [np.sin(th1), -np.cos(th1), 0.0, 0.0]]
     )  # fmt: skip
-    assert np.abs(d.S.T @ a.T).max() < 1e-12
-    m1 = d.M1bar
+    assert np.abs(d.s.T @ a.T).max() < 1e-12
+    m1 = d.m1bar
     assert abs(m1[0, 1]) < 1e-12 and abs(m1[1, 0]) < 1e-12
     assert np.all(np.linalg.eigvalsh(m1) > 0)
 
@@ -48,7 +48,7 @@ def test_du_c_matches_a_finite_difference_along_the_motion(s) -> None:  # type: 
     t, dx, dy, de1, psi, u = s
     q = _state(t, dx, dy, de1, psi)
     d = ttwr.evaluate(t, q, u)
-    qdot = d.S @ np.asarray(u)
+    qdot = d.s @ np.asarray(u)
     h = 1e-5 / (1.0 + np.abs(qdot).max())
     up = ttwr.evaluate(t + h, q + h * qdot, u).u_c
     um = ttwr.evaluate(t - h, q - h * qdot, u).u_c

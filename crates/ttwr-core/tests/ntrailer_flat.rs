@@ -93,8 +93,8 @@ proptest! {
         prop_assert!(close(wrap_angle(chain.q[3] - single.th0r), 0.0));
         prop_assert!(close(chain.u1r, single.u1r));
         prop_assert!(close(chain.q_dot[2], single.omega1r));
-        prop_assert!(close(chain.w0r, single.u2r), "w0r {} u2r {}", chain.w0r, single.u2r);
-        prop_assert!(close(chain.dw0r, single.du2r), "dw0r {} du2r {}", chain.dw0r, single.du2r);
+        prop_assert!(close(chain.omega0r, single.u2r), "omega0r {} u2r {}", chain.omega0r, single.u2r);
+        prop_assert!(close(chain.domega0r, single.du2r), "domega0r {} du2r {}", chain.domega0r, single.du2r);
         // u1 = v0·cos ψ on-axle.
         prop_assert!(close(chain.v0r / (1.0 + single.tan_psi_r * single.tan_psi_r).sqrt(), single.u1r));
     }
@@ -119,11 +119,14 @@ fn check_reference<const N: usize, const D: usize>(flat: &ChainPath<f64>, t: f64
         );
     }
     assert!(((rp.v0r - rm.v0r) / (2.0 * h) - r.dv0r).abs() < 1e-6, "N={N} dv0r");
-    assert!(((rp.w0r - rm.w0r) / (2.0 * h) - r.dw0r).abs() < 1e-5 * (1.0 + r.dw0r.abs()), "N={N} dw0r");
+    assert!(
+        ((rp.omega0r - rm.omega0r) / (2.0 * h) - r.domega0r).abs() < 1e-5 * (1.0 + r.domega0r.abs()),
+        "N={N} domega0r"
+    );
     let t_now = ChainTrig::new(&r.q);
     // The reference moves as the chain's kinematics say with ν_r = (v0r, ω0r), satisfies every
     // constraint, and its tractor pose is the chain's.
-    let q_dot = model.s_nu(&t_now) * Vector2::new(r.v0r, r.w0r);
+    let q_dot = model.s_nu(&t_now) * Vector2::new(r.v0r, r.omega0r);
     assert!((q_dot - r.q_dot).norm() < 1e-10 * (1.0 + q_dot.norm()), "N={N} q_dot {q_dot} vs {}", r.q_dot);
     for body in 0..=N {
         assert!(model.constraint_row(&r.q, body).unwrap().dot(&r.q_dot).abs() < 1e-12);
@@ -153,7 +156,7 @@ fn open_loop<const N: usize, const D: usize>(flat: &ChainPath<f64>) -> f64 {
     let reference = |t: f64| ChainReference::<f64, D>::at(&model, flat, t, &cfg).unwrap();
     let rate = |t: f64, q: &SVector<f64, D>| -> Result<SVector<f64, D>, Error> {
         let r = reference(t);
-        Ok(model.s_nu(&ChainTrig::new(q)) * Vector2::new(r.v0r, r.w0r))
+        Ok(model.s_nu(&ChainTrig::new(q)) * Vector2::new(r.v0r, r.omega0r))
     };
     let h = 0.01;
     let mut q = reference(0.0).q;

@@ -215,12 +215,12 @@ proptest::proptest! {
     fn the_law_claims_hold_at_random_states(
         t in 0.0..120.0f64,
         dx in -0.2..0.2f64, dy in -0.2..0.2f64, dth0 in -1.0..1.0f64, dth_n in -0.5..0.5f64,
-        v0 in -0.3..0.3f64, w0 in -1.5..1.5f64,
+        v0 in -0.3..0.3f64, omega0 in -1.5..1.5f64,
     ) {
         let c = controller::<3, 6>();
         let gains = ChainControllerConfig::<f64, 3>::paper_chain().gains;
         let x = perturbed(&c, [dx, dy, dth0, dth_n]);
-        let nu = Vector2::new(v0, w0);
+        let nu = Vector2::new(v0, omega0);
         let h = 1e-6;
         let out = c.update(t, &x.q, &nu).unwrap();
         let q_dot = c.model().s_nu(&ChainTrig::new(&x.q)) * nu;

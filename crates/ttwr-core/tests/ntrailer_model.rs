@@ -203,7 +203,7 @@ proptest! {
     fn constraints_and_reduced_inertia_hold_everywhere(
         x in -5.0..5.0f64, y in -5.0..5.0f64, th in -4.0..4.0f64,
         h1 in -1.4..1.4f64, h2 in -1.4..1.4f64, h3 in -1.4..1.4f64, h4 in -1.4..1.4f64, h5 in -1.4..1.4f64,
-        v0 in -1.0..1.0f64, w0 in -3.0..3.0f64,
+        v0 in -1.0..1.0f64, omega0 in -3.0..3.0f64,
     ) {
         let hitch = [h1, h2, h3, h4, h5];
         fn one<const N: usize, const D: usize>(q: &SVector<f64, D>, nu: &Vector2<f64>) -> Result<(), TestCaseError> {
@@ -219,7 +219,7 @@ proptest! {
             prop_assert!((rn.m1bar - rn.m1bar.transpose()).norm() < 1e-13);
             Ok(())
         }
-        let nu = Vector2::new(v0, w0);
+        let nu = Vector2::new(v0, omega0);
         one::<1, 4>(&chain_state(&[x, y, th], &hitch), &nu)?;
         one::<3, 6>(&chain_state(&[x, y, th], &hitch), &nu)?;
         one::<5, 8>(&chain_state(&[x, y, th], &hitch), &nu)?;

@@ -131,18 +131,18 @@ pub(crate) fn evaluate<'py>(
     let dag = red.dagger();
     let d = PyDict::new(py);
     d.set_item("ref", reference_dict(py, &fl.reference)?)?;
-    d.set_item("S", matrix::<4, 2>(py, &red.s)?)?;
-    d.set_item("Sdot", matrix::<4, 2>(py, &red.s_dot)?)?;
+    d.set_item("s", matrix::<4, 2>(py, &red.s)?)?;
+    d.set_item("s_dot", matrix::<4, 2>(py, &red.s_dot)?)?;
     // FLDC does not evaluate ‖Ṡ‖ (it uses no regressor); RAFLDC does.
-    d.set_item("Sdot_norm", ra.s_dot_norm)?;
+    d.set_item("s_dot_norm", ra.s_dot_norm)?;
     let m2 = |m: &Matrix2<f64>| matrix::<2, 2>(py, m);
-    d.set_item("M1bar", m2(&red.m1bar)?)?;
-    d.set_item("M2bar", m2(&red.m2bar)?)?;
-    d.set_item("Cbar", vec2(py, &red.cbar))?;
-    d.set_item("Bbar", m2(&red.bbar)?)?;
-    d.set_item("M1dag", m2(&dag.m1dag)?)?;
-    d.set_item("M2dag", m2(&dag.m2dag)?)?;
-    d.set_item("Cdag", vec2(py, &dag.cdag))?;
+    d.set_item("m1bar", m2(&red.m1bar)?)?;
+    d.set_item("m2bar", m2(&red.m2bar)?)?;
+    d.set_item("cbar", vec2(py, &red.cbar))?;
+    d.set_item("bbar", m2(&red.bbar)?)?;
+    d.set_item("m1dag", m2(&dag.m1dag)?)?;
+    d.set_item("m2dag", m2(&dag.m2dag)?)?;
+    d.set_item("cdag", vec2(py, &dag.cdag))?;
     let k = &fl.kinematic;
     d.set_item("e", vec4(py, &k.e))?;
     d.set_item("z", vec4(py, &k.z))?;

@@ -190,9 +190,9 @@ pub struct ChainReference<T, const D: usize> {
     /// v̇0r [m/s²].
     pub dv0r: T,
     /// ω0r = θ̇0r [rad/s].
-    pub w0r: T,
+    pub omega0r: T,
     /// ω̇0r [rad/s²].
-    pub dw0r: T,
+    pub domega0r: T,
 }
 
 impl<T: Real, const D: usize> ChainReference<T, D> {
@@ -241,10 +241,10 @@ impl<T: Real, const D: usize> ChainReference<T, D> {
             py = py.add(&ey.scale(length));
         }
         let (ex, ey, speed) = heading_jets(&px, &py, sign);
-        let w0 = turn_rate(&ex, &ey);
+        let omega0 = turn_rate(&ex, &ey);
         let t0 = D - 1;
         q[t0] = wrap_angle(ey.value().atan2(ex.value()));
-        q_dot[t0] = w0.value();
+        q_dot[t0] = omega0.value();
         let out = Self {
             t_s,
             q,
@@ -254,11 +254,11 @@ impl<T: Real, const D: usize> ChainReference<T, D> {
             sin_cos_th0r: (ey.value(), ex.value()),
             v0r: sign * speed.value(),
             dv0r: sign * speed.derivative(1),
-            w0r: w0.value(),
-            dw0r: w0.derivative(1),
+            omega0r: omega0.value(),
+            domega0r: omega0.derivative(1),
         };
         if !(out.q.iter().chain(out.q_dot.iter()).all(|v| v.is_finite())
-            && [out.v0r, out.dv0r, out.w0r, out.dw0r].iter().all(|v| v.is_finite()))
+            && [out.v0r, out.dv0r, out.omega0r, out.domega0r].iter().all(|v| v.is_finite()))
         {
             return Err(Error::NonFinite { what: "chain reference" });
         }

@@ -204,18 +204,19 @@ impl<T: Real, const N: usize, const D: usize, F: FlatJet<T>> ChainController<T, 
         let se = sr * c0 - cr * s0;
         let ce = cr * c0 + sr * s0;
         let e_theta = se.atan2(ce);
-        let (v0, w0) = (nu[0], nu[1]);
-        let (vr, wr) = (r.v0r, r.w0r);
+        let (v0, omega0) = (nu[0], nu[1]);
+        let (vr, omega_r) = (r.v0r, r.omega0r);
         let v_c = vr * ce + kx * ex;
-        let w_c = wr + vr * (ky * ey + kth * se);
+        let omega_c = omega_r + vr * (ky * ey + kth * se);
         // Error rates along the actual motion: P0 moves at v0 along e(θ0), turning at ω0.
-        let ex_dot = w0 * ey - v0 + vr * ce;
-        let ey_dot = -w0 * ex + vr * se;
-        let e_theta_dot = wr - w0;
+        let ex_dot = omega0 * ey - v0 + vr * ce;
+        let ey_dot = -omega0 * ex + vr * se;
+        let e_theta_dot = omega_r - omega0;
         let v_c_dot = r.dv0r * ce - vr * se * e_theta_dot + kx * ex_dot;
-        let w_c_dot = r.dw0r + r.dv0r * (ky * ey + kth * se) + vr * (ky * ey_dot + kth * ce * e_theta_dot);
-        let nu_c = Vector2::new(v_c, w_c);
-        let dnu_c = Vector2::new(v_c_dot, w_c_dot);
+        let omega_c_dot =
+            r.domega0r + r.dv0r * (ky * ey + kth * se) + vr * (ky * ey_dot + kth * ce * e_theta_dot);
+        let nu_c = Vector2::new(v_c, omega_c);
+        let dnu_c = Vector2::new(v_c_dot, omega_c_dot);
         let eps = nu_c - nu;
         let k = Vector2::new(self.config.k_dynamic[0], self.config.k_dynamic[1]);
         let reduced = ChainReducedNu::new(&self.model, t, nu);

@@ -70,7 +70,7 @@ class LatencyPredictor:
             params=self._params,
             trajectory=self._trajectory,
         )
-        return (r.S, r.M1bar, r.M2bar, r.Cbar, r.Bbar)
+        return (r.s, r.m1bar, r.m2bar, r.cbar, r.bbar)
 
     def _rhs(
         self, t: float, q: FloatArray, u: FloatArray, tau: FloatArray
