@@ -21,7 +21,7 @@ import ttwr
 
 REPO = Path(__file__).resolve().parents[2]
 EQUATION_DOCS = ("docs/model.md", "docs/reference.md", "docs/control.md", "docs/errata.md")
-PATH_SPAN = re.compile(r"`(crates/[\w./-]+\.rs)`:(.*?)(?=`crates/|;|\.\s|\.$|\n\n|\Z)", re.s)
+PATH_SPAN = re.compile(r"`(crates/[\w./-]+\.rs)`:(.*?)(?=`crates/|;|\.\s|\.$|\n\n|\Z)", re.S)
 NAME = re.compile(r"`([A-Za-z_]\w*(?:::[A-Za-z_]\w*)?)`")
 ANY_CRATES_PATH = re.compile(r"`(crates/[\w./-]+)`")
 # Built from pieces so that this file does not match itself.
@@ -46,7 +46,11 @@ def missing_reason(path: str, name: str) -> str | None:
     owner, _, function = name.rpartition("::")
     if not re.search(rf"\bfn\s+{re.escape(function)}\b", source):
         return f"{path}: no `fn {function}` (named as `{name}`)"
-    if owner and not re.search(rf"\b(struct|enum|trait)\s+{re.escape(owner)}\b", source):
+    # The owner is defined there, or has an `impl` block there (Rust lets a type's methods live
+    # in another file of its crate, as the flatness map's `Reference::at` does).
+    defined = rf"\b(struct|enum|trait)\s+{re.escape(owner)}\b"
+    implemented = rf"\bimpl\b[^{{;]*\b{re.escape(owner)}\b[^{{;]*\{{"
+    if owner and not (re.search(defined, source) or re.search(implemented, source)):
         return f"{path}: no type `{owner}` (named as `{name}`)"
     return None
 
@@ -107,6 +111,11 @@ def test_the_checker_finds_a_renamed_function_and_type() -> None:
     assert reasons[1] is not None and "no `fn no_such_fn`" in reasons[1]
     assert reasons[2] is not None and "no type `NoSuchType`" in reasons[2]
     assert missing_reason("crates/nope.rs", "f") == "crates/nope.rs: no such file"
+    # A method in an `impl` block of a file that does not define its type is found there, and
+    # only there: `Reference::at` is the flatness map's, in flatness.rs, not in reference.rs.
+    assert missing_reason("crates/ttwr-core/src/flatness.rs", "Reference::at") is None
+    assert missing_reason("crates/ttwr-core/src/reference.rs", "Reference::at") is not None
+    assert missing_reason("crates/ttwr-core/src/flatness.rs", "Reduced::at") is not None
 
 
 def test_docs_cite_the_paper_by_title() -> None:

@@ -8,7 +8,6 @@ use crate::flat::FlatOutput;
 use crate::math::Real;
 use crate::math::{lit, wrap_angle};
 use crate::reference::{Direction, Reference, ReferenceConfig, ReferencePose};
-use crate::{Configuration, Velocity};
 
 /// What the pose and the rates of the flatness map share: the checked sample, the pose, the
 /// speed v = |Ṗ1|, the yaw rate ω1r = c/v², the direction's sign and tan ψr.
@@ -167,75 +166,5 @@ impl<T: Real> Reference<T> {
             return Ok(r.pose());
         }
         Base::at(flat, t_s, cfg, true).map(|(_, base)| base.pose)
-    }
-
-    /// A reference at rest at (x_r, y_r) with trailer heading `th1r_rad` and hitch angle
-    /// `psi_r_rad`: u1r = 0 and every rate zero. The flatness map is singular at rest (θ1r and
-    /// ψr are not determined by the flat output there), so a stop's pose is given, not derived:
-    /// the hand-over of a stop-and-go reference (docs/reverse.md, §4).
-    pub fn standstill(t_s: T, xr: T, yr: T, th1r_rad: T, psi_r_rad: T) -> Self {
-        let z = T::zero();
-        let th1r = wrap_angle(th1r_rad);
-        let (sin_th1r, cos_th1r) = th1r.sin_cos_fast();
-        Self {
-            t_s,
-            xr,
-            yr,
-            th1r,
-            sin_th1r,
-            cos_th1r,
-            th0r: wrap_angle(th1r + psi_r_rad),
-            u1r: z,
-            omega1r: z,
-            u2r: z,
-            du1r: z,
-            domega1r: z,
-            du2r: z,
-            tan_psi_r: psi_r_rad.tan(),
-            dtan_psi_r: z,
-            ddtan_psi_r: z,
-        }
-    }
-
-    /// Whether this is a reference at rest: u1r and every rate zero ([`Reference::standstill`]).
-    pub fn is_standstill(&self) -> bool {
-        let z = T::zero();
-        [
-            self.u1r,
-            self.omega1r,
-            self.u2r,
-            self.du1r,
-            self.domega1r,
-            self.du2r,
-            self.dtan_psi_r,
-            self.ddtan_psi_r,
-        ]
-        .iter()
-        .all(|v| *v == z)
-    }
-
-    /// The pose part: q_r and the sine and cosine of θ1r.
-    #[inline]
-    pub fn pose(&self) -> ReferencePose<T> {
-        ReferencePose {
-            xr: self.xr,
-            yr: self.yr,
-            th1r: self.th1r,
-            sin_th1r: self.sin_th1r,
-            cos_th1r: self.cos_th1r,
-            th0r: self.th0r,
-        }
-    }
-
-    /// The reference configuration q_r = (x_r, y_r, θ1r, θ0r).
-    #[inline]
-    pub fn q(&self) -> Configuration<T> {
-        Configuration::new(self.xr, self.yr, self.th1r, self.th0r)
-    }
-
-    /// The reference inputs u_r = (u1r, u2r).
-    #[inline]
-    pub fn u(&self) -> Velocity<T> {
-        Velocity::new(self.u1r, self.u2r)
     }
 }
