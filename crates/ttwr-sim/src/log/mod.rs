@@ -9,6 +9,7 @@ mod chunk;
 pub(crate) mod compression;
 pub(crate) mod control_log;
 pub(crate) mod control_message;
+mod cursor;
 pub(crate) mod format;
 pub(crate) mod read;
 pub(crate) mod read_options;

@@ -13,6 +13,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::io::{Read, Seek};
 
 use crate::log::chunk::chunk_header;
+use crate::log::cursor::{Bad, Cursor};
 pub use crate::log::format::MAGIC;
 use crate::log::format::{
     MAX_CHUNK_BYTES, OP_CHANNEL, OP_CHUNK, OP_FOOTER, OP_HEADER, OP_MESSAGE, OP_METADATA, OP_SCHEMA,
@@ -96,86 +97,6 @@ pub struct ScanEnd {
     pub messages: u64,
     /// Bytes of the file walked over (up to the first unreadable record).
     pub bytes_read: u64,
-}
-
-/// A malformed record: what was wrong.
-type Bad = String;
-
-/// A bounds-checked little-endian reader over a byte slice.
-struct Cursor<'a> {
-    buf: &'a [u8],
-    pos: usize,
-}
-
-impl<'a> Cursor<'a> {
-    fn new(buf: &'a [u8]) -> Self {
-        Self { buf, pos: 0 }
-    }
-
-    fn remaining(&self) -> usize {
-        self.buf.len() - self.pos
-    }
-
-    fn take(&mut self, n: u64, what: &str) -> Result<&'a [u8], Bad> {
-        let rem = self.remaining();
-        let n = usize::try_from(n)
-            .ok()
-            .filter(|&n| n <= rem)
-            .ok_or_else(|| format!("{what} claims {n} bytes, {rem} remain"))?;
-        let s = &self.buf[self.pos..self.pos + n];
-        self.pos += n;
-        Ok(s)
-    }
-
-    fn array<const N: usize>(&mut self, what: &str) -> Result<[u8; N], Bad> {
-        let s = self.take(N as u64, what)?;
-        let mut a = [0; N];
-        a.copy_from_slice(s);
-        Ok(a)
-    }
-
-    fn u8(&mut self, what: &str) -> Result<u8, Bad> {
-        Ok(self.array::<1>(what)?[0])
-    }
-
-    fn u16(&mut self, what: &str) -> Result<u16, Bad> {
-        Ok(u16::from_le_bytes(self.array(what)?))
-    }
-
-    fn u32(&mut self, what: &str) -> Result<u32, Bad> {
-        Ok(u32::from_le_bytes(self.array(what)?))
-    }
-
-    fn u64(&mut self, what: &str) -> Result<u64, Bad> {
-        Ok(u64::from_le_bytes(self.array(what)?))
-    }
-
-    fn bytes32(&mut self, what: &str) -> Result<&'a [u8], Bad> {
-        let n = self.u32(what)?;
-        self.take(u64::from(n), what)
-    }
-
-    fn string(&mut self, what: &str) -> Result<String, Bad> {
-        let b = self.bytes32(what)?;
-        std::str::from_utf8(b).map(str::to_owned).map_err(|_| format!("{what} is not UTF-8"))
-    }
-
-    fn map(&mut self, what: &str) -> Result<BTreeMap<String, String>, Bad> {
-        let mut inner = Cursor::new(self.bytes32(what)?);
-        let mut m = BTreeMap::new();
-        while inner.remaining() > 0 {
-            let k = inner.string(what)?;
-            let v = inner.string(what)?;
-            m.insert(k, v);
-        }
-        Ok(m)
-    }
-
-    fn rest(&mut self) -> &'a [u8] {
-        let s = &self.buf[self.pos..];
-        self.pos = self.buf.len();
-        s
-    }
 }
 
 /// A parsed record of the data section.
@@ -387,42 +308,10 @@ pub fn scan_reader<R: Read + Seek>(reader: R, visit: &mut dyn FnMut(Event<'_>)) 
             }
             break Some("footer without closing magic".to_owned());
         } else if op == OP_CHUNK {
-            match chunk_header(&mut src) {
-                Ok(h) => {
-                    let r = src
-                        .stream(h.records_len, "chunk records")
-                        .and_then(|z| h.decompress(z, &mut chunk))
-                        .and_then(|()| w.chunk(&chunk).map_err(Fail::Bad));
-                    match r {
-                        Ok(()) => w.end.chunks += 1,
-                        Err(Fail::Bad(e)) => {
-                            w.end.damaged_chunks += 1;
-                            damaged.push_with(|| format!("chunk at byte {at}: {e}"));
-                        }
-                        Err(Fail::Io(e)) => return Err(io(at, e)),
-                    }
-                }
-                Err(Fail::Bad(e)) => damaged.push_with(|| format!("record at byte {at}: {e}")),
-                Err(Fail::Io(e)) => return Err(io(at, e)),
-            }
+            read_chunk(&mut src, at, &mut w, &mut chunk, &mut damaged).map_err(|e| io(at, e))?;
         } else if [OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_METADATA].contains(&op) {
-            if len > MAX_RECORD_BYTES {
-                damaged.push_with(|| {
-                    format!("record at byte {at}: {len} bytes (at most {MAX_RECORD_BYTES} accepted)")
-                });
-            } else {
-                match src.read_into(len, "record", &mut body) {
-                    Ok(()) => {
-                        let r = parse_record(op, &body)
-                            .and_then(|rec| w.deliver(rec, false, &mut Pending::default()));
-                        if let Err(e) = r {
-                            damaged.push_with(|| format!("record at byte {at}: {e}"));
-                        }
-                    }
-                    Err(Fail::Bad(e)) => damaged.push_with(|| format!("record at byte {at}: {e}")),
-                    Err(Fail::Io(e)) => return Err(io(at, e)),
-                }
-            }
+            read_small_record(&mut src, at, (op, len), &mut w, &mut body, &mut damaged)
+                .map_err(|e| io(at, e))?;
         }
         // Whatever of the record was not read (all of a skipped one) is sought past.
         src.end_record().map_err(|e| io(at, e))?;
@@ -433,4 +322,69 @@ pub fn scan_reader<R: Read + Seek>(reader: R, visit: &mut dyn FnMut(Event<'_>)) 
     }
     w.end.problem = (!problems.is_empty()).then(|| problems.join("; "));
     Ok(w.end)
+}
+
+/// Reads the chunk record whose framing `src` is inside (it began at byte `at` of the file) into `chunk`
+/// (reused) and walks its records; a damaged chunk is counted and said in `damaged`, not fatal.
+///
+/// # Errors
+/// An I/O error of the reader.
+fn read_chunk<R: Read + Seek>(
+    src: &mut Source<R>,
+    at: u64,
+    w: &mut Walker<'_>,
+    chunk: &mut Vec<u8>,
+    damaged: &mut Damage,
+) -> Result<(), std::io::Error> {
+    match chunk_header(src) {
+        Ok(h) => {
+            let r = src
+                .stream(h.records_len, "chunk records")
+                .and_then(|z| h.decompress(z, chunk))
+                .and_then(|()| w.chunk(chunk).map_err(Fail::Bad));
+            match r {
+                Ok(()) => w.end.chunks += 1,
+                Err(Fail::Bad(e)) => {
+                    w.end.damaged_chunks += 1;
+                    damaged.push_with(|| format!("chunk at byte {at}: {e}"));
+                }
+                Err(Fail::Io(e)) => return Err(e),
+            }
+        }
+        Err(Fail::Bad(e)) => damaged.push_with(|| format!("record at byte {at}: {e}")),
+        Err(Fail::Io(e)) => return Err(e),
+    }
+    Ok(())
+}
+
+/// Reads a schema, channel, message or metadata record outside chunks (at byte `at`, its opcode
+/// and length given) into `body` (reused) and delivers it; one over [`MAX_RECORD_BYTES`] is
+/// skipped unread, and a damaged one is said in `damaged`, not fatal.
+///
+/// # Errors
+/// An I/O error of the reader.
+fn read_small_record<R: Read + Seek>(
+    src: &mut Source<R>,
+    at: u64,
+    (op, len): (u8, u64),
+    w: &mut Walker<'_>,
+    body: &mut Vec<u8>,
+    damaged: &mut Damage,
+) -> Result<(), std::io::Error> {
+    if len > MAX_RECORD_BYTES {
+        damaged
+            .push_with(|| format!("record at byte {at}: {len} bytes (at most {MAX_RECORD_BYTES} accepted)"));
+        return Ok(());
+    }
+    match src.read_into(len, "record", body) {
+        Ok(()) => {
+            let r = parse_record(op, body).and_then(|rec| w.deliver(rec, false, &mut Pending::default()));
+            if let Err(e) = r {
+                damaged.push_with(|| format!("record at byte {at}: {e}"));
+            }
+        }
+        Err(Fail::Bad(e)) => damaged.push_with(|| format!("record at byte {at}: {e}")),
+        Err(Fail::Io(e)) => return Err(e),
+    }
+    Ok(())
 }
