@@ -23,16 +23,17 @@ import numpy as np
 
 from ..camera import Camera
 from ..errors import ConfigError
-from ..estimator import EstimatorConfig, PoseEstimator
+from ..estimator import PoseEstimator
 from ..geometry import VehicleGeometry
 from ..render import SceneRenderer
 from .config import LoopConfig
+from .pipeline import camera_pipeline
 from .plant import ControlOutputLike, FloatArray, ReferenceFn, VisionPlant
 from .trace import LoopTrace, period_steps
 
 if TYPE_CHECKING:
     from ttwr.scenario import Scenario
-    from ttwr.state_estimator import Estimate
+    from ttwr.state_estimator import Estimate, StateEstimator
 
     from .live import LoopLive
     from .live_options import LiveOptions
@@ -96,12 +97,7 @@ def _run_loop_estimated(
     state_estimator = StateEstimator(st.scenario)
     geom = VehicleGeometry.from_params(st.params)
     if mode == "vision":
-        cam = camera or cfg.camera
-        if cam is None:
-            raise ConfigError("vision mode needs a camera")
-        est_cfg = cfg.estimator or EstimatorConfig(geometry=geom)
-        renderer = SceneRenderer(cam, est_cfg.geometry, cfg.render)
-        pose_estimator = PoseEstimator(cam, est_cfg)
+        renderer, pose_estimator = camera_pipeline(cfg, camera, geom)
     in_flight: list[tuple[float, float, FloatArray]] = []  # (arrival, exposure, pose)
     tau_latched = np.zeros(2)
     if live is not None:
@@ -109,53 +105,24 @@ def _run_loop_estimated(
     for k in range(cfg.frames):
         t = float(st.t)
         q_true = np.array(st.q, dtype=np.float64)
-        trace.frame_t_s.append(t)
-        trace.frame_q_true.append(q_true)
-        trace.frame_u_true.append(np.array(st.u, dtype=np.float64))
+        trace.record_frame(t, q_true, np.array(st.u, dtype=np.float64))
         out: ControlOutputLike | None = None
         if mode == "perfect":
             if live is not None:
                 live.frame(k, t, q_true, trace.frame_u_true[-1])
             out = st.control(q_true, np.array(st.u, dtype=np.float64))
         else:
-            image = renderer.render(q_true)
-            res = pose_estimator.estimate(image, t)
-            pose = res.pose.as_array() if res.ok and res.pose is not None else None
-            if pose is not None:
-                in_flight.append((t + cfg.latency_s, t, pose))
-            arrived = sorted((f for f in in_flight if f[0] <= t + 1e-9), key=lambda f: f[1])
-            in_flight = [f for f in in_flight if f[0] > t + 1e-9]
-            try:
-                for _, exposed, q in arrived:
-                    state_estimator.fuse_camera(exposed, q)
-                estimate = state_estimator.estimate(t)
-            except TtwrError as e:
-                # The estimator refused its input (a state the model cannot predict): the run
-                # ends as a recorded failure, as in the simulator.
-                trace.frame_q_est.append(None)
-                trace.frame_u_est.append(None)
-                if live is not None:
-                    live.frame(k, t, q_true, trace.frame_u_true[-1], (None, None), image)
-                trace.failure = f"t = {t:.3f} s: estimator: {e}"
+            out, failure = _vision_step(
+                st, (renderer, pose_estimator), state_estimator, in_flight, cfg, trace, live, k
+            )
+            if failure is not None:
+                trace.failure = failure
                 break
-            trace.frame_q_est.append(None if estimate is None else estimate.q)
-            trace.frame_u_est.append(None if estimate is None else estimate.u)
-            if live is not None:
-                measured = (trace.frame_q_est[-1], trace.frame_u_est[-1])
-                live.frame(k, t, q_true, trace.frame_u_true[-1], measured, image)
-            if estimate is not None and estimate.status == "blind":
-                trace.failure = f"t = {t:.3f} s: estimator blind: no camera pose fused for too long"
-                break
-            if estimate is None:
-                trace.dropped_frames += 1
-            else:
-                out = st.control(estimate.q, estimate.u, estimate=estimate)
-        trace.t_s.append(t)
-        trace.q_true.append(q_true)
-        trace.q_ref.append(np.asarray(ref_fn(t), dtype=np.float64).ravel()[:4])
         if out is not None:
             tau_latched = np.array(out.tau, dtype=np.float64)
-        trace.tau_nm.append(tau_latched)
+        trace.record_control(
+            t, q_true, np.asarray(ref_fn(t), dtype=np.float64).ravel()[:4], tau_latched
+        )
         if live is not None:
             live.control(t, q_true, trace.q_ref[-1], tau_latched, out is not None)
         if out is not None and out.failure:
@@ -174,3 +141,60 @@ def _run_loop_estimated(
             break
     trace.failure = trace.failure or (str(st.failure) if st.failure else None)
     return trace
+
+
+def _vision_step(
+    st: EstimatingPlant,
+    camera: tuple[SceneRenderer, PoseEstimator],
+    state_estimator: StateEstimator,
+    in_flight: list[tuple[float, float, FloatArray]],
+    cfg: LoopConfig,
+    trace: LoopTrace,
+    live: LoopLive | None,
+    k: int,
+) -> tuple[ControlOutputLike | None, str | None]:
+    """One control instant through the camera: frame ``k`` of the true state (the trace's last
+    frame) rendered and its pose sent on its way (``in_flight``, updated), the poses that have
+    arrived fused, the estimate recorded and, unless there is none, given to the controller.
+    Returns the controller's output (``None`` without an estimate) and the run's failure
+    (``None`` if it goes on): the estimator refusing its input, or going blind."""
+    from ttwr import TtwrError
+
+    t, q_true, u_true = trace.frame_t_s[-1], trace.frame_q_true[-1], trace.frame_u_true[-1]
+    renderer, pose_estimator = camera
+    image = renderer.render(q_true)
+    res = pose_estimator.estimate(image, t)
+    if res.ok and res.pose is not None:
+        in_flight.append((t + cfg.latency_s, t, res.pose.as_array()))
+    try:
+        in_flight[:], estimate = _fuse_arrived(state_estimator, in_flight, t)
+    except TtwrError as e:
+        # The estimator refused its input (a state the model cannot predict): the run ends as a
+        # recorded failure, as in the simulator.
+        trace.frame_q_est.append(None)
+        trace.frame_u_est.append(None)
+        if live is not None:
+            live.frame(k, t, q_true, u_true, (None, None), image)
+        return None, f"t = {t:.3f} s: estimator: {e}"
+    trace.frame_q_est.append(None if estimate is None else estimate.q)
+    trace.frame_u_est.append(None if estimate is None else estimate.u)
+    if live is not None:
+        live.frame(k, t, q_true, u_true, (trace.frame_q_est[-1], trace.frame_u_est[-1]), image)
+    if estimate is not None and estimate.status == "blind":
+        return None, f"t = {t:.3f} s: estimator blind: no camera pose fused for too long"
+    if estimate is None:
+        trace.dropped_frames += 1
+        return None, None
+    return st.control(estimate.q, estimate.u, estimate=estimate), None
+
+
+def _fuse_arrived(
+    state_estimator: StateEstimator, in_flight: list[tuple[float, float, FloatArray]], t_s: float
+) -> tuple[list[tuple[float, float, FloatArray]], Estimate | None]:
+    """Fuses every pose of ``in_flight`` (arrival, exposure, pose) that has arrived by ``t_s``, in
+    the order of exposure, and returns the poses still in flight with the estimate of ``t_s``.
+    Raises the estimator's ``TtwrError`` if it refuses its input."""
+    arrived = sorted((f for f in in_flight if f[0] <= t_s + 1e-9), key=lambda f: f[1])
+    for _, exposed, q in arrived:
+        state_estimator.fuse_camera(exposed, q)
+    return [f for f in in_flight if f[0] > t_s + 1e-9], state_estimator.estimate(t_s)

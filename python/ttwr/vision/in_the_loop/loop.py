@@ -35,11 +35,10 @@ import numpy as np
 
 from ..camera import Camera
 from ..errors import ConfigError
-from ..estimator import EstimatorConfig, PoseEstimator
 from ..geometry import VehicleGeometry
-from ..render import SceneRenderer
 from ..velocity import VelocityFilter
 from .config import LoopConfig
+from .pipeline import camera_pipeline
 from .plant import ControlOutputLike, FloatArray, ReferenceFn, VisionPlant
 from .predictor import LatencyPredictor
 from .trace import LoopTrace, period_steps
@@ -104,12 +103,7 @@ def _run_loop(
     geom = VehicleGeometry.from_params(st.params)
     trace = LoopTrace(mode)
     if mode == "vision":
-        cam = camera or cfg.camera
-        if cam is None:
-            raise ConfigError("vision mode needs a camera")
-        est_cfg = cfg.estimator or EstimatorConfig(geometry=geom)
-        renderer = SceneRenderer(cam, est_cfg.geometry, cfg.render)
-        estimator = PoseEstimator(cam, est_cfg)
+        renderer, estimator = camera_pipeline(cfg, camera, geom)
         vfilter = VelocityFilter(cfg.velocity)
     predictor = LatencyPredictor(st, cfg) if cfg.predict_latency and mode != "perfect" else None
     tau_latched = np.zeros(2)
@@ -118,9 +112,7 @@ def _run_loop(
     for k in range(cfg.frames):
         t_frame = float(st.t)
         q_true = np.array(st.q, dtype=np.float64)
-        trace.frame_t_s.append(t_frame)
-        trace.frame_q_true.append(q_true)
-        trace.frame_u_true.append(np.array(st.u, dtype=np.float64))
+        trace.record_frame(t_frame, q_true, np.array(st.u, dtype=np.float64))
         q_meas: FloatArray | None = None
         u_meas: FloatArray | None = None
         if mode == "delayed":
@@ -138,18 +130,9 @@ def _run_loop(
             measured = (trace.frame_q_est[-1], trace.frame_u_est[-1]) if mode == "vision" else None
             live.frame(k, t_frame, q_true, trace.frame_u_true[-1], measured, image)
         if cfg.encoders and mode != "perfect":
-            # Odometry from the encoders bridges the camera's latency, one plant step at a time.
-            for _ in range(int(round(latency / dt))):
-                u_before = np.array(st.u, dtype=np.float64)
-                st.advance(dt)
-                if st.failure:
-                    break
-                if q_meas is not None:
-                    u_after = np.array(st.u, dtype=np.float64)
-                    q_meas = odometry_step(q_meas, u_before, u_after, dt, geom.d1_m)
+            q_meas, u_meas = _odometry_over_latency(st, q_meas, latency, geom.d1_m)
             if st.failure:
                 break
-            u_meas = np.array(st.u, dtype=np.float64) if q_meas is not None else None
         else:
             if predictor is not None and q_meas is not None and u_meas is not None:
                 q_meas, u_meas = predictor.predict(t_frame, q_meas, u_meas, latency)
@@ -165,12 +148,10 @@ def _run_loop(
             out = st.control(q_meas, u_meas)
         else:
             trace.dropped_frames += 1
-        trace.t_s.append(t_c)
-        trace.q_true.append(np.array(st.q, dtype=np.float64))
-        trace.q_ref.append(np.asarray(ref_fn(t_c), dtype=np.float64).ravel()[:4])
         if out is not None:
             tau_latched = np.array(out.tau, dtype=np.float64)
-        trace.tau_nm.append(tau_latched)
+        q_ref = np.asarray(ref_fn(t_c), dtype=np.float64).ravel()[:4]
+        trace.record_control(t_c, np.array(st.q, dtype=np.float64), q_ref, tau_latched)
         if live is not None:
             live.control(t_c, trace.q_true[-1], trace.q_ref[-1], tau_latched, out is not None)
         if out is not None and out.failure:
@@ -184,6 +165,25 @@ def _run_loop(
             break
     trace.failure = trace.failure or (str(st.failure) if st.failure else None)
     return trace
+
+
+def _odometry_over_latency(
+    st: VisionPlant, q_meas: FloatArray | None, latency_s: float, d1_m: float
+) -> tuple[FloatArray | None, FloatArray | None]:
+    """Advances the plant over the camera's latency one plant step at a time, the measured pose
+    carried forward by encoder odometry (:func:`odometry_step`), and returns it with the
+    encoders' velocity (both ``None`` without a pose). Stops at a plant failure, which the
+    caller reads from ``st.failure``."""
+    dt = float(st.dt_s)
+    for _ in range(int(round(latency_s / dt))):
+        u_before = np.array(st.u, dtype=np.float64)
+        st.advance(dt)
+        if st.failure:
+            return q_meas, None
+        if q_meas is not None:
+            u_after = np.array(st.u, dtype=np.float64)
+            q_meas = odometry_step(q_meas, u_before, u_after, dt, d1_m)
+    return q_meas, (np.array(st.u, dtype=np.float64) if q_meas is not None else None)
 
 
 def odometry_step(

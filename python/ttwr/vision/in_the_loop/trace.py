@@ -35,6 +35,22 @@ class LoopTrace:
     dropped_frames: int = 0
     failure: str | None = None
 
+    def record_frame(self, t_s: float, q_true: FloatArray, u_true: FloatArray) -> None:
+        """Records a frame instant: its time and the true state the frame shows."""
+        self.frame_t_s.append(t_s)
+        self.frame_q_true.append(q_true)
+        self.frame_u_true.append(u_true)
+
+    def record_control(
+        self, t_s: float, q_true: FloatArray, q_ref: FloatArray, tau_nm: FloatArray
+    ) -> None:
+        """Records a control instant: its time, the true and the reference configuration, and the
+        torque latched there."""
+        self.t_s.append(t_s)
+        self.q_true.append(q_true)
+        self.q_ref.append(q_ref)
+        self.tau_nm.append(tau_nm)
+
     def arrays(self) -> dict[str, FloatArray]:
         """The samples as arrays (missing estimates/references as NaN rows)."""
 
