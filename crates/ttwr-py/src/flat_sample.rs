@@ -5,7 +5,7 @@ use pyo3::prelude::*;
 use ttwr_core::flat::FlatOutput;
 use ttwr_sim::scenario::{ControllerSpec, TrajectorySpec};
 
-use super::err;
+use crate::convert::err;
 
 /// (x, y, knot times) of the `[trajectory]` table `trajectory_json` at the times `t_s`: `x[i]`
 /// and `y[i]` hold the value and the first four derivatives at `t_s[i]`; the knot times are a
@@ -31,10 +31,10 @@ pub fn sample_trajectory(
     let flat = spec.flat(&controller).map_err(err)?;
     // `flat()` builds a trajectory's own flat output, never a tabulated one.
     let knots = match &flat {
-        ttwr_sim::trajectory::ScenarioFlat::Spline(s) => {
+        ttwr_sim::scenario::ScenarioFlat::Spline(s) => {
             (0..=s.pieces().len()).filter_map(|i| s.knot_time_s(i)).collect()
         }
-        ttwr_sim::trajectory::ScenarioFlat::Builtin(_) | ttwr_sim::trajectory::ScenarioFlat::Tabulated(_) => {
+        ttwr_sim::scenario::ScenarioFlat::Builtin(_) | ttwr_sim::scenario::ScenarioFlat::Tabulated(_) => {
             Vec::new()
         }
     };

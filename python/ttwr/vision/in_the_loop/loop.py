@@ -28,75 +28,26 @@ within 2 s); choose it with ``encoders=True`` or ``state_estimator=True``.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable
 from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
 from ..camera import Camera
 from ..errors import ConfigError
-from ..estimator import EstimatorConfig, PoseEstimator
 from ..geometry import VehicleGeometry
-from ..render import SceneRenderer
 from ..velocity import VelocityFilter
 from .config import LoopConfig
+from .pipeline import camera_pipeline
 from .plant import ControlOutputLike, FloatArray, ReferenceFn, VisionPlant
 from .predictor import LatencyPredictor
+from .trace import LoopTrace, period_steps
 
 if TYPE_CHECKING:
     from .live import LoopLive
     from .live_options import LiveOptions
 
-__all__ = ["LoopTrace", "odometry_step", "period_steps", "run_loop"]
-
-
-@dataclass
-class LoopTrace:
-    """Samples of one run at the control instants (and the frame instants for estimates).
-
-    ``tau_nm`` is the torque latched at each control instant (the previous one, zero at first,
-    where the controller did not run)."""
-
-    mode: str
-    t_s: list[float] = field(default_factory=list)
-    q_true: list[FloatArray] = field(default_factory=list)
-    q_ref: list[FloatArray | None] = field(default_factory=list)
-    frame_t_s: list[float] = field(default_factory=list)
-    frame_q_true: list[FloatArray] = field(default_factory=list)
-    frame_u_true: list[FloatArray] = field(default_factory=list)
-    frame_q_est: list[FloatArray | None] = field(default_factory=list)
-    frame_u_est: list[FloatArray | None] = field(default_factory=list)
-    tau_nm: list[FloatArray] = field(default_factory=list)
-    dropped_frames: int = 0
-    failure: str | None = None
-
-    def arrays(self) -> dict[str, FloatArray]:
-        """The samples as arrays (missing estimates/references as NaN rows)."""
-
-        def stack(xs: Sequence[FloatArray | None], n: int) -> FloatArray:
-            return np.array([x if x is not None else np.full(n, np.nan) for x in xs]).reshape(-1, n)
-
-        return {
-            "t_s": np.asarray(self.t_s),
-            "q_true": stack(self.q_true, 4),
-            "q_ref": stack(self.q_ref, 4),
-            "frame_t_s": np.asarray(self.frame_t_s),
-            "frame_q_true": stack(self.frame_q_true, 4),
-            "frame_u_true": stack(self.frame_u_true, 2),
-            "frame_q_est": stack(self.frame_q_est, 4),
-            "frame_u_est": stack(self.frame_u_est, 2),
-            "tau_nm": stack(self.tau_nm, 2),
-        }
-
-
-def period_steps(duration_s: float, dt_s: float, what: str) -> float:
-    """``duration_s`` as a whole number of plant steps ``dt_s`` (a :class:`ConfigError` if it is
-    not one)."""
-    n = duration_s / dt_s
-    if abs(n - round(n)) > 1e-6:
-        raise ConfigError(f"{what} = {duration_s} s is not a multiple of the plant step {dt_s} s")
-    return round(n) * dt_s
+__all__ = ["odometry_step", "run_loop"]
 
 
 def run_loop(
@@ -152,12 +103,7 @@ def _run_loop(
     geom = VehicleGeometry.from_params(st.params)
     trace = LoopTrace(mode)
     if mode == "vision":
-        cam = camera or cfg.camera
-        if cam is None:
-            raise ConfigError("vision mode needs a camera")
-        est_cfg = cfg.estimator or EstimatorConfig(geometry=geom)
-        renderer = SceneRenderer(cam, est_cfg.geometry, cfg.render)
-        estimator = PoseEstimator(cam, est_cfg)
+        renderer, estimator = camera_pipeline(cfg, camera, geom)
         vfilter = VelocityFilter(cfg.velocity)
     predictor = LatencyPredictor(st, cfg) if cfg.predict_latency and mode != "perfect" else None
     tau_latched = np.zeros(2)
@@ -166,9 +112,7 @@ def _run_loop(
     for k in range(cfg.frames):
         t_frame = float(st.t)
         q_true = np.array(st.q, dtype=np.float64)
-        trace.frame_t_s.append(t_frame)
-        trace.frame_q_true.append(q_true)
-        trace.frame_u_true.append(np.array(st.u, dtype=np.float64))
+        trace.record_frame(t_frame, q_true, np.array(st.u, dtype=np.float64))
         q_meas: FloatArray | None = None
         u_meas: FloatArray | None = None
         if mode == "delayed":
@@ -186,18 +130,9 @@ def _run_loop(
             measured = (trace.frame_q_est[-1], trace.frame_u_est[-1]) if mode == "vision" else None
             live.frame(k, t_frame, q_true, trace.frame_u_true[-1], measured, image)
         if cfg.encoders and mode != "perfect":
-            # Odometry from the encoders bridges the camera's latency, one plant step at a time.
-            for _ in range(int(round(latency / dt))):
-                u_before = np.array(st.u, dtype=np.float64)
-                st.advance(dt)
-                if st.failure:
-                    break
-                if q_meas is not None:
-                    u_after = np.array(st.u, dtype=np.float64)
-                    q_meas = odometry_step(q_meas, u_before, u_after, dt, geom.d1_m)
+            q_meas, u_meas = _odometry_over_latency(st, q_meas, latency, geom.d1_m)
             if st.failure:
                 break
-            u_meas = np.array(st.u, dtype=np.float64) if q_meas is not None else None
         else:
             if predictor is not None and q_meas is not None and u_meas is not None:
                 q_meas, u_meas = predictor.predict(t_frame, q_meas, u_meas, latency)
@@ -213,12 +148,10 @@ def _run_loop(
             out = st.control(q_meas, u_meas)
         else:
             trace.dropped_frames += 1
-        trace.t_s.append(t_c)
-        trace.q_true.append(np.array(st.q, dtype=np.float64))
-        trace.q_ref.append(np.asarray(ref_fn(t_c), dtype=np.float64).ravel()[:4])
         if out is not None:
             tau_latched = np.array(out.tau, dtype=np.float64)
-        trace.tau_nm.append(tau_latched)
+        q_ref = np.asarray(ref_fn(t_c), dtype=np.float64).ravel()[:4]
+        trace.record_control(t_c, np.array(st.q, dtype=np.float64), q_ref, tau_latched)
         if live is not None:
             live.control(t_c, trace.q_true[-1], trace.q_ref[-1], tau_latched, out is not None)
         if out is not None and out.failure:
@@ -232,6 +165,25 @@ def _run_loop(
             break
     trace.failure = trace.failure or (str(st.failure) if st.failure else None)
     return trace
+
+
+def _odometry_over_latency(
+    st: VisionPlant, q_meas: FloatArray | None, latency_s: float, d1_m: float
+) -> tuple[FloatArray | None, FloatArray | None]:
+    """Advances the plant over the camera's latency one plant step at a time, the measured pose
+    carried forward by encoder odometry (:func:`odometry_step`), and returns it with the
+    encoders' velocity (both ``None`` without a pose). Stops at a plant failure, which the
+    caller reads from ``st.failure``."""
+    dt = float(st.dt_s)
+    for _ in range(int(round(latency_s / dt))):
+        u_before = np.array(st.u, dtype=np.float64)
+        st.advance(dt)
+        if st.failure:
+            return q_meas, None
+        if q_meas is not None:
+            u_after = np.array(st.u, dtype=np.float64)
+            q_meas = odometry_step(q_meas, u_before, u_after, dt, d1_m)
+    return q_meas, (np.array(st.u, dtype=np.float64) if q_meas is not None else None)
 
 
 def odometry_step(
