@@ -9,7 +9,7 @@ use nalgebra::{SMatrix, SVector};
 
 mod sparsity;
 
-use super::filter::{Covariance, STATES, StateVector};
+use super::state::{Covariance, STATES, StateVector};
 use crate::math::{Real, lit};
 use sparsity::{
     Columns, F_ROWS, G_ROWS, JACOBIAN_FLAGS, Pattern, SQUARE_TERMS, as_is, has_pattern, times_transpose,

@@ -7,6 +7,10 @@
 use nalgebra::{SMatrix, SVector, Vector2};
 
 use super::covariance;
+pub use super::state::{
+    Covariance, DELTA_L, DELTA_R, DELTA_RATE_L, DELTA_RATE_R, DIFFERENTIATED, HITCH_OFFSET, OMEGA0, PHI_L,
+    PHI_R, STATES, StateVector, THETA0, THETA1, V0, X, Y,
+};
 
 use crate::error::Error;
 use crate::integrate::{StepTimes, rk4_step};
@@ -15,40 +19,6 @@ use crate::math::{Real, lit};
 use crate::model::Model;
 use crate::plant::{PlantState, rates_nu};
 use crate::{Configuration, Torque};
-
-/// The number of estimated states: q (4), ν (2), δ (2), δ̇ (2), wheel angles φ (2), d0 (1).
-pub const STATES: usize = 13;
-/// Index of x \[m\] in the state vector.
-pub const X: usize = 0;
-/// Index of y \[m\].
-pub const Y: usize = 1;
-/// Index of θ1 \[rad\] (continuous: counts turns, never wrapped).
-pub const THETA1: usize = 2;
-/// Index of θ0 \[rad\] (continuous).
-pub const THETA0: usize = 3;
-/// Index of v0 [m/s].
-pub const V0: usize = 4;
-/// Index of ω0 [rad/s].
-pub const OMEGA0: usize = 5;
-/// Index of δ_r, the right wheel's lumped disturbance torque [N·m].
-pub const DELTA_R: usize = 6;
-/// Index of δ_l [N·m].
-pub const DELTA_L: usize = 7;
-/// Index of δ̇_r [N·m/s].
-pub const DELTA_RATE_R: usize = 8;
-/// Index of δ̇_l [N·m/s].
-pub const DELTA_RATE_L: usize = 9;
-/// Index of the right wheel's angle φ_r \[rad\], relative to the last fused encoder count.
-pub const PHI_R: usize = 10;
-/// Index of φ_l \[rad\].
-pub const PHI_L: usize = 11;
-/// Index of the hitch offset d0 \[m\] (constant: a random walk of small density).
-pub const HITCH_OFFSET: usize = 12;
-
-/// The state vector x = (x, y, θ1, θ0, v0, ω0, δ_r, δ_l, δ̇_r, δ̇_l, φ_r, φ_l, d0).
-pub type StateVector<T> = SVector<T, STATES>;
-/// Its covariance.
-pub type Covariance<T> = SMatrix<T, STATES, STATES>;
 
 /// The rate ẋ = f(x, τ) of the augmented model: q̇ = S_ν(q)·ν, ν̇ = M̄1ν⁻¹(B̄ν(τ − δ) − M̄2ν·ν −
 /// C̄ν) (the plant's own [`rates_nu`]), δ locally linear in time (dδ/dt = δ̇, dδ̇/dt = 0: a
@@ -109,10 +79,6 @@ pub fn jacobian<T: Real>(
 ) -> Result<Covariance<T>, Error> {
     jacobian_and_rate(model, x, tau).map(|(a, _)| a)
 }
-
-/// The states whose columns of A are differences (the others are zero but for δ̇ → δ), in the
-/// order [`jacobian`] takes them.
-pub const DIFFERENTIATED: [usize; 7] = [THETA1, THETA0, V0, OMEGA0, DELTA_R, DELTA_L, HITCH_OFFSET];
 
 /// [`jacobian`] and f(x) (the rate it differences against), to the bit as [`jacobian`] and
 /// [`rate`]: a column that changes neither an angle nor d0 reuses the trigonometry and the

@@ -21,6 +21,7 @@
 mod covariance;
 pub mod events;
 pub mod filter;
+mod state;
 
 use nalgebra::{SVector, Vector2, Vector4};
 

@@ -12,7 +12,7 @@
 //! non-zero sum, so every entry equals the dense one to the bit, except that an entry that is
 //! zero may come out with the other sign.
 
-use crate::estimator::filter::{
+use crate::estimator::state::{
     DELTA_L, DELTA_R, DELTA_RATE_L, DELTA_RATE_R, DIFFERENTIATED, OMEGA0, PHI_L, PHI_R, STATES, THETA0,
     THETA1, V0, X, Y,
 };
