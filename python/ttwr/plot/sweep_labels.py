@@ -5,9 +5,9 @@ The units come from where the project states them: a scenario field's unit is th
 its name (``m0_kg``, ``sample_period_s``, ``i0_kgm2``: docs/sweeps.md, the scenario format), a
 metric's is documented on ``WindowMetrics`` in ``crates/ttwr-sim/src/record/summary.rs`` (metres,
 radians, N·m, a fraction), and a metric is shown as ``ttwr-sim``'s summary table shows it
-(``runner.rs``: e_y in mm, e_θ in °, saturation in %). The words are the symbols of the Rust
-docs (``e_y``, ``e_θ0``, ``τ_cmd``, Table I's m0 … a1). A column this module does not know is
-labelled by itself, dots read as spaces, without a unit.
+(``crates/ttwr-sim/src/run/table.rs``: e_y in mm, e_θ in °, saturation in %). The words are the
+symbols of the Rust docs (``e_y``, ``e_θ0``, ``τ_cmd``, Table I's m0 … a1). A column this module
+does not know is labelled by itself, dots read as spaces, without a unit.
 """
 
 from __future__ import annotations
