@@ -13,22 +13,17 @@ from typing import Any
 
 from ttwr import _ttwr, ntrailer, plot
 from ttwr._ttwr import TtwrError
-from ttwr.api import (
-    Stepper,
-    evaluate,
-    read_control_log,
-    recover_mcap,
-    reference,
-    simulate,
-    simulate_many,
-)
+from ttwr.api import simulate, simulate_many
+from ttwr.control_log import read_control_log, recover_mcap
 from ttwr.control_step import ControlEvaluation, ReferenceState, StepperControl
+from ttwr.evaluation import evaluate, reference
 from ttwr.names import Controller, ControllerName, Mode, ModeName
 from ttwr.params import ControllerSettings, VehicleParams
 from ttwr.result import SimResult
 from ttwr.scenario import Scenario, builtin_names
 from ttwr.spline import Spline
 from ttwr.state_estimator import Estimate, StateEstimator
+from ttwr.stepper import Stepper
 from ttwr.trajectories import Circle, FlatFunction, Lemniscate, Line, PaperPath
 
 # Assigned here rather than imported so that each has a docstring in the API reference

@@ -45,7 +45,7 @@ def load_runs(
     then it is skipped and ``(path, reason)`` appended there. A truncated log (a killed run) is
     read as far as it goes. ``progress=True`` reports each log read on stderr."""
     from ttwr._ttwr import TtwrError
-    from ttwr.api import read_control_log
+    from ttwr.control_log import read_control_log
 
     logs = [(p, m) for p in sorted(Path(folder).glob("*.mcap")) if (m := _NAME.match(p.name))]
     groups: dict[str, list[SimResult]] = {}
