@@ -11,15 +11,18 @@
 //! | module | what it holds |
 //! |---|---|
 //! | [`error`] | [`SimError`], the one error type of the crate |
-//! | [`scenario`] | configuration: the TOML scenario, its built-ins, the controller and mode choice, the reference it defines |
+//! | [`interrupt`] | SIGINT/SIGTERM recorded, so that runs stop cleanly and say so |
+//! | [`scenario`] | configuration: the TOML scenario, its built-ins, the controller, sensor and N-trailer settings, the reference it defines |
 //! | [`plant`] | the true plant a scenario builds (the core's scheduled plant in f64) |
 //! | [`sensors`] | camera and encoder models, and the core's state estimator behind them |
 //! | [`record`] | what a run reports while it runs (sinks of records) and its [`Summary`] |
 //! | [`sim`] | one closed-loop run ([`Simulation`]) and the step-by-step [`sim::Stepper`] |
 //! | [`log`] | the MCAP log stack: format, writer, reader, recovery, the control message, the file plumbing |
-//! | [`run`] | running scenarios to files: jobs in parallel, limits, locks, interrupts |
-//! | [`ntrailer`] | the N-trailer vehicle's runs and logs |
 //! | [`live`] | the live view: the log's messages served to Foxglove while the run goes on |
+//! | [`run`] | running scenarios to files: jobs in parallel, limits, locks, the shared references of a batch |
+//! | [`ntrailer`] | the N-trailer vehicle's runs and logs |
+//!
+//! Each room imports only the rooms above it in this table (tests/python/test_import_graph.py).
 //!
 //! The command-line program (`src/main.rs`) is a client of this library and of nothing else.
 

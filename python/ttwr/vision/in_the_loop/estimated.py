@@ -167,7 +167,7 @@ def _vision_step(
     if res.ok and res.pose is not None:
         in_flight.append((t + cfg.latency_s, t, res.pose.as_array()))
     try:
-        in_flight[:], estimate = _fuse_arrived(state_estimator, in_flight, t)
+        estimate = _fuse_arrived(state_estimator, in_flight, t)
     except TtwrError as e:
         # The estimator refused its input (a state the model cannot predict): the run ends as a
         # recorded failure, as in the simulator.
@@ -190,11 +190,12 @@ def _vision_step(
 
 def _fuse_arrived(
     state_estimator: StateEstimator, in_flight: list[tuple[float, float, FloatArray]], t_s: float
-) -> tuple[list[tuple[float, float, FloatArray]], Estimate | None]:
+) -> Estimate | None:
     """Fuses every pose of ``in_flight`` (arrival, exposure, pose) that has arrived by ``t_s``, in
-    the order of exposure, and returns the poses still in flight with the estimate of ``t_s``.
+    the order of exposure, takes them out of ``in_flight``, and returns the estimate of ``t_s``.
     Raises the estimator's ``TtwrError`` if it refuses its input."""
     arrived = sorted((f for f in in_flight if f[0] <= t_s + 1e-9), key=lambda f: f[1])
+    in_flight[:] = [f for f in in_flight if f[0] > t_s + 1e-9]
     for _, exposed, q in arrived:
         state_estimator.fuse_camera(exposed, q)
-    return [f for f in in_flight if f[0] > t_s + 1e-9], state_estimator.estimate(t_s)
+    return state_estimator.estimate(t_s)
