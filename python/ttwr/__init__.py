@@ -19,6 +19,7 @@ from ttwr.control_step import ControlEvaluation, ReferenceState, StepperControl
 from ttwr.evaluation import evaluate, reference
 from ttwr.names import Controller, ControllerName, Mode, ModeName
 from ttwr.params import ControllerSettings, VehicleParams
+from ttwr.planning import plan, plan_names, plan_spec
 from ttwr.result import SimResult
 from ttwr.scenario import Scenario, builtin_names
 from ttwr.spline import Spline
@@ -63,6 +64,9 @@ __all__ = [
     "builtin_names",
     "evaluate",
     "ntrailer",
+    "plan",
+    "plan_names",
+    "plan_spec",
     "plot",
     "read_control_log",
     "recover_mcap",

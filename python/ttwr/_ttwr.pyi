@@ -91,10 +91,13 @@ __all__ = [
     "evaluate",
     "normalize_scenario",
     "ntrailer_builtin_names",
+    "plan_builtin_names",
+    "plan_spec",
     "read_control_log",
     "recover_mcap",
     "reference",
     "run_ntrailer",
+    "run_plan",
     "run_summaries",
     "sample_trajectory",
     "scenario_from_toml",
@@ -122,7 +125,9 @@ def builtin_scenario(name: str) -> str:
 def ntrailer_builtin_names() -> list[str]:
     """Names of the built-in N-trailer scenarios (see `ttwr.ntrailer`)."""
 
-def run_ntrailer(name: str, mode: str = "continuous", mcap: str | None = None) -> str:
+def run_ntrailer(
+    name: str, mode: str = "continuous", mcap: str | None = None, controller: str | None = None
+) -> str:
     """Runs a built-in N-trailer scenario (`mode`: continuous or sampled), writing its MCAP log to
     `mcap` when given; returns the summary as JSON."""
 
@@ -285,3 +290,13 @@ class StateEstimator:
         """The estimate at `t_s` as a dict (`q`, `u` = J(ψ̂)·ν̂, `nu`, `disturbance_nm`,
         `hitch_offset_m`, `hitch_offset_in_use_m`, `std`, `status`), or None before the first
         pose."""
+
+def plan_builtin_names() -> list[str]:
+    """Names of the built-in plans."""
+
+def plan_spec(name_or_path: str) -> str:
+    """A built-in plan (or a plan TOML file) as JSON."""
+
+def run_plan(spec: str, out: str, mode: str = "sampled") -> str:
+    """Plans and drives `spec` (a built-in name, a TOML file's path, or the plan as JSON text),
+    writing `out`/plan.mcap, run.mcap and summary.json; returns the summary as JSON."""

@@ -18,13 +18,23 @@ __all__ = ["builtin_names", "run"]
 
 
 def builtin_names() -> list[str]:
-    """Names of the built-in N-trailer scenarios (``ntrailer-<N>-lemniscate``)."""
+    """Names of the built-in N-trailer scenarios (``ntrailer-<N>-lemniscate`` forward,
+    ``ntrailer-2-reverse-circle``, ``ntrailer-3-reverse-circle`` and ``ntrailer-2-reverse-park``
+    backing up)."""
     return list(_ttwr.ntrailer_builtin_names())
 
 
-def run(name: str, mode: str = "continuous", mcap: str | Path | None = None) -> dict[str, Any]:
+def run(
+    name: str,
+    mode: str = "continuous",
+    mcap: str | Path | None = None,
+    controller: str | None = None,
+) -> dict[str, Any]:
     """Runs the built-in N-trailer scenario ``name`` (``mode``: ``continuous`` or ``sampled``,
-    33 ms), writing its MCAP log to ``mcap`` when given; returns the run's summary."""
-    text = _ttwr.run_ntrailer(name, mode, None if mcap is None else str(mcap))
+    33 ms), writing its MCAP log to ``mcap`` when given; returns the run's summary.
+
+    ``controller`` picks the law: ``chain-cascade`` (forward only) or ``chain-lq`` (both
+    directions); by default the scenario's own (the cascade forward, the LQ law reversing)."""
+    text = _ttwr.run_ntrailer(name, mode, None if mcap is None else str(mcap), controller)
     summary: dict[str, Any] = json.loads(text)
     return summary

@@ -28,6 +28,7 @@ SIM_ROOMS = (
     "live",
     "run",
     "ntrailer",
+    "plan",
 )
 Graph = dict[str, set[str]]
 

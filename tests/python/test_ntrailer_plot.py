@@ -63,7 +63,11 @@ def test_the_bindings_run_a_chain(tmp_path: Path) -> None:
     from ttwr import ntrailer
     from ttwr._ttwr import TtwrError
 
-    assert ntrailer.builtin_names() == [f"ntrailer-{n}-lemniscate" for n in range(1, 6)]
+    assert ntrailer.builtin_names() == [f"ntrailer-{n}-lemniscate" for n in range(1, 6)] + [
+        "ntrailer-2-reverse-circle",
+        "ntrailer-3-reverse-circle",
+        "ntrailer-2-reverse-park",
+    ]
     log = tmp_path / "n3.mcap"
     summary = ntrailer.run("ntrailer-3-lemniscate", "sampled", log)
     assert summary["survived"] and summary["trailers"] == 3 and summary["mode"] == "sampled"

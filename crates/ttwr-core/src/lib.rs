@@ -28,6 +28,9 @@
 //!   encoders, docs/estimator.md).
 //! - Beyond one trailer: [`ntrailer`] (a tractor with N = 1…5 on-axle trailers: model,
 //!   flatness map, cascade law).
+//! - Planning (feature `alloc`, on with `std`): [`plan`](mod@plan) (a parking planner for 1–3
+//!   trailers in the flat-output space: smooth curvature primitives, hybrid A*, an analytic shot
+//!   to the bay, and an independent check of every plan, docs/planner.md).
 //!
 //! Conventions: q = (x, y, θ1, θ0) with (x, y) the trailer axle midpoint P1, u = (u1, u2) with
 //! u1 the speed of P1 and u2 = θ̇0, τ = (τ_right, τ_left). Everything is generic over the float
@@ -59,6 +62,9 @@
 //! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 
+#[cfg(feature = "alloc")]
+extern crate alloc;
+
 #[cfg(not(any(feature = "std", feature = "libm")))]
 compile_error!("ttwr-core needs float maths: enable feature `std` (default) or `libm`");
 
@@ -79,6 +85,8 @@ pub mod math;
 pub mod model;
 pub mod ntrailer;
 pub mod params;
+#[cfg(feature = "alloc")]
+pub mod plan;
 pub mod plant;
 pub mod reference;
 pub mod robust;

@@ -2,6 +2,7 @@
 
 use nalgebra::{ComplexField, Matrix4x2, RealField, SMatrix};
 
+pub mod care;
 mod sin_cos_f64;
 pub use sin_cos_f64::{MEDIUM_RANGE, sin_cos_f64};
 

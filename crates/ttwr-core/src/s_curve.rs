@@ -8,7 +8,7 @@ use crate::math::{Real, lit};
 
 /// Coefficients of the degree-9 smoothstep S(p) = 126p⁵ − 420p⁶ + 540p⁷ − 315p⁸ + 70p⁹: S(0) = 0,
 /// S(1) = 1, derivatives 1..=4 zero at both ends.
-const SMOOTHSTEP9: [f64; 10] = [0.0, 0.0, 0.0, 0.0, 0.0, 126.0, -420.0, 540.0, -315.0, 70.0];
+pub(crate) const SMOOTHSTEP9: [f64; 10] = [0.0, 0.0, 0.0, 0.0, 0.0, 126.0, -420.0, 540.0, -315.0, 70.0];
 
 /// S(p) and its derivatives 0..=4 in p, with S = 0 before p = 0 and S = 1 after p = 1.
 pub fn smoothstep9<T: Real>(p: T) -> [T; 5] {

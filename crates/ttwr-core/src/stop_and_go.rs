@@ -7,6 +7,10 @@
 //! are all finite (the gains scale with |u1r|, the feedforward with the reference's rates), so no
 //! division by u1r = 0 occurs: the dynamic controller brakes the vehicle to rest and holds it
 //! until the next segment starts.
+//!
+//! The timetable itself — the stops, their windows, the direction of each segment — is a
+//! [`StopSchedule`], which `robust`'s stop-and-go form
+//! ([`crate::robust::stop_and_go::RobustStopAndGo`]) shares.
 
 use nalgebra::Vector4;
 
@@ -31,17 +35,88 @@ pub struct Stop<T> {
     pub after: Direction,
 }
 
-/// FLDC / RAFLDC on a reference in segments joined at up to `N` stops (one by default: the
-/// forward-reverse manoeuvre). The stops live in a fixed array: no allocation.
-#[derive(Debug, Clone, Copy)]
-pub struct StopAndGo<T, F, const N: usize = 1> {
-    forward: Controller<T, F>,
-    reverse: Controller<T, F>,
+/// The timetable of a segmented reference: the direction of the first segment and up to `N`
+/// stops in time order, each a window at rest and the direction after it. The one
+/// implementation of the stop, window and direction logic, shared by FLDC / RAFLDC
+/// ([`StopAndGo`]) and `robust` ([`crate::robust::stop_and_go::RobustStopAndGo`]). The stops live
+/// in a fixed array: no allocation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StopSchedule<T, const N: usize = 1> {
     /// Direction of the segment before the first stop.
     initial: Direction,
     /// The stops in time order; entries from `count` on repeat the first and are unused.
     stops: [Stop<T>; N],
     count: usize,
+}
+
+impl<T: Real, const N: usize> StopSchedule<T, N> {
+    /// The first segment in `initial` direction, then `stops`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`]: `stops` empty or more than `N` (`"stops"`), a window that does
+    /// not run forward in time or starts before the previous one ends (`"stop_window"`).
+    pub fn new(initial: Direction, stops: &[Stop<T>]) -> Result<Self, Error> {
+        let Some(first) = stops.first() else {
+            return Err(Error::InvalidParameter { name: "stops" });
+        };
+        if stops.len() > N {
+            return Err(Error::InvalidParameter { name: "stops" });
+        }
+        let mut previous_end: Option<T> = None;
+        for s in stops {
+            let w = &s.window;
+            let ordered = previous_end.is_none_or(|end| w.start_s > end);
+            if !(w.start_s.is_finite() && w.end_s.is_finite() && w.start_s < w.end_s && ordered) {
+                return Err(Error::InvalidParameter { name: "stop_window" });
+            }
+            previous_end = Some(w.end_s);
+        }
+        let mut array = [*first; N];
+        array[..stops.len()].copy_from_slice(stops);
+        Ok(Self { initial, stops: array, count: stops.len() })
+    }
+
+    /// Direction of the segment before the first stop.
+    pub fn initial(&self) -> Direction {
+        self.initial
+    }
+
+    /// The stops, in time order.
+    pub fn stops(&self) -> &[Stop<T>] {
+        &self.stops[..self.count]
+    }
+
+    /// The direction of travel at `t_s`: `None` inside a stop window (at rest).
+    pub fn direction_at(&self, t_s: T) -> Option<Direction> {
+        let mut direction = self.initial;
+        for s in self.stops() {
+            if t_s < s.window.start_s {
+                return Some(direction);
+            }
+            if t_s <= s.window.end_s {
+                return None;
+            }
+            direction = s.after;
+        }
+        Some(direction)
+    }
+
+    /// The reference at rest at `t_s` inside a window: the pose of the first stop that has not
+    /// ended yet (of the first stop, if all have).
+    pub fn standstill(&self, t_s: T) -> Reference<T> {
+        let s = self.stops().iter().find(|s| t_s <= s.window.end_s).unwrap_or(&self.stops[0]);
+        let w = &s.window;
+        Reference::standstill(t_s, w.x_m, w.y_m, w.th1_rad, w.psi_rad)
+    }
+}
+
+/// FLDC / RAFLDC on a reference in segments joined at up to `N` stops (one by default: the
+/// forward-reverse manoeuvre), on a [`StopSchedule`].
+#[derive(Debug, Clone, Copy)]
+pub struct StopAndGo<T, F, const N: usize = 1> {
+    forward: Controller<T, F>,
+    reverse: Controller<T, F>,
+    schedule: StopSchedule<T, N>,
     period_s: T,
 }
 
@@ -69,67 +144,45 @@ impl<T: Real, F: FlatOutput<T> + Clone, const N: usize> StopAndGo<T, F, N> {
     /// next stop.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`]: `stops` empty or more than `N` (`"stops"`), a window that does
-    /// not run forward in time or starts before the previous one ends (`"stop_window"`), a
-    /// non-positive period (`"period_s"`).
+    /// [`Error::InvalidParameter`]: as [`StopSchedule::new`]; a non-positive period
+    /// (`"period_s"`).
     pub fn with_stops(
         controller: Controller<T, F>,
         initial: Direction,
         stops: &[Stop<T>],
         period_s: T,
     ) -> Result<Self, Error> {
-        let Some(first) = stops.first() else {
-            return Err(Error::InvalidParameter { name: "stops" });
-        };
-        if stops.len() > N {
-            return Err(Error::InvalidParameter { name: "stops" });
-        }
-        let mut previous_end: Option<T> = None;
-        for s in stops {
-            let w = &s.window;
-            let ordered = previous_end.is_none_or(|end| w.start_s > end);
-            if !(w.start_s.is_finite() && w.end_s.is_finite() && w.start_s < w.end_s && ordered) {
-                return Err(Error::InvalidParameter { name: "stop_window" });
-            }
-            previous_end = Some(w.end_s);
-        }
+        let schedule = StopSchedule::new(initial, stops)?;
         if !(period_s.is_finite() && period_s > T::zero()) {
             return Err(Error::InvalidParameter { name: "period_s" });
         }
-        let mut array = [*first; N];
-        array[..stops.len()].copy_from_slice(stops);
         let forward = controller.clone().with_direction(Direction::Forward);
         let reverse = controller.with_direction(Direction::Reverse);
-        Ok(Self { forward, reverse, initial, stops: array, count: stops.len(), period_s })
+        Ok(Self { forward, reverse, schedule, period_s })
     }
 }
 
 impl<T: Real, F: FlatOutput<T>> StopAndGo<T, F> {
     /// The stop window.
     pub fn window(&self) -> &StopWindow<T> {
-        &self.stops[0].window
+        &self.schedule.stops[0].window
     }
 }
 
 impl<T: Real, F: FlatOutput<T>, const N: usize> StopAndGo<T, F, N> {
     /// The stops, in time order.
     pub fn stops(&self) -> &[Stop<T>] {
-        &self.stops[..self.count]
+        self.schedule.stops()
+    }
+
+    /// The timetable of segments and stops.
+    pub fn schedule(&self) -> &StopSchedule<T, N> {
+        &self.schedule
     }
 
     /// The direction of travel at `t_s`: `None` inside a stop window (at rest).
     pub fn direction_at(&self, t_s: T) -> Option<Direction> {
-        let mut direction = self.initial;
-        for s in self.stops() {
-            if t_s < s.window.start_s {
-                return Some(direction);
-            }
-            if t_s <= s.window.end_s {
-                return None;
-            }
-            direction = s.after;
-        }
-        Some(direction)
+        self.schedule.direction_at(t_s)
     }
 
     /// The reference at `t_s`: the segment's, or the stop's pose at rest.
@@ -140,12 +193,7 @@ impl<T: Real, F: FlatOutput<T>, const N: usize> StopAndGo<T, F, N> {
         match self.direction_at(t_s) {
             Some(Direction::Forward) => self.forward.reference(t_s),
             Some(Direction::Reverse) => self.reverse.reference(t_s),
-            None => {
-                // Inside a window: the first stop that has not ended yet.
-                let s = self.stops().iter().find(|s| t_s <= s.window.end_s).unwrap_or(&self.stops[0]);
-                let w = &s.window;
-                Ok(Reference::standstill(t_s, w.x_m, w.y_m, w.th1_rad, w.psi_rad))
-            }
+            None => Ok(self.schedule.standstill(t_s)),
         }
     }
 

@@ -154,7 +154,7 @@ fn the_tractor_law_decreases_its_lyapunov_function() {
         let x = perturbed(&c, p);
         let out = c.update(t, &x.q, &x.nu).unwrap();
         let q_dot = c.model().s_nu(&ChainTrig::new(&x.q)) * out.nu_c;
-        let v = |dt: f64| c.update(t + dt, &(x.q + q_dot * dt), &out.nu_c).unwrap().lyapunov_m2;
+        let v = |dt: f64| c.update(t + dt, &(x.q + q_dot * dt), &out.nu_c).unwrap().lyapunov;
         let v_dot_fd = (v(h) - v(-h)) / (2.0 * h);
         let (ex, et) = (out.e[0], out.e[2]);
         let expected = -gains.k_x_per_s * ex * ex
@@ -228,7 +228,7 @@ proptest::proptest! {
         let fd = (nu_c(h) - nu_c(-h)) / (2.0 * h);
         proptest::prop_assert!((fd - out.dnu_c).norm() < 1e-5 * (1.0 + fd.norm()), "{} vs {}", fd, out.dnu_c);
         let q_dot_c = c.model().s_nu(&ChainTrig::new(&x.q)) * out.nu_c;
-        let v = |dt: f64| c.update(t + dt, &(x.q + q_dot_c * dt), &out.nu_c).unwrap().lyapunov_m2;
+        let v = |dt: f64| c.update(t + dt, &(x.q + q_dot_c * dt), &out.nu_c).unwrap().lyapunov;
         let v_dot = (v(h) - v(-h)) / (2.0 * h);
         let (ex, et) = (out.e[0], out.e[2]);
         let expected =

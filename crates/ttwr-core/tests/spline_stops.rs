@@ -232,3 +232,36 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_stop_at_the_last_waypoint_has_its_window() {
+    // The spline's last knot is its last piece's end, where the polynomial's velocity is zero
+    // only to round-off: the stop must still be found, with a window that ends with the spline.
+    let mut w = [Waypoint::at(0.0, 0.0); 5];
+    for (i, p) in w.iter_mut().enumerate() {
+        *p = Waypoint::at(0.3 * i as f64, 0.0);
+    }
+    w[0].heading_rad = Some(0.0);
+    w[4].stop = true;
+    let profile = SpeedProfile {
+        max_speed_mps: 0.05,
+        max_accel_mps2: 0.02,
+        max_curvature_1pm: 3.0,
+        min_speed_mps: 1e-3,
+    };
+    let mut scratch = [0.0; 10];
+    let s: ArraySpline<f64, 4> =
+        Spline::new(&w, None, &profile, [Piece::default(); 4], &mut scratch).unwrap();
+    let rest = Stop {
+        window: StopWindow { start_s: 0.0, end_s: 0.0, x_m: 0.0, y_m: 0.0, th1_rad: 0.0, psi_rad: 0.0 },
+        after: Direction::Forward,
+    };
+    let mut out = [rest; 2];
+    assert_eq!(s.stop_windows(HOLD_MPS, &cfg(), &mut out).unwrap(), 1);
+    let last = out[0].window;
+    assert_eq!(last.end_s, s.end_s());
+    let f = s.sample(last.start_s);
+    assert!(last.start_s < last.end_s && (f.x[1].hypot(f.y[1]) - HOLD_MPS).abs() < 1e-9);
+    assert!((last.x_m - 1.2).abs() < 1e-12 && last.y_m.abs() < 1e-12);
+    assert_eq!(out[0].after, Direction::Forward);
+}

@@ -9,6 +9,7 @@ mod convert;
 mod evaluate;
 mod flat_sample;
 mod ntrailer;
+mod plan;
 mod runs;
 mod scenarios;
 mod stepper;
@@ -40,6 +41,9 @@ fn _ttwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(flat_sample::sample_trajectory, m)?)?;
     m.add_function(wrap_pyfunction!(ntrailer::ntrailer_builtin_names, m)?)?;
     m.add_function(wrap_pyfunction!(ntrailer::run_ntrailer, m)?)?;
+    m.add_function(wrap_pyfunction!(plan::plan_builtin_names, m)?)?;
+    m.add_function(wrap_pyfunction!(plan::plan_spec, m)?)?;
+    m.add_function(wrap_pyfunction!(plan::run_plan, m)?)?;
     m.add_class::<PyStepper>()?;
     m.add_class::<PyStateEstimator>()?;
     Ok(())

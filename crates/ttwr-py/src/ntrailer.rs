@@ -6,7 +6,7 @@ use ttwr_sim::Mode;
 use ttwr_sim::log::LogCompression;
 use ttwr_sim::ntrailer::ChainMcapSink;
 use ttwr_sim::ntrailer::{NullChainSink, run_chain};
-use ttwr_sim::scenario::builtins;
+use ttwr_sim::scenario::{ChainLawKind, builtins};
 
 use crate::convert::err;
 
@@ -16,12 +16,24 @@ pub(crate) fn ntrailer_builtin_names() -> Vec<&'static str> {
     builtins::NTRAILER_NAMES.to_vec()
 }
 
-/// Runs a built-in N-trailer scenario (`mode`: continuous or sampled), writing its MCAP log to
-/// `mcap` when given; returns the summary as JSON.
+/// Runs a built-in N-trailer scenario (`mode`: continuous or sampled) with its own law or
+/// `controller` (`chain-cascade`, `chain-lq`), writing its MCAP log to `mcap` when given;
+/// returns the summary as JSON.
 #[pyfunction]
-#[pyo3(signature = (name, mode = "continuous", mcap = None))]
-pub(crate) fn run_ntrailer(py: Python<'_>, name: &str, mode: &str, mcap: Option<String>) -> PyResult<String> {
-    let scenario = builtins::ntrailer_builtin(name).map_err(err)?;
+#[pyo3(signature = (name, mode = "continuous", mcap = None, controller = None))]
+pub(crate) fn run_ntrailer(
+    py: Python<'_>,
+    name: &str,
+    mode: &str,
+    mcap: Option<String>,
+    controller: Option<&str>,
+) -> PyResult<String> {
+    let mut scenario = builtins::ntrailer_builtin(name).map_err(err)?;
+    if let Some(c) = controller {
+        scenario.controller = ChainLawKind::from_name(c).ok_or_else(|| {
+            err(format!("invalid controller `{c}`: an N-trailer scenario takes chain-cascade or chain-lq"))
+        })?;
+    }
     let mode: Mode = mode.parse().map_err(err)?;
     let summary = py
         .detach(|| match &mcap {

@@ -1,7 +1,10 @@
 //! Criterion benchmark of the N-trailer closed loop: a 10 s lemniscate run (10,000 RK4 steps,
 //! continuous control, no log) for N = 1…5. Before measuring it prints each run's median step
 //! cost over nine interleaved rounds and the N = 3 / N = 1 ratio (the goal: ≤ 2.5), and writes
-//! the costs to `target/criterion/ntrailer_step_cost_us.json` for the figure script.
+//! the costs to `target/criterion/ntrailer_step_cost_us.json` for the figure script. A second
+//! group times the two chain laws against each other on the same 10 s lemniscate (N = 2, 3,
+//! continuous and sampled at 33 ms): the LQ law solves a Riccati equation per reference instant,
+//! the cascade does not; it prints the median ratio of nine interleaved rounds.
 
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
@@ -10,6 +13,7 @@ use std::time::Instant;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use ttwr_sim::Mode;
 use ttwr_sim::ntrailer::{NullChainSink, run_chain};
+use ttwr_sim::scenario::ChainLawKind;
 use ttwr_sim::scenario::builtins::lemniscate_scenario;
 
 const DURATION_S: f64 = 10.0;
@@ -69,5 +73,43 @@ fn benches(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(ntrailer_benches, benches);
+/// Wall time [s] of one 10 s lemniscate run with `trailers` trailers under `law` in `mode`.
+fn run_s(trailers: usize, law: ChainLawKind, mode: Mode) -> f64 {
+    let mut s = lemniscate_scenario(trailers, DURATION_S);
+    s.controller = law;
+    let start = Instant::now();
+    let summary = run_chain(&s, mode, &mut NullChainSink).unwrap();
+    assert!(summary.survived);
+    start.elapsed().as_secs_f64()
+}
+
+fn laws(c: &mut Criterion) {
+    for trailers in [2, 3] {
+        for mode in [Mode::Continuous, Mode::Sampled] {
+            let mut ratios: Vec<f64> = (0..9)
+                .map(|_| {
+                    run_s(trailers, ChainLawKind::ChainLq, mode)
+                        / run_s(trailers, ChainLawKind::ChainCascade, mode)
+                })
+                .collect();
+            ratios.sort_by(f64::total_cmp);
+            eprintln!(
+                "chain-lq / chain-cascade, N = {trailers}, {mode}: {:.2} (median of 9 paired runs)",
+                ratios[4]
+            );
+        }
+    }
+    let mut group = c.benchmark_group("ntrailer_laws_10s");
+    group.sample_size(10);
+    for law in ChainLawKind::ALL {
+        let mut s = lemniscate_scenario(2, DURATION_S);
+        s.controller = law;
+        group.bench_with_input(BenchmarkId::new(law.name(), 2), &s, |b, s| {
+            b.iter(|| run_chain(s, Mode::Continuous, &mut NullChainSink).unwrap())
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(ntrailer_benches, benches, laws);
 criterion_main!(ntrailer_benches);

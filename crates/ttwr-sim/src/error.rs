@@ -46,6 +46,9 @@ pub enum SimError {
     /// The run's log or record would exceed a size limit (the message gives the estimate).
     #[error("{0}")]
     TooLarge(String),
+    /// The planner found no plan (`ttwr_core::plan::PlanError`, whose message names the cause).
+    #[error("no plan: {0}")]
+    Plan(String),
     /// A command-line option or argument is out of range.
     #[error("invalid {option}: {reason}")]
     InvalidArgument {

@@ -21,6 +21,7 @@
 //! | [`live`] | the live view: the log's messages served to Foxglove while the run goes on |
 //! | [`run`] | running scenarios to files: jobs in parallel, limits, locks, the shared references of a batch |
 //! | [`ntrailer`] | the N-trailer vehicle's runs and logs |
+//! | [`plan`] | parking plans: planned, checked, driven by the chain's LQ law, with their logs |
 //!
 //! Each room imports only the rooms above it in this table (tests/python/test_import_graph.py).
 //!
@@ -31,6 +32,7 @@ pub mod interrupt;
 pub mod live;
 pub mod log;
 pub mod ntrailer;
+pub mod plan;
 pub mod plant;
 pub mod record;
 pub mod run;

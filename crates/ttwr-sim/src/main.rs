@@ -51,7 +51,7 @@ enum Command {
         /// Built-in name or path to a TOML scenario.
         scenario: String,
         /// fldc, rafldc, rafldc-sat or robust (docs/robust.md); default robust. An N-trailer
-        /// scenario (ntrailer-*) has one controller, chain-cascade (docs/ntrailer.md).
+        /// scenario (ntrailer-*) takes chain-cascade (forward) or chain-lq (docs/ntrailer.md).
         #[arg(long)]
         controller: Option<String>,
         /// continuous or sampled.
@@ -94,11 +94,27 @@ enum Command {
     Scenarios,
     /// Lists the controllers: name, equations, what each assumes.
     Controllers,
-    /// Prints a built-in scenario as TOML, every field written out, to edit and run.
+    /// Prints a built-in scenario (or plan, plan-*) as TOML, every field written out, to edit
+    /// and run.
     Show {
         /// Built-in name.
         name: String,
     },
+    /// Plans a parking manoeuvre (a built-in plan-* or a TOML file with [plan]) and drives it:
+    /// DIR/plan.mcap (obstacles, path, footprints), DIR/run.mcap, DIR/summary.json
+    /// (docs/planner.md).
+    Plan {
+        /// Built-in plan name or path to a plan TOML file.
+        plan: String,
+        /// Output folder (default out/<plan name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// continuous or sampled (33 ms).
+        #[arg(long, default_value = "sampled")]
+        mode: String,
+    },
+    /// Lists the built-in plans.
+    Plans,
 }
 
 fn progress_bar(n: usize) -> ProgressBar {
@@ -268,17 +284,20 @@ fn run_chain(
     compression: &str,
     summary_path: Option<PathBuf>,
 ) -> Result<ExitCode> {
-    use ttwr_sim::ntrailer::{CHAIN_CONTROLLER, run_chain};
-    if let Some(c) = controller.filter(|c| *c != CHAIN_CONTROLLER) {
-        bail!(
-            "invalid --controller `{c}`: {scenario} is an N-trailer scenario, whose one controller is {CHAIN_CONTROLLER}"
-        );
+    use ttwr_sim::ntrailer::run_chain;
+    use ttwr_sim::scenario::ChainLawKind;
+    let mut s = builtins::ntrailer_builtin(scenario)?;
+    if let Some(c) = controller {
+        s.controller = ChainLawKind::from_name(c).ok_or_else(|| {
+            anyhow::anyhow!(
+                "invalid --controller `{c}`: {scenario} is an N-trailer scenario, whose controllers are chain-cascade and chain-lq"
+            )
+        })?;
     }
-    let s = builtins::ntrailer_builtin(scenario)?;
+    let law = s.controller.name();
     let mode: Mode = mode.parse()?;
     let compression: LogCompression = compression.parse()?;
-    let path = out
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}__{CHAIN_CONTROLLER}__{mode}.mcap", s.name)));
+    let path = out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}__{law}__{mode}.mcap", s.name)));
     let folder = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
     let _lock = FolderLock::acquire(folder)?;
     let mut sink = ttwr_sim::ntrailer::ChainMcapSink::create(&path, &s, compression)?;
@@ -294,6 +313,27 @@ fn run_chain(
     };
     say(&format!("{}\n", summary.line()))?;
     finish_run(&path, summary_path, &summary, summary.survived, summary.failure.as_deref())
+}
+
+/// `ttwr-sim plan`: plan, check, drive, and write the two logs and the summary.
+fn plan_run(plan: &str, out: Option<PathBuf>, mode: &str) -> Result<ExitCode> {
+    let file = builtins::resolve_plan(plan)?;
+    let mode: Mode = mode.parse()?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&file.plan.name));
+    std::fs::create_dir_all(&dir).with_context(|| format!("{}", dir.display()))?;
+    let _lock = FolderLock::acquire(&dir)?;
+    let summary = ttwr_sim::plan::plan_and_track(&file, mode, &dir)?;
+    say(&summary.lines())?;
+    say(&format!(
+        "plan: {}\nrun: {}\nsummary: {}\n",
+        dir.join("plan.mcap").display(),
+        dir.join("run.mcap").display(),
+        dir.join("summary.json").display()
+    ))?;
+    if !summary.survived {
+        bail!("the run stopped early: {}", summary.failure.unwrap_or_default());
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn recover(file: &std::path::Path, out: Option<PathBuf>) -> Result<()> {
@@ -406,9 +446,19 @@ fn main() -> ExitCode {
                 .iter()
                 .try_for_each(|c| say(&format!("{:<11} {}\n", c.name(), c.summary()))),
         ),
+        Command::Show { name } if name.starts_with("plan-") => done(
+            builtins::plan_builtin(&name).and_then(|p| p.to_toml()).map_err(Into::into).and_then(|t| say(&t)),
+        ),
         Command::Show { name } => {
             done(builtins::builtin(&name).and_then(|s| s.to_toml()).map_err(Into::into).and_then(|t| say(&t)))
         }
+        Command::Plan { plan, out, mode } => plan_run(&plan, out, &mode),
+        Command::Plans => done(builtins::PLAN_NAMES.iter().try_for_each(|name| {
+            let d = builtins::plan_builtin(name)
+                .map(|p| format!("{} trailer(s), {} obstacle(s)", p.plan.trailers, p.plan.obstacles.len()))
+                .unwrap_or_default();
+            say(&format!("{name:<26} {d}\n"))
+        })),
     };
     match result {
         Ok(code) => code,

@@ -146,3 +146,58 @@ fn the_cli_runs_a_chain_and_refuses_another_controller() {
     let listing = String::from_utf8_lossy(&out.stdout);
     assert!(builtins::NTRAILER_NAMES.iter().all(|n| listing.contains(n)));
 }
+
+/// The reversing goals (docs/ntrailer.md, "Reversing"): two and three trailers backing around a
+/// circle of R = 1.5 m (RMS lateral error of the last trailer over the last 10 s ≤ 10 mm and
+/// 20 mm, max |ψ| ≤ 0.7 rad) and two backing into a bay (≤ 2 cm and 2° from it), both modes,
+/// |τ| ≤ 1 N·m, with the LQ law.
+#[test]
+fn the_reversing_builtins_meet_the_goals() {
+    for (name, rms_limit_m) in [("ntrailer-2-reverse-circle", 0.010), ("ntrailer-3-reverse-circle", 0.020)] {
+        let s = builtins::ntrailer_builtin(name).unwrap();
+        for mode in [Mode::Continuous, Mode::Sampled] {
+            let summary = run_chain(&s, mode, &mut NullChainSink).unwrap();
+            println!("{}", summary.line());
+            assert!(summary.survived && summary.controller == "chain-lq", "{name} {mode}");
+            assert_eq!(summary.tail_s, 10.0);
+            assert!(
+                summary.rms_lateral_tail_m <= rms_limit_m,
+                "{name} {mode}: {}",
+                summary.rms_lateral_tail_m
+            );
+            assert!(summary.max_abs_hitch_rad <= 0.7 && summary.max_abs_tau_nm <= 1.0, "{name} {mode}");
+        }
+    }
+    let s = builtins::ntrailer_builtin("ntrailer-2-reverse-park").unwrap();
+    let [bay_x, bay_y, bay_heading] = builtins::REVERSE_PARK_BAY;
+    // The reference stops in the bay: the final error against it is the error against the bay.
+    let end = s.track.point(s.duration_s);
+    assert!((end.0 - bay_x).abs() < 1e-12 && (end.1 - bay_y).abs() < 1e-12, "{end:?}");
+    assert_eq!(bay_heading, 0.0);
+    for mode in [Mode::Continuous, Mode::Sampled] {
+        let summary = run_chain(&s, mode, &mut NullChainSink).unwrap();
+        println!("{}", summary.line());
+        assert!(summary.survived, "{mode}");
+        assert!(
+            summary.final_position_error_m <= 0.02
+                && summary.final_heading_error_rad.abs() <= 2f64.to_radians(),
+            "{mode}: {} m, {} rad",
+            summary.final_position_error_m,
+            summary.final_heading_error_rad
+        );
+    }
+}
+
+#[test]
+fn a_reversing_chain_refuses_the_forward_cascade() {
+    let mut s = builtins::ntrailer_builtin("ntrailer-2-reverse-circle").unwrap();
+    s.controller = ttwr_sim::scenario::ChainLawKind::ChainCascade;
+    let err = run_chain(&s, Mode::Continuous, &mut NullChainSink).unwrap_err();
+    assert!(matches!(err, SimError::InvalidScenario { .. }), "{err}");
+    assert!(err.to_string().contains("chain-lq"), "{err}");
+    // The LQ law also tracks forward.
+    let mut s = lemniscate_scenario(2, 20.0);
+    s.controller = ttwr_sim::scenario::ChainLawKind::ChainLq;
+    let summary = run_chain(&s, Mode::Sampled, &mut NullChainSink).unwrap();
+    assert!(summary.survived && summary.rms_lateral_last_half_m < 1e-3, "{}", summary.line());
+}

@@ -159,8 +159,9 @@ fn forward_reverse_stops_at_the_cusp_and_backs_out_on_track() {
             assert!(rms <= 5e-3 && end_gap <= 0.01 && psi < limit);
         }
     }
-    // The robust controller does not run it, and says so.
-    let e = Simulation::new(&scenario, ControllerChoice::Robust, Mode::Continuous).unwrap_err();
+    // `robust` runs it too (tests/robust_stops.rs); the stepper does not, and says so.
+    Simulation::new(&scenario, ControllerChoice::Robust, Mode::Continuous).unwrap();
+    let e = ttwr_sim::sim::Stepper::new(&scenario, ControllerChoice::Robust).unwrap_err();
     assert!(e.to_string().contains("trajectory"), "{e}");
 }
 

@@ -84,10 +84,10 @@ fn runs_through_both_stops_at_rest_and_tracks_the_last_segment() {
 }
 
 #[test]
-fn robust_and_the_stepper_refuse_a_spline_with_stops_naming_the_field() {
+fn the_stepper_refuses_a_spline_with_stops_naming_the_field_and_robust_runs_it() {
     let s = scenario();
-    let e = Simulation::new(&s, ControllerChoice::Robust, Mode::Sampled).unwrap_err();
-    assert!(e.to_string().contains("trajectory.stops"), "{e}");
+    // `robust` drives it (tests/robust_stops.rs).
+    Simulation::new(&s, ControllerChoice::Robust, Mode::Sampled).unwrap();
     let e = ttwr_sim::sim::Stepper::new(&s, ControllerChoice::Fldc).unwrap_err();
     assert!(e.to_string().contains("trajectory.stops"), "{e}");
 }

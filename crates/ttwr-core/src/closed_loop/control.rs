@@ -159,6 +159,31 @@ impl<T: Real, F: FlatOutput<T>> SampledControl<T> for SampledController<T, F> {
     }
 }
 
+/// One `robust` update (plain or stop-and-go) from a measurement: ν measured, or from u with
+/// the nominal `model`; on the estimator's δ̂ and d̂0 (`step_estimated`) when the measurement
+/// has them, else on the controller's own observer (`step`); the output in the log's vocabulary.
+///
+/// # Errors
+/// The conversion's and the step's.
+#[inline]
+pub(crate) fn robust_update<T: Real, S>(
+    model: &crate::model::Model<T>,
+    m: &Measurement<T>,
+    state: &mut S,
+    step: impl FnOnce(&mut S, &Vector2<T>) -> Result<RobustOutput<T>, Error>,
+    step_estimated: impl FnOnce(&mut S, &Vector2<T>, &Torque<T>, T) -> Result<RobustOutput<T>, Error>,
+) -> Result<ControlOutput<T>, Error> {
+    let nu = match m.nu {
+        Some(nu) => nu,
+        None => nu_from_u(model, &m.q, &m.u)?,
+    };
+    match (&m.disturbance_nm, m.hitch_offset_m) {
+        (Some(d), Some(d0)) => step_estimated(state, &nu, d, d0),
+        _ => step(state, &nu),
+    }
+    .map(|out| out.to_control_output())
+}
+
 /// The `robust` controller: it measures ν (from u with its nominal model when ν is not
 /// measured); its output in the log's vocabulary ([`RobustOutput::to_control_output`]).
 impl<T: Real, F: FlatOutput<T>> SampledControl<T> for RobustController<T, F> {
@@ -178,15 +203,13 @@ impl<T: Real, F: FlatOutput<T>> SampledControl<T> for RobustController<T, F> {
         m: &Measurement<T>,
         state: &mut RobustState<T>,
     ) -> Result<ControlOutput<T>, Error> {
-        let nu = match m.nu {
-            Some(nu) => nu,
-            None => nu_from_u(self.model(), &m.q, &m.u)?,
-        };
-        match (&m.disturbance_nm, m.hitch_offset_m) {
-            (Some(d), Some(d0)) => self.step_estimated(state, t_s, &m.q, &nu, d, d0),
-            _ => self.step(state, t_s, &m.q, &nu),
-        }
-        .map(|out| out.to_control_output())
+        robust_update(
+            self.model(),
+            m,
+            state,
+            |state, nu| self.step(state, t_s, &m.q, nu),
+            |state, nu, d, d0| self.step_estimated(state, t_s, &m.q, nu, d, d0),
+        )
     }
 
     fn estimates(_state: &RobustState<T>) -> Vector4<T> {

@@ -17,6 +17,7 @@ mod sampled;
 mod sensing;
 
 pub use continuous::{LoopState, run_continuous};
+pub(crate) use control::robust_update;
 pub use control::{ContinuousControl, Measurement, SampledControl};
 pub use failure::{FailureCause, FailureStage, RunFailure};
 pub use record::{EstimateRecord, IgnoreRecords, LoopObserver, LoopRecord, SampleRecord};

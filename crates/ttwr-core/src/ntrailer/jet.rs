@@ -126,4 +126,63 @@ impl<T: Real> Jet<T> {
         }
         Self { coef, len: self.len }
     }
+
+    /// (sin f, cos f), from the Taylor recursion of s' = f'·c, c' = −f'·s on the coefficients:
+    /// k·s_k = Σ_{j=1..k} j·f_j·c_{k−j} and k·c_k = −Σ_{j=1..k} j·f_j·s_{k−j} (one sine–cosine of
+    /// the value, then products only; the planner's paths need the jets of cos θ(s), sin θ(s)).
+    pub fn sin_cos(&self) -> (Self, Self) {
+        let mut sin = [T::zero(); JET_LEN];
+        let mut cos = [T::zero(); JET_LEN];
+        if self.len == 0 {
+            return (Self { coef: sin, len: 0 }, Self { coef: cos, len: 0 });
+        }
+        let (s0, c0) = self.coef[0].sin_cos_fast();
+        sin[0] = s0;
+        cos[0] = c0;
+        for k in 1..self.len {
+            let mut acc_s = T::zero();
+            let mut acc_c = T::zero();
+            for j in 1..=k {
+                let jf = self.coef[j] * lit::<T>(j as f64);
+                acc_s += jf * cos[k - j];
+                acc_c -= jf * sin[k - j];
+            }
+            let inv_k = T::one() / lit::<T>(k as f64);
+            sin[k] = acc_s * inv_k;
+            cos[k] = acc_c * inv_k;
+        }
+        (Self { coef: sin, len: self.len }, Self { coef: cos, len: self.len })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// sin and cos of f(t) = a + b·t + c·t² at t = 0.3 against their closed-form derivatives:
+    /// with g = b + 2c·t, (sin f)' = g·cos f, (sin f)'' = 2c·cos f − g²·sin f,
+    /// (sin f)''' = −6c·g·sin f − g³·cos f, (cos f)''' = −6c·g·cos f + g³·sin f.
+    #[test]
+    fn sin_cos_matches_closed_forms() {
+        let (a, b, c, t) = (0.4_f64, -1.3, 0.7, 0.3);
+        let f = a + b * t + c * t * t;
+        let g = b + 2.0 * c * t;
+        let jet = Jet::from_derivatives(&[f, g, 2.0 * c, 0.0, 0.0, 0.0]);
+        let (s, co) = jet.sin_cos();
+        let (sf, cf) = (f.sin(), f.cos());
+        let sin_d = [sf, g * cf, 2.0 * c * cf - g * g * sf, -6.0 * c * g * sf - g * g * g * cf];
+        let cos_d = [cf, -g * sf, -2.0 * c * sf - g * g * cf, -6.0 * c * g * cf + g * g * g * sf];
+        for k in 0..4 {
+            assert!((s.derivative(k) - sin_d[k]).abs() < 1e-12, "sin derivative {k}");
+            assert!((co.derivative(k) - cos_d[k]).abs() < 1e-12, "cos derivative {k}");
+        }
+        // A linear angle f + ω·t: the k-th derivative is ω^k·sin(f + kπ/2).
+        let omega = 2.5_f64;
+        let (s, co) = Jet::from_derivatives(&[f, omega, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).sin_cos();
+        for k in 0..JET_LEN {
+            let phase = f + k as f64 * core::f64::consts::FRAC_PI_2;
+            assert!((s.derivative(k) - omega.powi(k as i32) * phase.sin()).abs() < 1e-9, "sin {k}");
+            assert!((co.derivative(k) - omega.powi(k as i32) * phase.cos()).abs() < 1e-9, "cos {k}");
+        }
+    }
 }

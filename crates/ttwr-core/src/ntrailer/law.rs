@@ -114,8 +114,10 @@ pub struct ChainControlOutput<T, const D: usize> {
     pub eps: Vector2<T>,
     /// τ [N·m] before any actuator saturation.
     pub tau: Torque<T>,
-    /// V = (e_x² + e_y²)/2 + (1 − cos e_θ)/k_y, the tractor law's Lyapunov function \[m²\].
-    pub lyapunov_m2: T,
+    /// The law's Lyapunov function: for the cascade V = (e_x² + e_y²)/2 + (1 − cos e_θ)/k_y
+    /// \[m²\], the tractor law's; for the LQ law ([`super::lq_law`]) V = zᵀXz, the LQ cost to go
+    /// in arc length (dimensionless).
+    pub lyapunov: T,
 }
 
 /// The cascade controller of a chain on the flat output `F` (the last trailer's axle midpoint).
@@ -185,25 +187,10 @@ impl<T: Real, const N: usize, const D: usize, F: FlatJet<T>> ChainController<T, 
         t: &ChainTrig<T, D>,
         nu: &Vector2<T>,
     ) -> Result<ChainControlOutput<T, D>, Error> {
-        if !q.iter().chain(nu.iter()).all(|v| v.is_finite()) {
-            return Err(Error::NonFinite { what: "chain state (q, nu)" });
-        }
-        for k in 2..D - 1 {
-            if t.sp[k].atan2(t.cp[k]).abs() > self.config.max_abs_hitch_rad {
-                return Err(Error::HitchAngleLimit);
-            }
-        }
+        check_state(q, t, nu, self.config.max_abs_hitch_rad)?;
         let TractorGains { k_x_per_s: kx, k_y_per_m2: ky, k_theta_per_m: kth } = self.config.gains;
-        let [x0, y0, _] = self.model.tractor_pose(q, t);
-        let (s0, c0) = (t.s[D - 1], t.c[D - 1]);
-        let (sr, cr) = r.sin_cos_th0r;
-        let (dx, dy) = (r.p0[0] - x0, r.p0[1] - y0);
-        let ex = c0 * dx + s0 * dy;
-        let ey = -s0 * dx + c0 * dy;
-        // sin, cos of e_θ = θ0r − θ0 by the difference formulas: no further trigonometry.
-        let se = sr * c0 - cr * s0;
-        let ce = cr * c0 + sr * s0;
-        let e_theta = se.atan2(ce);
+        let TractorError { e, sin_e_theta: se, cos_e_theta: ce } = tractor_error(&self.model, r, q, t);
+        let (ex, ey) = (e[0], e[1]);
         let (v0, omega0) = (nu[0], nu[1]);
         let (vr, omega_r) = (r.v0r, r.omega0r);
         let v_c = vr * ce + kx * ex;
@@ -217,24 +204,94 @@ impl<T: Real, const N: usize, const D: usize, F: FlatJet<T>> ChainController<T, 
             r.domega0r + r.dv0r * (ky * ey + kth * se) + vr * (ky * ey_dot + kth * ce * e_theta_dot);
         let nu_c = Vector2::new(v_c, omega_c);
         let dnu_c = Vector2::new(v_c_dot, omega_c_dot);
-        let eps = nu_c - nu;
-        let k = Vector2::new(self.config.k_dynamic[0], self.config.k_dynamic[1]);
-        let reduced = ChainReducedNu::new(&self.model, t, nu);
-        let tau = reduced.torque(nu, &(dnu_c + k.component_mul(&eps)))?;
-        if !tau.iter().all(|v| v.is_finite()) {
-            return Err(Error::NonFinite { what: "chain torque command" });
-        }
-        let (sn, cn) = r.q[2].sin_cos_fast();
-        let lateral_error_m = -sn * (q[0] - r.q[0]) + cn * (q[1] - r.q[1]);
+        let (eps, tau) = computed_torque(&self.model, t, nu, &nu_c, &dnu_c, &self.config.k_dynamic)?;
         Ok(ChainControlOutput {
             reference: *r,
-            e: Vector3::new(ex, ey, wrap_angle(e_theta)),
-            lateral_error_m,
+            e,
+            lateral_error_m: lateral_error(q, r),
             nu_c,
             dnu_c,
             eps,
             tau,
-            lyapunov_m2: (ex * ex + ey * ey) * lit(0.5) + (T::one() - ce) / ky,
+            lyapunov: (ex * ex + ey * ey) * lit(0.5) + (T::one() - ce) / ky,
         })
     }
+}
+
+/// The tractor's error (e_x, e_y, e_θ) in its own frame against the reference pose (P0r, θ0r),
+/// with sin e_θ and cos e_θ (by the difference formulas: no further trigonometry).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct TractorError<T> {
+    pub(super) e: Vector3<T>,
+    pub(super) sin_e_theta: T,
+    pub(super) cos_e_theta: T,
+}
+
+pub(super) fn tractor_error<T: Real, const N: usize, const D: usize>(
+    model: &NTrailerModel<T, N, D>,
+    r: &ChainReference<T, D>,
+    q: &SVector<T, D>,
+    t: &ChainTrig<T, D>,
+) -> TractorError<T> {
+    let [x0, y0, _] = model.tractor_pose(q, t);
+    let (s0, c0) = (t.s[D - 1], t.c[D - 1]);
+    let (sr, cr) = r.sin_cos_th0r;
+    let (dx, dy) = (r.p0[0] - x0, r.p0[1] - y0);
+    let se = sr * c0 - cr * s0;
+    let ce = cr * c0 + sr * s0;
+    TractorError {
+        e: Vector3::new(c0 * dx + s0 * dy, -s0 * dx + c0 * dy, wrap_angle(se.atan2(ce))),
+        sin_e_theta: se,
+        cos_e_theta: ce,
+    }
+}
+
+/// The last trailer's lateral error in its reference frame \[m\].
+pub(super) fn lateral_error<T: Real, const D: usize>(q: &SVector<T, D>, r: &ChainReference<T, D>) -> T {
+    let (sn, cn) = r.q[2].sin_cos_fast();
+    -sn * (q[0] - r.q[0]) + cn * (q[1] - r.q[1])
+}
+
+/// Computed torque on the reduced dynamics in ν, FLDC's structure (52):
+/// τ = B̄⁻¹(M̄1·(ν̇_c + K·ε) + M̄2·ν + C̄) with ε = ν_c − ν; returns (ε, τ).
+///
+/// # Errors
+/// [`Error::Singular`] for a singular B̄, [`Error::NonFinite`] for a non-finite torque.
+pub(super) fn computed_torque<T: Real, const N: usize, const D: usize>(
+    model: &NTrailerModel<T, N, D>,
+    t: &ChainTrig<T, D>,
+    nu: &Vector2<T>,
+    nu_c: &Vector2<T>,
+    dnu_c: &Vector2<T>,
+    k_dynamic: &[T; 2],
+) -> Result<(Vector2<T>, Torque<T>), Error> {
+    let eps = nu_c - nu;
+    let k = Vector2::new(k_dynamic[0], k_dynamic[1]);
+    let reduced = ChainReducedNu::new(model, t, nu);
+    let tau = reduced.torque(nu, &(dnu_c + k.component_mul(&eps)))?;
+    if !tau.iter().all(|v| v.is_finite()) {
+        return Err(Error::NonFinite { what: "chain torque command" });
+    }
+    Ok((eps, tau))
+}
+
+/// Refuses a non-finite state and a hitch angle beyond `max_abs_hitch_rad` at any hitch.
+///
+/// # Errors
+/// [`Error::NonFinite`], [`Error::HitchAngleLimit`].
+pub(super) fn check_state<T: Real, const D: usize>(
+    q: &SVector<T, D>,
+    t: &ChainTrig<T, D>,
+    nu: &Vector2<T>,
+    max_abs_hitch_rad: T,
+) -> Result<(), Error> {
+    if !q.iter().chain(nu.iter()).all(|v| v.is_finite()) {
+        return Err(Error::NonFinite { what: "chain state (q, nu)" });
+    }
+    for k in 2..D - 1 {
+        if t.sp[k].atan2(t.cp[k]).abs() > max_abs_hitch_rad {
+            return Err(Error::HitchAngleLimit);
+        }
+    }
+    Ok(())
 }

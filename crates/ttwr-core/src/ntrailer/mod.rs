@@ -20,8 +20,14 @@ pub mod flat;
 pub mod jet;
 pub mod kinematics;
 pub mod law;
+pub mod lq_error;
+pub mod lq_law;
 pub mod model;
+pub mod s_curve_jet;
+pub mod segments;
 pub mod simulate;
+pub mod source;
+pub mod timed_path;
 
 pub use chain::{Chain1, Chain2, Chain3, Chain4, Chain5};
 pub use model::{NTrailerModel, NTrailerParams, TractorBody, TrailerBody};

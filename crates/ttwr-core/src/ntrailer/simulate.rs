@@ -1,5 +1,5 @@
 //! The chain's closed loop: the true chain integrated in tractor velocities with the one RK4 of
-//! [`crate::integrate`], the cascade controller evaluated at every stage (continuous) or once per
+//! [`crate::integrate`], a chain law evaluated at every stage (continuous) or once per
 //! sample period with its torque held (sampled), an optional symmetric torque saturation.
 //! No allocation: every step is reported to a callback.
 
@@ -8,10 +8,10 @@ use core::ops::{Add, Mul};
 use nalgebra::{SVector, Vector2};
 
 use super::dynamics::ChainReducedNu;
-use super::flat::{ChainReference, FlatJet};
 use super::kinematics::ChainTrig;
-use super::law::{ChainControlOutput, ChainController};
+use super::law::ChainControlOutput;
 use super::model::NTrailerModel;
+use super::source::ChainLaw;
 use crate::Torque;
 use crate::closed_loop::Timing;
 use crate::error::Error;
@@ -90,20 +90,22 @@ pub struct ChainRunEnd<T> {
     pub steps_done: u64,
 }
 
-/// A chain closed loop: plant, controller, mode, saturation.
+/// A chain closed loop: plant, controller (any [`ChainLaw`]: the cascade
+/// [`super::law::ChainController`] or the LQ law [`super::lq_law::ChainLqController`]), mode,
+/// saturation.
 #[derive(Debug, Clone, Copy)]
-pub struct ChainLoop<'a, T, const N: usize, const D: usize, F> {
+pub struct ChainLoop<'a, T, const N: usize, const D: usize, C> {
     /// The true chain.
     pub plant: &'a NTrailerModel<T, N, D>,
     /// The controller (with its own nominal model).
-    pub controller: &'a ChainController<T, N, D, F>,
+    pub controller: &'a C,
     /// Continuous or sampled.
     pub mode: ChainMode<T>,
     /// |τ_i| ≤ this [N·m] where set.
     pub tau_max_nm: Option<T>,
 }
 
-impl<T: Real, const N: usize, const D: usize, F: FlatJet<T>> ChainLoop<'_, T, N, D, F> {
+impl<T: Real, const N: usize, const D: usize, C: ChainLaw<T, D>> ChainLoop<'_, T, N, D, C> {
     fn saturate(&self, tau: Torque<T>) -> Torque<T> {
         match self.tau_max_nm {
             Some(m) => tau.map(|v| v.clamp(-m, m)),
@@ -137,7 +139,7 @@ impl<T: Real, const N: usize, const D: usize, F: FlatJet<T>> ChainLoop<'_, T, N,
         let mut held: Option<ChainControlOutput<T, D>> = None;
         // The reference at a step's end is the next step's start (the same time, t_{k+1}):
         // evaluated once.
-        let mut start_reference: Option<ChainReference<T, D>> = None;
+        let mut start_reference: Option<C::Reference> = None;
         for k in 0..=timing.steps {
             let start_s = timing.time_s(k);
             let times = StepTimes { start_s, mid_s: start_s + h * lit(0.5), end_s: timing.time_s(k + 1) };
@@ -146,9 +148,9 @@ impl<T: Real, const N: usize, const D: usize, F: FlatJet<T>> ChainLoop<'_, T, N,
                 (ChainMode::Sampled { .. }, Some(c)) if k % steps_per_sample != 0 => Ok(c),
                 _ => match start_reference.take() {
                     Some(r) => Ok(r),
-                    None => self.controller.reference(start_s),
+                    None => self.controller.law_reference(start_s),
                 }
-                .and_then(|r| self.controller.update_with(&r, &x.q, &trig, &x.nu)),
+                .and_then(|r| self.controller.law_update(&r, &x.q, &trig, &x.nu)),
             };
             let control = match control {
                 Ok(c) => c,
@@ -169,15 +171,15 @@ impl<T: Real, const N: usize, const D: usize, F: FlatJet<T>> ChainLoop<'_, T, N,
                     chain_rate(self.plant, s, &ChainTrig::new(&s.q), &tau)
                 }),
                 ChainMode::Continuous => {
-                    let mid = self.controller.reference(times.mid_s);
-                    let end = self.controller.reference(times.end_s);
+                    let mid = self.controller.law_reference(times.mid_s);
+                    let end = self.controller.law_reference(times.end_s);
                     match (mid, end) {
                         (Ok(mid), Ok(end)) => {
                             start_reference = Some(end);
                             rk4_step(&x, &k1, h, &times, |ts, s: &ChainState<T, D>| {
                                 let r = if ts == times.end_s { &end } else { &mid };
                                 let trig = ChainTrig::new(&s.q);
-                                let c = self.controller.update_with(r, &s.q, &trig, &s.nu)?;
+                                let c = self.controller.law_update(r, &s.q, &trig, &s.nu)?;
                                 chain_rate(self.plant, s, &trig, &self.saturate(c.tau))
                             })
                         }

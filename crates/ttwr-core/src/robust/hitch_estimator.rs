@@ -89,6 +89,15 @@ impl<T: Real> HitchEstimator<T> {
         faded_offset_m(self.estimate_m)
     }
 
+    /// Pauses the estimate at rest (inside a stop window): the running window is dropped and the
+    /// next [`HitchEstimator::update`] opens a new one, so that a dwell neither enters the
+    /// integrals nor forgets (through λ) what was learnt before it; d̂0 and its information are
+    /// kept.
+    pub fn pause(&mut self) {
+        self.last = None;
+        self.window = None;
+    }
+
     /// Processes the sample at `t_s` with the measured θ1, sin ψ, cos ψ and ν.
     pub fn update(&mut self, t_s: T, theta1_rad: T, sin_psi: T, cos_psi: T, nu: &Vector2<T>) {
         let now = Last { t_s, theta1_rad, drive: nu[0] * sin_psi, regressor: nu[1] * cos_psi };

@@ -20,7 +20,8 @@
 //! The controller is a sampled-data controller by construction: [`RobustController::step`] is
 //! called once per sample with the measured configuration q and tractor velocities ν (wheel
 //! encoders give ν directly), and its state ([`RobustState`]) is kept apart from its
-//! configuration.
+//! configuration. On a reference with stops and cusps it runs as
+//! [`stop_and_go::RobustStopAndGo`] (docs/robust.md, §9).
 
 pub mod allocation;
 mod config;
@@ -29,6 +30,7 @@ pub mod inertia_adapter;
 pub mod observer;
 pub mod observer_design;
 pub mod offaxle;
+pub mod stop_and_go;
 pub mod supervisor;
 
 use nalgebra::{Matrix2, Vector2};
@@ -146,6 +148,25 @@ pub struct RobustOutput<T> {
     pub disturbance_measured_nm: Option<Torque<T>>,
 }
 
+/// The hitch offset `robust` uses from an estimator's d̂0 (docs/estimator.md, §6): clamped to
+/// ±d1/2 and faded in ([`hitch_estimator::faded_offset_m`]), after checking that δ̂ and d̂0 are
+/// finite.
+///
+/// # Errors
+/// [`Error::NonFinite`] for a non-finite δ̂ or d̂0.
+#[inline]
+pub(crate) fn estimated_offset_m<T: Real>(
+    d1_m: T,
+    disturbance_nm: &Torque<T>,
+    hitch_offset_m: T,
+) -> Result<T, Error> {
+    if !(hitch_offset_m.is_finite() && all_finite(disturbance_nm.iter().copied())) {
+        return Err(Error::NonFinite { what: "disturbance or hitch offset estimate" });
+    }
+    let half_d1 = d1_m * lit(0.5);
+    Ok(hitch_estimator::faded_offset_m(hitch_offset_m.clamp(-half_d1, half_d1)))
+}
+
 /// The robust controller on a flat-output reference `F` (configuration only; the state is a
 /// [`RobustState`]).
 #[derive(Debug, Clone, Copy)]
@@ -256,11 +277,7 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         disturbance_nm: &Torque<T>,
         hitch_offset_m: T,
     ) -> Result<RobustOutput<T>, Error> {
-        if !(hitch_offset_m.is_finite() && all_finite(disturbance_nm.iter().copied())) {
-            return Err(Error::NonFinite { what: "disturbance or hitch offset estimate" });
-        }
-        let half_d1 = self.config.params.d1_m * lit(0.5);
-        let d0 = hitch_estimator::faded_offset_m(hitch_offset_m.clamp(-half_d1, half_d1));
+        let d0 = estimated_offset_m(self.config.params.d1_m, disturbance_nm, hitch_offset_m)?;
         self.step_with(state, t_s, q, nu, Some((disturbance_nm, d0)))
     }
 
@@ -274,6 +291,24 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         nu: &Vector2<T>,
         estimated: Option<(&Torque<T>, T)>,
     ) -> Result<RobustOutput<T>, Error> {
+        self.step_on::<false, _>(state, t_s, q, nu, estimated, |t| self.reference(t))
+    }
+
+    /// One update on the reference `reference_at` (this controller's own, or a stop-and-go
+    /// reference in segments, [`stop_and_go::RobustStopAndGo`]); `AT_REST` says whether the
+    /// reference holds a stop's pose inside a stop window (docs/robust.md, §9). A const
+    /// parameter, so that the update of a reference without stops compiles without the at-rest
+    /// branches (the firmware's instruction count).
+    #[inline]
+    pub(crate) fn step_on<const AT_REST: bool, R: Fn(T) -> Result<Reference<T>, Error>>(
+        &self,
+        state: &mut RobustState<T>,
+        t_s: T,
+        q: &Configuration<T>,
+        nu: &Vector2<T>,
+        estimated: Option<(&Torque<T>, T)>,
+        reference_at: R,
+    ) -> Result<RobustOutput<T>, Error> {
         let disturbance_nm = estimated.map(|(d, _)| d);
         if !all_finite(q.iter().copied()) {
             return Err(Error::NonFinite { what: "configuration q" });
@@ -281,7 +316,8 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         if !(t_s.is_finite() && all_finite(nu.iter().copied())) {
             return Err(Error::NonFinite { what: "time or tractor velocities nu" });
         }
-        let reference = self.reference(t_s)?;
+        let at_rest = AT_REST;
+        let reference = reference_at(t_s)?;
         let mut next = state.core;
         let adapting = disturbance_nm.is_none() && self.config.settings.inertia_adaptation_s > T::zero();
         let correction = match disturbance_nm {
@@ -292,23 +328,35 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         let trig = Trig::new(q);
         let e = tracking_error(&reference, q);
         let psi = wrap_angle(q[3] - q[2]);
-        let mut mode = self.config.settings.supervisor.next_mode(state.core.mode, e[2], psi);
+        // At rest the vehicle does not move, so the supervisor's decision is the one it had when
+        // the window began: the mode is carried through the window unchanged.
+        let mut mode = if at_rest {
+            state.core.mode
+        } else {
+            self.config.settings.supervisor.next_mode(state.core.mode, e[2], psi)
+        };
         let d0 = if let Some((_, d0)) = estimated {
             d0
         } else if self.config.settings.estimate_hitch_offset {
-            next.hitch.update(t_s, q[2], trig.sp, trig.cp, nu);
+            if at_rest {
+                // Nothing to learn at rest (ν = 0): no forgetting of what was learnt.
+                next.hitch.pause();
+            } else {
+                next.hitch.update(t_s, q[2], trig.sp, trig.cp, nu);
+            }
             next.hitch.offset_in_use_m()
         } else {
             self.config.settings.hitch_offset_m
         };
         let j = u_from_nu_matrix_with_offset(&trig, d0);
         let u = j * nu;
-        let (skew, skew_rate) = if d0 == T::zero() {
+        let (skew, skew_rate) = if d0 == T::zero() || at_rest {
             (T::zero(), T::zero())
         } else {
-            offaxle::skew_by_stable_inversion(|t| self.reference(t), &reference, d0, lit(4.0), 20)?
+            offaxle::skew_by_stable_inversion(&reference_at, &reference, d0, lit(4.0), 20)?
         };
         let tracking = match mode {
+            _ if at_rest => self.law.evaluate_trig(&reference, q, &trig, &u).ok(),
             SupervisorMode::Tracking if d0 == T::zero() => {
                 self.law.evaluate_trig(&reference, q, &trig, &u).ok()
             }
@@ -327,6 +375,18 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
             Some(k) => {
                 let (nu_c, nu_c_dot) = self.nu_command(&trig, nu, &k, d0)?;
                 (k, nu_c, nu_c_dot)
+            }
+            None if at_rest => {
+                // Outside the law's domain at rest: brake and hold all the same.
+                let kinematic = KinematicOutput {
+                    e,
+                    z: nalgebra::Vector4::zeros(),
+                    w: Vector2::zeros(),
+                    u_c: Vector2::zeros(),
+                    du_c: Vector2::zeros(),
+                    v1: T::zero(),
+                };
+                (kinematic, Vector2::zeros(), Vector2::zeros())
             }
             None => {
                 mode = SupervisorMode::Recovering;

@@ -25,14 +25,22 @@ impl<T: Real, S: AsRef<[Piece<T>]>> Spline<T, S> {
     }
 
     /// The knots where the spline stops: its velocity there is exactly zero (the knot jet of a
-    /// declared stop; any other knot moves at no less than the minimum speed).
+    /// declared stop; any other knot moves at no less than the minimum speed), at the last knot
+    /// below 1e-9 m/s.
     fn is_stop_knot(&self, i: usize) -> bool {
         let pieces = self.pieces();
-        let (x, y) = match i {
-            _ if i < self.count => pieces[i].eval(pieces[i].t0_s),
-            _ => pieces[self.count - 1].eval(self.end_s()),
-        };
-        x[1] == T::zero() && y[1] == T::zero()
+        match i {
+            _ if i < self.count => {
+                let (x, y) = pieces[i].eval(pieces[i].t0_s);
+                x[1] == T::zero() && y[1] == T::zero()
+            }
+            // The last knot is the last piece's end, where its polynomial's velocity is zero only
+            // to round-off: a stop there is below a nanometre per second.
+            _ => {
+                let (x, y) = pieces[self.count - 1].eval(self.end_s());
+                x[1].hypot(y[1]) <= lit(1e-9)
+            }
+        }
     }
 
     /// From the stop at `t_stop_s`, marching toward `bound_s` (earlier or later), the first time

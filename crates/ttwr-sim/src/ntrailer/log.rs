@@ -10,8 +10,6 @@ use std::fmt::Write as _;
 use std::io::Write;
 use std::path::Path;
 
-use ttwr_core::flat::FlatOutput;
-
 use crate::error::SimError;
 use crate::log::compression::LogCompression;
 use crate::log::sink::file::{LogFile, Placement, create_log, finish_log, json_map};
@@ -21,7 +19,7 @@ use crate::log::sink::scene::{
 };
 use crate::log::sink::{LIBRARY, SCENE_TOPIC, TF_TOPIC};
 use crate::log::write::McapWriter;
-use crate::ntrailer::run::{CHAIN_CONTROLLER, ChainRecord, ChainSink, ChainSummary};
+use crate::ntrailer::run::{ChainRecord, ChainSink, ChainSummary};
 use crate::scenario::chain::ChainScenario;
 
 /// Topic of the chain's state.
@@ -38,6 +36,7 @@ fn frame(body: usize) -> String {
 pub struct ChainMcapSink<W: Write> {
     writer: Option<McapWriter<W>>,
     tf: u16,
+    scene: u16,
     chain: u16,
     sequence: u32,
     dt_ns: u64,
@@ -84,7 +83,7 @@ impl<W: Write> ChainMcapSink<W> {
             BTreeMap::from([
                 ("software".to_owned(), format!("ttwr-sim {}", env!("CARGO_PKG_VERSION"))),
                 ("scenario".to_owned(), s.name.clone()),
-                ("controller".to_owned(), CHAIN_CONTROLLER.to_owned()),
+                ("controller".to_owned(), s.controller.name().to_owned()),
                 ("trailers".to_owned(), s.trailers.to_string()),
                 ("dt_s".to_owned(), s.dt_s.to_string()),
             ]),
@@ -93,6 +92,7 @@ impl<W: Write> ChainMcapSink<W> {
         let mut sink = Self {
             writer: Some(writer),
             tf,
+            scene,
             chain,
             sequence: 0,
             dt_ns: (s.dt_s * 1e9).round() as u64,
@@ -103,6 +103,17 @@ impl<W: Write> ChainMcapSink<W> {
         };
         sink.write_scene(scene, s)?;
         Ok(sink)
+    }
+
+    /// Adds `entities` (`foxglove.SceneEntity` JSON, e.g. obstacles) to the static scene: one more
+    /// `/scene` message at t = 0.
+    ///
+    /// # Errors
+    /// MCAP and JSON errors.
+    pub fn add_entities(&mut self, entities: Vec<serde_json::Value>) -> Result<(), SimError> {
+        let bytes = serde_json::to_vec(&serde_json::json!({"deletions": [], "entities": entities}))?;
+        let scene = self.scene;
+        self.write(scene, 0, &bytes)
     }
 
     fn write(&mut self, channel: u16, log_time: u64, data: &[u8]) -> Result<(), SimError> {
@@ -116,11 +127,8 @@ impl<W: Write> ChainMcapSink<W> {
     fn write_scene(&mut self, channel: u16, s: &ChainScenario) -> Result<(), SimError> {
         let params = ttwr_core::ntrailer::NTrailerParams::<f64, 1>::paper_chain();
         let (b, length) = (params.tractor.b_m, params.trailers[0].length_m);
-        let trajectory = s.trajectory;
-        let points = sampled_path(s.duration_s, |t| {
-            let f = trajectory.sample(t);
-            (f.x[0], f.y[0])
-        });
+        let track = &s.track;
+        let points = sampled_path(s.duration_s, |t| track.point(t));
         let mut others = vec![tractor_entity(b, 0.0)];
         others.extend((1..=s.trailers).map(|i| trailer_entity(&frame(i), length)));
         others.push(reference_entity());

@@ -5,4 +5,4 @@ pub(crate) mod log;
 pub(crate) mod run;
 
 pub use log::{CHAIN_TOPIC, ChainMcapSink};
-pub use run::{CHAIN_CONTROLLER, ChainRecord, ChainSink, ChainSummary, NullChainSink, run_chain};
+pub use run::{ChainRecord, ChainSink, ChainSummary, NullChainSink, run_chain};

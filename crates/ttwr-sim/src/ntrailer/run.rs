@@ -1,21 +1,23 @@
 //! Runs of a tractor with N trailers (`ttwr_core::ntrailer`): a scenario, the closed loop of the
-//! core (`ChainLoop`: RK4, cascade law, computed torque), the records a sink receives and the
-//! run's summary. N is a const generic in the core; [`run_chain`] picks the instance.
+//! core (`ChainLoop`: RK4, the cascade or the LQ law, computed torque), the records a sink
+//! receives and the run's summary. N is a const generic in the core; [`run_chain`] picks the
+//! instance.
 
 use serde::Serialize;
 use ttwr_core::closed_loop::Timing;
+use ttwr_core::math::wrap_angle;
+use ttwr_core::ntrailer::flat::ChainReferenceConfig;
 use ttwr_core::ntrailer::kinematics::ChainTrig;
 use ttwr_core::ntrailer::law::{ChainController, ChainControllerConfig};
+use ttwr_core::ntrailer::lq_law::{ChainLqConfig, ChainLqController};
+use ttwr_core::ntrailer::segments::Segments;
 use ttwr_core::ntrailer::simulate::{ChainLoop, ChainMode, ChainSample, ChainState};
+use ttwr_core::ntrailer::source::{ChainLaw, ChainReferenceSource, FlatReference};
 use ttwr_core::ntrailer::{MAX_TRAILERS, NTrailerModel};
 
 use crate::error::SimError;
-use crate::scenario::chain::ChainScenario;
 use crate::scenario::choice::Mode;
-
-/// The one controller of the N-trailer runs (docs/ntrailer.md): flatness map to the tractor,
-/// Lyapunov tractor law, computed torque.
-pub const CHAIN_CONTROLLER: &str = "chain-cascade";
+use crate::scenario::{ChainLawKind, ChainScenario, ChainTrack};
 
 /// One logged instant of a chain run, every body included (tractor first).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,7 +78,7 @@ pub struct ChainSummary {
     pub scenario: String,
     /// N.
     pub trailers: usize,
-    /// Always [`CHAIN_CONTROLLER`].
+    /// The law: `chain-cascade` or `chain-lq` ([`ChainLawKind::name`]).
     pub controller: &'static str,
     /// `continuous` or `sampled`.
     pub mode: &'static str,
@@ -90,6 +92,14 @@ pub struct ChainSummary {
     pub rms_lateral_last_half_m: f64,
     /// Largest |lateral error| of the last trailer over the second half \[m\].
     pub max_abs_lateral_last_half_m: f64,
+    /// The tail window \[s\] (the scenario's `tail_s`).
+    pub tail_s: f64,
+    /// RMS lateral error of the last trailer over the last `tail_s` \[m\].
+    pub rms_lateral_tail_m: f64,
+    /// At the last sample, the last trailer's distance from its reference position \[m\].
+    pub final_position_error_m: f64,
+    /// At the last sample, the last trailer's heading error \[rad\].
+    pub final_heading_error_rad: f64,
     /// Largest |ψ_i| over the run \[rad\].
     pub max_abs_hitch_rad: f64,
     /// Largest |τ| applied [N·m].
@@ -103,7 +113,8 @@ impl ChainSummary {
     pub fn line(&self) -> String {
         format!(
             "{} (N = {}, {}, {}): {}; RMS lateral error of the last trailer over the second half {:.3e} m \
-             (max {:.3e} m), max |psi| {:.3} rad, max |tau| {:.3} N.m",
+             (max {:.3e} m), over the last {} s {:.3e} m, final {:.3e} m / {:.3e} rad, max |psi| {:.3} rad, \
+             max |tau| {:.3} N.m",
             self.scenario,
             self.trailers,
             self.controller,
@@ -115,6 +126,10 @@ impl ChainSummary {
             },
             self.rms_lateral_last_half_m,
             self.max_abs_lateral_last_half_m,
+            self.tail_s,
+            self.rms_lateral_tail_m,
+            self.final_position_error_m,
+            self.final_heading_error_rad,
             self.max_abs_hitch_rad,
             self.max_abs_tau_nm,
         )
@@ -143,6 +158,8 @@ pub fn run_chain(s: &ChainScenario, mode: Mode, sink: &mut dyn ChainSink) -> Res
 struct Stats {
     sum_sq: f64,
     count: u64,
+    tail_sum_sq: f64,
+    tail_count: u64,
     max_lateral: f64,
     max_hitch: f64,
     max_tau: f64,
@@ -155,14 +172,51 @@ fn run_n<const N: usize, const D: usize>(
     sink: &mut dyn ChainSink,
 ) -> Result<ChainSummary, SimError> {
     let config = ChainControllerConfig::<f64, N>::paper_chain();
-    let controller = ChainController::<f64, N, D, _>::new(config, s.trajectory)?;
     let mut plant_params = config.params;
     plant_params.tractor.m_kg *= s.plant_mass_factor;
     for t in plant_params.trailers.iter_mut() {
         t.m_kg *= s.plant_mass_factor;
     }
     let plant = NTrailerModel::<f64, N, D>::new(plant_params)?;
-    let reference0 = controller.reference(0.0)?;
+    let lq = ChainLqConfig::<f64, N>::paper_chain();
+    match (&s.track, s.controller) {
+        (&ChainTrack::Path { path, direction }, kind) => {
+            let source =
+                FlatReference { flat: path, config: ChainReferenceConfig { min_speed_mps: 1e-3, direction } };
+            match kind {
+                ChainLawKind::ChainCascade => {
+                    let controller = ChainController::<f64, N, D, _>::new(config, path)?;
+                    drive(s, mode, sink, &plant, &controller, &source)
+                }
+                ChainLawKind::ChainLq => {
+                    let controller = ChainLqController::<f64, N, D, _>::new(lq, source)?;
+                    drive(s, mode, sink, &plant, &controller, &source)
+                }
+            }
+        }
+        (ChainTrack::Segments { segments }, _) => {
+            let controller = ChainLqController::<f64, N, D, _>::new(lq, Segments { segments })?;
+            drive(s, mode, sink, &plant, &controller, &Segments { segments })
+        }
+        (&ChainTrack::RestToRest { path, time_law, direction }, _) => {
+            let source = ChainTrack::timed(path, time_law, direction);
+            let controller = ChainLqController::<f64, N, D, _>::new(lq, source)?;
+            drive(s, mode, sink, &plant, &controller, &source)
+        }
+    }
+}
+
+/// One run of `controller` on `plant`, from `source`'s reference at t = 0 displaced by the
+/// scenario's offset.
+fn drive<const N: usize, const D: usize, C: ChainLaw<f64, D>, S: ChainReferenceSource<f64, N, D>>(
+    s: &ChainScenario,
+    mode: Mode,
+    sink: &mut dyn ChainSink,
+    plant: &NTrailerModel<f64, N, D>,
+    controller: &C,
+    source: &S,
+) -> Result<ChainSummary, SimError> {
+    let (reference0, _) = source.chain_reference(plant, 0.0)?;
     let mut q = reference0.q;
     let [dx, dy, dth0, dth_n] = s.initial_offset;
     q[0] += dx;
@@ -173,10 +227,12 @@ fn run_n<const N: usize, const D: usize>(
         Mode::Continuous => ChainMode::Continuous,
         Mode::Sampled => ChainMode::Sampled { period_s: s.sample_period_s },
     };
-    let lp = ChainLoop { plant: &plant, controller: &controller, mode: chain_mode, tau_max_nm: s.tau_max_nm };
+    let lp = ChainLoop { plant, controller, mode: chain_mode, tau_max_nm: s.tau_max_nm };
     let timing = Timing { dt_s: s.dt_s, steps: s.steps() };
     let viz_every = (s.viz_period_s / s.dt_s).round().max(1.0) as u64;
     let half_s = 0.5 * s.duration_s;
+    let tail_from_s = s.duration_s - s.tail_s;
+    let mut last_q = q;
     let mut stats = Stats::default();
     let mut step = 0u64;
     let end = lp.run(ChainState { q, nu: nalgebra::Vector2::zeros() }, timing, |smp| {
@@ -193,19 +249,29 @@ fn run_n<const N: usize, const D: usize>(
             stats.count += 1;
             stats.max_lateral = stats.max_lateral.max(lateral.abs());
         }
+        if smp.t_s >= tail_from_s {
+            stats.tail_sum_sq += lateral * lateral;
+            stats.tail_count += 1;
+        }
+        last_q = smp.state.q;
         stats.max_tau = stats.max_tau.max(smp.tau_applied.abs().max());
         stats.t_end = smp.t_s;
         let this = step;
         step += 1;
         if this.is_multiple_of(viz_every) {
-            sink.on_record(&record::<N, D>(&plant, this, smp, hitch))?;
+            sink.on_record(&record::<N, D>(plant, this, smp, hitch))?;
         }
         Ok::<(), SimError>(())
     })?;
+    // Against the reference at the last sample's own time (a sampled law's is up to a period old).
+    let final_error = match source.chain_reference(plant, stats.t_end) {
+        Ok((r, _)) => ((last_q[0] - r.q[0]).hypot(last_q[1] - r.q[1]), wrap_angle(last_q[2] - r.q[2])),
+        Err(_) => (f64::NAN, f64::NAN),
+    };
     let summary = ChainSummary {
         scenario: s.name.clone(),
         trailers: N,
-        controller: CHAIN_CONTROLLER,
+        controller: s.controller.name(),
         mode: mode.name(),
         survived: end.failure.is_none(),
         failure: end.failure.map(|(t, e)| format!("t = {t:.3} s: {e}")),
@@ -216,6 +282,14 @@ fn run_n<const N: usize, const D: usize>(
             f64::NAN
         },
         max_abs_lateral_last_half_m: stats.max_lateral,
+        tail_s: s.tail_s,
+        rms_lateral_tail_m: if stats.tail_count > 0 {
+            (stats.tail_sum_sq / stats.tail_count as f64).sqrt()
+        } else {
+            f64::NAN
+        },
+        final_position_error_m: final_error.0,
+        final_heading_error_rad: final_error.1,
         max_abs_hitch_rad: stats.max_hitch,
         max_abs_tau_nm: stats.max_tau,
         steps: end.steps_done,

@@ -3,8 +3,15 @@
 //! runs are [`crate::ntrailer`].
 
 use serde::Serialize;
+use ttwr_core::flat::FlatOutput;
 use ttwr_core::ntrailer::MAX_TRAILERS;
 use ttwr_core::ntrailer::flat::ChainPath;
+use ttwr_core::ntrailer::flat::FlatJet;
+use ttwr_core::ntrailer::segments::Segments;
+use ttwr_core::ntrailer::timed_path::{RestToRest, TimedPath};
+use ttwr_core::plan::SegmentPath;
+use ttwr_core::reference::Direction;
+use ttwr_core::s_curve::SCurve;
 
 use crate::error::SimError;
 
@@ -17,8 +24,10 @@ pub struct ChainScenario {
     pub description: String,
     /// N, 1…5.
     pub trailers: usize,
-    /// The last trailer's reference P_N(t).
-    pub trajectory: ChainPath<f64>,
+    /// The last trailer's reference.
+    pub track: ChainTrack,
+    /// The tracking law.
+    pub controller: ChainLawKind,
     /// Duration \[s\].
     pub duration_s: f64,
     /// RK4 step \[s\].
@@ -33,6 +42,120 @@ pub struct ChainScenario {
     pub plant_mass_factor: f64,
     /// Period of the 3D-view and chain messages in the MCAP log \[s\].
     pub viz_period_s: f64,
+    /// The summary's tail window: the RMS lateral error over the last `tail_s` \[s\].
+    pub tail_s: f64,
+}
+
+/// What the last trailer tracks.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum ChainTrack {
+    /// A flat output in time through the flatness map, driven in `direction`.
+    Path {
+        /// P_N(t).
+        path: ChainPath<f64>,
+        /// Forward or reverse.
+        direction: Direction,
+    },
+    /// An S-shaped manoeuvre in the longitudinal distance λ (`path.speed_mps` = 1, lead-in in
+    /// metres) driven from rest to rest: a parking manoeuvre that stops in its bay.
+    RestToRest {
+        /// P_N(λ).
+        path: SCurve<f64>,
+        /// λ(t).
+        time_law: RestToRest<f64>,
+        /// Forward or reverse.
+        direction: Direction,
+    },
+    /// A plan's segments (`ttwr_core::plan`), each driven from rest to rest, joined at stops
+    /// and cusps (`ttwr_core::ntrailer::segments`).
+    Segments {
+        /// The segments in time order.
+        #[serde(serialize_with = "serialize_segments")]
+        segments: Vec<TimedPath<f64, SegmentPath>>,
+    },
+}
+
+/// A plan's segments in a log's metadata: each one's direction, length and motion times (the
+/// path itself is the plan's, in its own log).
+fn serialize_segments<S: serde::Serializer>(
+    segments: &[TimedPath<f64, SegmentPath>],
+    serializer: S,
+) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq;
+    let mut seq = serializer.serialize_seq(Some(segments.len()))?;
+    for seg in segments {
+        seq.serialize_element(&serde_json::json!({
+            "direction": seg.direction,
+            "length_m": seg.time_law.length,
+            "start_s": seg.time_law.start_s,
+            "end_s": seg.time_law.end_s(),
+        }))?;
+    }
+    seq.end()
+}
+
+impl ChainTrack {
+    /// The direction of motion.
+    pub fn direction(&self) -> Direction {
+        match self {
+            ChainTrack::Path { direction, .. } | ChainTrack::RestToRest { direction, .. } => *direction,
+            ChainTrack::Segments { segments } => segments.first().map_or(Direction::Forward, |s| s.direction),
+        }
+    }
+
+    /// The last trailer's reference position at `t_s` (for drawing the path) \[m\].
+    pub fn point(&self, t_s: f64) -> (f64, f64) {
+        let f = match self {
+            ChainTrack::Path { path, .. } => path.sample(t_s),
+            ChainTrack::RestToRest { path, time_law, .. } => path.sample(time_law.at(t_s).0),
+            ChainTrack::Segments { segments } => {
+                return Segments { segments }.segment_at(t_s).map_or((0.0, 0.0), |s| {
+                    let (x, y) = s.path.jet(s.start + s.time_law.at(t_s).0, 1);
+                    (x.value(), y.value())
+                });
+            }
+        };
+        (f.x[0], f.y[0])
+    }
+
+    /// The S-curve's timed path (for the core's reference source).
+    pub fn timed(
+        path: SCurve<f64>,
+        time_law: RestToRest<f64>,
+        direction: Direction,
+    ) -> TimedPath<f64, SCurve<f64>> {
+        TimedPath { path, start: 0.0, time_law, direction }
+    }
+}
+
+/// The chain's tracking laws (docs/ntrailer.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ChainLawKind {
+    /// `chain-cascade`: flatness map to the tractor, Lyapunov tractor law, computed torque;
+    /// forward only.
+    ChainCascade,
+    /// `chain-lq`: an LQ law on the whole chain scheduled on the reference, both directions.
+    ChainLq,
+}
+
+impl ChainLawKind {
+    /// Every law, in report order.
+    pub const ALL: [ChainLawKind; 2] = [ChainLawKind::ChainCascade, ChainLawKind::ChainLq];
+
+    /// The CLI and summary name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ChainLawKind::ChainCascade => "chain-cascade",
+            ChainLawKind::ChainLq => "chain-lq",
+        }
+    }
+
+    /// The law of a name, `None` for another.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
 }
 
 impl ChainScenario {
@@ -56,6 +179,15 @@ impl ChainScenario {
         positive("sample_period_s", self.sample_period_s)?;
         positive("plant_mass_factor", self.plant_mass_factor)?;
         positive("viz_period_s", self.viz_period_s)?;
+        positive("tail_s", self.tail_s)?;
+        if self.controller == ChainLawKind::ChainCascade
+            && !matches!(self.track, ChainTrack::Path { direction: Direction::Forward, .. })
+        {
+            return Err(SimError::invalid(
+                "controller",
+                "chain-cascade tracks a path forward in time only: this track needs chain-lq",
+            ));
+        }
         if let Some(t) = self.tau_max_nm {
             positive("tau_max_nm", t)?;
         }
@@ -66,7 +198,31 @@ impl ChainScenario {
         if !self.initial_offset.iter().all(|v| v.is_finite()) {
             return Err(SimError::invalid("initial_offset", "must be finite"));
         }
-        self.trajectory.validate().map_err(|e| SimError::invalid("trajectory", &e.to_string()))
+        match &self.track {
+            ChainTrack::Path { path, .. } => {
+                path.validate().map_err(|e| SimError::invalid("track.path", &e.to_string()))
+            }
+            ChainTrack::RestToRest { path, time_law, direction } => {
+                path.validate().map_err(|e| SimError::invalid("track.path", &e.to_string()))?;
+                if self.trailers > 2 {
+                    return Err(SimError::invalid("track", "the S-curve is C4: for one or two trailers"));
+                }
+                ChainTrack::timed(*path, *time_law, *direction)
+                    .validate()
+                    .map_err(|e| SimError::invalid("track.time_law", &e.to_string()))
+            }
+            ChainTrack::Segments { segments } => {
+                if self.trailers > 3 {
+                    return Err(SimError::invalid(
+                        "track",
+                        "a plan's segments are for one to three trailers",
+                    ));
+                }
+                Segments { segments }
+                    .validate()
+                    .map_err(|e| SimError::invalid("track.segments", &e.to_string()))
+            }
+        }
     }
 
     /// The number of RK4 steps of the run.

@@ -24,6 +24,7 @@ use ttwr_core::integrate::StepTimes;
 use ttwr_core::plant::DivergenceLimits;
 use ttwr_core::reference::Direction;
 use ttwr_core::robust::RobustController;
+use ttwr_core::robust::stop_and_go::RobustStopAndGo;
 use ttwr_core::stop_and_go::{Stop, StopAndGo};
 use ttwr_core::{Configuration, Torque};
 
@@ -57,6 +58,8 @@ pub struct Simulation<F = ScenarioFlat> {
     /// The stop-and-go controller of a `forward-reverse` trajectory or a spline with stops
     /// (docs/reverse.md, §4; docs/spline.md, §8).
     stop_and_go: Option<StopAndGo<f64, F, MAX_STOPS>>,
+    /// `robust` on a `forward-reverse` trajectory or a spline with stops (docs/robust.md, §9).
+    robust_stop_and_go: Option<RobustStopAndGo<f64, F, MAX_STOPS>>,
 }
 
 impl<F> std::fmt::Debug for Simulation<F> {
@@ -120,31 +123,27 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
             .with_direction(scenario.direction)
             .with_jackknife_guard(scenario.controller.jackknife)?;
         let period_s = scenario.controller.sample_period_s;
-        let stop_and_go = match &scenario.trajectory {
-            TrajectorySpec::Builtin(Trajectory::ForwardReverse(_)) if choice == ControllerChoice::Robust => {
-                return Err(SimError::invalid(
-                    "trajectory",
-                    "a forward-reverse trajectory runs fldc, rafldc or rafldc-sat (not robust)",
-                ));
-            }
+        // The stops of a segmented reference: the first segment's direction and each window.
+        let stops = match &scenario.trajectory {
             TrajectorySpec::Builtin(Trajectory::ForwardReverse(fr)) => {
-                let stop = Stop { window: fr.stop_window(), after: Direction::Reverse };
-                Some(StopAndGo::with_stops(controller.clone(), Direction::Forward, &[stop], period_s)?)
-            }
-            TrajectorySpec::Spline(s) if !s.stops.is_empty() && choice == ControllerChoice::Robust => {
-                return Err(SimError::invalid(
-                    "trajectory.stops",
-                    "a spline with stops runs fldc, rafldc or rafldc-sat (not robust)",
-                ));
+                Some((Direction::Forward, vec![Stop { window: fr.stop_window(), after: Direction::Reverse }]))
             }
             TrajectorySpec::Spline(s) if !s.stops.is_empty() => {
                 let spline = s.build(&scenario.controller)?;
-                let stops = s.stops_of(&spline, &scenario.controller, scenario.direction)?;
-                Some(StopAndGo::with_stops(controller.clone(), scenario.direction, &stops, period_s)?)
+                Some((scenario.direction, s.stops_of(&spline, &scenario.controller, scenario.direction)?))
             }
             _ => None,
         };
-        if stop_and_go.is_some() && scenario.sensors.is_some() {
+        let (stop_and_go, robust_stop_and_go) = match (stops, &robust) {
+            (None, _) => (None, None),
+            (Some((initial, stops)), Some(robust)) => {
+                (None, Some(RobustStopAndGo::with_stops(robust.clone(), initial, &stops)?))
+            }
+            (Some((initial, stops)), None) => {
+                (Some(StopAndGo::with_stops(controller.clone(), initial, &stops, period_s)?), None)
+            }
+        };
+        if (stop_and_go.is_some() || robust_stop_and_go.is_some()) && scenario.sensors.is_some() {
             return Err(SimError::invalid(
                 "sensors",
                 "a trajectory with stops runs on perfect feedback only",
@@ -163,6 +162,7 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
             robust,
             per_sample,
             stop_and_go,
+            robust_stop_and_go,
         })
     }
 
@@ -283,6 +283,11 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
                     run_sampled_sensed(run, plant, &timing, x0, &limits, sensing, observer)
                 }
             };
+        }
+        if let Some(robust) = &self.robust_stop_and_go {
+            // Sampled-data by construction, in both modes (every plant step in continuous mode).
+            let mut state = robust.initial_state();
+            return run_sampled(robust, &mut state, self.per_sample, plant, &timing, x0, &limits, observer);
         }
         if let Some(sg) = &self.stop_and_go {
             let mut gamma_hat = gamma_hat0;

@@ -229,6 +229,17 @@ impl<W: Write> McapSink<W> {
         put_message(&mut self.writer, &mut self.sequence, channel, log_time, encode)
     }
 
+    /// Adds `entities` (`foxglove.SceneEntity` JSON, e.g. obstacles) to the static scene: one more
+    /// `/scene` message at t = 0.
+    ///
+    /// # Errors
+    /// MCAP and JSON errors.
+    pub fn add_entities(&mut self, entities: Vec<serde_json::Value>) -> Result<(), SimError> {
+        let bytes = serde_json::to_vec(&serde_json::json!({"deletions": [], "entities": entities}))?;
+        let ch = self.scene;
+        self.write(ch, 0, |out| out.extend_from_slice(&bytes))
+    }
+
     fn write_scene<F: FlatOutput<f64> + Clone>(&mut self, sim: &Simulation<F>) -> Result<(), SimError> {
         let g = self.geometry;
         let s = sim.scenario();

@@ -69,7 +69,7 @@ pub(crate) fn entity(
 }
 
 /// A line strip through `points` in the entity's frame.
-fn line(points: serde_json::Value, c: serde_json::Value, thickness: f64) -> serde_json::Value {
+pub(crate) fn line(points: serde_json::Value, c: serde_json::Value, thickness: f64) -> serde_json::Value {
     json!({"type": 0, "pose": pose(0.0, 0.0, 0.0), "thickness": thickness, "scale_invariant": false,
            "points": points, "color": c, "colors": [], "indices": []})
 }

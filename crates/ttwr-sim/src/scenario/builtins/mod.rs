@@ -1,10 +1,14 @@
 //! The built-in scenarios: the paper's case studies (Sec. VII.B) as printed, and named variants.
 
 pub(crate) mod ntrailer;
+pub(crate) mod plan;
 pub(crate) mod reverse;
 pub(crate) mod spline;
 
-pub use ntrailer::{NTRAILER_NAMES, goal_lemniscate, lemniscate_scenario, ntrailer_builtin};
+pub use ntrailer::{
+    NTRAILER_NAMES, REVERSE_PARK_BAY, goal_lemniscate, lemniscate_scenario, ntrailer_builtin, reverse_park_s,
+};
+pub use plan::{PLAN_NAMES, plan_builtin, resolve_plan};
 pub use reverse::{
     FORWARD_REVERSE_DURATION_S, REVERSE_NAMES, REVERSE_PARK_DURATION_S, builtin_reverse,
     forward_reverse_path, require_reverse, reverse_park_bay, reverse_park_path,
