@@ -234,6 +234,27 @@ def sample_trajectory(
     spline's waypoint times (empty for an analytic trajectory). A spline's unset limits come
     from `controller_json` (the defaults if absent)."""
 
+def hold_rollout(
+    q: Sequence[float],
+    u: Sequence[float],
+    tau_nm: Sequence[float],
+    duration_s: float,
+    params_json: str,
+    max_step_s: float = 0.005,
+) -> tuple[list[float], list[float]]:
+    """(q, u) after ``duration_s`` of the nominal plant under the held torque ``tau_nm``, in equal
+    RK4 steps of at most ``max_step_s`` (the core's ``closed_loop::hold_over``)."""
+
+def kinematic_rollout(
+    q0: Sequence[float],
+    velocity: Callable[[float], tuple[float, float]],
+    h_s: float,
+    steps: int,
+    params_json: str,
+) -> NDArray[np.float64]:
+    """q at t_k = k·h_s, k = 0..=steps (shape (steps + 1, 4)), of q̇ = S(q)·u(t) with
+    u(t) = ``velocity(t)`` (the core's ``kinematics::roll_out_kinematics``)."""
+
 @final
 class Stepper:
     """A plant stepped by hand with a sampled controller fed by your own measurements."""

@@ -3,6 +3,7 @@
 //! the regular form in tractor velocities ν = (v0, ω0).
 
 use crate::error::Error;
+use crate::integrate::{StepTimes, rk4_step};
 use crate::math::Real;
 use crate::math::lit;
 use crate::model::Model;
@@ -158,6 +159,35 @@ pub fn q_dot<T: Real>(
     u: &Velocity<T>,
 ) -> Result<Configuration<T>, Error> {
     Ok(s_matrix(model, q)? * u)
+}
+
+/// The kinematic model (2) driven by a velocity law: q(t) under q̇ = S(q)·u(t) from `q0` at
+/// t = 0, in `steps` steps of `h_s` of the one RK4 ([`rk4_step`]), at t_k = k·h. Each step's end
+/// (k, q_k), k = 1..=steps, goes to `observe`; the final q is returned. Used to make
+/// kinematically exact test motions (synthetic videos) with a known ground truth.
+///
+/// # Errors
+/// [`Error::HitchAngleLimit`] where the motion reaches cos ψ = 0.
+pub fn roll_out_kinematics<T: Real>(
+    model: &Model<T>,
+    q0: &Configuration<T>,
+    (h_s, steps): (T, u64),
+    mut velocity: impl FnMut(T) -> Velocity<T>,
+    mut observe: impl FnMut(u64, &Configuration<T>),
+) -> Result<Configuration<T>, Error> {
+    let mut q = *q0;
+    for k in 0..steps {
+        let start_s = lit::<T>(k as f64) * h_s;
+        let times = StepTimes {
+            start_s,
+            mid_s: start_s + lit::<T>(0.5) * h_s,
+            end_s: lit::<T>((k + 1) as f64) * h_s,
+        };
+        let k1 = q_dot(model, &q, &velocity(start_s))?;
+        q = rk4_step(&q, &k1, h_s, &times, |t, q| q_dot(model, q, &velocity(t)))?;
+        observe(k + 1, &q);
+    }
+    Ok(q)
 }
 
 /// Ṡ = dS/dt along q̇ = S(q)·u (ERRATA 4: this is the ‖Ṡ‖ of (49)–(58)).

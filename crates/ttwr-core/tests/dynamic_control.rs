@@ -9,6 +9,8 @@ use ttwr_core::dynamic_control::{
 };
 use ttwr_core::dynamics::Reduced;
 use ttwr_core::flat::{PaperPath, Trajectory};
+use ttwr_core::integrate::{StepTimes, rk4_step};
+use ttwr_core::plant::PlantState;
 use ttwr_core::{Configuration, Error, Velocity};
 
 fn controller(kind: ControllerKind<f64>) -> Controller<f64, Trajectory<f64>> {
@@ -100,22 +102,21 @@ fn lyapunov_v2_decreases_under_fldc_on_the_nominal_plant() {
     let mut u = Velocity::new(0.0, 0.0);
     let mut t = 3.0;
     let dt = 1e-3;
-    let f = |t: f64, q: &Configuration<f64>, u: &Velocity<f64>| {
-        let out = c.update(t, q, u, &Vector4::zeros()).unwrap();
-        let plant = Reduced::new(&m, q, u).unwrap();
-        (plant.s * u, plant.u_dot(u, &out.tau).unwrap())
+    // (q, u) carried in a PlantState, its `nu` holding u: the one RK4 needs only + and ·h.
+    let f = |t: f64, x: &PlantState<f64>| {
+        let (q, u) = (&x.q, &x.nu);
+        let out = c.update(t, q, u, &Vector4::zeros())?;
+        let plant = Reduced::new(&m, q, u)?;
+        Ok::<_, Error>(PlantState { q: plant.s * u, nu: plant.u_dot(u, &out.tau)? })
     };
     let v2 = |t: f64, q: &Configuration<f64>, u: &Velocity<f64>| {
         0.5 * c.update(t, q, u, &Vector4::zeros()).unwrap().eps.norm_squared()
     };
     let v2_0 = v2(t, &q, &u);
     for _ in 0..500 {
-        let (a1, b1) = f(t, &q, &u);
-        let (a2, b2) = f(t + dt / 2.0, &(q + a1 * dt / 2.0), &(u + b1 * dt / 2.0));
-        let (a3, b3) = f(t + dt / 2.0, &(q + a2 * dt / 2.0), &(u + b2 * dt / 2.0));
-        let (a4, b4) = f(t + dt, &(q + a3 * dt), &(u + b3 * dt));
-        q += (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (dt / 6.0);
-        u += (b1 + b2 * 2.0 + b3 * 2.0 + b4) * (dt / 6.0);
+        let x = PlantState { q, nu: u };
+        let next = rk4_step(&x, &f(t, &x).unwrap(), dt, &StepTimes::new(t, dt), f).unwrap();
+        (q, u) = (next.q, next.nu);
         t += dt;
     }
     let ratio = v2(t, &q, &u) / v2_0;

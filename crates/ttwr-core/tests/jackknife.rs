@@ -10,6 +10,7 @@ use nalgebra::Vector4;
 use proptest::prelude::*;
 use ttwr_core::dynamic_control::{Controller, ControllerConfig, ControllerKind};
 use ttwr_core::flat::{Circle, Line, Trajectory};
+use ttwr_core::integrate::{StepTimes, rk4_step};
 use ttwr_core::jackknife::JackknifeGuard;
 use ttwr_core::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw};
 use ttwr_core::kinematics::{Trig, q_dot};
@@ -74,11 +75,7 @@ fn run(
     let steps = (duration_s / dt).round() as usize;
     for k in 0..steps {
         let t = k as f64 * dt;
-        let k1 = f(t, &q)?;
-        let k2 = f(t + dt / 2.0, &(q + k1 * (dt / 2.0)))?;
-        let k3 = f(t + dt / 2.0, &(q + k2 * (dt / 2.0)))?;
-        let k4 = f(t + dt, &(q + k3 * dt))?;
-        q += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+        q = rk4_step(&q, &f(t, &q)?, dt, &StepTimes::new(t, dt), f)?;
         worst = worst.max(ttwr_core::math::wrap_angle(q[3] - q[2]).abs());
     }
     let r = reference(flat, steps as f64 * dt, Direction::Reverse);

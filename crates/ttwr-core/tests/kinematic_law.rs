@@ -7,6 +7,7 @@ mod support;
 
 use proptest::prelude::*;
 use ttwr_core::flat::{Lemniscate, PaperPath, Trajectory};
+use ttwr_core::integrate::{StepTimes, rk4_step};
 use ttwr_core::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw};
 use ttwr_core::kinematics::q_dot;
 use ttwr_core::math::wrap_angle;
@@ -106,11 +107,8 @@ fn closed_loop_v1(
     let steps = (duration_s / dt).round() as usize;
     let mut history = vec![v1(t, &q)];
     for _ in 0..steps {
-        let k1 = f(t, &q);
-        let k2 = f(t + dt / 2.0, &(q + k1 * (dt / 2.0)));
-        let k3 = f(t + dt / 2.0, &(q + k2 * (dt / 2.0)));
-        let k4 = f(t + dt, &(q + k3 * dt));
-        q += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+        let rate = |t: f64, q: &Configuration<f64>| Ok::<_, Error>(f(t, q));
+        q = rk4_step(&q, &f(t, &q), dt, &StepTimes::new(t, dt), rate).unwrap();
         t += dt;
         history.push(v1(t, &q));
     }

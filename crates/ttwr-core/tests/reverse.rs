@@ -8,6 +8,7 @@ mod support;
 
 use proptest::prelude::*;
 use ttwr_core::flat::{Circle, FlatOutput, Lemniscate, Trajectory};
+use ttwr_core::integrate::{StepTimes, rk4_step};
 use ttwr_core::kinematic_law::{DomainLimits, KinematicGains, KinematicLaw};
 use ttwr_core::kinematics::q_dot;
 use ttwr_core::model::Model;
@@ -118,11 +119,9 @@ fn rk4(
     q: &Configuration<f64>,
     dt: f64,
 ) -> Configuration<f64> {
-    let k1 = f(t, q);
-    let k2 = f(t + dt / 2.0, &(q + k1 * (dt / 2.0)));
-    let k3 = f(t + dt / 2.0, &(q + k2 * (dt / 2.0)));
-    let k4 = f(t + dt, &(q + k3 * dt));
-    q + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0)
+    let rate = |t: f64, q: &Configuration<f64>| Ok::<_, core::convert::Infallible>(f(t, q));
+    let Ok(next) = rk4_step(q, &f(t, q), dt, &StepTimes::new(t, dt), rate);
+    next
 }
 
 fn v1_at(flat: &Trajectory<f64>, t: f64, q: &Configuration<f64>) -> f64 {

@@ -10,6 +10,7 @@ mod evaluate;
 mod flat_sample;
 mod ntrailer;
 mod plan;
+mod rollout;
 mod runs;
 mod scenarios;
 mod stepper;
@@ -44,6 +45,8 @@ fn _ttwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan::plan_builtin_names, m)?)?;
     m.add_function(wrap_pyfunction!(plan::plan_spec, m)?)?;
     m.add_function(wrap_pyfunction!(plan::run_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(rollout::hold_rollout, m)?)?;
+    m.add_function(wrap_pyfunction!(rollout::kinematic_rollout, m)?)?;
     m.add_class::<PyStepper>()?;
     m.add_class::<PyStateEstimator>()?;
     Ok(())

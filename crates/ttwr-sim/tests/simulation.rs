@@ -6,6 +6,7 @@
 use nalgebra::{Vector2, Vector4};
 use ttwr_core::Configuration;
 use ttwr_core::dynamics::Reduced;
+use ttwr_core::integrate::{StepTimes, rk4_step};
 use ttwr_core::kinematics::{Trig, u_from_nu_matrix};
 use ttwr_core::model::Model;
 use ttwr_core::plant::Plant as _;
@@ -40,31 +41,23 @@ fn plant_agrees_with_the_u_coordinate_dynamics_to_round_off() {
         let mut state = PlantState { q: Configuration::new(0.1, 0.2, 0.3, 0.5), nu: Vector2::new(0.05, 0.1) };
         let mut q = state.q;
         let mut u = u_from_nu_matrix(&model, &Trig::new(&q)) * state.nu;
-        let f = |t: f64, q: &Configuration<f64>, u: &Vector2<f64>| {
-            let r = Reduced::new(&model, q, u).unwrap();
-            (r.s * u, r.u_dot(u, &tau(t)).unwrap())
+        // The u-dynamics' state (q, u) carried in a PlantState, its `nu` holding u.
+        let f = |t: f64, x: &PlantState| {
+            let r = Reduced::new(&model, &x.q, &x.nu)?;
+            Ok::<_, ttwr_core::Error>(PlantState { q: r.s * x.nu, nu: r.u_dot(&x.nu, &tau(t))? })
         };
         let dt = 1e-3;
         let mut worst: f64 = 0.0;
         for k in 0..3000 {
             let t = k as f64 * dt;
-            let r = |t: f64, st: &PlantState| plant.rates(&ctx, t, st, &Trig::new(&st.q), &tau(t)).unwrap();
-            let a = |st: &PlantState, r: &ttwr_sim::plant::PlantRates, h: f64| PlantState {
-                q: st.q + r.q_dot * h,
-                nu: st.nu + r.nu_dot * h,
+            let times = StepTimes::new(t, dt);
+            let r = |t: f64, st: &PlantState| {
+                plant.rates(&ctx, t, st, &Trig::new(&st.q), &tau(t)).map(|r| r.as_state())
             };
-            let r1 = r(t, &state);
-            let r2 = r(t + dt / 2.0, &a(&state, &r1, dt / 2.0));
-            let r3 = r(t + dt / 2.0, &a(&state, &r2, dt / 2.0));
-            let r4 = r(t + dt, &a(&state, &r3, dt));
-            state.q += (r1.q_dot + (r2.q_dot + r3.q_dot) * 2.0 + r4.q_dot) * (dt / 6.0);
-            state.nu += (r1.nu_dot + (r2.nu_dot + r3.nu_dot) * 2.0 + r4.nu_dot) * (dt / 6.0);
-            let (a1, b1) = f(t, &q, &u);
-            let (a2, b2) = f(t + dt / 2.0, &(q + a1 * dt / 2.0), &(u + b1 * dt / 2.0));
-            let (a3, b3) = f(t + dt / 2.0, &(q + a2 * dt / 2.0), &(u + b2 * dt / 2.0));
-            let (a4, b4) = f(t + dt, &(q + a3 * dt), &(u + b3 * dt));
-            q += (a1 + (a2 + a3) * 2.0 + a4) * (dt / 6.0);
-            u += (b1 + (b2 + b3) * 2.0 + b4) * (dt / 6.0);
+            state = rk4_step(&state, &r(t, &state).unwrap(), dt, &times, r).unwrap();
+            let x = PlantState { q, nu: u };
+            let next = rk4_step(&x, &f(t, &x).unwrap(), dt, &times, f).unwrap();
+            (q, u) = (next.q, next.nu);
             let u_plant = u_from_nu_matrix(&model, &Trig::new(&state.q)) * state.nu;
             worst = worst.max((state.q - q).abs().max()).max((u_plant - u).abs().max());
         }

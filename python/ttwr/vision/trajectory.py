@@ -6,6 +6,7 @@ Used to make synthetic videos with known ground truth: ``ẋ = u1·cos θ1``, ``
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -27,7 +28,8 @@ def slalom_trajectory(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(t_s (n,), q (n, 4), u (n, 2))`` of a forward slalom: ``u2 = ω·sin(2πt/T)``.
 
-    Integrated with RK4 at ``dt_s/substeps``; headings are wrapped to [-π, π).
+    Integrated by the core's one RK4 at ``dt_s/substeps`` (``kinematic_rollout``); headings are
+    wrapped to [-π, π).
     """
     if n < 1 or dt_s <= 0 or d1_m <= 0:
         raise ConfigError("need n >= 1, dt_s > 0, d1_m > 0")
@@ -35,27 +37,15 @@ def slalom_trajectory(
     def u_of(t: float) -> tuple[float, float]:
         return speed_mps, turn_rate_radps * math.sin(2 * math.pi * t / turn_period_s)
 
-    def f(t: float, q: np.ndarray) -> np.ndarray:
-        u1, u2 = u_of(t)
-        return np.array(
-            [u1 * math.cos(q[2]), u1 * math.sin(q[2]), u1 * math.tan(q[3] - q[2]) / d1_m, u2]
-        )
+    from ttwr import _ttwr
+    from ttwr.params import VehicleParams
 
     h = dt_s / substeps
-    q = np.array(q0, dtype=np.float64)
-    ts, qs, us = [], [], []
-    t = 0.0
-    for k in range(n):
-        ts.append(k * dt_s)
-        qs.append(q.copy())
-        us.append(u_of(k * dt_s))
-        for _ in range(substeps):
-            k1 = f(t, q)
-            k2 = f(t + h / 2, q + h / 2 * k1)
-            k3 = f(t + h / 2, q + h / 2 * k2)
-            k4 = f(t + h, q + h * k3)
-            q = q + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            t += h
-    qa = np.array(qs)
+    params = json.dumps(VehicleParams(d0_m=0.0, d1_m=d1_m).to_dict())
+    fine = _ttwr.kinematic_rollout(list(q0), u_of, h, (n - 1) * substeps, params)
+    qs = fine[::substeps]
+    ts = [k * dt_s for k in range(n)]
+    us = [u_of(t) for t in ts]
+    qa = np.array(qs, dtype=np.float64)
     qa[:, 2:] = (qa[:, 2:] + math.pi) % (2 * math.pi) - math.pi
     return np.array(ts), qa, np.array(us)

@@ -16,7 +16,7 @@ use crate::error::Error;
 use crate::integrate::{StepTimes, rk4_step};
 use crate::kinematic_law::{KinematicOutput, pose_error, tracking_error};
 use crate::kinematics::Trig;
-use crate::math::Real;
+use crate::math::{Real, lit};
 use crate::plant::{DivergenceLimits, Plant, PlantState};
 use crate::reference::Reference;
 use crate::{Configuration, Torque, Velocity};
@@ -35,6 +35,43 @@ pub fn hold_step<T: Real, P: Plant<T>>(
     tau_applied: &Torque<T>,
 ) -> Result<PlantState<T>, Error> {
     hold_step_with(plant, ctx, times, h, (x, &Trig::new(&x.q)), tau_applied)
+}
+
+/// The plant alone from `x` at `start_s` over `duration_s` with a held, already saturated
+/// torque, in ⌈duration / max_step⌉ equal [`hold_step`]s (none for a zero duration): a
+/// prediction through a model, such as a latency compensator's.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] for a negative or non-finite duration or a step that is not
+/// positive; the plant's errors.
+pub fn hold_over<T: Real, P: Plant<T>>(
+    plant: &P,
+    x: &PlantState<T>,
+    tau_applied: &Torque<T>,
+    start_s: T,
+    duration_s: T,
+    max_step_s: T,
+) -> Result<PlantState<T>, Error> {
+    if !(duration_s.is_finite() && duration_s >= T::zero()) {
+        return Err(Error::InvalidParameter { name: "duration_s" });
+    }
+    if !(max_step_s.is_finite() && max_step_s > T::zero()) {
+        return Err(Error::InvalidParameter { name: "max_step_s" });
+    }
+    let ratio: f64 = nalgebra::try_convert(duration_s / max_step_s).unwrap_or(f64::MAX);
+    // A ratio a hair above an integer (rounding in the division) would add a step of ~0 s.
+    let steps = (ratio - 1e-9).ceil().max(0.0);
+    if steps > 1e9 {
+        return Err(Error::InvalidParameter { name: "max_step_s" });
+    }
+    let h = duration_s / lit::<T>(steps.max(1.0));
+    let mut state = *x;
+    for k in 0..steps as u64 {
+        let t = start_s + h * lit::<T>(k as f64);
+        let ctx = plant.context(t);
+        state = hold_step(plant, &ctx, &StepTimes::new(t, h), h, &state, tau_applied)?;
+    }
+    Ok(state)
 }
 
 /// As [`hold_step`] with the trigonometry of `x` already evaluated (the loop has it from the

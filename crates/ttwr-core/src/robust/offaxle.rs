@@ -14,6 +14,7 @@
 //! with d0 = 0 the correction vanishes and the law is the paper's.
 
 use crate::error::Error;
+use crate::integrate::{StepTimes, rk4_step};
 use crate::math::{Real, lit};
 use crate::reference::Reference;
 
@@ -67,13 +68,12 @@ pub fn skew_by_stable_inversion<T: Real>(
     for k in (0..steps).rev() {
         let start =
             if k == 0 { skew_coefficients(now, d0_m) } else { skew_coefficients(&reference(at(k))?, d0_m) };
-        let mid = skew_coefficients(&reference(at(k) + h * half)?, d0_m);
-        // Backward in time: dχ/d(−t) = −f.
-        let k1 = -f(end, chi);
-        let k2 = -f(mid, chi + k1 * h * half);
-        let k3 = -f(mid, chi + k2 * h * half);
-        let k4 = -f(start, chi + k3 * h);
-        chi += (k1 + (k2 + k3) * lit(2.0) + k4) * h / lit(6.0);
+        let mid_s = at(k) + h * half;
+        let mid = skew_coefficients(&reference(mid_s)?, d0_m);
+        // Backward in time, from t_{k+1} to t_k: dχ/d(−t) = −f, so the step "starts" at the end.
+        let times = StepTimes { start_s: at(k + 1), mid_s, end_s: at(k) };
+        let rate = |t: T, chi: &T| Ok::<T, Error>(-f(if t == mid_s { mid } else { start }, *chi));
+        chi = rk4_step(&chi, &-f(end, chi), h, &times, rate)?;
         end = start;
     }
     Ok((chi, f(skew_coefficients(now, d0_m), chi)))

@@ -3,6 +3,7 @@ controller's nominal model (Smith-predictor style)."""
 
 from __future__ import annotations
 
+import json
 import math
 from typing import Any
 
@@ -20,16 +21,17 @@ __all__ = ["LatencyPredictor"]
 class LatencyPredictor:
     """Smith-predictor-style latency compensation: the measurement ``(q̂, û)`` of the frame at
     ``t_k`` is integrated forward to the control instant ``t_k + L`` through the controller's
-    nominal reduced model (27), ``q̇ = S(q)·u``, ``M̄1·u̇ + M̄2·u + C̄ = B̄·(τ − D̂)`` (RK4, steps of
-    at most 5 ms), with the torques actually applied over that interval (recorded by
-    :meth:`applied`).
+    nominal reduced model (27), ``q̇ = S(q)·u``, ``M̄1·u̇ + M̄2·u + C̄ = B̄·(τ − D̂)``, with the
+    torques actually applied over that interval (recorded by :meth:`applied`): the core's one
+    RK4 (``ttwr._ttwr.hold_rollout``, steps of at most 5 ms) over each interval of constant
+    torque.
 
     ``D̂`` is a torque-level disturbance estimate: each new measurement is compared with the
     prediction of it from the previous one (over the frame period, with the torques applied in
     between), and the velocity residual ``Δu`` is read as a torque,
     ``D̂ += g·(−B̄⁻¹M̄1·Δu/Δt)``, ``g = predict_disturbance_gain``, ``|D̂_i|`` ≤ 1 N·m. With the
-    exact model, no disturbance and a true delayed state the prediction is exact. Needs
-    ``ttwr.evaluate`` (the compiled bindings); where it refuses a state (outside the kinematic
+    exact model, no disturbance and a true delayed state the prediction is exact to the RK4's
+    order. Where the core refuses a state (outside the kinematic
     law's domain) the measurement is passed on unchanged.
     """
 
@@ -38,8 +40,10 @@ class LatencyPredictor:
 
     def __init__(self, stepper: VisionPlant, cfg: LoopConfig):
         import ttwr
+        from ttwr import _ttwr
 
         self._ttwr = ttwr
+        self._native = _ttwr
         self.gain = float(cfg.predict_disturbance_gain)
         # The controller's nominal model and trajectory, when the plant has a scenario
         # (``ttwr.Stepper``); otherwise ``ttwr.evaluate``'s defaults.
@@ -49,6 +53,7 @@ class LatencyPredictor:
         if sc is not None:
             self._params = ttwr.VehicleParams.from_dict(sc["controller"]["params"])
             self._trajectory = trajectory_from_spec(sc["trajectory"])
+        self._params_json = json.dumps((self._params or ttwr.VehicleParams()).to_dict())
         #: Applied torque segments (start time, τ), the first from t = −∞.
         self._segments: list[tuple[float, FloatArray]] = [(-math.inf, np.zeros(2))]
         self.d_hat = np.zeros(2)
@@ -60,9 +65,8 @@ class LatencyPredictor:
         if len(self._segments) > 8:
             del self._segments[:-8]
 
-    def _model(
-        self, t: float, q: FloatArray, u: FloatArray
-    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    def _inertia(self, t: float, q: FloatArray, u: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(M̄1, B̄) of the nominal model at (q, u): how a velocity residual reads as a torque."""
         r = self._ttwr.evaluate(
             t,
             q.tolist(),
@@ -70,14 +74,7 @@ class LatencyPredictor:
             params=self._params,
             trajectory=self._trajectory,
         )
-        return (r.s, r.m1bar, r.m2bar, r.cbar, r.bbar)
-
-    def _rhs(
-        self, t: float, q: FloatArray, u: FloatArray, tau: FloatArray
-    ) -> tuple[FloatArray, FloatArray]:
-        s, m1, m2, c, b = self._model(t, q, u)
-        u_dot = np.linalg.solve(m1, b @ (tau - self.d_hat) - m2 @ u - c)
-        return s @ u, np.asarray(u_dot, dtype=np.float64)
+        return r.m1bar, r.bbar
 
     def _propagate(
         self, t0: float, t1: float, q: FloatArray, u: FloatArray
@@ -88,15 +85,15 @@ class LatencyPredictor:
         cuts = sorted({t0, t1, *(ts for ts in starts if t0 < ts < t1)})
         for a, b in zip(cuts[:-1], cuts[1:], strict=True):
             tau = next(tt for ts, tt in reversed(self._segments) if ts <= a + 1e-12)
-            n = max(1, math.ceil((b - a) / self.MAX_STEP_S - 1e-9))
-            h = (b - a) / n
-            for _ in range(n):
-                k1 = self._rhs(t0, q, u, tau)
-                k2 = self._rhs(t0, q + h / 2 * k1[0], u + h / 2 * k1[1], tau)
-                k3 = self._rhs(t0, q + h / 2 * k2[0], u + h / 2 * k2[1], tau)
-                k4 = self._rhs(t0, q + h * k3[0], u + h * k3[1], tau)
-                q = q + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-                u = u + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+            q_end, u_end = self._native.hold_rollout(
+                q.tolist(),
+                u.tolist(),
+                (tau - self.d_hat).tolist(),
+                b - a,
+                self._params_json,
+                self.MAX_STEP_S,
+            )
+            q, u = np.asarray(q_end), np.asarray(u_end)
         return q, u
 
     def predict(
@@ -110,7 +107,7 @@ class LatencyPredictor:
                 t_prev, q_prev, u_prev = self._last
                 if t_s > t_prev:
                     _, u_pred = self._propagate(t_prev, t_s, q_prev, u_prev)
-                    _, m1, _, _, b = self._model(t_s, q, u)
+                    m1, b = self._inertia(t_s, q, u)
                     dd = -np.linalg.solve(b, m1 @ (u - u_pred)) / (t_s - t_prev)
                     lim = self.MAX_DISTURBANCE_NM
                     self.d_hat = np.clip(self.d_hat + self.gain * dd, -lim, lim)
