@@ -89,6 +89,8 @@ __all__ = [
     "builtin_scenario",
     "defaults",
     "evaluate",
+    "hold_rollout",
+    "kinematic_rollout",
     "normalize_scenario",
     "ntrailer_builtin_names",
     "plan_builtin_names",
