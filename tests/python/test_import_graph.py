@@ -49,7 +49,8 @@ def rust_graph(src: Path) -> Graph:
 
     graph: Graph = {}
     for f in sorted(src.rglob("*.rs")):
-        if f.name == "main.rs":
+        # A binary (`src/main.rs`, `src/bin/`) is a crate of its own, read with its own `src`.
+        if f.name == "main.rs" or f.relative_to(src).parts[0] == "bin":
             continue
         text = re.split(r"\n#\[cfg\(test\)\]\s*\nmod tests", f.read_text(encoding="utf-8"))[0]
         text = "\n".join(line for line in text.split("\n") if not line.lstrip().startswith("//"))
@@ -141,6 +142,12 @@ def circles(graph: Graph) -> list[list[str]]:
 def test_a_crate_has_no_import_circle(crate: str) -> None:
     graph = rust_graph(REPO / "crates" / crate / "src")
     assert sum(map(len, graph.values())) > 5, f"{crate}: almost no arrows read"
+    assert circles(graph) == []
+
+
+def test_the_command_line_program_has_no_import_circle() -> None:
+    graph = rust_graph(REPO / "crates/ttwr-sim/src/bin/ttwr-sim")
+    assert sum(map(len, graph.values())) > 5, "almost no arrows read"
     assert circles(graph) == []
 
 

@@ -25,7 +25,8 @@
 //!
 //! Each room imports only the rooms above it in this table (tests/python/test_import_graph.py).
 //!
-//! The command-line program (`src/main.rs`) is a client of this library and of nothing else.
+//! The command-line program (`src/bin/ttwr-sim/`, its `cli` module one file per subcommand) is a
+//! client of this library and of nothing else.
 
 pub mod error;
 pub mod interrupt;
