@@ -58,15 +58,17 @@ pub fn hold_over<T: Real, P: Plant<T>>(
     if !(max_step_s.is_finite() && max_step_s > T::zero()) {
         return Err(Error::InvalidParameter { name: "max_step_s" });
     }
-    let ratio: f64 = nalgebra::try_convert(duration_s / max_step_s).unwrap_or(f64::MAX);
-    // A ratio a hair above an integer (rounding in the division) would add a step of ~0 s.
-    let steps = (ratio - 1e-9).ceil().max(0.0);
+    // A ratio a hair above an integer (rounding in the division) would add a step of ~0 s. Both
+    // inputs are checked finite and the step positive, so the ratio is not NaN.
+    let ratio = (duration_s / max_step_s - lit(1e-9)).ceil_fast();
+    let steps: f64 = nalgebra::try_convert(ratio).unwrap_or(f64::INFINITY);
     if steps > 1e9 {
         return Err(Error::InvalidParameter { name: "max_step_s" });
     }
-    let h = duration_s / lit::<T>(steps.max(1.0));
+    let steps = if steps > 0.0 { steps as u64 } else { 0 };
+    let h = duration_s / lit::<T>(if steps > 0 { steps as f64 } else { 1.0 });
     let mut state = *x;
-    for k in 0..steps as u64 {
+    for k in 0..steps {
         let t = start_s + h * lit::<T>(k as f64);
         let ctx = plant.context(t);
         state = hold_step(plant, &ctx, &StepTimes::new(t, h), h, &state, tau_applied)?;

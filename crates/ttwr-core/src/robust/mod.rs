@@ -32,20 +32,18 @@ pub mod observer_design;
 pub mod offaxle;
 pub mod stop_and_go;
 pub mod supervisor;
+mod update;
 
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::Vector2;
 
-use crate::dynamics::inverse2;
 use crate::error::Error;
 use crate::flat::FlatOutput;
-use crate::kinematic_law::{KinematicLaw, KinematicOutput, tracking_error};
-use crate::kinematics::{Trig, angle_rates_nu_with_offset, u_from_nu_matrix_with_offset};
-use crate::math::{Real, all_finite, lit, wrap_angle};
+use crate::kinematic_law::{KinematicLaw, KinematicOutput};
+use crate::math::{Real, all_finite, lit};
 use crate::model::Model;
 use crate::reference::{Reference, ReferenceConfig};
 use crate::{Configuration, Torque};
 
-use allocation::allocate_yaw_priority;
 pub use config::{RobustConfig, RobustSettings};
 use hitch_estimator::HitchEstimator;
 use inertia_adapter::InertiaAdapter;
@@ -292,182 +290,5 @@ impl<T: Real, F: FlatOutput<T>> RobustController<T, F> {
         estimated: Option<(&Torque<T>, T)>,
     ) -> Result<RobustOutput<T>, Error> {
         self.step_on::<false, _>(state, t_s, q, nu, estimated, |t| self.reference(t))
-    }
-
-    /// One update on the reference `reference_at` (this controller's own, or a stop-and-go
-    /// reference in segments, [`stop_and_go::RobustStopAndGo`]); `AT_REST` says whether the
-    /// reference holds a stop's pose inside a stop window (docs/robust.md, §9). A const
-    /// parameter, so that the update of a reference without stops compiles without the at-rest
-    /// branches (the firmware's instruction count).
-    #[inline]
-    pub(crate) fn step_on<const AT_REST: bool, R: Fn(T) -> Result<Reference<T>, Error>>(
-        &self,
-        state: &mut RobustState<T>,
-        t_s: T,
-        q: &Configuration<T>,
-        nu: &Vector2<T>,
-        estimated: Option<(&Torque<T>, T)>,
-        reference_at: R,
-    ) -> Result<RobustOutput<T>, Error> {
-        let disturbance_nm = estimated.map(|(d, _)| d);
-        if !all_finite(q.iter().copied()) {
-            return Err(Error::NonFinite { what: "configuration q" });
-        }
-        if !(t_s.is_finite() && all_finite(nu.iter().copied())) {
-            return Err(Error::NonFinite { what: "time or tractor velocities nu" });
-        }
-        let at_rest = AT_REST;
-        let reference = reference_at(t_s)?;
-        let mut next = state.core;
-        let adapting = disturbance_nm.is_none() && self.config.settings.inertia_adaptation_s > T::zero();
-        let correction = match disturbance_nm {
-            None => next.observer.correct_detailed(t_s, nu),
-            Some(_) => None,
-        };
-        let disturbance_measured_nm = correction.map(|c| c.measured_nm);
-        let trig = Trig::new(q);
-        let e = tracking_error(&reference, q);
-        let psi = wrap_angle(q[3] - q[2]);
-        // At rest the vehicle does not move, so the supervisor's decision is the one it had when
-        // the window began: the mode is carried through the window unchanged.
-        let mut mode = if at_rest {
-            state.core.mode
-        } else {
-            self.config.settings.supervisor.next_mode(state.core.mode, e[2], psi)
-        };
-        let d0 = if let Some((_, d0)) = estimated {
-            d0
-        } else if self.config.settings.estimate_hitch_offset {
-            if at_rest {
-                // Nothing to learn at rest (ν = 0): no forgetting of what was learnt.
-                next.hitch.pause();
-            } else {
-                next.hitch.update(t_s, q[2], trig.sp, trig.cp, nu);
-            }
-            next.hitch.offset_in_use_m()
-        } else {
-            self.config.settings.hitch_offset_m
-        };
-        let j = u_from_nu_matrix_with_offset(&trig, d0);
-        let u = j * nu;
-        let (skew, skew_rate) = if d0 == T::zero() || at_rest {
-            (T::zero(), T::zero())
-        } else {
-            offaxle::skew_by_stable_inversion(&reference_at, &reference, d0, lit(4.0), 20)?
-        };
-        let tracking = match mode {
-            _ if at_rest => self.law.evaluate_trig(&reference, q, &trig, &u).ok(),
-            SupervisorMode::Tracking if d0 == T::zero() => {
-                self.law.evaluate_trig(&reference, q, &trig, &u).ok()
-            }
-            SupervisorMode::Tracking => {
-                // The law sees the hitch angle of the towing point's velocity (offaxle.rs).
-                let q_law = Configuration::new(q[0], q[1], q[2], q[3] - skew);
-                let u_law = Vector2::new(u[0], u[1] - skew_rate);
-                self.law.evaluate(&reference, &q_law, &u_law).ok().map(|mut k| {
-                    k.u_c[1] += skew_rate;
-                    k
-                })
-            }
-            SupervisorMode::Recovering => None,
-        };
-        let (kinematic, nu_c, nu_c_dot) = match tracking {
-            Some(k) => {
-                let (nu_c, nu_c_dot) = self.nu_command(&trig, nu, &k, d0)?;
-                (k, nu_c, nu_c_dot)
-            }
-            None if at_rest => {
-                // Outside the law's domain at rest: brake and hold all the same.
-                let kinematic = KinematicOutput {
-                    e,
-                    z: nalgebra::Vector4::zeros(),
-                    w: Vector2::zeros(),
-                    u_c: Vector2::zeros(),
-                    du_c: Vector2::zeros(),
-                    v1: T::zero(),
-                };
-                (kinematic, Vector2::zeros(), Vector2::zeros())
-            }
-            None => {
-                mode = SupervisorMode::Recovering;
-                let nu_c = self.config.settings.supervisor.recovery_command(
-                    e[2],
-                    psi,
-                    trig.sp,
-                    self.config.params.d1_m,
-                );
-                let kinematic = KinematicOutput {
-                    e,
-                    z: nalgebra::Vector4::zeros(),
-                    w: Vector2::zeros(),
-                    u_c: j * nu_c,
-                    du_c: Vector2::zeros(),
-                    v1: T::zero(),
-                };
-                (kinematic, nu_c, Vector2::zeros())
-            }
-        };
-        let (mut gain, mut bias) = inertia_adapter::gain_and_bias(&self.model, &trig, nu)?;
-        // The inertia estimate is copied (and written back) only where it is in use.
-        let mut inertia = None;
-        if adapting {
-            let mut adapter = state.inertia;
-            (gain, bias) = adapter.step(t_s, q, &trig, nu, correction.as_ref(), &self.model, &gain, &bias)?;
-            inertia = Some(adapter);
-        }
-        let eps = nu_c - nu;
-        let tau_feedforward = gain * nu_c_dot + bias;
-        let tau_feedback = gain * self.k_discrete.component_mul(&eps);
-        let max = self.config.settings.disturbance_max_nm;
-        let tau_compensation = match disturbance_nm {
-            None => next.observer.compensation_nm(),
-            Some(d) => d.map(|v| v.clamp(-max, max)),
-        };
-        let tau_unallocated = tau_feedforward + tau_feedback + tau_compensation;
-        if !all_finite(tau_unallocated.iter().copied()) {
-            return Err(Error::NonFinite { what: "torque command" });
-        }
-        let allocation = allocate_yaw_priority(&tau_unallocated, self.config.settings.tau_max_nm);
-        if disturbance_nm.is_none() {
-            next.observer.record(t_s, nu, &allocation.tau, &gain, &bias);
-        }
-        next.mode = mode;
-        state.core = next;
-        if let Some(adapter) = inertia {
-            state.inertia = adapter;
-        }
-        Ok(RobustOutput {
-            reference,
-            kinematic,
-            mode,
-            nu_c,
-            nu_c_dot,
-            eps,
-            tau_feedforward,
-            tau_feedback,
-            tau_compensation,
-            tau_unallocated,
-            tau: allocation.tau,
-            limited: allocation.limited,
-            disturbance_measured_nm,
-        })
-    }
-
-    /// ν_c = J⁻¹u_c and ν̇_c = J⁻¹(u̇_c − J̇·ν_c) with J(ψ) = [[cos ψ, d0·sin ψ], [0, 1]] and
-    /// J̇ = [[−sin ψ·ψ̇, d0·cos ψ·ψ̇], [0, 0]], ψ̇ along the measured motion.
-    fn nu_command(
-        &self,
-        trig: &Trig<T>,
-        nu: &Vector2<T>,
-        k: &KinematicOutput<T>,
-        d0: T,
-    ) -> Result<(Vector2<T>, Vector2<T>), Error> {
-        let (_, psi_dot) = angle_rates_nu_with_offset(trig, nu, d0, self.config.params.d1_m);
-        let j = u_from_nu_matrix_with_offset(trig, d0);
-        let j_inv = inverse2(&j, "J(psi)")?;
-        let nu_c = j_inv * k.u_c;
-        let j_dot = Matrix2::new(-trig.sp * psi_dot, d0 * trig.cp * psi_dot, T::zero(), T::zero());
-        let nu_c_dot = j_inv * (k.du_c - j_dot * nu_c);
-        Ok((nu_c, nu_c_dot))
     }
 }

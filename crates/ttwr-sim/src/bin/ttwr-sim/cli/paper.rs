@@ -4,11 +4,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
+use ttwr_sim::log::{self, LogCompression};
 use ttwr_sim::run::{
     FolderLock, Job, Limits, is_unfinished, mcap_path, parse_size, run_jobs, table, unfinished_summary,
 };
 use ttwr_sim::scenario::builtins::{self, NAMES};
-use ttwr_sim::log::{self, LogCompression};
 use ttwr_sim::{ControllerChoice, Mode, SimError, interrupt};
 
 use super::output::{progress_bar, say};
