@@ -153,7 +153,7 @@ pub fn run_chain(s: &ChainScenario, mode: Mode, sink: &mut dyn ChainSink) -> Res
     }
 }
 
-/// Running maxima and the second half's RMS.
+/// Running maxima and the second half's and the tail's RMS.
 #[derive(Default)]
 struct Stats {
     sum_sq: f64,
@@ -164,6 +164,49 @@ struct Stats {
     max_hitch: f64,
     max_tau: f64,
     t_end: f64,
+}
+
+/// √(sum / count), NaN for no sample.
+fn rms(sum_sq: f64, count: u64) -> f64 {
+    if count > 0 { (sum_sq / count as f64).sqrt() } else { f64::NAN }
+}
+
+impl Stats {
+    /// Takes in one sample with its hitch angles: the lateral error counts from `half_s` on
+    /// (and in the tail from `tail_from_s` on).
+    fn add<const D: usize>(
+        &mut self,
+        smp: &ChainSample<f64, D>,
+        hitch_rad: &[f64],
+        (half_s, tail_from_s): (f64, f64),
+    ) {
+        let lateral = smp.control.lateral_error_m;
+        for h in hitch_rad {
+            self.max_hitch = self.max_hitch.max(h.abs());
+        }
+        if smp.t_s >= half_s {
+            self.sum_sq += lateral * lateral;
+            self.count += 1;
+            self.max_lateral = self.max_lateral.max(lateral.abs());
+        }
+        if smp.t_s >= tail_from_s {
+            self.tail_sum_sq += lateral * lateral;
+            self.tail_count += 1;
+        }
+        self.max_tau = self.max_tau.max(smp.tau_applied.abs().max());
+        self.t_end = smp.t_s;
+    }
+}
+
+/// The hitch angles ψ_i of q, tractor's first (the rest of the array zero).
+fn hitch_angles<const N: usize, const D: usize>(q: &nalgebra::SVector<f64, D>) -> [f64; MAX_TRAILERS] {
+    let t = ChainTrig::new(q);
+    let mut hitch = [0.0; MAX_TRAILERS];
+    for (i, h) in hitch.iter_mut().enumerate().take(N) {
+        let k = D - 2 - i;
+        *h = t.sp[k].atan2(t.cp[k]);
+    }
+    hitch
 }
 
 fn run_n<const N: usize, const D: usize>(
@@ -236,26 +279,9 @@ fn drive<const N: usize, const D: usize, C: ChainLaw<f64, D>, S: ChainReferenceS
     let mut stats = Stats::default();
     let mut step = 0u64;
     let end = lp.run(ChainState { q, nu: nalgebra::Vector2::zeros() }, timing, |smp| {
-        let lateral = smp.control.lateral_error_m;
-        let t = ChainTrig::new(&smp.state.q);
-        let mut hitch = [0.0; MAX_TRAILERS];
-        for (i, h) in hitch.iter_mut().enumerate().take(N) {
-            let k = D - 2 - i;
-            *h = t.sp[k].atan2(t.cp[k]);
-            stats.max_hitch = stats.max_hitch.max(h.abs());
-        }
-        if smp.t_s >= half_s {
-            stats.sum_sq += lateral * lateral;
-            stats.count += 1;
-            stats.max_lateral = stats.max_lateral.max(lateral.abs());
-        }
-        if smp.t_s >= tail_from_s {
-            stats.tail_sum_sq += lateral * lateral;
-            stats.tail_count += 1;
-        }
+        let hitch = hitch_angles::<N, D>(&smp.state.q);
+        stats.add(smp, &hitch[..N], (half_s, tail_from_s));
         last_q = smp.state.q;
-        stats.max_tau = stats.max_tau.max(smp.tau_applied.abs().max());
-        stats.t_end = smp.t_s;
         let this = step;
         step += 1;
         if this.is_multiple_of(viz_every) {
@@ -276,18 +302,10 @@ fn drive<const N: usize, const D: usize, C: ChainLaw<f64, D>, S: ChainReferenceS
         survived: end.failure.is_none(),
         failure: end.failure.map(|(t, e)| format!("t = {t:.3} s: {e}")),
         t_end: stats.t_end,
-        rms_lateral_last_half_m: if stats.count > 0 {
-            (stats.sum_sq / stats.count as f64).sqrt()
-        } else {
-            f64::NAN
-        },
+        rms_lateral_last_half_m: rms(stats.sum_sq, stats.count),
         max_abs_lateral_last_half_m: stats.max_lateral,
         tail_s: s.tail_s,
-        rms_lateral_tail_m: if stats.tail_count > 0 {
-            (stats.tail_sum_sq / stats.tail_count as f64).sqrt()
-        } else {
-            f64::NAN
-        },
+        rms_lateral_tail_m: rms(stats.tail_sum_sq, stats.tail_count),
         final_position_error_m: final_error.0,
         final_heading_error_rad: final_error.1,
         max_abs_hitch_rad: stats.max_hitch,
