@@ -283,7 +283,17 @@ def build_parser() -> argparse.ArgumentParser:
         prog="python -m ttwr.vision", description="Camera pose estimation of the tractor-trailer."
     )
     sub = p.add_subparsers(dest="cmd", required=True)
+    # In this order: it is the order of `--help`.
+    _add_calibrate_parser(sub)
+    _add_floor_parser(sub)
+    _add_estimate_parser(sub)
+    _add_synth_parser(sub)
+    _add_loop_parser(sub)
+    return p
 
+
+def _add_calibrate_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """``calibrate``: the intrinsics from chessboard photos."""
     c = sub.add_parser("calibrate", help="intrinsics from chessboard photos")
     c.add_argument(
         "images", nargs="+", help="image files or quoted globs ('photos/*.jpg', '**' recurses)"
@@ -314,6 +324,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     c.set_defaults(func=_cmd_calibrate)
 
+
+def _add_floor_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """``floor``: the camera pose over the floor from known floor points."""
     f = sub.add_parser("floor", help="camera pose over the floor from known floor points")
     f.add_argument("--calib", required=True, help="calibration file with intrinsics")
     src = f.add_mutually_exclusive_group(required=True)
@@ -328,6 +341,9 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--out", help="output file (default: overwrite --calib)")
     f.set_defaults(func=_cmd_floor)
 
+
+def _add_estimate_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """``estimate``: the poses from a video file or camera device."""
     e = sub.add_parser("estimate", help="poses from a video file or camera device")
     e.add_argument("video", help="video file, image pattern (frame_%%05d.png) or device index")
     e.add_argument("--calib", required=True)
@@ -351,6 +367,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--tractor-label-height", type=float, default=g.tractor_label_height_m)
     e.set_defaults(func=_cmd_estimate)
 
+
+def _add_synth_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """``synth``: a synthetic video with ground truth."""
     s = sub.add_parser("synth", help="render a synthetic video with ground truth")
     s.add_argument("outdir")
     s.add_argument("--frames", type=int, default=90)
@@ -361,6 +380,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     s.set_defaults(func=_cmd_synth)
 
+
+def _add_loop_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """``loop``: vision in the loop against perfect state feedback, optionally served live."""
     lo = sub.add_parser("loop", help="vision in the loop vs perfect state feedback")
     lo.add_argument("--latency-ms", type=float, default=10.0)
     lo.add_argument("--period-ms", type=float, default=33.0)
@@ -402,7 +424,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     lo.add_argument("--live-format", choices=("jpeg", "png"), default="jpeg")
     lo.set_defaults(func=_cmd_loop)
-    return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
