@@ -36,27 +36,7 @@ impl<W: Write> McapWriter<W> {
         body: &mut Vec<u8>,
     ) -> io::Result<()> {
         let uncompressed_crc = crc32fast::hash(chunk);
-        compressed.clear();
-        match &mut self.codec {
-            Codec::None => {}
-            Codec::Lz4 => {
-                // No block or content checksum: the chunk's CRC covers its records.
-                let mut encoder = lz4::EncoderBuilder::new()
-                    .block_checksum(lz4::liblz4::BlockChecksum::NoBlockChecksum)
-                    .checksum(lz4::ContentChecksum::NoChecksum)
-                    .block_mode(lz4::BlockMode::Independent)
-                    .block_size(lz4::BlockSize::Max1MB)
-                    .build(std::mem::take(compressed))?;
-                encoder.write_all(chunk)?;
-                let (out, finished) = encoder.finish();
-                finished?;
-                *compressed = out;
-            }
-            Codec::Zstd(zstd) => {
-                compressed.reserve(zstd::zstd_safe::compress_bound(chunk.len()));
-                zstd.compress_to_buffer(chunk, compressed)?;
-            }
-        }
+        compress(&mut self.codec, chunk, compressed)?;
         let records: &[u8] = if matches!(self.codec, Codec::None) { chunk } else { compressed };
         let chunk_start = self.position;
         body.clear();
@@ -73,23 +53,8 @@ impl<W: Write> McapWriter<W> {
         self.emit(body)?;
         self.emit(records)?;
         let chunk_length = self.position - chunk_start;
-        // The message indexes, one record per channel with messages here, in channel order.
         let index_start = self.position;
-        let mut offsets: Vec<(u16, u64)> = Vec::new();
-        body.clear();
-        for (id, ch) in self.channels.iter().enumerate().filter(|(_, c)| !c.index.is_empty()) {
-            offsets.push((id as u16, index_start + body.len() as u64));
-            put_record(body, OP_MESSAGE_INDEX, |b| {
-                put_u16(b, id as u16);
-                put_u32(b, len_u32(ch.index.len() * 16, "message index")?);
-                for &(t, offset) in &ch.index {
-                    put_u64(b, t);
-                    put_u64(b, offset);
-                }
-                Ok(())
-            })?;
-        }
-        self.emit(body)?;
+        let offsets = self.write_message_indexes(body)?;
         let index_length = self.position - index_start;
         put_record(&mut self.chunk_indexes, OP_CHUNK_INDEX, |ix| {
             put_u64(ix, start_time);
@@ -110,4 +75,53 @@ impl<W: Write> McapWriter<W> {
         self.chunk_count += 1;
         Ok(())
     }
+
+    /// Writes the chunk's message indexes (one record per channel with messages in it, in
+    /// channel order, assembled in `body`) and returns each one's channel and file offset.
+    fn write_message_indexes(&mut self, body: &mut Vec<u8>) -> io::Result<Vec<(u16, u64)>> {
+        let index_start = self.position;
+        let mut offsets: Vec<(u16, u64)> = Vec::new();
+        body.clear();
+        for (id, ch) in self.channels.iter().enumerate().filter(|(_, c)| !c.index.is_empty()) {
+            offsets.push((id as u16, index_start + body.len() as u64));
+            put_record(body, OP_MESSAGE_INDEX, |b| {
+                put_u16(b, id as u16);
+                put_u32(b, len_u32(ch.index.len() * 16, "message index")?);
+                for &(t, offset) in &ch.index {
+                    put_u64(b, t);
+                    put_u64(b, offset);
+                }
+                Ok(())
+            })?;
+        }
+        self.emit(body)?;
+        Ok(offsets)
+    }
+}
+
+/// `chunk` compressed by `codec` into `compressed` (left empty for no compression: the records
+/// are then written as they are).
+fn compress(codec: &mut Codec, chunk: &[u8], compressed: &mut Vec<u8>) -> io::Result<()> {
+    compressed.clear();
+    match codec {
+        Codec::None => {}
+        Codec::Lz4 => {
+            // No block or content checksum: the chunk's CRC covers its records.
+            let mut encoder = lz4::EncoderBuilder::new()
+                .block_checksum(lz4::liblz4::BlockChecksum::NoBlockChecksum)
+                .checksum(lz4::ContentChecksum::NoChecksum)
+                .block_mode(lz4::BlockMode::Independent)
+                .block_size(lz4::BlockSize::Max1MB)
+                .build(std::mem::take(compressed))?;
+            encoder.write_all(chunk)?;
+            let (out, finished) = encoder.finish();
+            finished?;
+            *compressed = out;
+        }
+        Codec::Zstd(zstd) => {
+            compressed.reserve(zstd::zstd_safe::compress_bound(chunk.len()));
+            zstd.compress_to_buffer(chunk, compressed)?;
+        }
+    }
+    Ok(())
 }
