@@ -25,6 +25,7 @@ from ttwr.scenario import Scenario, builtin_names
 from ttwr.spline import Spline
 from ttwr.state_estimator import Estimate, StateEstimator
 from ttwr.stepper import Stepper
+from ttwr.summary import EstimatorSummary, RunSummary, WindowMetrics
 from ttwr.trajectories import Circle, FlatFunction, Lemniscate, Line, PaperPath
 
 # Assigned here rather than imported so that each has a docstring in the API reference
@@ -41,6 +42,7 @@ __all__ = [
     "FIELDS",
     "Circle",
     "Estimate",
+    "EstimatorSummary",
     "ControlEvaluation",
     "Controller",
     "ControllerName",
@@ -52,6 +54,7 @@ __all__ = [
     "ModeName",
     "PaperPath",
     "ReferenceState",
+    "RunSummary",
     "Scenario",
     "SimResult",
     "Spline",
@@ -60,6 +63,7 @@ __all__ = [
     "StepperControl",
     "TtwrError",
     "VehicleParams",
+    "WindowMetrics",
     "__version__",
     "builtin_names",
     "evaluate",

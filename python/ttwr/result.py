@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from ttwr.summary import RunSummary
 
 FIELD_GROUPS: dict[str, tuple[str, ...]] = {
     "q": ("x", "y", "th1", "th0"),
@@ -51,6 +53,15 @@ class SimResult:
     def survived(self) -> bool:
         """Whether the run reached its end."""
         return bool(self.metrics["survived"])
+
+    @property
+    def summary(self) -> RunSummary | None:
+        """The run's ``summary.json`` entry, typed (:class:`ttwr.RunSummary`); None where there
+        is none: a run that could not run at all, a log read back without its summary."""
+        if "error" in self.metrics or "windows" not in self.metrics:
+            return None
+        known = {f.name for f in fields(RunSummary)}
+        return RunSummary.from_dict({k: v for k, v in self.metrics.items() if k in known})
 
     @property
     def error(self) -> str | None:

@@ -1,0 +1,283 @@
+"""The summary of a run, typed: what ``summary.json`` holds for each run (``ttwr-sim run``,
+``ttwr-sim paper``, :func:`ttwr.simulate`), as frozen dataclasses read field by field.
+
+A field of the wrong type or a missing one is a :class:`ttwr.TtwrError` naming it as the file
+writes it (``windows.25-50.rms_ey``), never a position in the JSON text.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from typing import Any, TypeVar
+
+from ttwr._ttwr import TtwrError
+
+__all__ = ["EstimatorSummary", "RunSummary", "WindowMetrics"]
+
+_T = TypeVar("_T")
+
+
+def _field(table: Mapping[str, Any], key: str, kind: type[_T], where: str) -> _T:
+    """``table[key]`` as a ``kind`` (an int is a float too; a bool is neither)."""
+    name = f"{where}.{key}" if where else key
+    if key not in table:
+        raise TtwrError(f"summary field `{name}` is missing")
+    value = table[key]
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    # JSON has no NaN: a metric that has none (a window without samples) is written as null.
+    if kind is float and value is None:
+        value = math.nan
+    if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
+        raise TtwrError(
+            f"summary field `{name}`: expected {kind.__name__}, not {type(value).__name__}"
+        )
+    return value
+
+
+def _no_unknown(table: Mapping[str, Any], known: set[str], where: str) -> None:
+    """A key the summary does not define is an error naming it (a misspelt field)."""
+    unknown = sorted(set(table) - known)
+    if unknown:
+        at = f" in `{where}`" if where else ""
+        raise TtwrError(f"unknown summary field(s) {unknown}{at}: expected {sorted(known)}")
+
+
+def _table(value: Any, where: str) -> Mapping[str, Any]:
+    """``value`` as a table of the summary."""
+    if not isinstance(value, Mapping):
+        raise TtwrError(f"summary field `{where}`: expected a table, not {type(value).__name__}")
+    return value
+
+
+@dataclass(frozen=True, slots=True)
+class WindowMetrics:
+    """The metrics of one time window of a run (``WindowMetrics`` in ``ttwr-sim``): RMS and
+    largest tracking errors e = (e_x, e_y, e_θ1, e_θ0) [m, m, rad, rad], the largest commanded
+    torque per wheel (right, left) [N·m], the fraction of saturated samples."""
+
+    rms_ex: float
+    """RMS of e_x [m]."""
+    max_ex: float
+    """max |e_x| [m]."""
+    rms_ey: float
+    """RMS of e_y [m]."""
+    max_ey: float
+    """max |e_y| [m]."""
+    rms_eth1: float
+    """RMS of e_θ1 (wrapped) [rad]."""
+    max_eth1: float
+    """max |e_θ1| [rad]."""
+    rms_eth0: float
+    """RMS of e_θ0 (wrapped) [rad]."""
+    max_eth0: float
+    """max |e_θ0| [rad]."""
+    max_abs_tau_cmd: tuple[float, float]
+    """max |τ_cmd| per wheel (right, left) [N·m]."""
+    frac_saturated: float
+    """Fraction of the samples with at least one wheel saturated."""
+    samples: int
+    """Samples in the window."""
+    complete: bool
+    """Whether the run reached the window's end (False: the metrics cover only its start)."""
+
+    @classmethod
+    def from_dict(cls, table: Mapping[str, Any], where: str = "window") -> WindowMetrics:
+        """From one window's table of ``summary.json``."""
+        table = _table(table, where)
+        _no_unknown(table, {f.name for f in fields(cls)}, where)
+        tau = table.get("max_abs_tau_cmd")
+        if not (isinstance(tau, list | tuple) and len(tau) == 2):
+            raise TtwrError(f"summary field `{where}.max_abs_tau_cmd`: expected 2 numbers")
+        right, left = (_field({"v": v}, "v", float, f"{where}.max_abs_tau_cmd") for v in tau)
+        return cls(
+            **{
+                name: _field(table, name, float, where)
+                for name in ("rms_ex", "max_ex", "rms_ey", "max_ey")
+                + ("rms_eth1", "max_eth1", "rms_eth0", "max_eth0", "frac_saturated")
+            },
+            max_abs_tau_cmd=(right, left),
+            samples=_field(table, "samples", int, where),
+            complete=_field(table, "complete", bool, where),
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """As ``summary.json`` writes it."""
+        out: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(self)}
+        out["max_abs_tau_cmd"] = list(self.max_abs_tau_cmd)
+        return out
+
+
+@dataclass(frozen=True, slots=True)
+class EstimatorSummary:
+    """The state estimator's errors against the truth, its consistency and its counts, for a
+    run through sensors (docs/estimator.md)."""
+
+    samples: int
+    """Samples with an estimate."""
+    rms_position_error_m: float
+    """RMS of the position error |p̂1 − p1| [m]."""
+    rms_theta1_error_rad: float
+    """RMS of the θ1 error [rad]."""
+    rms_theta0_error_rad: float
+    """RMS of the θ0 error [rad]."""
+    rms_v0_error_mps: float
+    """RMS of the v0 error [m/s]."""
+    rms_omega0_error_radps: float
+    """RMS of the ω0 error [rad/s]."""
+    nees_inside_95: float
+    """Fraction of the samples from 1 s on whose NEES of (q, ν) lies inside its 95 % bounds."""
+    mean_nees: float
+    """Mean NEES of (q, ν) from 1 s on (6 for a consistent filter)."""
+    nees_undefined: int
+    """Samples from 1 s on whose covariance was not positive definite (no NEES)."""
+    frames_exposed: int
+    """Camera frames exposed."""
+    frames_dropped: int
+    """Camera frames lost."""
+    poses_fused: int
+    """Poses fused."""
+    poses_gated: int
+    """Poses rejected by the gate."""
+    poses_too_old: int
+    """Poses older than the history."""
+    disturbance_steps: int
+    """Gated poses fused after all as a disturbance step."""
+    reacquisitions: int
+    """Poses fused without the gate after a lockout."""
+
+    @classmethod
+    def from_dict(cls, table: Mapping[str, Any], where: str = "estimator") -> EstimatorSummary:
+        """From the ``estimator`` table of ``summary.json``."""
+        table = _table(table, where)
+        _no_unknown(table, {f.name for f in fields(cls)}, where)
+        # The annotations are strings here (``from __future__ import annotations``).
+        values: dict[str, Any] = {
+            f.name: _field(table, f.name, int, where)
+            if f.type == "int"
+            else _field(table, f.name, float, where)
+            for f in fields(cls)
+        }
+        return cls(**values)
+
+    def to_dict(self) -> dict[str, Any]:
+        """As ``summary.json`` writes it."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True, slots=True)
+class RunSummary:
+    """One run's entry of ``summary.json``: what ran, whether it reached its end, the final γ̂,
+    the metrics per window (keyed ``"start-end"`` in seconds; None for a window whose start the
+    run did not reach) and, through sensors, the estimator's summary."""
+
+    scenario: str
+    """The scenario's name."""
+    controller: str
+    """The controller's name (``ttwr.ControllerName``)."""
+    mode: str
+    """``continuous`` or ``sampled``."""
+    survived: bool
+    """Whether the run reached its end."""
+    t_end: float
+    """Time of the last sample [s]."""
+    failure: str | None
+    """Why the run stopped early, or None."""
+    gamma_hat: tuple[float, float, float, float]
+    """The final adaptive estimates γ̂."""
+    windows: Mapping[str, WindowMetrics | None]
+    """The metrics of each window, in the file's order."""
+    estimator: EstimatorSummary | None = None
+    """The state estimator's summary for a run through sensors; None on perfect feedback."""
+
+    @classmethod
+    def from_dict(cls, table: Mapping[str, Any], where: str = "") -> RunSummary:
+        """From one entry of ``summary.json`` (as ``json.load`` gives it)."""
+        table = _table(table, where or "summary")
+        _no_unknown(table, {f.name for f in fields(cls)}, where)
+        at = f"{where}." if where else ""
+        gamma = table.get("gamma_hat")
+        if not (isinstance(gamma, list | tuple) and len(gamma) == 4):
+            raise TtwrError(f"summary field `{at}gamma_hat`: expected 4 numbers")
+        g = tuple(_field({"v": v}, "v", float, f"{at}gamma_hat") for v in gamma)
+        failure = table.get("failure")
+        if failure is not None and not isinstance(failure, str):
+            raise TtwrError(f"summary field `{at}failure`: expected a string or null")
+        windows = _table(table.get("windows"), f"{at}windows")
+        estimator = table.get("estimator")
+        return cls(
+            scenario=_field(table, "scenario", str, where),
+            controller=_field(table, "controller", str, where),
+            mode=_field(table, "mode", str, where),
+            survived=_field(table, "survived", bool, where),
+            t_end=_field(table, "t_end", float, where),
+            failure=failure,
+            gamma_hat=(g[0], g[1], g[2], g[3]),
+            windows={
+                str(k): None if w is None else WindowMetrics.from_dict(w, f"{at}windows.{k}")
+                for k, w in windows.items()
+            },
+            estimator=None
+            if estimator is None
+            else EstimatorSummary.from_dict(estimator, f"{at}estimator"),
+        )
+
+    @classmethod
+    def read(cls, path: str | os.PathLike[str]) -> list[RunSummary]:
+        """Every run of a ``summary.json`` file: ``ttwr-sim paper``'s list, or one run's object
+        (``ttwr-sim run``'s ``<log>.summary.json``). A file that is not such JSON is a
+        :class:`ttwr.TtwrError` naming it."""
+        try:
+            with open(path, encoding="utf-8") as f:
+                data = json.load(f)
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+            raise TtwrError(f"{os.fspath(path)}: not a readable summary.json: {e}") from e
+        try:
+            if isinstance(data, list):
+                return [cls.from_dict(run, f"[{i}]") for i, run in enumerate(data)]
+            return [cls.from_dict(data)]
+        except TtwrError as e:
+            raise TtwrError(f"{os.fspath(path)}: {e}") from e
+
+    def window(self, key: str = "0-50") -> WindowMetrics | None:
+        """The metrics of one window (``"0-50"``, ``"25-50"``, ``"40-50"``); None if the run did
+        not reach its start. An unknown key is a :class:`ttwr.TtwrError` listing the known."""
+        if key not in self.windows:
+            raise TtwrError(f"no window `{key}` in the summary: it has {list(self.windows)}")
+        return self.windows[key]
+
+    def to_dict(self) -> dict[str, Any]:
+        """As ``summary.json`` writes it (``json.dumps`` of it reads back to an equal summary)."""
+        out: dict[str, Any] = {
+            "scenario": self.scenario,
+            "controller": self.controller,
+            "mode": self.mode,
+            "survived": self.survived,
+            "t_end": self.t_end,
+            "failure": self.failure,
+            "gamma_hat": list(self.gamma_hat),
+            "windows": {k: None if w is None else w.to_dict() for k, w in self.windows.items()},
+        }
+        if self.estimator is not None:
+            out["estimator"] = self.estimator.to_dict()
+        return out
+
+    def to_pandas(self) -> Any:
+        """A pandas DataFrame with one row per window reached (indexed by its key), one column
+        per metric; the torque's two wheels are ``max_abs_tau_cmd_r`` and ``_l``."""
+        import importlib
+
+        pd: Any = importlib.import_module("pandas")  # optional: the ``test`` extra has it
+
+        rows = {}
+        for key, w in self.windows.items():
+            if w is None:
+                continue
+            row = w.to_dict()
+            right, left = row.pop("max_abs_tau_cmd")
+            rows[key] = {**row, "max_abs_tau_cmd_r": right, "max_abs_tau_cmd_l": left}
+        return pd.DataFrame.from_dict(rows, orient="index").rename_axis("window")
