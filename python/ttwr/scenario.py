@@ -102,6 +102,12 @@ class Scenario:
         self._data: dict[str, Any] = json.loads(_ttwr.normalize_scenario(_dumps(data)))
 
     @classmethod
+    def from_dict(cls, table: dict[str, Any]) -> Scenario:
+        """From a nested dict in the scenario format (as :meth:`to_dict` gives it); a field
+        that does not fit is a :class:`ttwr.TtwrError` naming its path (``plant.m0_kg``)."""
+        return cls._from_json(_dumps(dict(table)))
+
+    @classmethod
     def _from_json(cls, text: str) -> Scenario:
         s = cls.__new__(cls)
         s._data = json.loads(_ttwr.normalize_scenario(text))

@@ -130,7 +130,7 @@ def test_out_of_domain_and_invalid_inputs_raise_ttwr_errors() -> None:
         ttwr.simulate("paper-ideal", controller="pid")
     with pytest.raises(ttwr.TtwrError, match="dt_s"):
         ttwr.Scenario(dt_s=0.0)
-    with pytest.raises(ttwr.TtwrError, match="malformed"):
+    with pytest.raises(ttwr.TtwrError, match="unknown field `no_such_field`"):
         ttwr.Scenario(no_such_field=1)
     with pytest.raises(ttwr.TtwrError, match="built-in trajectory"):
         ttwr.Scenario(trajectory=ttwr.FlatFunction(lambda t: [0.0] * 5, lambda t: [0.0] * 5))

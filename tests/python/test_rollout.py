@@ -29,7 +29,7 @@ def test_a_zero_hold_returns_the_state_and_a_hold_moves_it_as_a_finer_hold_does(
 def test_a_hold_names_what_it_refuses() -> None:
     with pytest.raises(ttwr.TtwrError, match="duration_s"):
         _ttwr.hold_rollout([0, 0, 0, 0], [0.1, 0], [0, 0], -1.0, PAPER)
-    with pytest.raises(ttwr.TtwrError, match="malformed vehicle parameters"):
+    with pytest.raises(ttwr.TtwrError, match="vehicle parameters field `d9_m`: unknown field"):
         _ttwr.hold_rollout([0, 0, 0, 0], [0.1, 0], [0, 0], 0.1, '{"d9_m": 1}')
 
 

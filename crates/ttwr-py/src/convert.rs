@@ -16,8 +16,29 @@ pub(crate) fn err(e: impl std::fmt::Display) -> PyErr {
     TtwrError::new_err(e.to_string())
 }
 
+/// `json` (which the Python package wrote from the user's objects) as a `T`. A field that does
+/// not fit is an error naming it by its path as the user wrote it (`plant.m0_kg`,
+/// `windows[1]`), never by a position in this internal text.
+pub(crate) fn from_json<T: serde::de::DeserializeOwned>(json: &str, what: &str) -> PyResult<T> {
+    let mut de = serde_json::Deserializer::from_str(json);
+    serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let inner = e.inner();
+        let mut message = inner.to_string();
+        // serde_json appends where in the text it failed: meaningless to the user.
+        let at = format!(" at line {} column {}", inner.line(), inner.column());
+        if let Some(stripped) = message.strip_suffix(&at) {
+            message = stripped.to_owned();
+        }
+        match e.path().to_string().as_str() {
+            "." | "" => err(format!("invalid {what}: {message}")),
+            path => err(format!("invalid {what} field `{path}`: {message}")),
+        }
+    })
+}
+
+/// A scenario from the Python package's JSON, validated.
 pub(crate) fn parse_scenario(json: &str) -> PyResult<Scenario> {
-    let s: Scenario = serde_json::from_str(json).map_err(|e| err(format!("malformed scenario: {e}")))?;
+    let s: Scenario = from_json(json, "scenario")?;
     s.validate().map_err(err)?;
     Ok(s)
 }

@@ -12,7 +12,7 @@ use ttwr_core::{Configuration, Velocity};
 use ttwr_sim::ControllerChoice;
 use ttwr_sim::scenario::{ControllerSpec, TrajectorySpec};
 
-use crate::convert::{err, matrix, vec2, vec4};
+use crate::convert::{err, from_json, matrix, vec2, vec4};
 
 /// A flat output whose samples come from a Python callable `f(t) -> (x[5], y[5])`. A Python
 /// error is kept and re-raised after the core call, which meanwhile sees a non-finite sample.
@@ -119,8 +119,7 @@ pub(crate) fn evaluate<'py>(
     trajectory_json: Option<&str>,
     flat: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let spec: ControllerSpec = serde_json::from_str(controller_json)
-        .map_err(|e| err(format!("malformed controller settings: {e}")))?;
+    let spec: ControllerSpec = from_json(controller_json, "controller setting")?;
     let flat = any_flat(trajectory_json, flat, &spec)?;
     let (q, u, g) = (Configuration::from(q), Velocity::from(u), Vector4::from(gamma_hat));
     let fl = update(&spec, ControllerChoice::Fldc, &flat, t, &q, &u, &g)?;
@@ -195,8 +194,7 @@ pub(crate) fn any_flat(
     Ok(match (trajectory_json, flat) {
         (_, Some(f)) => AnyFlat::Python(PyFlat { f, error: Mutex::new(None) }),
         (Some(j), None) => {
-            let t: TrajectorySpec =
-                serde_json::from_str(j).map_err(|e| err(format!("malformed trajectory: {e}")))?;
+            let t: TrajectorySpec = from_json(j, "trajectory")?;
             AnyFlat::Builtin(t.flat(controller).map_err(err)?)
         }
         (None, None) => AnyFlat::Builtin(TrajectorySpec::default().flat(controller).map_err(err)?),

@@ -5,7 +5,7 @@ use pyo3::prelude::*;
 use ttwr_core::flat::FlatOutput;
 use ttwr_sim::scenario::{ControllerSpec, TrajectorySpec};
 
-use crate::convert::err;
+use crate::convert::{err, from_json};
 
 /// (x, y, knot times) of the `[trajectory]` table `trajectory_json` at the times `t_s`: `x[i]`
 /// and `y[i]` hold the value and the first four derivatives at `t_s[i]`; the knot times are a
@@ -19,10 +19,9 @@ pub fn sample_trajectory(
     t_s: Vec<f64>,
     controller_json: Option<&str>,
 ) -> PyResult<(Vec<[f64; 5]>, Vec<[f64; 5]>, Vec<f64>)> {
-    let spec: TrajectorySpec =
-        serde_json::from_str(trajectory_json).map_err(|e| err(format!("malformed trajectory: {e}")))?;
+    let spec: TrajectorySpec = from_json(trajectory_json, "trajectory")?;
     let controller: ControllerSpec = match controller_json {
-        Some(j) => serde_json::from_str(j).map_err(|e| err(format!("malformed controller settings: {e}")))?,
+        Some(j) => from_json(j, "controller setting")?,
         None => ControllerSpec::default(),
     };
     if let Some(i) = t_s.iter().position(|t| !t.is_finite()) {

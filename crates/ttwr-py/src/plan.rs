@@ -7,7 +7,7 @@ use ttwr_sim::Mode;
 use ttwr_sim::scenario::PlanFile;
 use ttwr_sim::scenario::builtins;
 
-use crate::convert::err;
+use crate::convert::{err, from_json};
 
 /// Names of the built-in plans.
 #[pyfunction]
@@ -28,7 +28,7 @@ pub(crate) fn plan_spec(name_or_path: &str) -> PyResult<String> {
 #[pyo3(signature = (spec, out, mode = "sampled"))]
 pub(crate) fn run_plan(py: Python<'_>, spec: &str, out: &str, mode: &str) -> PyResult<String> {
     let file = if spec.trim_start().starts_with('{') {
-        let file: PlanFile = serde_json::from_str(spec).map_err(|e| err(format!("malformed plan: {e}")))?;
+        let file: PlanFile = from_json(spec, "plan")?;
         file.validate().map_err(err)?;
         file
     } else {

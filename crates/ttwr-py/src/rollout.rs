@@ -11,12 +11,11 @@ use ttwr_core::params::VehicleParams;
 use ttwr_core::plant::{NominalPlant, PlantState};
 use ttwr_core::{Configuration, Torque, Velocity};
 
-use crate::convert::err;
+use crate::convert::{err, from_json};
 
 /// The model of the parameters' JSON (the `[plant]` table's fields, defaults for those absent).
 fn model_of(params_json: &str) -> PyResult<Model<f64>> {
-    let params: VehicleParams<f64> =
-        serde_json::from_str(params_json).map_err(|e| err(format!("malformed vehicle parameters: {e}")))?;
+    let params: VehicleParams<f64> = from_json(params_json, "vehicle parameters")?;
     Model::new(params).map_err(err)
 }
 
