@@ -21,14 +21,14 @@ pub type StepContext<'a> = schedule::StepContext<'a, f64>;
 
 /// The true plant of a scenario: its phases in a `Vec` (a scenario may have any number of
 /// parameter jumps).
-pub type Plant = ScheduledPlant<f64, Vec<Phase<f64>>>;
+pub type ScenarioPlant = ScheduledPlant<f64, Vec<Phase<f64>>>;
 
 /// Builds the plant of `scenario` (assumed validated): its parameters, then each parameter jump
 /// in time order (each multiplies the values in force before it), its disturbance and τ_max.
 ///
 /// # Errors
 /// [`SimError::Core`] if a parameter set or the schedule is invalid.
-pub fn plant_of(scenario: &Scenario) -> Result<Plant, SimError> {
+pub fn plant_of(scenario: &Scenario) -> Result<ScenarioPlant, SimError> {
     let mut params: VehicleParams<f64> = scenario.plant;
     let initial = Model::new(params)?;
     let mut jumps = scenario.parameter_jumps.clone();

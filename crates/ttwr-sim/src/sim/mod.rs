@@ -29,7 +29,7 @@ use ttwr_core::stop_and_go::{Stop, StopAndGo};
 use ttwr_core::{Configuration, Torque};
 
 use crate::error::SimError;
-use crate::plant::{Plant, PlantState, StepContext, plant_of};
+use crate::plant::{PlantState, ScenarioPlant, StepContext, plant_of};
 use crate::record::Sink;
 use crate::record::summary::{MetricsAccumulator, Summary};
 use crate::scenario::Scenario;
@@ -49,7 +49,7 @@ pub struct Simulation<F = ScenarioFlat> {
     scenario: Scenario,
     choice: ControllerChoice,
     mode: Mode,
-    plant: Plant,
+    plant: ScenarioPlant,
     controller: Controller<f64, F>,
     /// The `robust` controller when it is the choice (`controller` then only gives references).
     robust: Option<RobustController<f64, F>>,
@@ -187,7 +187,7 @@ impl<F: FlatOutput<f64> + Clone> Simulation<F> {
     }
 
     /// The plant.
-    pub fn plant(&self) -> &Plant {
+    pub fn plant(&self) -> &ScenarioPlant {
         &self.plant
     }
 
