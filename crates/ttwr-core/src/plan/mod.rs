@@ -45,6 +45,7 @@ mod problem;
 pub mod scenarios;
 mod search;
 mod shot;
+mod world;
 
 pub use chain::ChainState;
 pub use check::{PlanReport, check};

@@ -10,80 +10,17 @@ use core::cmp::Ordering;
 use super::chain::ChainModel;
 use super::curve::Piece;
 use super::error::PlanError;
-use super::footprint::ChainFootprints;
-use super::geometry::{Obstacle, rect_polygon_distance};
+use super::geometry::{Obstacle, Point};
 use super::heuristic::{DistanceGrid, euclid};
 use super::num::{abs, floor, sin_cos, wrap};
 use super::path::{Plan, PlanSegment};
-use super::primitive::{Primitive, PrimitiveSet, tabulate};
-use super::problem::PlanProblem;
+use super::primitive::{PrimitiveSet, tabulate};
+use super::problem::{PlanProblem, SearchSettings, Validated};
 use super::shot::connectors;
+use super::world::World;
 
-/// What the collision checks of the search need.
-struct World<'a> {
-    obstacles: &'a [Obstacle],
-    footprints: &'a ChainFootprints,
-    trailers: usize,
-    /// The clearance the search keeps: the limit plus its margin \[m\].
-    clearance_m: f64,
-}
-
-impl World<'_> {
-    /// Whether body `body` at `pose` is clear of every obstacle in `candidates`.
-    fn body_clear(&self, body: usize, pose: [f64; 3], candidates: &[usize]) -> bool {
-        let rect = self.footprints.body(body).at(pose);
-        let r = rect.radius_m();
-        candidates.iter().all(|k| {
-            let o = &self.obstacles[*k];
-            let far = r + o.radius_m + self.clearance_m;
-            let dx = rect.center[0] - o.center[0];
-            let dy = rect.center[1] - o.center[1];
-            if dx * dx + dy * dy > far * far {
-                return true;
-            }
-            let sep = rect_polygon_distance(&rect, &o.vertices);
-            !sep.overlap && sep.distance_m >= self.clearance_m
-        })
-    }
-
-    /// The obstacles that may come within the clearance of a circle.
-    fn near(&self, center: [f64; 2], radius_m: f64, out: &mut Vec<usize>) {
-        out.clear();
-        for (k, o) in self.obstacles.iter().enumerate() {
-            let far = radius_m + o.radius_m + self.clearance_m;
-            let dx = center[0] - o.center[0];
-            let dy = center[1] - o.center[1];
-            if dx * dx + dy * dy <= far * far {
-                out.push(k);
-            }
-        }
-    }
-
-    /// Whether primitive `p` placed at `pose` keeps every footprint clear.
-    fn primitive_clear(&self, p: &Primitive, pose: [f64; 3], scratch: &mut Vec<usize>) -> bool {
-        let (s, c) = sin_cos(pose[2]);
-        let place =
-            |l: [f64; 3]| [pose[0] + c * l[0] - s * l[1], pose[1] + s * l[0] + c * l[1], pose[2] + l[2]];
-        let center = place([p.sweep_center[0], p.sweep_center[1], 0.0]);
-        self.near([center[0], center[1]], p.sweep_radius_m, scratch);
-        if scratch.is_empty() {
-            return true;
-        }
-        // Skip the first sample: it is the node itself, checked when it was reached.
-        p.samples
-            .iter()
-            .skip(1)
-            .all(|bodies| (0..=self.trailers).all(|b| self.body_clear(b, place(bodies[b]), scratch)))
-    }
-
-    /// Whether every sample of a world-frame tabulation is clear.
-    fn samples_clear(&self, samples: &[[[f64; 3]; 4]], scratch: &mut Vec<usize>) -> bool {
-        scratch.clear();
-        scratch.extend(0..self.obstacles.len());
-        samples.iter().all(|bodies| (0..=self.trailers).all(|b| self.body_clear(b, bodies[b], scratch)))
-    }
-}
-
+/// A state the search reached: the last axle's pose, curvature level and direction, its cost
+/// from the start, and the parent and primitive that reached it.
 #[derive(Debug, Clone, Copy)]
 struct Node {
     pose: [f64; 3],
@@ -95,6 +32,8 @@ struct Node {
     primitive: usize,
 }
 
+/// An open-set entry: the heap pops the least estimated total cost `f` first, on a tie the
+/// node reached first.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Open {
     f: f64,
@@ -126,125 +65,230 @@ pub fn plan(problem: &PlanProblem) -> Result<Plan, PlanError> {
     let s = &problem.search;
     let goal = [problem.goal.x_m, problem.goal.y_m, problem.goal.heading_rad];
     let start = v.start_state.bodies[n];
-
     // The region: start, goal and obstacles, grown by the margin and the chain's length.
     let chain_len: f64 = v.chain.lengths().iter().sum();
-    let grow = s.region_margin_m + chain_len;
-    let (mut lo, mut hi) =
-        ([start[0].min(goal[0]), start[1].min(goal[1])], [start[0].max(goal[0]), start[1].max(goal[1])]);
-    for o in &v.obstacles {
-        for p in &o.vertices {
-            lo = [lo[0].min(p[0]), lo[1].min(p[1])];
-            hi = [hi[0].max(p[0]), hi[1].max(p[1])];
-        }
-    }
-    lo = [lo[0] - grow, lo[1] - grow];
-    hi = [hi[0] + grow, hi[1] + grow];
+    let (lo, hi) = planning_region(start, goal, &v.obstacles, s.region_margin_m + chain_len);
     let blocked = problem.footprints.body(n).inner_radius_m() + problem.limits.clearance_m;
     let grid = DistanceGrid::build(&v.obstacles, [goal[0], goal[1]], lo, hi, s.grid_cell_m, blocked);
     if !grid.distance([start[0], start[1]]).is_finite() {
         return Err(PlanError::Unreachable { expansions: 0 });
     }
-    let world = World {
-        obstacles: &v.obstacles,
-        footprints: &problem.footprints,
-        trailers: n,
-        clearance_m: problem.limits.clearance_m + s.search_margin_m,
-    };
-    let heuristic = |p: [f64; 3]| {
-        let d = grid.distance([p[0], p[1]]).max(lateral_distance(p, goal, s.lateral_radius_m));
-        s.heuristic_weight * (d + s.heading_weight_m_per_rad * abs(wrap(p[2] - goal[2])))
-    };
-    let heading_cells = {
-        let c = super::num::ceil(core::f64::consts::TAU / s.cell_heading_rad);
-        if c.is_finite() && c >= 1.0 { (c as u64).min(100_000) } else { 1 }
-    };
-    let levels = (2 * s.curvature_levels + 1) as u64;
-    let key = |node: &Node| -> u64 {
-        let ix = floor((node.pose[0] - lo[0]) / s.cell_xy_m).max(0.0) as u64;
-        let iy = floor((node.pose[1] - lo[1]) / s.cell_xy_m).max(0.0) as u64;
-        let ih = (floor(wrap(node.pose[2]) / s.cell_heading_rad + heading_cells as f64 * 0.5) as u64)
-            % heading_cells;
-        (((ix * 100_000 + iy) * heading_cells + ih) * levels + node.level as u64) * 3 + node.dir as u64
-    };
+    Search::new(problem, &v, &set, &grid, goal, lo).run()
+}
 
-    let mut nodes = alloc::vec![Node {
-        pose: start,
-        level: v.start_level,
-        dir: 2,
-        g: 0.0,
-        parent: usize::MAX,
-        primitive: usize::MAX
-    }];
-    let mut best: BTreeMap<u64, f64> = BTreeMap::new();
-    let mut closed: BTreeMap<u64, ()> = BTreeMap::new();
-    let mut open = BinaryHeap::new();
-    open.push(Open { f: heuristic(start), node: 0 });
-    let mut scratch = Vec::new();
-    let mut expansions = 0usize;
-    let mut shots = 0usize;
-    while let Some(Open { node: idx, .. }) = open.pop() {
-        let node = nodes[idx];
-        let k = key(&node);
-        if closed.insert(k, ()).is_some() {
-            continue;
+/// The box around `start`, `goal` and every obstacle vertex, grown by `grow_m` on each side.
+fn planning_region(start: [f64; 3], goal: [f64; 3], obstacles: &[Obstacle], grow_m: f64) -> (Point, Point) {
+    let (mut lo, mut hi) =
+        ([start[0].min(goal[0]), start[1].min(goal[1])], [start[0].max(goal[0]), start[1].max(goal[1])]);
+    for o in obstacles {
+        for p in &o.vertices {
+            lo = [lo[0].min(p[0]), lo[1].min(p[1])];
+            hi = [hi[0].max(p[0]), hi[1].max(p[1])];
         }
-        if expansions >= problem.limits.max_expansions {
-            return Err(PlanError::SearchBudgetExhausted { expansions });
-        }
-        expansions += 1;
-        let to_goal = euclid([node.pose[0], node.pose[1]], [goal[0], goal[1]]);
-        if to_goal <= s.shot_radius_m
-            && (expansions.is_multiple_of(s.shot_every) || 2.0 * to_goal <= s.shot_radius_m)
-        {
-            shots += 1;
-            if let Some(piece) =
-                shoot(problem, &v.chain, &world, &node, goal, set.max_curvature_rate, &mut scratch)
-            {
-                let pieces = backtrack(&nodes, idx, &set, start, piece);
-                return Ok(assemble(pieces, expansions, shots, v.chain));
+    }
+    ([lo[0] - grow_m, lo[1] - grow_m], [hi[0] + grow_m, hi[1] + grow_m])
+}
+
+/// The closed set's cells: a node's key from its (x, y) cell counted from the region's lower
+/// corner, its heading cell, its curvature level and its direction.
+struct CellKey {
+    lo: Point,
+    cell_xy_m: f64,
+    cell_heading_rad: f64,
+    heading_cells: u64,
+    levels: u64,
+}
+
+impl CellKey {
+    /// The cells of settings `s` over the region whose lower corner is `lo`.
+    fn new(lo: Point, s: &SearchSettings) -> Self {
+        let heading_cells = {
+            let c = super::num::ceil(core::f64::consts::TAU / s.cell_heading_rad);
+            if c.is_finite() && c >= 1.0 { (c as u64).min(100_000) } else { 1 }
+        };
+        let levels = (2 * s.curvature_levels + 1) as u64;
+        Self { lo, cell_xy_m: s.cell_xy_m, cell_heading_rad: s.cell_heading_rad, heading_cells, levels }
+    }
+
+    /// The key of `node`'s cell.
+    fn of(&self, node: &Node) -> u64 {
+        let ix = floor((node.pose[0] - self.lo[0]) / self.cell_xy_m).max(0.0) as u64;
+        let iy = floor((node.pose[1] - self.lo[1]) / self.cell_xy_m).max(0.0) as u64;
+        let ih = (floor(wrap(node.pose[2]) / self.cell_heading_rad + self.heading_cells as f64 * 0.5) as u64)
+            % self.heading_cells;
+        (((ix * 100_000 + iy) * self.heading_cells + ih) * self.levels + node.level as u64) * 3
+            + node.dir as u64
+    }
+}
+
+/// One hybrid A* search: what every expansion reads, and the nodes and sets it grows.
+struct Search<'a> {
+    problem: &'a PlanProblem,
+    chain: &'a ChainModel,
+    set: &'a PrimitiveSet,
+    grid: &'a DistanceGrid,
+    world: World<'a>,
+    cells: CellKey,
+    goal: [f64; 3],
+    start: [f64; 3],
+    /// Every node reached; the open set and the parents index it.
+    nodes: Vec<Node>,
+    /// The lowest cost reached so far in each cell.
+    best: BTreeMap<u64, f64>,
+    /// The cells expanded.
+    closed: BTreeMap<u64, ()>,
+    open: BinaryHeap<Open>,
+    /// The collision checks' list of nearby obstacles, reused to spare an allocation per check.
+    scratch: Vec<usize>,
+    expansions: usize,
+    shots: usize,
+}
+
+impl<'a> Search<'a> {
+    /// The search from the start state of `v`, with the start alone in the open set.
+    fn new(
+        problem: &'a PlanProblem,
+        v: &'a Validated,
+        set: &'a PrimitiveSet,
+        grid: &'a DistanceGrid,
+        goal: [f64; 3],
+        lo: Point,
+    ) -> Self {
+        let n = problem.trailers;
+        let start = v.start_state.bodies[n];
+        let world = World {
+            obstacles: &v.obstacles,
+            footprints: &problem.footprints,
+            trailers: n,
+            clearance_m: problem.limits.clearance_m + problem.search.search_margin_m,
+        };
+        let root = Node {
+            pose: start,
+            level: v.start_level,
+            dir: 2,
+            g: 0.0,
+            parent: usize::MAX,
+            primitive: usize::MAX,
+        };
+        let mut search = Self {
+            problem,
+            chain: &v.chain,
+            set,
+            grid,
+            world,
+            cells: CellKey::new(lo, &problem.search),
+            goal,
+            start,
+            nodes: alloc::vec![root],
+            best: BTreeMap::new(),
+            closed: BTreeMap::new(),
+            open: BinaryHeap::new(),
+            scratch: Vec::new(),
+            expansions: 0,
+            shots: 0,
+        };
+        let f = search.heuristic(start);
+        search.open.push(Open { f, node: 0 });
+        search
+    }
+
+    /// The weighted cost-to-go of `p`: the larger of the grid's and the sideways-shift
+    /// distance, plus the heading error.
+    fn heuristic(&self, p: [f64; 3]) -> f64 {
+        let s = &self.problem.search;
+        let d = self.grid.distance([p[0], p[1]]).max(lateral_distance(p, self.goal, s.lateral_radius_m));
+        s.heuristic_weight * (d + s.heading_weight_m_per_rad * abs(wrap(p[2] - self.goal[2])))
+    }
+
+    /// Expands the cheapest open node until a shot reaches the goal, the budget is spent or
+    /// no open node is left.
+    fn run(mut self) -> Result<Plan, PlanError> {
+        while let Some(Open { node: idx, .. }) = self.open.pop() {
+            let node = self.nodes[idx];
+            // A cell is expanded once: later entries for it are stale.
+            if self.closed.insert(self.cells.of(&node), ()).is_some() {
+                continue;
             }
+            if self.expansions >= self.problem.limits.max_expansions {
+                return Err(PlanError::SearchBudgetExhausted { expansions: self.expansions });
+            }
+            self.expansions += 1;
+            if let Some(plan) = self.try_shot(idx, &node) {
+                return Ok(plan);
+            }
+            self.expand(idx, &node);
         }
+        Err(PlanError::Unreachable { expansions: self.expansions })
+    }
+
+    /// Whether a shot is due from `node`: within the shot radius every `shot_every`
+    /// expansions, and at every expansion within half of it, where shots start to land.
+    fn shot_due(&self, node: &Node) -> bool {
+        let s = &self.problem.search;
+        let to_goal = euclid([node.pose[0], node.pose[1]], [self.goal[0], self.goal[1]]);
+        to_goal <= s.shot_radius_m
+            && (self.expansions.is_multiple_of(s.shot_every) || 2.0 * to_goal <= s.shot_radius_m)
+    }
+
+    /// The plan ending with a shot from `node` (index `idx`), when one is due and lands.
+    fn try_shot(&mut self, idx: usize, node: &Node) -> Option<Plan> {
+        if !self.shot_due(node) {
+            return None;
+        }
+        self.shots += 1;
+        let rate = self.set.max_curvature_rate;
+        let piece = shoot(self.problem, self.chain, &self.world, node, self.goal, rate, &mut self.scratch)?;
+        let pieces = backtrack(&self.nodes, idx, self.set, self.start, piece);
+        Some(assemble(pieces, self.expansions, self.shots, *self.chain))
+    }
+
+    /// Opens the children of `node` (index `idx`) by every primitive from its level, forward
+    /// then reverse.
+    fn expand(&mut self, idx: usize, node: &Node) {
+        let set = self.set;
         for dir in 0..2 {
-            let cusp = if node.dir != 2 && node.dir != dir { s.cusp_cost_m } else { 0.0 };
+            let cusp_m = if node.dir != 2 && node.dir != dir { self.problem.search.cusp_cost_m } else { 0.0 };
             for &pid in set.from(node.level, dir) {
-                let p = &set.primitives[pid];
-                let (sn, cs) = sin_cos(node.pose[2]);
-                let e = p.end;
-                let pose = [
-                    node.pose[0] + cs * e[0] - sn * e[1],
-                    node.pose[1] + sn * e[0] + cs * e[1],
-                    wrap(node.pose[2] + e[2]),
-                ];
-                if !grid.contains([pose[0], pose[1]]) {
-                    continue;
-                }
-                let h = heuristic(pose);
-                if !h.is_finite() {
-                    continue;
-                }
-                let child = Node {
-                    pose,
-                    level: p.to_level,
-                    dir,
-                    g: node.g + p.cost_m + cusp,
-                    parent: idx,
-                    primitive: pid,
-                };
-                let ck = key(&child);
-                if closed.contains_key(&ck) || best.get(&ck).is_some_and(|g| *g <= child.g) {
-                    continue;
-                }
-                if !world.primitive_clear(p, node.pose, &mut scratch) {
-                    continue;
-                }
-                best.insert(ck, child.g);
-                nodes.push(child);
-                open.push(Open { f: child.g + h, node: nodes.len() - 1 });
+                self.open_child(idx, node, dir, cusp_m, pid);
             }
         }
     }
-    Err(PlanError::Unreachable { expansions })
+
+    /// Opens the child of `node` (index `idx`) by primitive `pid` in direction `dir`, costing
+    /// `cusp_m` more for a change of direction, unless it leaves the grid, cannot reach the
+    /// bay, is no cheaper than its cell's best or collides.
+    fn open_child(&mut self, idx: usize, node: &Node, dir: usize, cusp_m: f64, pid: usize) {
+        let set = self.set;
+        let p = &set.primitives[pid];
+        let pose = place_end(node.pose, p.end);
+        if !self.grid.contains([pose[0], pose[1]]) {
+            return;
+        }
+        let h = self.heuristic(pose);
+        if !h.is_finite() {
+            return;
+        }
+        let child =
+            Node { pose, level: p.to_level, dir, g: node.g + p.cost_m + cusp_m, parent: idx, primitive: pid };
+        let ck = self.cells.of(&child);
+        if self.closed.contains_key(&ck) || self.best.get(&ck).is_some_and(|g| *g <= child.g) {
+            return;
+        }
+        // The collision check last, once the cheaper tests have pruned what they can.
+        if !self.world.primitive_clear(p, node.pose, &mut self.scratch) {
+            return;
+        }
+        self.best.insert(ck, child.g);
+        self.nodes.push(child);
+        self.open.push(Open { f: child.g + h, node: self.nodes.len() - 1 });
+    }
+}
+
+/// The pose a primitive ending at `end` (in its start's frame) reaches from `pose`, the heading
+/// wrapped.
+fn place_end(pose: [f64; 3], end: [f64; 3]) -> [f64; 3] {
+    let (sn, cs) = sin_cos(pose[2]);
+    [pose[0] + cs * end[0] - sn * end[1], pose[1] + sn * end[0] + cs * end[1], wrap(pose[2] + end[2])]
 }
 
 /// The distance from `p` to `goal` along a path that can shift sideways: the Euclidean distance,
