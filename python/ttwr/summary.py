@@ -26,17 +26,44 @@ def _field(table: Mapping[str, Any], key: str, kind: type[_T], where: str) -> _T
     name = f"{where}.{key}" if where else key
     if key not in table:
         raise TtwrError(f"summary field `{name}` is missing")
-    value = table[key]
+    return _value(table[key], kind, name)
+
+
+def _value(value: Any, kind: type[_T], name: str) -> _T:
+    """``value`` as a ``kind``; a mismatch is an error naming the field ``name``."""
     if kind is float and isinstance(value, int) and not isinstance(value, bool):
-        value = float(value)
-    # JSON has no NaN: a metric that has none (a window without samples) is written as null.
-    if kind is float and value is None:
-        value = math.nan
+        try:
+            value = float(value)
+        except OverflowError:
+            raise TtwrError(f"summary field `{name}`: {value} is out of a float's range") from None
     if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
         raise TtwrError(
             f"summary field `{name}`: expected {kind.__name__}, not {type(value).__name__}"
         )
     return value
+
+
+def _metric(table: Mapping[str, Any], key: str, where: str) -> float:
+    """A window metric: a number, or null where the simulator's value was NaN (JSON has none)."""
+    if table.get(key, 0.0) is None:
+        return math.nan
+    return _field(table, key, float, where)
+
+
+def _numbers(table: Mapping[str, Any], key: str, count: int, where: str) -> list[float]:
+    """``table[key]``, a list of ``count`` numbers, each named by its index when it is wrong."""
+    name = f"{where}.{key}" if where else key
+    if key not in table:
+        raise TtwrError(f"summary field `{name}` is missing")
+    values = table[key]
+    if not (isinstance(values, list | tuple) and len(values) == count):
+        raise TtwrError(f"summary field `{name}`: expected {count} numbers")
+    return [_value(v, float, f"{name}[{i}]") for i, v in enumerate(values)]
+
+
+def _none_for_nan(value: float) -> float | None:
+    """How the simulator writes a NaN: null."""
+    return None if math.isnan(value) else value
 
 
 def _no_unknown(table: Mapping[str, Any], known: set[str], where: str) -> None:
@@ -90,16 +117,10 @@ class WindowMetrics:
         """From one window's table of ``summary.json``."""
         table = _table(table, where)
         _no_unknown(table, {f.name for f in fields(cls)}, where)
-        tau = table.get("max_abs_tau_cmd")
-        if not (isinstance(tau, list | tuple) and len(tau) == 2):
-            raise TtwrError(f"summary field `{where}.max_abs_tau_cmd`: expected 2 numbers")
-        right, left = (_field({"v": v}, "v", float, f"{where}.max_abs_tau_cmd") for v in tau)
+        right, left = _numbers(table, "max_abs_tau_cmd", 2, where)
+        metrics = [f.name for f in fields(cls) if f.type == "float"]
         return cls(
-            **{
-                name: _field(table, name, float, where)
-                for name in ("rms_ex", "max_ex", "rms_ey", "max_ey")
-                + ("rms_eth1", "max_eth1", "rms_eth0", "max_eth0", "frac_saturated")
-            },
+            **{name: _metric(table, name, where) for name in metrics},
             max_abs_tau_cmd=(right, left),
             samples=_field(table, "samples", int, where),
             complete=_field(table, "complete", bool, where),
@@ -108,6 +129,9 @@ class WindowMetrics:
     def to_dict(self) -> dict[str, Any]:
         """As ``summary.json`` writes it."""
         out: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(self)}
+        for name, value in out.items():
+            if isinstance(value, float):
+                out[name] = _none_for_nan(value)
         out["max_abs_tau_cmd"] = list(self.max_abs_tau_cmd)
         return out
 
@@ -200,14 +224,13 @@ class RunSummary:
         table = _table(table, where or "summary")
         _no_unknown(table, {f.name for f in fields(cls)}, where)
         at = f"{where}." if where else ""
-        gamma = table.get("gamma_hat")
-        if not (isinstance(gamma, list | tuple) and len(gamma) == 4):
-            raise TtwrError(f"summary field `{at}gamma_hat`: expected 4 numbers")
-        g = tuple(_field({"v": v}, "v", float, f"{at}gamma_hat") for v in gamma)
+        g = _numbers(table, "gamma_hat", 4, where)
         failure = table.get("failure")
         if failure is not None and not isinstance(failure, str):
             raise TtwrError(f"summary field `{at}failure`: expected a string or null")
-        windows = _table(table.get("windows"), f"{at}windows")
+        if "windows" not in table:
+            raise TtwrError(f"summary field `{at}windows` is missing")
+        windows = _table(table["windows"], f"{at}windows")
         estimator = table.get("estimator")
         return cls(
             scenario=_field(table, "scenario", str, where),
@@ -228,9 +251,10 @@ class RunSummary:
 
     @classmethod
     def read(cls, path: str | os.PathLike[str]) -> list[RunSummary]:
-        """Every run of a ``summary.json`` file: ``ttwr-sim paper``'s list, or one run's object
-        (``ttwr-sim run``'s ``<log>.summary.json``). A file that is not such JSON is a
-        :class:`ttwr.TtwrError` naming it."""
+        """Every run of a ``summary.json`` file of single-trailer runs: ``ttwr-sim paper``'s
+        list, or one run's object (``ttwr-sim run``'s ``<log>.summary.json``). An N-trailer
+        run's and a plan's summaries have fields of their own and are refused by name. A file
+        that is not such JSON is a :class:`ttwr.TtwrError` naming it."""
         try:
             with open(path, encoding="utf-8") as f:
                 data = json.load(f)

@@ -46,3 +46,12 @@ def test_a_controller_setting_and_a_trajectory_that_do_not_fit_are_named() -> No
     with pytest.raises(ttwr.TtwrError, match=r"invalid trajectory: .*expected f64") as raised:
         _ttwr.sample_trajectory('{"kind": "circle", "radius_m": "big"}', [0.0])
     assert "column" not in str(raised.value)
+
+
+def test_text_after_the_value_is_refused_as_before() -> None:
+    from ttwr import _ttwr
+
+    text = ttwr.Scenario.builtin("paper-ideal").to_json()
+    assert ttwr.Scenario._from_json(text + " \n") == ttwr.Scenario.builtin("paper-ideal")
+    with pytest.raises(ttwr.TtwrError, match="invalid scenario: trailing characters"):
+        _ttwr.normalize_scenario(text + " junk")

@@ -6,6 +6,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -75,6 +76,10 @@ def _broken(edit: Any) -> dict[str, Any]:
         (lambda r: r["windows"]["0-50"].update(max_abs_tau_cmd=[1.0]), "max_abs_tau_cmd"),
         (lambda r: r.update(survived="yes"), "survived"),
         (lambda r: r.update(gamma_hat=[0.0, 1.0]), "gamma_hat"),
+        (lambda r: r.update(gamma_hat=[0.0, 1.0, "x", 0.0]), "gamma_hat[2]"),
+        (lambda r: r["windows"]["0-50"].update(max_abs_tau_cmd=[1.0, True]), "max_abs_tau_cmd[1]"),
+        (lambda r: r.update(t_end=10**400), "t_end"),
+        (lambda r: r.pop("windows"), "windows` is missing"),
         (lambda r: r.update(failure=3), "failure"),
         (lambda r: r.update(windows=[]), "windows"),
         (lambda r: r.update(rms_e=1.0), "rms_e"),
@@ -82,7 +87,7 @@ def _broken(edit: Any) -> dict[str, Any]:
     ],
 )
 def test_a_malformed_field_is_an_error_naming_it(edit: Any, named: str) -> None:
-    with pytest.raises(ttwr.TtwrError, match=named.replace(".", r"\.")):
+    with pytest.raises(ttwr.TtwrError, match=re.escape(named)):
         ttwr.RunSummary.from_dict(_broken(edit))
 
 
@@ -96,10 +101,15 @@ def test_a_file_that_is_no_summary_is_an_error_naming_the_file(tmp_path: Path) -
         ttwr.RunSummary.read(bad)
 
 
-def test_a_window_without_samples_reads_its_null_metrics_as_nan() -> None:
+def test_a_metric_the_simulator_wrote_as_null_reads_as_nan_and_writes_back_as_null() -> None:
+    # serde_json writes a NaN as null; only a window's metrics may be NaN.
     run = _broken(lambda r: r["windows"]["40-50"].update(rms_ey=None))
-    w = ttwr.RunSummary.from_dict(run).window("40-50")
+    summary = ttwr.RunSummary.from_dict(run)
+    w = summary.window("40-50")
     assert w is not None and math.isnan(w.rms_ey)
+    assert summary.to_dict() == run
+    with pytest.raises(ttwr.TtwrError, match="t_end"):
+        ttwr.RunSummary.from_dict(_broken(lambda r: r.update(t_end=None)))
 
 
 _json = st.recursive(
@@ -111,7 +121,41 @@ _json = st.recursive(
 )
 
 
-@settings(max_examples=300, deadline=None)
+def _paths(value: Any, path: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+    """Every path into a JSON value, the root included."""
+    out = [path]
+    if isinstance(value, dict):
+        for k, v in value.items():
+            out += _paths(v, (*path, k))
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            out += _paths(v, (*path, i))
+    return out
+
+
+GOLDEN_RUN: dict[str, Any] = json.loads(GOLDEN.read_text(encoding="utf-8"))[0]
+GOLDEN_PATHS = _paths(GOLDEN_RUN)[1:]
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.sampled_from(GOLDEN_PATHS), _json)
+def test_a_summary_with_any_one_field_replaced_reads_or_is_a_ttwr_error(
+    path: tuple[Any, ...], value: Any
+) -> None:
+    run = copy.deepcopy(GOLDEN_RUN)
+    parent = run
+    for key in path[:-1]:
+        parent = parent[key]
+    parent[path[-1]] = value
+    try:
+        summary = ttwr.RunSummary.from_dict(run)
+    except ttwr.TtwrError:
+        return
+    # Read, it writes back what it read, up to the number types JSON does not tell apart.
+    assert json.loads(json.dumps(summary.to_dict())) == json.loads(json.dumps(run))
+
+
+@settings(max_examples=200, deadline=None)
 @given(_json)
 def test_any_json_value_is_a_summary_or_a_ttwr_error(value: Any) -> None:
     try:

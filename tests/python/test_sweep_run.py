@@ -163,7 +163,7 @@ def test_a_job_that_cannot_be_set_up_is_an_entry_not_a_lost_batch() -> None:
     ]
     out = run_summaries(jobs, 2)
     assert [e["survived"] for e in out] == [True, False, False, False, True]
-    assert "m0_kg" in out[1]["failure"] or "malformed" in out[1]["failure"]
+    assert "m0_kg" in out[1]["failure"]
     assert "unknown controller `pid`" in out[2]["failure"]
     assert "no `scenario`" in out[3]["failure"]
     with pytest.raises(ttwr.TtwrError, match="JSON list"):

@@ -167,7 +167,10 @@ pub fn q_dot<T: Real>(
 /// kinematically exact test motions (synthetic videos) with a known ground truth.
 ///
 /// # Errors
-/// [`Error::HitchAngleLimit`] where the motion reaches cos ψ = 0.
+/// [`Error::InvalidParameter`] for a step `h_s` that is not positive and finite;
+/// [`Error::NonFinite`] for a non-finite q0 or velocity (the run stops at the first: a caller's
+/// failing velocity law can say so with a NaN); [`Error::HitchAngleLimit`] where the motion
+/// reaches cos ψ = 0.
 pub fn roll_out_kinematics<T: Real>(
     model: &Model<T>,
     q0: &Configuration<T>,
@@ -175,16 +178,26 @@ pub fn roll_out_kinematics<T: Real>(
     mut velocity: impl FnMut(T) -> Velocity<T>,
     mut observe: impl FnMut(u64, &Configuration<T>),
 ) -> Result<Configuration<T>, Error> {
+    if !(h_s.is_finite() && h_s > T::zero()) {
+        return Err(Error::InvalidParameter { name: "h_s" });
+    }
+    if !q0.iter().all(|v| v.is_finite()) {
+        return Err(Error::NonFinite { what: "configuration q0" });
+    }
+    let mut rate = |t: T, q: &Configuration<T>| {
+        let u = velocity(t);
+        if !u.iter().all(|v| v.is_finite()) {
+            return Err(Error::NonFinite { what: "velocity u" });
+        }
+        q_dot(model, q, &u)
+    };
     let mut q = *q0;
     for k in 0..steps {
         let start_s = lit::<T>(k as f64) * h_s;
-        let times = StepTimes {
-            start_s,
-            mid_s: start_s + lit::<T>(0.5) * h_s,
-            end_s: lit::<T>((k + 1) as f64) * h_s,
-        };
-        let k1 = q_dot(model, &q, &velocity(start_s))?;
-        q = rk4_step(&q, &k1, h_s, &times, |t, q| q_dot(model, q, &velocity(t)))?;
+        let end_s = lit::<T>((k + 1) as f64) * h_s;
+        let times = StepTimes { start_s, mid_s: start_s + lit::<T>(0.5) * h_s, end_s };
+        let k1 = rate(start_s, &q)?;
+        q = rk4_step(&q, &k1, h_s, &times, &mut rate)?;
         observe(k + 1, &q);
     }
     Ok(q)

@@ -89,3 +89,37 @@ fn a_kinematic_rollout_from_a_jackknife_is_an_error_and_nothing_is_observed() {
     let r = roll_out_kinematics(&model, &q0, (0.01, 10), |_| Velocity::new(0.1, 0.0), |_, _| observed += 1);
     assert_eq!((r, observed), (Err(Error::HitchAngleLimit), 0));
 }
+
+#[test]
+fn a_kinematic_rollout_stops_at_the_first_non_finite_velocity_and_refuses_a_bad_step() {
+    let model = Model::<f64>::paper();
+    let q0 = Configuration::new(0.0, 0.0, 0.0, 0.1);
+    let (mut calls, mut observed) = (0, 0);
+    let law = |t: f64| {
+        calls += 1;
+        if t > 0.047 { Velocity::new(f64::NAN, 0.0) } else { Velocity::new(0.1, 0.2) }
+    };
+    let r = roll_out_kinematics(&model, &q0, (0.01, 100), law, |_, _| observed += 1);
+    assert_eq!(r, Err(Error::NonFinite { what: "velocity u" }));
+    // Steps 1–4 end by t = 0.04; the fifth asks at 0.04, 0.045 twice and 0.05, and stops there.
+    assert_eq!((observed, calls), (4, 4 * 4 + 4));
+    for h in [0.0, -0.01, f64::NAN] {
+        let r = roll_out_kinematics(&model, &q0, (h, 1), |_| Velocity::new(0.1, 0.0), |_, _| ());
+        assert_eq!(r, Err(Error::InvalidParameter { name: "h_s" }));
+    }
+}
+
+#[test]
+fn a_hold_takes_the_fewest_equal_steps_and_at_least_one() {
+    let plant = NominalPlant { model: Model::<f64>::paper() };
+    let tau = Torque::new(0.03, -0.01);
+    let steps_of = |duration_s: f64, step_s: f64, steps: u32| {
+        let held = hold_over(&plant, &start(), &tau, 0.5, duration_s, step_s).unwrap();
+        let h = duration_s / f64::from(steps);
+        held == ttwr_core::closed_loop::hold_steps(&plant, &start(), &tau, 0.5, (h, steps)).unwrap()
+    };
+    // 0.03 / 0.01 divides to 2.9999999999999996 and 0.3 / 0.1 to 2.9999999999999996 too; 0.7 /
+    // 0.1 to 6.999999999999999: whole numbers of steps, however the division rounds.
+    assert!(steps_of(0.03, 0.01, 3) && steps_of(0.3, 0.1, 3) && steps_of(0.7, 0.1, 7));
+    assert!(steps_of(0.035, 0.01, 4) && steps_of(1e-12, 0.01, 1));
+}

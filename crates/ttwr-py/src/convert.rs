@@ -21,19 +21,24 @@ pub(crate) fn err(e: impl std::fmt::Display) -> PyErr {
 /// `windows[1]`), never by a position in this internal text.
 pub(crate) fn from_json<T: serde::de::DeserializeOwned>(json: &str, what: &str) -> PyResult<T> {
     let mut de = serde_json::Deserializer::from_str(json);
-    serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let inner = e.inner();
-        let mut message = inner.to_string();
-        // serde_json appends where in the text it failed: meaningless to the user.
-        let at = format!(" at line {} column {}", inner.line(), inner.column());
-        if let Some(stripped) = message.strip_suffix(&at) {
-            message = stripped.to_owned();
-        }
+    let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let message = without_position(e.inner());
         match e.path().to_string().as_str() {
             "." | "" => err(format!("invalid {what}: {message}")),
             path => err(format!("invalid {what} field `{path}`: {message}")),
         }
-    })
+    })?;
+    // As `serde_json::from_str`: nothing but white space may follow the value.
+    de.end().map_err(|e| err(format!("invalid {what}: {}", without_position(&e))))?;
+    Ok(value)
+}
+
+/// A serde_json error's text without the line and column it appends: positions in text the
+/// package wrote mean nothing to the user.
+fn without_position(e: &serde_json::Error) -> String {
+    let message = e.to_string();
+    let at = format!(" at line {} column {}", e.line(), e.column());
+    message.strip_suffix(&at).map_or(message.clone(), str::to_owned)
 }
 
 /// A scenario from the Python package's JSON, validated.

@@ -44,7 +44,7 @@ pub(crate) fn hold_rollout(
 
 /// q at t_k = k·h_s, k = 0..=steps (an array (steps + 1, 4)), of q̇ = S(q)·u(t) from `q0` with
 /// u(t) = `velocity(t)` → (u1, u2) (`kinematics::roll_out_kinematics`). An exception of
-/// `velocity` is raised as it is.
+/// `velocity` stops the rollout and is raised as it is.
 #[pyfunction]
 pub(crate) fn kinematic_rollout<'py>(
     py: Python<'py>,
@@ -54,11 +54,8 @@ pub(crate) fn kinematic_rollout<'py>(
     steps: u64,
     params_json: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    if !(h_s.is_finite() && h_s > 0.0) {
-        return Err(err(format!("h_s must be a positive finite step [s], not {h_s}")));
-    }
     let model = model_of(params_json)?;
-    // The first exception of `velocity`; the core meanwhile sees a NaN velocity.
+    // The first exception of `velocity`; the core sees a NaN velocity and stops there.
     let mut error: Option<PyErr> = None;
     let mut rows: Vec<f64> = q0.to_vec();
     let law = |t: f64| -> Velocity<f64> {

@@ -11,7 +11,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Vector2, Vector4};
 use std::hint::black_box;
 use ttwr_core::kinematics::Trig;
-use ttwr_core::plant::Plant as CorePlant;
+use ttwr_core::plant::Plant;
 use ttwr_core::plant::PlantState;
 use ttwr_sim::record::{SampleRecord, Sink};
 use ttwr_sim::scenario::builtins::builtin;
@@ -81,7 +81,7 @@ fn benches(c: &mut Criterion) {
             let state = PlantState { q, nu: Vector2::new(states[k].1.u[0], states[k].1.u[1]) };
             // The core's interface: the trigonometry comes from the stage (shared with the law).
             let trig = Trig::new(&q);
-            CorePlant::rates(plant, &ctx, states[k].0, black_box(&state), &trig, &states[k].1.tau_applied)
+            Plant::rates(plant, &ctx, states[k].0, black_box(&state), &trig, &states[k].1.tau_applied)
         })
     });
     group.finish();

@@ -21,7 +21,7 @@ pub(crate) use control::robust_update;
 pub use control::{ContinuousControl, Measurement, SampledControl};
 pub use failure::{FailureCause, FailureStage, RunFailure};
 pub use record::{EstimateRecord, IgnoreRecords, LoopObserver, LoopRecord, SampleRecord};
-pub use sampled::{hold_over, hold_step, run_sampled, run_sampled_sensed};
+pub use sampled::{hold_over, hold_step, hold_steps, run_sampled, run_sampled_sensed};
 pub use sensing::{PerfectFeedback, Sensed, Sensing, SensingFailure};
 
 use nalgebra::Vector4;

@@ -38,12 +38,13 @@ pub fn hold_step<T: Real, P: Plant<T>>(
 }
 
 /// The plant alone from `x` at `start_s` over `duration_s` with a held, already saturated
-/// torque, in ⌈duration / max_step⌉ equal [`hold_step`]s (none for a zero duration): a
-/// prediction through a model, such as a latency compensator's.
+/// torque, in the fewest equal [`hold_step`]s of at most `max_step_s` ([`hold_steps`]; none for
+/// a zero duration, at least one for any other): a prediction through a model, such as a
+/// latency compensator's.
 ///
 /// # Errors
-/// [`Error::InvalidParameter`] for a negative or non-finite duration or a step that is not
-/// positive; the plant's errors.
+/// [`Error::InvalidParameter`] for a negative or non-finite duration, a step that is not
+/// positive, or more than 10⁹ steps; the plant's errors.
 pub fn hold_over<T: Real, P: Plant<T>>(
     plant: &P,
     x: &PlantState<T>,
@@ -58,20 +59,43 @@ pub fn hold_over<T: Real, P: Plant<T>>(
     if !(max_step_s.is_finite() && max_step_s > T::zero()) {
         return Err(Error::InvalidParameter { name: "max_step_s" });
     }
-    // A ratio a hair above an integer (rounding in the division) would add a step of ~0 s. Both
-    // inputs are checked finite and the step positive, so the ratio is not NaN.
-    let ratio = (duration_s / max_step_s - lit(1e-9)).ceil_fast();
-    let steps: f64 = nalgebra::try_convert(ratio).unwrap_or(f64::INFINITY);
-    if steps > 1e9 {
+    if duration_s == T::zero() {
+        return Ok(*x);
+    }
+    // A duration that is a whole number of steps can divide to a hair above that number, which
+    // would add one more (equal, so shorter) step: the ratio is shrunk by a few units in its
+    // last place first. The inputs are checked, so the ratio is positive, finite or +∞.
+    let shrink = T::one() - lit::<T>(4.0) * T::default_epsilon();
+    let ratio: f64 =
+        nalgebra::try_convert((duration_s / max_step_s * shrink).ceil_fast()).unwrap_or(f64::INFINITY);
+    if ratio > 1e9 {
         return Err(Error::InvalidParameter { name: "max_step_s" });
     }
-    let steps = if steps > 0.0 { steps as u64 } else { 0 };
-    let h = duration_s / lit::<T>(if steps > 0 { steps as f64 } else { 1.0 });
+    // At most 10⁹: a u32.
+    let steps = if ratio >= 1.0 { ratio as u32 } else { 1 };
+    let h = duration_s / lit::<T>(f64::from(steps));
+    hold_steps(plant, x, tau_applied, start_s, (h, steps))
+}
+
+/// The plant alone from `x` at `start_s` over `steps` [`hold_step`]s of `h` with a held, already
+/// saturated torque, the k-th starting at `start_s + k·h` (a product, so that no rounding
+/// accumulates), as [`hold_over`] takes them.
+///
+/// # Errors
+/// The plant's errors.
+#[inline]
+pub fn hold_steps<T: Real, P: Plant<T>>(
+    plant: &P,
+    x: &PlantState<T>,
+    tau_applied: &Torque<T>,
+    start_s: T,
+    (h, steps): (T, u32),
+) -> Result<PlantState<T>, Error> {
     let mut state = *x;
+    // A u32 count: on a 32-bit target a u64's conversion to a float is a longer library call.
     for k in 0..steps {
-        let t = start_s + h * lit::<T>(k as f64);
-        let ctx = plant.context(t);
-        state = hold_step(plant, &ctx, &StepTimes::new(t, h), h, &state, tau_applied)?;
+        let t = start_s + h * lit::<T>(f64::from(k));
+        state = hold_step(plant, &plant.context(t), &StepTimes::new(t, h), h, &state, tau_applied)?;
     }
     Ok(state)
 }

@@ -72,7 +72,12 @@ pub fn skew_by_stable_inversion<T: Real>(
         let mid = skew_coefficients(&reference(mid_s)?, d0_m);
         // Backward in time, from t_{k+1} to t_k: dχ/d(−t) = −f, so the step "starts" at the end.
         let times = StepTimes { start_s: at(k + 1), mid_s, end_s: at(k) };
-        let rate = |t: T, chi: &T| Ok::<T, Error>(-f(if t == mid_s { mid } else { start }, *chi));
+        // rk4_step asks for the later stages in order: the midpoint twice, then the end (t_k).
+        let mut later_stage = 0;
+        let rate = |_: T, chi: &T| {
+            later_stage += 1;
+            Ok::<T, Error>(-f(if later_stage < 3 { mid } else { start }, *chi))
+        };
         chi = rk4_step(&chi, &-f(end, chi), h, &times, rate)?;
         end = start;
     }
