@@ -74,6 +74,13 @@ def _no_unknown(table: Mapping[str, Any], known: set[str], where: str) -> None:
         raise TtwrError(f"unknown summary field(s) {unknown}{at}: expected {sorted(known)}")
 
 
+def _fields_of(value: Any, kind: type, where: str) -> Mapping[str, Any]:
+    """``value`` as a table holding only fields of the dataclass ``kind``."""
+    table = _table(value, where or "summary")
+    _no_unknown(table, {f.name for f in fields(kind)}, where)
+    return table
+
+
 def _table(value: Any, where: str) -> Mapping[str, Any]:
     """``value`` as a table of the summary."""
     if not isinstance(value, Mapping):
@@ -115,8 +122,7 @@ class WindowMetrics:
     @classmethod
     def from_dict(cls, table: Mapping[str, Any], where: str = "window") -> WindowMetrics:
         """From one window's table of ``summary.json``."""
-        table = _table(table, where)
-        _no_unknown(table, {f.name for f in fields(cls)}, where)
+        table = _fields_of(table, cls, where)
         right, left = _numbers(table, "max_abs_tau_cmd", 2, where)
         metrics = [f.name for f in fields(cls) if f.type == "float"]
         return cls(
@@ -177,8 +183,7 @@ class EstimatorSummary:
     @classmethod
     def from_dict(cls, table: Mapping[str, Any], where: str = "estimator") -> EstimatorSummary:
         """From the ``estimator`` table of ``summary.json``."""
-        table = _table(table, where)
-        _no_unknown(table, {f.name for f in fields(cls)}, where)
+        table = _fields_of(table, cls, where)
         # The annotations are strings here (``from __future__ import annotations``).
         values: dict[str, Any] = {
             f.name: _field(table, f.name, int, where)
@@ -221,8 +226,7 @@ class RunSummary:
     @classmethod
     def from_dict(cls, table: Mapping[str, Any], where: str = "") -> RunSummary:
         """From one entry of ``summary.json`` (as ``json.load`` gives it)."""
-        table = _table(table, where or "summary")
-        _no_unknown(table, {f.name for f in fields(cls)}, where)
+        table = _fields_of(table, cls, where)
         at = f"{where}." if where else ""
         g = _numbers(table, "gamma_hat", 4, where)
         failure = table.get("failure")
