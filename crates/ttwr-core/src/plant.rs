@@ -197,18 +197,31 @@ pub enum Divergence<T> {
 
 impl<T: Real> DivergenceLimits<T> {
     /// The first limit `state` violates, if any (finiteness first, then |v0|, |ω0|, the box).
+    #[inline]
     pub fn check(&self, state: &PlantState<T>) -> Option<Divergence<T>> {
-        if !state.q.iter().chain(state.nu.iter()).all(|v| v.is_finite()) {
+        self.check_tractor(&state.q, &state.nu)
+    }
+
+    /// The first limit a vehicle's state violates, if any: its configuration `q` (x, y first,
+    /// the angles after, as every tractor-trailer configuration here is laid out) and the
+    /// tractor's velocities ν = (v0, ω0); finiteness first, then |v0|, |ω0|, the box.
+    #[inline]
+    pub fn check_tractor<const D: usize>(
+        &self,
+        q: &nalgebra::SVector<T, D>,
+        nu: &Vector2<T>,
+    ) -> Option<Divergence<T>> {
+        if !q.iter().chain(nu.iter()).all(|v| v.is_finite()) {
             return Some(Divergence::NonFinite);
         }
-        let (v0, omega0) = (state.nu[0].abs(), state.nu[1].abs());
+        let (v0, omega0) = (nu[0].abs(), nu[1].abs());
         if v0 > self.max_abs_v0_mps {
             return Some(Divergence::Speed(v0, self.max_abs_v0_mps));
         }
         if omega0 > self.max_abs_omega0_radps {
             return Some(Divergence::YawRate(omega0, self.max_abs_omega0_radps));
         }
-        if state.q[0].abs().max(state.q[1].abs()) > self.max_abs_position_m {
+        if q[0].abs().max(q[1].abs()) > self.max_abs_position_m {
             return Some(Divergence::Position(self.max_abs_position_m));
         }
         None

@@ -7,13 +7,14 @@
 
 use nalgebra::{SVector, Vector2};
 use ttwr_core::Error;
-use ttwr_core::closed_loop::Timing;
+use ttwr_core::closed_loop::{FailureCause, RunFailure, Timing};
 use ttwr_core::flat::{Circle, Lemniscate};
 use ttwr_core::ntrailer::NTrailerModel;
 use ttwr_core::ntrailer::dynamics::ChainReducedNu;
 use ttwr_core::ntrailer::kinematics::ChainTrig;
 use ttwr_core::ntrailer::law::{ChainController, ChainControllerConfig};
 use ttwr_core::ntrailer::simulate::{ChainLoop, ChainMode, ChainState};
+use ttwr_core::plant::{Divergence, DivergenceLimits};
 
 /// The goal's figure-eight: half-width 1 m, one lap per 60 s (0.07–0.15 m/s, curvature up to 4.8 /m).
 fn lemniscate() -> Lemniscate<f64> {
@@ -43,7 +44,7 @@ struct RunStats {
     final_lateral_m: f64,
     max_tau_nm: f64,
     max_hitch_rad: f64,
-    failure: Option<(f64, Error)>,
+    failure: Option<RunFailure<f64>>,
 }
 
 fn run<const N: usize, const D: usize>(
@@ -53,7 +54,8 @@ fn run<const N: usize, const D: usize>(
     duration_s: f64,
 ) -> RunStats {
     let c = controller::<N, D>();
-    let lp = ChainLoop { plant, controller: &c, mode, tau_max_nm: Some(1.0) };
+    let lp =
+        ChainLoop { plant, controller: &c, mode, tau_max_nm: Some(1.0), limits: DivergenceLimits::default() };
     let dt_s = 1e-3;
     let timing = Timing { dt_s, steps: (duration_s / dt_s).round() as u64 };
     let (mut sum, mut n, mut last) = (0.0, 0u64, 0.0);
@@ -262,4 +264,41 @@ fn f32_law_agrees_with_f64() {
             );
         }
     }
+}
+
+/// A chain that leaves the limits ends as the single trailer's runs do: a `Diverged` failure at
+/// the end of the step that left them, with that step counted, and nothing after it observed.
+#[test]
+fn a_chain_beyond_its_limits_ends_as_diverged_at_the_step_that_left_them() {
+    let plant = NTrailerModel::<f64, 2, 5>::paper_chain();
+    let c = controller::<2, 5>();
+    let mut x0 = perturbed(&c, [0.0; 4]);
+    x0.q[0] = 0.5;
+    let limits = DivergenceLimits { max_abs_position_m: 0.25, ..DivergenceLimits::default() };
+    for mode in [ChainMode::Continuous, ChainMode::Sampled { period_s: 0.033 }] {
+        let lp = ChainLoop { plant: &plant, controller: &c, mode, tau_max_nm: Some(1.0), limits };
+        let timing = Timing { dt_s: 1e-3, steps: 100 };
+        let mut observed = Vec::new();
+        let end = lp.run(x0, timing, |s| -> Result<(), ()> {
+            observed.push(s.t_s);
+            Ok(())
+        });
+        let end = end.unwrap();
+        let failure = end.failure.expect("the box of 0.25 m is left at once");
+        assert_eq!(failure.t_s, timing.time_s(1), "{mode:?}");
+        assert!(matches!(failure.cause, FailureCause::Diverged(Divergence::Position(_))), "{failure}");
+        assert!(failure.to_string().starts_with("t = 0.001 s: diverged"), "{failure}");
+        assert_eq!(end.steps_done, 1);
+        assert_eq!(observed, [0.0], "only the start was observed");
+    }
+    // Within the default limits the same start runs to the end.
+    let lp = ChainLoop {
+        plant: &plant,
+        controller: &c,
+        mode: ChainMode::Continuous,
+        tau_max_nm: Some(1.0),
+        limits: DivergenceLimits::default(),
+    };
+    let end = lp.run(x0, Timing { dt_s: 1e-3, steps: 100 }, |_| -> Result<(), ()> { Ok(()) }).unwrap();
+    assert_eq!((end.failure, end.steps_done), (None, 100));
 }

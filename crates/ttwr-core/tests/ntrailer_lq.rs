@@ -10,7 +10,7 @@
 use nalgebra::{SMatrix, SVector, Vector2};
 use proptest::prelude::*;
 use ttwr_core::Error;
-use ttwr_core::closed_loop::Timing;
+use ttwr_core::closed_loop::{RunFailure, Timing};
 use ttwr_core::flat::Circle;
 use ttwr_core::math::care::solve_care;
 use ttwr_core::ntrailer::flat::{ChainReference, ChainReferenceConfig};
@@ -21,6 +21,7 @@ use ttwr_core::ntrailer::simulate::{ChainLoop, ChainMode, ChainState};
 use ttwr_core::ntrailer::source::{ChainReferenceSource, FlatReference};
 use ttwr_core::ntrailer::timed_path::{RestToRest, TimedPath};
 use ttwr_core::ntrailer::{NTrailerModel, NTrailerParams};
+use ttwr_core::plant::DivergenceLimits;
 use ttwr_core::reference::Direction;
 use ttwr_core::s_curve::SCurve;
 
@@ -75,7 +76,7 @@ struct RunStats<const D: usize> {
     max_hitch_rad: f64,
     max_tau_nm: f64,
     last_q: SVector<f64, D>,
-    failure: Option<(f64, Error)>,
+    failure: Option<RunFailure<f64>>,
 }
 
 /// Runs from the reference at t = 0 displaced by (dx, dy, dθ0, dθ_N), at rest, |τ| ≤ 1 N·m.
@@ -91,7 +92,8 @@ fn run<const N: usize, const D: usize, S: ChainReferenceSource<f64, N, D>>(
     q[1] += dy;
     q[D - 1] += dth0;
     q[2] += dth_n;
-    let lp = ChainLoop { plant, controller: c, mode, tau_max_nm: Some(1.0) };
+    let lp =
+        ChainLoop { plant, controller: c, mode, tau_max_nm: Some(1.0), limits: DivergenceLimits::default() };
     let dt_s = 1e-3;
     let timing = Timing { dt_s, steps: (duration_s / dt_s).round() as u64 };
     let (mut sum, mut n) = (0.0, 0u64);
@@ -177,7 +179,7 @@ fn the_governor_stops_the_chain_before_a_jackknife() {
     let without = ChainLqController::<f64, 2, 5, _>::new(bare, backing(circle())).unwrap();
     let plant = NTrailerModel::<f64, 2, 5>::paper_chain();
     let s = run(&without, &plant, ChainMode::Continuous, start, 5.0);
-    assert!(matches!(s.failure, Some((_, Error::HitchAngleLimit))), "{:?}", s.failure);
+    assert!(matches!(s.failure.and_then(|f| f.error()), Some(Error::HitchAngleLimit)), "{:?}", s.failure);
     let with =
         ChainLqController::<f64, 2, 5, _>::new(ChainLqConfig::paper_chain(), backing(circle())).unwrap();
     let s = run(&with, &plant, ChainMode::Continuous, start, 5.0);

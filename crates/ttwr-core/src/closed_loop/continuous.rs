@@ -1,18 +1,20 @@
 //! The continuous loop: the controller evaluated at every RK4 stage on the stage's state, its
 //! estimates γ̂ integrated together with the plant.
 
+use core::num::NonZeroU64;
 use core::ops::{Add, Mul};
 
 use nalgebra::Vector4;
 
+use super::engine::{LoopSystem, Stop, drive};
 use super::{
     ContinuousControl, FailureCause, LoopEnd, LoopObserver, LoopRecord, RunFailure, SampleRecord, Timing,
 };
 use crate::dynamic_control::ControlOutput;
 use crate::integrate::{StepTimes, rk4_step};
 use crate::kinematics::Trig;
-use crate::math::{Real, lit};
-use crate::plant::{DivergenceLimits, Plant, PlantRates, PlantState};
+use crate::math::Real;
+use crate::plant::{Divergence, DivergenceLimits, Plant, PlantRates, PlantState};
 use crate::reference::Reference;
 use crate::{Torque, Velocity};
 
@@ -166,38 +168,91 @@ where
     P: Plant<T>,
     O: LoopObserver<T>,
 {
-    let mut x = LoopState { plant: x0, gamma_hat: gamma_hat0 };
-    let mut t_end_s = T::zero();
-    let end = |failure, t_end_s, x: &LoopState<T>| Ok(LoopEnd { failure, t_end_s, gamma_hat: x.gamma_hat });
+    let x = LoopState { plant: x0, gamma_hat: gamma_hat0 };
     // The reference at the end of a step is the one at the start of the next.
-    let mut r_start = match controller.reference(T::zero()) {
+    let r_start = match controller.reference(T::zero()) {
         Ok(r) => r,
-        Err(e) => return end(Some(RunFailure::at(T::zero(), FailureCause::Reference(e))), t_end_s, &x),
+        Err(e) => {
+            let failure = Some(RunFailure::at(T::zero(), FailureCause::Reference(e)));
+            return Ok(LoopEnd { failure, t_end_s: T::zero(), gamma_hat: x.gamma_hat });
+        }
     };
-    for k in 0..=timing.steps {
-        let t = timing.time_s(k);
-        let ctx = plant.context(t);
-        let trig = Trig::new(&x.plant.q);
-        let s1 = match stage(controller, plant, &ctx, t, &r_start, (&x, &trig)) {
-            Ok(s) => s,
-            Err(cause) => return end(Some(RunFailure::at(t, cause)), t_end_s, &x),
-        };
-        report(observer, plant, &ctx, (k, t), &x, &s1)?;
-        t_end_s = t;
-        if k == timing.steps {
-            break;
-        }
-        let times =
-            StepTimes { start_s: t, mid_s: t + lit::<T>(0.5) * timing.dt_s, end_s: timing.time_s(k + 1) };
-        let (next, r_end) = match step(controller, plant, &ctx, &times, timing.dt_s, (&x, &trig), &s1) {
-            Ok(v) => v,
-            Err(cause) => return end(Some(RunFailure::inside_step(t, cause)), t_end_s, &x),
-        };
-        if let Some(d) = limits.check(&next.plant) {
-            let failure = RunFailure::at(times.end_s, FailureCause::Diverged(d));
-            return end(Some(failure), t_end_s, &x);
-        }
-        (x, r_start) = (next, r_end);
+    let mut system = ContinuousSystem { controller, plant, limits, observer, r_start };
+    let every_step = NonZeroU64::MIN;
+    let driven = drive(&mut system, timing, every_step, x)?;
+    Ok(LoopEnd { failure: driven.failure, t_end_s: driven.t_end_s, gamma_hat: driven.state.gamma_hat })
+}
+
+/// The continuous loop as the engine runs it: sampled at every step (the first stage), the
+/// controller evaluated again at the inner stages; the reference of the step's start.
+struct ContinuousSystem<'a, T, C, P, O> {
+    controller: &'a C,
+    plant: &'a P,
+    limits: &'a DivergenceLimits<T>,
+    observer: &'a mut O,
+    r_start: Reference<T>,
+}
+
+impl<'a, T, C, P, O> LoopSystem<T> for ContinuousSystem<'a, T, C, P, O>
+where
+    T: Real,
+    C: ContinuousControl<T>,
+    P: Plant<T>,
+    O: LoopObserver<T>,
+{
+    type State = LoopState<T>;
+    /// The plant's context and the state's trigonometry.
+    type Step = (P::Context<'a>, Trig<T>);
+    /// The first stage.
+    type Held = Stage<T>;
+    type Error = O::Error;
+
+    #[inline(always)]
+    fn begin(&mut self, _k: u64, t: T, x: &LoopState<T>) -> Result<Self::Step, Stop<T, O::Error>> {
+        Ok((self.plant.context(t), Trig::new(&x.plant.q)))
     }
-    end(None, t_end_s, &x)
+
+    #[inline(always)]
+    fn sample(
+        &mut self,
+        _k: u64,
+        t: T,
+        x: &LoopState<T>,
+        (ctx, trig): &Self::Step,
+    ) -> Result<Stage<T>, Stop<T, O::Error>> {
+        stage(self.controller, self.plant, ctx, t, &self.r_start, (x, trig))
+            .map_err(|cause| Stop::Failed(RunFailure::at(t, cause)))
+    }
+
+    #[inline(always)]
+    fn record(
+        &mut self,
+        k: u64,
+        t: T,
+        x: &LoopState<T>,
+        (ctx, _): &Self::Step,
+        s1: &Stage<T>,
+    ) -> Result<(), Stop<T, O::Error>> {
+        report(self.observer, self.plant, ctx, (k, t), x, s1).map_err(Stop::Observer)
+    }
+
+    #[inline(always)]
+    fn advance(
+        &mut self,
+        times: &StepTimes<T>,
+        dt: T,
+        x: &LoopState<T>,
+        (ctx, trig): &Self::Step,
+        s1: &Stage<T>,
+    ) -> Result<LoopState<T>, Stop<T, O::Error>> {
+        let (next, r_end) = step(self.controller, self.plant, ctx, times, dt, (x, trig), s1)
+            .map_err(|cause| Stop::Failed(RunFailure::inside_step(times.start_s, cause)))?;
+        self.r_start = r_end;
+        Ok(next)
+    }
+
+    #[inline(always)]
+    fn diverged(&self, x: &LoopState<T>) -> Option<Divergence<T>> {
+        self.limits.check(&x.plant)
+    }
 }

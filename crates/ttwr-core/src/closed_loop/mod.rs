@@ -11,6 +11,7 @@
 
 mod continuous;
 mod control;
+pub mod engine;
 mod failure;
 mod record;
 mod sampled;

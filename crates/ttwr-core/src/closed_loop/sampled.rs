@@ -7,6 +7,7 @@ use nalgebra::Vector4;
 
 use nalgebra::Vector2;
 
+use super::engine::{LoopSystem, Stop, drive};
 use super::{
     EstimateRecord, FailureCause, LoopEnd, LoopObserver, LoopRecord, Measurement, PerfectFeedback,
     RunFailure, SampleRecord, SampledControl, Sensed, Sensing, Timing,
@@ -17,7 +18,7 @@ use crate::integrate::{StepTimes, rk4_step};
 use crate::kinematic_law::{KinematicOutput, pose_error, tracking_error};
 use crate::kinematics::Trig;
 use crate::math::{Real, lit};
-use crate::plant::{DivergenceLimits, Plant, PlantState};
+use crate::plant::{Divergence, DivergenceLimits, Plant, PlantState};
 use crate::reference::Reference;
 use crate::{Configuration, Torque, Velocity};
 
@@ -301,53 +302,103 @@ where
     S: Sensing<T>,
     O: LoopObserver<T>,
 {
-    let mut x = x0;
-    let mut t_end_s = T::zero();
-    let end = |failure, t_end_s, gamma_hat| Ok(LoopEnd { failure: Some(failure), t_end_s, gamma_hat });
-    let mut held: Option<Held<T>> = None;
-    for k in 0..=timing.steps {
-        let t = timing.time_s(k);
-        let ctx = plant.context(t);
+    let mut system =
+        SampledSystem { controller, state, plant, limits, sensing, observer, gamma_failed: None };
+    let driven = drive(&mut system, timing, per_sample, x0)?;
+    let gamma_hat = system.gamma_failed.unwrap_or_else(|| C::estimates(system.state));
+    Ok(LoopEnd { failure: driven.failure, t_end_s: driven.t_end_s, gamma_hat })
+}
+
+/// The sampled loop as the engine runs it: the controller, its state, the plant, the sensing
+/// and the observer; a failed sample's γ̂ for the run's end.
+struct SampledSystem<'a, T: Real, C: SampledControl<T>, P, S, O> {
+    controller: &'a C,
+    state: &'a mut C::State,
+    plant: &'a P,
+    limits: &'a DivergenceLimits<T>,
+    sensing: &'a mut S,
+    observer: &'a mut O,
+    gamma_failed: Option<Vector4<T>>,
+}
+
+impl<'a, T, C, P, S, O> LoopSystem<T> for SampledSystem<'a, T, C, P, S, O>
+where
+    T: Real,
+    C: SampledControl<T>,
+    P: Plant<T>,
+    S: Sensing<T>,
+    O: LoopObserver<T>,
+{
+    type State = PlantState<T>;
+    /// The plant's context, the state's trigonometry and u as measured.
+    type Step = (P::Context<'a>, Trig<T>, Velocity<T>);
+    type Held = Held<T>;
+    type Error = O::Error;
+
+    /// The plant's steps: end t + dt (as [`hold_step`] takes them).
+    #[inline(always)]
+    fn step_times(timing: &Timing<T>, _k: u64, t_s: T) -> StepTimes<T> {
+        StepTimes::new(t_s, timing.dt_s)
+    }
+
+    #[inline(always)]
+    fn begin(&mut self, _k: u64, t: T, x: &PlantState<T>) -> Result<Self::Step, Stop<T, O::Error>> {
+        let ctx = self.plant.context(t);
         let trig = Trig::new(&x.q);
-        let u = plant.measured_u(&ctx, &x, &trig);
-        if let Err(e) = sensing.plant_step(t, &x, plant.model(&ctx)) {
-            return end(RunFailure::at(t, FailureCause::Sensing(e)), t_end_s, C::estimates(state));
+        let u = self.plant.measured_u(&ctx, x, &trig);
+        if let Err(e) = self.sensing.plant_step(t, x, self.plant.model(&ctx)) {
+            return Err(Stop::Failed(RunFailure::at(t, FailureCause::Sensing(e))));
         }
-        // A sample is due every `per_sample` steps; k = 0 is one, so something is always held.
-        // The hold is replaced in place and read by reference: it is large (a whole controller
-        // output), and copying it at every plant step cost more than the step's bookkeeping.
-        let hold: &Held<T> = match held {
-            Some(ref h) if k % per_sample != 0 => h,
-            _ => match sample(
-                (controller, &mut *state),
-                plant,
-                &ctx,
-                (k, t),
-                &x,
-                (&trig, u),
-                sensing,
-                observer,
-            )? {
-                Ok(h) => held.insert(h),
-                Err((failure, gamma)) => return end(failure, t_end_s, gamma),
-            },
-        };
-        match sample_record(controller, (k, t), &x, u, hold) {
-            Ok(record) => observer.on_sample(&record)?,
-            Err(failure) => return end(failure, t_end_s, C::estimates(state)),
-        }
-        t_end_s = t;
-        if k == timing.steps {
-            break;
-        }
-        let times = StepTimes::new(t, timing.dt_s);
-        x = match hold_step_with(plant, &ctx, &times, timing.dt_s, (&x, &trig), &hold.tau_applied) {
-            Ok(next) => next,
-            Err(e) => return end(RunFailure::at(t, FailureCause::Plant(e)), t_end_s, C::estimates(state)),
-        };
-        if let Some(d) = limits.check(&x) {
-            return end(RunFailure::at(times.end_s, FailureCause::Diverged(d)), t_end_s, C::estimates(state));
+        Ok((ctx, trig, u))
+    }
+
+    #[inline(always)]
+    fn sample(
+        &mut self,
+        k: u64,
+        t: T,
+        x: &PlantState<T>,
+        (ctx, trig, u): &Self::Step,
+    ) -> Result<Held<T>, Stop<T, O::Error>> {
+        let run = (self.controller, &mut *self.state);
+        match sample(run, self.plant, ctx, (k, t), x, (trig, *u), self.sensing, self.observer) {
+            Ok(Ok(h)) => Ok(h),
+            Ok(Err((failure, gamma))) => {
+                self.gamma_failed = Some(gamma);
+                Err(Stop::Failed(failure))
+            }
+            Err(e) => Err(Stop::Observer(e)),
         }
     }
-    Ok(LoopEnd { failure: None, t_end_s, gamma_hat: C::estimates(state) })
+
+    #[inline(always)]
+    fn record(
+        &mut self,
+        k: u64,
+        t: T,
+        x: &PlantState<T>,
+        (_, _, u): &Self::Step,
+        held: &Held<T>,
+    ) -> Result<(), Stop<T, O::Error>> {
+        let record = sample_record(self.controller, (k, t), x, *u, held).map_err(Stop::Failed)?;
+        self.observer.on_sample(&record).map_err(Stop::Observer)
+    }
+
+    #[inline(always)]
+    fn advance(
+        &mut self,
+        times: &StepTimes<T>,
+        dt: T,
+        x: &PlantState<T>,
+        (ctx, trig, _): &Self::Step,
+        held: &Held<T>,
+    ) -> Result<PlantState<T>, Stop<T, O::Error>> {
+        hold_step_with(self.plant, ctx, times, dt, (x, trig), &held.tau_applied)
+            .map_err(|e| Stop::Failed(RunFailure::at(times.start_s, FailureCause::Plant(e))))
+    }
+
+    #[inline(always)]
+    fn diverged(&self, x: &PlantState<T>) -> Option<Divergence<T>> {
+        self.limits.check(x)
+    }
 }

@@ -1,8 +1,11 @@
 //! The chain's closed loop: the true chain integrated in tractor velocities with the one RK4 of
 //! [`crate::integrate`], a chain law evaluated at every stage (continuous) or once per
-//! sample period with its torque held (sampled), an optional symmetric torque saturation.
-//! No allocation: every step is reported to a callback.
+//! sample period with its torque held (sampled), an optional symmetric torque saturation, run
+//! by the engine of every closed loop ([`crate::closed_loop::engine`]): the same time grid,
+//! sample schedule, failures and divergence limits as the single trailer's. No allocation:
+//! every step is reported to a callback.
 
+use core::num::NonZeroU64;
 use core::ops::{Add, Mul};
 
 use nalgebra::{SVector, Vector2};
@@ -13,10 +16,12 @@ use super::law::ChainControlOutput;
 use super::model::NTrailerModel;
 use super::source::ChainLaw;
 use crate::Torque;
-use crate::closed_loop::Timing;
+use crate::closed_loop::engine::{LoopSystem, Stop, drive};
+use crate::closed_loop::{FailureCause, RunFailure, Timing};
 use crate::error::Error;
 use crate::integrate::{StepTimes, rk4_step};
-use crate::math::{Real, lit};
+use crate::math::Real;
+use crate::plant::{Divergence, DivergenceLimits};
 
 /// The plant state: configuration q and tractor velocities ν = (v0, ω0).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,15 +89,17 @@ pub struct ChainSample<T, const D: usize> {
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChainRunEnd<T> {
-    /// The error that stopped the run early, with its time; `None` if it ran to the end.
-    pub failure: Option<(T, Error)>,
+    /// Why and when the run stopped early (the law refused a state, the plant's rates failed,
+    /// the state left the [`DivergenceLimits`]), as a single-trailer run reports it; `None` if
+    /// it ran to the end.
+    pub failure: Option<RunFailure<T>>,
     /// The number of steps integrated.
     pub steps_done: u64,
 }
 
 /// A chain closed loop: plant, controller (any [`ChainLaw`]: the cascade
 /// [`super::law::ChainController`] or the LQ law [`super::lq_law::ChainLqController`]), mode,
-/// saturation.
+/// saturation and the limits beyond which a run has diverged.
 #[derive(Debug, Clone, Copy)]
 pub struct ChainLoop<'a, T, const N: usize, const D: usize, C> {
     /// The true chain.
@@ -103,6 +110,9 @@ pub struct ChainLoop<'a, T, const N: usize, const D: usize, C> {
     pub mode: ChainMode<T>,
     /// |τ_i| ≤ this [N·m] where set.
     pub tau_max_nm: Option<T>,
+    /// The tractor's speed, yaw rate and position beyond which the run has diverged (the
+    /// single trailer's, applied to the tractor of the chain).
+    pub limits: DivergenceLimits<T>,
 }
 
 impl<T: Real, const N: usize, const D: usize, C: ChainLaw<T, D>> ChainLoop<'_, T, N, D, C> {
@@ -113,9 +123,23 @@ impl<T: Real, const N: usize, const D: usize, C: ChainLaw<T, D>> ChainLoop<'_, T
         }
     }
 
-    /// Runs from `x0` over `timing`, handing every step's start to `observe` (and the final
-    /// state as a last sample). A controller or plant error ends the run and is reported in
-    /// [`ChainRunEnd::failure`]; only `observe`'s errors are errors.
+    /// Plant steps per sample: the period over the step, rounded (every step in continuous
+    /// mode, and for a period shorter than a step).
+    fn per_sample(&self, dt_s: T) -> NonZeroU64 {
+        match self.mode {
+            ChainMode::Continuous => NonZeroU64::MIN,
+            ChainMode::Sampled { period_s } => {
+                let n: f64 = nalgebra::try_convert((period_s / dt_s).round()).unwrap_or(1.0);
+                NonZeroU64::new(if n >= 1.0 { n as u64 } else { 1 }).unwrap_or(NonZeroU64::MIN)
+            }
+        }
+    }
+
+    /// Runs from `x0` over `timing` in the engine of the closed loops
+    /// ([`crate::closed_loop::engine::drive`]), handing every step's start to `observe` (and the
+    /// final state as a last sample). A controller or plant error, or a state beyond
+    /// [`ChainLoop::limits`], ends the run and is reported in [`ChainRunEnd::failure`]; only
+    /// `observe`'s errors are errors.
     ///
     /// # Errors
     /// The first error of `observe`.
@@ -123,79 +147,111 @@ impl<T: Real, const N: usize, const D: usize, C: ChainLaw<T, D>> ChainLoop<'_, T
         &self,
         x0: ChainState<T, D>,
         timing: Timing<T>,
-        mut observe: impl FnMut(&ChainSample<T, D>) -> Result<(), E>,
+        observe: impl FnMut(&ChainSample<T, D>) -> Result<(), E>,
     ) -> Result<ChainRunEnd<T>, E> {
-        let h = timing.dt_s;
-        let steps_per_sample = match self.mode {
-            ChainMode::Continuous => 1,
-            ChainMode::Sampled { period_s } => {
-                let ratio = (period_s / h).round();
-                // A period shorter than a step samples every step.
-                let n: f64 = nalgebra::try_convert(ratio).unwrap_or(1.0);
-                if n >= 1.0 { n as u64 } else { 1 }
-            }
+        let mut system = ChainSystem { run: self, observe, start_reference: None };
+        let driven = drive(&mut system, &timing, self.per_sample(timing.dt_s), x0)?;
+        Ok(ChainRunEnd { failure: driven.failure, steps_done: driven.steps_done })
+    }
+}
+
+/// The chain loop as the engine runs it: the loop's configuration, the observer, and in
+/// continuous mode the reference at the step's end, which is the next step's start (the same
+/// time, t_{k+1}: evaluated once).
+struct ChainSystem<'r, 'a, T, const N: usize, const D: usize, C: ChainLaw<T, D>, F> {
+    run: &'r ChainLoop<'a, T, N, D, C>,
+    observe: F,
+    start_reference: Option<C::Reference>,
+}
+
+impl<T, const N: usize, const D: usize, C, F, E> LoopSystem<T> for ChainSystem<'_, '_, T, N, D, C, F>
+where
+    T: Real,
+    C: ChainLaw<T, D>,
+    F: FnMut(&ChainSample<T, D>) -> Result<(), E>,
+{
+    type State = ChainState<T, D>;
+    /// The state's trigonometry.
+    type Step = ChainTrig<T, D>;
+    /// The law's output and the torque applied.
+    type Held = (ChainControlOutput<T, D>, Torque<T>);
+    type Error = E;
+
+    fn begin(&mut self, _k: u64, _t: T, x: &ChainState<T, D>) -> Result<ChainTrig<T, D>, Stop<T, E>> {
+        Ok(ChainTrig::new(&x.q))
+    }
+
+    fn sample(
+        &mut self,
+        _k: u64,
+        t: T,
+        x: &ChainState<T, D>,
+        trig: &ChainTrig<T, D>,
+    ) -> Result<Self::Held, Stop<T, E>> {
+        let law = self.run.controller;
+        let reference = match self.start_reference.take() {
+            Some(r) => r,
+            None => law.law_reference(t).map_err(|e| failed_at(t, FailureCause::Reference(e)))?,
         };
-        let mut x = x0;
-        let mut held: Option<ChainControlOutput<T, D>> = None;
-        // The reference at a step's end is the next step's start (the same time, t_{k+1}):
-        // evaluated once.
-        let mut start_reference: Option<C::Reference> = None;
-        for k in 0..=timing.steps {
-            let start_s = timing.time_s(k);
-            let times = StepTimes { start_s, mid_s: start_s + h * lit(0.5), end_s: timing.time_s(k + 1) };
-            let trig = ChainTrig::new(&x.q);
-            let control = match (self.mode, held) {
-                (ChainMode::Sampled { .. }, Some(c)) if k % steps_per_sample != 0 => Ok(c),
-                _ => match start_reference.take() {
-                    Some(r) => Ok(r),
-                    None => self.controller.law_reference(start_s),
-                }
-                .and_then(|r| self.controller.law_update(&r, &x.q, &trig, &x.nu)),
-            };
-            let control = match control {
-                Ok(c) => c,
-                Err(e) => return Ok(ChainRunEnd { failure: Some((times.start_s, e)), steps_done: k }),
-            };
-            held = Some(control);
-            let tau = self.saturate(control.tau);
-            observe(&ChainSample { t_s: times.start_s, state: x, control, tau_applied: tau })?;
-            if k == timing.steps {
-                break;
-            }
-            let k1 = match chain_rate(self.plant, &x, &trig, &tau) {
-                Ok(r) => r,
-                Err(e) => return Ok(ChainRunEnd { failure: Some((times.start_s, e)), steps_done: k }),
-            };
-            let stepped = match self.mode {
-                ChainMode::Sampled { .. } => rk4_step(&x, &k1, h, &times, |_, s: &ChainState<T, D>| {
-                    chain_rate(self.plant, s, &ChainTrig::new(&s.q), &tau)
-                }),
-                ChainMode::Continuous => {
-                    let mid = self.controller.law_reference(times.mid_s);
-                    let end = self.controller.law_reference(times.end_s);
-                    match (mid, end) {
-                        (Ok(mid), Ok(end)) => {
-                            start_reference = Some(end);
-                            rk4_step(&x, &k1, h, &times, |ts, s: &ChainState<T, D>| {
-                                let r = if ts == times.end_s { &end } else { &mid };
-                                let trig = ChainTrig::new(&s.q);
-                                let c = self.controller.law_update(r, &s.q, &trig, &s.nu)?;
-                                chain_rate(self.plant, s, &trig, &self.saturate(c.tau))
-                            })
-                        }
-                        (Err(e), _) | (_, Err(e)) => Err(e),
-                    }
-                }
-            };
-            match stepped {
-                Ok(next) if next.q.iter().chain(next.nu.iter()).all(|v| v.is_finite()) => x = next,
-                Ok(_) => {
-                    let e = Error::NonFinite { what: "chain plant state" };
-                    return Ok(ChainRunEnd { failure: Some((times.end_s, e)), steps_done: k + 1 });
-                }
-                Err(e) => return Ok(ChainRunEnd { failure: Some((times.start_s, e)), steps_done: k }),
+        let control = law
+            .law_update(&reference, &x.q, trig, &x.nu)
+            .map_err(|e| failed_at(t, FailureCause::Controller(e)))?;
+        Ok((control, self.run.saturate(control.tau)))
+    }
+
+    fn record(
+        &mut self,
+        _k: u64,
+        t: T,
+        x: &ChainState<T, D>,
+        _trig: &ChainTrig<T, D>,
+        (control, tau): &Self::Held,
+    ) -> Result<(), Stop<T, E>> {
+        (self.observe)(&ChainSample { t_s: t, state: *x, control: *control, tau_applied: *tau })
+            .map_err(Stop::Observer)
+    }
+
+    fn advance(
+        &mut self,
+        times: &StepTimes<T>,
+        h: T,
+        x: &ChainState<T, D>,
+        trig: &ChainTrig<T, D>,
+        (_, tau): &Self::Held,
+    ) -> Result<ChainState<T, D>, Stop<T, E>> {
+        let (plant, law) = (self.run.plant, self.run.controller);
+        let k1 =
+            chain_rate(plant, x, trig, tau).map_err(|e| failed_at(times.start_s, FailureCause::Plant(e)))?;
+        let inside = |e| Stop::Failed(RunFailure::inside_step(times.start_s, e));
+        match self.run.mode {
+            ChainMode::Sampled { .. } => rk4_step(x, &k1, h, times, |_, s: &ChainState<T, D>| {
+                chain_rate(plant, s, &ChainTrig::new(&s.q), tau)
+            })
+            .map_err(|e| inside(FailureCause::Plant(e))),
+            ChainMode::Continuous => {
+                let mid = law.law_reference(times.mid_s).map_err(|e| inside(FailureCause::Reference(e)))?;
+                let end = law.law_reference(times.end_s).map_err(|e| inside(FailureCause::Reference(e)))?;
+                self.start_reference = Some(end);
+                // Stages 2 and 3 share the midpoint's reference.
+                let mut later_stage = 0;
+                rk4_step(x, &k1, h, times, |_, s: &ChainState<T, D>| {
+                    later_stage += 1;
+                    let r = if later_stage < 3 { &mid } else { &end };
+                    let trig = ChainTrig::new(&s.q);
+                    let c = law.law_update(r, &s.q, &trig, &s.nu).map_err(FailureCause::Controller)?;
+                    chain_rate(plant, s, &trig, &self.run.saturate(c.tau)).map_err(FailureCause::Plant)
+                })
+                .map_err(inside)
             }
         }
-        Ok(ChainRunEnd { failure: None, steps_done: timing.steps })
     }
+
+    fn diverged(&self, x: &ChainState<T, D>) -> Option<Divergence<T>> {
+        self.run.limits.check_tractor(&x.q, &x.nu)
+    }
+}
+
+/// A failure at `t_s` that ends the run.
+fn failed_at<T, E>(t_s: T, cause: FailureCause<T>) -> Stop<T, E> {
+    Stop::Failed(RunFailure::at(t_s, cause))
 }

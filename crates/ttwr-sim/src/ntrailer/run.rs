@@ -14,6 +14,7 @@ use ttwr_core::ntrailer::segments::Segments;
 use ttwr_core::ntrailer::simulate::{ChainLoop, ChainMode, ChainSample, ChainState};
 use ttwr_core::ntrailer::source::{ChainLaw, ChainReferenceSource, FlatReference};
 use ttwr_core::ntrailer::{MAX_TRAILERS, NTrailerModel};
+use ttwr_core::plant::DivergenceLimits;
 
 use crate::error::SimError;
 use crate::scenario::choice::Mode;
@@ -270,7 +271,8 @@ fn drive<const N: usize, const D: usize, C: ChainLaw<f64, D>, S: ChainReferenceS
         Mode::Continuous => ChainMode::Continuous,
         Mode::Sampled => ChainMode::Sampled { period_s: s.sample_period_s },
     };
-    let lp = ChainLoop { plant, controller, mode: chain_mode, tau_max_nm: s.tau_max_nm };
+    let limits = DivergenceLimits::default();
+    let lp = ChainLoop { plant, controller, mode: chain_mode, tau_max_nm: s.tau_max_nm, limits };
     let timing = Timing { dt_s: s.dt_s, steps: s.steps() };
     let viz_every = (s.viz_period_s / s.dt_s).round().max(1.0) as u64;
     let half_s = 0.5 * s.duration_s;
@@ -300,7 +302,7 @@ fn drive<const N: usize, const D: usize, C: ChainLaw<f64, D>, S: ChainReferenceS
         controller: s.controller.name(),
         mode: mode.name(),
         survived: end.failure.is_none(),
-        failure: end.failure.map(|(t, e)| format!("t = {t:.3} s: {e}")),
+        failure: end.failure.map(|f| f.to_string()),
         t_end: stats.t_end,
         rms_lateral_last_half_m: rms(stats.sum_sq, stats.count),
         max_abs_lateral_last_half_m: stats.max_lateral,
