@@ -1,11 +1,13 @@
 //! The log reader and the recovery on arbitrary bytes: an error or a result, never a panic, an
 //! abort or an allocation beyond what the bytes allow; a recovered log reads back complete; a
-//! read of one column, one row in N, is that slice of the full read.
+//! read of one column, one row in N, is that slice of the full read; the N-trailer's chain
+//! message reads the same way.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 use ttwr_sim::log::{ReadOptions, read_log, read_log_from};
 use ttwr_sim::log::MAGIC;
+use ttwr_sim::ntrailer::CHAIN_MESSAGE;
 
 fuzz_target!(|data: &[u8]| {
     // Half the inputs get the magic, so that the walk goes past the first check.
@@ -25,6 +27,7 @@ fuzz_target!(|data: &[u8]| {
         let x: Vec<u64> = full.columns[1].iter().step_by(every as usize).map(|v| v.to_bits()).collect();
         assert_eq!(some.columns[0].iter().map(|v| v.to_bits()).collect::<Vec<_>>(), x);
     }
+    let _ = read_log_from(std::io::Cursor::new(&bytes), &ReadOptions::of(CHAIN_MESSAGE));
     let mut out = std::io::Cursor::new(Vec::new());
     if let Ok(r) = ttwr_sim::log::recover_into(&bytes, &mut out) {
         let fixed = read_log(out.get_ref());

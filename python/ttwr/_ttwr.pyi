@@ -5,7 +5,7 @@ lists and numpy arrays.
 """
 
 from collections.abc import Callable, Sequence
-from typing import Any, TypedDict, final
+from typing import Any, Literal, TypedDict, final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -79,6 +79,7 @@ class _ReadStatusDict(TypedDict):
     damaged_chunks: int
 
 __all__ = [
+    "CHAIN_FIELDS",
     "FIELDS",
     "LIVE_DEFAULT_ADDR",
     "__version__",
@@ -110,6 +111,9 @@ __all__ = [
 
 FIELDS: list[str]
 """Field names of the ``/ttwr/control`` log message ``ttwr.ControlLoop``, in field-number order."""
+CHAIN_FIELDS: list[str]
+"""Field names of the N-trailer log's ``/ttwr/chain`` message ``ttwr.ChainLoop``, in field-number
+order."""
 LIVE_DEFAULT_ADDR: str
 """Where the live view serves with ``live=True``: ``127.0.0.1:8765``."""
 
@@ -201,15 +205,19 @@ def evaluate(
     """Every intermediate quantity of one control step (see the Python `ttwr.evaluate`)."""
 
 def read_control_log(
-    path: str, columns: list[str] | None = None, record_every: int = 1
+    path: str,
+    columns: list[str] | None = None,
+    record_every: int = 1,
+    message: Literal["control", "chain"] = "control",
 ) -> tuple[dict[str, dict[str, str]], dict[str, _Array], _ReadStatusDict]:
-    """Reads a ttwr control log chunk by chunk (`ttwr_sim::control_log`): (metadata {name: {key:
-    value}}, columns {field: array}, status) of the `/ttwr/control` channel, one row per logged
-    control loop kept. `columns` (field names of `FIELDS`; default all) are the columns read, in
-    `FIELDS` order; `record_every` = N keeps one logged control loop in N (rows 0, N, 2N, ...).
-    A log without footer (a killed run) gives every complete chunk; `status` says so
-    (`complete`, `truncated`, `problem`, `rows`, `rows_logged`, `messages`, `chunks`,
-    `damaged_chunks`)."""
+    """Reads a ttwr log chunk by chunk (`ttwr_sim::log::control_log`): (metadata {name: {key:
+    value}}, columns {field: array}, status) of one flat message, one row per logged message
+    kept: `message` `"control"` (default) reads the `/ttwr/control` loop (`FIELDS`), `"chain"` an
+    N-trailer log's `/ttwr/chain` (`CHAIN_FIELDS`). `columns` (field names of the message;
+    default all) are the columns read, in field order; `record_every` = N keeps one logged
+    message in N (rows 0, N, 2N, ...). A log without footer (a killed run) gives every complete
+    chunk; `status` says so (`complete`, `truncated`, `problem`, `rows`, `rows_logged`,
+    `messages`, `chunks`, `damaged_chunks`)."""
 
 def recover_mcap(source: str, out: str) -> int:
     """Rewrites the log at `source` as a finished, valid MCAP file at `out`; returns the number of

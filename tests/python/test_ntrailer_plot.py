@@ -32,11 +32,41 @@ def test_the_log_reads_back_every_body(chain_log_path: Path) -> None:
     for a, b in [("tractor", "trailer1"), ("trailer1", "trailer2")]:
         bar = np.hypot(*(log.xy_m[a] - log.xy_m[b]).T)
         assert np.allclose(bar, 0.17, atol=1e-9)
+    # /ttwr/chain (protobuf ttwr.ChainLoop) by its field names: two trailers, ψ of none past them.
+    from ttwr._ttwr import CHAIN_FIELDS
+
+    assert list(log.columns) == CHAIN_FIELDS
+    assert np.all(log.columns["trailers"] == 2.0)
+    assert np.array_equal(log.hitch_rad[:, 1], log.columns["psi2"])
+    assert np.all(log.columns["psi3"] == 0.0)
+    assert np.max(np.abs(log.columns["tau_r"])) <= 1.0
     half = log.t_s >= 60.0
     assert np.sqrt(np.mean(log.lateral_error_m[half] ** 2)) <= 0.010
     fig = chain_figure(log)
     assert len(fig.axes) == 3
     assert len(fig.axes[0].lines) == 4  # reference + 3 bodies
+
+
+def test_chain_messages_decode_with_google_protobuf(chain_log_path: Path) -> None:
+    """An independent reader (google.protobuf through mcap-protobuf-support, from the schema in
+    the file) gives every ``/ttwr/chain`` field the Rust reader gives, bit for bit."""
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    from ttwr._ttwr import CHAIN_FIELDS
+
+    log = read_chain_log(chain_log_path)
+    with chain_log_path.open("rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        decoded = [
+            (schema.name, channel.message_encoding, m)
+            for schema, channel, _, m in reader.iter_decoded_messages(topics=["/ttwr/chain"])
+        ]
+    assert len(decoded) == len(log.t_s) > 100
+    assert {(name, enc) for name, enc, _ in decoded} == {("ttwr.ChainLoop", "protobuf")}
+    for field in CHAIN_FIELDS:
+        theirs = np.array([getattr(m, field) for _, _, m in decoded])
+        assert np.array_equal(theirs.view(np.uint64), log.columns[field].view(np.uint64)), field
 
 
 def test_step_cost_figure_and_bad_input(tmp_path: Path) -> None:

@@ -24,6 +24,7 @@ use crate::stepper::{PyStateEstimator, PyStepper};
 fn _ttwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("TtwrError", m.py().get_type::<TtwrError>())?;
     m.add("FIELDS", CONTROL_FIELDS.to_vec())?;
+    m.add("CHAIN_FIELDS", ttwr_sim::ntrailer::CHAIN_FIELDS.to_vec())?;
     m.add("LIVE_DEFAULT_ADDR", ttwr_sim::live::DEFAULT_ADDR)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(scenarios::builtin_names, m)?)?;

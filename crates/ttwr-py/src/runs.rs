@@ -177,22 +177,29 @@ pub(crate) fn message(py: Python<'_>, e: &PyErr) -> String {
     e.value(py).str().map_or_else(|_| e.to_string(), |s| s.to_string())
 }
 
-/// Reads a ttwr control log chunk by chunk (`ttwr_sim::log::control_log`): (metadata {name: {key:
-/// value}}, columns {field: array}, status) of the `/ttwr/control` channel, one row per logged
-/// control loop kept. `columns` (field names of `FIELDS`; default all) are the columns read, in
-/// `FIELDS` order; `record_every` = N keeps one logged control loop in N (rows 0, N, 2N, ...).
-/// A log without footer (a killed run) gives every complete chunk; `status` says so
-/// (`complete`, `truncated`, `problem`, `rows`, `rows_logged`, `messages`, `chunks`,
-/// `damaged_chunks`).
+/// Reads a ttwr log chunk by chunk (`ttwr_sim::log::control_log`): (metadata {name: {key:
+/// value}}, columns {field: array}, status) of one flat message, one row per logged message
+/// kept: `message` `"control"` (default) reads the `/ttwr/control` loop (`FIELDS`), `"chain"` an
+/// N-trailer log's `/ttwr/chain` (`CHAIN_FIELDS`). `columns` (field names of the message;
+/// default all) are the columns read, in field order; `record_every` = N keeps one logged
+/// message in N (rows 0, N, 2N, ...). A log without footer (a killed run) gives every complete
+/// chunk; `status` says so (`complete`, `truncated`, `problem`, `rows`, `rows_logged`,
+/// `messages`, `chunks`, `damaged_chunks`).
 #[pyfunction]
-#[pyo3(signature = (path, columns=None, record_every=1))]
+#[pyo3(signature = (path, columns=None, record_every=1, message="control"))]
 pub(crate) fn read_control_log<'py>(
     py: Python<'py>,
     path: &str,
     columns: Option<Vec<String>>,
     record_every: u64,
+    message: &str,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Bound<'py, PyDict>)> {
-    let mut options = ttwr_sim::log::ReadOptions::default();
+    let flat = match message {
+        "control" => ttwr_sim::log::CONTROL_MESSAGE,
+        "chain" => ttwr_sim::ntrailer::CHAIN_MESSAGE,
+        other => return Err(err(format!("invalid message `{other}`: expected control or chain"))),
+    };
+    let mut options = ttwr_sim::log::ReadOptions::of(flat);
     if let Some(names) = &columns {
         options = options.with_columns(names).map_err(err)?;
     }

@@ -9,9 +9,9 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::io::Cursor;
 use std::process::Command;
 
-use ttwr_sim::log::LogCompression;
-use ttwr_sim::ntrailer::{CHAIN_TOPIC, ChainMcapSink};
-use ttwr_sim::ntrailer::{NullChainSink, run_chain};
+use ttwr_sim::log::{LogCompression, ReadOptions, read_log_from};
+use ttwr_sim::ntrailer::{CHAIN_FIELDS, CHAIN_MESSAGE, CHAIN_TOPIC, ChainMcapSink, chain_values};
+use ttwr_sim::ntrailer::{ChainRecord, ChainSink, ChainSummary, NullChainSink, run_chain};
 use ttwr_sim::scenario::builtins::{self, lemniscate_scenario};
 use ttwr_sim::{Mode, SimError};
 
@@ -51,6 +51,13 @@ fn the_log_shows_every_body_at_the_chain_geometry() {
     for message in mcap::MessageStream::new(&bytes).unwrap() {
         let m = message.unwrap();
         *per_topic.entry(m.channel.topic.clone()).or_default() += 1;
+        if m.channel.topic == CHAIN_TOPIC {
+            assert_eq!(
+                (m.channel.message_encoding.as_str(), m.channel.schema.as_ref().unwrap().name.as_str()),
+                ("protobuf", "ttwr.ChainLoop")
+            );
+            continue;
+        }
         let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
         match m.channel.topic.as_str() {
             "/tf" => {
@@ -74,10 +81,6 @@ fn the_log_shows_every_body_at_the_chain_geometry() {
                     scene_ids.insert(e["id"].as_str().unwrap().to_owned());
                 }
             }
-            t if t == CHAIN_TOPIC => {
-                assert_eq!(v["hitch_rad"].as_array().unwrap().len(), 3);
-                assert!(v["lateral_error_m"].is_number() && v["tau"].as_array().unwrap().len() == 2);
-            }
             other => panic!("unexpected topic {other}"),
         }
     }
@@ -93,6 +96,86 @@ fn the_log_shows_every_body_at_the_chain_geometry() {
     assert_eq!(per_topic["/tf"], 101);
     assert_eq!(per_topic[CHAIN_TOPIC], 101);
     assert_eq!(per_topic["/scene"], 1);
+}
+
+/// Passes every record on to a log and keeps it.
+struct Kept<S> {
+    log: S,
+    records: Vec<ChainRecord>,
+}
+
+impl<S: ChainSink> ChainSink for Kept<S> {
+    fn on_record(&mut self, r: &ChainRecord) -> Result<(), SimError> {
+        self.records.push(*r);
+        self.log.on_record(r)
+    }
+    fn end(&mut self, summary: &ChainSummary) -> Result<(), SimError> {
+        self.log.end(summary)
+    }
+}
+
+/// The two laws on the lemniscate and a reversing chain, both modes: `/ttwr/chain` read back by
+/// the log reader holds every record's numbers bit for bit at their field names, and an
+/// independent protobuf decoder (prost) reads the same; the columns can be chosen by name.
+#[test]
+fn the_chain_log_reads_back_to_the_same_numbers() {
+    #[derive(Clone, PartialEq, prost::Message)]
+    struct Some3 {
+        #[prost(double, tag = "1")]
+        t: f64,
+        #[prost(double, tag = "3")]
+        lateral_error: f64,
+        #[prost(double, tag = "17")]
+        psi5: f64,
+    }
+    for name in ["ntrailer-3-lemniscate", "ntrailer-2-reverse-park"] {
+        let mut s = builtins::ntrailer_builtin(name).unwrap();
+        s.duration_s = s.duration_s.min(6.0);
+        for mode in [Mode::Continuous, Mode::Sampled] {
+            let mut buf = Cursor::new(Vec::new());
+            let records = {
+                let log = ChainMcapSink::new(&mut buf, &s, LogCompression::Zstd).unwrap();
+                let mut kept = Kept { log, records: Vec::new() };
+                run_chain(&s, mode, &mut kept).unwrap();
+                kept.records
+            };
+            let bytes = buf.into_inner();
+            let read = read_log_from(Cursor::new(&bytes), &ReadOptions::of(CHAIN_MESSAGE)).unwrap();
+            assert!(read.status.complete && !read.status.truncated(), "{name} {mode}: {:?}", read.status);
+            assert_eq!(read.fields, CHAIN_FIELDS);
+            assert_eq!(read.status.rows as usize, records.len());
+            assert!(records.len() > 100);
+            for (row, r) in records.iter().enumerate() {
+                let want = chain_values(r);
+                for (k, column) in read.columns.iter().enumerate() {
+                    assert_eq!(
+                        column[row].to_bits(),
+                        want[k].to_bits(),
+                        "{name} {mode} row {row} {}",
+                        CHAIN_FIELDS[k]
+                    );
+                }
+                assert_eq!(want[1] as usize, s.trailers);
+            }
+            let mut prost_rows = 0;
+            for message in mcap::MessageStream::new(&bytes).unwrap() {
+                let m = message.unwrap();
+                if m.channel.topic == CHAIN_TOPIC {
+                    let p = <Some3 as prost::Message>::decode(&m.data[..]).unwrap();
+                    let r = &records[prost_rows];
+                    assert_eq!((p.t, p.lateral_error, p.psi5), (r.t_s, r.lateral_error_m, r.hitch_rad[4]));
+                    prost_rows += 1;
+                }
+            }
+            assert_eq!(prost_rows, records.len());
+            let some = ReadOptions::of(CHAIN_MESSAGE).with_columns(&["psi2", "t"]).unwrap();
+            let read = read_log_from(Cursor::new(&bytes), &some).unwrap();
+            assert_eq!(read.fields, ["t", "psi2"]);
+            assert!(read.columns[1].iter().zip(&records).all(|(v, r)| *v == r.hitch_rad[1]));
+            let control = read_log_from(Cursor::new(&bytes), &ReadOptions::default()).unwrap_err();
+            assert!(control.contains("no /ttwr/control channel of schema ttwr.ControlLoop"), "{control}");
+        }
+    }
 }
 
 #[test]

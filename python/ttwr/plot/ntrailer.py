@@ -2,7 +2,10 @@
 lateral error and the hitch angles from the run's MCAP log, and the step cost against N.
 
 The log's ``/tf`` channel holds one transform per body (``tractor``, ``trailer1`` … ``trailerN``)
-and the last trailer's ``reference``; ``/ttwr/chain`` holds the lateral error and hitch angles.
+and the last trailer's ``reference`` (JSON, read here with the ``mcap`` package);
+``/ttwr/chain`` holds the chain's state (protobuf ``ttwr.ChainLoop``: the lateral error, the
+tractor's error, ν, ν_c, the torque and the hitch angles ``psi1`` …), read by the Rust log reader
+through ``ttwr._ttwr.read_control_log(..., message="chain")``.
 """
 
 from __future__ import annotations
@@ -15,6 +18,9 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 from mcap.reader import make_reader
+from numpy.typing import NDArray
+
+from ttwr import _ttwr
 
 __all__ = ["ChainLog", "chain_figure", "read_chain_log", "step_cost_figure"]
 
@@ -38,6 +44,10 @@ class ChainLog:
     lateral_error_m: np.ndarray
     #: Hitch angles ψ_i [rad], trailer 1 first, shape (n, N).
     hitch_rad: np.ndarray
+    #: Every field of ``/ttwr/chain`` by its name (``ttwr._ttwr.CHAIN_FIELDS``: ``t``,
+    #: ``trailers``, ``lateral_error``, ``ex``, ``ey``, ``eth0``, ``v0``, ``omega0``, ``v_c``,
+    #: ``omega_c``, ``tau_r``, ``tau_l``, ``psi1`` … ``psi5``), shape (n,) each.
+    columns: Mapping[str, NDArray[np.float64]]
 
 
 def read_chain_log(path: str | Path) -> ChainLog:
@@ -46,41 +56,39 @@ def read_chain_log(path: str | Path) -> ChainLog:
     Raises :class:`ValueError` naming the file when it holds no N-trailer run.
     """
     path = Path(path)
-    times: list[float] = []
-    lateral: list[float] = []
-    hitch: list[list[float]] = []
     xy: dict[str, list[tuple[float, float]]] = {}
     scenario = ""
     try:
         with path.open("rb") as f:
             reader = make_reader(f)
-            for _, channel, message in reader.iter_messages(topics=["/tf", CHAIN_TOPIC]):
-                data = json.loads(message.data)
-                if channel.topic == CHAIN_TOPIC:
-                    times.append(float(data["t"]))
-                    lateral.append(float(data["lateral_error_m"]))
-                    hitch.append([float(v) for v in data["hitch_rad"]])
-                else:
-                    for tf in data["transforms"]:
-                        p = tf["translation"]
-                        xy.setdefault(tf["child_frame_id"], []).append((p["x"], p["y"]))
+            for _, _, message in reader.iter_messages(topics=["/tf"]):
+                for tf in json.loads(message.data)["transforms"]:
+                    p = tf["translation"]
+                    xy.setdefault(tf["child_frame_id"], []).append((p["x"], p["y"]))
             for record in reader.iter_metadata():
                 if record.name == "ttwr":
                     scenario = record.metadata.get("scenario", "")
     except Exception as e:  # the mcap reader raises its own types; one message for all
         raise ValueError(f"{path}: not a readable MCAP file ({e})") from e
-    if not times or "trailer1" not in xy:
+    try:
+        _, columns, _ = _ttwr.read_control_log(str(path), None, 1, "chain")
+    except _ttwr.TtwrError as e:
+        raise ValueError(f"{path}: not an N-trailer log ({e})") from e
+    times = columns["t"]
+    if times.size == 0 or "trailer1" not in xy:
         raise ValueError(f"{path}: not an N-trailer log (expected {CHAIN_TOPIC}, a trailer1 frame)")
     trailers = sorted((k for k in xy if k.startswith("trailer")), key=lambda k: int(k[7:]))
     bodies = ["tractor", *trailers]
     frames = (*bodies, "reference")
+    hitch = np.column_stack([columns[f"psi{i}"] for i in range(1, len(trailers) + 1)])
     return ChainLog(
         scenario=scenario,
-        t_s=np.asarray(times),
+        t_s=times,
         frames=frames,
         xy_m={k: np.asarray(xy[k]) for k in frames},
-        lateral_error_m=np.asarray(lateral),
-        hitch_rad=np.asarray(hitch),
+        lateral_error_m=columns["lateral_error"],
+        hitch_rad=hitch,
+        columns=columns,
     )
 
 

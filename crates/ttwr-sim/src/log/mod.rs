@@ -1,5 +1,5 @@
 //! The log stack: the MCAP container (format, writer, chunked reader, recovery of a cut log),
-//! the control message and its protobuf encoding, the run's log sinks, and the file plumbing they
+//! the flat protobuf messages (the control message among them) and their encoding, the run's log sinks, and the file plumbing they
 //! need (atomic placement, write-back, temporary names). Everything that turns a run into bytes on
 //! disk and back; the rest of the simulator reaches it through [`McapSink`] and
 //! [`read_control_log`].
@@ -10,6 +10,7 @@ pub(crate) mod compression;
 pub(crate) mod control_log;
 pub(crate) mod control_message;
 mod cursor;
+pub(crate) mod flat_message;
 pub(crate) mod format;
 pub(crate) mod read;
 pub(crate) mod read_options;
@@ -26,7 +27,8 @@ pub use control_log::{
     ControlLog, RESULT_METADATA, RUN_METADATA, control_log_from_bytes, read_control_log,
     read_control_log_with,
 };
-pub use control_message::{CONTROL_FIELDS, control_values, decode_control_message};
+pub use control_message::{CONTROL_FIELDS, CONTROL_MESSAGE, control_values, decode_control_message};
+pub use flat_message::{FlatMessage, decode_into};
 pub use format::{MAGIC, MAX_CHUNK_BYTES};
 pub use read::{Channel, Event, MAX_RECORD_BYTES, Message, ScanEnd, Schema, scan, scan_reader};
 pub use read_options::ReadOptions;

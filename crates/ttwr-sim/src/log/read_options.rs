@@ -1,45 +1,61 @@
-//! What a read of a control log keeps: which fields of `ttwr.ControlLoop` become columns and
-//! which logged control loops become rows. The columns are the one part of a read that grows
+//! What a read of a log keeps: which flat message it reads (`ttwr.ControlLoop` by default),
+//! which of its fields become columns and which of its messages become rows. The columns are the one part of a read that grows
 //! with the file (the reader itself holds one chunk at a time, [`crate::log::read`]), so these
 //! two choices are what bounds the memory of reading a long log.
 
-use crate::log::control_message::CONTROL_FIELDS;
+use crate::log::control_message::CONTROL_MESSAGE;
+use crate::log::flat_message::FlatMessage;
 
-/// The fields and rows a read keeps; [`ReadOptions::default`] keeps every field of every row.
+/// The message, fields and rows a read keeps; [`ReadOptions::default`] keeps every field of
+/// every control message (`ttwr.ControlLoop` on `/ttwr/control`).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ReadOptions {
-    /// Indexes into [`CONTROL_FIELDS`] of the fields kept, ascending, each once.
+    /// The message read.
+    message: FlatMessage,
+    /// Indexes into the message's fields of the fields kept, ascending, each once.
     fields: Vec<usize>,
-    /// Every how many logged control loops one row is kept (≥ 1).
+    /// Every how many logged messages one row is kept (≥ 1).
     record_every: u64,
 }
 
 impl Default for ReadOptions {
     fn default() -> Self {
-        Self { fields: (0..CONTROL_FIELDS.len()).collect(), record_every: 1 }
+        Self::of(CONTROL_MESSAGE)
     }
 }
 
 impl ReadOptions {
-    /// Keeps only the fields `names` (each one of [`CONTROL_FIELDS`]), in [`CONTROL_FIELDS`] order whatever the
-    /// order given; a name given twice is kept once.
+    /// Reads the messages `message` describes (its topic and schema), every field of every row.
+    pub fn of(message: FlatMessage) -> Self {
+        Self { message, fields: (0..message.fields.len()).collect(), record_every: 1 }
+    }
+
+    /// The message read.
+    pub fn message(&self) -> &FlatMessage {
+        &self.message
+    }
+
+    /// Keeps only the fields `names` (each one of the message's), in the message's field order
+    /// whatever the order given; a name given twice is kept once.
     ///
     /// # Errors
     /// A name that is not a field: a one-line message naming it and listing the fields.
     pub fn with_columns<S: AsRef<str>>(mut self, names: &[S]) -> Result<Self, String> {
-        let mut keep = [false; CONTROL_FIELDS.len()];
+        let all = self.message.fields;
+        let mut keep = vec![false; all.len()];
         for name in names {
             let name = name.as_ref();
-            let i = CONTROL_FIELDS.iter().position(|f| *f == name).ok_or_else(|| {
-                format!("unknown column `{name}`: the fields are {}", CONTROL_FIELDS.join(", "))
-            })?;
+            let i = self
+                .message
+                .field_index(name)
+                .ok_or_else(|| format!("unknown column `{name}`: the fields are {}", all.join(", ")))?;
             keep[i] = true;
         }
-        self.fields = (0..CONTROL_FIELDS.len()).filter(|&i| keep[i]).collect();
+        self.fields = (0..all.len()).filter(|&i| keep[i]).collect();
         Ok(self)
     }
 
-    /// Keeps one logged control loop in `n`: the 1st, the (n+1)-th, ... (rows 0, n, 2n, ... of
+    /// Keeps one logged message in `n`: the 1st, the (n+1)-th, ... (rows 0, n, 2n, ... of
     /// a read that keeps every row).
     ///
     /// # Errors
@@ -52,22 +68,22 @@ impl ReadOptions {
         Ok(self)
     }
 
-    /// The names of the fields kept, in [`CONTROL_FIELDS`] order.
+    /// The names of the fields kept, in the message's field order.
     pub fn field_names(&self) -> Vec<&'static str> {
-        self.fields.iter().filter_map(|&i| CONTROL_FIELDS.get(i).copied()).collect()
+        self.fields.iter().filter_map(|&i| self.message.fields.get(i).copied()).collect()
     }
 
-    /// The indexes into [`CONTROL_FIELDS`] of the fields kept, ascending.
+    /// The indexes into the message's fields of the fields kept, ascending.
     pub fn field_indexes(&self) -> &[usize] {
         &self.fields
     }
 
-    /// Every how many logged control loops one row is kept.
+    /// Every how many logged messages one row is kept.
     pub fn record_every(&self) -> u64 {
         self.record_every
     }
 
-    /// Whether the logged control loop number `index` (0 for the first decoded one) is kept.
+    /// Whether the logged message number `index` (0 for the first decoded one) is kept.
     pub fn keeps_row(&self, index: u64) -> bool {
         index.is_multiple_of(self.record_every)
     }
@@ -76,6 +92,7 @@ impl ReadOptions {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::log::control_message::CONTROL_FIELDS;
 
     #[test]
     fn the_default_keeps_every_field_of_every_row() {

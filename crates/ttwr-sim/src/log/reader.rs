@@ -1,4 +1,5 @@
-//! Reading a `ttwr-sim` log back: its metadata and the `/ttwr/control` columns, also from a
+//! Reading a `ttwr-sim` log back: its metadata and the columns of one flat message (the
+//! `/ttwr/control` loop by default, [`ReadOptions::of`] another one), also from a
 //! file that a killed run left without footer (marked truncated), never panicking whatever
 //! the bytes. A file is streamed chunk by chunk ([`crate::log::read::scan_reader`]): what a read
 //! holds is one chunk and the columns it keeps ([`ReadOptions`]), not the file.
@@ -7,10 +8,9 @@ use std::collections::BTreeMap;
 use std::io::{Read, Seek};
 use std::path::Path;
 
-use crate::log::control_message::{self, decode_control_message};
+use crate::log::flat_message::decode_into;
 use crate::log::read::{self, Event};
 pub use crate::log::read_options::ReadOptions;
-use crate::log::sink::CONTROL_TOPIC;
 
 /// Metadata records in file order: (name, map).
 pub type Metadata = Vec<(String, BTreeMap<String, String>)>;
@@ -22,9 +22,11 @@ pub struct ReadStatus {
     pub complete: bool,
     /// Why the file is incomplete or damaged, `None` when it is neither.
     pub problem: Option<String>,
-    /// Rows kept: the control loops read, one in `record_every` ([`ReadOptions`]).
+    /// Rows kept: the messages read (control loops by default), one in `record_every`
+    /// ([`ReadOptions`]).
     pub rows: u64,
-    /// Control loops read from the file (decoded), before `record_every` kept some of them.
+    /// Messages of the read's topic read from the file (decoded), before `record_every` kept
+    /// some of them.
     pub rows_logged: u64,
     /// Messages on every channel read.
     pub messages: u64,
@@ -32,7 +34,7 @@ pub struct ReadStatus {
     pub chunks: u64,
     /// Chunks skipped as damaged.
     pub damaged_chunks: u64,
-    /// Control messages that did not decode (skipped).
+    /// Messages of the read's topic that did not decode (skipped).
     pub bad_rows: u64,
 }
 
@@ -48,10 +50,10 @@ impl ReadStatus {
 pub struct LogData {
     /// Its metadata records (none in a truncated log: they are written last).
     pub metadata: Metadata,
-    /// The fields read (of [`crate::log::control_message::CONTROL_FIELDS`], in that order): every one by
-    /// default, those of [`ReadOptions::with_columns`] otherwise.
+    /// The fields read (of the message's, in its order): every one by default, those of
+    /// [`ReadOptions::with_columns`] otherwise.
     pub fields: Vec<&'static str>,
-    /// One column per name of `fields`, one row per control loop kept.
+    /// One column per name of `fields`, one row per message kept.
     pub columns: Vec<Vec<f64>>,
     /// Whether it was complete.
     pub status: ReadStatus,
@@ -69,12 +71,15 @@ pub fn read_log(bytes: &[u8]) -> Result<LogData, String> {
 /// rows of `options`: memory of one chunk plus the columns kept, whatever the file's size.
 ///
 /// # Errors
-/// Not an MCAP file, no `/ttwr/control` channel of the `ttwr.ControlLoop` schema (not a ttwr
-/// log, or a truncated one with nothing recoverable), I/O errors of `reader`.
+/// Not an MCAP file, no channel of the message's topic and schema (`/ttwr/control` of
+/// `ttwr.ControlLoop` by default: not a ttwr log, or a truncated one with nothing
+/// recoverable), I/O errors of `reader`.
 pub fn read_log_from<R: Read + Seek>(reader: R, options: &ReadOptions) -> Result<LogData, String> {
     let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
     let mut control: Option<u16> = None;
+    let message = options.message();
     let keep = options.field_indexes();
+    let mut values = vec![0.0; message.fields.len()];
     let mut data = LogData {
         fields: options.field_names(),
         columns: vec![Vec::new(); keep.len()],
@@ -86,8 +91,8 @@ pub fn read_log_from<R: Read + Seek>(reader: R, options: &ReadOptions) -> Result
             schemas.insert(s.id, s.name);
         }
         Event::Channel(c) => {
-            let schema_ok = schemas.get(&c.schema_id).is_some_and(|n| n == control_message::SCHEMA_NAME);
-            if control.is_none() && c.topic == CONTROL_TOPIC && schema_ok {
+            let schema_ok = schemas.get(&c.schema_id).is_some_and(|n| n == message.schema_name);
+            if control.is_none() && c.topic == message.topic && schema_ok {
                 control = Some(c.id);
             }
         }
@@ -98,11 +103,11 @@ pub fn read_log_from<R: Read + Seek>(reader: R, options: &ReadOptions) -> Result
             }
             // Every message is decoded, kept or not: an undecodable one is no row, so that the
             // rows kept are those of a read of every row, one in `record_every`.
-            match decode_control_message(m.data) {
-                Ok(v) => {
+            match decode_into(m.data, &mut values) {
+                Ok(()) => {
                     if options.keeps_row(data.status.rows_logged) {
                         for (c, &i) in data.columns.iter_mut().zip(keep) {
-                            c.push(v.get(i).copied().unwrap_or(f64::NAN));
+                            c.push(values.get(i).copied().unwrap_or(f64::NAN));
                         }
                         data.status.rows += 1;
                     }
@@ -118,7 +123,8 @@ pub fn read_log_from<R: Read + Seek>(reader: R, options: &ReadOptions) -> Result
     })?;
     let mut problem = end.problem.clone();
     if let Some(e) = first_bad {
-        let p = format!("{} undecodable control message(s) skipped, first: {e}", data.status.bad_rows);
+        let p =
+            format!("{} undecodable {} message(s) skipped, first: {e}", data.status.bad_rows, message.topic);
         problem = Some(problem.map_or(p.clone(), |q| format!("{q}; {p}")));
     }
     data.status.complete = end.complete;
@@ -126,7 +132,7 @@ pub fn read_log_from<R: Read + Seek>(reader: R, options: &ReadOptions) -> Result
     data.status.chunks = end.chunks;
     data.status.damaged_chunks = end.damaged_chunks;
     if control.is_none() {
-        let what = format!("no {CONTROL_TOPIC} channel of schema {}", control_message::SCHEMA_NAME);
+        let what = format!("no {} channel of schema {}", message.topic, message.schema_name);
         return Err(if end.complete {
             format!("{what}: not a ttwr-sim log")
         } else {

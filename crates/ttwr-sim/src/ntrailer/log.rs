@@ -1,12 +1,12 @@
 //! The MCAP log of an N-trailer run: every body in Foxglove's 3D panel (`/tf` and `/scene`, the
 //! schemas and entity shapes of [`crate::log::sink`]: a `tractor` frame and `trailer1` …
 //! `trailerN`, plus the last trailer's reference) and the chain's state on `/ttwr/chain`
-//! (JSON), every `viz_period_s`. The scenario and the summary are MCAP metadata. The file is
-//! written beside its destination and moved there when the run ends (`<stem>.partial.mcap`
-//! when it stops early), as the single-trailer logs are.
+//! (`ttwr.ChainLoop`, protobuf: [`crate::ntrailer::message`]), every `viz_period_s`. The
+//! scenario and the summary are MCAP metadata. The file is written beside its destination and
+//! moved there when the run ends (`<stem>.partial.mcap` when it stops early), as the
+//! single-trailer logs are.
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::io::Write;
 use std::path::Path;
 
@@ -15,17 +15,13 @@ use crate::log::compression::LogCompression;
 use crate::log::sink::file::{LogFile, Placement, create_log, finish_log, json_map};
 use crate::log::sink::scene::{
     FRAME_TRANSFORMS_SCHEMA, SCENE_UPDATE_SCHEMA, reference_entity, sampled_path, scene_json, tractor_entity,
-    trailer_entity, write_number, write_transform,
+    trailer_entity, write_transform,
 };
 use crate::log::sink::{LIBRARY, SCENE_TOPIC, TF_TOPIC};
 use crate::log::write::McapWriter;
+use crate::ntrailer::message::{CHAIN_MESSAGE, ChainEncoder, chain_values};
 use crate::ntrailer::run::{ChainRecord, ChainSink, ChainSummary};
 use crate::scenario::chain::ChainScenario;
-
-/// Topic of the chain's state.
-pub const CHAIN_TOPIC: &str = "/ttwr/chain";
-
-const CHAIN_SCHEMA: &str = r#"{"title":"ttwr.ChainState","type":"object","properties":{"t":{"type":"number"},"lateral_error_m":{"type":"number"},"hitch_rad":{"type":"array","items":{"type":"number"}},"tractor_error":{"type":"array","items":{"type":"number"}},"nu":{"type":"array","items":{"type":"number"}},"nu_c":{"type":"array","items":{"type":"number"}},"tau":{"type":"array","items":{"type":"number"}}}}"#;
 
 /// The frame of body `body` (0 the tractor).
 fn frame(body: usize) -> String {
@@ -38,10 +34,12 @@ pub struct ChainMcapSink<W: Write> {
     tf: u16,
     scene: u16,
     chain: u16,
+    chain_encoder: ChainEncoder,
     sequence: u32,
     dt_ns: u64,
     frames: Vec<String>,
     text: String,
+    bytes: Vec<u8>,
     metadata: BTreeMap<String, BTreeMap<String, String>>,
     placement: Option<Placement>,
 }
@@ -72,11 +70,12 @@ impl<W: Write> ChainMcapSink<W> {
         )?;
         let scene_schema =
             writer.add_schema("foxglove.SceneUpdate", "jsonschema", SCENE_UPDATE_SCHEMA.as_bytes())?;
-        let chain_schema = writer.add_schema("ttwr.ChainState", "jsonschema", CHAIN_SCHEMA.as_bytes())?;
+        let chain_schema =
+            writer.add_schema(CHAIN_MESSAGE.schema_name, "protobuf", &CHAIN_MESSAGE.descriptor_set())?;
         let no_meta = BTreeMap::new();
         let tf = writer.add_channel(tf_schema, TF_TOPIC, "json", &no_meta)?;
         let scene = writer.add_channel(scene_schema, SCENE_TOPIC, "json", &no_meta)?;
-        let chain = writer.add_channel(chain_schema, CHAIN_TOPIC, "json", &no_meta)?;
+        let chain = writer.add_channel(chain_schema, CHAIN_MESSAGE.topic, "protobuf", &no_meta)?;
         let mut metadata = BTreeMap::new();
         metadata.insert(
             "ttwr".to_owned(),
@@ -86,6 +85,7 @@ impl<W: Write> ChainMcapSink<W> {
                 ("controller".to_owned(), s.controller.name().to_owned()),
                 ("trailers".to_owned(), s.trailers.to_string()),
                 ("dt_s".to_owned(), s.dt_s.to_string()),
+                ("fields".to_owned(), CHAIN_MESSAGE.fields.join(",")),
             ]),
         );
         metadata.insert("scenario".to_owned(), json_map(&serde_json::to_value(s)?));
@@ -94,10 +94,12 @@ impl<W: Write> ChainMcapSink<W> {
             tf,
             scene,
             chain,
+            chain_encoder: ChainEncoder::default(),
             sequence: 0,
             dt_ns: (s.dt_s * 1e9).round() as u64,
             frames: (0..=s.trailers).map(frame).collect(),
             text: String::with_capacity(2048),
+            bytes: Vec::with_capacity(256),
             metadata,
             placement: None,
         };
@@ -143,17 +145,6 @@ impl<W: Write> ChainMcapSink<W> {
     }
 }
 
-fn push_array(out: &mut String, values: &[f64]) {
-    out.push('[');
-    for (i, v) in values.iter().enumerate() {
-        if i > 0 {
-            out.push(',');
-        }
-        write_number(out, *v);
-    }
-    out.push(']');
-}
-
 impl<W: Write> ChainSink for ChainMcapSink<W> {
     fn on_record(&mut self, r: &ChainRecord) -> Result<(), SimError> {
         if let Some(signal) = crate::interrupt::requested() {
@@ -173,26 +164,14 @@ impl<W: Write> ChainSink for ChainMcapSink<W> {
         text.push_str("]}");
         let tf = self.tf;
         let written = self.write(tf, t_ns, text.as_bytes());
-        text.clear();
-        text.push_str("{\"t\":");
-        write_number(&mut text, r.t_s);
-        text.push_str(",\"lateral_error_m\":");
-        write_number(&mut text, r.lateral_error_m);
-        text.push_str(",\"hitch_rad\":");
-        push_array(&mut text, &r.hitch_rad[..r.bodies - 1]);
-        for (key, values) in [
-            ("tractor_error", &r.tractor_error[..]),
-            ("nu", &r.nu[..]),
-            ("nu_c", &r.nu_c[..]),
-            ("tau", &r.tau[..]),
-        ] {
-            let _ = write!(text, ",\"{key}\":");
-            push_array(&mut text, values);
-        }
-        text.push('}');
-        let chain = self.chain;
-        let res = written.and_then(|()| self.write(chain, t_ns, text.as_bytes()));
         self.text = text;
+        written?;
+        let mut bytes = std::mem::take(&mut self.bytes);
+        bytes.clear();
+        self.chain_encoder.encode_into(&chain_values(r), &mut bytes);
+        let chain = self.chain;
+        let res = self.write(chain, t_ns, &bytes);
+        self.bytes = bytes;
         res
     }
 

@@ -1,18 +1,28 @@
-//! The per-loop control message `ttwr.ControlLoop`: flat `double` fields that Foxglove's plot
-//! panel can plot one by one, encoded as protobuf by hand (fixed 64-bit fields, no allocation
-//! per message) with its schema built once as a `FileDescriptorSet`.
+//! The per-loop control message `ttwr.ControlLoop`: a flat message
+//! ([`crate::log::flat_message`]) of 69 `double` fields that Foxglove's plot panel can plot one
+//! by one, on [`CONTROL_TOPIC`].
 
-use prost::Message;
-use prost_types::field_descriptor_proto::{Label, Type};
-use prost_types::{DescriptorProto, FieldDescriptorProto, FileDescriptorProto, FileDescriptorSet};
-
+use crate::log::flat_message::{self, FlatMessage, encoder_room};
 use crate::record::LoopRecord;
 
-mod encoder;
-pub use encoder::Encoder;
+/// The control loop's topic.
+pub const CONTROL_TOPIC: &str = "/ttwr/control";
 
 /// Protobuf message name (the MCAP schema name).
 pub const SCHEMA_NAME: &str = "ttwr.ControlLoop";
+
+/// The control message: its topic, schema and fields.
+pub const CONTROL_MESSAGE: FlatMessage = FlatMessage {
+    topic: CONTROL_TOPIC,
+    package: "ttwr",
+    message: "ControlLoop",
+    schema_name: SCHEMA_NAME,
+    proto_file: "ttwr/control_loop.proto",
+    fields: &CONTROL_FIELDS,
+};
+
+/// The encoder of control messages.
+pub type Encoder = flat_message::Encoder<{ CONTROL_FIELDS.len() }, { encoder_room(CONTROL_FIELDS.len()) }>;
 
 /// Field names in field-number order (number = index + 1). Units: SI, angles in rad.
 pub const CONTROL_FIELDS: [&str; 69] = [
@@ -89,26 +99,7 @@ pub const CONTROL_FIELDS: [&str; 69] = [
 
 /// The serialized `FileDescriptorSet` of `ttwr.ControlLoop` (MCAP schema encoding `protobuf`).
 pub fn descriptor_set() -> Vec<u8> {
-    let field = CONTROL_FIELDS
-        .iter()
-        .enumerate()
-        .map(|(i, name)| FieldDescriptorProto {
-            name: Some((*name).to_owned()),
-            number: Some(i as i32 + 1),
-            label: Some(Label::Optional as i32),
-            r#type: Some(Type::Double as i32),
-            json_name: Some((*name).to_owned()),
-            ..Default::default()
-        })
-        .collect();
-    let file = FileDescriptorProto {
-        name: Some("ttwr/control_loop.proto".into()),
-        package: Some("ttwr".into()),
-        message_type: vec![DescriptorProto { name: Some("ControlLoop".into()), field, ..Default::default() }],
-        syntax: Some("proto3".into()),
-        ..Default::default()
-    };
-    FileDescriptorSet { file: vec![file] }.encode_to_vec()
+    CONTROL_MESSAGE.descriptor_set()
 }
 
 /// The field values of one loop, in [`CONTROL_FIELDS`] order.
@@ -200,46 +191,31 @@ pub fn write_values(r: &LoopRecord<'_>, out: &mut [f64; CONTROL_FIELDS.len()]) {
     ];
 }
 
-/// Decodes a message written by `Encoder` (or any protobuf encoder of the same schema): fields
-/// absent from the message read as 0, as proto3 specifies.
+/// Decodes a message written by the log's encoder (or any protobuf encoder of the same schema):
+/// fields absent from the message read as 0, as proto3 specifies.
 ///
 /// # Errors
 /// A description of the first malformed byte.
 pub fn decode_control_message(bytes: &[u8]) -> Result<[f64; CONTROL_FIELDS.len()], String> {
     let mut out = [0.0; CONTROL_FIELDS.len()];
-    let mut i = 0;
-    while i < bytes.len() {
-        let mut tag: u64 = 0;
-        let mut shift = 0;
-        loop {
-            let Some(&b) = bytes.get(i) else { return Err("truncated tag".into()) };
-            i += 1;
-            tag |= u64::from(b & 0x7f) << shift;
-            if b & 0x80 == 0 {
-                break;
-            }
-            shift += 7;
-            if shift > 63 {
-                return Err("tag varint too long".into());
-            }
-        }
-        let (number, wire) = ((tag >> 3) as usize, tag & 7);
-        if wire != 1 || number == 0 || number > CONTROL_FIELDS.len() {
-            return Err(format!("unexpected field {number} with wire type {wire}"));
-        }
-        let Some(chunk) = bytes.get(i..i + 8) else { return Err("truncated double".into()) };
-        let mut le = [0u8; 8];
-        le.copy_from_slice(chunk);
-        out[number - 1] = f64::from_le_bytes(le);
-        i += 8;
-    }
+    flat_message::decode_into(bytes, &mut out)?;
     Ok(out)
 }
 
 #[cfg(test)]
 mod tests {
-    use super::encoder::{MAX_ENCODED_LEN, encode};
+    use prost::Message;
+    use prost_types::FileDescriptorSet;
+
     use super::*;
+    use crate::log::flat_message::max_encoded_len;
+
+    const MAX_ENCODED_LEN: usize = max_encoded_len(CONTROL_FIELDS.len());
+
+    fn encode(values: &[f64; CONTROL_FIELDS.len()], buf: &mut Vec<u8>) {
+        buf.clear();
+        Encoder::default().encode_into(values, buf);
+    }
 
     #[test]
     fn round_trip_and_descriptor() {

@@ -41,8 +41,7 @@ use crate::sim::Simulation;
 /// The library named in every ttwr log's MCAP header.
 pub(crate) const LIBRARY: &str = concat!("ttwr-sim ", env!("CARGO_PKG_VERSION"));
 
-/// Topic of the per-loop control message.
-pub const CONTROL_TOPIC: &str = "/ttwr/control";
+pub use crate::log::control_message::CONTROL_TOPIC;
 /// Topic of the frame transforms.
 pub const TF_TOPIC: &str = "/tf";
 /// Topic of the scene.
