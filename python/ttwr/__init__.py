@@ -25,7 +25,7 @@ from ttwr.scenario import Scenario, builtin_names
 from ttwr.spline import Spline
 from ttwr.state_estimator import Estimate, StateEstimator
 from ttwr.stepper import Stepper
-from ttwr.summary import EstimatorSummary, RunSummary, WindowMetrics
+from ttwr.summary import ChainSummary, EstimatorSummary, RunSummary, WindowMetrics
 from ttwr.trajectories import Circle, FlatFunction, Lemniscate, Line, PaperPath
 
 # Assigned here rather than imported so that each has a docstring in the API reference
@@ -40,6 +40,7 @@ __version__: str = _ttwr.__version__
 
 __all__ = [
     "FIELDS",
+    "ChainSummary",
     "Circle",
     "Estimate",
     "EstimatorSummary",

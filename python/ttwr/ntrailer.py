@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
 
 from ttwr import _ttwr
+from ttwr.summary import ChainSummary
 
 __all__ = ["builtin_names", "run"]
 
@@ -29,12 +29,12 @@ def run(
     mode: str = "continuous",
     mcap: str | Path | None = None,
     controller: str | None = None,
-) -> dict[str, Any]:
+) -> ChainSummary:
     """Runs the built-in N-trailer scenario ``name`` (``mode``: ``continuous`` or ``sampled``,
-    33 ms), writing its MCAP log to ``mcap`` when given; returns the run's summary.
+    33 ms), writing its MCAP log to ``mcap`` when given; returns the run's summary, typed (the
+    fields of ``ttwr-sim``'s ``<log>.summary.json``).
 
     ``controller`` picks the law: ``chain-cascade`` (forward only) or ``chain-lq`` (both
     directions); by default the scenario's own (the cascade forward, the LQ law reversing)."""
     text = _ttwr.run_ntrailer(name, mode, None if mcap is None else str(mcap), controller)
-    summary: dict[str, Any] = json.loads(text)
-    return summary
+    return ChainSummary.from_dict(json.loads(text))

@@ -1,5 +1,6 @@
 """The summary of a run, typed: what ``summary.json`` holds for each run (``ttwr-sim run``,
-``ttwr-sim paper``, :func:`ttwr.simulate`), as frozen dataclasses read field by field.
+``ttwr-sim paper``, :func:`ttwr.simulate`; an N-trailer run's in :class:`ChainSummary`), as
+frozen dataclasses read field by field.
 
 A field of the wrong type or a missing one is a :class:`ttwr.TtwrError` naming it as the file
 writes it (``windows.25-50.rms_ey``), never a position in the JSON text.
@@ -16,7 +17,7 @@ from typing import Any, TypeVar
 
 from ttwr._ttwr import TtwrError
 
-__all__ = ["EstimatorSummary", "RunSummary", "WindowMetrics"]
+__all__ = ["ChainSummary", "EstimatorSummary", "RunSummary", "WindowMetrics"]
 
 _T = TypeVar("_T")
 
@@ -59,6 +60,24 @@ def _numbers(table: Mapping[str, Any], key: str, count: int, where: str) -> list
     if not (isinstance(values, list | tuple) and len(values) == count):
         raise TtwrError(f"summary field `{name}`: expected {count} numbers")
     return [_value(v, float, f"{name}[{i}]") for i, v in enumerate(values)]
+
+
+def _optional_str(table: Mapping[str, Any], key: str, where: str) -> str | None:
+    """``table[key]``: a string or null (absent reads as null)."""
+    value = table.get(key)
+    if value is not None and not isinstance(value, str):
+        at = f"{where}." if where else ""
+        raise TtwrError(f"summary field `{at}{key}`: expected a string or null")
+    return value
+
+
+def _load(path: str | os.PathLike[str]) -> Any:
+    """The JSON of a ``summary.json`` file; a file that is not JSON is an error naming it."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise TtwrError(f"{os.fspath(path)}: not a readable summary.json: {e}") from e
 
 
 def _none_for_nan(value: float) -> float | None:
@@ -229,9 +248,7 @@ class RunSummary:
         table = _fields_of(table, cls, where)
         at = f"{where}." if where else ""
         g = _numbers(table, "gamma_hat", 4, where)
-        failure = table.get("failure")
-        if failure is not None and not isinstance(failure, str):
-            raise TtwrError(f"summary field `{at}failure`: expected a string or null")
+        failure = _optional_str(table, "failure", where)
         if "windows" not in table:
             raise TtwrError(f"summary field `{at}windows` is missing")
         windows = _table(table["windows"], f"{at}windows")
@@ -259,11 +276,7 @@ class RunSummary:
         list, or one run's object (``ttwr-sim run``'s ``<log>.summary.json``). An N-trailer
         run's and a plan's summaries have fields of their own and are refused by name. A file
         that is not such JSON is a :class:`ttwr.TtwrError` naming it."""
-        try:
-            with open(path, encoding="utf-8") as f:
-                data = json.load(f)
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-            raise TtwrError(f"{os.fspath(path)}: not a readable summary.json: {e}") from e
+        data = _load(path)
         try:
             if isinstance(data, list):
                 return [cls.from_dict(run, f"[{i}]") for i, run in enumerate(data)]
@@ -309,3 +322,78 @@ class RunSummary:
             right, left = row.pop("max_abs_tau_cmd")
             rows[key] = {**row, "max_abs_tau_cmd_r": right, "max_abs_tau_cmd_l": left}
         return pd.DataFrame.from_dict(rows, orient="index").rename_axis("window")
+
+
+@dataclass(frozen=True, slots=True)
+class ChainSummary:
+    """An N-trailer run's summary (``ttwr-sim run ntrailer-*``'s ``<log>.summary.json``,
+    :func:`ttwr.ntrailer.run`; ``ChainSummary`` in ``ttwr-sim``): what ran, whether it reached
+    its end, and the last trailer's tracking (docs/ntrailer.md). A metric the run had no sample
+    for is NaN (null in the file)."""
+
+    scenario: str
+    """The scenario's name."""
+    trailers: int
+    """N, the number of trailers."""
+    controller: str
+    """The law: ``chain-cascade`` or ``chain-lq``."""
+    mode: str
+    """``continuous`` or ``sampled``."""
+    survived: bool
+    """Whether the run reached its end."""
+    failure: str | None
+    """Why the run stopped early (``t = … s: …``, as a single trailer's), or None."""
+    t_end: float
+    """Time of the last sample [s]."""
+    rms_lateral_last_half_m: float
+    """RMS lateral error of the last trailer over the run's second half [m]."""
+    max_abs_lateral_last_half_m: float
+    """Largest |lateral error| of the last trailer over the second half [m]."""
+    tail_s: float
+    """The tail window [s] (the scenario's ``tail_s``)."""
+    rms_lateral_tail_m: float
+    """RMS lateral error of the last trailer over the last ``tail_s`` [m]."""
+    final_position_error_m: float
+    """At the last sample, the last trailer's distance from its reference position [m]."""
+    final_heading_error_rad: float
+    """At the last sample, the last trailer's heading error [rad]."""
+    max_abs_hitch_rad: float
+    """Largest |ψ_i| over the run [rad]."""
+    max_abs_tau_nm: float
+    """Largest |τ| applied [N·m]."""
+    steps: int
+    """RK4 steps integrated."""
+
+    @classmethod
+    def from_dict(cls, table: Mapping[str, Any], where: str = "") -> ChainSummary:
+        """From an N-trailer run's summary (as ``json.load`` gives it): every field present and
+        of its type, no other (a single trailer's summary is refused by its fields' names)."""
+        table = _fields_of(table, cls, where)
+        values: dict[str, Any] = {}
+        for f in fields(cls):
+            if f.name == "failure":
+                values[f.name] = _optional_str(table, f.name, where)
+            elif f.type == "float":
+                values[f.name] = _metric(table, f.name, where)
+            else:
+                kind = {"str": str, "int": int, "bool": bool}[str(f.type)]
+                values[f.name] = _field(table, f.name, kind, where)
+        return cls(**values)
+
+    @classmethod
+    def read(cls, path: str | os.PathLike[str]) -> ChainSummary:
+        """The summary file of one N-trailer run (``ttwr-sim run ntrailer-* --out X.mcap`` writes
+        ``X.summary.json``); a file that is not one is a :class:`ttwr.TtwrError` naming it."""
+        data = _load(path)
+        try:
+            return cls.from_dict(data)
+        except TtwrError as e:
+            raise TtwrError(f"{os.fspath(path)}: {e}") from e
+
+    def to_dict(self) -> dict[str, Any]:
+        """As ``summary.json`` writes it (NaN as None; ``json.dumps`` of it reads back to an
+        equal summary)."""
+        return {
+            f.name: _none_for_nan(v) if isinstance(v := getattr(self, f.name), float) else v
+            for f in fields(self)
+        }

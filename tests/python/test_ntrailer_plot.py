@@ -69,6 +69,56 @@ def test_chain_messages_decode_with_google_protobuf(chain_log_path: Path) -> Non
         assert np.array_equal(theirs.view(np.uint64), log.columns[field].view(np.uint64)), field
 
 
+def test_the_chain_summary_is_typed_and_reads_back(tmp_path: Path, ttwr_sim_binary: Path) -> None:
+    """``ttwr.ntrailer.run`` gives a ``ChainSummary`` equal to the one ``ttwr-sim`` writes for the
+    same run; ``to_dict`` is the file's JSON; a wrong, missing or unknown field is named, and a
+    single trailer's summary is refused."""
+    import json
+
+    import ttwr
+    from ttwr import ntrailer
+
+    out = tmp_path / "n1.mcap"
+    subprocess.run(
+        [
+            str(ttwr_sim_binary),
+            "run",
+            "ntrailer-1-lemniscate",
+            "--mode",
+            "sampled",
+            "--out",
+            str(out),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    path = out.with_suffix(".summary.json")
+    from_file = ttwr.ChainSummary.read(path)
+    assert from_file == ntrailer.run("ntrailer-1-lemniscate", "sampled")
+    assert from_file.to_dict() == json.loads(path.read_text())
+    assert (
+        isinstance(from_file.steps, int) and from_file.trailers == 1 and from_file.failure is None
+    )
+    table = from_file.to_dict()
+    for bad, match in [
+        ({**table, "steps": 1.5}, r"summary field `steps`: expected int, not float"),
+        ({**table, "survived": 1}, r"summary field `survived`: expected bool, not int"),
+        ({k: v for k, v in table.items() if k != "tail_s"}, r"summary field `tail_s` is missing"),
+        ({**table, "rms_ey": 0.0}, r"unknown summary field\(s\) \['rms_ey'\]"),
+        ({**table, "failure": 3}, r"summary field `failure`: expected a string or null"),
+    ]:
+        with pytest.raises(ttwr.TtwrError, match=match):
+            ttwr.ChainSummary.from_dict(bad)
+    nan = ttwr.ChainSummary.from_dict({**table, "rms_lateral_tail_m": None})
+    assert np.isnan(nan.rms_lateral_tail_m) and nan.to_dict()["rms_lateral_tail_m"] is None
+    with pytest.raises(ttwr.TtwrError, match=r"summary\.json: unknown summary field"):
+        ttwr.RunSummary.read(path)
+    single = tmp_path / "single.json"
+    single.write_text(json.dumps({"scenario": "paper-ideal", "gamma_hat": [0, 0, 0, 0]}))
+    with pytest.raises(ttwr.TtwrError, match=r"single\.json: unknown summary field"):
+        ttwr.ChainSummary.read(single)
+
+
 def test_step_cost_figure_and_bad_input(tmp_path: Path) -> None:
     fig = step_cost_figure({1: 4.5, 2: 5.8, 3: 8.6})
     assert np.array_equal(np.asarray(fig.axes[0].lines[0].get_xdata()), [1, 2, 3])
@@ -100,8 +150,8 @@ def test_the_bindings_run_a_chain(tmp_path: Path) -> None:
     ]
     log = tmp_path / "n3.mcap"
     summary = ntrailer.run("ntrailer-3-lemniscate", "sampled", log)
-    assert summary["survived"] and summary["trailers"] == 3 and summary["mode"] == "sampled"
-    assert summary["rms_lateral_last_half_m"] <= 0.010
+    assert summary.survived and summary.trailers == 3 and summary.mode == "sampled"
+    assert summary.rms_lateral_last_half_m <= 0.010
     assert read_chain_log(log).frames[-2] == "trailer3"
     with pytest.raises(TtwrError, match="unknown scenario `ntrailer-9-lemniscate`"):
         ntrailer.run("ntrailer-9-lemniscate")

@@ -26,17 +26,17 @@ def test_the_reversing_builtins_are_listed() -> None:
 def test_two_trailers_back_into_the_bay(tmp_path: Path) -> None:
     log = tmp_path / "park.mcap"
     summary = ntrailer.run("ntrailer-2-reverse-park", "sampled", mcap=log)
-    assert summary["survived"] and summary["controller"] == "chain-lq"
-    assert summary["final_position_error_m"] <= 0.02
-    assert abs(summary["final_heading_error_rad"]) <= math.radians(2.0)
+    assert summary.survived and summary.controller == "chain-lq"
+    assert summary.final_position_error_m <= 0.02
+    assert abs(summary.final_heading_error_rad) <= math.radians(2.0)
     assert log.exists() and log.stat().st_size > 0
 
 
 def test_two_trailers_back_around_the_circle() -> None:
     summary = ntrailer.run("ntrailer-2-reverse-circle", "sampled")
-    assert summary["survived"] and summary["tail_s"] == 10.0
-    assert summary["rms_lateral_tail_m"] <= 0.010
-    assert summary["max_abs_hitch_rad"] <= 0.7
+    assert summary.survived and summary.tail_s == 10.0
+    assert summary.rms_lateral_tail_m <= 0.010
+    assert summary.max_abs_hitch_rad <= 0.7
 
 
 def test_the_cascade_cannot_reverse_and_unknown_laws_are_refused() -> None:
