@@ -19,6 +19,7 @@ from ttwr.control_step import ControlEvaluation, ReferenceState, StepperControl
 from ttwr.evaluation import evaluate, reference
 from ttwr.names import Controller, ControllerName, Mode, ModeName
 from ttwr.params import ControllerSettings, VehicleParams
+from ttwr.plan_summary import PlanRunSummary, PlanSummary
 from ttwr.planning import plan, plan_names, plan_spec
 from ttwr.result import SimResult
 from ttwr.scenario import Scenario, builtin_names
@@ -54,6 +55,8 @@ __all__ = [
     "Mode",
     "ModeName",
     "PaperPath",
+    "PlanRunSummary",
+    "PlanSummary",
     "ReferenceState",
     "RunSummary",
     "Scenario",

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ttwr import _ttwr
+from ttwr.plan_summary import PlanRunSummary
 
 __all__ = ["plan", "plan_names", "plan_spec"]
 
@@ -37,18 +38,19 @@ def plan_spec(name_or_path: str | Path) -> dict[str, Any]:
 
 def plan(
     spec: str | Path | Mapping[str, Any], out: str | Path, mode: str = "sampled"
-) -> dict[str, Any]:
+) -> PlanRunSummary:
     """Plans ``spec`` (a built-in name, a TOML file or a dict), checks it at 1 cm and drives it
     (``mode``: ``sampled`` at 33 ms or ``continuous``), writing ``out/plan.mcap``,
-    ``out/run.mcap`` and ``out/summary.json``; returns the summary (``plan``: segments, cusps,
+    ``out/run.mcap`` and ``out/summary.json``; returns the summary, typed
+    (:class:`ttwr.PlanRunSummary`: ``plan``, a :class:`ttwr.PlanSummary` of segments, cusps,
     length, expansions, planning time, clearance, hitch angles; ``controller``, ``survived``,
     ``final_position_error_m`` and ``final_heading_error_rad`` from the bay,
-    ``run_min_clearance_m``; ``run``: the run's own summary). The ``track.controller`` entry
+    ``run_min_clearance_m``; ``run``: the run's own summary, a :class:`ttwr.ChainSummary` or a
+    :class:`ttwr.RunSummary`). The ``track.controller`` entry
     picks the law (``chain-lq`` by default; for one trailer also ``robust``, ``fldc``, …).
 
     Raises :class:`ttwr.TtwrError` with one line naming the cause when no plan exists (a goal
     inside an obstacle, an unreachable bay, the search budget) or the input is invalid.
     """
     text = json.dumps(dict(spec)) if isinstance(spec, Mapping) else str(spec)
-    summary: dict[str, Any] = json.loads(_ttwr.run_plan(text, str(out), mode))
-    return summary
+    return PlanRunSummary.from_dict(json.loads(_ttwr.run_plan(text, str(out), mode)))

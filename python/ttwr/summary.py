@@ -8,103 +8,25 @@ writes it (``windows.25-50.rms_ey``), never a position in the JSON text.
 
 from __future__ import annotations
 
-import json
-import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from typing import Any, TypeVar
+from typing import Any
 
+from ttwr._summary_fields import (
+    _field,
+    _fields_of,
+    _load,
+    _metric,
+    _none_for_nan,
+    _numbers,
+    _optional_str,
+    _scalars,
+    _table,
+)
 from ttwr._ttwr import TtwrError
 
 __all__ = ["ChainSummary", "EstimatorSummary", "RunSummary", "WindowMetrics"]
-
-_T = TypeVar("_T")
-
-
-def _field(table: Mapping[str, Any], key: str, kind: type[_T], where: str) -> _T:
-    """``table[key]`` as a ``kind`` (an int is a float too; a bool is neither)."""
-    name = f"{where}.{key}" if where else key
-    if key not in table:
-        raise TtwrError(f"summary field `{name}` is missing")
-    return _value(table[key], kind, name)
-
-
-def _value(value: Any, kind: type[_T], name: str) -> _T:
-    """``value`` as a ``kind``; a mismatch is an error naming the field ``name``."""
-    if kind is float and isinstance(value, int) and not isinstance(value, bool):
-        try:
-            value = float(value)
-        except OverflowError:
-            raise TtwrError(f"summary field `{name}`: {value} is out of a float's range") from None
-    if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
-        raise TtwrError(
-            f"summary field `{name}`: expected {kind.__name__}, not {type(value).__name__}"
-        )
-    return value
-
-
-def _metric(table: Mapping[str, Any], key: str, where: str) -> float:
-    """A window metric: a number, or null where the simulator's value was NaN (JSON has none)."""
-    if table.get(key, 0.0) is None:
-        return math.nan
-    return _field(table, key, float, where)
-
-
-def _numbers(table: Mapping[str, Any], key: str, count: int, where: str) -> list[float]:
-    """``table[key]``, a list of ``count`` numbers, each named by its index when it is wrong."""
-    name = f"{where}.{key}" if where else key
-    if key not in table:
-        raise TtwrError(f"summary field `{name}` is missing")
-    values = table[key]
-    if not (isinstance(values, list | tuple) and len(values) == count):
-        raise TtwrError(f"summary field `{name}`: expected {count} numbers")
-    return [_value(v, float, f"{name}[{i}]") for i, v in enumerate(values)]
-
-
-def _optional_str(table: Mapping[str, Any], key: str, where: str) -> str | None:
-    """``table[key]``: a string or null (absent reads as null)."""
-    value = table.get(key)
-    if value is not None and not isinstance(value, str):
-        at = f"{where}." if where else ""
-        raise TtwrError(f"summary field `{at}{key}`: expected a string or null")
-    return value
-
-
-def _load(path: str | os.PathLike[str]) -> Any:
-    """The JSON of a ``summary.json`` file; a file that is not JSON is an error naming it."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            return json.load(f)
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise TtwrError(f"{os.fspath(path)}: not a readable summary.json: {e}") from e
-
-
-def _none_for_nan(value: float) -> float | None:
-    """How the simulator writes a NaN: null."""
-    return None if math.isnan(value) else value
-
-
-def _no_unknown(table: Mapping[str, Any], known: set[str], where: str) -> None:
-    """A key the summary does not define is an error naming it (a misspelt field)."""
-    unknown = sorted(set(table) - known)
-    if unknown:
-        at = f" in `{where}`" if where else ""
-        raise TtwrError(f"unknown summary field(s) {unknown}{at}: expected {sorted(known)}")
-
-
-def _fields_of(value: Any, kind: type, where: str) -> Mapping[str, Any]:
-    """``value`` as a table holding only fields of the dataclass ``kind``."""
-    table = _table(value, where or "summary")
-    _no_unknown(table, {f.name for f in fields(kind)}, where)
-    return table
-
-
-def _table(value: Any, where: str) -> Mapping[str, Any]:
-    """``value`` as a table of the summary."""
-    if not isinstance(value, Mapping):
-        raise TtwrError(f"summary field `{where}`: expected a table, not {type(value).__name__}")
-    return value
 
 
 @dataclass(frozen=True, slots=True)
@@ -368,17 +290,7 @@ class ChainSummary:
     def from_dict(cls, table: Mapping[str, Any], where: str = "") -> ChainSummary:
         """From an N-trailer run's summary (as ``json.load`` gives it): every field present and
         of its type, no other (a single trailer's summary is refused by its fields' names)."""
-        table = _fields_of(table, cls, where)
-        values: dict[str, Any] = {}
-        for f in fields(cls):
-            if f.name == "failure":
-                values[f.name] = _optional_str(table, f.name, where)
-            elif f.type == "float":
-                values[f.name] = _metric(table, f.name, where)
-            else:
-                kind = {"str": str, "int": int, "bool": bool}[str(f.type)]
-                values[f.name] = _field(table, f.name, kind, where)
-        return cls(**values)
+        return cls(**_scalars(cls, _fields_of(table, cls, where), where))
 
     @classmethod
     def read(cls, path: str | os.PathLike[str]) -> ChainSummary:

@@ -22,12 +22,14 @@ def test_the_builtin_plans_are_listed() -> None:
 
 def test_a_bay_is_planned_and_driven(tmp_path: Path) -> None:
     summary = ttwr.plan("plan-bay90-2", tmp_path)
-    assert summary["plan"]["trailers"] == 2 and summary["plan"]["cusps"] >= 1
-    assert summary["plan"]["min_clearance_m"] >= 0.05
-    assert summary["survived"] and summary["controller"] == "chain-lq"
-    assert summary["run_min_clearance_m"] >= 0.02
-    assert summary["final_position_error_m"] <= 0.03
-    assert json.loads((tmp_path / "summary.json").read_text()) == summary
+    assert summary.plan.trailers == 2 and summary.plan.cusps >= 1
+    assert summary.plan.min_clearance_m >= 0.05
+    assert summary.survived and summary.controller == "chain-lq"
+    assert summary.run_min_clearance_m >= 0.02
+    assert summary.final_position_error_m <= 0.03
+    assert isinstance(summary.run, ttwr.ChainSummary) and summary.run.trailers == 2
+    assert json.loads((tmp_path / "summary.json").read_text()) == summary.to_dict()
+    assert ttwr.PlanRunSummary.read(tmp_path / "summary.json") == summary
     log = read_plan_log(tmp_path / "plan.mcap")
     assert log.trailers == 2 and log.bodies.shape[1:] == (3, 3) and len(log.obstacles) == 3
     fig = plan_figure(tmp_path)
@@ -43,7 +45,33 @@ def test_an_edited_plan_is_planned(tmp_path: Path) -> None:
     spec["plan"]["name"] = "shifted"
     spec["plan"]["goal"]["x_m"] = 0.01
     summary = ttwr.plan(spec, tmp_path)
-    assert summary["name"] == "shifted" and summary["plan"]["goal_error"][0] < 1e-3
+    assert summary.name == "shifted" and summary.plan.goal_error[0] < 1e-3
+
+
+def test_one_trailer_plan_summary_holds_a_single_trailer_run(tmp_path: Path) -> None:
+    """``plan-parallel-1`` is driven by ``robust``: its run's summary is a ``RunSummary`` (γ̂,
+    windows); the file reads back equal; bad fields are named by their path."""
+    summary = ttwr.plan("plan-parallel-1", tmp_path)
+    assert isinstance(summary.run, ttwr.RunSummary) and summary.controller == "robust"
+    assert summary.run.survived and summary.run_min_clearance_at[1] in range(2)
+    table = json.loads((tmp_path / "summary.json").read_text())
+    assert table == summary.to_dict()
+    for path, value, match in [
+        (("plan", "cusps"), 1.5, r"summary field `plan.cusps`: expected int, not float"),
+        (("plan", "goal_error"), [0.0], r"summary field `plan.goal_error`: expected 2 numbers"),
+        (("run_min_clearance_at",), [1.0, 0], r"`run_min_clearance_at`: expected \[time, body"),
+        (("run", "windows"), 3, r"summary field `run.windows`: expected a table, not int"),
+        (("survived",), "yes", r"summary field `survived`: expected bool, not str"),
+    ]:
+        bad = json.loads(json.dumps(table))
+        at = bad
+        for key in path[:-1]:
+            at = at[key]
+        at[path[-1]] = value
+        with pytest.raises(ttwr.TtwrError, match=match):
+            ttwr.PlanRunSummary.from_dict(bad)
+    with pytest.raises(ttwr.TtwrError, match=r"unknown summary field\(s\) \['rms'\]"):
+        ttwr.PlanRunSummary.from_dict({**table, "rms": 0.0})
 
 
 def test_an_impossible_plan_gets_one_line(tmp_path: Path) -> None:
