@@ -76,7 +76,8 @@ pub fn read_log(bytes: &[u8]) -> Result<LogData, String> {
 /// recoverable), I/O errors of `reader`.
 pub fn read_log_from<R: Read + Seek>(reader: R, options: &ReadOptions) -> Result<LogData, String> {
     let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
-    let mut control: Option<u16> = None;
+    // The channel of the message read: the first of its topic and schema.
+    let mut wanted: Option<u16> = None;
     let message = options.message();
     let keep = options.field_indexes();
     let mut values = vec![0.0; message.fields.len()];
@@ -92,13 +93,13 @@ pub fn read_log_from<R: Read + Seek>(reader: R, options: &ReadOptions) -> Result
         }
         Event::Channel(c) => {
             let schema_ok = schemas.get(&c.schema_id).is_some_and(|n| n == message.schema_name);
-            if control.is_none() && c.topic == message.topic && schema_ok {
-                control = Some(c.id);
+            if wanted.is_none() && c.topic == message.topic && schema_ok {
+                wanted = Some(c.id);
             }
         }
         Event::Message(m) => {
             data.status.messages += 1;
-            if Some(m.channel_id) != control {
+            if Some(m.channel_id) != wanted {
                 return;
             }
             // Every message is decoded, kept or not: an undecodable one is no row, so that the
@@ -131,7 +132,7 @@ pub fn read_log_from<R: Read + Seek>(reader: R, options: &ReadOptions) -> Result
     data.status.problem = problem;
     data.status.chunks = end.chunks;
     data.status.damaged_chunks = end.damaged_chunks;
-    if control.is_none() {
+    if wanted.is_none() {
         let what = format!("no {} channel of schema {}", message.topic, message.schema_name);
         return Err(if end.complete {
             format!("{what}: not a ttwr-sim log")
