@@ -30,9 +30,7 @@ pub(crate) fn run_ntrailer(
 ) -> PyResult<String> {
     let mut scenario = builtins::ntrailer_builtin(name).map_err(err)?;
     if let Some(c) = controller {
-        scenario.controller = ChainLawKind::from_name(c).ok_or_else(|| {
-            err(format!("invalid controller `{c}`: an N-trailer scenario takes chain-cascade or chain-lq"))
-        })?;
+        scenario.controller = ChainLawKind::parse(c).map_err(|e| err(format!("invalid controller {e}")))?;
     }
     let mode: Mode = mode.parse().map_err(err)?;
     let summary = py

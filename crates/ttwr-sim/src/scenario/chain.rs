@@ -156,6 +156,18 @@ impl ChainLawKind {
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|k| k.name() == name)
     }
+
+    /// The law of a name; another name is an error that names it and the laws, for the
+    /// boundary to prefix with its option (`invalid --controller …`, `invalid controller …`).
+    ///
+    /// # Errors
+    /// `` `NAME`: an N-trailer scenario takes chain-cascade or chain-lq ``.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        Self::from_name(name).ok_or_else(|| {
+            let laws: Vec<&str> = Self::ALL.iter().map(|k| k.name()).collect();
+            format!("`{name}`: an N-trailer scenario takes {}", laws.join(" or "))
+        })
+    }
 }
 
 impl ChainScenario {

@@ -104,11 +104,7 @@ pub(crate) fn run_chain(
     use ttwr_sim::scenario::ChainLawKind;
     let mut s = builtins::ntrailer_builtin(scenario)?;
     if let Some(c) = controller {
-        s.controller = ChainLawKind::from_name(c).ok_or_else(|| {
-            anyhow::anyhow!(
-                "invalid --controller `{c}`: {scenario} is an N-trailer scenario, whose controllers are chain-cascade and chain-lq"
-            )
-        })?;
+        s.controller = ChainLawKind::parse(c).map_err(|e| anyhow::anyhow!("invalid --controller {e}"))?;
     }
     let law = s.controller.name();
     let mode: Mode = mode.parse()?;
