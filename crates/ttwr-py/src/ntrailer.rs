@@ -9,6 +9,7 @@ use ttwr_sim::ntrailer::{NullChainSink, run_chain};
 use ttwr_sim::scenario::{ChainLawKind, builtins};
 
 use crate::convert::err;
+use crate::runs::interruptible_one;
 
 /// Names of the built-in N-trailer scenarios (see `ttwr.ntrailer`).
 #[pyfunction]
@@ -33,15 +34,14 @@ pub(crate) fn run_ntrailer(
         scenario.controller = ChainLawKind::parse(c).map_err(|e| err(format!("invalid controller {e}")))?;
     }
     let mode: Mode = mode.parse().map_err(err)?;
-    let summary = py
-        .detach(|| match &mcap {
-            Some(path) => {
-                let path = std::path::Path::new(path);
-                let mut sink = ChainMcapSink::create(path, &scenario, LogCompression::default())?;
-                run_chain(&scenario, mode, &mut sink)
-            }
-            None => run_chain(&scenario, mode, &mut NullChainSink),
-        })
-        .map_err(err)?;
+    let summary = interruptible_one(py, || match &mcap {
+        Some(path) => {
+            let path = std::path::Path::new(path);
+            let mut sink = ChainMcapSink::create(path, &scenario, LogCompression::default())?;
+            run_chain(&scenario, mode, &mut sink)
+        }
+        None => run_chain(&scenario, mode, &mut NullChainSink),
+    })?
+    .map_err(err)?;
     serde_json::to_string(&summary).map_err(err)
 }

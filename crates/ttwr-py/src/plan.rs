@@ -8,6 +8,7 @@ use ttwr_sim::scenario::PlanFile;
 use ttwr_sim::scenario::builtins;
 
 use crate::convert::{err, from_json};
+use crate::runs::interruptible_one;
 
 /// Names of the built-in plans.
 #[pyfunction]
@@ -36,6 +37,7 @@ pub(crate) fn run_plan(py: Python<'_>, spec: &str, out: &str, mode: &str) -> PyR
     };
     let mode: Mode = mode.parse().map_err(err)?;
     let dir = std::path::PathBuf::from(out);
-    let summary = py.detach(|| ttwr_sim::plan::plan_and_track(&file, mode, &dir)).map_err(err)?;
+    let summary =
+        interruptible_one(py, || ttwr_sim::plan::plan_and_track(&file, mode, &dir))?.map_err(err)?;
     serde_json::to_string(&summary).map_err(err)
 }

@@ -73,15 +73,7 @@ pub(crate) fn simulate<'py>(
         ..job(scenario_json, controller, mode, mcap)?
     };
     let (summary, recorder) = match flat {
-        None => {
-            let (mut r, interrupted) = interruptible(py, |poll| {
-                parallel_map_polled(std::slice::from_ref(&job), Some(1), run_job_recorded, &|| {}, poll)
-            });
-            if let Some(e) = interrupted {
-                return Err(e);
-            }
-            r.pop().ok_or_else(|| err("no result"))?.map_err(err)?
-        }
+        None => interruptible_one(py, || run_job_recorded(&job))?.map_err(err)?,
         Some(f) => {
             let flat = PyFlat { f, error: Mutex::new(None) };
             let sim = ttwr_sim::Simulation::with_flat(&job.scenario, job.controller, job.mode, &flat)
@@ -144,6 +136,19 @@ pub(crate) fn simulate_many<'py>(
         }
     }
     Ok(out)
+}
+
+/// Runs `work` once on a worker thread with the GIL released while this thread checks Python's
+/// signals ([`interruptible`]): a Ctrl-C stops the run at its next record (its log finished and
+/// marked interrupted) and is raised as `KeyboardInterrupt`. Every single run of the bindings
+/// goes through here: `simulate`, `run_ntrailer`, `run_plan`.
+pub(crate) fn interruptible_one<R: Send>(py: Python<'_>, work: impl Fn() -> R + Sync) -> PyResult<R> {
+    let (mut r, interrupted) =
+        interruptible(py, |poll| parallel_map_polled(&[()], Some(1), |_: &()| work(), &|| {}, poll));
+    if let Some(e) = interrupted {
+        return Err(e);
+    }
+    r.pop().ok_or_else(|| err("no result"))
 }
 
 /// Runs `work` with the GIL released, giving it a poll that checks Python's signals: a Ctrl-C

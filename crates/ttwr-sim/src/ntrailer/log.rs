@@ -147,9 +147,6 @@ impl<W: Write> ChainMcapSink<W> {
 
 impl<W: Write> ChainSink for ChainMcapSink<W> {
     fn on_record(&mut self, r: &ChainRecord) -> Result<(), SimError> {
-        if let Some(signal) = crate::interrupt::requested() {
-            return Err(SimError::Interrupted { signal, t_s: Some(r.t_s) });
-        }
         let t_ns = r.step * self.dt_ns;
         let mut text = std::mem::take(&mut self.text);
         text.clear();

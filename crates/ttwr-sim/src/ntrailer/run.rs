@@ -287,6 +287,11 @@ fn drive<const N: usize, const D: usize, C: ChainLaw<f64, D>, S: ChainReferenceS
         let this = step;
         step += 1;
         if this.is_multiple_of(viz_every) {
+            // A stop asked for (Ctrl-C, SIGTERM, an embedding interpreter) ends the run here,
+            // whatever the sink: its log is then finished and marked interrupted.
+            if let Some(signal) = crate::interrupt::requested() {
+                return Err(SimError::Interrupted { signal, t_s: Some(smp.t_s) });
+            }
             sink.on_record(&record::<N, D>(plant, this, smp, hitch))?;
         }
         Ok::<(), SimError>(())
