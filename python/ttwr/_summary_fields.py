@@ -101,6 +101,17 @@ def _none_for_nan(value: float) -> float | None:
     return None if math.isnan(value) else value
 
 
+def _as_written(summary: Any, **parts: Any) -> dict[str, Any]:
+    """The dataclass ``summary`` as its file writes it: every field in order, a NaN float as
+    None, the fields in ``parts`` (tuples and nested summaries, already as written) replaced."""
+    out: dict[str, Any] = {}
+    for f in fields(summary):
+        value = getattr(summary, f.name)
+        out[f.name] = _none_for_nan(value) if isinstance(value, float) else value
+    out.update(parts)
+    return out
+
+
 def _no_unknown(table: Mapping[str, Any], known: set[str], where: str) -> None:
     """A key the summary does not define is an error naming it (a misspelt field)."""
     unknown = sorted(set(table) - known)

@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 from ttwr._summary_fields import (
+    _as_written,
     _fields_of,
     _load,
-    _none_for_nan,
     _numbers,
     _scalars,
     _table,
@@ -58,9 +58,7 @@ class PlanSummary:
 
     def to_dict(self) -> dict[str, Any]:
         """As ``summary.json`` writes it."""
-        out = {f.name: getattr(self, f.name) for f in fields(self)}
-        out["goal_error"] = list(self.goal_error)
-        return {k: _none_for_nan(v) if isinstance(v, float) else v for k, v in out.items()}
+        return _as_written(self, goal_error=list(self.goal_error))
 
 
 @dataclass(frozen=True, slots=True)
@@ -130,8 +128,9 @@ class PlanRunSummary:
 
     def to_dict(self) -> dict[str, Any]:
         """As ``summary.json`` writes it (``json.dumps`` of it reads back to an equal summary)."""
-        out: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(self)}
-        out["plan"] = self.plan.to_dict()
-        out["run_min_clearance_at"] = list(self.run_min_clearance_at)
-        out["run"] = self.run.to_dict()
-        return {k: _none_for_nan(v) if isinstance(v, float) else v for k, v in out.items()}
+        return _as_written(
+            self,
+            plan=self.plan.to_dict(),
+            run_min_clearance_at=list(self.run_min_clearance_at),
+            run=self.run.to_dict(),
+        )

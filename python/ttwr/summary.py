@@ -14,11 +14,11 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from ttwr._summary_fields import (
+    _as_written,
     _field,
     _fields_of,
     _load,
     _metric,
-    _none_for_nan,
     _numbers,
     _optional_str,
     _scalars,
@@ -75,12 +75,7 @@ class WindowMetrics:
 
     def to_dict(self) -> dict[str, Any]:
         """As ``summary.json`` writes it."""
-        out: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(self)}
-        for name, value in out.items():
-            if isinstance(value, float):
-                out[name] = _none_for_nan(value)
-        out["max_abs_tau_cmd"] = list(self.max_abs_tau_cmd)
-        return out
+        return _as_written(self, max_abs_tau_cmd=list(self.max_abs_tau_cmd))
 
 
 @dataclass(frozen=True, slots=True)
@@ -305,7 +300,4 @@ class ChainSummary:
     def to_dict(self) -> dict[str, Any]:
         """As ``summary.json`` writes it (NaN as None; ``json.dumps`` of it reads back to an
         equal summary)."""
-        return {
-            f.name: _none_for_nan(v) if isinstance(v := getattr(self, f.name), float) else v
-            for f in fields(self)
-        }
+        return _as_written(self)

@@ -17,7 +17,7 @@ use crate::log::sink::scene::{
     FRAME_TRANSFORMS_SCHEMA, SCENE_UPDATE_SCHEMA, reference_entity, sampled_path, scene_json, tractor_entity,
     trailer_entity, write_transform,
 };
-use crate::log::sink::{LIBRARY, SCENE_TOPIC, TF_TOPIC};
+use crate::log::sink::{LIBRARY, SCENE_TOPIC, TF_TOPIC, put_message};
 use crate::log::write::McapWriter;
 use crate::ntrailer::message::{CHAIN_MESSAGE, ChainEncoder, chain_values};
 use crate::ntrailer::run::{ChainRecord, ChainSink, ChainSummary};
@@ -39,7 +39,6 @@ pub struct ChainMcapSink<W: Write> {
     dt_ns: u64,
     frames: Vec<String>,
     text: String,
-    bytes: Vec<u8>,
     metadata: BTreeMap<String, BTreeMap<String, String>>,
     placement: Option<Placement>,
 }
@@ -99,7 +98,6 @@ impl<W: Write> ChainMcapSink<W> {
             dt_ns: (s.dt_s * 1e9).round() as u64,
             frames: (0..=s.trailers).map(frame).collect(),
             text: String::with_capacity(2048),
-            bytes: Vec::with_capacity(256),
             metadata,
             placement: None,
         };
@@ -119,11 +117,9 @@ impl<W: Write> ChainMcapSink<W> {
     }
 
     fn write(&mut self, channel: u16, log_time: u64, data: &[u8]) -> Result<(), SimError> {
-        self.sequence = self.sequence.wrapping_add(1);
-        if let Some(w) = self.writer.as_mut() {
-            w.message(channel, self.sequence, log_time, data)?;
-        }
-        Ok(())
+        put_message(&mut self.writer, &mut self.sequence, channel, log_time, |out| {
+            out.extend_from_slice(data)
+        })
     }
 
     fn write_scene(&mut self, channel: u16, s: &ChainScenario) -> Result<(), SimError> {
@@ -163,13 +159,11 @@ impl<W: Write> ChainSink for ChainMcapSink<W> {
         let written = self.write(tf, t_ns, text.as_bytes());
         self.text = text;
         written?;
-        let mut bytes = std::mem::take(&mut self.bytes);
-        bytes.clear();
-        self.chain_encoder.encode_into(&chain_values(r), &mut bytes);
-        let chain = self.chain;
-        let res = self.write(chain, t_ns, &bytes);
-        self.bytes = bytes;
-        res
+        // Encoded straight into the writer's open chunk, the encoder borrowed beside the writer.
+        let (values, encoder) = (chain_values(r), &mut self.chain_encoder);
+        put_message(&mut self.writer, &mut self.sequence, self.chain, t_ns, |out| {
+            encoder.encode_into(&values, out);
+        })
     }
 
     fn end(&mut self, summary: &ChainSummary) -> Result<(), SimError> {

@@ -298,9 +298,10 @@ impl<W: Write> McapSink<W> {
 }
 
 /// Writes the next message of `channel` to `writer` (none once finished), numbered by
-/// `sequence`, its data appended by `encode` to the writer's chunk: [`McapSink`]'s writing, apart
-/// from the sink so that an encoder of the sink's can be borrowed beside it.
-fn put_message<W: Write>(
+/// `sequence`, its data appended by `encode` to the writer's chunk: the sinks' writing
+/// ([`McapSink`]'s and the N-trailer's), apart from a sink so that an encoder of the sink's can
+/// be borrowed beside it.
+pub(crate) fn put_message<W: Write>(
     writer: &mut Option<McapWriter<W>>,
     sequence: &mut u32,
     channel: u16,
